@@ -1,0 +1,20 @@
+//! # slope: record-and-analyze pipeline for granular slope science
+//!
+//! Two stages joined by one durable file format (see `DESIGN.md` of the project):
+//!
+//! ```text
+//! scene.toml ──► slope-sim ──► run.mcap ──► slope-topo ──► barcodes, indicators, figures
+//! ```
+//!
+//! Crate map:
+//! - [`config`]: scene files (TOML) → a resolved, validated [`config::Scene`].
+//! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
+//! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
+//! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod record;
+pub mod sim;
+pub mod topo;
+pub mod verify;

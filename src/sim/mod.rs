@@ -1,0 +1,1 @@
+//! The planar DEM engine.

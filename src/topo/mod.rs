@@ -1,0 +1,1 @@
+//! Persistent homology: the persistence engine and barcodes.
