@@ -13,6 +13,7 @@
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod config;
 pub mod record;
 pub mod sim;

@@ -1,1 +1,950 @@
-//! Built-in verification suite.
+//! The built-in verification suite (`slope-sim verify`): each case runs a small
+//! scene and compares one measured quantity with an analytic or rigid-body
+//! value. Cases follow Chung & Ooi (2011, Granular Matter 13:643) tests 1–8
+//! with the benchmark's materials, plus a static column, energy conservation,
+//! the rolling-friction stopping distance and momentum conservation.
+//!
+//! Where the benchmark's reference is only a finite-element curve (the
+//! non-sliding branches of tests 4–6 and 8), only the analytic (gross sliding,
+//! rigid-body) branch is checked, and the case says so.
+
+use crate::config::raw::*;
+use crate::config::{damping_beta, Scene};
+use crate::sim::contact::kernels::hertz_energy;
+use crate::sim::{World, WorldOptions};
+use std::f64::consts::PI;
+
+/// One row of the verification table.
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// Case name.
+    pub case: String,
+    /// Quantity checked.
+    pub quantity: String,
+    /// Analytic value.
+    pub expected: f64,
+    /// Simulated value.
+    pub measured: f64,
+    /// |measured - expected| / |expected| (absolute error when expected = 0).
+    pub error: f64,
+    /// Allowed error.
+    pub tolerance: f64,
+    /// True when the error is a relative one.
+    pub relative: bool,
+}
+
+impl CaseResult {
+    fn rel(case: &str, quantity: &str, expected: f64, measured: f64, tolerance: f64) -> Self {
+        let error = ((measured - expected) / expected).abs();
+        CaseResult {
+            case: case.into(),
+            quantity: quantity.into(),
+            expected,
+            measured,
+            error,
+            tolerance,
+            relative: true,
+        }
+    }
+    fn abs(case: &str, quantity: &str, expected: f64, measured: f64, tolerance: f64) -> Self {
+        CaseResult {
+            case: case.into(),
+            quantity: quantity.into(),
+            expected,
+            measured,
+            error: (measured - expected).abs(),
+            tolerance,
+            relative: false,
+        }
+    }
+    /// Within tolerance (NaN fails).
+    pub fn pass(&self) -> bool {
+        self.error <= self.tolerance
+    }
+}
+
+/// How much to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    /// A subset of angles/speeds, short runs (for `cargo test`).
+    Fast,
+    /// Every case of the suite.
+    Full,
+}
+
+/// A material of the benchmark.
+#[derive(Clone, Copy)]
+struct Mat {
+    name: &'static str,
+    e: f64,
+    nu: f64,
+    rho: f64,
+}
+
+const GLASS: Mat = Mat {
+    name: "glass",
+    e: 48e9,
+    nu: 0.20,
+    rho: 2800.0,
+};
+const LIMESTONE: Mat = Mat {
+    name: "limestone",
+    e: 20e9,
+    nu: 0.25,
+    rho: 2500.0,
+};
+const AL_ALLOY_030: Mat = Mat {
+    name: "al-alloy",
+    e: 70e9,
+    nu: 0.30,
+    rho: 2699.0,
+};
+const AL_ALLOY: Mat = Mat {
+    name: "al-alloy",
+    e: 70e9,
+    nu: 0.33,
+    rho: 2700.0,
+};
+const MG_ALLOY: Mat = Mat {
+    name: "mg-alloy",
+    e: 40e9,
+    nu: 0.35,
+    rho: 1800.0,
+};
+const AL_OXIDE: Mat = Mat {
+    name: "al-oxide",
+    e: 380e9,
+    nu: 0.23,
+    rho: 4000.0,
+};
+const CAST_IRON: Mat = Mat {
+    name: "cast-iron",
+    e: 100e9,
+    nu: 0.25,
+    rho: 7000.0,
+};
+const STEEL: Mat = Mat {
+    name: "steel",
+    e: 208e9,
+    nu: 0.30,
+    rho: 7850.0,
+};
+const POLYETHYLENE: Mat = Mat {
+    name: "polyethylene",
+    e: 1e9,
+    nu: 0.40,
+    rho: 1400.0,
+};
+const NYLON: Mat = Mat {
+    name: "nylon",
+    e: 2.5e9,
+    nu: 0.40,
+    rho: 1000.0,
+};
+const COPPER: Mat = Mat {
+    name: "copper",
+    e: 120e9,
+    nu: 0.35,
+    rho: 8900.0,
+};
+const SOIL: Mat = Mat {
+    name: "soil",
+    e: 2.0 * 469e6 * 1.35,
+    nu: 0.35,
+    rho: 2000.0,
+};
+
+fn raw_material(m: Mat, name: &str) -> RawMaterial {
+    RawMaterial {
+        name: name.into(),
+        density: m.rho,
+        youngs_modulus: Some(m.e),
+        shear_modulus: None,
+        poisson_ratio: m.nu,
+    }
+}
+
+fn rigid_material(nu: f64) -> RawMaterial {
+    RawMaterial {
+        name: "rigid".into(),
+        density: 1000.0,
+        youngs_modulus: Some(f64::INFINITY),
+        shear_modulus: None,
+        poisson_ratio: nu,
+    }
+}
+
+/// A scene with no gravity and the given contact slots.
+fn base_scene(materials: Vec<RawMaterial>, restitution: f64, friction: f64, dt: f64) -> RawScene {
+    RawScene {
+        name: "verify".into(),
+        gravity: [0.0, 0.0],
+        run: RawRun {
+            dt: Some(dt),
+            duration: 1.0,
+            initial_overlap_limit: 1e-6,
+            overlap_limit: 0.5,
+            ..RawRun::default()
+        },
+        materials,
+        contact: RawContact {
+            normal: RawNormal::Hertz,
+            damping: if restitution < 1.0 {
+                RawDamping::Tsuji { restitution }
+            } else {
+                RawDamping::None
+            },
+            tangential: if friction > 0.0 {
+                RawTangential::Mindlin {
+                    friction,
+                    coulomb: CoulombBasis::Elastic,
+                }
+            } else {
+                RawTangential::None
+            },
+            rolling: RawRolling::None,
+        },
+        interactions: vec![],
+        particles: vec![],
+        walls: vec![],
+        plate: None,
+        bonds: None,
+        regions: vec![],
+        monitors: vec![],
+    }
+}
+
+fn particle(material: &str, radius: f64, pos: [f64; 2], vel: [f64; 2], omega: f64) -> RawParticles {
+    RawParticles::List {
+        material: material.into(),
+        radius: Some(radius),
+        radii: None,
+        positions: vec![pos],
+        velocities: Some(vec![vel]),
+        omegas: Some(vec![omega]),
+    }
+}
+
+fn world(raw: RawScene) -> World {
+    let scene = Scene::resolve(raw).expect("verification scene is valid");
+    World::new(
+        scene,
+        WorldOptions {
+            force_dt: true,
+            ..WorldOptions::default()
+        },
+    )
+    .expect("verification world builds")
+}
+
+fn touching(w: &World) -> bool {
+    w.pairs
+        .out
+        .iter()
+        .chain(w.wall_pairs.out.iter())
+        .any(|o| o.overlap > 0.0)
+}
+
+/// Peak values over one impact: (max overlap, max normal force, contact
+/// duration = steps with overlap × dt, good to ±1 step).
+fn run_impact(w: &mut World, max_steps: u64) -> (f64, f64, f64) {
+    let (mut dmax, mut fmax) = (0.0f64, 0.0f64);
+    let mut touching_steps = 0u64;
+    for _ in 0..max_steps {
+        w.step().expect("verification step");
+        let o = w
+            .pairs
+            .out
+            .iter()
+            .chain(w.wall_pairs.out.iter())
+            .fold((0.0f64, 0.0f64), |a, o| {
+                (a.0.max(o.overlap), a.1.max(o.force_n))
+            });
+        if o.0 > 0.0 {
+            touching_steps += 1;
+            dmax = dmax.max(o.0);
+            fmax = fmax.max(o.1);
+        } else if touching_steps > 0 {
+            break;
+        }
+    }
+    (dmax, fmax, touching_steps as f64 * w.dt())
+}
+
+fn run_until_separated(w: &mut World, max_steps: u64) {
+    let mut started = false;
+    for _ in 0..max_steps {
+        w.step().expect("verification step");
+        let t = touching(w);
+        if t {
+            started = true;
+        } else if started {
+            return;
+        }
+    }
+}
+
+fn hertz_peak(m_eff: f64, r_eff: f64, e_star: f64, v: f64) -> (f64, f64, f64) {
+    let dmax = (15.0 * m_eff * v * v / (16.0 * e_star * r_eff.sqrt())).powf(0.4);
+    let fmax = 4.0 / 3.0 * e_star * r_eff.sqrt() * dmax.powf(1.5);
+    // t_c = 2 (dmax / v) * integral_0^1 (1 - x^2.5)^-1/2 dx, the integral = 0.4 B(0.4, 0.5) = 1.471640.
+    let tc = 2.0 * 1.471_640 * dmax / v;
+    (dmax, fmax, tc)
+}
+
+fn e_star_pair(a: Mat, b: Option<Mat>) -> f64 {
+    let ca = (1.0 - a.nu * a.nu) / a.e;
+    let cb = b.map(|b| (1.0 - b.nu * b.nu) / b.e).unwrap_or(0.0);
+    1.0 / (ca + cb)
+}
+
+fn mass(m: Mat, r: f64) -> f64 {
+    m.rho * 4.0 / 3.0 * PI * r.powi(3)
+}
+
+/// Test 1: elastic normal impact of two identical spheres.
+fn test1(out: &mut Vec<CaseResult>) {
+    for m in [GLASS, LIMESTONE] {
+        let (r, v) = (0.01, 10.0);
+        let (dmax, fmax, tc) =
+            hertz_peak(mass(m, r) / 2.0, r / 2.0, e_star_pair(m, Some(m)), 2.0 * v);
+        let dt = tc / 4000.0;
+        let mut raw = base_scene(vec![raw_material(m, m.name)], 1.0, 0.35, dt);
+        raw.particles = vec![
+            particle(m.name, r, [-r - 1e-6, 0.0], [v, 0.0], 0.0),
+            particle(m.name, r, [r + 1e-6, 0.0], [-v, 0.0], 0.0),
+        ];
+        let mut w = world(raw);
+        let (d, f, t) = run_impact(&mut w, 20_000);
+        let case = format!("C&O 1 sphere-sphere {}", m.name);
+        out.push(CaseResult::rel(&case, "max overlap (m)", dmax, d, 1e-3));
+        out.push(CaseResult::rel(
+            &case,
+            "max normal force (N)",
+            fmax,
+            f,
+            1e-3,
+        ));
+        out.push(CaseResult::rel(&case, "contact duration (s)", tc, t, 2e-3));
+        out.push(CaseResult::rel(
+            &case,
+            "exit speed / entry speed",
+            1.0,
+            -w.p.vel[0].x / v,
+            1e-4,
+        ));
+    }
+}
+
+/// Test 2: elastic normal impact of a sphere on a rigid plane.
+fn test2(out: &mut Vec<CaseResult>) {
+    for m in [AL_ALLOY_030, MG_ALLOY] {
+        let (r, v) = (0.1, 0.2);
+        let (dmax, fmax, tc) = hertz_peak(mass(m, r), r, e_star_pair(m, None), v);
+        let dt = tc / 4000.0;
+        let mut raw = base_scene(
+            vec![raw_material(m, m.name), rigid_material(m.nu)],
+            1.0,
+            0.0,
+            dt,
+        );
+        raw.particles = vec![particle(m.name, r, [0.0, r + 1e-7], [0.0, -v], 0.0)];
+        raw.walls = vec![RawWall {
+            name: "plane".into(),
+            from: [-1.0, 0.0],
+            to: [1.0, 0.0],
+            material: "rigid".into(),
+        }];
+        let mut w = world(raw);
+        let (d, f, t) = run_impact(&mut w, 20_000);
+        let case = format!("C&O 2 sphere-plane {}", m.name);
+        out.push(CaseResult::rel(&case, "max overlap (m)", dmax, d, 1e-3));
+        out.push(CaseResult::rel(
+            &case,
+            "max normal force (N)",
+            fmax,
+            f,
+            1e-3,
+        ));
+        out.push(CaseResult::rel(&case, "contact duration (s)", tc, t, 2e-3));
+    }
+}
+
+/// Impact of one sphere on a rigid plane; returns the world after separation.
+#[allow(clippy::too_many_arguments)]
+fn plane_impact(
+    m: Mat,
+    r: f64,
+    v: [f64; 2],
+    omega: f64,
+    e: f64,
+    mu: f64,
+    steps_per_contact: f64,
+    max_contacts: f64,
+) -> World {
+    let vn = -v[1];
+    let (_, _, tc) = hertz_peak(mass(m, r), r, e_star_pair(m, None), vn);
+    let dt = tc / steps_per_contact;
+    let mut raw = base_scene(
+        vec![raw_material(m, m.name), rigid_material(m.nu)],
+        e,
+        mu,
+        dt,
+    );
+    raw.particles = vec![particle(m.name, r, [0.0, r + 1e-9], v, omega)];
+    raw.walls = vec![RawWall {
+        name: "plane".into(),
+        from: [-10.0, 0.0],
+        to: [10.0, 0.0],
+        material: "rigid".into(),
+    }];
+    let mut w = world(raw);
+    run_until_separated(&mut w, (steps_per_contact * max_contacts) as u64);
+    w
+}
+
+/// Test 3: restitution of a normal impact on a plane, for a range of e.
+fn test3(out: &mut Vec<CaseResult>, level: Level) {
+    let es: &[f64] = if level == Level::Fast {
+        &[0.2, 0.6, 1.0]
+    } else {
+        &[0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+    };
+    for m in [AL_OXIDE, CAST_IRON] {
+        for &e in es {
+            let v = 3.9;
+            let w = plane_impact(m, 2.5e-3, [0.0, -v], 0.0, e, 0.0, 2000.0, 20.0);
+            let e_out = w.p.vel[0].y / v;
+            let case = format!("C&O 3 restitution {} e={e}", m.name);
+            if e == 0.0 {
+                // beta = -1 (critical): no rebound; relative error is undefined, so absolute.
+                out.push(CaseResult::abs(
+                    &case,
+                    "rebound / impact speed",
+                    0.0,
+                    e_out,
+                    0.01,
+                ));
+            } else {
+                out.push(CaseResult::rel(
+                    &case,
+                    "rebound / impact speed",
+                    e,
+                    e_out,
+                    2e-3,
+                ));
+            }
+        }
+    }
+}
+
+/// Rigid-body gross-sliding impact of a sphere on a plane: (v_t', omega').
+/// Normal impulse (1 + e) m v_n; tangential impulse mu times that, opposing slip.
+fn sliding_rebound(m: f64, r: f64, vn: f64, vt: f64, omega: f64, e: f64, mu: f64) -> (f64, f64) {
+    let slip = vt + omega * r; // our sign: slip velocity of the contact point along +x for a floor
+    let jn = (1.0 + e) * m * vn;
+    let jt = -mu * jn * slip.signum();
+    let inertia = 0.4 * m * r * r;
+    (vt + jt / m, omega + jt * r / inertia)
+}
+
+/// Test 4: oblique impact at constant speed and varying angle (sliding branch).
+fn test4(out: &mut Vec<CaseResult>, level: Level) {
+    let angles: &[f64] = if level == Level::Fast {
+        &[45.0, 80.0]
+    } else {
+        &[40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0, 85.0]
+    };
+    let (e, mu, v, r) = (0.98, 0.092, 3.9, 2.5e-3);
+    for m in [AL_OXIDE, AL_ALLOY] {
+        for &deg in angles {
+            let th = deg.to_radians();
+            let (vt, vn) = (v * th.sin(), v * th.cos());
+            let w = plane_impact(m, r, [vt, -vn], 0.0, e, mu, 2000.0, 20.0);
+            let (vt2, om2) = sliding_rebound(mass(m, r), r, vn, vt, 0.0, e, mu);
+            let case = format!("C&O 4 oblique {} {deg} deg (sliding)", m.name);
+            out.push(CaseResult::rel(
+                &case,
+                "tangential restitution e_t",
+                vt2 / vt,
+                w.p.vel[0].x / vt,
+                5e-3,
+            ));
+            out.push(CaseResult::rel(
+                &case,
+                "rebound spin (rad/s)",
+                om2,
+                w.p.omega[0],
+                5e-3,
+            ));
+        }
+    }
+}
+
+/// Test 5: constant normal speed, varying tangential speed (sliding branch psi1 > 7).
+fn test5(out: &mut Vec<CaseResult>, level: Level) {
+    let psis: &[f64] = if level == Level::Fast {
+        &[12.0]
+    } else {
+        &[10.0, 12.0, 16.0, 20.0]
+    };
+    let (vn, mu, r) = (5.0, 0.3, 1e-5);
+    for m in [STEEL, POLYETHYLENE] {
+        for &psi1 in psis {
+            let vt = psi1 * mu * vn;
+            let w = plane_impact(m, r, [vt, -vn], 0.0, 1.0, mu, 2000.0, 20.0);
+            let vct = w.p.vel[0].x + w.p.omega[0] * r;
+            let psi2 = vct / (mu * w.p.vel[0].y);
+            let case = format!("C&O 5 oblique {} psi1={psi1} (sliding)", m.name);
+            out.push(CaseResult::rel(
+                &case,
+                "psi2 = psi1 - 7",
+                psi1 - 7.0,
+                psi2,
+                5e-3,
+            ));
+            out.push(CaseResult::rel(
+                &case,
+                "R omega' / (mu v_n) = -5",
+                -5.0,
+                w.p.omega[0] * r / (mu * vn),
+                5e-3,
+            ));
+        }
+    }
+}
+
+/// Test 6: normal impact of a spinning sphere on a plane (sliding branch).
+fn test6(out: &mut Vec<CaseResult>, level: Level) {
+    let omegas: &[f64] = if level == Level::Fast {
+        &[10.0]
+    } else {
+        &[6.0, 10.0, 15.0, 21.0]
+    };
+    let (vn, mu, e, r) = (0.2, 0.4, 0.5, 0.1);
+    for m in [AL_ALLOY, NYLON] {
+        for &om in omegas {
+            let w = plane_impact(m, r, [0.0, -vn], om, e, mu, 2000.0, 20.0);
+            let (vt2, om2) = sliding_rebound(mass(m, r), r, vn, 0.0, om, e, mu);
+            let case = format!("C&O 6 spin {} omega0={om} (sliding)", m.name);
+            out.push(CaseResult::rel(
+                &case,
+                "rebound tangential speed (m/s)",
+                vt2,
+                w.p.vel[0].x,
+                5e-3,
+            ));
+            out.push(CaseResult::rel(
+                &case,
+                "rebound spin (rad/s)",
+                om2,
+                w.p.omega[0],
+                5e-3,
+            ));
+            out.push(CaseResult::rel(
+                &case,
+                "normal restitution",
+                e,
+                w.p.vel[0].y / vn,
+                5e-3,
+            ));
+        }
+    }
+}
+
+/// Test 7: two counter-rotating spheres: no slip, spin and tangential speed unchanged.
+fn test7(out: &mut Vec<CaseResult>, level: Level) {
+    let omegas: &[f64] = if level == Level::Fast {
+        &[5.0]
+    } else {
+        &[0.175, 5.0, 21.0]
+    };
+    let (v, mu, e, r) = (0.2, 0.4, 0.5, 0.1);
+    for m in [AL_ALLOY, COPPER] {
+        for &om in omegas {
+            let (_, _, tc) =
+                hertz_peak(mass(m, r) / 2.0, r / 2.0, e_star_pair(m, Some(m)), 2.0 * v);
+            let mut raw = base_scene(vec![raw_material(m, m.name)], e, mu, tc / 2000.0);
+            raw.particles = vec![
+                particle(m.name, r, [-r - 1e-9, 0.0], [v, 0.0], om),
+                particle(m.name, r, [r + 1e-9, 0.0], [-v, 0.0], -om),
+            ];
+            let mut w = world(raw);
+            run_until_separated(&mut w, 40_000);
+            let case = format!("C&O 7 counter-rotating {} omega0={om}", m.name);
+            out.push(CaseResult::rel(
+                &case,
+                "spin after / before",
+                1.0,
+                w.p.omega[0] / om,
+                1e-9,
+            ));
+            out.push(CaseResult::abs(
+                &case,
+                "tangential speed after (m/s)",
+                0.0,
+                w.p.vel[0].y,
+                1e-12,
+            ));
+            out.push(CaseResult::rel(
+                &case,
+                "normal restitution",
+                e,
+                -w.p.vel[0].x / v,
+                5e-3,
+            ));
+        }
+    }
+}
+
+/// Test 8: a spinning sphere hits a large, 1000x denser sphere at rest (same E, nu):
+/// checked against the finite-mass rigid-body sliding solution.
+fn test8(out: &mut Vec<CaseResult>, level: Level) {
+    let omegas: &[f64] = if level == Level::Fast {
+        &[15.0]
+    } else {
+        &[10.0, 15.0, 21.0]
+    };
+    let (v, mu, e, r1, r2) = (0.2, 0.4, 0.5, 0.1, 0.5);
+    for m in [AL_ALLOY, NYLON] {
+        for &om in omegas {
+            let heavy = Mat {
+                rho: m.rho * 1000.0,
+                ..m
+            };
+            let (m1, m2) = (mass(m, r1), mass(heavy, r2));
+            let m_eff = m1 * m2 / (m1 + m2);
+            let (_, _, tc) = hertz_peak(m_eff, r1 * r2 / (r1 + r2), e_star_pair(m, Some(m)), v);
+            let mut raw = base_scene(
+                vec![raw_material(m, "light"), raw_material(heavy, "heavy")],
+                e,
+                mu,
+                tc / 2000.0,
+            );
+            raw.particles = vec![
+                particle("light", r1, [0.0, r2 + r1 + 1e-9], [0.0, -v], om),
+                particle("heavy", r2, [0.0, 0.0], [0.0, 0.0], 0.0),
+            ];
+            let mut w = world(raw);
+            run_until_separated(&mut w, 40_000);
+            // Normal impulse (1 + e) m* v; tangential mu times it, opposing the slip.
+            let jn = (1.0 + e) * m_eff * v;
+            // Slip of the light sphere's contact point (below it, n = -y): v_t + omega r along t = (1, 0).
+            let jt = -mu * jn * (om * r1).signum();
+            let vt1 = jt / m1;
+            let om1 = om + jt * r1 / (0.4 * m1 * r1 * r1);
+            let case = format!(
+                "C&O 8 sphere on heavy sphere {} omega0={om} (sliding)",
+                m.name
+            );
+            out.push(CaseResult::rel(
+                &case,
+                "rebound tangential speed (m/s)",
+                vt1,
+                w.p.vel[0].x,
+                5e-3,
+            ));
+            out.push(CaseResult::rel(
+                &case,
+                "rebound spin (rad/s)",
+                om1,
+                w.p.omega[0],
+                5e-3,
+            ));
+        }
+    }
+}
+
+/// A settled column of spheres on a rigid floor: each overlap against Hertz.
+fn static_column(out: &mut Vec<CaseResult>) {
+    let (r, n) = (1.5e-3, 10usize);
+    let m = SOIL;
+    let mut raw = base_scene(
+        vec![raw_material(m, "soil"), rigid_material(0.3)],
+        0.3,
+        0.5,
+        0.0,
+    );
+    raw.run.dt = None;
+    raw.run.dt_fraction = Some(0.2);
+    raw.gravity = [0.0, -9.81];
+    let positions: Vec<[f64; 2]> = (0..n).map(|k| [0.0, r + 2.0 * r * k as f64]).collect();
+    raw.particles = vec![RawParticles::List {
+        material: "soil".into(),
+        radius: Some(r),
+        radii: None,
+        positions,
+        velocities: None,
+        omegas: None,
+    }];
+    raw.walls = vec![RawWall {
+        name: "floor".into(),
+        from: [-0.01, 0.0],
+        to: [0.01, 0.0],
+        material: "rigid".into(),
+    }];
+    let mut w = world(raw);
+    w.run_steps(100_000).expect("column settles");
+    let mg = mass(m, r) * 9.81;
+    let e_pp = e_star_pair(m, Some(m));
+    for k in [1usize, 5, 9] {
+        // Contact between particle n-k-1 and n-k carries the weight of the k particles above.
+        let expected = (3.0 * k as f64 * mg / (4.0 * e_pp * (r / 2.0).sqrt())).powf(2.0 / 3.0);
+        let idx = (0..w.pairs.i.len())
+            .find(|&q| w.pairs.i[q] as usize == n - k - 1 && w.pairs.j[q] as usize == n - k)
+            .expect("column pair");
+        out.push(CaseResult::rel(
+            "static column (10 spheres)",
+            &format!("overlap under {k} spheres (m)"),
+            expected,
+            w.pairs.out[idx].overlap,
+            1e-6,
+        ));
+    }
+    let expected = (3.0 * n as f64 * mg / (4.0 * e_star_pair(m, None) * r.sqrt())).powf(2.0 / 3.0);
+    let wall_overlap = w
+        .wall_pairs
+        .out
+        .iter()
+        .map(|o| o.overlap)
+        .fold(0.0, f64::max);
+    out.push(CaseResult::rel(
+        "static column (10 spheres)",
+        "floor overlap (m)",
+        expected,
+        wall_overlap,
+        1e-6,
+    ));
+}
+
+/// Total energy of an elastic, frictionless gas of spheres in a box.
+fn energy_conservation(out: &mut Vec<CaseResult>, level: Level) {
+    let m = SOIL;
+    let r = 1.5e-3;
+    let mut raw = base_scene(
+        vec![raw_material(m, "soil"), rigid_material(0.3)],
+        1.0,
+        0.0,
+        0.0,
+    );
+    raw.run.dt = None;
+    raw.run.dt_fraction = Some(0.05);
+    raw.run.seed = 11;
+    let side = 0.06;
+    raw.particles = vec![RawParticles::RandomFill {
+        material: "soil".into(),
+        radius: r,
+        radius_max: None,
+        region: [0.0, 0.0, side, side],
+        count: 60,
+    }];
+    raw.walls = vec![
+        RawWall {
+            name: "floor".into(),
+            from: [0.0, 0.0],
+            to: [side, 0.0],
+            material: "rigid".into(),
+        },
+        RawWall {
+            name: "top".into(),
+            from: [0.0, side],
+            to: [side, side],
+            material: "rigid".into(),
+        },
+        RawWall {
+            name: "left".into(),
+            from: [0.0, 0.0],
+            to: [0.0, side],
+            material: "rigid".into(),
+        },
+        RawWall {
+            name: "right".into(),
+            from: [side, 0.0],
+            to: [side, side],
+            material: "rigid".into(),
+        },
+    ];
+    let scene = Scene::resolve(raw).expect("valid");
+    let mut w = World::new(
+        scene,
+        WorldOptions {
+            force_dt: true,
+            ..WorldOptions::default()
+        },
+    )
+    .expect("world");
+    // Random velocities ~1 m/s.
+    let mut rng = crate::sim::rng::Rng::new(5);
+    for v in w.p.vel.iter_mut() {
+        *v = nalgebra::Vector2::new(rng.next_f64() * 2.0 - 1.0, rng.next_f64() * 2.0 - 1.0);
+    }
+    let total = |w: &World| -> f64 {
+        let mut e = w.p.kinetic_energy();
+        let e_pp = e_star_pair(m, Some(m));
+        let e_pw = e_star_pair(m, None);
+        for o in &w.pairs.out {
+            if o.overlap > 0.0 {
+                e += hertz_energy(e_pp, r / 2.0, o.overlap);
+            }
+        }
+        for o in &w.wall_pairs.out {
+            if o.overlap > 0.0 {
+                e += hertz_energy(e_pw, r, o.overlap);
+            }
+        }
+        e
+    };
+    w.reset_energy_ledger();
+    w.compute_forces();
+    let e0 = total(&w);
+    let steps = if level == Level::Fast {
+        20_000
+    } else {
+        200_000
+    };
+    let mut worst: f64 = 0.0;
+    let mut collisions = 0usize;
+    for _ in 0..steps {
+        w.step().expect("elastic gas step");
+        collisions += w.pairs.out.iter().filter(|o| o.event > 0).count();
+        worst = worst.max(((total(&w) - e0) / e0).abs());
+    }
+    out.push(CaseResult::abs(
+        &format!(
+            "energy: elastic frictionless gas (60 spheres, {steps} steps, {collisions} collisions)"
+        ),
+        "max |E(t) - E0| / E0",
+        0.0,
+        worst,
+        1e-3,
+    ));
+}
+
+/// A sphere rolling on a floor under type A or type C rolling friction stops at
+/// 0.7 v0^2 / (mu_r g) (rolling without slip, moment of inertia 0.4 m r^2).
+fn rolling_distance(out: &mut Vec<CaseResult>, level: Level) {
+    let m = SOIL;
+    let r = 1.5e-3;
+    let (v0, g) = (0.1, 9.81);
+    let mu_r = if level == Level::Fast { 0.05 } else { 0.01 };
+    for (name, rolling) in [
+        ("type A (CDT)", RawRolling::Cdt { friction: mu_r }),
+        (
+            "type C (EPSD)",
+            RawRolling::Epsd {
+                friction: mu_r,
+                damping: 0.3,
+            },
+        ),
+    ] {
+        let mut raw = base_scene(
+            vec![raw_material(m, "soil"), rigid_material(0.3)],
+            0.5,
+            0.5,
+            0.0,
+        );
+        raw.run.dt = None;
+        raw.run.dt_fraction = Some(0.2);
+        raw.gravity = [0.0, -g];
+        raw.contact.rolling = rolling;
+        raw.run.initial_overlap_limit = 1e-3;
+        let weight = mass(m, r) * g;
+        let delta = (3.0 * weight / (4.0 * e_star_pair(m, None) * r.sqrt())).powf(2.0 / 3.0);
+        raw.particles = vec![particle("soil", r, [0.0, r - delta], [v0, 0.0], -v0 / r)];
+        raw.walls = vec![RawWall {
+            name: "floor".into(),
+            from: [-1.0, 0.0],
+            to: [10.0, 0.0],
+            material: "rigid".into(),
+        }];
+        let mut w = world(raw);
+        let expected = 0.7 * v0 * v0 / (mu_r * g);
+        let max_steps = (3.0 * 1.4 * v0 / (mu_r * g) / w.dt()) as u64;
+        let mut prev = (w.p.pos[0].x, w.p.vel[0].x);
+        let mut stop = f64::NAN;
+        for _ in 0..max_steps {
+            w.step().expect("rolling step");
+            let (x, vx) = (w.p.pos[0].x, w.p.vel[0].x);
+            if vx <= 0.0 {
+                // Interpolate where the speed crossed zero.
+                let f = prev.1 / (prev.1 - vx);
+                stop = prev.0 + f * (x - prev.0);
+                break;
+            }
+            prev = (x, vx);
+        }
+        out.push(CaseResult::rel(
+            &format!("rolling friction {name}, mu_r={mu_r}"),
+            "stopping distance (m)",
+            expected,
+            stop,
+            1e-2,
+        ));
+    }
+}
+
+/// Linear momentum of an isolated pair through an oblique, frictional, damped impact.
+fn momentum(out: &mut Vec<CaseResult>) {
+    let m = SOIL;
+    let mut raw = base_scene(vec![raw_material(m, "soil")], 0.5, 0.5, 0.0);
+    raw.run.dt = None;
+    raw.run.dt_fraction = Some(0.1);
+    raw.contact.rolling = RawRolling::Cdt { friction: 0.01 };
+    raw.particles = vec![
+        particle("soil", 1.5e-3, [0.0, 0.0], [0.5, 0.1], 30.0),
+        particle("soil", 1.0e-3, [3.0e-3, 1.0e-3], [-0.3, 0.0], -10.0),
+    ];
+    let mut w = world(raw);
+    let p0 = w.p.momentum();
+    run_until_separated(&mut w, 100_000);
+    let p1 = w.p.momentum();
+    out.push(CaseResult::abs(
+        "momentum: isolated oblique pair",
+        "|p1 - p0| / |p0|",
+        0.0,
+        (p1 - p0).norm() / p0.norm(),
+        1e-12,
+    ));
+}
+
+/// Run the suite.
+pub fn run_suite(level: Level) -> Vec<CaseResult> {
+    let mut out = Vec::new();
+    test1(&mut out);
+    test2(&mut out);
+    test3(&mut out, level);
+    test4(&mut out, level);
+    test5(&mut out, level);
+    test6(&mut out, level);
+    test7(&mut out, level);
+    test8(&mut out, level);
+    static_column(&mut out);
+    energy_conservation(&mut out, level);
+    rolling_distance(&mut out, level);
+    momentum(&mut out);
+    let _ = damping_beta;
+    out
+}
+
+/// The table as text.
+pub fn format_table(rows: &[CaseResult]) -> String {
+    let mut s = format!(
+        "{:<58} {:<34} {:>13} {:>13} {:>10} {:>10} {}\n",
+        "case", "quantity", "expected", "measured", "error", "tolerance", "pass"
+    );
+    for r in rows {
+        s += &format!(
+            "{:<58} {:<34} {:>13.6e} {:>13.6e} {:>10.2e} {:>10.1e} {}\n",
+            r.case,
+            r.quantity,
+            r.expected,
+            r.measured,
+            r.error,
+            r.tolerance,
+            if r.pass() { "ok" } else { "FAIL" }
+        );
+    }
+    let failed = rows.iter().filter(|r| !r.pass()).count();
+    s += &format!("{} checks, {} passed, {} failed (errors are relative, except where the expected value is 0: absolute)\n", rows.len(), rows.len() - failed, failed);
+    s
+}

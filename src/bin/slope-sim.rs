@@ -1,18 +1,54 @@
-//! `slope-sim`: run DEM scenes and record them.
+//! `slope-sim`: run DEM scenes, verify the physics, benchmark.
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "slope-sim", version, about = "Planar DEM for granular slopes")]
+#[command(
+    name = "slope-sim",
+    version,
+    about = "Planar DEM for granular slopes (Hertz-Mindlin + bonded particles), recorded to MCAP"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Run the built-in verification suite (Chung & Ooi 2011 tests 1-8 and more) and print a table.
+    Verify {
+        /// Only the fast subset (what `cargo test` runs).
+        #[arg(long)]
+        fast: bool,
+    },
+    /// Benchmark particle-steps per second on the 1637-sphere slope, 1 and 2 threads.
+    Bench(slope::bench::BenchArgs),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.cmd {}
+    let result = match cli.cmd {
+        Cmd::Verify { fast } => {
+            let level = if fast {
+                slope::verify::Level::Fast
+            } else {
+                slope::verify::Level::Full
+            };
+            let rows = slope::verify::run_suite(level);
+            print!("{}", slope::verify::format_table(&rows));
+            if rows.iter().all(|r| r.pass()) {
+                Ok(())
+            } else {
+                Err(anyhow::anyhow!("verification failed"))
+            }
+        }
+        Cmd::Bench(args) => slope::bench::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
 }

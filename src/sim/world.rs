@@ -1,0 +1,779 @@
+//! [`World`]: the state of a run and [`World::step`], which *is* the phase
+//! list: half kick + drift → plate → neighbour rebuild (Verlet criterion) →
+//! pair, wall and plate forces → half kick → watchdog.
+//!
+//! Determinism: per-contact forces are computed in parallel into a buffer
+//! indexed by contact, then summed into particles in contact order on one
+//! thread. The bytes are the same for any thread count.
+
+use super::contact::{contact_forces, ContactGeometry, ContactHistory};
+use super::geometry::{box_distance, segment_distance};
+use super::neighbors::CellGrid;
+use super::particles::Particles;
+use super::timestep::{self, TimeStepLimits};
+use super::SimError;
+use crate::config::{ContactModel, PairTable, RollingLaw, Scene};
+use nalgebra::Vector2;
+
+/// Body index of the plate in wall-contact lists.
+pub const PLATE_BODY: u32 = u32::MAX;
+
+/// Contact events of a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactEventKind {
+    /// The pair started to overlap.
+    Made,
+    /// The pair stopped overlapping.
+    Lost,
+}
+
+/// A contact event (particle–particle or particle–wall/plate).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    /// Made or lost.
+    pub kind: ContactEventKind,
+    /// Particle.
+    pub i: u32,
+    /// Partner: particle id, wall index or [`PLATE_BODY`].
+    pub j: u32,
+    /// True when j is a wall or the plate.
+    pub rigid: bool,
+    /// Contact point, m.
+    pub point: Vector2<f64>,
+}
+
+/// Output of one contact evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairOut {
+    /// Force on i, N.
+    pub force: Vector2<f64>,
+    /// Torque on i, N m.
+    pub torque_i: f64,
+    /// Torque on the partner, N m.
+    pub torque_j: f64,
+    /// Total normal force, N (compression > 0).
+    pub force_n: f64,
+    /// Tangential force on i along t, N.
+    pub force_t: f64,
+    /// Overlap, m (0 = not touching).
+    pub overlap: f64,
+    /// Contact point, m.
+    pub point: Vector2<f64>,
+    /// +1 made this step, -1 lost this step, 0 neither.
+    pub event: i8,
+}
+
+/// Verlet list of particle pairs (i < j, sorted) with their history.
+#[derive(Debug, Clone, Default)]
+pub struct PairList {
+    /// First particle.
+    pub i: Vec<u32>,
+    /// Second particle.
+    pub j: Vec<u32>,
+    /// Contact history.
+    pub hist: Vec<ContactHistory>,
+    /// Last evaluation.
+    pub out: Vec<PairOut>,
+}
+
+/// Verlet list of particle–body pairs (sorted by particle, then body).
+#[derive(Debug, Clone, Default)]
+pub struct WallPairList {
+    /// Particle.
+    pub i: Vec<u32>,
+    /// Wall index, or [`PLATE_BODY`].
+    pub body: Vec<u32>,
+    /// History.
+    pub hist: Vec<ContactHistory>,
+    /// Last evaluation.
+    pub out: Vec<PairOut>,
+}
+
+/// The plate's kinematic state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlateState {
+    /// Centre of the bottom face, m.
+    pub bottom_center: Vector2<f64>,
+    /// Current velocity, m/s.
+    pub velocity: Vector2<f64>,
+    /// Force of the particles on the plate, N.
+    pub force: Vector2<f64>,
+    /// Path length travelled, m.
+    pub displacement: f64,
+}
+
+/// Run-time options that are not part of the scene.
+#[derive(Debug, Clone, Copy)]
+pub struct WorldOptions {
+    /// Threads for the force loops (1 = serial, 0 = all cores).
+    pub threads: usize,
+    /// Accept a dt above the stability limit.
+    pub force_dt: bool,
+    /// Collect contact made/lost events.
+    pub contact_events: bool,
+}
+
+impl Default for WorldOptions {
+    fn default() -> Self {
+        WorldOptions {
+            threads: 1,
+            force_dt: false,
+            contact_events: false,
+        }
+    }
+}
+
+/// Energy ledger for the runaway check.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EnergyLedger {
+    /// Kinetic energy at the start, J.
+    pub kinetic0: f64,
+    /// Work done by the plate on the particles, J.
+    pub plate_work: f64,
+}
+
+/// The state of a run.
+pub struct World {
+    /// The scene.
+    pub scene: Scene,
+    /// Particle columns.
+    pub p: Particles,
+    /// Particle pairs.
+    pub pairs: PairList,
+    /// Particle–wall and particle–plate pairs.
+    pub wall_pairs: WallPairList,
+    /// Plate, when the scene has one.
+    pub plate: Option<PlateState>,
+    /// Steps taken.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Time step and its limits.
+    pub limits: TimeStepLimits,
+    /// Contact events of the last step.
+    pub events: Vec<ContactEvent>,
+    /// Largest overlap / smaller radius at the last step.
+    pub max_overlap_ratio: f64,
+    /// Kinetic energy after the last step, J.
+    pub kinetic_energy: f64,
+    /// Energy ledger.
+    pub ledger: EnergyLedger,
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+    /// Positions the neighbour list was built from.
+    pub neighbor_ref: Vec<Vector2<f64>>,
+    plate_ref: Vector2<f64>,
+    skin: f64,
+    r_max: f64,
+    grid: CellGrid,
+    scratch_i: Vec<u32>,
+    scratch_j: Vec<u32>,
+    pool: Option<rayon::ThreadPool>,
+    opts: WorldOptions,
+    start_pos: Vec<Vector2<f64>>,
+}
+
+/// Read-only data every contact evaluation needs.
+struct ForceCtx<'a> {
+    p: &'a Particles,
+    model: &'a ContactModel,
+    pairs: &'a PairTable,
+    dt: f64,
+}
+
+const CHUNK: usize = 512;
+
+impl World {
+    /// Build a world at t = 0 from a scene.
+    pub fn new(scene: Scene, opts: WorldOptions) -> Result<World, SimError> {
+        let limits = timestep::choose(&scene, f64::INFINITY, opts.force_dt)?;
+        let p = Particles::from_scene(&scene);
+        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+        let skin = scene.run.skin_fraction * 2.0 * r_max;
+        let plate = scene.plate.as_ref().map(|pl| PlateState {
+            bottom_center: Vector2::new(pl.bottom_center[0], pl.bottom_center[1]),
+            velocity: Vector2::zeros(),
+            force: Vector2::zeros(),
+            displacement: 0.0,
+        });
+        let threads = if opts.threads == 0 {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        } else {
+            opts.threads
+        };
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| SimError::Setup(format!("cannot start {threads} threads: {e}")))?,
+            )
+        } else {
+            None
+        };
+        let mut w = World {
+            start_pos: p.pos.clone(),
+            neighbor_ref: p.pos.clone(),
+            p,
+            pairs: PairList::default(),
+            wall_pairs: WallPairList::default(),
+            plate,
+            step: 0,
+            time: 0.0,
+            limits,
+            events: Vec::new(),
+            max_overlap_ratio: 0.0,
+            kinetic_energy: 0.0,
+            ledger: EnergyLedger::default(),
+            rebuilds: 0,
+            plate_ref: Vector2::zeros(),
+            skin,
+            r_max,
+            grid: CellGrid::default(),
+            scratch_i: Vec::new(),
+            scratch_j: Vec::new(),
+            pool,
+            opts,
+            scene,
+        };
+        w.rebuild_neighbors();
+        w.compute_forces();
+        w.events.clear();
+        w.kinetic_energy = w.p.kinetic_energy();
+        w.ledger.kinetic0 = w.kinetic_energy;
+        Ok(w)
+    }
+
+    /// Restart the energy ledger from the current state (after editing velocities or positions by hand).
+    pub fn reset_energy_ledger(&mut self) {
+        self.kinetic_energy = self.p.kinetic_energy();
+        self.ledger = EnergyLedger {
+            kinetic0: self.kinetic_energy,
+            plate_work: 0.0,
+        };
+        self.start_pos.clone_from(&self.p.pos);
+    }
+
+    /// Time step, s.
+    pub fn dt(&self) -> f64 {
+        self.limits.dt
+    }
+
+    /// Number of threads used by the force loops.
+    pub fn threads(&self) -> usize {
+        self.pool
+            .as_ref()
+            .map(|p| p.current_num_threads())
+            .unwrap_or(1)
+    }
+
+    /// Box of the plate at its current position: (x0, x1, y0, y1).
+    pub fn plate_box(&self) -> Option<(f64, f64, f64, f64)> {
+        let (pl, st) = (self.scene.plate.as_ref()?, self.plate.as_ref()?);
+        let c = st.bottom_center;
+        Some((
+            c.x - 0.5 * pl.width,
+            c.x + 0.5 * pl.width,
+            c.y,
+            c.y + pl.height,
+        ))
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let dt = self.limits.dt;
+        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+        let n = self.p.len();
+        // Half kick + drift; track the largest displacement since the last rebuild.
+        let mut max_disp2: f64 = 0.0;
+        {
+            let p = &mut self.p;
+            for k in 0..n {
+                p.vel[k] += 0.5 * dt * (p.force[k] * p.inv_mass[k] + g);
+                p.pos[k] += dt * p.vel[k];
+                p.omega[k] += 0.5 * dt * p.torque[k] * p.inv_inertia[k];
+                p.theta[k] += dt * p.omega[k];
+                max_disp2 = max_disp2.max((p.pos[k] - self.neighbor_ref[k]).norm_squared());
+            }
+        }
+        // Plate: prescribed velocity over this step.
+        let mut plate_moved = 0.0;
+        if let (Some(pl), Some(st)) = (self.scene.plate.as_ref(), self.plate.as_mut()) {
+            let v = pl.velocity_at(self.time);
+            st.velocity = Vector2::new(v[0], v[1]);
+            st.bottom_center += dt * st.velocity;
+            st.displacement += dt * st.velocity.norm();
+            plate_moved = (st.bottom_center - self.plate_ref).norm();
+        }
+        if max_disp2.sqrt() + plate_moved > 0.5 * self.skin {
+            self.rebuild_neighbors();
+        }
+        self.compute_forces();
+        // Second half kick.
+        let mut ke = 0.0;
+        {
+            let p = &mut self.p;
+            for k in 0..n {
+                p.vel[k] += 0.5 * dt * (p.force[k] * p.inv_mass[k] + g);
+                p.omega[k] += 0.5 * dt * p.torque[k] * p.inv_inertia[k];
+                ke += 0.5 * p.mass[k] * p.vel[k].norm_squared()
+                    + 0.5 * p.inertia[k] * p.omega[k] * p.omega[k];
+            }
+        }
+        if let Some(st) = &self.plate {
+            // Work of the plate on the particles: -F_on_plate . v dt.
+            self.ledger.plate_work -= st.force.dot(&st.velocity) * dt;
+        }
+        self.kinetic_energy = ke;
+        self.step += 1;
+        self.time += dt;
+        self.watchdog()
+    }
+
+    /// Run `steps` steps.
+    pub fn run_steps(&mut self, steps: u64) -> Result<(), SimError> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn watchdog(&mut self) -> Result<(), SimError> {
+        if !self.kinetic_energy.is_finite() {
+            let p = &self.p;
+            let k = (0..p.len())
+                .find(|&k| {
+                    !(p.pos[k].x.is_finite()
+                        && p.pos[k].y.is_finite()
+                        && p.vel[k].x.is_finite()
+                        && p.vel[k].y.is_finite()
+                        && p.omega[k].is_finite())
+                })
+                .unwrap_or(0);
+            return Err(SimError::NonFinite {
+                step: self.step,
+                time: self.time,
+                particle: k as u32,
+                dt: self.limits.dt,
+                critical: self.limits.critical,
+            });
+        }
+        if self.max_overlap_ratio > self.scene.run.overlap_limit {
+            return Err(self.overlap_error());
+        }
+        if self.step % 64 == 0 {
+            // Energy ledger: KE can grow only by the gravity work and the plate work.
+            let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+            let mut grav_work = 0.0;
+            let mut mass = 0.0;
+            for k in 0..self.p.len() {
+                grav_work += self.p.mass[k] * g.dot(&(self.p.pos[k] - self.start_pos[k]));
+                mass += self.p.mass[k];
+            }
+            // Floor: every particle at 1 cm/s, so settled scenes never trip on round-off.
+            let budget = self.ledger.kinetic0
+                + grav_work.max(0.0)
+                + self.ledger.plate_work.max(0.0)
+                + 0.5 * mass * 1e-4;
+            if self.kinetic_energy > 2.0 * budget {
+                return Err(SimError::EnergyRunaway {
+                    step: self.step,
+                    time: self.time,
+                    kinetic: self.kinetic_energy,
+                    budget,
+                    fraction: self.limits.fraction(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn overlap_error(&self) -> SimError {
+        let mut worst = (0.0, 0u32, String::new());
+        for k in 0..self.pairs.i.len() {
+            let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            let r = self.pairs.out[k].overlap / self.p.radius[a].min(self.p.radius[b]);
+            if r > worst.0 {
+                worst = (r, a as u32, format!("particle {b}"));
+            }
+        }
+        for k in 0..self.wall_pairs.i.len() {
+            let a = self.wall_pairs.i[k] as usize;
+            let r = self.wall_pairs.out[k].overlap / self.p.radius[a];
+            if r > worst.0 {
+                let body = self.wall_pairs.body[k];
+                let name = if body == PLATE_BODY {
+                    "the plate".to_string()
+                } else {
+                    format!("wall {} ({})", body, self.scene.walls[body as usize].name)
+                };
+                worst = (r, a as u32, name);
+            }
+        }
+        let fraction = self.limits.fraction();
+        let cause = if fraction > 0.5 {
+            format!("the time step is {fraction:.2} of the critical step; lower run.dt_fraction (0.2 is usual)")
+        } else if worst.2 == "the plate" {
+            "the plate pushes faster or harder than the particles can carry; lower plate.velocity or stiffen the material".to_string()
+        } else {
+            "the particles are too soft for the load, or collide too fast; raise the Young's modulus or lower the speeds".to_string()
+        };
+        SimError::Overlap {
+            step: self.step,
+            time: self.time,
+            particle: worst.1,
+            partner: worst.2,
+            ratio: worst.0,
+            limit: self.scene.run.overlap_limit,
+            cause,
+        }
+    }
+
+    /// Rebuild the Verlet lists, carrying contact history over by a merge.
+    pub fn rebuild_neighbors(&mut self) {
+        self.rebuilds += 1;
+        let margin = self.skin;
+        self.grid.pairs_within(
+            &self.p.pos,
+            &self.p.radius,
+            margin,
+            self.r_max,
+            &mut self.scratch_i,
+            &mut self.scratch_j,
+        );
+        // Merge old history into the new list (both sorted by (i, j)).
+        let mut hist = Vec::with_capacity(self.scratch_i.len());
+        let old = &self.pairs;
+        let mut o = 0;
+        for k in 0..self.scratch_i.len() {
+            let key = (self.scratch_i[k], self.scratch_j[k]);
+            while o < old.i.len() && (old.i[o], old.j[o]) < key {
+                o += 1;
+            }
+            if o < old.i.len() && (old.i[o], old.j[o]) == key {
+                hist.push(old.hist[o]);
+            } else {
+                hist.push(ContactHistory::default());
+            }
+        }
+        self.pairs.i = std::mem::take(&mut self.scratch_i);
+        self.pairs.j = std::mem::take(&mut self.scratch_j);
+        self.pairs.hist = hist;
+        self.pairs.out.clear();
+        self.pairs
+            .out
+            .resize(self.pairs.i.len(), PairOut::default());
+        self.scratch_i = Vec::new();
+        self.scratch_j = Vec::new();
+
+        // Walls and plate.
+        let plate_box = self.plate_box();
+        let mut wi = Vec::new();
+        let mut wb = Vec::new();
+        for k in 0..self.p.len() {
+            let q = [self.p.pos[k].x, self.p.pos[k].y];
+            let cut = self.p.radius[k] + margin;
+            for (w, wall) in self.scene.walls.iter().enumerate() {
+                if segment_distance(q, wall.from, wall.to).0 < cut {
+                    wi.push(k as u32);
+                    wb.push(w as u32);
+                }
+            }
+            if let Some((x0, x1, y0, y1)) = plate_box {
+                if box_distance(q, x0, x1, y0, y1).0 < cut {
+                    wi.push(k as u32);
+                    wb.push(PLATE_BODY);
+                }
+            }
+        }
+        let old = &self.wall_pairs;
+        let mut hist = Vec::with_capacity(wi.len());
+        let mut o = 0;
+        for k in 0..wi.len() {
+            let key = (wi[k], wb[k]);
+            while o < old.i.len() && (old.i[o], old.body[o]) < key {
+                o += 1;
+            }
+            if o < old.i.len() && (old.i[o], old.body[o]) == key {
+                hist.push(old.hist[o]);
+            } else {
+                hist.push(ContactHistory::default());
+            }
+        }
+        self.wall_pairs.out.clear();
+        self.wall_pairs.out.resize(wi.len(), PairOut::default());
+        self.wall_pairs.i = wi;
+        self.wall_pairs.body = wb;
+        self.wall_pairs.hist = hist;
+        self.neighbor_ref.clone_from(&self.p.pos);
+        if let Some(st) = &self.plate {
+            self.plate_ref = st.bottom_center;
+        }
+    }
+
+    /// Evaluate every contact and sum forces and torques into the particles.
+    pub fn compute_forces(&mut self) {
+        let ctx = ForceCtx {
+            p: &self.p,
+            model: &self.scene.model,
+            pairs: &self.scene.pairs,
+            dt: self.limits.dt,
+        };
+        // Particle pairs, in parallel chunks.
+        {
+            let (pi, pj) = (&self.pairs.i, &self.pairs.j);
+            let (hist, out) = (&mut self.pairs.hist, &mut self.pairs.out);
+            match &self.pool {
+                Some(pool) => {
+                    use rayon::prelude::*;
+                    pool.install(|| {
+                        hist.par_chunks_mut(CHUNK)
+                            .zip(out.par_chunks_mut(CHUNK))
+                            .enumerate()
+                            .for_each(|(c, (h, o))| {
+                                let s = c * CHUNK;
+                                pair_chunk(&ctx, &pi[s..s + h.len()], &pj[s..s + h.len()], h, o);
+                            })
+                    });
+                }
+                None => pair_chunk(&ctx, pi, pj, hist, out),
+            }
+        }
+        // Walls and plate: few contacts, serial.
+        let plate_box = self.plate_box();
+        let plate_vel = self
+            .plate
+            .as_ref()
+            .map(|s| s.velocity)
+            .unwrap_or_else(Vector2::zeros);
+        let plate_mat = self.scene.plate.as_ref().map(|p| p.material).unwrap_or(0);
+        for k in 0..self.wall_pairs.i.len() {
+            let body = self.wall_pairs.body[k];
+            let (q, mat, vel) = if body == PLATE_BODY {
+                let (x0, x1, y0, y1) = plate_box.expect("plate contact without a plate");
+                let pos = ctx.p.pos[self.wall_pairs.i[k] as usize];
+                (
+                    box_distance([pos.x, pos.y], x0, x1, y0, y1),
+                    plate_mat,
+                    plate_vel,
+                )
+            } else {
+                let w = &self.scene.walls[body as usize];
+                let pos = ctx.p.pos[self.wall_pairs.i[k] as usize];
+                (
+                    segment_distance([pos.x, pos.y], w.from, w.to),
+                    w.material,
+                    Vector2::zeros(),
+                )
+            };
+            wall_contact(
+                &ctx,
+                self.wall_pairs.i[k] as usize,
+                q,
+                mat,
+                vel,
+                &mut self.wall_pairs.hist[k],
+                &mut self.wall_pairs.out[k],
+            );
+        }
+        // Fixed-order reduction.
+        let p = &mut self.p;
+        for f in p.force.iter_mut() {
+            *f = Vector2::zeros();
+        }
+        for t in p.torque.iter_mut() {
+            *t = 0.0;
+        }
+        self.events.clear();
+        let want_events = self.opts.contact_events;
+        let mut max_ratio: f64 = 0.0;
+        for k in 0..self.pairs.i.len() {
+            let o = &self.pairs.out[k];
+            let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            if o.overlap > 0.0 {
+                p.force[a] += o.force;
+                p.force[b] -= o.force;
+                p.torque[a] += o.torque_i;
+                p.torque[b] += o.torque_j;
+                max_ratio = max_ratio.max(o.overlap / p.radius[a].min(p.radius[b]));
+            }
+            if want_events && o.event != 0 {
+                self.events.push(ContactEvent {
+                    kind: if o.event > 0 {
+                        ContactEventKind::Made
+                    } else {
+                        ContactEventKind::Lost
+                    },
+                    i: a as u32,
+                    j: b as u32,
+                    rigid: false,
+                    point: o.point,
+                });
+            }
+        }
+        let mut plate_force = Vector2::zeros();
+        for k in 0..self.wall_pairs.i.len() {
+            let o = &self.wall_pairs.out[k];
+            let a = self.wall_pairs.i[k] as usize;
+            if o.overlap > 0.0 {
+                p.force[a] += o.force;
+                p.torque[a] += o.torque_i;
+                max_ratio = max_ratio.max(o.overlap / p.radius[a]);
+                if self.wall_pairs.body[k] == PLATE_BODY {
+                    plate_force -= o.force;
+                }
+            }
+            if want_events && o.event != 0 {
+                self.events.push(ContactEvent {
+                    kind: if o.event > 0 {
+                        ContactEventKind::Made
+                    } else {
+                        ContactEventKind::Lost
+                    },
+                    i: a as u32,
+                    j: self.wall_pairs.body[k],
+                    rigid: true,
+                    point: o.point,
+                });
+            }
+        }
+        if let Some(st) = &mut self.plate {
+            st.force = plate_force;
+        }
+        self.max_overlap_ratio = max_ratio;
+    }
+}
+
+#[inline]
+fn pair_chunk(
+    ctx: &ForceCtx,
+    pi: &[u32],
+    pj: &[u32],
+    hist: &mut [ContactHistory],
+    out: &mut [PairOut],
+) {
+    let p = ctx.p;
+    let epsd = matches!(ctx.model.rolling, RollingLaw::Epsd { .. });
+    for k in 0..pi.len() {
+        let (a, b) = (pi[k] as usize, pj[k] as usize);
+        let d = p.pos[b] - p.pos[a];
+        let dist2 = d.norm_squared();
+        let (ra, rb) = (p.radius[a], p.radius[b]);
+        let rs = ra + rb;
+        let h = &mut hist[k];
+        if dist2 >= rs * rs {
+            let lost = h.touching;
+            *h = ContactHistory::default();
+            out[k] = PairOut {
+                event: if lost { -1 } else { 0 },
+                point: p.pos[a] + d * (ra / rs),
+                ..PairOut::default()
+            };
+            continue;
+        }
+        let dist = dist2.sqrt();
+        let nrm = d / dist;
+        let t = Vector2::new(-nrm.y, nrm.x);
+        let dv = p.vel[a] - p.vel[b];
+        let geo = ContactGeometry {
+            overlap: rs - dist,
+            v_n: dv.dot(&nrm),
+            v_t: dv.dot(&t) + p.omega[a] * ra + p.omega[b] * rb,
+            r_eff: ra * rb / rs,
+            m_eff: p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]),
+            omega_i: p.omega[a],
+            omega_j: p.omega[b],
+            arm_i: ra,
+            arm_j: rb,
+            rolling_inertia: if epsd {
+                let ia = p.inertia[a] + p.mass[a] * ra * ra;
+                let ib = p.inertia[b] + p.mass[b] * rb * rb;
+                ia * ib / (ia + ib)
+            } else {
+                0.0
+            },
+        };
+        let made = !h.touching;
+        let c = ctx.pairs.get(p.material[a], p.material[b]);
+        let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
+        h.touching = true;
+        out[k] = PairOut {
+            force: -f.force_n * nrm + f.force_t * t,
+            torque_i: f.torque_i,
+            torque_j: f.torque_j,
+            force_n: f.force_n,
+            force_t: f.force_t,
+            overlap: geo.overlap,
+            point: p.pos[a] + nrm * (ra - 0.5 * geo.overlap),
+            event: if made { 1 } else { 0 },
+        };
+    }
+}
+
+#[inline]
+fn wall_contact(
+    ctx: &ForceCtx,
+    a: usize,
+    q: (f64, [f64; 2]),
+    mat: u16,
+    body_vel: Vector2<f64>,
+    h: &mut ContactHistory,
+    out: &mut PairOut,
+) {
+    let p = ctx.p;
+    let (signed, c) = q;
+    let ra = p.radius[a];
+    let cp = Vector2::new(c[0], c[1]);
+    if signed >= ra {
+        let lost = h.touching;
+        *h = ContactHistory::default();
+        *out = PairOut {
+            event: if lost { -1 } else { 0 },
+            point: cp,
+            ..PairOut::default()
+        };
+        return;
+    }
+    let to_c = cp - p.pos[a];
+    let len = to_c.norm();
+    // Normal from the particle into the body (flipped when the centre is inside a box).
+    let nrm = if len > 0.0 {
+        if signed >= 0.0 {
+            to_c / len
+        } else {
+            -to_c / len
+        }
+    } else {
+        Vector2::new(0.0, -1.0)
+    };
+    let t = Vector2::new(-nrm.y, nrm.x);
+    let dv = p.vel[a] - body_vel;
+    let geo = ContactGeometry {
+        overlap: ra - signed,
+        v_n: dv.dot(&nrm),
+        v_t: dv.dot(&t) + p.omega[a] * ra,
+        r_eff: ra,
+        m_eff: p.mass[a],
+        omega_i: p.omega[a],
+        omega_j: 0.0,
+        arm_i: ra,
+        arm_j: 0.0,
+        rolling_inertia: p.inertia[a] + p.mass[a] * ra * ra,
+    };
+    let made = !h.touching;
+    let coef = ctx.pairs.get(p.material[a], mat);
+    let f = contact_forces(ctx.model, coef, &geo, h, ctx.dt);
+    h.touching = true;
+    *out = PairOut {
+        force: -f.force_n * nrm + f.force_t * t,
+        torque_i: f.torque_i,
+        torque_j: 0.0,
+        force_n: f.force_n,
+        force_t: f.force_t,
+        overlap: geo.overlap,
+        point: cp,
+        event: if made { 1 } else { 0 },
+    };
+}
