@@ -15,6 +15,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod presets;
 pub mod record;
 pub mod sim;
 pub mod topo;

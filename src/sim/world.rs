@@ -246,6 +246,17 @@ impl World {
         Ok(w)
     }
 
+    /// Move the plate to `bottom_center` and let it follow its velocity on [t_start, t_stop).
+    pub fn place_plate(&mut self, bottom_center: Vector2<f64>, t_start: f64, t_stop: f64) {
+        if let (Some(pl), Some(st)) = (self.scene.plate.as_mut(), self.plate.as_mut()) {
+            pl.bottom_center = [bottom_center.x, bottom_center.y];
+            pl.t_start = t_start;
+            pl.t_stop = t_stop;
+            st.bottom_center = bottom_center;
+            self.rebuild_neighbors();
+        }
+    }
+
     /// Restart the energy ledger from the current state (after editing velocities or positions by hand).
     pub fn reset_energy_ledger(&mut self) {
         self.kinetic_energy = self.p.kinetic_energy();
@@ -290,12 +301,28 @@ impl World {
         let mut max_disp2: f64 = 0.0;
         {
             let p = &mut self.p;
-            for k in 0..n {
-                p.vel[k] += 0.5 * dt * (p.force[k] * p.inv_mass[k] + g);
-                p.pos[k] += dt * p.vel[k];
-                p.omega[k] += 0.5 * dt * p.torque[k] * p.inv_inertia[k];
-                p.theta[k] += dt * p.omega[k];
-                max_disp2 = max_disp2.max((p.pos[k] - self.neighbor_ref[k]).norm_squared());
+            let h = 0.5 * dt;
+            for ((((v, x), f), im), r) in p
+                .vel
+                .iter_mut()
+                .zip(p.pos.iter_mut())
+                .zip(&p.force)
+                .zip(&p.inv_mass)
+                .zip(&self.neighbor_ref)
+            {
+                *v += h * (f * *im + g);
+                *x += dt * *v;
+                max_disp2 = max_disp2.max((*x - r).norm_squared());
+            }
+            for (((w, th), t), ii) in p
+                .omega
+                .iter_mut()
+                .zip(p.theta.iter_mut())
+                .zip(&p.torque)
+                .zip(&p.inv_inertia)
+            {
+                *w += h * t * ii;
+                *th += dt * *w;
             }
         }
         // Plate: prescribed velocity over this step.
@@ -315,11 +342,20 @@ impl World {
         let mut ke = 0.0;
         {
             let p = &mut self.p;
-            for k in 0..n {
-                p.vel[k] += 0.5 * dt * (p.force[k] * p.inv_mass[k] + g);
-                p.omega[k] += 0.5 * dt * p.torque[k] * p.inv_inertia[k];
-                ke += 0.5 * p.mass[k] * p.vel[k].norm_squared()
-                    + 0.5 * p.inertia[k] * p.omega[k] * p.omega[k];
+            let h = 0.5 * dt;
+            for (((v, f), im), m) in p.vel.iter_mut().zip(&p.force).zip(&p.inv_mass).zip(&p.mass) {
+                *v += h * (f * *im + g);
+                ke += 0.5 * m * v.norm_squared();
+            }
+            for (((w, t), ii), i) in p
+                .omega
+                .iter_mut()
+                .zip(&p.torque)
+                .zip(&p.inv_inertia)
+                .zip(&p.inertia)
+            {
+                *w += h * t * ii;
+                ke += 0.5 * i * *w * *w;
             }
         }
         if let Some(st) = &self.plate {
@@ -514,14 +550,24 @@ impl World {
     }
 
     /// Evaluate every contact and sum forces and torques into the particles.
+    ///
+    /// Serial: each contact is added to its particles as soon as it is
+    /// evaluated. Parallel: contacts are evaluated in chunks into `out`, then
+    /// added in contact order. Both add in the same order, so the bytes agree.
     pub fn compute_forces(&mut self) {
+        let mut force = std::mem::take(&mut self.p.force);
+        let mut torque = std::mem::take(&mut self.p.torque);
+        force.iter_mut().for_each(|f| *f = Vector2::zeros());
+        torque.iter_mut().for_each(|t| *t = 0.0);
+        self.events.clear();
+        let want_events = self.opts.contact_events;
         let ctx = ForceCtx {
             p: &self.p,
             model: &self.scene.model,
             pairs: &self.scene.pairs,
             dt: self.limits.dt,
         };
-        // Particle pairs, in parallel chunks.
+        let mut max_ratio: f64 = 0.0;
         {
             let (pi, pj) = (&self.pairs.i, &self.pairs.j);
             let (hist, out) = (&mut self.pairs.hist, &mut self.pairs.out);
@@ -534,14 +580,51 @@ impl World {
                             .enumerate()
                             .for_each(|(c, (h, o))| {
                                 let s = c * CHUNK;
-                                pair_chunk(&ctx, &pi[s..s + h.len()], &pj[s..s + h.len()], h, o);
+                                pair_chunk(
+                                    &ctx,
+                                    &pi[s..s + h.len()],
+                                    &pj[s..s + h.len()],
+                                    h,
+                                    o,
+                                    None,
+                                );
                             })
                     });
+                    for k in 0..pi.len() {
+                        let o = &out[k];
+                        let (a, b) = (pi[k] as usize, pj[k] as usize);
+                        if o.overlap > 0.0 {
+                            add_pair(&mut force, &mut torque, a, b, o);
+                            max_ratio =
+                                max_ratio.max(o.overlap / ctx.p.radius[a].min(ctx.p.radius[b]));
+                        }
+                    }
                 }
-                None => pair_chunk(&ctx, pi, pj, hist, out),
+                None => {
+                    max_ratio =
+                        pair_chunk(&ctx, pi, pj, hist, out, Some((&mut force, &mut torque)));
+                }
+            }
+            if want_events {
+                for k in 0..pi.len() {
+                    let o = &out[k];
+                    if o.event != 0 {
+                        self.events.push(ContactEvent {
+                            kind: if o.event > 0 {
+                                ContactEventKind::Made
+                            } else {
+                                ContactEventKind::Lost
+                            },
+                            i: pi[k],
+                            j: pj[k],
+                            rigid: false,
+                            point: o.point,
+                        });
+                    }
+                }
             }
         }
-        // Walls and plate: few contacts, serial.
+        // Walls and plate: few contacts, serial, after all pairs.
         let plate_box = self.plate_box();
         let plate_vel = self
             .plate
@@ -549,11 +632,13 @@ impl World {
             .map(|s| s.velocity)
             .unwrap_or_else(Vector2::zeros);
         let plate_mat = self.scene.plate.as_ref().map(|p| p.material).unwrap_or(0);
+        let mut plate_force = Vector2::zeros();
         for k in 0..self.wall_pairs.i.len() {
             let body = self.wall_pairs.body[k];
+            let a = self.wall_pairs.i[k] as usize;
+            let pos = ctx.p.pos[a];
             let (q, mat, vel) = if body == PLATE_BODY {
                 let (x0, x1, y0, y1) = plate_box.expect("plate contact without a plate");
-                let pos = ctx.p.pos[self.wall_pairs.i[k] as usize];
                 (
                     box_distance([pos.x, pos.y], x0, x1, y0, y1),
                     plate_mat,
@@ -561,67 +646,19 @@ impl World {
                 )
             } else {
                 let w = &self.scene.walls[body as usize];
-                let pos = ctx.p.pos[self.wall_pairs.i[k] as usize];
                 (
                     segment_distance([pos.x, pos.y], w.from, w.to),
                     w.material,
                     Vector2::zeros(),
                 )
             };
-            wall_contact(
-                &ctx,
-                self.wall_pairs.i[k] as usize,
-                q,
-                mat,
-                vel,
-                &mut self.wall_pairs.hist[k],
-                &mut self.wall_pairs.out[k],
-            );
-        }
-        // Fixed-order reduction.
-        let p = &mut self.p;
-        for f in p.force.iter_mut() {
-            *f = Vector2::zeros();
-        }
-        for t in p.torque.iter_mut() {
-            *t = 0.0;
-        }
-        self.events.clear();
-        let want_events = self.opts.contact_events;
-        let mut max_ratio: f64 = 0.0;
-        for k in 0..self.pairs.i.len() {
-            let o = &self.pairs.out[k];
-            let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            let o = &mut self.wall_pairs.out[k];
+            wall_contact(&ctx, a, q, mat, vel, &mut self.wall_pairs.hist[k], o);
             if o.overlap > 0.0 {
-                p.force[a] += o.force;
-                p.force[b] -= o.force;
-                p.torque[a] += o.torque_i;
-                p.torque[b] += o.torque_j;
-                max_ratio = max_ratio.max(o.overlap / p.radius[a].min(p.radius[b]));
-            }
-            if want_events && o.event != 0 {
-                self.events.push(ContactEvent {
-                    kind: if o.event > 0 {
-                        ContactEventKind::Made
-                    } else {
-                        ContactEventKind::Lost
-                    },
-                    i: a as u32,
-                    j: b as u32,
-                    rigid: false,
-                    point: o.point,
-                });
-            }
-        }
-        let mut plate_force = Vector2::zeros();
-        for k in 0..self.wall_pairs.i.len() {
-            let o = &self.wall_pairs.out[k];
-            let a = self.wall_pairs.i[k] as usize;
-            if o.overlap > 0.0 {
-                p.force[a] += o.force;
-                p.torque[a] += o.torque_i;
-                max_ratio = max_ratio.max(o.overlap / p.radius[a]);
-                if self.wall_pairs.body[k] == PLATE_BODY {
+                force[a] += o.force;
+                torque[a] += o.torque_i;
+                max_ratio = max_ratio.max(o.overlap / ctx.p.radius[a]);
+                if body == PLATE_BODY {
                     plate_force -= o.force;
                 }
             }
@@ -633,7 +670,7 @@ impl World {
                         ContactEventKind::Lost
                     },
                     i: a as u32,
-                    j: self.wall_pairs.body[k],
+                    j: body,
                     rigid: true,
                     point: o.point,
                 });
@@ -642,10 +679,22 @@ impl World {
         if let Some(st) = &mut self.plate {
             st.force = plate_force;
         }
+        self.p.force = force;
+        self.p.torque = torque;
         self.max_overlap_ratio = max_ratio;
     }
 }
 
+#[inline(always)]
+fn add_pair(force: &mut [Vector2<f64>], torque: &mut [f64], a: usize, b: usize, o: &PairOut) {
+    force[a] += o.force;
+    force[b] -= o.force;
+    torque[a] += o.torque_i;
+    torque[b] += o.torque_j;
+}
+
+/// Evaluate a run of pairs; with `acc`, add each contact to the particles at once.
+/// Returns the largest overlap ratio (only tracked with `acc`).
 #[inline]
 fn pair_chunk(
     ctx: &ForceCtx,
@@ -653,9 +702,11 @@ fn pair_chunk(
     pj: &[u32],
     hist: &mut [ContactHistory],
     out: &mut [PairOut],
-) {
+    mut acc: Option<(&mut [Vector2<f64>], &mut [f64])>,
+) -> f64 {
     let p = ctx.p;
     let epsd = matches!(ctx.model.rolling, RollingLaw::Epsd { .. });
+    let mut max_ratio: f64 = 0.0;
     for k in 0..pi.len() {
         let (a, b) = (pi[k] as usize, pj[k] as usize);
         let d = p.pos[b] - p.pos[a];
@@ -664,13 +715,17 @@ fn pair_chunk(
         let rs = ra + rb;
         let h = &mut hist[k];
         if dist2 >= rs * rs {
-            let lost = h.touching;
-            *h = ContactHistory::default();
-            out[k] = PairOut {
-                event: if lost { -1 } else { 0 },
-                point: p.pos[a] + d * (ra / rs),
-                ..PairOut::default()
-            };
+            let o = &mut out[k];
+            if h.touching {
+                *h = ContactHistory::default();
+                *o = PairOut {
+                    event: -1,
+                    point: p.pos[a] + d * (ra / rs),
+                    ..PairOut::default()
+                };
+            } else if o.overlap != 0.0 || o.event != 0 {
+                *o = PairOut::default();
+            }
             continue;
         }
         let dist = dist2.sqrt();
@@ -699,7 +754,7 @@ fn pair_chunk(
         let c = ctx.pairs.get(p.material[a], p.material[b]);
         let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
         h.touching = true;
-        out[k] = PairOut {
+        let o = PairOut {
             force: -f.force_n * nrm + f.force_t * t,
             torque_i: f.torque_i,
             torque_j: f.torque_j,
@@ -709,7 +764,13 @@ fn pair_chunk(
             point: p.pos[a] + nrm * (ra - 0.5 * geo.overlap),
             event: if made { 1 } else { 0 },
         };
+        if let Some((force, torque)) = acc.as_mut() {
+            add_pair(force, torque, a, b, &o);
+            max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
+        }
+        out[k] = o;
     }
+    max_ratio
 }
 
 #[inline]

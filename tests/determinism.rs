@@ -1,0 +1,63 @@
+//! The state after N steps is bit-identical for 1 and 2 threads (forces are
+//! evaluated in parallel into a buffer and summed in contact order).
+use slope::config::Scene;
+use slope::presets;
+use slope::sim::{World, WorldOptions};
+
+fn run(threads: usize, steps: u64) -> World {
+    // 2000 particles give ~5000 pairs: several parallel chunks of 512.
+    let mut raw = presets::lattice_pile(2000);
+    raw.run.dt = None;
+    raw.run.dt_fraction = Some(0.2);
+    let scene = Scene::resolve(raw).unwrap();
+    let mut w = World::new(
+        scene,
+        WorldOptions {
+            threads,
+            contact_events: true,
+            ..WorldOptions::default()
+        },
+    )
+    .unwrap();
+    w.run_steps(steps).unwrap();
+    w
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bytes() {
+    let (a, b) = (run(1, 1500), run(2, 1500));
+    assert_eq!(a.threads(), 1);
+    assert_eq!(b.threads(), 2);
+    assert!(
+        a.pairs.i.len() > 2 * 512,
+        "too few pairs ({}) to exercise the chunks",
+        a.pairs.i.len()
+    );
+    let bits = |w: &World| -> Vec<u64> {
+        let p = &w.p;
+        let mut v = Vec::new();
+        for k in 0..p.len() {
+            v.extend(
+                [
+                    p.pos[k].x,
+                    p.pos[k].y,
+                    p.vel[k].x,
+                    p.vel[k].y,
+                    p.omega[k],
+                    p.theta[k],
+                    p.force[k].x,
+                    p.torque[k],
+                ]
+                .map(f64::to_bits),
+            );
+        }
+        for h in &w.pairs.hist {
+            v.push(h.tangential.to_bits());
+        }
+        v
+    };
+    // The pile has moved (it settles from the lattice), so the comparison is not vacuous.
+    assert!(a.p.vel.iter().any(|v| v.norm() > 0.0));
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(a.rebuilds, b.rebuilds);
+}
