@@ -5,6 +5,7 @@
 //! criterion), [`contact`] (force laws), [`geometry`] (walls, plate box),
 //! [`timestep`] (critical step), [`world`] (the step), [`rng`].
 
+pub mod bonds;
 pub mod contact;
 pub mod geometry;
 pub mod neighbors;

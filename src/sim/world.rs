@@ -6,6 +6,7 @@
 //! indexed by contact, then summed into particles in contact order on one
 //! thread. The bytes are the same for any thread count.
 
+use super::bonds::{critical_step, BondBreak, BondConstants, BondSet, BreakCriterion};
 use super::contact::{contact_forces, ContactGeometry, ContactHistory};
 use super::geometry::{box_distance, segment_distance};
 use super::neighbors::CellGrid;
@@ -111,6 +112,8 @@ pub struct WorldOptions {
     pub force_dt: bool,
     /// Collect contact made/lost events.
     pub contact_events: bool,
+    /// Bond break test (always [`BreakCriterion::Edem`] outside tests).
+    pub break_criterion: BreakCriterion,
 }
 
 impl Default for WorldOptions {
@@ -119,6 +122,7 @@ impl Default for WorldOptions {
             threads: 1,
             force_dt: false,
             contact_events: false,
+            break_criterion: BreakCriterion::Edem,
         }
     }
 }
@@ -152,6 +156,14 @@ pub struct World {
     pub limits: TimeStepLimits,
     /// Contact events of the last step.
     pub events: Vec<ContactEvent>,
+    /// Intact bonds (None before t_BOND or without a bond model).
+    pub bonds: Option<BondSet>,
+    /// Bond constants (when the scene has a bond model).
+    pub bond_constants: Option<BondConstants>,
+    /// Bonds that broke at the last step.
+    pub bond_breaks: Vec<BondBreak>,
+    /// Bonds created at the last step (0 except at t_BOND).
+    pub bonds_created_now: usize,
     /// Largest overlap / smaller radius at the last step.
     pub max_overlap_ratio: f64,
     /// Kinetic energy after the last step, J.
@@ -224,6 +236,10 @@ impl World {
             time: 0.0,
             limits,
             events: Vec::new(),
+            bonds: None,
+            bond_constants: scene.bonds.as_ref().map(BondConstants::new),
+            bond_breaks: Vec::new(),
+            bonds_created_now: 0,
             max_overlap_ratio: 0.0,
             kinetic_energy: 0.0,
             ledger: EnergyLedger::default(),
@@ -239,6 +255,9 @@ impl World {
             scene,
         };
         w.rebuild_neighbors();
+        if w.scene.bonds.map(|b| b.t_bond <= 0.0).unwrap_or(false) {
+            w.create_bonds()?;
+        }
         w.compute_forces();
         w.events.clear();
         w.kinetic_energy = w.p.kinetic_energy();
@@ -254,6 +273,44 @@ impl World {
             pl.t_stop = t_stop;
             st.bottom_center = bottom_center;
             self.rebuild_neighbors();
+        }
+    }
+
+    /// Form the bonds now (once): every pair within the bonding distance.
+    /// The critical step is recomputed from the bond graph and dt follows it
+    /// when it is given as a fraction (or is refused when absolute and too large).
+    pub fn create_bonds(&mut self) -> Result<(), SimError> {
+        let (Some(params), Some(consts)) = (self.scene.bonds, self.bond_constants) else {
+            return Ok(());
+        };
+        let margin = (params.contact_radius_ratio - 1.0) * 2.0 * self.r_max;
+        let candidates =
+            super::neighbors::all_pairs_within(&self.p.pos, &self.p.radius, margin, self.r_max);
+        let set = BondSet::create(
+            &self.p.pos,
+            &self.p.radius,
+            &candidates,
+            params.contact_radius_ratio,
+        );
+        let dt_bond = critical_step(
+            &set,
+            &consts,
+            &self.p.pos,
+            &self.p.radius,
+            &self.p.mass,
+            &self.p.inertia,
+        );
+        self.limits = timestep::choose(&self.scene, dt_bond, self.opts.force_dt)?;
+        self.bonds_created_now = set.len();
+        self.bonds = Some(set);
+        Ok(())
+    }
+
+    /// Total energy stored in the bonds, J (0 without bonds).
+    pub fn bond_energy(&self) -> f64 {
+        match (&self.bonds, &self.bond_constants) {
+            (Some(b), Some(c)) => b.energy(c),
+            _ => 0.0,
         }
     }
 
@@ -296,7 +353,6 @@ impl World {
     pub fn step(&mut self) -> Result<(), SimError> {
         let dt = self.limits.dt;
         let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
-        let n = self.p.len();
         // Half kick + drift; track the largest displacement since the last rebuild.
         let mut max_disp2: f64 = 0.0;
         {
@@ -336,6 +392,14 @@ impl World {
         }
         if max_disp2.sqrt() + plate_moved > 0.5 * self.skin {
             self.rebuild_neighbors();
+        }
+        self.bonds_created_now = 0;
+        if self.bonds.is_none() {
+            if let Some(b) = self.scene.bonds {
+                if self.time + 0.5 * dt >= b.t_bond {
+                    self.create_bonds()?;
+                }
+            }
         }
         self.compute_forces();
         // Second half kick.
@@ -678,6 +742,22 @@ impl World {
         }
         if let Some(st) = &mut self.plate {
             st.force = plate_force;
+        }
+        self.bond_breaks.clear();
+        if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
+            let p = &self.p;
+            bonds.update(
+                c,
+                self.opts.break_criterion,
+                &p.pos,
+                &p.vel,
+                &p.omega,
+                &p.radius,
+                self.limits.dt,
+                &mut force,
+                &mut torque,
+                &mut self.bond_breaks,
+            );
         }
         self.p.force = force;
         self.p.torque = torque;

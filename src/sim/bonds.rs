@@ -1,0 +1,366 @@
+//! The bonded-particle model of EDEM "Hertz-Mindlin with bonding"
+//! (Potyondy & Cundall 2004 parallel bond, 2D form).
+//!
+//! Bonds form once, at t_BOND, between every pair whose centre distance is
+//! within `contact_radius_ratio * (r_i + r_j)`; a broken bond never re-forms.
+//! Forces start at zero and are updated incrementally each step:
+//! `dFn = vn Sn A dt` (compression > 0, vn = approach speed),
+//! `dFt = -vt St A dt` (vt = slip at the bond point, including omega x r),
+//! `dM = -(omega_i - omega_j) Sn (J/2) dt` (bending; 2D has no twist).
+//! The shear force is a scalar along t = (-n_y, n_x), so it turns with the bond;
+//! no reference orientation is ever assumed (the LAMMPS `bpm/rotational` bug
+//! of notes/dem.md finding 5 cannot happen).
+//! Break when `sigma_c < -Fn/A + 2|M| R_B/J` (tension + bending) or
+//! `tau_c < |Ft|/A` (shear). The paper's eq. 7 writes F_t in the normal test:
+//! with it a bond in pure tension never breaks ([`BreakCriterion::PaperTypo`]
+//! exists only so a test can show that).
+//! No bond damping (EDEM documents none). Hertz-Mindlin acts in parallel
+//! whenever the spheres overlap (the contact list is independent).
+
+use crate::config::BondParams;
+use nalgebra::Vector2;
+
+/// Which break test to apply.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BreakCriterion {
+    /// EDEM / PC2004: tension+bending against sigma_c, shear against tau_c.
+    Edem,
+    /// The paper's eq. 7 as printed (F_t in the normal test). Wrong; for tests.
+    PaperTypo,
+}
+
+/// How a bond broke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BreakMode {
+    /// Tension + bending.
+    Tension,
+    /// Shear.
+    Shear,
+}
+
+/// A broken bond (event).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondBreak {
+    /// Particle i.
+    pub i: u32,
+    /// Particle j.
+    pub j: u32,
+    /// Mode.
+    pub mode: BreakMode,
+    /// -Fn/A + 2|M| R_B/J, Pa.
+    pub tensile_stress: f64,
+    /// |Ft|/A, Pa.
+    pub shear_stress: f64,
+    /// Fn, N.
+    pub force_n: f64,
+    /// Midpoint, m.
+    pub point: Vector2<f64>,
+}
+
+/// Per-bond stiffnesses and strengths derived from [`BondParams`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondConstants {
+    /// Kn = Sn A, N/m.
+    pub k_n: f64,
+    /// Kt = St A, N/m.
+    pub k_t: f64,
+    /// Kb = Sn J/2, N m/rad.
+    pub k_b: f64,
+    /// A, m^2.
+    pub area: f64,
+    /// J, m^4.
+    pub polar: f64,
+    /// R_B, m.
+    pub radius: f64,
+    /// sigma_c, Pa.
+    pub sigma_c: f64,
+    /// tau_c, Pa.
+    pub tau_c: f64,
+}
+
+impl BondConstants {
+    /// From the scene's parameters.
+    pub fn new(p: &BondParams) -> Self {
+        let (a, j) = (p.area(), p.polar_moment());
+        BondConstants {
+            k_n: p.normal_stiffness * a,
+            k_t: p.shear_stiffness * a,
+            k_b: p.normal_stiffness * j / 2.0,
+            area: a,
+            polar: j,
+            radius: p.bond_radius,
+            sigma_c: p.normal_strength,
+            tau_c: p.shear_strength,
+        }
+    }
+
+    /// (tensile stress, shear stress) of a bond state.
+    #[inline]
+    pub fn stresses(&self, force_n: f64, force_t: f64, moment: f64) -> (f64, f64) {
+        (
+            -force_n / self.area + 2.0 * moment.abs() * self.radius / self.polar,
+            force_t.abs() / self.area,
+        )
+    }
+
+    /// The break test.
+    #[inline]
+    pub fn breaks(
+        &self,
+        force_n: f64,
+        force_t: f64,
+        moment: f64,
+        criterion: BreakCriterion,
+    ) -> Option<BreakMode> {
+        let (sigma, tau) = match criterion {
+            BreakCriterion::Edem => self.stresses(force_n, force_t, moment),
+            BreakCriterion::PaperTypo => (
+                -force_t / self.area + 2.0 * moment * self.radius / self.polar,
+                -force_t / self.area + moment * self.radius / self.polar,
+            ),
+        };
+        if self.sigma_c < sigma {
+            Some(BreakMode::Tension)
+        } else if self.tau_c < tau {
+            Some(BreakMode::Shear)
+        } else {
+            None
+        }
+    }
+
+    /// Elastic energy stored in a bond state, J.
+    pub fn energy(&self, force_n: f64, force_t: f64, moment: f64) -> f64 {
+        0.5 * (force_n * force_n / self.k_n
+            + force_t * force_t / self.k_t
+            + moment * moment / self.k_b)
+    }
+}
+
+/// The intact bonds, sorted by (i, j), as columns.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BondSet {
+    /// Particle i (< j).
+    pub i: Vec<u32>,
+    /// Particle j.
+    pub j: Vec<u32>,
+    /// Normal force, compression > 0, N.
+    pub force_n: Vec<f64>,
+    /// Shear force on i along t, N.
+    pub force_t: Vec<f64>,
+    /// Bending moment on i about z, N m.
+    pub moment: Vec<f64>,
+    /// Bonds broken so far.
+    pub broken: u64,
+}
+
+impl BondSet {
+    /// Number of intact bonds.
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    /// True when no bond is intact.
+    pub fn is_empty(&self) -> bool {
+        self.i.is_empty()
+    }
+
+    /// Bond every pair (i < j, from a sorted candidate list) within the bonding distance.
+    pub fn create(
+        pos: &[Vector2<f64>],
+        radius: &[f64],
+        candidates: &[(u32, u32)],
+        ratio: f64,
+    ) -> Self {
+        let mut s = BondSet::default();
+        for &(a, b) in candidates {
+            let d = (pos[b as usize] - pos[a as usize]).norm();
+            if d <= ratio * (radius[a as usize] + radius[b as usize]) {
+                s.i.push(a);
+                s.j.push(b);
+                s.force_n.push(0.0);
+                s.force_t.push(0.0);
+                s.moment.push(0.0);
+            }
+        }
+        s
+    }
+
+    /// Update every bond by one step, add its forces and torques to the
+    /// particles, remove the bonds that break and report them.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        c: &BondConstants,
+        criterion: BreakCriterion,
+        pos: &[Vector2<f64>],
+        vel: &[Vector2<f64>],
+        omega: &[f64],
+        radius: &[f64],
+        dt: f64,
+        force: &mut [Vector2<f64>],
+        torque: &mut [f64],
+        breaks: &mut Vec<BondBreak>,
+    ) {
+        let mut any_broken = false;
+        for k in 0..self.i.len() {
+            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
+            let d = pos[b] - pos[a];
+            let len = d.norm();
+            let n = d / len;
+            let t = Vector2::new(-n.y, n.x);
+            // Increments use the mid-step geometry, where the Verlet velocity
+            // lives (x - v dt/2): then a rigid rotation gives no normal or
+            // slip velocity to second order in dt.
+            let dm = d - 0.5 * dt * (vel[b] - vel[a]);
+            let len_m = dm.norm();
+            let n_m = dm / len_m;
+            let t_m = Vector2::new(-n_m.y, n_m.x);
+            // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
+            let (ra, rb) = (radius[a], radius[b]);
+            let arm_a = len * ra / (ra + rb);
+            let arm_b = len - arm_a;
+            let dv = vel[a] - vel[b];
+            let v_n = dv.dot(&n_m);
+            let v_t = dv.dot(&t_m) + (omega[a] * ra + omega[b] * rb) * len_m / (ra + rb);
+            let fn_ = self.force_n[k] + v_n * c.k_n * dt;
+            let ft = self.force_t[k] - v_t * c.k_t * dt;
+            let m = self.moment[k] - (omega[a] - omega[b]) * c.k_b * dt;
+            if let Some(mode) = c.breaks(fn_, ft, m, criterion) {
+                let (sigma, tau) = c.stresses(fn_, ft, m);
+                breaks.push(BondBreak {
+                    i: a as u32,
+                    j: b as u32,
+                    mode,
+                    tensile_stress: sigma,
+                    shear_stress: tau,
+                    force_n: fn_,
+                    point: pos[a] + d * (ra / (ra + rb)),
+                });
+                // Mark; removed below so the order of the survivors is kept.
+                self.force_n[k] = f64::NAN;
+                any_broken = true;
+                continue;
+            }
+            self.force_n[k] = fn_;
+            self.force_t[k] = ft;
+            self.moment[k] = m;
+            let f = -fn_ * n + ft * t;
+            force[a] += f;
+            force[b] -= f;
+            torque[a] += arm_a * ft + m;
+            torque[b] += arm_b * ft - m;
+        }
+        if any_broken {
+            let keep: Vec<bool> = self.force_n.iter().map(|f| !f.is_nan()).collect();
+            let mut it = keep.iter();
+            self.i.retain(|_| *it.next().unwrap_or(&true));
+            let mut it = keep.iter();
+            self.j.retain(|_| *it.next().unwrap_or(&true));
+            let mut it = keep.iter();
+            self.force_t.retain(|_| *it.next().unwrap_or(&true));
+            let mut it = keep.iter();
+            self.moment.retain(|_| *it.next().unwrap_or(&true));
+            self.force_n.retain(|f| !f.is_nan());
+            self.broken += keep.iter().filter(|k| !**k).count() as u64;
+        }
+    }
+
+    /// Total elastic energy of the bonds, J.
+    pub fn energy(&self, c: &BondConstants) -> f64 {
+        (0..self.len())
+            .map(|k| c.energy(self.force_n[k], self.force_t[k], self.moment[k]))
+            .sum()
+    }
+}
+
+/// Critical time step of the bond graph: 2/omega_max of the undamped
+/// central-difference scheme, with omega_max^2 the largest eigenvalue of
+/// M^-1/2 K M^-1/2 over (x, y, theta) of every particle, found by power iteration.
+/// K holds each bond's normal spring, shear spring (coupled to the rotations
+/// through the lever arms) and bending spring.
+pub fn critical_step(
+    bonds: &BondSet,
+    c: &BondConstants,
+    pos: &[Vector2<f64>],
+    radius: &[f64],
+    mass: &[f64],
+    inertia: &[f64],
+) -> f64 {
+    if bonds.is_empty() {
+        return f64::INFINITY;
+    }
+    let n = pos.len();
+    // Work in mass-scaled coordinates: q = M^1/2 u.
+    let inv_sqrt_m: Vec<[f64; 3]> = (0..n)
+        .map(|k| {
+            [
+                1.0 / mass[k].sqrt(),
+                1.0 / mass[k].sqrt(),
+                1.0 / inertia[k].sqrt(),
+            ]
+        })
+        .collect();
+    let geo: Vec<(Vector2<f64>, Vector2<f64>, f64, f64)> = (0..bonds.len())
+        .map(|k| {
+            let (a, b) = (bonds.i[k] as usize, bonds.j[k] as usize);
+            let d = pos[b] - pos[a];
+            let len = d.norm();
+            let nn = d / len;
+            let arm_a = len * radius[a] / (radius[a] + radius[b]);
+            (nn, Vector2::new(-nn.y, nn.x), arm_a, len - arm_a)
+        })
+        .collect();
+    let mut x: Vec<[f64; 3]> = (0..n)
+        .map(|k| {
+            [
+                1.0 + (k % 7) as f64 * 0.1,
+                0.5 - (k % 5) as f64 * 0.1,
+                0.3 + (k % 3) as f64 * 0.2,
+            ]
+        })
+        .collect();
+    let mut y = vec![[0.0; 3]; n];
+    let mut lambda = 0.0;
+    for _ in 0..2000 {
+        let norm: f64 = x
+            .iter()
+            .flat_map(|v| v.iter())
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
+        for v in x.iter_mut() {
+            for c in v.iter_mut() {
+                *c /= norm;
+            }
+        }
+        y.iter_mut().for_each(|v| *v = [0.0; 3]);
+        for k in 0..bonds.len() {
+            let (a, b) = (bonds.i[k] as usize, bonds.j[k] as usize);
+            let (nn, t, arm_a, arm_b) = geo[k];
+            let ua = Vector2::new(x[a][0] * inv_sqrt_m[a][0], x[a][1] * inv_sqrt_m[a][1]);
+            let ub = Vector2::new(x[b][0] * inv_sqrt_m[b][0], x[b][1] * inv_sqrt_m[b][1]);
+            let (tha, thb) = (x[a][2] * inv_sqrt_m[a][2], x[b][2] * inv_sqrt_m[b][2]);
+            let du = ua - ub;
+            let stretch = du.dot(&nn);
+            let slip = du.dot(&t) + tha * arm_a + thb * arm_b;
+            let bend = tha - thb;
+            // Generalised forces K u for this bond.
+            let fa = c.k_n * stretch * nn + c.k_t * slip * t;
+            let ma = c.k_t * slip * arm_a + c.k_b * bend;
+            let mb = c.k_t * slip * arm_b - c.k_b * bend;
+            y[a][0] += fa.x * inv_sqrt_m[a][0];
+            y[a][1] += fa.y * inv_sqrt_m[a][1];
+            y[a][2] += ma * inv_sqrt_m[a][2];
+            y[b][0] -= fa.x * inv_sqrt_m[b][0];
+            y[b][1] -= fa.y * inv_sqrt_m[b][1];
+            y[b][2] += mb * inv_sqrt_m[b][2];
+        }
+        lambda = x
+            .iter()
+            .zip(&y)
+            .map(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+            .sum();
+        std::mem::swap(&mut x, &mut y);
+    }
+    2.0 / lambda.sqrt()
+}
