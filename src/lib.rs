@@ -15,6 +15,7 @@
 
 pub mod config;
 pub mod record;
+pub mod replay;
 pub mod sim;
 pub mod topo;
 pub mod verify;

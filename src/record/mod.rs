@@ -1,4 +1,25 @@
-//! Recording: the protobuf types of the log (`schemas/`) and the MCAP sink.
+//! Recording: the protobuf types of the log (`schemas/`) and the sinks the
+//! simulation writes its frames and events to.
+//!
+//! - [`Topic`] / [`TopicSet`]: the topics of a slope log and a `--topics` selection.
+//! - [`Sink`]: what the simulation calls; [`McapSink`] writes the MCAP log,
+//!   [`MemorySink`] keeps the messages for tests.
+//! - [`finite`]: the last guard against NaN/inf reaching the log.
+
+mod error;
+pub mod finite;
+mod mcap_sink;
+mod memory;
+mod message;
+mod sink;
+mod topic;
+
+pub use error::RecordError;
+pub use mcap_sink::{McapOptions, McapSink};
+pub use memory::MemorySink;
+pub use message::Record;
+pub use sink::{RunOutcome, RunStatus, Sink};
+pub use topic::{Topic, TopicParseError, TopicSet};
 
 /// Generated protobuf types of `schemas/slope/v1/*.proto`.
 #[allow(missing_docs, clippy::all)]
@@ -8,3 +29,26 @@ pub mod pb {
 
 /// The FileDescriptorSet of all slope schemas, embedded as each MCAP schema's data.
 pub const SLOPE_FDS: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/slope_descriptor.bin"));
+
+/// Version of the log contract written in `Scene.schema_version`. Readers refuse
+/// logs with a newer version. Bump it when a change would mislead old readers
+/// (a field changes meaning), not for added fields.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Name of the MCAP metadata record holding the run status.
+pub const RUN_METADATA: &str = "slope.run";
+
+/// Version of this build of slope, as written in the logs.
+pub const CODE_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Simulated time in seconds → MCAP log time in ns (rounded to the nearest ns).
+/// `None` for negative, non-finite or out-of-range times.
+pub fn time_to_ns(time_s: f64) -> Option<u64> {
+    let ns = (time_s * 1e9).round();
+    (ns.is_finite() && ns >= 0.0 && ns < u64::MAX as f64).then_some(ns as u64)
+}
+
+/// MCAP log time in ns → seconds.
+pub fn ns_to_time(ns: u64) -> f64 {
+    ns as f64 * 1e-9
+}

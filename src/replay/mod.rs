@@ -1,0 +1,2 @@
+//! Replay: reading slope logs back.
+pub use crate::record::Record;
