@@ -12,6 +12,7 @@ mod mcap_sink;
 mod memory;
 mod message;
 mod sink;
+pub mod synthetic;
 mod topic;
 
 pub use error::RecordError;

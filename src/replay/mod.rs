@@ -1,2 +1,18 @@
 //! Replay: reading slope logs back.
+//!
+//! - [`Log`]: open a log (summary only), read messages or joined [`Frame`]s by time window.
+//! - [`verify`]: a CRC-validated linear pass and index checks (`slope-topo verify`).
+//! - [`recover`]: rebuild a truncated log from its complete chunks (`slope-topo recover`).
+//! - [`cli`]: the `info`, `verify` and `recover` subcommands.
+
+mod error;
+mod log;
+mod scan;
+pub mod verify;
+pub mod recover;
+
 pub use crate::record::Record;
+pub use error::ReplayError;
+pub use log::{Frame, Frames, Log, Messages, TopicInfo, Window};
+pub use recover::{recover, RecoverReport};
+pub use verify::{verify, VerifyReport};

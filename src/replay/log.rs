@@ -1,0 +1,528 @@
+//! `Log`: an opened slope log. Opening reads only the footer, the summary
+//! and the scene; messages are read by time window through the chunk index.
+
+use super::ReplayError;
+use crate::record::{pb, Record, Topic, CODE_VERSION, RUN_METADATA, SCHEMA_VERSION};
+use mcap::records::{op, MessageIndex};
+use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader, IndexedReaderOptions};
+use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
+use mcap::Summary;
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+/// A half-open log-time window `[start_ns, end_ns)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    /// First log time included, ns.
+    pub start_ns: u64,
+    /// First log time excluded, ns.
+    pub end_ns: u64,
+}
+
+impl Window {
+    /// The whole log.
+    pub const ALL: Window = Window { start_ns: 0, end_ns: u64::MAX };
+
+    /// The window `[start, end)` in seconds (negative times clamp to 0).
+    pub fn seconds(start: f64, end: f64) -> Self {
+        let ns = |t: f64| crate::record::time_to_ns(t.max(0.0)).unwrap_or(u64::MAX);
+        Window { start_ns: ns(start), end_ns: ns(end) }
+    }
+
+    /// Whether `log_time` lies in the window.
+    pub fn contains(&self, log_time: u64) -> bool {
+        self.start_ns <= log_time && log_time < self.end_ns
+    }
+}
+
+/// A topic (channel) of the log with its message count.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicInfo {
+    /// The MCAP topic name, e.g. `/dem/particles`.
+    pub name: String,
+    /// The slope topic, `None` for a foreign topic (e.g. `/viz/*`).
+    pub topic: Option<Topic>,
+    /// The schema name, e.g. `slope.v1.ParticleFrame`.
+    pub schema_name: String,
+    /// Messages on the topic.
+    pub message_count: u64,
+    /// The MCAP channel id.
+    pub channel_id: u16,
+}
+
+/// One recorded frame: the per-frame messages of one step, joined.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// The simulation step.
+    pub step: u64,
+    /// The simulated time, s.
+    pub time: f64,
+    /// The particle states.
+    pub particles: pb::ParticleFrame,
+    /// The contacts, when recorded.
+    pub contacts: Option<pb::ContactFrame>,
+    /// The intact bonds, when recorded.
+    pub bonds: Option<pb::BondFrame>,
+    /// The plate, when recorded.
+    pub plate: Option<pb::PlateFrame>,
+    /// The statistics, when recorded.
+    pub stats: Option<pb::FrameStats>,
+}
+
+/// An opened slope log.
+pub struct Log {
+    path: PathBuf,
+    display: String,
+    file_size: u64,
+    summary: Summary,
+    summary_bytes: u64,
+    scene: pb::Scene,
+    topics: Vec<TopicInfo>,
+    channel_topics: HashMap<u16, Topic>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+/// Reads the summary of an MCAP file (footer first, then the summary
+/// section), checking the magic at both ends. Returns it with the bytes read.
+pub(crate) fn read_summary(file: &mut File, display: &str, file_size: u64) -> Result<(Summary, u64), ReplayError> {
+    let io = |e| ReplayError::Io { path: display.to_string(), source: e };
+    let mut magic = [0u8; 8];
+    if file_size < 8 || file.read_exact(&mut magic).is_err() || magic != mcap::MAGIC {
+        return Err(ReplayError::NotMcap { path: display.to_string() });
+    }
+    let unfinished = |reason: &str| ReplayError::Unfinished { path: display.to_string(), reason: reason.to_string() };
+    file.seek(SeekFrom::Start(file_size.saturating_sub(8))).map_err(io)?;
+    file.read_exact(&mut magic).map_err(io)?;
+    if file_size < 16 + 29 || magic != mcap::MAGIC {
+        return Err(unfinished("no footer: the file does not end with the MCAP magic"));
+    }
+    file.seek(SeekFrom::Start(0)).map_err(io)?;
+    let mut reader = SummaryReader::new();
+    let mut read = 0u64;
+    while let Some(event) = reader.next_event() {
+        match event.map_err(ReplayError::mcap(display, "footer and summary"))? {
+            SummaryReadEvent::ReadRequest(n) => {
+                let got = file.read(reader.insert(n)).map_err(io)?;
+                read += got as u64;
+                reader.notify_read(got);
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                let pos = file.seek(to).map_err(io)?;
+                reader.notify_seeked(pos);
+            }
+        }
+    }
+    let summary = reader.finish().ok_or_else(|| unfinished("the footer points at no summary section"))?;
+    Ok((summary, read))
+}
+
+impl Log {
+    /// Opens a slope log: reads the footer and summary (no scan of the
+    /// file), the scene and the metadata, and checks that the file is a slope
+    /// log of a schema version this build reads.
+    pub fn open(path: impl AsRef<Path>) -> Result<Log, ReplayError> {
+        let path = path.as_ref().to_path_buf();
+        let display = path.display().to_string();
+        let io = ReplayError::io(&display);
+        let mut file = File::open(&path).map_err(io)?;
+        let file_size = file.metadata().map_err(ReplayError::io(&display))?.len();
+        let (summary, mut summary_bytes) = read_summary(&mut file, &display, file_size)?;
+
+        let counts = summary.stats.as_ref().map(|s| s.channel_message_counts.clone()).unwrap_or_default();
+        let mut topics: Vec<TopicInfo> = summary
+            .channels
+            .values()
+            .map(|c| TopicInfo {
+                name: c.topic.clone(),
+                topic: Topic::from_mcap_name(&c.topic),
+                schema_name: c.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+                message_count: counts.get(&c.id).copied().unwrap_or(0),
+                channel_id: c.id,
+            })
+            .collect();
+        topics.sort_by(|a, b| (a.topic.is_none(), a.topic, &a.name).cmp(&(b.topic.is_none(), b.topic, &b.name)));
+        let listing = || {
+            if topics.is_empty() {
+                "none".to_string()
+            } else {
+                topics.iter().map(|t| format!("{} ({})", t.name, t.schema_name)).collect::<Vec<_>>().join(", ")
+            }
+        };
+        let not_slope = |reason: String| ReplayError::NotSlopeLog { path: display.clone(), reason, topics: listing() };
+        let mut channel_topics = HashMap::new();
+        for t in &topics {
+            let Some(topic) = t.topic else { continue };
+            let encoding = summary.channels[&t.channel_id].schema.as_ref().map(|s| s.encoding.as_str());
+            if t.schema_name != topic.schema_name() || encoding != Some("protobuf") {
+                return Err(not_slope(format!(
+                    "topic {} has schema `{}` ({}), expected `{}` (protobuf)",
+                    t.name,
+                    t.schema_name,
+                    encoding.unwrap_or("no schema"),
+                    topic.schema_name()
+                )));
+            }
+            channel_topics.insert(t.channel_id, topic);
+        }
+        if !topics.iter().any(|t| t.topic == Some(Topic::Scene) && t.message_count > 0) {
+            return Err(not_slope("it has no /dem/scene message".into()));
+        }
+
+        let mut metadata = BTreeMap::new();
+        for idx in &summary.metadata_indexes {
+            let (bytes, body) = read_record(&mut file, &display, idx.offset, Some(idx.length))?;
+            summary_bytes += bytes;
+            if let mcap::records::Record::Metadata(m) =
+                mcap::parse_record(op::METADATA, &body).map_err(ReplayError::mcap(&display, "metadata record"))?
+            {
+                metadata.insert(m.name, m.metadata);
+            }
+        }
+
+        let mut log = Log {
+            path,
+            display,
+            file_size,
+            summary,
+            summary_bytes,
+            scene: pb::Scene::default(),
+            topics,
+            channel_topics,
+            metadata,
+        };
+        let mut scenes = log.messages(Window::ALL, &[Topic::Scene])?;
+        let scene = match scenes.next() {
+            Some(Ok(Record::Scene(s))) => s,
+            Some(Err(e)) => return Err(e),
+            _ => return Err(not_slope_after(&log, "its /dem/scene topic holds no message")),
+        };
+        log.summary_bytes += scenes.bytes_read();
+        if scene.schema_version > SCHEMA_VERSION {
+            return Err(ReplayError::NewerSchema {
+                path: log.display.clone(),
+                found: scene.schema_version,
+                supported: SCHEMA_VERSION,
+                code: CODE_VERSION,
+            });
+        }
+        log.scene = scene;
+        Ok(log)
+    }
+
+    /// The log path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The file size in bytes.
+    pub fn file_size(&self) -> u64 {
+        self.file_size
+    }
+
+    /// Bytes read by `open` (footer, summary, metadata and the scene's chunk).
+    pub fn open_bytes_read(&self) -> u64 {
+        self.summary_bytes
+    }
+
+    /// The scene of the run.
+    pub fn scene(&self) -> &pb::Scene {
+        &self.scene
+    }
+
+    /// The MCAP summary (channels, schemas, statistics, chunk indexes).
+    pub fn summary(&self) -> &Summary {
+        &self.summary
+    }
+
+    /// The topics of the log with their message counts: slope topics in
+    /// [`Topic`] order, then foreign ones.
+    pub fn topics(&self) -> &[TopicInfo] {
+        &self.topics
+    }
+
+    /// Messages on `topic` (0 when not recorded).
+    pub fn message_count(&self, topic: Topic) -> u64 {
+        self.topics.iter().filter(|t| t.topic == Some(topic)).map(|t| t.message_count).sum()
+    }
+
+    /// First and last log time of any message, ns.
+    pub fn time_range(&self) -> (u64, u64) {
+        self.summary.stats.as_ref().map(|s| (s.message_start_time, s.message_end_time)).unwrap_or((0, 0))
+    }
+
+    /// First and last log time of any message, s.
+    pub fn time_range_s(&self) -> (f64, f64) {
+        let (a, b) = self.time_range();
+        (crate::record::ns_to_time(a), crate::record::ns_to_time(b))
+    }
+
+    /// All metadata records, by name.
+    pub fn metadata(&self) -> &BTreeMap<String, BTreeMap<String, String>> {
+        &self.metadata
+    }
+
+    /// The run status (`slope.run` metadata: `status`, `error`, `code_version`,
+    /// `schema_version`, `wall_time_s`, `steps`, ...); `None` if absent.
+    pub fn run_status(&self) -> Option<&BTreeMap<String, String>> {
+        self.metadata.get(RUN_METADATA)
+    }
+
+    fn recorded(&self) -> String {
+        let names: Vec<_> = self.topics.iter().filter(|t| t.message_count > 0).map(|t| t.name.as_str()).collect();
+        names.join(", ")
+    }
+
+    fn check_window(&self, w: Window) -> Result<(), ReplayError> {
+        if w.end_ns <= w.start_ns {
+            return Err(ReplayError::EmptyWindow { start_ns: w.start_ns, end_ns: w.end_ns });
+        }
+        let (a, b) = self.time_range();
+        if w != Window::ALL && (w.end_ns <= a || w.start_ns > b) {
+            return Err(ReplayError::WindowOutside { start_ns: w.start_ns, end_ns: w.end_ns, log_start_ns: a, log_end_ns: b });
+        }
+        Ok(())
+    }
+
+    /// The messages of `topics` with log time in `window`, in log-time order
+    /// (messages of equal time in file order). Only the chunks that hold
+    /// such messages are read.
+    pub fn messages(&self, window: Window, topics: &[Topic]) -> Result<Messages, ReplayError> {
+        self.check_window(window)?;
+        let opts = IndexedReaderOptions::new()
+            .starting_at(window.start_ns)
+            .ending_before(window.end_ns)
+            .include_topics(topics.iter().map(|t| t.name()));
+        let reader = IndexedReader::new_with_options(&self.summary, opts)
+            .map_err(ReplayError::mcap(&self.display, "chunk index"))?;
+        let file = File::open(&self.path).map_err(ReplayError::io(&self.display))?;
+        Ok(Messages {
+            file,
+            path: self.display.clone(),
+            reader,
+            channel_topics: self.channel_topics.clone(),
+            buf: Vec::new(),
+            bytes_read: 0,
+            chunks_read: 0,
+            done: false,
+        })
+    }
+
+    /// The joined frames (particles with the contacts, bonds, plate and
+    /// stats of the same step) in `window`. Steps without a particle frame
+    /// (e.g. cut by the window edge in a recovered log) are skipped.
+    pub fn frames(&self, window: Window) -> Result<Frames, ReplayError> {
+        if self.message_count(Topic::Particles) == 0 {
+            return Err(self.missing(Topic::Particles));
+        }
+        let topics = [Topic::Particles, Topic::Contacts, Topic::Bonds, Topic::Plate, Topic::Stats];
+        Ok(Frames { inner: self.messages(window, &topics)?, pending: None })
+    }
+
+    fn missing(&self, topic: Topic) -> ReplayError {
+        ReplayError::MissingTopic {
+            path: self.display.clone(),
+            topic: topic.name(),
+            short: topic.short_name(),
+            recorded: self.recorded(),
+        }
+    }
+
+    /// The log times (ns, ascending) of every message on `topic`, from the
+    /// message indexes: no chunk is decompressed.
+    pub fn frame_times(&self, topic: Topic) -> Result<Vec<u64>, ReplayError> {
+        let ids: Vec<u16> = self.channel_topics.iter().filter(|(_, t)| **t == topic).map(|(id, _)| *id).collect();
+        let mut file = File::open(&self.path).map_err(ReplayError::io(&self.display))?;
+        let mut times = Vec::new();
+        for chunk in &self.summary.chunk_indexes {
+            for id in &ids {
+                let Some(&offset) = chunk.message_index_offsets.get(id) else { continue };
+                let (_, body) = read_record(&mut file, &self.display, offset, None)?;
+                match mcap::parse_record(op::MESSAGE_INDEX, &body) {
+                    Ok(mcap::records::Record::MessageIndex(MessageIndex { records, .. })) => {
+                        times.extend(records.iter().map(|e| e.log_time))
+                    }
+                    Ok(_) => {}
+                    Err(e) => return Err(ReplayError::mcap(&self.display, "message index")(e)),
+                }
+            }
+        }
+        times.sort_unstable();
+        Ok(times)
+    }
+
+    /// The message on `topic` whose log time is nearest to `time_s` (the
+    /// earlier one on a tie); `None` if the topic has no messages.
+    pub fn nearest_frame(&self, topic: Topic, time_s: f64) -> Result<Option<Record>, ReplayError> {
+        let times = self.frame_times(topic)?;
+        let t = crate::record::time_to_ns(time_s.max(0.0)).unwrap_or(u64::MAX);
+        let i = times.partition_point(|&x| x < t);
+        let best = match (i.checked_sub(1).map(|j| times[j]), times.get(i).copied()) {
+            (Some(a), Some(b)) => Some(if t - a <= b - t { a } else { b }),
+            (a, b) => a.or(b),
+        };
+        let Some(at) = best else { return Ok(None) };
+        let mut it = self.messages(Window { start_ns: at, end_ns: at + 1 }, &[topic])?;
+        it.next().transpose()
+    }
+}
+
+fn not_slope_after(log: &Log, reason: &str) -> ReplayError {
+    ReplayError::NotSlopeLog {
+        path: log.display.clone(),
+        reason: reason.to_string(),
+        topics: log.topics.iter().map(|t| t.name.clone()).collect::<Vec<_>>().join(", "),
+    }
+}
+
+/// Reads one record at `offset` (opcode, length, body); returns the bytes
+/// read and the body. `length`, when known, is the whole record's length.
+fn read_record(file: &mut File, display: &str, offset: u64, length: Option<u64>) -> Result<(u64, Vec<u8>), ReplayError> {
+    let io = |e| ReplayError::Io { path: display.to_string(), source: e };
+    file.seek(SeekFrom::Start(offset)).map_err(io)?;
+    let mut head = [0u8; 9];
+    file.read_exact(&mut head).map_err(io)?;
+    let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or_default());
+    let size = file.metadata().map_err(io)?.len();
+    if length.is_some_and(|l| l != len + 9) || offset + 9 + len > size {
+        return Err(ReplayError::mcap(display, &format!("record at byte {offset}"))(mcap::McapError::BadIndex));
+    }
+    let mut body = vec![0u8; len as usize];
+    file.read_exact(&mut body).map_err(io)?;
+    Ok((9 + len, body))
+}
+
+/// Messages of a window, decoded, in log-time order (see [`Log::messages`]).
+pub struct Messages {
+    file: File,
+    path: String,
+    reader: IndexedReader,
+    channel_topics: HashMap<u16, Topic>,
+    buf: Vec<u8>,
+    bytes_read: u64,
+    chunks_read: u64,
+    done: bool,
+}
+
+impl Messages {
+    /// Bytes read from the file so far (chunk records).
+    pub fn bytes_read(&self) -> u64 {
+        self.bytes_read
+    }
+
+    /// Chunks read from the file so far.
+    pub fn chunks_read(&self) -> u64 {
+        self.chunks_read
+    }
+
+    /// The next message with its MCAP log time in ns.
+    pub fn next_stamped(&mut self) -> Option<Result<(u64, Record), ReplayError>> {
+        if self.done {
+            return None;
+        }
+        let r = self.advance();
+        if !matches!(r, Some(Ok(_))) {
+            self.done = true;
+        }
+        r
+    }
+
+    fn advance(&mut self) -> Option<Result<(u64, Record), ReplayError>> {
+        loop {
+            let event = match self.reader.next_event()? {
+                Ok(e) => e,
+                Err(e) => return Some(Err(ReplayError::mcap(&self.path, "chunk")(e))),
+            };
+            match event {
+                IndexedReadEvent::ReadChunkRequest { offset, length } => {
+                    self.buf.resize(length, 0);
+                    let read = self.file.seek(SeekFrom::Start(offset)).and_then(|_| self.file.read_exact(&mut self.buf));
+                    if let Err(e) = read {
+                        return Some(Err(ReplayError::Io { path: self.path.clone(), source: e }));
+                    }
+                    self.bytes_read += length as u64;
+                    self.chunks_read += 1;
+                    if let Err(e) = self.reader.insert_chunk_record_data(offset, &self.buf) {
+                        return Some(Err(ReplayError::mcap(&self.path, &format!("chunk at byte {offset}"))(e)));
+                    }
+                }
+                IndexedReadEvent::Message { header, data } => {
+                    // Foreign channels are never requested, so this is one of ours.
+                    let Some(&topic) = self.channel_topics.get(&header.channel_id) else { continue };
+                    return Some(
+                        Record::decode(topic, data).map(|r| (header.log_time, r)).map_err(|source| ReplayError::Decode {
+                            path: self.path.clone(),
+                            topic: topic.name(),
+                            schema: topic.schema_name(),
+                            log_time: header.log_time,
+                            source,
+                        }),
+                    );
+                }
+            }
+        }
+    }
+}
+
+impl Iterator for Messages {
+    type Item = Result<Record, ReplayError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_stamped().map(|r| r.map(|(_, rec)| rec))
+    }
+}
+
+/// Joined frames of a window (see [`Log::frames`]).
+pub struct Frames {
+    inner: Messages,
+    pending: Option<Record>,
+}
+
+impl Frames {
+    /// Bytes read from the file so far.
+    pub fn bytes_read(&self) -> u64 {
+        self.inner.bytes_read()
+    }
+}
+
+impl Iterator for Frames {
+    type Item = Result<Frame, ReplayError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            let first = match self.pending.take() {
+                Some(r) => r,
+                None => match self.inner.next()? {
+                    Ok(r) => r,
+                    Err(e) => return Some(Err(e)),
+                },
+            };
+            let (step, time) = (first.step(), first.time());
+            let mut parts = vec![first];
+            loop {
+                match self.inner.next() {
+                    None => break,
+                    Some(Err(e)) => return Some(Err(e)),
+                    Some(Ok(r)) if r.step() == step => parts.push(r),
+                    Some(Ok(r)) => {
+                        self.pending = Some(r);
+                        break;
+                    }
+                }
+            }
+            let (mut particles, mut contacts, mut bonds, mut plate, mut stats) = (None, None, None, None, None);
+            for p in parts {
+                match p {
+                    Record::Particles(m) => particles = Some(m),
+                    Record::Contacts(m) => contacts = Some(m),
+                    Record::Bonds(m) => bonds = Some(m),
+                    Record::Plate(m) => plate = Some(m),
+                    Record::Stats(m) => stats = Some(m),
+                    _ => {}
+                }
+            }
+            if let Some(particles) = particles {
+                return Some(Ok(Frame { step, time, particles, contacts, bonds, plate, stats }));
+            }
+        }
+    }
+}

@@ -1,0 +1,202 @@
+//! A linear pass over an MCAP file that opens every chunk itself (so it
+//! knows each record's position), validating chunk, data-section and summary
+//! CRCs. Problems stop the pass and are reported as a [`Stop`] rather than
+//! an error: `verify` lists them and `recover` keeps what came before.
+
+use super::ReplayError;
+use mcap::records::{op, ChunkHeader, Record};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use std::fs::File;
+use std::io::Read;
+
+/// Where a record was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Place {
+    /// In the data section, outside chunks, at this file offset.
+    Data(u64),
+    /// In the chunk that starts at `chunk` (file offset), at `offset` in its uncompressed records.
+    Chunk { chunk: u64, offset: u64 },
+    /// In the summary section (after DataEnd), at this file offset.
+    Summary(u64),
+}
+
+/// A chunk as found in the file.
+#[derive(Debug, Clone)]
+pub(crate) struct ChunkFound {
+    /// File offset of the chunk record.
+    pub offset: u64,
+    /// Whole record length (opcode and length included).
+    pub length: u64,
+    /// The chunk header.
+    pub header: ChunkHeader,
+    /// The compressed size found.
+    pub compressed_len: u64,
+}
+
+/// Why the pass stopped early.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum StopKind {
+    /// The file ends inside a record (truncated, or the writer was killed).
+    Truncated,
+    /// A CRC mismatch.
+    Crc,
+    /// Anything else that cannot be parsed.
+    Corrupt,
+}
+
+/// Where and why the pass stopped.
+#[derive(Debug, Clone)]
+pub(crate) struct Stop {
+    /// File offset of the record where it stopped.
+    pub offset: u64,
+    /// The kind of problem.
+    pub kind: StopKind,
+    /// The problem, in words.
+    pub reason: String,
+}
+
+/// What the pass saw overall.
+#[derive(Debug, Default)]
+pub(crate) struct ScanEnd {
+    /// Whether the DataEnd record (end of the data section) was reached.
+    pub data_end: bool,
+    /// Whether the footer was reached.
+    pub footer: bool,
+    /// Set when the pass stopped on a problem.
+    pub stop: Option<Stop>,
+}
+
+/// Visits the records of a file in order.
+pub(crate) trait Visitor {
+    /// A chunk whose CRC is valid and whose records all parse, before its records.
+    fn chunk(&mut self, _c: &ChunkFound) {}
+    /// One record (chunks themselves excepted).
+    fn record(&mut self, place: Place, rec: &Record<'_>);
+}
+
+/// Reads `path` linearly. Only a missing MCAP magic and I/O errors are errors.
+pub(crate) fn scan(path: &str, validate_crcs: bool, v: &mut dyn Visitor) -> Result<ScanEnd, ReplayError> {
+    let mut file = File::open(path).map_err(ReplayError::io(path))?;
+    let opts = LinearReaderOptions::default()
+        .with_emit_chunks(true)
+        .with_validate_data_section_crc(validate_crcs)
+        .with_validate_summary_section_crc(validate_crcs);
+    let mut reader = LinearReader::new_with_options(opts);
+    let mut end = ScanEnd::default();
+    let mut offset = 8u64; // after the magic
+    let mut in_summary = false;
+    let mut scratch = Vec::new();
+    while let Some(event) = reader.next_event() {
+        let event = match event {
+            Ok(e) => e,
+            Err(mcap::McapError::BadMagic) if offset == 8 => return Err(ReplayError::NotMcap { path: path.into() }),
+            Err(e) => {
+                let kind = match e {
+                    mcap::McapError::UnexpectedEof => StopKind::Truncated,
+                    mcap::McapError::BadDataCrc { .. } | mcap::McapError::BadSummaryCrc { .. } => StopKind::Crc,
+                    _ => StopKind::Corrupt,
+                };
+                let reason = match &e {
+                    mcap::McapError::UnexpectedEof => format!("the file ends inside the record at byte {offset}"),
+                    other => format!("at byte {offset}: {other}"),
+                };
+                end.stop = Some(Stop { offset, kind, reason });
+                break;
+            }
+        };
+        match event {
+            LinearReadEvent::ReadRequest(n) => {
+                let got = file.read(reader.insert(n)).map_err(ReplayError::io(path))?;
+                reader.notify_read(got);
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                let here = offset;
+                offset += 9 + data.len() as u64;
+                if opcode == op::CHUNK {
+                    if let Err(stop) = chunk(here, data, validate_crcs, &mut scratch, v) {
+                        end.stop = Some(stop);
+                        break;
+                    }
+                    continue;
+                }
+                let rec = match mcap::parse_record(opcode, data) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        end.stop = Some(Stop { offset: here, kind: StopKind::Corrupt, reason: format!("record at byte {here} does not parse: {e}") });
+                        break;
+                    }
+                };
+                let place = if in_summary { Place::Summary(here) } else { Place::Data(here) };
+                match opcode {
+                    op::DATA_END => {
+                        end.data_end = true;
+                        in_summary = true;
+                    }
+                    op::FOOTER => end.footer = true,
+                    _ => {}
+                }
+                v.record(place, &rec);
+            }
+        }
+    }
+    Ok(end)
+}
+
+/// Opens one chunk record: decompress, check its CRC, parse every record,
+/// then hand them to the visitor (all or nothing).
+fn chunk(at: u64, data: &[u8], validate: bool, scratch: &mut Vec<u8>, v: &mut dyn Visitor) -> Result<(), Stop> {
+    let corrupt = |reason: String| Stop { offset: at, kind: StopKind::Corrupt, reason };
+    let (header, compressed) = match mcap::parse_record(op::CHUNK, data) {
+        Ok(Record::Chunk { header, data }) => (header, data),
+        Ok(_) => return Err(corrupt(format!("chunk at byte {at} is not a chunk"))),
+        Err(e) => return Err(corrupt(format!("chunk at byte {at} does not parse: {e}"))),
+    };
+    let records: &[u8] = match header.compression.as_str() {
+        "" => &compressed,
+        "zstd" => {
+            scratch.clear();
+            let size = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
+            match zstd::bulk::decompress_to_buffer(&compressed, {
+                scratch.reserve(size);
+                scratch
+            }) {
+                Ok(n) if n as u64 == header.uncompressed_size => &scratch[..],
+                Ok(n) => return Err(corrupt(format!("chunk at byte {at} decompresses to {n} bytes, its header says {}", header.uncompressed_size))),
+                Err(e) => return Err(Stop { offset: at, kind: StopKind::Crc, reason: format!("chunk at byte {at} does not decompress: {e}") }),
+            }
+        }
+        other => return Err(corrupt(format!("chunk at byte {at} uses compression `{other}`, which slope does not read"))),
+    };
+    if validate && header.uncompressed_crc != 0 {
+        let computed = crc32fast::hash(records);
+        if computed != header.uncompressed_crc {
+            return Err(Stop {
+                offset: at,
+                kind: StopKind::Crc,
+                reason: format!("chunk at byte {at}: CRC mismatch (stored {:08x}, computed {computed:08x})", header.uncompressed_crc),
+            });
+        }
+    }
+    let mut parsed = Vec::new();
+    let mut pos = 0usize;
+    while pos < records.len() {
+        let Some(head) = records.get(pos..pos + 9) else {
+            return Err(corrupt(format!("chunk at byte {at}: record at {pos} is cut")));
+        };
+        let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or_default()) as usize;
+        let Some(body) = records.get(pos + 9..(pos + 9).saturating_add(len)) else {
+            return Err(corrupt(format!("chunk at byte {at}: record at {pos} is cut")));
+        };
+        match mcap::parse_record(head[0], body) {
+            Ok(r) => parsed.push((pos as u64, r)),
+            Err(e) => return Err(corrupt(format!("chunk at byte {at}: record at {pos} does not parse: {e}"))),
+        }
+        pos += 9 + len;
+    }
+    let found = ChunkFound { offset: at, length: 9 + data.len() as u64, compressed_len: compressed.len() as u64, header };
+    v.chunk(&found);
+    for (offset, rec) in &parsed {
+        v.record(Place::Chunk { chunk: at, offset: *offset }, rec);
+    }
+    Ok(())
+}
