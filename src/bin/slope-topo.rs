@@ -1,5 +1,6 @@
 //! `slope-topo`: replay a log and analyse it.
 use clap::{Parser, Subcommand};
+use slope::replay::cli;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -10,9 +11,23 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Topics, time range, scene summary and run status of a log.
+    Info(cli::InfoArgs),
+    /// Check a log: CRCs, indexes, statistics, decoding, finite values (exit 1 on problems).
+    Verify(cli::VerifyArgs),
+    /// Rebuild a truncated or unfinished log from its complete chunks.
+    Recover(cli::RecoverArgs),
+}
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match cli.cmd {}
+    let result = match Cli::parse().cmd {
+        Cmd::Info(a) => cli::info(&a),
+        Cmd::Verify(a) => cli::verify(&a),
+        Cmd::Recover(a) => cli::recover(&a),
+    };
+    result.unwrap_or_else(|e| {
+        eprintln!("error: {e:#}");
+        ExitCode::from(2)
+    })
 }

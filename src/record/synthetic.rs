@@ -268,9 +268,32 @@ impl Synthetic {
             .collect()
     }
 
+    /// A checkpoint at frame `k` (positions and velocities in f64, one bond per pair).
+    pub fn checkpoint(&self, k: usize) -> pb::Checkpoint {
+        let f = self.particles(k);
+        let widen = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+        pb::Checkpoint {
+            step: f.step,
+            time: f.time,
+            scene_toml: self.scene().scene_toml,
+            x: widen(&f.x),
+            y: widen(&f.y),
+            vx: widen(&f.vx),
+            vy: widen(&f.vy),
+            theta: widen(&f.theta),
+            omega: widen(&f.omega),
+            bonds_created: true,
+            bond_i: self.pairs.iter().map(|p| p.0).collect(),
+            bond_j: self.pairs.iter().map(|p| p.1).collect(),
+            bond_force_n: vec![0.0; self.pairs.len()],
+            rng_state: vec![self.run.seed],
+            ..Default::default()
+        }
+    }
+
     /// Writes the whole run to `sink` (scene, then per frame: particles,
-    /// contacts, bonds, plate, stats, then the events before the next frame)
-    /// without finishing it.
+    /// contacts, bonds, plate, stats, then the events before the next frame,
+    /// and a checkpoint of the last frame) without finishing it.
     pub fn write_to(&self, sink: &mut dyn Sink) -> Result<(), RecordError> {
         sink.scene(&self.scene())?;
         for k in 0..self.run.frames {
@@ -282,6 +305,9 @@ impl Synthetic {
             for e in self.events(k) {
                 sink.event(&e)?;
             }
+        }
+        if self.run.frames > 0 {
+            sink.checkpoint(&self.checkpoint(self.run.frames - 1))?;
         }
         Ok(())
     }

@@ -10,6 +10,7 @@ mod log;
 mod scan;
 pub mod verify;
 pub mod recover;
+pub mod cli;
 
 pub use crate::record::Record;
 pub use error::ReplayError;

@@ -154,15 +154,14 @@ fn chunk(at: u64, data: &[u8], validate: bool, scratch: &mut Vec<u8>, v: &mut dy
     let records: &[u8] = match header.compression.as_str() {
         "" => &compressed,
         "zstd" => {
-            scratch.clear();
             let size = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
-            match zstd::bulk::decompress_to_buffer(&compressed, {
-                scratch.reserve(size);
-                scratch
-            }) {
-                Ok(n) if n as u64 == header.uncompressed_size => &scratch[..],
-                Ok(n) => return Err(corrupt(format!("chunk at byte {at} decompresses to {n} bytes, its header says {}", header.uncompressed_size))),
-                Err(e) => return Err(Stop { offset: at, kind: StopKind::Crc, reason: format!("chunk at byte {at} does not decompress: {e}") }),
+            match zstd::bulk::decompress(&compressed, size) {
+                Ok(d) if d.len() as u64 == header.uncompressed_size => {
+                    *scratch = d;
+                    &scratch[..]
+                }
+                Ok(d) => return Err(corrupt(format!("chunk at byte {at} decompresses to {} bytes, its header says {}", d.len(), header.uncompressed_size))),
+                Err(e) => return Err(Stop { offset: at, kind: StopKind::Crc, reason: format!("chunk at byte {at} is damaged: its zstd data does not decompress ({e})") }),
             }
         }
         other => return Err(corrupt(format!("chunk at byte {at} uses compression `{other}`, which slope does not read"))),
