@@ -293,7 +293,7 @@ impl Synthetic {
 
     /// Writes the whole run to `sink` (scene, then per frame: particles,
     /// contacts, bonds, plate, stats, then the events before the next frame,
-    /// and a checkpoint of the last frame) without finishing it.
+    /// and a checkpoint with the last frame) without finishing it.
     pub fn write_to(&self, sink: &mut dyn Sink) -> Result<(), RecordError> {
         sink.scene(&self.scene())?;
         for k in 0..self.run.frames {
@@ -302,12 +302,12 @@ impl Synthetic {
             sink.bonds(&self.bonds(k))?;
             sink.plate(&self.plate(k))?;
             sink.stats(&self.stats(k))?;
+            if k + 1 == self.run.frames {
+                sink.checkpoint(&self.checkpoint(k))?;
+            }
             for e in self.events(k) {
                 sink.event(&e)?;
             }
-        }
-        if self.run.frames > 0 {
-            sink.checkpoint(&self.checkpoint(self.run.frames - 1))?;
         }
         Ok(())
     }
