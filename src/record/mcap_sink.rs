@@ -22,7 +22,8 @@ use std::time::{Duration, Instant};
 pub struct McapOptions {
     /// The topics to record (others are skipped; [`Sink::wants`] reports them).
     pub topics: TopicSet,
-    /// Target uncompressed chunk size in bytes (the time-seek granularity).
+    /// Target uncompressed chunk size in bytes (the time-seek granularity):
+    /// the chunk is ended at the first frame boundary past it.
     pub chunk_size: u64,
     /// End the chunk after this many frames at most (0 = only by size).
     pub flush_every_frames: u64,
@@ -86,6 +87,8 @@ pub struct McapSink {
     buf: Vec<u8>,
     last_frame_step: Option<u64>,
     frames_in_chunk: u64,
+    /// Uncompressed bytes in the open chunk (message records).
+    chunk_bytes: u64,
     last_flush: Instant,
 }
 
@@ -101,7 +104,9 @@ impl McapSink {
             .compression_level(options.compression_level)
             // Multithreaded zstd competes with the simulation for the cores.
             .compression_threads(0)
-            .chunk_size(Some(options.chunk_size))
+            // Chunks are ended here, at frame boundaries (see `frame_boundary`);
+            // the writer's own size limit is only a backstop for huge frames.
+            .chunk_size(Some(options.chunk_size.saturating_mul(8).max(64 << 20)))
             .profile("")
             .library(format!("slope {CODE_VERSION} (mcap {})", mcap::VERSION))
             .create(out)
@@ -116,6 +121,7 @@ impl McapSink {
             buf: Vec::with_capacity(1 << 17),
             last_frame_step: None,
             frames_in_chunk: 0,
+            chunk_bytes: 0,
             last_flush: Instant::now(),
         })
     }
@@ -131,19 +137,22 @@ impl McapSink {
         let w = self.writer.as_mut().ok_or_else(|| RecordError::Finished { topic: "flush".into() })?;
         w.flush().map_err(|source| RecordError::Mcap { topic: "flush".into(), source })?;
         self.frames_in_chunk = 0;
+        self.chunk_bytes = 0;
         self.last_flush = Instant::now();
         Ok(())
     }
 
     /// Before the first message of a new frame: end the chunk if it holds
-    /// enough frames or is old enough.
+    /// enough bytes or frames, or is old enough. Chunks thus hold whole
+    /// frames, and a recovered log has no half frame.
     fn frame_boundary(&mut self, topic: Topic, step: u64) -> Result<(), RecordError> {
         if !topic.is_frame() || self.last_frame_step == Some(step) {
             return Ok(());
         }
         self.last_frame_step = Some(step);
         let by_count = self.options.flush_every_frames > 0 && self.frames_in_chunk >= self.options.flush_every_frames;
-        if by_count || self.last_flush.elapsed() >= self.options.flush_interval {
+        let by_size = self.chunk_bytes >= self.options.chunk_size;
+        if by_count || by_size || self.last_flush.elapsed() >= self.options.flush_interval {
             self.flush()?;
         }
         self.frames_in_chunk += 1;
@@ -178,6 +187,7 @@ impl McapSink {
         let header = MessageHeader { channel_id, sequence: self.sequences[k], log_time, publish_time: log_time };
         w.write_to_known_channel(&header, &self.buf).map_err(mcap_err)?;
         self.sequences[k] = self.sequences[k].wrapping_add(1);
+        self.chunk_bytes += self.buf.len() as u64 + 31; // + message record header
         Ok(())
     }
 }

@@ -77,7 +77,11 @@ pub(crate) trait Visitor {
 /// Reads `path` linearly. Only a missing MCAP magic and I/O errors are errors.
 pub(crate) fn scan(path: &str, validate_crcs: bool, v: &mut dyn Visitor) -> Result<ScanEnd, ReplayError> {
     let mut file = File::open(path).map_err(ReplayError::io(path))?;
+    let size = file.metadata().map_err(ReplayError::io(path))?.len();
     let opts = LinearReaderOptions::default()
+        // No record is longer than the file; the limit also keeps the reader's
+        // arithmetic in range on the garbage length of a half-written chunk.
+        .with_record_length_limit(usize::try_from(size).unwrap_or(usize::MAX))
         .with_emit_chunks(true)
         .with_validate_data_section_crc(validate_crcs)
         .with_validate_summary_section_crc(validate_crcs);
@@ -92,12 +96,15 @@ pub(crate) fn scan(path: &str, validate_crcs: bool, v: &mut dyn Visitor) -> Resu
             Err(mcap::McapError::BadMagic) if offset == 8 => return Err(ReplayError::NotMcap { path: path.into() }),
             Err(e) => {
                 let kind = match e {
-                    mcap::McapError::UnexpectedEof => StopKind::Truncated,
+                    mcap::McapError::UnexpectedEof | mcap::McapError::RecordTooLarge { .. } => StopKind::Truncated,
                     mcap::McapError::BadDataCrc { .. } | mcap::McapError::BadSummaryCrc { .. } => StopKind::Crc,
                     _ => StopKind::Corrupt,
                 };
                 let reason = match &e {
                     mcap::McapError::UnexpectedEof => format!("the file ends inside the record at byte {offset}"),
+                    mcap::McapError::RecordTooLarge { len, .. } => {
+                        format!("the file ends inside the record at byte {offset} (it claims {len} bytes, beyond the end of the file)")
+                    }
                     other => format!("at byte {offset}: {other}"),
                 };
                 end.stop = Some(Stop { offset, kind, reason });
