@@ -31,6 +31,10 @@ pub struct McapOptions {
     pub flush_interval: Duration,
     /// zstd level (0 = zstd default, 3).
     pub compression_level: u32,
+    /// Write `BondFrame.tensile_ratio`/`shear_ratio`. Off by default: they
+    /// follow from the forces and `Scene.bonds` (see [`super::bond_ratios`]),
+    /// cost ~20 kB/frame, and the replay derives them again.
+    pub bond_ratios: bool,
 }
 
 impl Default for McapOptions {
@@ -41,6 +45,7 @@ impl Default for McapOptions {
             flush_every_frames: 100,
             flush_interval: Duration::from_secs(5),
             compression_level: 0,
+            bond_ratios: false,
         }
     }
 }
@@ -222,6 +227,20 @@ impl Sink for McapSink {
     }
     fn bonds(&mut self, f: &pb::BondFrame) -> Result<(), RecordError> {
         finite::bonds(f)?;
+        if !self.options.bond_ratios && !f.tensile_ratio.is_empty() {
+            let lean = pb::BondFrame {
+                step: f.step,
+                time: f.time,
+                i: f.i.clone(),
+                j: f.j.clone(),
+                force_n: f.force_n.clone(),
+                force_t: f.force_t.clone(),
+                moment: f.moment.clone(),
+                tensile_ratio: Vec::new(),
+                shear_ratio: Vec::new(),
+            };
+            return self.write(Topic::Bonds, &lean, f.step, f.time);
+        }
         self.write(Topic::Bonds, f, f.step, f.time)
     }
     fn plate(&mut self, f: &pb::PlateFrame) -> Result<(), RecordError> {

@@ -6,6 +6,7 @@
 //!   [`MemorySink`] keeps the messages for tests.
 //! - [`finite`]: the last guard against NaN/inf reaching the log.
 
+pub mod bond_ratios;
 mod error;
 pub mod finite;
 mod mcap_sink;

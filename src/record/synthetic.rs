@@ -203,10 +203,11 @@ impl Synthetic {
             f.i.push(i);
             f.j.push(j);
             f.force_n.push(fnn as f32);
-            f.force_t.push((0.1 * fnn) as f32);
-            f.moment.push((1e-4 * fnn) as f32);
-            f.tensile_ratio.push((0.01 * fnn) as f32);
-            f.shear_ratio.push((0.005 * fnn) as f32);
+            f.force_t.push((0.1 * fnn * (p as f64 * 0.05 + 20.0 * t).cos()) as f32);
+            f.moment.push((1e-4 * fnn * (p as f64 * 0.23 + 10.0 * t).sin()) as f32);
+        }
+        if let Some(model) = &self.scene().bonds {
+            super::bond_ratios::fill_bond_ratios(model, &mut f);
         }
         f
     }

@@ -302,6 +302,7 @@ impl Log {
             path: self.display.clone(),
             reader,
             channel_topics: self.channel_topics.clone(),
+            bond_model: self.scene.bonds.clone(),
             buf: Vec::new(),
             bytes_read: 0,
             chunks_read: 0,
@@ -399,6 +400,8 @@ pub struct Messages {
     path: String,
     reader: IndexedReader,
     channel_topics: HashMap<u16, Topic>,
+    /// To derive the bond ratios the writer omitted.
+    bond_model: Option<pb::BondModel>,
     buf: Vec<u8>,
     bytes_read: u64,
     chunks_read: u64,
@@ -450,8 +453,14 @@ impl Messages {
                 IndexedReadEvent::Message { header, data } => {
                     // Foreign channels are never requested, so this is one of ours.
                     let Some(&topic) = self.channel_topics.get(&header.channel_id) else { continue };
+                    let mut decoded = Record::decode(topic, data);
+                    if let (Ok(Record::Bonds(f)), Some(model)) = (&mut decoded, &self.bond_model) {
+                        if crate::record::bond_ratios::ratios_omitted(f) {
+                            crate::record::bond_ratios::fill_bond_ratios(model, f);
+                        }
+                    }
                     return Some(
-                        Record::decode(topic, data).map(|r| (header.log_time, r)).map_err(|source| ReplayError::Decode {
+                        decoded.map(|r| (header.log_time, r)).map_err(|source| ReplayError::Decode {
                             path: self.path.clone(),
                             topic: topic.name(),
                             schema: topic.schema_name(),
