@@ -10,7 +10,10 @@ use slope::record::{McapOptions, McapSink, Sink, TopicSet};
 const FRAMES: usize = 200;
 
 fn run() -> Synthetic {
-    Synthetic::new(SyntheticRun { frames: FRAMES, ..Default::default() })
+    Synthetic::new(SyntheticRun {
+        frames: FRAMES,
+        ..Default::default()
+    })
 }
 
 /// Writes FRAMES frames of `topics`; returns the file bytes per frame.
@@ -18,7 +21,15 @@ fn bytes_per_frame(run: &Synthetic, topics: &str, level: u32) -> f64 {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bench.mcap");
     let topics: TopicSet = topics.parse().unwrap();
-    let mut sink = McapSink::create(&path, McapOptions { topics, compression_level: level, ..Default::default() }).unwrap();
+    let mut sink = McapSink::create(
+        &path,
+        McapOptions {
+            topics,
+            compression_level: level,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     run.record(&mut sink).unwrap();
     std::fs::metadata(&path).unwrap().len() as f64 / FRAMES as f64
 }
@@ -27,7 +38,11 @@ fn main() {
     let run = run();
     let raw = |k: usize| {
         use prost::Message;
-        (run.particles(k).encoded_len(), run.contacts(k).encoded_len(), run.bonds(k).encoded_len())
+        (
+            run.particles(k).encoded_len(),
+            run.contacts(k).encoded_len(),
+            run.bonds(k).encoded_len(),
+        )
     };
     let (p, c, b) = raw(FRAMES / 2);
     println!(
@@ -41,11 +56,26 @@ fn main() {
         (p + c + b) as f64 / 1e3
     );
     for level in [0, 9] {
-        let label = if level == 0 { "zstd 3 (default)".to_string() } else { format!("zstd {level}") };
-        let sizes: Vec<String> = ["particles", "contacts", "bonds", "particles,contacts,bonds,plate,stats,events"]
-            .iter()
-            .map(|t| format!("{}: {:.1} kB", t.split(',').count().min(2).eq(&2).then_some("all").unwrap_or(t), bytes_per_frame(&run, t, level) / 1e3))
-            .collect();
+        let label = if level == 0 {
+            "zstd 3 (default)".to_string()
+        } else {
+            format!("zstd {level}")
+        };
+        let sizes: Vec<String> = [
+            "particles",
+            "contacts",
+            "bonds",
+            "particles,contacts,bonds,plate,stats,events",
+        ]
+        .iter()
+        .map(|t| {
+            format!(
+                "{}: {:.1} kB",
+                if t.contains(',') { "all" } else { t },
+                bytes_per_frame(&run, t, level) / 1e3
+            )
+        })
+        .collect();
         println!("{label:>17} file bytes/frame: {}", sizes.join(", "));
     }
     divan::main();
@@ -56,7 +86,17 @@ fn main() {
 #[divan::bench(sample_count = 30, sample_size = 20)]
 fn write_frame(bencher: Bencher) {
     let run = run();
-    let frames: Vec<_> = (0..FRAMES).map(|k| (run.particles(k), run.contacts(k), run.bonds(k), run.plate(k), run.stats(k))).collect();
+    let frames: Vec<_> = (0..FRAMES)
+        .map(|k| {
+            (
+                run.particles(k),
+                run.contacts(k),
+                run.bonds(k),
+                run.plate(k),
+                run.stats(k),
+            )
+        })
+        .collect();
     let dir = tempfile::tempdir().unwrap();
     let mut sink = McapSink::create(dir.path().join("bench.mcap"), McapOptions::default()).unwrap();
     sink.scene(&run.scene()).unwrap();
@@ -66,11 +106,36 @@ fn write_frame(bencher: Bencher) {
         // Steps must advance for the chunk logic to see new frames.
         let step = k as u64 * 500;
         let t = step as f64 * 2e-6;
-        sink.particles(&slope::record::pb::ParticleFrame { step, time: t, ..p.clone() }).unwrap();
-        sink.contacts(&slope::record::pb::ContactFrame { step, time: t, ..c.clone() }).unwrap();
-        sink.bonds(&slope::record::pb::BondFrame { step, time: t, ..b.clone() }).unwrap();
-        sink.plate(&slope::record::pb::PlateFrame { step, time: t, ..*pl }).unwrap();
-        sink.stats(&slope::record::pb::FrameStats { step, time: t, ..s.clone() }).unwrap();
+        sink.particles(&slope::record::pb::ParticleFrame {
+            step,
+            time: t,
+            ..p.clone()
+        })
+        .unwrap();
+        sink.contacts(&slope::record::pb::ContactFrame {
+            step,
+            time: t,
+            ..c.clone()
+        })
+        .unwrap();
+        sink.bonds(&slope::record::pb::BondFrame {
+            step,
+            time: t,
+            ..b.clone()
+        })
+        .unwrap();
+        sink.plate(&slope::record::pb::PlateFrame {
+            step,
+            time: t,
+            ..*pl
+        })
+        .unwrap();
+        sink.stats(&slope::record::pb::FrameStats {
+            step,
+            time: t,
+            ..s.clone()
+        })
+        .unwrap();
         k += 1;
     });
 }

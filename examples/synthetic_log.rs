@@ -13,14 +13,20 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     };
     let frames = args.next().and_then(|f| f.parse().ok()).unwrap_or(300);
-    let run = Synthetic::new(SyntheticRun { frames, ..Default::default() });
+    let run = Synthetic::new(SyntheticRun {
+        frames,
+        ..Default::default()
+    });
     let result = McapSink::create(&out, McapOptions::default()).and_then(|mut sink| {
         run.record(&mut sink)?;
         Ok(sink.bytes_written())
     });
     match result {
         Ok(bytes) => {
-            println!("wrote {out}: {frames} frames, {bytes} bytes ({:.1} kB/frame)", bytes as f64 / frames as f64 / 1e3);
+            println!(
+                "wrote {out}: {frames} frames, {bytes} bytes ({:.1} kB/frame)",
+                bytes as f64 / frames as f64 / 1e3
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {

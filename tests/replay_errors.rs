@@ -8,19 +8,34 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn synthetic(frames: usize) -> Synthetic {
-    Synthetic::new(SyntheticRun { frames, ..Default::default() })
+    Synthetic::new(SyntheticRun {
+        frames,
+        ..Default::default()
+    })
 }
 
 /// A finished log of `frames` frames, chunks ended every 10 frames.
 fn good_log(dir: &Path, frames: usize) -> PathBuf {
     let path = dir.join("good.mcap");
-    let mut sink = McapSink::create(&path, McapOptions { flush_every_frames: 10, ..Default::default() }).unwrap();
+    let mut sink = McapSink::create(
+        &path,
+        McapOptions {
+            flush_every_frames: 10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     synthetic(frames).record(&mut sink).unwrap();
     path
 }
 
 fn all_messages(path: &Path) -> Vec<Record> {
-    Log::open(path).unwrap().messages(Window::ALL, &Topic::ALL).unwrap().collect::<Result<_, _>>().unwrap()
+    Log::open(path)
+        .unwrap()
+        .messages(Window::ALL, &Topic::ALL)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap()
 }
 
 #[test]
@@ -32,7 +47,10 @@ fn not_an_mcap_file() {
     assert!(matches!(e, ReplayError::NotMcap { .. }), "{e}");
     assert!(e.to_string().contains("not an MCAP file"), "{e}");
     assert!(matches!(verify(&path), Err(ReplayError::NotMcap { .. })));
-    assert!(matches!(recover(&path, dir.path().join("out.mcap")), Err(ReplayError::NotMcap { .. })));
+    assert!(matches!(
+        recover(&path, dir.path().join("out.mcap")),
+        Err(ReplayError::NotMcap { .. })
+    ));
     let e = Log::open(dir.path().join("missing.mcap")).err().unwrap();
     assert!(matches!(e, ReplayError::Io { .. }), "{e}");
 }
@@ -41,28 +59,56 @@ fn not_an_mcap_file() {
 fn an_mcap_that_is_not_a_slope_log() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("robot.mcap");
-    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&path).unwrap(),
+    ))
+    .unwrap();
     let s = w.add_schema("robot.Pose", "jsonschema", b"{}").unwrap();
     let c = w.add_channel(s, "/pose", "json", &BTreeMap::new()).unwrap();
-    let header = mcap::records::MessageHeader { channel_id: c, sequence: 0, log_time: 5, publish_time: 5 };
+    let header = mcap::records::MessageHeader {
+        channel_id: c,
+        sequence: 0,
+        log_time: 5,
+        publish_time: 5,
+    };
     w.write_to_known_channel(&header, b"{\"x\": 1}").unwrap();
     w.finish().unwrap();
     drop(w);
     let e = Log::open(&path).err().unwrap();
     assert!(matches!(e, ReplayError::NotSlopeLog { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("no /dem/scene") && msg.contains("/pose (robot.Pose)"), "{msg}");
+    assert!(
+        msg.contains("no /dem/scene") && msg.contains("/pose (robot.Pose)"),
+        "{msg}"
+    );
 
     // A slope topic name with a foreign schema is refused too.
     let path = dir.path().join("impostor.mcap");
-    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&path).unwrap(),
+    ))
+    .unwrap();
     let s = w.add_schema("other.Frame", "protobuf", b"").unwrap();
-    let c = w.add_channel(s, "/dem/particles", "protobuf", &BTreeMap::new()).unwrap();
-    w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: c, sequence: 0, log_time: 0, publish_time: 0 }, b"").unwrap();
+    let c = w
+        .add_channel(s, "/dem/particles", "protobuf", &BTreeMap::new())
+        .unwrap();
+    w.write_to_known_channel(
+        &mcap::records::MessageHeader {
+            channel_id: c,
+            sequence: 0,
+            log_time: 0,
+            publish_time: 0,
+        },
+        b"",
+    )
+    .unwrap();
     w.finish().unwrap();
     drop(w);
     let msg = Log::open(&path).err().unwrap().to_string();
-    assert!(msg.contains("other.Frame") && msg.contains("slope.v1.ParticleFrame"), "{msg}");
+    assert!(
+        msg.contains("other.Frame") && msg.contains("slope.v1.ParticleFrame"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -71,13 +117,31 @@ fn a_newer_schema_version_is_refused() {
     let path = dir.path().join("future.mcap");
     let syn = synthetic(2);
     let mut sink = McapSink::create(&path, McapOptions::default()).unwrap();
-    sink.scene(&slope::record::pb::Scene { schema_version: 99, ..syn.scene() }).unwrap();
+    sink.scene(&slope::record::pb::Scene {
+        schema_version: 99,
+        ..syn.scene()
+    })
+    .unwrap();
     sink.particles(&syn.particles(0)).unwrap();
-    sink.finish(&slope::record::RunStatus::complete(1, 0.0)).unwrap();
+    sink.finish(&slope::record::RunStatus::complete(1, 0.0))
+        .unwrap();
     let e = Log::open(&path).err().unwrap();
-    assert!(matches!(e, ReplayError::NewerSchema { found: 99, supported: 1, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ReplayError::NewerSchema {
+                found: 99,
+                supported: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let msg = e.to_string();
-    assert!(msg.contains("99") && msg.contains("up to 1") && msg.contains("upgrade slope"), "{msg}");
+    assert!(
+        msg.contains("99") && msg.contains("up to 1") && msg.contains("upgrade slope"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -97,20 +161,39 @@ fn a_truncated_log_suggests_recover_and_recovers_its_complete_chunks() {
     let fixed = dir.path().join("fixed.mcap");
     let r = recover(&cut, &fixed).unwrap();
     let original = all_messages(&good);
-    assert!(r.messages > 0 && (r.messages as usize) < original.len(), "{r}");
-    assert!(r.stopped.as_deref().unwrap_or("").contains("ends inside"), "{r}");
+    assert!(
+        r.messages > 0 && (r.messages as usize) < original.len(),
+        "{r}"
+    );
+    assert!(
+        r.stopped.as_deref().unwrap_or("").contains("ends inside"),
+        "{r}"
+    );
     // The recovered log is valid, finished, and holds a prefix of the original.
     assert!(verify(&fixed).unwrap().ok(), "{}", verify(&fixed).unwrap());
     let log = Log::open(&fixed).unwrap();
     let status = log.run_status().unwrap();
     assert_eq!(status["status"], "recovered");
-    assert_eq!(status.get("original_status"), None, "the original metadata was in the lost half");
+    assert_eq!(
+        status.get("original_status"),
+        None,
+        "the original metadata was in the lost half"
+    );
     let got = all_messages(&fixed);
     assert_eq!(got.len() as u64, r.messages);
-    assert!(got == original[..got.len()], "recovered messages are a prefix of the original");
+    assert!(
+        got == original[..got.len()],
+        "recovered messages are a prefix of the original"
+    );
     // Chunks end at frame boundaries: no frame is cut in half.
-    assert_eq!(log.message_count(Topic::Particles), log.message_count(Topic::Stats));
-    assert!(matches!(recover(&fixed, &fixed), Err(ReplayError::SameFile { .. })));
+    assert_eq!(
+        log.message_count(Topic::Particles),
+        log.message_count(Topic::Stats)
+    );
+    assert!(matches!(
+        recover(&fixed, &fixed),
+        Err(ReplayError::SameFile { .. })
+    ));
 }
 
 #[test]
@@ -131,7 +214,10 @@ fn a_flipped_byte_in_a_chunk_fails_verify() {
     let report = verify(&bad).unwrap();
     assert!(!report.ok());
     let text = report.to_string();
-    assert!(text.contains(&format!("chunk at byte {}", chunk.chunk_start_offset)), "{text}");
+    assert!(
+        text.contains(&format!("chunk at byte {}", chunk.chunk_start_offset)),
+        "{text}"
+    );
 
     // Recover keeps the chunk before the damage.
     let r = recover(&bad, dir.path().join("fixed.mcap")).unwrap();
@@ -143,7 +229,14 @@ fn an_unfinished_log_from_a_crash_is_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("crash.mcap");
     let syn = synthetic(55);
-    let mut sink = McapSink::create(&path, McapOptions { flush_every_frames: 10, ..Default::default() }).unwrap();
+    let mut sink = McapSink::create(
+        &path,
+        McapOptions {
+            flush_every_frames: 10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     sink.scene(&syn.scene()).unwrap();
     for k in 0..55 {
         sink.particles(&syn.particles(k)).unwrap();
@@ -161,7 +254,12 @@ fn an_unfinished_log_from_a_crash_is_recovered() {
     let frames = log.message_count(Topic::Particles);
     assert!((50..=55).contains(&frames), "{frames} frames; {r}");
     assert_eq!(log.message_count(Topic::Contacts), frames);
-    let first: Vec<_> = log.frames(Window::ALL).unwrap().take(3).collect::<Result<_, _>>().unwrap();
+    let first: Vec<_> = log
+        .frames(Window::ALL)
+        .unwrap()
+        .take(3)
+        .collect::<Result<_, _>>()
+        .unwrap();
     assert_eq!(first[2].particles, syn.particles(2));
     assert_eq!(log.run_status().unwrap()["status"], "recovered");
 }
@@ -171,24 +269,53 @@ fn the_cli_reports_and_exits_non_zero_on_problems() {
     let dir = tempfile::tempdir().unwrap();
     let good = good_log(dir.path(), 20);
     let exe = env!("CARGO_BIN_EXE_slope-topo");
-    let out = std::process::Command::new(exe).args(["info", "--json"]).arg(&good).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = std::process::Command::new(exe)
+        .args(["info", "--json"])
+        .arg(&good)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["frames"], 20);
     assert_eq!(j["scene"]["particles"], 1637);
     assert_eq!(j["run"]["status"], "complete");
 
-    let out = std::process::Command::new(exe).arg("verify").arg(&good).output().unwrap();
+    let out = std::process::Command::new(exe)
+        .arg("verify")
+        .arg(&good)
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let bytes = std::fs::read(&good).unwrap();
     let cut = dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
-    let out = std::process::Command::new(exe).arg("verify").arg(&cut).output().unwrap();
+    let out = std::process::Command::new(exe)
+        .arg("verify")
+        .arg(&cut)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
-    let out = std::process::Command::new(exe).arg("info").arg(&cut).output().unwrap();
+    let out = std::process::Command::new(exe)
+        .arg("info")
+        .arg(&cut)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("slope-topo recover"));
-    let out = std::process::Command::new(exe).arg("recover").arg(&cut).arg(dir.path().join("fixed.mcap")).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = std::process::Command::new(exe)
+        .arg("recover")
+        .arg(&cut)
+        .arg(dir.path().join("fixed.mcap"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("saved"));
 }

@@ -4,7 +4,11 @@ use slope::replay::cli;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "slope-topo", version, about = "Replay slope logs and compute force-chain topology")]
+#[command(
+    name = "slope-topo",
+    version,
+    about = "Replay slope logs and compute force-chain topology"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,

@@ -22,7 +22,8 @@ pub fn fill_bond_ratios(model: &pb::BondModel, f: &mut pb::BondFrame) {
         let sigma = -(f.force_n[k] as f64) / area + 2.0 * (f.moment[k] as f64).abs() * r / j;
         (sigma / model.normal_strength) as f32
     }));
-    f.shear_ratio.extend((0..n).map(|k| ((f.force_t[k] as f64).abs() / area / model.shear_strength) as f32));
+    f.shear_ratio
+        .extend((0..n).map(|k| ((f.force_t[k] as f64).abs() / area / model.shear_strength) as f32));
 }
 
 /// Whether the ratios of `f` are absent (omitted by the writer) while it has bonds.
@@ -36,9 +37,19 @@ mod tests {
 
     #[test]
     fn pure_tension_and_pure_shear() {
-        let m = pb::BondModel { bond_radius: 1e-3, normal_strength: 1e6, shear_strength: 2e6, ..Default::default() };
+        let m = pb::BondModel {
+            bond_radius: 1e-3,
+            normal_strength: 1e6,
+            shear_strength: 2e6,
+            ..Default::default()
+        };
         let area = std::f64::consts::PI * 1e-6;
-        let mut f = pb::BondFrame { force_n: vec![-(area * 1e6) as f32, 0.0], force_t: vec![0.0, -(area * 2e6) as f32], moment: vec![0.0, 0.0], ..Default::default() };
+        let mut f = pb::BondFrame {
+            force_n: vec![-(area * 1e6) as f32, 0.0],
+            force_t: vec![0.0, -(area * 2e6) as f32],
+            moment: vec![0.0, 0.0],
+            ..Default::default()
+        };
         assert!(ratios_omitted(&f));
         fill_bond_ratios(&m, &mut f);
         assert!((f.tensile_ratio[0] - 1.0).abs() < 1e-6 && f.shear_ratio[0] == 0.0);

@@ -55,7 +55,11 @@ impl Check {
 
 /// Every float of a particle frame is finite.
 pub fn particles(f: &pb::ParticleFrame) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Particles, step: f.step, allow_inf: false };
+    let c = Check {
+        topic: Topic::Particles,
+        step: f.step,
+        allow_inf: false,
+    };
     c.scalar("time", f.time)?;
     c.f32s("x", &f.x)?;
     c.f32s("y", &f.y)?;
@@ -67,7 +71,11 @@ pub fn particles(f: &pb::ParticleFrame) -> Result<(), RecordError> {
 
 /// Every float of a contact frame is finite.
 pub fn contacts(f: &pb::ContactFrame) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Contacts, step: f.step, allow_inf: false };
+    let c = Check {
+        topic: Topic::Contacts,
+        step: f.step,
+        allow_inf: false,
+    };
     c.scalar("time", f.time)?;
     c.f32s("force_n", &f.force_n)?;
     c.f32s("force_t", &f.force_t)?;
@@ -76,7 +84,11 @@ pub fn contacts(f: &pb::ContactFrame) -> Result<(), RecordError> {
 
 /// Every float of a bond frame is finite.
 pub fn bonds(f: &pb::BondFrame) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Bonds, step: f.step, allow_inf: false };
+    let c = Check {
+        topic: Topic::Bonds,
+        step: f.step,
+        allow_inf: false,
+    };
     c.scalar("time", f.time)?;
     c.f32s("force_n", &f.force_n)?;
     c.f32s("force_t", &f.force_t)?;
@@ -87,7 +99,11 @@ pub fn bonds(f: &pb::BondFrame) -> Result<(), RecordError> {
 
 /// Every float of a plate frame is finite.
 pub fn plate(f: &pb::PlateFrame) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Plate, step: f.step, allow_inf: false };
+    let c = Check {
+        topic: Topic::Plate,
+        step: f.step,
+        allow_inf: false,
+    };
     c.scalar("time", f.time)?;
     c.scalar("x_center", f.x_center)?;
     c.scalar("y_bottom", f.y_bottom)?;
@@ -100,7 +116,11 @@ pub fn plate(f: &pb::PlateFrame) -> Result<(), RecordError> {
 
 /// Every float of the frame statistics is finite.
 pub fn stats(f: &pb::FrameStats) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Stats, step: f.step, allow_inf: false };
+    let c = Check {
+        topic: Topic::Stats,
+        step: f.step,
+        allow_inf: false,
+    };
     c.scalar("time", f.time)?;
     c.scalar("kinetic_energy", f.kinetic_energy)?;
     c.scalar("max_overlap_ratio", f.max_overlap_ratio)?;
@@ -112,7 +132,11 @@ pub fn stats(f: &pb::FrameStats) -> Result<(), RecordError> {
 
 /// Every float of an event is finite.
 pub fn event(e: &pb::Event) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Events, step: e.step, allow_inf: false };
+    let c = Check {
+        topic: Topic::Events,
+        step: e.step,
+        allow_inf: false,
+    };
     c.scalar("time", e.time)?;
     c.scalar("x", e.x)?;
     c.scalar("y", e.y)?;
@@ -123,7 +147,11 @@ pub fn event(e: &pb::Event) -> Result<(), RecordError> {
 
 /// Every float of a checkpoint is finite.
 pub fn checkpoint(k: &pb::Checkpoint) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Checkpoint, step: k.step, allow_inf: false };
+    let c = Check {
+        topic: Topic::Checkpoint,
+        step: k.step,
+        allow_inf: false,
+    };
     c.scalar("time", k.time)?;
     for (name, v) in [
         ("x", &k.x),
@@ -154,7 +182,11 @@ pub fn checkpoint(k: &pb::Checkpoint) -> Result<(), RecordError> {
 /// No float of the scene is NaN. Infinity is allowed: a rigid material has
 /// `youngs_modulus = inf`.
 pub fn scene(s: &pb::Scene) -> Result<(), RecordError> {
-    let c = Check { topic: Topic::Scene, step: s.start_step, allow_inf: true };
+    let c = Check {
+        topic: Topic::Scene,
+        step: s.start_step,
+        allow_inf: true,
+    };
     for (name, v) in [
         ("dt", s.dt),
         ("dt_rayleigh", s.dt_rayleigh),
@@ -181,7 +213,16 @@ pub fn scene(s: &pb::Scene) -> Result<(), RecordError> {
         }
     }
     if let Some(p) = &s.plate {
-        for v in [p.width, p.height, p.x_center0, p.y_bottom0, p.velocity_x, p.velocity_y, p.t_start, p.t_stop] {
+        for v in [
+            p.width,
+            p.height,
+            p.x_center0,
+            p.y_bottom0,
+            p.velocity_x,
+            p.velocity_y,
+            p.t_start,
+            p.t_stop,
+        ] {
             c.scalar("plate", v)?;
         }
     }
@@ -196,7 +237,15 @@ pub fn scene(s: &pb::Scene) -> Result<(), RecordError> {
         }
     }
     if let Some(b) = &s.bonds {
-        for v in [b.normal_stiffness, b.shear_stiffness, b.normal_strength, b.shear_strength, b.bond_radius, b.contact_radius_ratio, b.t_bond] {
+        for v in [
+            b.normal_stiffness,
+            b.shear_stiffness,
+            b.normal_strength,
+            b.shear_strength,
+            b.bond_radius,
+            b.contact_radius_ratio,
+            b.t_bond,
+        ] {
             c.scalar("bonds", v)?;
         }
     }
@@ -209,26 +258,49 @@ mod tests {
 
     #[test]
     fn nan_is_named_with_field_and_index() {
-        let f = pb::ParticleFrame { step: 7, x: vec![0.0, 1.0], vx: vec![0.0, f32::NAN], ..Default::default() };
+        let f = pb::ParticleFrame {
+            step: 7,
+            x: vec![0.0, 1.0],
+            vx: vec![0.0, f32::NAN],
+            ..Default::default()
+        };
         let e = particles(&f).unwrap_err();
         match &e {
-            RecordError::NonFinite { topic, field, index, step, .. } => {
-                assert_eq!((*topic, *field, *index, *step), (Topic::Particles, "vx", Some(1), 7));
+            RecordError::NonFinite {
+                topic,
+                field,
+                index,
+                step,
+                ..
+            } => {
+                assert_eq!(
+                    (*topic, *field, *index, *step),
+                    (Topic::Particles, "vx", Some(1), 7)
+                );
             }
             other => panic!("{other:?}"),
         }
         let msg = e.to_string();
-        assert!(msg.contains("vx[1]") && msg.contains("step 7") && msg.contains("NaN"), "{msg}");
+        assert!(
+            msg.contains("vx[1]") && msg.contains("step 7") && msg.contains("NaN"),
+            "{msg}"
+        );
     }
 
     #[test]
     fn scene_allows_rigid_walls_but_not_nan() {
         let mut s = pb::Scene::default();
-        s.materials.push(pb::Material { youngs_modulus: f64::INFINITY, ..Default::default() });
+        s.materials.push(pb::Material {
+            youngs_modulus: f64::INFINITY,
+            ..Default::default()
+        });
         scene(&s).unwrap();
         s.dt = f64::NAN;
         assert!(scene(&s).is_err());
-        let p = pb::PlateFrame { force_y: f64::INFINITY, ..Default::default() };
+        let p = pb::PlateFrame {
+            force_y: f64::INFINITY,
+            ..Default::default()
+        };
         assert!(plate(&p).is_err());
     }
 }

@@ -101,9 +101,16 @@ impl McapSink {
     /// Creates (truncates) the log at `path`.
     pub fn create(path: impl AsRef<Path>, options: McapOptions) -> Result<Self, RecordError> {
         let path = path.as_ref().to_path_buf();
-        let file = File::create(&path).map_err(|source| RecordError::Create { path: path.clone(), source })?;
+        let file = File::create(&path).map_err(|source| RecordError::Create {
+            path: path.clone(),
+            source,
+        })?;
         let bytes = Arc::new(AtomicU64::new(0));
-        let out = CountingFile { inner: BufWriter::with_capacity(1 << 16, file), pos: 0, end: bytes.clone() };
+        let out = CountingFile {
+            inner: BufWriter::with_capacity(1 << 16, file),
+            pos: 0,
+            end: bytes.clone(),
+        };
         let writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             .compression_level(options.compression_level)
@@ -115,7 +122,10 @@ impl McapSink {
             .profile("")
             .library(format!("slope {CODE_VERSION} (mcap {})", mcap::VERSION))
             .create(out)
-            .map_err(|source| RecordError::Mcap { topic: "header".into(), source })?;
+            .map_err(|source| RecordError::Mcap {
+                topic: "header".into(),
+                source,
+            })?;
         Ok(Self {
             writer: Some(writer),
             path,
@@ -139,8 +149,13 @@ impl McapSink {
     /// Ends the current chunk and flushes the file: everything written so far
     /// survives a crash.
     pub fn flush(&mut self) -> Result<(), RecordError> {
-        let w = self.writer.as_mut().ok_or_else(|| RecordError::Finished { topic: "flush".into() })?;
-        w.flush().map_err(|source| RecordError::Mcap { topic: "flush".into(), source })?;
+        let w = self.writer.as_mut().ok_or_else(|| RecordError::Finished {
+            topic: "flush".into(),
+        })?;
+        w.flush().map_err(|source| RecordError::Mcap {
+            topic: "flush".into(),
+            source,
+        })?;
         self.frames_in_chunk = 0;
         self.chunk_bytes = 0;
         self.last_flush = Instant::now();
@@ -155,7 +170,8 @@ impl McapSink {
             return Ok(());
         }
         self.last_frame_step = Some(step);
-        let by_count = self.options.flush_every_frames > 0 && self.frames_in_chunk >= self.options.flush_every_frames;
+        let by_count = self.options.flush_every_frames > 0
+            && self.frames_in_chunk >= self.options.flush_every_frames;
         let by_size = self.chunk_bytes >= self.options.chunk_size;
         if by_count || by_size || self.last_flush.elapsed() >= self.options.flush_interval {
             self.flush()?;
@@ -164,33 +180,56 @@ impl McapSink {
         Ok(())
     }
 
-    fn write<M: prost::Message>(&mut self, topic: Topic, msg: &M, step: u64, time: f64) -> Result<(), RecordError> {
+    fn write<M: prost::Message>(
+        &mut self,
+        topic: Topic,
+        msg: &M,
+        step: u64,
+        time: f64,
+    ) -> Result<(), RecordError> {
         if self.writer.is_none() {
-            return Err(RecordError::Finished { topic: topic.name().into() });
+            return Err(RecordError::Finished {
+                topic: topic.name().into(),
+            });
         }
         if !self.options.topics.contains(topic) {
             return Ok(());
         }
         let log_time = time_to_ns(time).ok_or(RecordError::BadTime { topic, step, time })?;
         self.frame_boundary(topic, step)?;
-        let mcap_err = |source| RecordError::Mcap { topic: topic.name().into(), source };
+        let mcap_err = |source| RecordError::Mcap {
+            topic: topic.name().into(),
+            source,
+        };
         let Some(w) = self.writer.as_mut() else {
-            return Err(RecordError::Finished { topic: topic.name().into() });
+            return Err(RecordError::Finished {
+                topic: topic.name().into(),
+            });
         };
         let k = topic as usize;
         let channel_id = match self.channels[k] {
             Some(id) => id,
             None => {
-                let schema = w.add_schema(topic.schema_name(), "protobuf", SLOPE_FDS).map_err(mcap_err)?;
-                let id = w.add_channel(schema, topic.name(), "protobuf", &BTreeMap::new()).map_err(mcap_err)?;
+                let schema = w
+                    .add_schema(topic.schema_name(), "protobuf", SLOPE_FDS)
+                    .map_err(mcap_err)?;
+                let id = w
+                    .add_channel(schema, topic.name(), "protobuf", &BTreeMap::new())
+                    .map_err(mcap_err)?;
                 self.channels[k] = Some(id);
                 id
             }
         };
         self.buf.clear();
         msg.encode_raw(&mut self.buf);
-        let header = MessageHeader { channel_id, sequence: self.sequences[k], log_time, publish_time: log_time };
-        w.write_to_known_channel(&header, &self.buf).map_err(mcap_err)?;
+        let header = MessageHeader {
+            channel_id,
+            sequence: self.sequences[k],
+            log_time,
+            publish_time: log_time,
+        };
+        w.write_to_known_channel(&header, &self.buf)
+            .map_err(mcap_err)?;
         self.sequences[k] = self.sequences[k].wrapping_add(1);
         self.chunk_bytes += self.buf.len() as u64 + 31; // + message record header
         Ok(())
@@ -263,15 +302,30 @@ impl Sink for McapSink {
     }
 
     fn finish(&mut self, status: &RunStatus) -> Result<(), RecordError> {
-        let mut w = self.writer.take().ok_or_else(|| RecordError::Finished { topic: "summary".into() })?;
+        let mut w = self.writer.take().ok_or_else(|| RecordError::Finished {
+            topic: "summary".into(),
+        })?;
         // Metadata goes at the end: written earlier it would close a chunk early.
-        let meta = Metadata { name: RUN_METADATA.into(), metadata: status.to_metadata() };
-        w.write_metadata(&meta).map_err(|source| RecordError::Mcap { topic: "metadata".into(), source })?;
-        w.finish().map_err(|source| RecordError::Mcap { topic: "summary".into(), source })?;
+        let meta = Metadata {
+            name: RUN_METADATA.into(),
+            metadata: status.to_metadata(),
+        };
+        w.write_metadata(&meta)
+            .map_err(|source| RecordError::Mcap {
+                topic: "metadata".into(),
+                source,
+            })?;
+        w.finish().map_err(|source| RecordError::Mcap {
+            topic: "summary".into(),
+            source,
+        })?;
         let mut out = w.into_inner();
         out.flush()
             .and_then(|_| out.inner.get_ref().sync_data())
-            .map_err(|e| RecordError::Mcap { topic: "summary".into(), source: e.into() })
+            .map_err(|e| RecordError::Mcap {
+                topic: "summary".into(),
+                source: e.into(),
+            })
     }
 
     fn bytes_written(&self) -> u64 {
@@ -283,7 +337,10 @@ impl Drop for McapSink {
     fn drop(&mut self) {
         if self.writer.is_some() {
             if let Err(e) = self.finish(&RunStatus::new(RunOutcome::Interrupted)) {
-                eprintln!("warning: could not finish the log {}: {e}", self.path.display());
+                eprintln!(
+                    "warning: could not finish the log {}: {e}",
+                    self.path.display()
+                );
             }
         }
     }
@@ -296,16 +353,34 @@ mod tests {
     #[test]
     fn unwanted_topics_are_skipped_and_nan_refused() {
         let dir = tempfile::tempdir().unwrap();
-        let opts = McapOptions { topics: "particles".parse().unwrap(), ..Default::default() };
+        let opts = McapOptions {
+            topics: "particles".parse().unwrap(),
+            ..Default::default()
+        };
         let mut s = McapSink::create(dir.path().join("a.mcap"), opts).unwrap();
         assert!(s.wants(Topic::Scene) && s.wants(Topic::Particles) && !s.wants(Topic::Bonds));
         s.bonds(&pb::BondFrame::default()).unwrap();
-        let bad = pb::ParticleFrame { time: -1.0, ..Default::default() };
-        assert!(matches!(s.particles(&bad), Err(RecordError::BadTime { .. })));
-        let nan = pb::ParticleFrame { y: vec![f32::NAN], ..Default::default() };
-        assert!(matches!(s.particles(&nan), Err(RecordError::NonFinite { field: "y", .. })));
+        let bad = pb::ParticleFrame {
+            time: -1.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            s.particles(&bad),
+            Err(RecordError::BadTime { .. })
+        ));
+        let nan = pb::ParticleFrame {
+            y: vec![f32::NAN],
+            ..Default::default()
+        };
+        assert!(matches!(
+            s.particles(&nan),
+            Err(RecordError::NonFinite { field: "y", .. })
+        ));
         s.finish(&RunStatus::complete(0, 0.0)).unwrap();
         assert!(s.bytes_written() > 0);
-        assert!(matches!(s.finish(&RunStatus::complete(0, 0.0)), Err(RecordError::Finished { .. })));
+        assert!(matches!(
+            s.finish(&RunStatus::complete(0, 0.0)),
+            Err(RecordError::Finished { .. })
+        ));
     }
 }

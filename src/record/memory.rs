@@ -18,7 +18,10 @@ pub struct MemorySink {
 impl MemorySink {
     /// A sink that wants `topics`.
     pub fn new(topics: TopicSet) -> Self {
-        Self { topics, ..Default::default() }
+        Self {
+            topics,
+            ..Default::default()
+        }
     }
 
     /// The messages of one topic, in call order.
@@ -44,7 +47,9 @@ impl MemorySink {
 
     fn push(&mut self, r: Record) -> Result<(), RecordError> {
         if self.status.is_some() {
-            return Err(RecordError::Finished { topic: r.topic().name().into() });
+            return Err(RecordError::Finished {
+                topic: r.topic().name().into(),
+            });
         }
         if !self.topics.contains(r.topic()) {
             return Ok(());
@@ -73,20 +78,22 @@ impl Sink for MemorySink {
         self.push(Record::Bonds(f.clone()))
     }
     fn plate(&mut self, f: &pb::PlateFrame) -> Result<(), RecordError> {
-        self.push(Record::Plate(f.clone()))
+        self.push(Record::Plate(*f))
     }
     fn stats(&mut self, f: &pb::FrameStats) -> Result<(), RecordError> {
         self.push(Record::Stats(f.clone()))
     }
     fn event(&mut self, e: &pb::Event) -> Result<(), RecordError> {
-        self.push(Record::Event(e.clone()))
+        self.push(Record::Event(*e))
     }
     fn checkpoint(&mut self, c: &pb::Checkpoint) -> Result<(), RecordError> {
         self.push(Record::Checkpoint(c.clone()))
     }
     fn finish(&mut self, status: &RunStatus) -> Result<(), RecordError> {
         if self.status.is_some() {
-            return Err(RecordError::Finished { topic: "run status".into() });
+            return Err(RecordError::Finished {
+                topic: "run status".into(),
+            });
         }
         self.status = Some(status.clone());
         Ok(())
@@ -104,13 +111,28 @@ mod tests {
     fn keeps_wanted_topics_and_refuses_nan_and_late_writes() {
         let mut s = MemorySink::new("particles,events".parse().unwrap());
         assert!(s.wants(Topic::Particles) && !s.wants(Topic::Contacts));
-        s.particles(&pb::ParticleFrame { step: 1, x: vec![1.0], ..Default::default() }).unwrap();
+        s.particles(&pb::ParticleFrame {
+            step: 1,
+            x: vec![1.0],
+            ..Default::default()
+        })
+        .unwrap();
         s.contacts(&pb::ContactFrame::default()).unwrap();
         assert_eq!(s.records.len(), 1, "unwanted topic is dropped");
-        let bad = pb::ParticleFrame { step: 2, x: vec![f32::INFINITY], ..Default::default() };
-        assert!(matches!(s.particles(&bad), Err(RecordError::NonFinite { .. })));
+        let bad = pb::ParticleFrame {
+            step: 2,
+            x: vec![f32::INFINITY],
+            ..Default::default()
+        };
+        assert!(matches!(
+            s.particles(&bad),
+            Err(RecordError::NonFinite { .. })
+        ));
         s.finish(&RunStatus::complete(2, 0.1)).unwrap();
-        assert!(matches!(s.event(&pb::Event::default()), Err(RecordError::Finished { .. })));
+        assert!(matches!(
+            s.event(&pb::Event::default()),
+            Err(RecordError::Finished { .. })
+        ));
         assert!(s.bytes_written() > 0);
     }
 }

@@ -51,7 +51,14 @@ pub struct SyntheticRun {
 
 impl Default for SyntheticRun {
     fn default() -> Self {
-        Self { particles: 1637, frames: 300, steps_per_frame: 500, dt: 2e-6, events_per_frame: 2, seed: 7 }
+        Self {
+            particles: 1637,
+            frames: 300,
+            steps_per_frame: 500,
+            dt: 2e-6,
+            events_per_frame: 2,
+            seed: 7,
+        }
     }
 }
 
@@ -97,7 +104,14 @@ impl Synthetic {
             }
         }
         pairs.sort_unstable();
-        Self { run, radius, x0, y0, pairs, phase }
+        Self {
+            run,
+            radius,
+            x0,
+            y0,
+            pairs,
+            phase,
+        }
     }
 
     /// The scene of the run.
@@ -119,15 +133,54 @@ impl Synthetic {
             frame_interval: self.run.steps_per_frame as f64 * self.run.dt,
             start_step: 0,
             start_time: 0.0,
-            mass: self.radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r * rho).collect(),
+            mass: self
+                .radius
+                .iter()
+                .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r * rho)
+                .collect(),
             material: vec![0; self.radius.len()],
             radius: self.radius.clone(),
-            materials: vec![pb::Material { name: "rock".into(), density: rho, youngs_modulus: 1e8, poisson_ratio: 0.25 }],
-            walls: vec![pb::Wall { name: "floor".into(), x1: 0.3, ..Default::default() }],
-            plate: Some(pb::Plate { width: 0.05, height: 0.01, y_bottom0: 0.2, velocity_y: -0.01, t_stop: 1.0, ..Default::default() }),
-            regions: vec![pb::Region { name: "slope-top".into(), x_min: 0.0, x_max: 0.1, y_min: 0.05, y_max: 0.15 }],
-            monitors: vec![pb::MonitorPoint { name: "E".into(), x: 0.05, y: 0.1, radius: 0.01 }],
-            bonds: Some(pb::BondModel { normal_stiffness: 1e12, shear_stiffness: 5e11, normal_strength: 1e6, shear_strength: 1e6, bond_radius: 0.001, contact_radius_ratio: 1.05, t_bond: 0.0 }),
+            materials: vec![pb::Material {
+                name: "rock".into(),
+                density: rho,
+                youngs_modulus: 1e8,
+                poisson_ratio: 0.25,
+            }],
+            walls: vec![pb::Wall {
+                name: "floor".into(),
+                x1: 0.3,
+                ..Default::default()
+            }],
+            plate: Some(pb::Plate {
+                width: 0.05,
+                height: 0.01,
+                y_bottom0: 0.2,
+                velocity_y: -0.01,
+                t_stop: 1.0,
+                ..Default::default()
+            }),
+            regions: vec![pb::Region {
+                name: "slope-top".into(),
+                x_min: 0.0,
+                x_max: 0.1,
+                y_min: 0.05,
+                y_max: 0.15,
+            }],
+            monitors: vec![pb::MonitorPoint {
+                name: "E".into(),
+                x: 0.05,
+                y: 0.1,
+                radius: 0.01,
+            }],
+            bonds: Some(pb::BondModel {
+                normal_stiffness: 1e12,
+                shear_stiffness: 5e11,
+                normal_strength: 1e6,
+                shear_strength: 1e6,
+                bond_radius: 0.001,
+                contact_radius_ratio: 1.05,
+                t_bond: 0.0,
+            }),
         }
     }
 
@@ -146,8 +199,19 @@ impl Synthetic {
         let step = self.step(k);
         let t = self.time(step);
         let n = self.radius.len();
-        let mut f = pb::ParticleFrame { step, time: t, ..Default::default() };
-        for v in [&mut f.x, &mut f.y, &mut f.vx, &mut f.vy, &mut f.theta, &mut f.omega] {
+        let mut f = pb::ParticleFrame {
+            step,
+            time: t,
+            ..Default::default()
+        };
+        for v in [
+            &mut f.x,
+            &mut f.y,
+            &mut f.vx,
+            &mut f.vy,
+            &mut f.theta,
+            &mut f.omega,
+        ] {
             v.reserve(n);
         }
         for i in 0..n {
@@ -158,7 +222,8 @@ impl Synthetic {
             f.vx.push((0.01 * self.y0[i] + 2e-3 * (200.0 * t + self.phase[i]).cos()) as f32);
             f.vy.push((-0.001 * self.y0[i]) as f32);
             f.theta.push((0.5 * t + self.phase[i]) as f32);
-            f.omega.push((0.5 + 0.1 * (50.0 * t + self.phase[i]).sin()) as f32);
+            f.omega
+                .push((0.5 + 0.1 * (50.0 * t + self.phase[i]).sin()) as f32);
         }
         f
     }
@@ -174,7 +239,11 @@ impl Synthetic {
     pub fn contacts(&self, k: usize) -> pb::ContactFrame {
         let step = self.step(k);
         let t = self.time(step);
-        let mut f = pb::ContactFrame { step, time: t, ..Default::default() };
+        let mut f = pb::ContactFrame {
+            step,
+            time: t,
+            ..Default::default()
+        };
         for (p, &(i, j)) in self.pairs.iter().enumerate() {
             if (p + k) % 23 == 0 {
                 continue;
@@ -183,7 +252,8 @@ impl Synthetic {
             f.i.push(i);
             f.j.push(j);
             f.force_n.push(fnn as f32);
-            f.force_t.push((0.2 * fnn * (p as f64 * 0.11 + t).cos()) as f32);
+            f.force_t
+                .push((0.2 * fnn * (p as f64 * 0.11 + t).cos()) as f32);
             f.overlap.push((1e-6 * fnn.powf(2.0 / 3.0)) as f32);
             f.kind.push(pb::PartnerKind::Particle as i32);
         }
@@ -194,7 +264,11 @@ impl Synthetic {
     pub fn bonds(&self, k: usize) -> pb::BondFrame {
         let step = self.step(k);
         let t = self.time(step);
-        let mut f = pb::BondFrame { step, time: t, ..Default::default() };
+        let mut f = pb::BondFrame {
+            step,
+            time: t,
+            ..Default::default()
+        };
         for (p, &(i, j)) in self.pairs.iter().enumerate() {
             if p % 97 < k / 20 {
                 continue; // broken bonds never re-form
@@ -203,8 +277,10 @@ impl Synthetic {
             f.i.push(i);
             f.j.push(j);
             f.force_n.push(fnn as f32);
-            f.force_t.push((0.1 * fnn * (p as f64 * 0.05 + 20.0 * t).cos()) as f32);
-            f.moment.push((1e-4 * fnn * (p as f64 * 0.23 + 10.0 * t).sin()) as f32);
+            f.force_t
+                .push((0.1 * fnn * (p as f64 * 0.05 + 20.0 * t).cos()) as f32);
+            f.moment
+                .push((1e-4 * fnn * (p as f64 * 0.23 + 10.0 * t).sin()) as f32);
         }
         if let Some(model) = &self.scene().bonds {
             super::bond_ratios::fill_bond_ratios(model, &mut f);
@@ -216,7 +292,16 @@ impl Synthetic {
     pub fn plate(&self, k: usize) -> pb::PlateFrame {
         let step = self.step(k);
         let t = self.time(step);
-        pb::PlateFrame { step, time: t, x_center: 0.05, y_bottom: 0.2 - 0.01 * t, velocity_y: -0.01, force_y: 10.0 * t, displacement: 0.01 * t, ..Default::default() }
+        pb::PlateFrame {
+            step,
+            time: t,
+            x_center: 0.05,
+            y_bottom: 0.2 - 0.01 * t,
+            velocity_y: -0.01,
+            force_y: 10.0 * t,
+            displacement: 0.01 * t,
+            ..Default::default()
+        }
     }
 
     /// The stats at frame `k`.

@@ -91,26 +91,78 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
     let (a, b) = log.time_range_s();
     println!("{}", log.path().display());
     let frames = log.message_count(Topic::Particles);
-    let per_frame = if frames > 0 { format!(", {:.1} kB/frame", log.file_size() as f64 / frames as f64 / 1e3) } else { String::new() };
-    println!("  file      {:.2} MB{per_frame}", log.file_size() as f64 / 1e6);
+    let per_frame = if frames > 0 {
+        format!(
+            ", {:.1} kB/frame",
+            log.file_size() as f64 / frames as f64 / 1e3
+        )
+    } else {
+        String::new()
+    };
+    println!(
+        "  file      {:.2} MB{per_frame}",
+        log.file_size() as f64 / 1e6
+    );
     println!("  time      {a:.6} s .. {b:.6} s, {frames} frames");
     match log.run_status() {
         Some(m) => {
             let get = |k: &str| m.get(k).map(String::as_str).unwrap_or("?");
-            let err = m.get("error").filter(|e| !e.is_empty()).map(|e| format!(": {e}")).unwrap_or_default();
-            println!("  run       {}{err} ({} steps, {} s wall, slope {}, schema v{})", get("status"), get("steps"), get("wall_time_s"), get("code_version"), get("schema_version"));
+            let err = m
+                .get("error")
+                .filter(|e| !e.is_empty())
+                .map(|e| format!(": {e}"))
+                .unwrap_or_default();
+            println!(
+                "  run       {}{err} ({} steps, {} s wall, slope {}, schema v{})",
+                get("status"),
+                get("steps"),
+                get("wall_time_s"),
+                get("code_version"),
+                get("schema_version")
+            );
         }
         None => println!("  run       no slope.run metadata"),
     }
-    println!("  scene     `{}`: {} particles, {} walls, plate: {}, bonds: {}, seed {}, slope {}", s.name, s.radius.len(), s.walls.len(), if s.plate.is_some() { "yes" } else { "no" }, if s.bonds.is_some() { "yes" } else { "no" }, s.seed, s.code_version);
-    let names = |v: Vec<&str>| if v.is_empty() { "none".to_string() } else { v.join(", ") };
-    println!("  regions   {}", names(s.regions.iter().map(|r| r.name.as_str()).collect()));
-    println!("  monitors  {}", names(s.monitors.iter().map(|m| m.name.as_str()).collect()));
-    let frac = if s.dt_critical > 0.0 { format!(" = {:.3} x critical", s.dt / s.dt_critical) } else { String::new() };
-    println!("  dt        {:.3e} s{frac} (Rayleigh {:.3e} s, bond {:.3e} s, critical {:.3e} s)", s.dt, s.dt_rayleigh, s.dt_bond, s.dt_critical);
+    println!(
+        "  scene     `{}`: {} particles, {} walls, plate: {}, bonds: {}, seed {}, slope {}",
+        s.name,
+        s.radius.len(),
+        s.walls.len(),
+        if s.plate.is_some() { "yes" } else { "no" },
+        if s.bonds.is_some() { "yes" } else { "no" },
+        s.seed,
+        s.code_version
+    );
+    let names = |v: Vec<&str>| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    println!(
+        "  regions   {}",
+        names(s.regions.iter().map(|r| r.name.as_str()).collect())
+    );
+    println!(
+        "  monitors  {}",
+        names(s.monitors.iter().map(|m| m.name.as_str()).collect())
+    );
+    let frac = if s.dt_critical > 0.0 {
+        format!(" = {:.3} x critical", s.dt / s.dt_critical)
+    } else {
+        String::new()
+    };
+    println!(
+        "  dt        {:.3e} s{frac} (Rayleigh {:.3e} s, bond {:.3e} s, critical {:.3e} s)",
+        s.dt, s.dt_rayleigh, s.dt_bond, s.dt_critical
+    );
     println!("  topics");
     for t in log.topics() {
-        println!("    {:<18} {:>8}  {}", t.name, t.message_count, t.schema_name);
+        println!(
+            "    {:<18} {:>8}  {}",
+            t.name, t.message_count, t.schema_name
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -123,13 +175,22 @@ pub fn verify(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
     } else {
         println!("{report}");
     }
-    Ok(if report.ok() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if report.ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 /// Recovers a log and reports what was saved.
 pub fn recover(args: &RecoverArgs) -> anyhow::Result<ExitCode> {
-    let report = super::recover(&args.input, &args.output)
-        .with_context(|| format!("recovering {} into {}", args.input.display(), args.output.display()))?;
+    let report = super::recover(&args.input, &args.output).with_context(|| {
+        format!(
+            "recovering {} into {}",
+            args.input.display(),
+            args.output.display()
+        )
+    })?;
     println!("{report}");
     println!("wrote {}", args.output.display());
     if !report.topics.contains_key(Topic::Scene.name()) {

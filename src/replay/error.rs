@@ -136,10 +136,20 @@ pub enum ReplayError {
 
 impl ReplayError {
     pub(crate) fn io(path: &str) -> impl FnOnce(std::io::Error) -> ReplayError + '_ {
-        move |source| ReplayError::Io { path: path.to_string(), source }
+        move |source| ReplayError::Io {
+            path: path.to_string(),
+            source,
+        }
     }
 
-    pub(crate) fn mcap<'a>(path: &'a str, what: &'a str) -> impl FnOnce(mcap::McapError) -> ReplayError + 'a {
-        move |source| ReplayError::Mcap { path: path.to_string(), what: what.to_string(), source }
+    pub(crate) fn mcap<'a>(
+        path: &'a str,
+        what: &'a str,
+    ) -> impl FnOnce(mcap::McapError) -> ReplayError + 'a {
+        move |source| ReplayError::Mcap {
+            path: path.to_string(),
+            what: what.to_string(),
+            source,
+        }
     }
 }

@@ -23,12 +23,18 @@ pub struct Window {
 
 impl Window {
     /// The whole log.
-    pub const ALL: Window = Window { start_ns: 0, end_ns: u64::MAX };
+    pub const ALL: Window = Window {
+        start_ns: 0,
+        end_ns: u64::MAX,
+    };
 
     /// The window `[start, end)` in seconds (negative times clamp to 0).
     pub fn seconds(start: f64, end: f64) -> Self {
         let ns = |t: f64| crate::record::time_to_ns(t.max(0.0)).unwrap_or(u64::MAX);
-        Window { start_ns: ns(start), end_ns: ns(end) }
+        Window {
+            start_ns: ns(start),
+            end_ns: ns(end),
+        }
     }
 
     /// Whether `log_time` lies in the window.
@@ -86,17 +92,32 @@ pub struct Log {
 
 /// Reads the summary of an MCAP file (footer first, then the summary
 /// section), checking the magic at both ends. Returns it with the bytes read.
-pub(crate) fn read_summary(file: &mut File, display: &str, file_size: u64) -> Result<(Summary, u64), ReplayError> {
-    let io = |e| ReplayError::Io { path: display.to_string(), source: e };
+pub(crate) fn read_summary(
+    file: &mut File,
+    display: &str,
+    file_size: u64,
+) -> Result<(Summary, u64), ReplayError> {
+    let io = |e| ReplayError::Io {
+        path: display.to_string(),
+        source: e,
+    };
     let mut magic = [0u8; 8];
     if file_size < 8 || file.read_exact(&mut magic).is_err() || magic != mcap::MAGIC {
-        return Err(ReplayError::NotMcap { path: display.to_string() });
+        return Err(ReplayError::NotMcap {
+            path: display.to_string(),
+        });
     }
-    let unfinished = |reason: &str| ReplayError::Unfinished { path: display.to_string(), reason: reason.to_string() };
-    file.seek(SeekFrom::Start(file_size.saturating_sub(8))).map_err(io)?;
+    let unfinished = |reason: &str| ReplayError::Unfinished {
+        path: display.to_string(),
+        reason: reason.to_string(),
+    };
+    file.seek(SeekFrom::Start(file_size.saturating_sub(8)))
+        .map_err(io)?;
     file.read_exact(&mut magic).map_err(io)?;
     if file_size < 16 + 29 || magic != mcap::MAGIC {
-        return Err(unfinished("no footer: the file does not end with the MCAP magic"));
+        return Err(unfinished(
+            "no footer: the file does not end with the MCAP magic",
+        ));
     }
     file.seek(SeekFrom::Start(0)).map_err(io)?;
     let mut reader = SummaryReader::new();
@@ -114,7 +135,9 @@ pub(crate) fn read_summary(file: &mut File, display: &str, file_size: u64) -> Re
             }
         }
     }
-    let summary = reader.finish().ok_or_else(|| unfinished("the footer points at no summary section"))?;
+    let summary = reader
+        .finish()
+        .ok_or_else(|| unfinished("the footer points at no summary section"))?;
     Ok((summary, read))
 }
 
@@ -130,31 +153,52 @@ impl Log {
         let file_size = file.metadata().map_err(ReplayError::io(&display))?.len();
         let (summary, mut summary_bytes) = read_summary(&mut file, &display, file_size)?;
 
-        let counts = summary.stats.as_ref().map(|s| s.channel_message_counts.clone()).unwrap_or_default();
+        let counts = summary
+            .stats
+            .as_ref()
+            .map(|s| s.channel_message_counts.clone())
+            .unwrap_or_default();
         let mut topics: Vec<TopicInfo> = summary
             .channels
             .values()
             .map(|c| TopicInfo {
                 name: c.topic.clone(),
                 topic: Topic::from_mcap_name(&c.topic),
-                schema_name: c.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+                schema_name: c
+                    .schema
+                    .as_ref()
+                    .map(|s| s.name.clone())
+                    .unwrap_or_default(),
                 message_count: counts.get(&c.id).copied().unwrap_or(0),
                 channel_id: c.id,
             })
             .collect();
-        topics.sort_by(|a, b| (a.topic.is_none(), a.topic, &a.name).cmp(&(b.topic.is_none(), b.topic, &b.name)));
+        topics.sort_by(|a, b| {
+            (a.topic.is_none(), a.topic, &a.name).cmp(&(b.topic.is_none(), b.topic, &b.name))
+        });
         let listing = || {
             if topics.is_empty() {
                 "none".to_string()
             } else {
-                topics.iter().map(|t| format!("{} ({})", t.name, t.schema_name)).collect::<Vec<_>>().join(", ")
+                topics
+                    .iter()
+                    .map(|t| format!("{} ({})", t.name, t.schema_name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             }
         };
-        let not_slope = |reason: String| ReplayError::NotSlopeLog { path: display.clone(), reason, topics: listing() };
+        let not_slope = |reason: String| ReplayError::NotSlopeLog {
+            path: display.clone(),
+            reason,
+            topics: listing(),
+        };
         let mut channel_topics = HashMap::new();
         for t in &topics {
             let Some(topic) = t.topic else { continue };
-            let encoding = summary.channels[&t.channel_id].schema.as_ref().map(|s| s.encoding.as_str());
+            let encoding = summary.channels[&t.channel_id]
+                .schema
+                .as_ref()
+                .map(|s| s.encoding.as_str());
             if t.schema_name != topic.schema_name() || encoding != Some("protobuf") {
                 return Err(not_slope(format!(
                     "topic {} has schema `{}` ({}), expected `{}` (protobuf)",
@@ -166,7 +210,10 @@ impl Log {
             }
             channel_topics.insert(t.channel_id, topic);
         }
-        if !topics.iter().any(|t| t.topic == Some(Topic::Scene) && t.message_count > 0) {
+        if !topics
+            .iter()
+            .any(|t| t.topic == Some(Topic::Scene) && t.message_count > 0)
+        {
             return Err(not_slope("it has no /dem/scene message".into()));
         }
 
@@ -174,8 +221,8 @@ impl Log {
         for idx in &summary.metadata_indexes {
             let (bytes, body) = read_record(&mut file, &display, idx.offset, Some(idx.length))?;
             summary_bytes += bytes;
-            if let mcap::records::Record::Metadata(m) =
-                mcap::parse_record(op::METADATA, &body).map_err(ReplayError::mcap(&display, "metadata record"))?
+            if let mcap::records::Record::Metadata(m) = mcap::parse_record(op::METADATA, &body)
+                .map_err(ReplayError::mcap(&display, "metadata record"))?
             {
                 metadata.insert(m.name, m.metadata);
             }
@@ -196,7 +243,12 @@ impl Log {
         let scene = match scenes.next() {
             Some(Ok(Record::Scene(s))) => s,
             Some(Err(e)) => return Err(e),
-            _ => return Err(not_slope_after(&log, "its /dem/scene topic holds no message")),
+            _ => {
+                return Err(not_slope_after(
+                    &log,
+                    "its /dem/scene topic holds no message",
+                ))
+            }
         };
         log.summary_bytes += scenes.bytes_read();
         if scene.schema_version > SCHEMA_VERSION {
@@ -244,12 +296,20 @@ impl Log {
 
     /// Messages on `topic` (0 when not recorded).
     pub fn message_count(&self, topic: Topic) -> u64 {
-        self.topics.iter().filter(|t| t.topic == Some(topic)).map(|t| t.message_count).sum()
+        self.topics
+            .iter()
+            .filter(|t| t.topic == Some(topic))
+            .map(|t| t.message_count)
+            .sum()
     }
 
     /// First and last log time of any message, ns.
     pub fn time_range(&self) -> (u64, u64) {
-        self.summary.stats.as_ref().map(|s| (s.message_start_time, s.message_end_time)).unwrap_or((0, 0))
+        self.summary
+            .stats
+            .as_ref()
+            .map(|s| (s.message_start_time, s.message_end_time))
+            .unwrap_or((0, 0))
     }
 
     /// First and last log time of any message, s.
@@ -270,17 +330,30 @@ impl Log {
     }
 
     fn recorded(&self) -> String {
-        let names: Vec<_> = self.topics.iter().filter(|t| t.message_count > 0).map(|t| t.name.as_str()).collect();
+        let names: Vec<_> = self
+            .topics
+            .iter()
+            .filter(|t| t.message_count > 0)
+            .map(|t| t.name.as_str())
+            .collect();
         names.join(", ")
     }
 
     fn check_window(&self, w: Window) -> Result<(), ReplayError> {
         if w.end_ns <= w.start_ns {
-            return Err(ReplayError::EmptyWindow { start_ns: w.start_ns, end_ns: w.end_ns });
+            return Err(ReplayError::EmptyWindow {
+                start_ns: w.start_ns,
+                end_ns: w.end_ns,
+            });
         }
         let (a, b) = self.time_range();
         if w != Window::ALL && (w.end_ns <= a || w.start_ns > b) {
-            return Err(ReplayError::WindowOutside { start_ns: w.start_ns, end_ns: w.end_ns, log_start_ns: a, log_end_ns: b });
+            return Err(ReplayError::WindowOutside {
+                start_ns: w.start_ns,
+                end_ns: w.end_ns,
+                log_start_ns: a,
+                log_end_ns: b,
+            });
         }
         Ok(())
     }
@@ -302,7 +375,7 @@ impl Log {
             path: self.display.clone(),
             reader,
             channel_topics: self.channel_topics.clone(),
-            bond_model: self.scene.bonds.clone(),
+            bond_model: self.scene.bonds,
             buf: Vec::new(),
             bytes_read: 0,
             chunks_read: 0,
@@ -317,8 +390,17 @@ impl Log {
         if self.message_count(Topic::Particles) == 0 {
             return Err(self.missing(Topic::Particles));
         }
-        let topics = [Topic::Particles, Topic::Contacts, Topic::Bonds, Topic::Plate, Topic::Stats];
-        Ok(Frames { inner: self.messages(window, &topics)?, pending: None })
+        let topics = [
+            Topic::Particles,
+            Topic::Contacts,
+            Topic::Bonds,
+            Topic::Plate,
+            Topic::Stats,
+        ];
+        Ok(Frames {
+            inner: self.messages(window, &topics)?,
+            pending: None,
+        })
     }
 
     fn missing(&self, topic: Topic) -> ReplayError {
@@ -333,12 +415,19 @@ impl Log {
     /// The log times (ns, ascending) of every message on `topic`, from the
     /// message indexes: no chunk is decompressed.
     pub fn frame_times(&self, topic: Topic) -> Result<Vec<u64>, ReplayError> {
-        let ids: Vec<u16> = self.channel_topics.iter().filter(|(_, t)| **t == topic).map(|(id, _)| *id).collect();
+        let ids: Vec<u16> = self
+            .channel_topics
+            .iter()
+            .filter(|(_, t)| **t == topic)
+            .map(|(id, _)| *id)
+            .collect();
         let mut file = File::open(&self.path).map_err(ReplayError::io(&self.display))?;
         let mut times = Vec::new();
         for chunk in &self.summary.chunk_indexes {
             for id in &ids {
-                let Some(&offset) = chunk.message_index_offsets.get(id) else { continue };
+                let Some(&offset) = chunk.message_index_offsets.get(id) else {
+                    continue;
+                };
                 let (_, body) = read_record(&mut file, &self.display, offset, None)?;
                 match mcap::parse_record(op::MESSAGE_INDEX, &body) {
                     Ok(mcap::records::Record::MessageIndex(MessageIndex { records, .. })) => {
@@ -364,7 +453,13 @@ impl Log {
             (a, b) => a.or(b),
         };
         let Some(at) = best else { return Ok(None) };
-        let mut it = self.messages(Window { start_ns: at, end_ns: at + 1 }, &[topic])?;
+        let mut it = self.messages(
+            Window {
+                start_ns: at,
+                end_ns: at + 1,
+            },
+            &[topic],
+        )?;
         it.next().transpose()
     }
 }
@@ -373,21 +468,37 @@ fn not_slope_after(log: &Log, reason: &str) -> ReplayError {
     ReplayError::NotSlopeLog {
         path: log.display.clone(),
         reason: reason.to_string(),
-        topics: log.topics.iter().map(|t| t.name.clone()).collect::<Vec<_>>().join(", "),
+        topics: log
+            .topics
+            .iter()
+            .map(|t| t.name.clone())
+            .collect::<Vec<_>>()
+            .join(", "),
     }
 }
 
 /// Reads one record at `offset` (opcode, length, body); returns the bytes
 /// read and the body. `length`, when known, is the whole record's length.
-fn read_record(file: &mut File, display: &str, offset: u64, length: Option<u64>) -> Result<(u64, Vec<u8>), ReplayError> {
-    let io = |e| ReplayError::Io { path: display.to_string(), source: e };
+fn read_record(
+    file: &mut File,
+    display: &str,
+    offset: u64,
+    length: Option<u64>,
+) -> Result<(u64, Vec<u8>), ReplayError> {
+    let io = |e| ReplayError::Io {
+        path: display.to_string(),
+        source: e,
+    };
     file.seek(SeekFrom::Start(offset)).map_err(io)?;
     let mut head = [0u8; 9];
     file.read_exact(&mut head).map_err(io)?;
     let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or_default());
     let size = file.metadata().map_err(io)?.len();
     if length.is_some_and(|l| l != len + 9) || offset + 9 + len > size {
-        return Err(ReplayError::mcap(display, &format!("record at byte {offset}"))(mcap::McapError::BadIndex));
+        return Err(ReplayError::mcap(
+            display,
+            &format!("record at byte {offset}"),
+        )(mcap::McapError::BadIndex));
     }
     let mut body = vec![0u8; len as usize];
     file.read_exact(&mut body).map_err(io)?;
@@ -440,34 +551,45 @@ impl Messages {
             match event {
                 IndexedReadEvent::ReadChunkRequest { offset, length } => {
                     self.buf.resize(length, 0);
-                    let read = self.file.seek(SeekFrom::Start(offset)).and_then(|_| self.file.read_exact(&mut self.buf));
+                    let read = self
+                        .file
+                        .seek(SeekFrom::Start(offset))
+                        .and_then(|_| self.file.read_exact(&mut self.buf));
                     if let Err(e) = read {
-                        return Some(Err(ReplayError::Io { path: self.path.clone(), source: e }));
+                        return Some(Err(ReplayError::Io {
+                            path: self.path.clone(),
+                            source: e,
+                        }));
                     }
                     self.bytes_read += length as u64;
                     self.chunks_read += 1;
                     if let Err(e) = self.reader.insert_chunk_record_data(offset, &self.buf) {
-                        return Some(Err(ReplayError::mcap(&self.path, &format!("chunk at byte {offset}"))(e)));
+                        return Some(Err(ReplayError::mcap(
+                            &self.path,
+                            &format!("chunk at byte {offset}"),
+                        )(e)));
                     }
                 }
                 IndexedReadEvent::Message { header, data } => {
                     // Foreign channels are never requested, so this is one of ours.
-                    let Some(&topic) = self.channel_topics.get(&header.channel_id) else { continue };
+                    let Some(&topic) = self.channel_topics.get(&header.channel_id) else {
+                        continue;
+                    };
                     let mut decoded = Record::decode(topic, data);
                     if let (Ok(Record::Bonds(f)), Some(model)) = (&mut decoded, &self.bond_model) {
                         if crate::record::bond_ratios::ratios_omitted(f) {
                             crate::record::bond_ratios::fill_bond_ratios(model, f);
                         }
                     }
-                    return Some(
-                        decoded.map(|r| (header.log_time, r)).map_err(|source| ReplayError::Decode {
+                    return Some(decoded.map(|r| (header.log_time, r)).map_err(|source| {
+                        ReplayError::Decode {
                             path: self.path.clone(),
                             topic: topic.name(),
                             schema: topic.schema_name(),
                             log_time: header.log_time,
                             source,
-                        }),
-                    );
+                        }
+                    }));
                 }
             }
         }
@@ -518,7 +640,8 @@ impl Iterator for Frames {
                     }
                 }
             }
-            let (mut particles, mut contacts, mut bonds, mut plate, mut stats) = (None, None, None, None, None);
+            let (mut particles, mut contacts, mut bonds, mut plate, mut stats) =
+                (None, None, None, None, None);
             for p in parts {
                 match p {
                     Record::Particles(m) => particles = Some(m),
@@ -530,7 +653,15 @@ impl Iterator for Frames {
                 }
             }
             if let Some(particles) = particles {
-                return Some(Ok(Frame { step, time, particles, contacts, bonds, plate, stats }));
+                return Some(Ok(Frame {
+                    step,
+                    time,
+                    particles,
+                    contacts,
+                    bonds,
+                    plate,
+                    stats,
+                }));
             }
         }
     }

@@ -5,12 +5,12 @@
 //! - [`recover`]: rebuild a truncated log from its complete chunks (`slope-topo recover`).
 //! - [`cli`]: the `info`, `verify` and `recover` subcommands.
 
+pub mod cli;
 mod error;
 mod log;
+pub mod recover;
 mod scan;
 pub mod verify;
-pub mod recover;
-pub mod cli;
 
 pub use crate::record::Record;
 pub use error::ReplayError;

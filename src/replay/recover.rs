@@ -33,15 +33,27 @@ pub struct RecoverReport {
 impl std::fmt::Display for RecoverReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let span = match self.log_time {
-            Some((a, b)) => format!("log time {:.6} s .. {:.6} s", a as f64 * 1e-9, b as f64 * 1e-9),
+            Some((a, b)) => format!(
+                "log time {:.6} s .. {:.6} s",
+                a as f64 * 1e-9,
+                b as f64 * 1e-9
+            ),
             None => "no messages".into(),
         };
-        writeln!(f, "saved {} messages from {} complete chunks, {span}", self.messages, self.chunks)?;
+        writeln!(
+            f,
+            "saved {} messages from {} complete chunks, {span}",
+            self.messages, self.chunks
+        )?;
         for (t, n) in &self.topics {
             writeln!(f, "  {t:<18} {n:>8}")?;
         }
         match &self.stopped {
-            Some(why) => write!(f, "used {} of {} bytes; stopped: {why}", self.bytes_used, self.input_size),
+            Some(why) => write!(
+                f,
+                "used {} of {} bytes; stopped: {why}",
+                self.bytes_used, self.input_size
+            ),
             None => write!(f, "the input was complete ({} bytes)", self.input_size),
         }
     }
@@ -65,7 +77,9 @@ impl<W: std::io::Write + std::io::Seek> Copy<W> {
         if let Some(&out) = self.channel_map.get(&id) {
             return Ok(Some(out));
         }
-        let Some(c) = self.channels.get(&id).cloned() else { return Ok(None) };
+        let Some(c) = self.channels.get(&id).cloned() else {
+            return Ok(None);
+        };
         let schema = match self.schema_map.get(&c.schema_id) {
             Some(&s) => s,
             None => match self.schemas.get(&c.schema_id) {
@@ -77,14 +91,24 @@ impl<W: std::io::Write + std::io::Seek> Copy<W> {
                 None => 0,
             },
         };
-        let out = self.out.add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)?;
+        let out = self
+            .out
+            .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)?;
         self.channel_map.insert(id, out);
         Ok(Some(out))
     }
 
     fn message(&mut self, header: &MessageHeader, data: &[u8]) -> Result<(), mcap::McapError> {
-        let Some(channel_id) = self.channel(header.channel_id)? else { return Ok(()) };
-        self.out.write_to_known_channel(&MessageHeader { channel_id, ..*header }, data)?;
+        let Some(channel_id) = self.channel(header.channel_id)? else {
+            return Ok(());
+        };
+        self.out.write_to_known_channel(
+            &MessageHeader {
+                channel_id,
+                ..*header
+            },
+            data,
+        )?;
         let r = &mut self.report;
         r.messages += 1;
         let topic = self.channels[&header.channel_id].topic.clone();
@@ -106,7 +130,10 @@ impl<W: std::io::Write + std::io::Seek> Visitor for Copy<W> {
         }
         let result = match rec {
             McapRecord::Schema { header, data } => {
-                self.schemas.insert(header.id, (header.name.clone(), header.encoding.clone(), data.to_vec()));
+                self.schemas.insert(
+                    header.id,
+                    (header.name.clone(), header.encoding.clone(), data.to_vec()),
+                );
                 Ok(())
             }
             McapRecord::Channel(c) => {
@@ -134,17 +161,25 @@ impl<W: std::io::Write + std::io::Seek> Visitor for Copy<W> {
 /// reads linearly with CRC checks, stops at the first damaged or partial
 /// record, and writes a finished log with run status `recovered` (the
 /// original status, if there was one, is kept as `original_status`).
-pub fn recover(input: impl AsRef<Path>, output: impl AsRef<Path>) -> Result<RecoverReport, ReplayError> {
+pub fn recover(
+    input: impl AsRef<Path>,
+    output: impl AsRef<Path>,
+) -> Result<RecoverReport, ReplayError> {
     let (input, output) = (input.as_ref(), output.as_ref());
     let in_display = input.display().to_string();
     let out_display = output.display().to_string();
-    let input_size = std::fs::metadata(input).map_err(ReplayError::io(&in_display))?.len();
+    let input_size = std::fs::metadata(input)
+        .map_err(ReplayError::io(&in_display))?
+        .len();
     if let (Ok(a), Ok(b)) = (input.canonicalize(), output.canonicalize()) {
         if a == b {
             return Err(ReplayError::SameFile { path: in_display });
         }
     }
-    let write_err = |source| ReplayError::Write { path: out_display.clone(), source };
+    let write_err = |source| ReplayError::Write {
+        path: out_display.clone(),
+        source,
+    };
     let file = File::create(output).map_err(ReplayError::io(&out_display))?;
     let out = WriteOptions::new()
         .compression(Some(Compression::Zstd))
@@ -161,7 +196,10 @@ pub fn recover(input: impl AsRef<Path>, output: impl AsRef<Path>) -> Result<Reco
         channel_map: HashMap::new(),
         run_metadata: None,
         other_metadata: Vec::new(),
-        report: RecoverReport { input_size, ..Default::default() },
+        report: RecoverReport {
+            input_size,
+            ..Default::default()
+        },
         error: None,
         chunk_end: 0,
     };
@@ -174,7 +212,10 @@ pub fn recover(input: impl AsRef<Path>, output: impl AsRef<Path>) -> Result<Reco
         None => input_size,
     };
     copy.report.stopped = match end.stop {
-        Some(s) if s.kind == StopKind::Truncated => Some(format!("{} (a partial record: the file was cut or the writer killed)", s.reason)),
+        Some(s) if s.kind == StopKind::Truncated => Some(format!(
+            "{} (a partial record: the file was cut or the writer killed)",
+            s.reason
+        )),
         Some(s) => Some(s.reason),
         None if !end.footer => Some("the file has no footer".into()),
         None => None,
@@ -188,7 +229,10 @@ pub fn recover(input: impl AsRef<Path>, output: impl AsRef<Path>) -> Result<Reco
         meta.insert("original_status".into(), original_status);
     }
     meta.insert("recovered_from".into(), in_display.clone());
-    meta.insert("recovered_messages".into(), copy.report.messages.to_string());
+    meta.insert(
+        "recovered_messages".into(),
+        copy.report.messages.to_string(),
+    );
     if let Some(stop) = &copy.report.stopped {
         meta.insert("recovered_stop".into(), stop.clone());
     }
@@ -196,7 +240,11 @@ pub fn recover(input: impl AsRef<Path>, output: impl AsRef<Path>) -> Result<Reco
     for m in &copy.other_metadata {
         out.write_metadata(m).map_err(write_err)?;
     }
-    out.write_metadata(&Metadata { name: RUN_METADATA.into(), metadata: meta }).map_err(write_err)?;
+    out.write_metadata(&Metadata {
+        name: RUN_METADATA.into(),
+        metadata: meta,
+    })
+    .map_err(write_err)?;
     out.finish().map_err(write_err)?;
     let mut inner = out.into_inner();
     std::io::Write::flush(&mut inner).map_err(ReplayError::io(&out_display))?;

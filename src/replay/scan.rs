@@ -75,7 +75,11 @@ pub(crate) trait Visitor {
 }
 
 /// Reads `path` linearly. Only a missing MCAP magic and I/O errors are errors.
-pub(crate) fn scan(path: &str, validate_crcs: bool, v: &mut dyn Visitor) -> Result<ScanEnd, ReplayError> {
+pub(crate) fn scan(
+    path: &str,
+    validate_crcs: bool,
+    v: &mut dyn Visitor,
+) -> Result<ScanEnd, ReplayError> {
     let mut file = File::open(path).map_err(ReplayError::io(path))?;
     let size = file.metadata().map_err(ReplayError::io(path))?.len();
     let opts = LinearReaderOptions::default()
@@ -93,21 +97,33 @@ pub(crate) fn scan(path: &str, validate_crcs: bool, v: &mut dyn Visitor) -> Resu
     while let Some(event) = reader.next_event() {
         let event = match event {
             Ok(e) => e,
-            Err(mcap::McapError::BadMagic) if offset == 8 => return Err(ReplayError::NotMcap { path: path.into() }),
+            Err(mcap::McapError::BadMagic) if offset == 8 => {
+                return Err(ReplayError::NotMcap { path: path.into() })
+            }
             Err(e) => {
                 let kind = match e {
-                    mcap::McapError::UnexpectedEof | mcap::McapError::RecordTooLarge { .. } => StopKind::Truncated,
-                    mcap::McapError::BadDataCrc { .. } | mcap::McapError::BadSummaryCrc { .. } => StopKind::Crc,
+                    mcap::McapError::UnexpectedEof | mcap::McapError::RecordTooLarge { .. } => {
+                        StopKind::Truncated
+                    }
+                    mcap::McapError::BadDataCrc { .. } | mcap::McapError::BadSummaryCrc { .. } => {
+                        StopKind::Crc
+                    }
                     _ => StopKind::Corrupt,
                 };
                 let reason = match &e {
-                    mcap::McapError::UnexpectedEof => format!("the file ends inside the record at byte {offset}"),
+                    mcap::McapError::UnexpectedEof => {
+                        format!("the file ends inside the record at byte {offset}")
+                    }
                     mcap::McapError::RecordTooLarge { len, .. } => {
                         format!("the file ends inside the record at byte {offset} (it claims {len} bytes, beyond the end of the file)")
                     }
                     other => format!("at byte {offset}: {other}"),
                 };
-                end.stop = Some(Stop { offset, kind, reason });
+                end.stop = Some(Stop {
+                    offset,
+                    kind,
+                    reason,
+                });
                 break;
             }
         };
@@ -129,11 +145,19 @@ pub(crate) fn scan(path: &str, validate_crcs: bool, v: &mut dyn Visitor) -> Resu
                 let rec = match mcap::parse_record(opcode, data) {
                     Ok(r) => r,
                     Err(e) => {
-                        end.stop = Some(Stop { offset: here, kind: StopKind::Corrupt, reason: format!("record at byte {here} does not parse: {e}") });
+                        end.stop = Some(Stop {
+                            offset: here,
+                            kind: StopKind::Corrupt,
+                            reason: format!("record at byte {here} does not parse: {e}"),
+                        });
                         break;
                     }
                 };
-                let place = if in_summary { Place::Summary(here) } else { Place::Data(here) };
+                let place = if in_summary {
+                    Place::Summary(here)
+                } else {
+                    Place::Data(here)
+                };
                 match opcode {
                     op::DATA_END => {
                         end.data_end = true;
@@ -151,8 +175,18 @@ pub(crate) fn scan(path: &str, validate_crcs: bool, v: &mut dyn Visitor) -> Resu
 
 /// Opens one chunk record: decompress, check its CRC, parse every record,
 /// then hand them to the visitor (all or nothing).
-fn chunk(at: u64, data: &[u8], validate: bool, scratch: &mut Vec<u8>, v: &mut dyn Visitor) -> Result<(), Stop> {
-    let corrupt = |reason: String| Stop { offset: at, kind: StopKind::Corrupt, reason };
+fn chunk(
+    at: u64,
+    data: &[u8],
+    validate: bool,
+    scratch: &mut Vec<u8>,
+    v: &mut dyn Visitor,
+) -> Result<(), Stop> {
+    let corrupt = |reason: String| Stop {
+        offset: at,
+        kind: StopKind::Corrupt,
+        reason,
+    };
     let (header, compressed) = match mcap::parse_record(op::CHUNK, data) {
         Ok(Record::Chunk { header, data }) => (header, data),
         Ok(_) => return Err(corrupt(format!("chunk at byte {at} is not a chunk"))),
@@ -167,11 +201,29 @@ fn chunk(at: u64, data: &[u8], validate: bool, scratch: &mut Vec<u8>, v: &mut dy
                     *scratch = d;
                     &scratch[..]
                 }
-                Ok(d) => return Err(corrupt(format!("chunk at byte {at} decompresses to {} bytes, its header says {}", d.len(), header.uncompressed_size))),
-                Err(e) => return Err(Stop { offset: at, kind: StopKind::Crc, reason: format!("chunk at byte {at} is damaged: its zstd data does not decompress ({e})") }),
+                Ok(d) => {
+                    return Err(corrupt(format!(
+                        "chunk at byte {at} decompresses to {} bytes, its header says {}",
+                        d.len(),
+                        header.uncompressed_size
+                    )))
+                }
+                Err(e) => {
+                    return Err(Stop {
+                        offset: at,
+                        kind: StopKind::Crc,
+                        reason: format!(
+                        "chunk at byte {at} is damaged: its zstd data does not decompress ({e})"
+                    ),
+                    })
+                }
             }
         }
-        other => return Err(corrupt(format!("chunk at byte {at} uses compression `{other}`, which slope does not read"))),
+        other => {
+            return Err(corrupt(format!(
+                "chunk at byte {at} uses compression `{other}`, which slope does not read"
+            )))
+        }
     };
     if validate && header.uncompressed_crc != 0 {
         let computed = crc32fast::hash(records);
@@ -179,7 +231,10 @@ fn chunk(at: u64, data: &[u8], validate: bool, scratch: &mut Vec<u8>, v: &mut dy
             return Err(Stop {
                 offset: at,
                 kind: StopKind::Crc,
-                reason: format!("chunk at byte {at}: CRC mismatch (stored {:08x}, computed {computed:08x})", header.uncompressed_crc),
+                reason: format!(
+                    "chunk at byte {at}: CRC mismatch (stored {:08x}, computed {computed:08x})",
+                    header.uncompressed_crc
+                ),
             });
         }
     }
@@ -187,22 +242,41 @@ fn chunk(at: u64, data: &[u8], validate: bool, scratch: &mut Vec<u8>, v: &mut dy
     let mut pos = 0usize;
     while pos < records.len() {
         let Some(head) = records.get(pos..pos + 9) else {
-            return Err(corrupt(format!("chunk at byte {at}: record at {pos} is cut")));
+            return Err(corrupt(format!(
+                "chunk at byte {at}: record at {pos} is cut"
+            )));
         };
         let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or_default()) as usize;
         let Some(body) = records.get(pos + 9..(pos + 9).saturating_add(len)) else {
-            return Err(corrupt(format!("chunk at byte {at}: record at {pos} is cut")));
+            return Err(corrupt(format!(
+                "chunk at byte {at}: record at {pos} is cut"
+            )));
         };
         match mcap::parse_record(head[0], body) {
             Ok(r) => parsed.push((pos as u64, r)),
-            Err(e) => return Err(corrupt(format!("chunk at byte {at}: record at {pos} does not parse: {e}"))),
+            Err(e) => {
+                return Err(corrupt(format!(
+                    "chunk at byte {at}: record at {pos} does not parse: {e}"
+                )))
+            }
         }
         pos += 9 + len;
     }
-    let found = ChunkFound { offset: at, length: 9 + data.len() as u64, compressed_len: compressed.len() as u64, header };
+    let found = ChunkFound {
+        offset: at,
+        length: 9 + data.len() as u64,
+        compressed_len: compressed.len() as u64,
+        header,
+    };
     v.chunk(&found);
     for (offset, rec) in &parsed {
-        v.record(Place::Chunk { chunk: at, offset: *offset }, rec);
+        v.record(
+            Place::Chunk {
+                chunk: at,
+                offset: *offset,
+            },
+            rec,
+        );
     }
     Ok(())
 }

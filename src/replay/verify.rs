@@ -41,7 +41,11 @@ impl VerifyReport {
 
 impl std::fmt::Display for VerifyReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "{}: {} bytes, {} chunks, {} messages ({} indexed)", self.path, self.file_size, self.chunks, self.messages, self.indexed_messages)?;
+        writeln!(
+            f,
+            "{}: {} bytes, {} chunks, {} messages ({} indexed)",
+            self.path, self.file_size, self.chunks, self.messages, self.indexed_messages
+        )?;
         for (t, n) in &self.topics {
             writeln!(f, "  {t:<18} {n:>8}")?;
         }
@@ -49,7 +53,10 @@ impl std::fmt::Display for VerifyReport {
             writeln!(f, "  log time {a} .. {b} ns")?;
         }
         if self.ok() {
-            write!(f, "OK: CRCs, indexes, statistics, decoding and finite values all check out")
+            write!(
+                f,
+                "OK: CRCs, indexes, statistics, decoding and finite values all check out"
+            )
         } else {
             writeln!(f, "{} problem(s):", self.problems.len())?;
             for p in &self.problems {
@@ -91,24 +98,40 @@ impl Collect {
         let t = header.log_time;
         self.bounds = Some(self.bounds.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
         if let Place::Chunk { chunk, offset } = place {
-            self.chunk_messages.entry(chunk).or_default().push((header.channel_id, t, offset));
+            self.chunk_messages
+                .entry(chunk)
+                .or_default()
+                .push((header.channel_id, t, offset));
         }
         let Some((topic_name, schema_id)) = self.channels.get(&header.channel_id).cloned() else {
-            return self.problem(format!("message at log time {t} on unknown channel {}", header.channel_id));
+            return self.problem(format!(
+                "message at log time {t} on unknown channel {}",
+                header.channel_id
+            ));
         };
-        let Some(topic) = Topic::from_mcap_name(&topic_name) else { return };
+        let Some(topic) = Topic::from_mcap_name(&topic_name) else {
+            return;
+        };
         let schema = self.schemas.get(&schema_id).cloned().unwrap_or_default();
         if schema != topic.schema_name() {
-            return self.problem(format!("{topic_name} has schema `{schema}`, expected `{}`", topic.schema_name()));
+            return self.problem(format!(
+                "{topic_name} has schema `{schema}`, expected `{}`",
+                topic.schema_name()
+            ));
         }
         match Record::decode(topic, data) {
-            Err(e) => self.problem(format!("{topic_name} message at log time {t} does not decode as {schema}: {e}")),
+            Err(e) => self.problem(format!(
+                "{topic_name} message at log time {t} does not decode as {schema}: {e}"
+            )),
             Ok(r) => {
                 if let Err(e) = r.check_finite() {
                     self.problem(format!("log time {t}: {e}"));
                 }
                 if crate::record::time_to_ns(r.time()) != Some(t) {
-                    self.problem(format!("{topic_name} message at log time {t} has time field {} s", r.time()));
+                    self.problem(format!(
+                        "{topic_name} message at log time {t} has time field {} s",
+                        r.time()
+                    ));
                 }
             }
         }
@@ -127,7 +150,9 @@ impl Visitor for Collect {
             McapRecord::Channel(c) => {
                 self.channels.insert(c.id, (c.topic.clone(), c.schema_id));
             }
-            McapRecord::Message { header, data } if !matches!(place, Place::Summary(_)) => self.message(place, header, data),
+            McapRecord::Message { header, data } if !matches!(place, Place::Summary(_)) => {
+                self.message(place, header, data)
+            }
             McapRecord::MessageIndex(mi) => {
                 if let Place::Data(at) = place {
                     self.message_indexes.insert(at, mi.clone());
@@ -144,7 +169,9 @@ impl Visitor for Collect {
 /// unreadable input (no file, not MCAP) is an error.
 pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayError> {
     let display = path.as_ref().display().to_string();
-    let file_size = std::fs::metadata(path.as_ref()).map_err(ReplayError::io(&display))?.len();
+    let file_size = std::fs::metadata(path.as_ref())
+        .map_err(ReplayError::io(&display))?
+        .len();
     let mut c = Collect::default();
     let end = scan(&display, true, &mut c)?;
     let mut problems = Vec::new();
@@ -156,7 +183,10 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
     }
     problems.append(&mut c.decode_problems);
     if c.decode_problem_count > MAX_LISTED {
-        problems.push(format!("... and {} more message problems", c.decode_problem_count - MAX_LISTED));
+        problems.push(format!(
+            "... and {} more message problems",
+            c.decode_problem_count - MAX_LISTED
+        ));
     }
 
     // Statistics against the linear count.
@@ -172,11 +202,16 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
                 ("message_end_time", s.message_end_time, t1),
             ] {
                 if stored != found {
-                    problems.push(format!("statistics.{name} = {stored}, but the file has {found}"));
+                    problems.push(format!(
+                        "statistics.{name} = {stored}, but the file has {found}"
+                    ));
                 }
             }
             if s.channel_message_counts != c.counts {
-                problems.push(format!("statistics.channel_message_counts = {:?}, but the file has {:?}", s.channel_message_counts, c.counts));
+                problems.push(format!(
+                    "statistics.channel_message_counts = {:?}, but the file has {:?}",
+                    s.channel_message_counts, c.counts
+                ));
             }
         }
     }
@@ -185,7 +220,11 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
     let mut indexed = 0u64;
     if end.footer {
         if c.chunk_indexes.len() != c.chunks.len() {
-            problems.push(format!("{} chunk indexes for {} chunks", c.chunk_indexes.len(), c.chunks.len()));
+            problems.push(format!(
+                "{} chunk indexes for {} chunks",
+                c.chunk_indexes.len(),
+                c.chunks.len()
+            ));
         }
         let by_offset: HashMap<u64, &ChunkFound> = c.chunks.iter().map(|k| (k.offset, k)).collect();
         let mut listed = 0;
@@ -198,11 +237,15 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
         for ci in &c.chunk_indexes {
             let at = ci.chunk_start_offset;
             let Some(k) = by_offset.get(&at) else {
-                report(format!("chunk index points at byte {at}, where no chunk starts"), &mut problems);
+                report(
+                    format!("chunk index points at byte {at}, where no chunk starts"),
+                    &mut problems,
+                );
                 continue;
             };
             let h = &k.header;
-            if (h.message_start_time, h.message_end_time) != (ci.message_start_time, ci.message_end_time)
+            if (h.message_start_time, h.message_end_time)
+                != (ci.message_start_time, ci.message_end_time)
                 || k.length != ci.chunk_length
                 || k.compressed_len != ci.compressed_size
                 || h.uncompressed_size != ci.uncompressed_size
@@ -210,7 +253,8 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
             {
                 report(format!("chunk index for byte {at} disagrees with the chunk (times, sizes or compression)"), &mut problems);
             }
-            let mut found: Vec<(u16, u64, u64)> = c.chunk_messages.get(&at).cloned().unwrap_or_default();
+            let mut found: Vec<(u16, u64, u64)> =
+                c.chunk_messages.get(&at).cloned().unwrap_or_default();
             let mut from_index = Vec::new();
             for (&channel, &mi_at) in &ci.message_index_offsets {
                 match c.message_indexes.get(&mi_at) {
@@ -224,7 +268,10 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
             found.sort_unstable();
             from_index.sort_unstable();
             if found != from_index {
-                let wrong = from_index.iter().filter(|e| found.binary_search(e).is_err()).count();
+                let wrong = from_index
+                    .iter()
+                    .filter(|e| found.binary_search(e).is_err())
+                    .count();
                 report(
                     format!("chunk at byte {at}: message indexes list {} messages ({wrong} not at a message with that channel and log time), the chunk holds {}", from_index.len(), found.len()),
                     &mut problems,
@@ -232,7 +279,10 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
             }
         }
         if listed > MAX_LISTED {
-            problems.push(format!("... and {} more index problems", listed - MAX_LISTED));
+            problems.push(format!(
+                "... and {} more index problems",
+                listed - MAX_LISTED
+            ));
         }
     }
 
@@ -246,7 +296,15 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
     let topics = c
         .counts
         .iter()
-        .map(|(id, n)| (c.channels.get(id).map(|(t, _)| t.clone()).unwrap_or_else(|| format!("channel {id}")), *n))
+        .map(|(id, n)| {
+            (
+                c.channels
+                    .get(id)
+                    .map(|(t, _)| t.clone())
+                    .unwrap_or_else(|| format!("channel {id}")),
+                *n,
+            )
+        })
         .collect();
     Ok(VerifyReport {
         path: display,
