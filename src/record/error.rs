@@ -23,8 +23,8 @@ pub enum RecordError {
         source: mcap::McapError,
     },
     /// A float field is NaN or infinite; the log stays valid and holds no NaN.
-    #[error("non-finite value in {topic} field `{field}`{} at step {step}: {value} (the simulation diverged; the message was not written)",
-        .index.map(|i| format!("[{i}]")).unwrap_or_default())]
+    #[error("non-finite value in {} field {field}{} at step {step}: {value} (the simulation diverged; the message was not written)",
+        .topic.name(), .index.map(|i| format!("[{i}]")).unwrap_or_default())]
     NonFinite {
         /// The topic of the message.
         topic: Topic,
