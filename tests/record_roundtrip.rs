@@ -228,3 +228,26 @@ fn a_dropped_sink_finishes_the_log_as_interrupted() {
     assert_eq!(log.message_count(Topic::Particles), 5);
     assert!(slope::replay::verify(&path).unwrap().ok());
 }
+
+/// The independent Python reader (tools/check_log.sh: upstream `mcap` +
+/// `mcap-protobuf-support`) reads our log and decodes every topic with only
+/// the embedded schemas. Needs `.venv` at the repo root (CI creates it);
+/// skipped without it, except under CI.
+#[test]
+fn the_independent_python_reader_decodes_every_topic() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    if !root.join(".venv/bin/python").exists() {
+        assert!(std::env::var_os("CI").is_none(), "CI must create .venv (pip install -r tools/requirements-mcap.txt)");
+        eprintln!("skipped: no .venv at the repo root");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    write(&path, &run(30), McapOptions { flush_every_frames: 7, ..Default::default() });
+    let out = std::process::Command::new(root.join("tools/check_log.sh")).arg(&path).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    for t in Topic::ALL {
+        assert!(text.contains(t.schema_name()), "{t} missing: {text}");
+    }
+}

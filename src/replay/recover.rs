@@ -221,6 +221,9 @@ pub fn recover(
         None => None,
     };
     let mut meta = RunStatus::new(RunOutcome::Recovered).to_metadata();
+    // Unknown after a crash (the original status was at the end of the file).
+    meta.remove("steps");
+    meta.remove("wall_time_s");
     if let Some(orig) = copy.run_metadata.take() {
         let original_status = orig.get("status").cloned().unwrap_or_default();
         for (k, v) in orig {

@@ -2,7 +2,7 @@
 //! summary (statistics, chunk and message indexes) describes what is in the
 //! file, that every message decodes with the compiled schema and holds no NaN.
 
-use super::scan::{scan, ChunkFound, Place, Visitor};
+use super::scan::{scan, ChunkFound, Place, StopKind, Visitor};
 use super::{Log, ReplayError};
 use crate::record::{Record, Topic};
 use mcap::records::{ChunkIndex, MessageIndex, Record as McapRecord, Statistics};
@@ -176,7 +176,11 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
     let end = scan(&display, true, &mut c)?;
     let mut problems = Vec::new();
     if let Some(stop) = &end.stop {
-        problems.push(format!("linear pass stopped: {}", stop.reason));
+        let fix = match stop.kind {
+            StopKind::Truncated => format!("; run `slope-topo recover {display} FIXED.mcap` to save the complete chunks"),
+            _ => format!("; `slope-topo recover {display} FIXED.mcap` keeps the chunks before the damage"),
+        };
+        problems.push(format!("linear pass stopped: {}{fix}", stop.reason));
     }
     if end.stop.is_none() && !end.footer {
         problems.push("no footer: the file is unfinished (run `slope-topo recover IN OUT`)".into());
