@@ -237,16 +237,33 @@ fn a_dropped_sink_finishes_the_log_as_interrupted() {
 fn the_independent_python_reader_decodes_every_topic() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     if !root.join(".venv/bin/python").exists() {
-        assert!(std::env::var_os("CI").is_none(), "CI must create .venv (pip install -r tools/requirements-mcap.txt)");
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must create .venv (pip install -r tools/requirements-mcap.txt)"
+        );
         eprintln!("skipped: no .venv at the repo root");
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
-    write(&path, &run(30), McapOptions { flush_every_frames: 7, ..Default::default() });
-    let out = std::process::Command::new(root.join("tools/check_log.sh")).arg(&path).output().unwrap();
+    write(
+        &path,
+        &run(30),
+        McapOptions {
+            flush_every_frames: 7,
+            ..Default::default()
+        },
+    );
+    let out = std::process::Command::new(root.join("tools/check_log.sh"))
+        .arg(&path)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for t in Topic::ALL {
         assert!(text.contains(t.schema_name()), "{t} missing: {text}");
     }

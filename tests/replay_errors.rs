@@ -219,6 +219,17 @@ fn a_flipped_byte_in_a_chunk_fails_verify() {
         "{text}"
     );
 
+    // Reads check no CRC unless asked to.
+    let log = Log::open(&bad).unwrap();
+    let e = log
+        .messages(Window::ALL, &Topic::ALL)
+        .unwrap()
+        .with_crc_check()
+        .find_map(Result::err)
+        .unwrap();
+    assert!(matches!(e, ReplayError::Crc { .. }), "{e}");
+    assert!(e.to_string().contains("slope-topo verify"), "{e}");
+
     // Recover keeps the chunk before the damage.
     let r = recover(&bad, dir.path().join("fixed.mcap")).unwrap();
     assert!(r.chunks == 1 && r.messages > 0, "{r}");

@@ -99,7 +99,9 @@ pub struct McapSink {
 
 impl McapSink {
     /// Creates (truncates) the log at `path`.
-    pub fn create(path: impl AsRef<Path>, options: McapOptions) -> Result<Self, RecordError> {
+    /// The scene is always recorded (a log without it cannot be replayed).
+    pub fn create(path: impl AsRef<Path>, mut options: McapOptions) -> Result<Self, RecordError> {
+        options.topics = options.topics.with(Topic::Scene);
         let path = path.as_ref().to_path_buf();
         let file = File::create(&path).map_err(|source| RecordError::Create {
             path: path.clone(),

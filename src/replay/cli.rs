@@ -41,7 +41,9 @@ pub struct RecoverArgs {
 pub fn info_json(log: &Log) -> serde_json::Value {
     let s = log.scene();
     let (t0, t1) = log.time_range();
-    let frames = log.message_count(Topic::Particles);
+    let frames = log
+        .message_count(Topic::Particles)
+        .max(log.message_count(Topic::Stats));
     let topics: Vec<_> = log
         .topics()
         .iter()
@@ -90,7 +92,9 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
     let s = log.scene();
     let (a, b) = log.time_range_s();
     println!("{}", log.path().display());
-    let frames = log.message_count(Topic::Particles);
+    let frames = log
+        .message_count(Topic::Particles)
+        .max(log.message_count(Topic::Stats));
     let per_frame = if frames > 0 {
         format!(
             ", {:.1} kB/frame",

@@ -11,6 +11,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A half-open log-time window `[start_ns, end_ns)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,6 +89,15 @@ pub struct Log {
     topics: Vec<TopicInfo>,
     channel_topics: HashMap<u16, Topic>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
+    chunks: Arc<HashMap<u64, ChunkMeta>>,
+}
+
+/// What a CRC check of a chunk needs, by the offset of its compressed data.
+#[derive(Debug, Clone)]
+struct ChunkMeta {
+    start: u64,
+    compression: String,
+    uncompressed_size: u64,
 }
 
 /// Reads the summary of an MCAP file (footer first, then the summary
@@ -228,7 +238,20 @@ impl Log {
             }
         }
 
+        let chunks = summary
+            .chunk_indexes
+            .iter()
+            .filter_map(|c| {
+                let meta = ChunkMeta {
+                    start: c.chunk_start_offset,
+                    compression: c.compression.clone(),
+                    uncompressed_size: c.uncompressed_size,
+                };
+                c.compressed_data_offset().ok().map(|at| (at, meta))
+            })
+            .collect();
         let mut log = Log {
+            chunks: Arc::new(chunks),
             path,
             display,
             file_size,
@@ -376,6 +399,8 @@ impl Log {
             reader,
             channel_topics: self.channel_topics.clone(),
             bond_model: self.scene.bonds,
+            check_crcs: false,
+            chunks: self.chunks.clone(),
             buf: Vec::new(),
             bytes_read: 0,
             chunks_read: 0,
@@ -513,6 +538,8 @@ pub struct Messages {
     channel_topics: HashMap<u16, Topic>,
     /// To derive the bond ratios the writer omitted.
     bond_model: Option<pb::BondModel>,
+    check_crcs: bool,
+    chunks: Arc<HashMap<u64, ChunkMeta>>,
     buf: Vec<u8>,
     bytes_read: u64,
     chunks_read: u64,
@@ -520,6 +547,57 @@ pub struct Messages {
 }
 
 impl Messages {
+    /// Also checks the CRC of every chunk read (decompressing it a second
+    /// time); a mismatch is a [`ReplayError::Crc`]. Off by default: the
+    /// indexed reader checks no CRCs, `slope-topo verify` checks them all.
+    pub fn with_crc_check(mut self) -> Self {
+        self.check_crcs = true;
+        self
+    }
+
+    fn check_chunk_crc(&mut self, offset: u64) -> Result<(), ReplayError> {
+        let Some(meta) = self.chunks.get(&offset) else {
+            return Err(ReplayError::mcap(
+                &self.path,
+                &format!("chunk data at byte {offset}"),
+            )(mcap::McapError::BadIndex));
+        };
+        // The chunk header: start time, end time, uncompressed size (u64 each), then the CRC.
+        let mut crc = [0u8; 4];
+        let io = |e| ReplayError::Io {
+            path: self.path.clone(),
+            source: e,
+        };
+        self.file
+            .seek(SeekFrom::Start(meta.start + 9 + 24))
+            .map_err(io)?;
+        self.file
+            .read_exact(&mut crc)
+            .map_err(|e| ReplayError::Io {
+                path: self.path.clone(),
+                source: e,
+            })?;
+        let saved = u32::from_le_bytes(crc);
+        if saved == 0 {
+            return Ok(());
+        }
+        let computed = match meta.compression.as_str() {
+            "zstd" => zstd::bulk::decompress(&self.buf, meta.uncompressed_size as usize)
+                .map(|d| crc32fast::hash(&d))
+                .unwrap_or(0),
+            _ => crc32fast::hash(&self.buf),
+        };
+        if computed != saved {
+            return Err(ReplayError::Crc {
+                path: self.path.clone(),
+                what: format!("the chunk at byte {}", meta.start),
+                saved,
+                computed,
+            });
+        }
+        Ok(())
+    }
+
     /// Bytes read from the file so far (chunk records).
     pub fn bytes_read(&self) -> u64 {
         self.bytes_read
@@ -563,6 +641,11 @@ impl Messages {
                     }
                     self.bytes_read += length as u64;
                     self.chunks_read += 1;
+                    if self.check_crcs {
+                        if let Err(e) = self.check_chunk_crc(offset) {
+                            return Some(Err(e));
+                        }
+                    }
                     if let Err(e) = self.reader.insert_chunk_record_data(offset, &self.buf) {
                         return Some(Err(ReplayError::mcap(
                             &self.path,

@@ -177,8 +177,12 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
     let mut problems = Vec::new();
     if let Some(stop) = &end.stop {
         let fix = match stop.kind {
-            StopKind::Truncated => format!("; run `slope-topo recover {display} FIXED.mcap` to save the complete chunks"),
-            _ => format!("; `slope-topo recover {display} FIXED.mcap` keeps the chunks before the damage"),
+            StopKind::Truncated => format!(
+                "; run `slope-topo recover {display} FIXED.mcap` to save the complete chunks"
+            ),
+            _ => format!(
+                "; `slope-topo recover {display} FIXED.mcap` keeps the chunks before the damage"
+            ),
         };
         problems.push(format!("linear pass stopped: {}{fix}", stop.reason));
     }
