@@ -17,6 +17,7 @@ pub mod bench;
 pub mod config;
 pub mod presets;
 pub mod record;
+pub mod replay;
 pub mod sim;
 pub mod topo;
 pub mod verify;
