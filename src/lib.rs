@@ -18,6 +18,8 @@ pub mod config;
 pub mod presets;
 pub mod record;
 pub mod replay;
+pub mod run;
 pub mod sim;
 pub mod topo;
+pub mod units;
 pub mod verify;

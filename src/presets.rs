@@ -168,3 +168,76 @@ pub fn lattice_pile(n: usize) -> RawScene {
     s.plate = None;
     s
 }
+
+/// Geometry of the paper's slope (Zhang et al., Fig. 1), in the paper's
+/// coordinates: x = 0 at the crest edge, the plateau to the left (the load
+/// positions A-D are at negative x), y = 0 on the floor.
+pub mod paper {
+    /// Left wall, m (far enough left that a 10 mm plate at D = -82.5 mm sits on the plateau).
+    pub const X_LEFT: f64 = -0.120;
+    /// Right wall, m (room for debris to run out).
+    pub const X_RIGHT: f64 = 0.250;
+    /// Face angle from the horizontal: the paper's A case (63°) is "slightly larger than
+    /// the angle of the slope", and 55° leaves that ordering.
+    pub const FACE_ANGLE_DEG: f64 = 55.0;
+    /// Particles, all d = 3 mm (paper §3.1).
+    pub const COUNT: usize = 1637;
+    /// Radius, m.
+    pub const RADIUS: f64 = 1.5e-3;
+    /// Load positions (paper §3.1), m.
+    pub const LOAD_POSITIONS: [(&str, f64); 4] = [("A", -0.0525), ("B", -0.0625), ("C", -0.0725), ("D", -0.0825)];
+    /// Plate width, m: 10 mm keeps the four positions (10 mm apart) distinct.
+    pub const PLATE_WIDTH: f64 = 0.010;
+    /// Plate height, m (only its bottom face touches the soil).
+    pub const PLATE_HEIGHT: f64 = 0.005;
+    /// Plate speed, m/s (down). The paper gives none; 0.05 m/s indents 25 mm (8 d) by t_stop.
+    pub const PLATE_SPEED: f64 = 0.05;
+    /// Plate stops at, s; the paper's figures run to 1 s with the plate stopped before.
+    pub const PLATE_STOP: f64 = 0.5;
+
+    /// Load position by name.
+    pub fn load_position(name: &str) -> Option<f64> {
+        LOAD_POSITIONS.iter().find(|(n, _)| n.eq_ignore_ascii_case(name)).map(|(_, x)| *x)
+    }
+}
+
+/// Material, contact and bond settings of the paper (Tab. 1, Tab. 2) with the
+/// values the paper leaves out, each with its reason.
+pub fn paper_base() -> RawScene {
+    RawScene {
+        name: "paper".into(),
+        gravity: [0.0, -9.81],
+        run: RawRun {
+            duration: 1.0,
+            // 0.8 of the critical step, which is computed from the bond graph once bonded
+            // (2/omega_max is the undamped stability limit; notes/dem.md §2 recommends <= 0.8).
+            dt_fraction: Some(0.8),
+            frame_interval: 1e-3,
+            skin_fraction: 0.1,
+            ..RawRun::default()
+        },
+        materials: vec![soil(), steel()],
+        contact: RawContact {
+            normal: RawNormal::Hertz,
+            // Restitution is not in the paper: 0.5, the LIGGGHTS peer's assumption for soil.
+            damping: RawDamping::Tsuji { restitution: 0.5 },
+            // Tab. 1: static friction 0.5.
+            tangential: RawTangential::Mindlin { friction: 0.5, coulomb: CoulombBasis::Elastic },
+            // Tab. 1: rolling friction 0.001; EDEM's default rolling model is type A.
+            rolling: RawRolling::Cdt { friction: 0.001 },
+        },
+        interactions: vec![],
+        particles: vec![],
+        walls: vec![
+            RawWall { name: "floor".into(), from: [paper::X_LEFT, 0.0], to: [paper::X_RIGHT, 0.0], material: "steel".into() },
+            RawWall { name: "left".into(), from: [paper::X_LEFT, 0.0], to: [paper::X_LEFT, 0.4], material: "steel".into() },
+            RawWall { name: "right".into(), from: [paper::X_RIGHT, 0.0], to: [paper::X_RIGHT, 0.4], material: "steel".into() },
+        ],
+        plate: None,
+        // Tab. 2. Contact radius 1.05 (r_i + r_j): pairs within 5 % of d of touching count as
+        // "in contact" at t_BOND (EDEM requires a contact radius above the physical one).
+        bonds: Some(RawBonds { normal_stiffness: 1670e9, shear_stiffness: 667e9, normal_strength: 36e6, shear_strength: 24e6, bond_radius: 0.8e-3, contact_radius_ratio: 1.05, t_bond: 0.0 }),
+        regions: vec![],
+        monitors: vec![],
+    }
+}

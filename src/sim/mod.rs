@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod neighbors;
 pub mod particles;
 pub mod rng;
+pub mod snapshot;
 pub mod timestep;
 pub mod world;
 

@@ -77,6 +77,15 @@ pub struct PairList {
     pub out: Vec<PairOut>,
 }
 
+impl PairList {
+    /// Index of pair (i, j), i < j.
+    pub fn find(&self, i: u32, j: u32) -> Option<usize> {
+        let lo = self.i.partition_point(|&x| x < i);
+        let hi = self.i.partition_point(|&x| x <= i);
+        (lo..hi).find(|&k| self.j[k] == j)
+    }
+}
+
 /// Verlet list of particle–body pairs (sorted by particle, then body).
 #[derive(Debug, Clone, Default)]
 pub struct WallPairList {
@@ -88,6 +97,15 @@ pub struct WallPairList {
     pub hist: Vec<ContactHistory>,
     /// Last evaluation.
     pub out: Vec<PairOut>,
+}
+
+impl WallPairList {
+    /// Index of the pair (particle i, body).
+    pub fn find(&self, i: u32, body: u32) -> Option<usize> {
+        let lo = self.i.partition_point(|&x| x < i);
+        let hi = self.i.partition_point(|&x| x <= i);
+        (lo..hi).find(|&k| self.body[k] == body)
+    }
 }
 
 /// The plate's kinematic state.
@@ -198,6 +216,17 @@ const CHUNK: usize = 512;
 impl World {
     /// Build a world at t = 0 from a scene.
     pub fn new(scene: Scene, opts: WorldOptions) -> Result<World, SimError> {
+        let mut w = World::new_unbonded(scene, opts)?;
+        if w.scene.bonds.map(|b| b.t_bond <= 0.0).unwrap_or(false) {
+            w.create_bonds()?;
+            w.compute_forces();
+            w.events.clear();
+        }
+        Ok(w)
+    }
+
+    /// Build a world without creating bonds (restores set them from the checkpoint).
+    pub(crate) fn new_unbonded(scene: Scene, opts: WorldOptions) -> Result<World, SimError> {
         let limits = timestep::choose(&scene, f64::INFINITY, opts.force_dt)?;
         let p = Particles::from_scene(&scene);
         let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
@@ -255,9 +284,6 @@ impl World {
             scene,
         };
         w.rebuild_neighbors();
-        if w.scene.bonds.map(|b| b.t_bond <= 0.0).unwrap_or(false) {
-            w.create_bonds()?;
-        }
         w.compute_forces();
         w.events.clear();
         w.kinetic_energy = w.p.kinetic_energy();
@@ -312,6 +338,16 @@ impl World {
             (Some(b), Some(c)) => b.energy(c),
             _ => 0.0,
         }
+    }
+
+    /// Plate position the neighbour list was built from.
+    pub fn plate_reference(&self) -> Vector2<f64> {
+        self.plate_ref
+    }
+
+    /// Positions the gravity work of the energy ledger is measured from.
+    pub(crate) fn reset_start_positions(&mut self) {
+        self.start_pos.clone_from(&self.p.pos);
     }
 
     /// Restart the energy ledger from the current state (after editing velocities or positions by hand).

@@ -1,0 +1,291 @@
+//! The recording loop: steps a [`World`] and streams the scene, frames at the
+//! chosen cadence, every event at its exact step, and checkpoints into a
+//! [`Sink`]. A run that stops (error, Ctrl-C) still finishes the log with
+//! everything recorded so far and the reason in its `slope.run` metadata.
+
+use crate::record::{pb, RunOutcome, RunStatus, Sink, Topic, CODE_VERSION, SCHEMA_VERSION};
+use crate::sim::bonds::BreakMode;
+use crate::sim::world::{ContactEventKind, PLATE_BODY};
+use crate::sim::World;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// What to record and until when.
+#[derive(Debug, Clone)]
+pub struct RecordPlan {
+    /// Stop at this simulated time, s.
+    pub end_time: f64,
+    /// Simulated time between frames, s (0 = every step).
+    pub frame_interval: f64,
+    /// Simulated time between checkpoints, s (a final one is always written).
+    pub checkpoint_every: Option<f64>,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// Steps taken.
+    pub steps: u64,
+    /// Frames written.
+    pub frames: u64,
+    /// Events written.
+    pub events: u64,
+    /// Bonds broken during the run.
+    pub bonds_broken: u64,
+    /// Wall seconds.
+    pub wall_s: f64,
+    /// Bytes in the log.
+    pub bytes: u64,
+    /// How it ended.
+    pub outcome: RunOutcome,
+}
+
+/// The `/dem/scene` message of a world.
+pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
+    let s = &w.scene;
+    pb::Scene {
+        schema_version: SCHEMA_VERSION,
+        code_version: CODE_VERSION.to_string(),
+        name: s.name.clone(),
+        scene_toml: s.to_toml(),
+        seed: s.run.seed,
+        dt: w.limits.dt,
+        dt_rayleigh: w.limits.rayleigh,
+        dt_bond: if w.limits.bond.is_finite() { w.limits.bond } else { 0.0 },
+        dt_critical: w.limits.critical,
+        gravity_x: s.gravity[0],
+        gravity_y: s.gravity[1],
+        duration: plan.end_time,
+        frame_interval: plan.frame_interval,
+        start_step: w.step,
+        start_time: w.time,
+        radius: w.p.radius.clone(),
+        mass: w.p.mass.clone(),
+        material: w.p.material.iter().map(|m| *m as u32).collect(),
+        materials: s
+            .materials
+            .iter()
+            .map(|m| pb::Material { name: m.name.clone(), density: m.density, youngs_modulus: m.youngs_modulus, poisson_ratio: m.poisson_ratio })
+            .collect(),
+        walls: s.walls.iter().map(|wl| pb::Wall { name: wl.name.clone(), x0: wl.from[0], y0: wl.from[1], x1: wl.to[0], y1: wl.to[1], material: wl.material as u32 }).collect(),
+        plate: s.plate.as_ref().map(|p| pb::Plate {
+            width: p.width,
+            height: p.height,
+            x_center0: p.bottom_center[0],
+            y_bottom0: p.bottom_center[1],
+            velocity_x: p.velocity[0],
+            velocity_y: p.velocity[1],
+            t_start: p.t_start,
+            t_stop: p.t_stop,
+            material: p.material as u32,
+        }),
+        regions: s.regions.iter().map(|r| pb::Region { name: r.name.clone(), x_min: r.x[0], x_max: r.x[1], y_min: r.y[0], y_max: r.y[1] }).collect(),
+        monitors: s.monitors.iter().map(|m| pb::MonitorPoint { name: m.name.clone(), x: m.position[0], y: m.position[1], radius: m.radius }).collect(),
+        bonds: s.bonds.map(|b| pb::BondModel {
+            normal_stiffness: b.normal_stiffness,
+            shear_stiffness: b.shear_stiffness,
+            normal_strength: b.normal_strength,
+            shear_strength: b.shear_strength,
+            bond_radius: b.bond_radius,
+            contact_radius_ratio: b.contact_radius_ratio,
+            t_bond: b.t_bond,
+        }),
+    }
+}
+
+/// Rough size of a log with `frames` frames (zstd keeps about 3/4 of f32 data).
+pub fn estimate_bytes(w: &World, frames: u64, sink: &dyn Sink) -> u64 {
+    let n = w.p.len() as u64;
+    let contacts = w.pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64 + w.wall_pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64;
+    let bonds = w.bonds.as_ref().map(|b| b.len() as u64).unwrap_or(0);
+    let mut per = 100;
+    if sink.wants(Topic::Particles) {
+        per += n * 24;
+    }
+    if sink.wants(Topic::Contacts) {
+        per += contacts * 19;
+    }
+    if sink.wants(Topic::Bonds) {
+        per += bonds * 18;
+    }
+    per * 3 / 4 * frames
+}
+
+fn write_frame(w: &World, sink: &mut dyn Sink, rate: f64) -> Result<(), crate::record::RecordError> {
+    if sink.wants(Topic::Particles) {
+        sink.particles(&w.particle_frame())?;
+    }
+    if sink.wants(Topic::Contacts) {
+        sink.contacts(&w.contact_frame())?;
+    }
+    if sink.wants(Topic::Bonds) {
+        if let Some(b) = w.bond_frame() {
+            sink.bonds(&b)?;
+        }
+    }
+    if sink.wants(Topic::Plate) {
+        if let Some(p) = w.plate_frame() {
+            sink.plate(&p)?;
+        }
+    }
+    if sink.wants(Topic::Stats) {
+        sink.stats(&w.stats_frame(rate))?;
+    }
+    Ok(())
+}
+
+fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::RecordError> {
+    if !sink.wants(Topic::Events) {
+        return Ok(0);
+    }
+    let mut n = 0;
+    if w.bonds_created_now > 0 {
+        sink.event(&pb::Event { step: w.step, time: w.time, kind: pb::EventKind::BondsCreated as i32, i: w.bonds_created_now as u32, ..Default::default() })?;
+        n += 1;
+    }
+    for e in &w.events {
+        let partner = if !e.rigid { pb::PartnerKind::Particle } else if e.j == PLATE_BODY { pb::PartnerKind::Plate } else { pb::PartnerKind::Wall };
+        sink.event(&pb::Event {
+            step: w.step,
+            time: w.time,
+            kind: if e.kind == ContactEventKind::Made { pb::EventKind::ContactMade } else { pb::EventKind::ContactLost } as i32,
+            i: e.i,
+            j: if e.j == PLATE_BODY { 0 } else { e.j },
+            partner: partner as i32,
+            x: e.point.x,
+            y: e.point.y,
+            ..Default::default()
+        })?;
+        n += 1;
+    }
+    for b in &w.bond_breaks {
+        sink.event(&pb::Event {
+            step: w.step,
+            time: w.time,
+            kind: pb::EventKind::BondBroken as i32,
+            i: b.i,
+            j: b.j,
+            partner: pb::PartnerKind::Particle as i32,
+            x: b.point.x,
+            y: b.point.y,
+            mode: match b.mode {
+                BreakMode::Tension => pb::BondBreakMode::Tension,
+                BreakMode::Shear => pb::BondBreakMode::Shear,
+            } as i32,
+            tensile_stress: b.tensile_stress,
+            shear_stress: b.shear_stress,
+            force_n: b.force_n,
+        })?;
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// Step `w` to `plan.end_time`, recording into `sink`. The sink is always
+/// finished, also when the run fails or `stop` is raised (Ctrl-C).
+pub fn record(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &AtomicBool) -> anyhow::Result<RunReport> {
+    let t0 = Instant::now();
+    let start_step = w.step;
+    let broken0 = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0);
+    let mut report = RunReport { steps: 0, frames: 0, events: 0, bonds_broken: 0, wall_s: 0.0, bytes: 0, outcome: RunOutcome::Complete };
+    let result = record_inner(w, sink, plan, stop, &mut report, t0);
+    report.steps = w.step - start_step;
+    report.wall_s = t0.elapsed().as_secs_f64();
+    report.bonds_broken = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0) - broken0;
+    let outcome = match &result {
+        Ok(o) => o.clone(),
+        Err(e) => RunOutcome::Failed(format!("{e:#}")),
+    };
+    let mut status = RunStatus::new(outcome.clone());
+    status.wall_time_s = report.wall_s;
+    status.steps = report.steps;
+    status.extra.insert("threads".into(), w.threads().to_string());
+    status.extra.insert("end_time_s".into(), format!("{}", w.time));
+    // A failed step leaves the state at the step before; record it for a restart.
+    if !matches!(outcome, RunOutcome::Failed(_)) && sink.wants(Topic::Checkpoint) {
+        let _ = sink.checkpoint(&w.checkpoint());
+    }
+    let finished = sink.finish(&status);
+    report.bytes = sink.bytes_written();
+    report.outcome = outcome;
+    match (result, finished) {
+        (Err(e), _) => Err(e),
+        (Ok(_), Err(e)) => Err(e.into()),
+        (Ok(_), Ok(())) => Ok(report),
+    }
+}
+
+fn record_inner(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &AtomicBool, report: &mut RunReport, t0: Instant) -> anyhow::Result<RunOutcome> {
+    sink.scene(&scene_message(w, plan))?;
+    let dt = w.dt();
+    let first_step = w.step;
+    let total_steps = ((plan.end_time - w.time) / dt).round().max(0.0) as u64;
+    let bar = if plan.progress {
+        let b = indicatif::ProgressBar::new(total_steps);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    write_frame(w, sink, 0.0)?;
+    report.frames += 1;
+    let frame_every = plan.frame_interval;
+    let mut next_frame = w.time + frame_every;
+    let mut next_ckpt = plan.checkpoint_every.map(|c| w.time + c);
+    let mut last_report = (Instant::now(), w.step);
+    let mut rate = 0.0;
+    let eps = 1e-6 * dt;
+    while w.time < plan.end_time - 0.5 * dt {
+        if stop.load(Ordering::Relaxed) {
+            if let Some(b) = &bar {
+                b.abandon_with_message("interrupted");
+            }
+            write_frame(w, sink, rate)?;
+            report.frames += 1;
+            return Ok(RunOutcome::Interrupted);
+        }
+        w.step()?;
+        report.events += write_events(w, sink)?;
+        if frame_every == 0.0 || w.time >= next_frame - eps {
+            write_frame(w, sink, rate)?;
+            report.frames += 1;
+            while next_frame <= w.time + eps {
+                next_frame += frame_every.max(dt);
+            }
+        }
+        if let Some(nc) = next_ckpt {
+            if w.time >= nc - eps {
+                sink.checkpoint(&w.checkpoint())?;
+                next_ckpt = Some(nc + plan.checkpoint_every.unwrap_or(f64::INFINITY));
+            }
+        }
+        if w.step % 512 == 0 {
+            let el = last_report.0.elapsed().as_secs_f64();
+            if el > 0.25 {
+                rate = (w.step - last_report.1) as f64 / el;
+                last_report = (Instant::now(), w.step);
+                if let Some(b) = &bar {
+                    b.set_position(w.step - first_step);
+                    b.set_message(format!(
+                        "t = {:.4} / {:.4} s | {:.0} steps/s | {} frames | {:.1} MB",
+                        w.time,
+                        plan.end_time,
+                        rate,
+                        report.frames,
+                        sink.bytes_written() as f64 / 1e6
+                    ));
+                }
+            }
+        }
+    }
+    let _ = t0;
+    if let Some(b) = &bar {
+        b.finish_with_message(format!("t = {:.4} s | {} frames | {:.1} MB", w.time, report.frames, sink.bytes_written() as f64 / 1e6));
+    }
+    Ok(RunOutcome::Complete)
+}
