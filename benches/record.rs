@@ -17,7 +17,7 @@ fn run() -> Synthetic {
 }
 
 /// Writes FRAMES frames of `topics`; returns the file bytes per frame.
-fn bytes_per_frame(run: &Synthetic, topics: &str, level: u32) -> f64 {
+fn bytes_per_frame(run: &Synthetic, topics: &str, level: u32, shuffle_floats: bool) -> f64 {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bench.mcap");
     let topics: TopicSet = topics.parse().unwrap();
@@ -55,12 +55,16 @@ fn main() {
         b as f64 / 1e3,
         (p + c + b) as f64 / 1e3
     );
-    for level in [0, 9] {
-        let label = if level == 0 {
-            "zstd 3 (default)".to_string()
-        } else {
-            format!("zstd {level}")
-        };
+    for (level, shuffle) in [(0, false), (0, true), (9, true)] {
+        let label = format!(
+            "zstd {}{}",
+            if level == 0 { 3 } else { level },
+            if shuffle {
+                ", shuffled"
+            } else {
+                ", plain floats"
+            }
+        );
         let sizes: Vec<String> = [
             "particles",
             "contacts",
@@ -69,14 +73,14 @@ fn main() {
         ]
         .iter()
         .map(|t| {
+            let name = if t.contains(',') { "all" } else { t };
             format!(
-                "{}: {:.1} kB",
-                if t.contains(',') { "all" } else { t },
-                bytes_per_frame(&run, t, level) / 1e3
+                "{name}: {:.1} kB",
+                bytes_per_frame(&run, t, level, shuffle) / 1e3
             )
         })
         .collect();
-        println!("{label:>17} file bytes/frame: {}", sizes.join(", "));
+        println!("{label:>26} file bytes/frame: {}", sizes.join(", "));
     }
     divan::main();
 }

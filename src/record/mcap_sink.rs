@@ -5,7 +5,9 @@
 //! at a frame boundary, so a killed process leaves a file whose complete
 //! chunks hold whole frames; `slope-topo recover` rebuilds it.
 
-use super::{finite, pb, time_to_ns, RecordError, RunOutcome, RunStatus, Sink, Topic, TopicSet};
+use super::{
+    finite, pb, shuffle, time_to_ns, RecordError, RunOutcome, RunStatus, Sink, Topic, TopicSet,
+};
 use super::{CODE_VERSION, RUN_METADATA, SCHEMA_VERSION, SLOPE_FDS};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions};
@@ -35,6 +37,10 @@ pub struct McapOptions {
     /// follow from the forces and `Scene.bonds` (see [`super::bond_ratios`]),
     /// cost ~20 kB/frame, and the replay derives them again.
     pub bond_ratios: bool,
+    /// Write the f32 fields of particle, contact and bond frames as one
+    /// byte-plane shuffled block (`shuffled_f32`, see [`super::shuffle`]):
+    /// lossless, ~40% smaller. On by default; readers of this crate unshuffle.
+    pub shuffle_floats: bool,
 }
 
 impl Default for McapOptions {
@@ -46,6 +52,7 @@ impl Default for McapOptions {
             flush_interval: Duration::from_secs(5),
             compression_level: 0,
             bond_ratios: false,
+            shuffle_floats: true,
         }
     }
 }
@@ -260,14 +267,34 @@ impl Sink for McapSink {
     }
     fn particles(&mut self, f: &pb::ParticleFrame) -> Result<(), RecordError> {
         finite::particles(f)?;
+        if self.options.shuffle_floats && self.wants(Topic::Particles) {
+            return self.write(
+                Topic::Particles,
+                &shuffle::pack_particles(f),
+                f.step,
+                f.time,
+            );
+        }
         self.write(Topic::Particles, f, f.step, f.time)
     }
     fn contacts(&mut self, f: &pb::ContactFrame) -> Result<(), RecordError> {
         finite::contacts(f)?;
+        if self.options.shuffle_floats && self.wants(Topic::Contacts) {
+            return self.write(Topic::Contacts, &shuffle::pack_contacts(f), f.step, f.time);
+        }
         self.write(Topic::Contacts, f, f.step, f.time)
     }
     fn bonds(&mut self, f: &pb::BondFrame) -> Result<(), RecordError> {
         finite::bonds(f)?;
+        if self.options.shuffle_floats && self.wants(Topic::Bonds) {
+            let ratios = self.options.bond_ratios && !f.tensile_ratio.is_empty();
+            return self.write(
+                Topic::Bonds,
+                &shuffle::pack_bonds(f, ratios),
+                f.step,
+                f.time,
+            );
+        }
         if !self.options.bond_ratios && !f.tensile_ratio.is_empty() {
             let lean = pb::BondFrame {
                 step: f.step,
@@ -279,6 +306,7 @@ impl Sink for McapSink {
                 moment: f.moment.clone(),
                 tensile_ratio: Vec::new(),
                 shear_ratio: Vec::new(),
+                shuffled_f32: Vec::new(),
             };
             return self.write(Topic::Bonds, &lean, f.step, f.time);
         }

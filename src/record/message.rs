@@ -1,7 +1,18 @@
 //! `Record`: one decoded message of any slope topic.
 
-use super::{finite, pb, RecordError, Topic};
+use super::{finite, pb, shuffle, RecordError, Topic};
 use prost::Message as _;
+
+/// A message that does not decode.
+#[derive(Debug, thiserror::Error)]
+pub enum DecodeError {
+    /// Not valid protobuf for the schema.
+    #[error(transparent)]
+    Protobuf(#[from] prost::DecodeError),
+    /// A `shuffled_f32` block of the wrong length.
+    #[error(transparent)]
+    Shuffle(#[from] shuffle::ShuffleError),
+}
 
 /// One decoded message of a slope log, tagged by its topic.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,13 +107,26 @@ impl Record {
         }
     }
 
-    /// Decodes a message of `topic` from its protobuf bytes.
-    pub fn decode(topic: Topic, data: &[u8]) -> Result<Record, prost::DecodeError> {
+    /// Decodes a message of `topic` from its protobuf bytes, restoring
+    /// shuffled float fields (see [`shuffle`]).
+    pub fn decode(topic: Topic, data: &[u8]) -> Result<Record, DecodeError> {
         Ok(match topic {
             Topic::Scene => Record::Scene(pb::Scene::decode(data)?),
-            Topic::Particles => Record::Particles(pb::ParticleFrame::decode(data)?),
-            Topic::Contacts => Record::Contacts(pb::ContactFrame::decode(data)?),
-            Topic::Bonds => Record::Bonds(pb::BondFrame::decode(data)?),
+            Topic::Particles => {
+                let mut f = pb::ParticleFrame::decode(data)?;
+                shuffle::unpack_particles(&mut f)?;
+                Record::Particles(f)
+            }
+            Topic::Contacts => {
+                let mut f = pb::ContactFrame::decode(data)?;
+                shuffle::unpack_contacts(&mut f)?;
+                Record::Contacts(f)
+            }
+            Topic::Bonds => {
+                let mut f = pb::BondFrame::decode(data)?;
+                shuffle::unpack_bonds(&mut f)?;
+                Record::Bonds(f)
+            }
             Topic::Plate => Record::Plate(pb::PlateFrame::decode(data)?),
             Topic::Stats => Record::Stats(pb::FrameStats::decode(data)?),
             Topic::Events => Record::Event(pb::Event::decode(data)?),

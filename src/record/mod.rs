@@ -12,6 +12,7 @@ pub mod finite;
 mod mcap_sink;
 mod memory;
 mod message;
+pub mod shuffle;
 mod sink;
 pub mod synthetic;
 mod topic;
@@ -19,7 +20,7 @@ mod topic;
 pub use error::RecordError;
 pub use mcap_sink::{McapOptions, McapSink};
 pub use memory::MemorySink;
-pub use message::Record;
+pub use message::{DecodeError, Record};
 pub use sink::{RunOutcome, RunStatus, Sink};
 pub use topic::{Topic, TopicParseError, TopicSet};
 

@@ -105,8 +105,8 @@ pub enum ReplayError {
         schema: &'static str,
         /// Its log time.
         log_time: u64,
-        /// The protobuf error.
-        source: prost::DecodeError,
+        /// The decoding error.
+        source: crate::record::DecodeError,
     },
     /// The MCAP structure is damaged.
     #[error("{path}: damaged MCAP structure ({what}): {source}; run `slope-topo verify {path}` for a full report")]
