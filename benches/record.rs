@@ -26,6 +26,7 @@ fn bytes_per_frame(run: &Synthetic, topics: &str, level: u32, shuffle_floats: bo
         McapOptions {
             topics,
             compression_level: level,
+            shuffle_floats,
             ..Default::default()
         },
     )
