@@ -268,3 +268,33 @@ fn the_independent_python_reader_decodes_every_topic() {
         assert!(text.contains(t.schema_name()), "{t} missing: {text}");
     }
 }
+
+#[test]
+fn plain_floats_and_stored_bond_ratios_round_trip_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let syn = run(12);
+    for (shuffle_floats, bond_ratios) in [(false, false), (false, true), (true, true)] {
+        let path = dir
+            .path()
+            .join(format!("run-{shuffle_floats}-{bond_ratios}.mcap"));
+        let mem = write(
+            &path,
+            &syn,
+            McapOptions {
+                shuffle_floats,
+                bond_ratios,
+                ..Default::default()
+            },
+        );
+        let got: Vec<Record> = Log::open(&path)
+            .unwrap()
+            .messages(Window::ALL, &Topic::ALL)
+            .unwrap()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert!(
+            got == mem.records,
+            "shuffle_floats {shuffle_floats}, bond_ratios {bond_ratios}"
+        );
+    }
+}
