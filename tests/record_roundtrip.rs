@@ -107,6 +107,12 @@ fn a_window_returns_exactly_its_messages_and_reads_little() {
     assert!(got == want, "window messages differ");
     assert!(got.windows(2).all(|p| p[0].0 <= p[1].0), "log-time order");
     let read = it.bytes_read();
+    eprintln!(
+        "10% window: read {read} of {} bytes in {} chunks; open read {} bytes",
+        log.file_size(),
+        it.chunks_read(),
+        log.open_bytes_read()
+    );
     assert!(
         read * 5 < log.file_size(),
         "a 10% window read {read} of {} bytes",

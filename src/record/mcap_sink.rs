@@ -250,7 +250,8 @@ impl Sink for McapSink {
         self.options.topics.contains(topic)
     }
 
-    /// Writes the scene; fills in `schema_version` and `code_version` when unset.
+    /// Writes the scene (in a chunk of its own); fills in `schema_version`
+    /// and `code_version` when unset.
     fn scene(&mut self, s: &pb::Scene) -> Result<(), RecordError> {
         finite::scene(s)?;
         if s.schema_version == 0 || s.code_version.is_empty() {
@@ -261,9 +262,12 @@ impl Sink for McapSink {
             if s.code_version.is_empty() {
                 s.code_version = CODE_VERSION.into();
             }
-            return self.write(Topic::Scene, &s, s.start_step, s.start_time);
+            self.write(Topic::Scene, &s, s.start_step, s.start_time)?;
+        } else {
+            self.write(Topic::Scene, s, s.start_step, s.start_time)?;
         }
-        self.write(Topic::Scene, s, s.start_step, s.start_time)
+        // The scene gets a chunk of its own, so opening a log reads only a few kB.
+        self.flush()
     }
     fn particles(&mut self, f: &pb::ParticleFrame) -> Result<(), RecordError> {
         finite::particles(f)?;
