@@ -106,3 +106,77 @@ pub trait Sink {
     /// Bytes written to the file so far (for the progress bar).
     fn bytes_written(&self) -> u64;
 }
+
+/// A borrowed sink is a sink (so the simulation can take `&mut dyn Sink` or `&mut S`).
+impl<S: Sink + ?Sized> Sink for &mut S {
+    fn wants(&self, topic: Topic) -> bool {
+        (**self).wants(topic)
+    }
+    fn scene(&mut self, s: &pb::Scene) -> Result<(), RecordError> {
+        (**self).scene(s)
+    }
+    fn particles(&mut self, f: &pb::ParticleFrame) -> Result<(), RecordError> {
+        (**self).particles(f)
+    }
+    fn contacts(&mut self, f: &pb::ContactFrame) -> Result<(), RecordError> {
+        (**self).contacts(f)
+    }
+    fn bonds(&mut self, f: &pb::BondFrame) -> Result<(), RecordError> {
+        (**self).bonds(f)
+    }
+    fn plate(&mut self, f: &pb::PlateFrame) -> Result<(), RecordError> {
+        (**self).plate(f)
+    }
+    fn stats(&mut self, f: &pb::FrameStats) -> Result<(), RecordError> {
+        (**self).stats(f)
+    }
+    fn event(&mut self, e: &pb::Event) -> Result<(), RecordError> {
+        (**self).event(e)
+    }
+    fn checkpoint(&mut self, c: &pb::Checkpoint) -> Result<(), RecordError> {
+        (**self).checkpoint(c)
+    }
+    fn finish(&mut self, status: &RunStatus) -> Result<(), RecordError> {
+        (**self).finish(status)
+    }
+    fn bytes_written(&self) -> u64 {
+        (**self).bytes_written()
+    }
+}
+
+/// A boxed sink is a sink (e.g. `Box<dyn Sink>` chosen at run time).
+impl<S: Sink + ?Sized> Sink for Box<S> {
+    fn wants(&self, topic: Topic) -> bool {
+        (**self).wants(topic)
+    }
+    fn scene(&mut self, s: &pb::Scene) -> Result<(), RecordError> {
+        (**self).scene(s)
+    }
+    fn particles(&mut self, f: &pb::ParticleFrame) -> Result<(), RecordError> {
+        (**self).particles(f)
+    }
+    fn contacts(&mut self, f: &pb::ContactFrame) -> Result<(), RecordError> {
+        (**self).contacts(f)
+    }
+    fn bonds(&mut self, f: &pb::BondFrame) -> Result<(), RecordError> {
+        (**self).bonds(f)
+    }
+    fn plate(&mut self, f: &pb::PlateFrame) -> Result<(), RecordError> {
+        (**self).plate(f)
+    }
+    fn stats(&mut self, f: &pb::FrameStats) -> Result<(), RecordError> {
+        (**self).stats(f)
+    }
+    fn event(&mut self, e: &pb::Event) -> Result<(), RecordError> {
+        (**self).event(e)
+    }
+    fn checkpoint(&mut self, c: &pb::Checkpoint) -> Result<(), RecordError> {
+        (**self).checkpoint(c)
+    }
+    fn finish(&mut self, status: &RunStatus) -> Result<(), RecordError> {
+        (**self).finish(status)
+    }
+    fn bytes_written(&self) -> u64 {
+        (**self).bytes_written()
+    }
+}
