@@ -107,6 +107,12 @@ fn a_window_returns_exactly_its_messages_and_reads_little() {
     assert!(got == want, "window messages differ");
     assert!(got.windows(2).all(|p| p[0].0 <= p[1].0), "log-time order");
     let read = it.bytes_read();
+    eprintln!(
+        "10% window: read {read} of {} bytes in {} chunks; open read {} bytes",
+        log.file_size(),
+        it.chunks_read(),
+        log.open_bytes_read()
+    );
     assert!(
         read * 5 < log.file_size(),
         "a 10% window read {read} of {} bytes",
@@ -266,5 +272,35 @@ fn the_independent_python_reader_decodes_every_topic() {
     );
     for t in Topic::ALL {
         assert!(text.contains(t.schema_name()), "{t} missing: {text}");
+    }
+}
+
+#[test]
+fn plain_floats_and_stored_bond_ratios_round_trip_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let syn = run(12);
+    for (shuffle_floats, bond_ratios) in [(false, false), (false, true), (true, true)] {
+        let path = dir
+            .path()
+            .join(format!("run-{shuffle_floats}-{bond_ratios}.mcap"));
+        let mem = write(
+            &path,
+            &syn,
+            McapOptions {
+                shuffle_floats,
+                bond_ratios,
+                ..Default::default()
+            },
+        );
+        let got: Vec<Record> = Log::open(&path)
+            .unwrap()
+            .messages(Window::ALL, &Topic::ALL)
+            .unwrap()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert!(
+            got == mem.records,
+            "shuffle_floats {shuffle_floats}, bond_ratios {bond_ratios}"
+        );
     }
 }
