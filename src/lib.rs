@@ -14,7 +14,9 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod cli_sim;
 pub mod config;
+pub mod prepare;
 pub mod presets;
 pub mod record;
 pub mod replay;

@@ -209,9 +209,12 @@ pub fn paper_base() -> RawScene {
         gravity: [0.0, -9.81],
         run: RawRun {
             duration: 1.0,
-            // 0.8 of the critical step, which is computed from the bond graph once bonded
-            // (2/omega_max is the undamped stability limit; notes/dem.md §2 recommends <= 0.8).
-            dt_fraction: Some(0.8),
+            // 0.4 of the critical step, which is computed from the bond graph once bonded
+            // (2/omega_max, 1.70 us for the prepared slope). Under the plate the particle-plate
+            // Hertz stiffness reaches ~3.5e7 N/m (10x a bond) and lowers the real limit to
+            // ~1.5 us: at 0.8 a B-loading run stopped at t = 0.035 s (overlap watchdog), at 0.4
+            // it runs.
+            dt_fraction: Some(0.4),
             frame_interval: 1e-3,
             skin_fraction: 0.1,
             ..RawRun::default()

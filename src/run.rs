@@ -113,7 +113,8 @@ pub fn estimate_bytes(w: &World, frames: u64, sink: &dyn Sink) -> u64 {
     per * 3 / 4 * frames
 }
 
-fn write_frame(w: &World, sink: &mut dyn Sink, rate: f64) -> Result<(), crate::record::RecordError> {
+/// Write every wanted frame topic of the current state.
+pub fn write_frame(w: &World, sink: &mut dyn Sink, rate: f64) -> Result<(), crate::record::RecordError> {
     if sink.wants(Topic::Particles) {
         sink.particles(&w.particle_frame())?;
     }

@@ -23,6 +23,10 @@ enum Cmd {
     },
     /// Benchmark particle-steps per second on the 1637-sphere slope, 1 and 2 threads.
     Bench(slope::bench::BenchArgs),
+    /// Run a scene and record every frame and event to an MCAP log.
+    Record(slope::cli_sim::RecordArgs),
+    /// Prepare the paper's slope once (rain, settle, carve, settle, bond) and save it as a checkpoint log.
+    Prepare(slope::cli_sim::PrepareArgs),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +47,8 @@ fn main() -> ExitCode {
             }
         }
         Cmd::Bench(args) => slope::bench::run(&args),
+        Cmd::Record(args) => slope::cli_sim::record(&args),
+        Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

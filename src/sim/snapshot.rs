@@ -26,6 +26,7 @@ impl World {
             vy: p.vel.iter().map(|v| v.y as f32).collect(),
             theta: p.theta.iter().map(|v| *v as f32).collect(),
             omega: p.omega.iter().map(|v| *v as f32).collect(),
+            shuffled_f32: vec![],
         }
     }
 
@@ -71,6 +72,7 @@ impl World {
             moment: b.moment.iter().map(|v| *v as f32).collect(),
             tensile_ratio: vec![],
             shear_ratio: vec![],
+            shuffled_f32: vec![],
         })
     }
 

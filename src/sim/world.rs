@@ -332,6 +332,22 @@ impl World {
         Ok(())
     }
 
+    /// Use dt = fraction x the critical step from now on (refused above the limit unless `force`).
+    pub fn set_dt_fraction(&mut self, fraction: f64, force: bool) -> Result<(), SimError> {
+        if !(fraction.is_finite() && fraction > 0.0) {
+            return Err(SimError::Setup(format!("dt fraction {fraction} must be a number > 0")));
+        }
+        let dt = fraction * self.limits.critical;
+        if dt > self.limits.critical * (1.0 + 1e-12) && !force {
+            return Err(timestep::UnstableTimeStep { dt, critical: self.limits.critical, ratio: fraction, rayleigh: self.limits.rayleigh, bond: self.limits.bond }.into());
+        }
+        self.limits.dt = dt;
+        self.scene.raw.run.dt = None;
+        self.scene.raw.run.dt_fraction = Some(fraction);
+        self.scene.run.time_step = crate::config::TimeStep::Fraction(fraction);
+        Ok(())
+    }
+
     /// Total energy stored in the bonds, J (0 without bonds).
     pub fn bond_energy(&self) -> f64 {
         match (&self.bonds, &self.bond_constants) {

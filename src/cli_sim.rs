@@ -1,0 +1,283 @@
+//! The `slope-sim record` and `slope-sim prepare` commands: scene selection,
+//! overrides, the log sink, Ctrl-C, and a summary line.
+
+use crate::config::{self, raw::RawPlate, RawScene, Scene};
+use crate::prepare::{self, PrepareOptions};
+use crate::presets::{self, paper};
+use crate::record::{pb, McapOptions, McapSink, Sink, Topic, TopicSet};
+use crate::replay::{Log, Window};
+use crate::run::{self, RecordPlan};
+use crate::sim::{World, WorldOptions};
+use crate::units::{parse_length, parse_time};
+use anyhow::{bail, Context};
+use clap::Args;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Where the initial state comes from.
+#[derive(Debug, Args, Clone)]
+pub struct SourceArgs {
+    /// Scene file (TOML).
+    #[arg(long, conflicts_with_all = ["preset", "from"])]
+    pub scene: Option<PathBuf>,
+    /// Built-in scene: `paper` (prepared in memory, bonded) or `liggghts-slope` (unbonded peer scene).
+    #[arg(long, conflicts_with = "from")]
+    pub preset: Option<String>,
+    /// Resume from the checkpoint of a log (e.g. `slope-sim prepare`'s output).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// With --from: the checkpoint nearest this time (default: the last one).
+    #[arg(long, requires = "from")]
+    pub at: Option<String>,
+}
+
+/// `slope-sim record` options.
+#[derive(Debug, Args, Clone)]
+pub struct RecordArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// Plate position for the paper slope: A, B, C, D or an x such as -62.5mm.
+    #[arg(long)]
+    pub load_position: Option<String>,
+    /// Simulated time to run, e.g. 1s or 200ms (default: the scene's run.duration).
+    #[arg(long)]
+    pub duration: Option<String>,
+    /// Time between recorded frames (1ms, ...) or `step` for every step.
+    #[arg(long, default_value = "1ms")]
+    pub frame_interval: String,
+    /// Threads for the force loops (results are identical for any count).
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Output log.
+    #[arg(long, short, default_value = "run.mcap")]
+    pub out: PathBuf,
+    /// Write a checkpoint every T of simulated time (one is always written at the end).
+    #[arg(long)]
+    pub checkpoint_every: Option<String>,
+    /// Topics to record (comma separated: particles,contacts,bonds,plate,stats,events,checkpoint or all).
+    #[arg(long, default_value = "all")]
+    pub topics: String,
+    /// Run even if dt is above the stability limit.
+    #[arg(long)]
+    pub force: bool,
+    /// Time step as a fraction of the critical step (overrides the scene's run.dt_fraction).
+    #[arg(long)]
+    pub dt_fraction: Option<f64>,
+    /// Also record contact made/lost events (chatty: ~7000 per ms in the loaded paper slope).
+    #[arg(long)]
+    pub contact_events: bool,
+    /// Store floats plainly instead of byte-shuffled (bigger logs, readable by generic protobuf tools).
+    #[arg(long)]
+    pub plain_floats: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `slope-sim prepare` options.
+#[derive(Debug, Args, Clone)]
+pub struct PrepareArgs {
+    /// Preset to prepare (only `paper`).
+    #[arg(long, default_value = "paper")]
+    pub preset: String,
+    /// Output log (scene + one frame + checkpoint).
+    #[arg(long, short, default_value = "paper-packed.mcap")]
+    pub out: PathBuf,
+    /// Threads.
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Seed of the rain.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Read the checkpoint of a log (the last, or the one nearest `at`).
+pub fn read_checkpoint(path: &std::path::Path, at: Option<f64>) -> anyhow::Result<pb::Checkpoint> {
+    let log = Log::open(path).with_context(|| format!("cannot resume from {}", path.display()))?;
+    if log.message_count(Topic::Checkpoint) == 0 {
+        bail!("{} holds no checkpoint (topic /dem/checkpoint); record it with the checkpoint topic, or pick a log from `slope-sim prepare`", path.display());
+    }
+    let mut best: Option<pb::Checkpoint> = None;
+    let mut msgs = log.messages(Window::ALL, &[Topic::Checkpoint])?;
+    while let Some(m) = msgs.next_stamped() {
+        let (_, rec) = m?;
+        if let crate::record::Record::Checkpoint(c) = rec {
+            let better = match (&best, at) {
+                (None, _) => true,
+                (Some(_), None) => true,
+                (Some(b), Some(t)) => (c.time - t).abs() < (b.time - t).abs(),
+            };
+            if better {
+                best = Some(c);
+            }
+        }
+    }
+    best.context("no checkpoint decoded")
+}
+
+fn plate_for(positions: &[(f64, f64, f64)], x: f64) -> RawPlate {
+    // Bottom 0.1 mm above the highest particle under the plate's footprint.
+    let half = 0.5 * paper::PLATE_WIDTH;
+    let top = positions.iter().filter(|(px, _, r)| (px - x).abs() < half + r).map(|(_, py, r)| py + r).fold(0.0, f64::max);
+    RawPlate {
+        material: "steel".into(),
+        width: paper::PLATE_WIDTH,
+        height: paper::PLATE_HEIGHT,
+        bottom_center: [x, top + 1e-4],
+        velocity: [0.0, -paper::PLATE_SPEED],
+        t_start: 0.0,
+        t_stop: paper::PLATE_STOP,
+    }
+}
+
+fn load_x(text: &str) -> anyhow::Result<f64> {
+    if let Some(x) = paper::load_position(text) {
+        return Ok(x);
+    }
+    parse_length(text).map_err(|e| anyhow::anyhow!("--load-position: {e}; or one of A, B, C, D"))
+}
+
+/// Build the world the command starts from.
+pub fn start_world(src: &SourceArgs, load: Option<&str>, duration: Option<f64>, opts: WorldOptions, progress: bool) -> anyhow::Result<World> {
+    if let Some(path) = &src.from {
+        let at = src.at.as_deref().map(parse_time).transpose().map_err(|e| anyhow::anyhow!("--at: {e}"))?;
+        let ck = read_checkpoint(path, at)?;
+        let mut raw: RawScene = config::parse_toml(&ck.scene_toml, &format!("{} (checkpoint scene)", path.display()))?;
+        if let Some(l) = load {
+            let x = load_x(l)?;
+            let pos: Vec<(f64, f64, f64)> = (0..ck.x.len()).map(|k| (ck.x[k], ck.y[k], paper::RADIUS)).collect();
+            raw.plate = Some(plate_for(&pos, x));
+        }
+        if let Some(d) = duration {
+            raw.run.duration = d;
+        }
+        let scene = Scene::resolve(raw)?;
+        return Ok(World::restore(scene, &ck, opts)?);
+    }
+    if let Some(path) = &src.scene {
+        let mut scene = config::load(path)?;
+        if let Some(d) = duration {
+            scene.raw.run.duration = d;
+            scene = Scene::resolve(scene.raw)?;
+        }
+        if load.is_some() {
+            bail!("--load-position applies to the paper slope (--preset paper or --from a prepared log); put a [plate] in the scene file instead");
+        }
+        return Ok(World::new(scene, opts)?);
+    }
+    match src.preset.as_deref().unwrap_or("paper") {
+        "paper" => {
+            let prep = prepare::prepare_paper(&PrepareOptions { threads: opts.threads.max(1), progress, ..PrepareOptions::default() })?;
+            let mut w = prep.world;
+            let ck = w.checkpoint();
+            let mut raw = w.scene.raw.clone();
+            let pos: Vec<(f64, f64, f64)> = (0..w.p.len()).map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k])).collect();
+            raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?));
+            if let Some(d) = duration {
+                raw.run.duration = d;
+            }
+            w = World::restore(Scene::resolve(raw)?, &ck, opts)?;
+            Ok(w)
+        }
+        "liggghts-slope" => {
+            let mut raw = presets::liggghts_slope();
+            if let Some(d) = duration {
+                raw.run.duration = d;
+            }
+            Ok(World::new(Scene::resolve(raw)?, opts)?)
+        }
+        other => bail!("unknown preset `{other}`; known: paper, liggghts-slope"),
+    }
+}
+
+/// `slope-sim record`.
+pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
+    let topics: TopicSet = args.topics.parse().map_err(|e| anyhow::anyhow!("--topics: {e}"))?;
+    let frame_interval = if args.frame_interval == "step" { 0.0 } else { parse_time(&args.frame_interval).map_err(|e| anyhow::anyhow!("--frame-interval: {e}"))? };
+    let duration = args.duration.as_deref().map(parse_time).transpose().map_err(|e| anyhow::anyhow!("--duration: {e}"))?;
+    let opts = WorldOptions { threads: args.threads, force_dt: args.force, contact_events: args.contact_events && topics.contains(Topic::Events), ..WorldOptions::default() };
+    let mut w = start_world(&args.source, args.load_position.as_deref(), duration, opts, !args.quiet)?;
+    if let Some(f) = args.dt_fraction {
+        w.set_dt_fraction(f, args.force)?;
+    }
+    let end_time = w.time + duration.unwrap_or(w.scene.run.duration);
+    let l = w.limits;
+    eprintln!(
+        "scene `{}`: {} particles, {} bonds, dt = {:.4e} s ({:.3} of the critical step {:.4e} s; Rayleigh {:.4e} s, bond {:.4e} s), t = {:.4} → {:.4} s",
+        w.scene.name,
+        w.p.len(),
+        w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),
+        l.dt,
+        l.fraction(),
+        l.critical,
+        l.rayleigh,
+        l.bond,
+        w.time,
+        end_time
+    );
+    let mut mopts = McapOptions { topics, ..McapOptions::default() };
+    if args.plain_floats {
+        mopts.shuffle_floats = false;
+    }
+    let mut sink = McapSink::create(&args.out, mopts)?;
+    let frames = if frame_interval > 0.0 { ((end_time - w.time) / frame_interval) as u64 + 1 } else { ((end_time - w.time) / w.dt()) as u64 + 1 };
+    eprintln!("recording {} frames to {} (about {:.0} MB)", frames, args.out.display(), run::estimate_bytes(&w, frames, &sink) as f64 / 1e6);
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let s = stop.clone();
+        // A second handler cannot be installed in tests that call this twice; ignore that.
+        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    }
+    let plan = RecordPlan { end_time, frame_interval, checkpoint_every: args.checkpoint_every.as_deref().map(parse_time).transpose().map_err(|e| anyhow::anyhow!("--checkpoint-every: {e}"))?, progress: !args.quiet };
+    let report = run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop);
+    match report {
+        Ok(r) => {
+            eprintln!(
+                "{}: {} steps in {:.1} s ({:.2} M particle-steps/s), {} frames, {} events, {} bonds broken, {:.1} MB → {}",
+                r.outcome.as_str(),
+                r.steps,
+                r.wall_s,
+                r.steps as f64 * w.p.len() as f64 / r.wall_s.max(1e-9) / 1e6,
+                r.frames,
+                r.events,
+                r.bonds_broken,
+                r.bytes as f64 / 1e6,
+                args.out.display()
+            );
+            Ok(())
+        }
+        Err(e) => Err(e.context(format!("the run stopped; {} holds everything recorded up to the failure (status `failed` in its metadata)", args.out.display()))),
+    }
+}
+
+/// `slope-sim prepare`.
+pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
+    if args.preset != "paper" {
+        bail!("unknown preset `{}` for prepare; known: paper", args.preset);
+    }
+    let t0 = std::time::Instant::now();
+    let prep = prepare::prepare_paper(&PrepareOptions { threads: args.threads, seed: args.seed, progress: !args.quiet, ..PrepareOptions::default() })?;
+    let w = prep.world;
+    let mut sink = McapSink::create(&args.out, McapOptions::default())?;
+    let plan = RecordPlan { end_time: 0.0, frame_interval: 0.0, checkpoint_every: None, progress: false };
+    let stop = AtomicBool::new(false);
+    let mut w = w;
+    let r = run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop)?;
+    eprintln!(
+        "prepared `paper`: {} particles, {} bonds ({:.2} per particle), crest {:.1} mm, kinetic energy {:.2e} J, {} steps in {:.1} s → {} ({:.1} MB)",
+        w.p.len(),
+        w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),
+        2.0 * w.bonds.as_ref().map(|b| b.len()).unwrap_or(0) as f64 / w.p.len() as f64,
+        prep.crest_height * 1e3,
+        prep.kinetic_energy,
+        prep.steps,
+        t0.elapsed().as_secs_f64(),
+        args.out.display(),
+        r.bytes as f64 / 1e6
+    );
+    Ok(())
+}

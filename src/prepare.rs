@@ -1,0 +1,163 @@
+//! "Natural accumulation" of the paper's slope (DESIGN §1.3): rain the
+//! particles into the box, let them settle, carve the slope profile, settle
+//! again, bond. Every load position then starts from the same packing.
+
+use crate::config::raw::*;
+use crate::config::Scene;
+use crate::presets::{self, paper};
+use crate::sim::{World, WorldOptions};
+use nalgebra::Vector2;
+
+/// Settings of the accumulation.
+#[derive(Debug, Clone)]
+pub struct PrepareOptions {
+    /// Particles rained in (more than kept: the carve removes the rest).
+    pub rain_count: usize,
+    /// Simulated time of the rain + settle phase, s.
+    pub rain_time: f64,
+    /// Simulated time of the second settle (after carving), s.
+    pub settle_time: f64,
+    /// Threads.
+    pub threads: usize,
+    /// Seed of the rain.
+    pub seed: u64,
+    /// Progress bars.
+    pub progress: bool,
+}
+
+impl Default for PrepareOptions {
+    fn default() -> Self {
+        PrepareOptions { rain_count: 2400, rain_time: 0.5, settle_time: 0.002, threads: 2, seed: 1, progress: false }
+    }
+}
+
+/// What the preparation produced.
+pub struct Prepared {
+    /// The scene of the loading runs (particles as carved, bonds formed).
+    pub scene: Scene,
+    /// The bonded, settled world at t = 0 of the loading clock.
+    pub world: World,
+    /// Crest height, m.
+    pub crest_height: f64,
+    /// Kinetic energy at the end, J.
+    pub kinetic_energy: f64,
+    /// Steps of all phases.
+    pub steps: u64,
+}
+
+/// Face profile: is the centre (x, y) inside the slope of crest height h?
+fn inside(x: f64, y: f64, h: f64) -> bool {
+    let tan = paper::FACE_ANGLE_DEG.to_radians().tan();
+    y <= h && (x <= 0.0 || y <= h - x * tan)
+}
+
+fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::Result<()> {
+    let steps = ((until - w.time) / w.dt()).max(0.0) as u64;
+    let bar = progress.then(|| {
+        let b = indicatif::ProgressBar::new(steps);
+        b.set_style(indicatif::ProgressStyle::with_template("{msg:>22} {bar:30} {pos}/{len} steps ETA {eta}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        b.set_message(label.to_string());
+        b
+    });
+    for k in 0..steps {
+        w.step()?;
+        if k % 2000 == 0 {
+            if let Some(b) = &bar {
+                b.set_position(k);
+            }
+        }
+    }
+    if let Some(b) = bar {
+        b.finish();
+    }
+    Ok(())
+}
+
+/// The paper's slope with its named region and monitor for crest height h.
+pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64) -> RawScene {
+    let mut s = presets::paper_base();
+    s.particles = vec![RawParticles::List { material: "soil".into(), radius: Some(paper::RADIUS), radii: None, positions, velocities: None, omegas: None }];
+    // Fig. 5 frame: the crest and the upper face, around the load positions.
+    s.regions = vec![RawRegion { name: "slope-top".into(), x: [-0.095, 0.030], y: [crest_height - 0.045, crest_height + 0.010] }];
+    // Monitoring point E on the crest, near its edge (paper §3.3); particles within 6 mm.
+    s.monitors = vec![RawMonitor { name: "E".into(), position: [-0.005, crest_height - 0.004], radius: 0.006 }];
+    s.run.initial_overlap_limit = 0.05;
+    s
+}
+
+/// Run the accumulation.
+pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
+    // Phase 1: rain into the box, the right wall at the future toe.
+    let toe = 0.080;
+    let mut rain = presets::paper_base();
+    rain.name = "paper-rain".into();
+    rain.bonds = None;
+    rain.run.dt_fraction = Some(0.3); // impacts at ~2 m/s: 10 steps per collision
+    rain.run.seed = opts.seed;
+    rain.walls[0].to = [toe, 0.0];
+    rain.walls[2] = RawWall { name: "right".into(), from: [toe, 0.0], to: [toe, 0.6], material: "steel".into() };
+    rain.particles = vec![RawParticles::RandomFill { material: "soil".into(), radius: paper::RADIUS, radius_max: None, region: [paper::X_LEFT, 0.0, toe, 0.30], count: opts.rain_count }];
+    let scene = Scene::resolve(rain)?;
+    let mut w = World::new(scene, WorldOptions { threads: opts.threads, ..WorldOptions::default() })?;
+    run_phase(&mut w, opts.rain_time, "rain and settle", opts.progress)?;
+    let mut steps = w.step;
+    let ke_rain = w.kinetic_energy;
+
+    // Phase 2: carve. The smallest crest height that keeps at least COUNT centres,
+    // then drop the extra particles nearest the cut surface.
+    let pos: Vec<Vector2<f64>> = w.p.pos.clone();
+    let count = |h: f64| pos.iter().filter(|p| inside(p.x, p.y, h)).count();
+    let (mut lo, mut hi) = (0.0, 0.4);
+    if count(hi) < paper::COUNT {
+        anyhow::bail!("the rain left only {} particles in the slope profile; raise the rain count", count(hi));
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if count(mid) >= paper::COUNT {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let h = hi;
+    let tan = paper::FACE_ANGLE_DEG.to_radians().tan();
+    let mut kept: Vec<(f64, [f64; 2])> = pos
+        .iter()
+        .filter(|p| inside(p.x, p.y, h))
+        .map(|p| {
+            let surface = if p.x <= 0.0 { h } else { h - p.x * tan };
+            (surface - p.y, [p.x, p.y])
+        })
+        .collect();
+    kept.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap_or(std::cmp::Ordering::Equal));
+    kept.truncate(paper::COUNT);
+    let mut positions: Vec<[f64; 2]> = kept.into_iter().map(|k| k.1).collect();
+    positions.sort_by(|a, b| (a[1], a[0]).partial_cmp(&(b[1], b[0])).unwrap_or(std::cmp::Ordering::Equal));
+    let crest = positions.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + paper::RADIUS;
+
+    // Phase 3: settle the carved slope (unbonded), then bond at t_BOND.
+    let mut raw = paper_scene(positions, crest);
+    if let Some(b) = raw.bonds.as_mut() {
+        b.t_bond = opts.settle_time;
+    }
+    let scene = Scene::resolve(raw.clone())?;
+    let mut w = World::new(scene, WorldOptions { threads: opts.threads, ..WorldOptions::default() })?;
+    run_phase(&mut w, opts.settle_time, "settle carved slope", opts.progress)?;
+    while w.bonds.is_none() {
+        w.step()?;
+    }
+    steps += w.step;
+
+    // Loading clock starts at the bonded state: t = 0, bonds already formed.
+    if let Some(b) = raw.bonds.as_mut() {
+        b.t_bond = 0.0;
+    }
+    w.scene = Scene::resolve(raw)?;
+    w.time = 0.0;
+    w.step = 0;
+    let ke = w.kinetic_energy;
+    if opts.progress {
+        eprintln!("kinetic energy: {ke_rain:.2e} J after the rain, {ke:.2e} J at bonding");
+    }
+    Ok(Prepared { scene: w.scene.clone(), world: w, crest_height: crest, kinetic_energy: ke, steps })
+}

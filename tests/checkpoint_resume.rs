@@ -1,0 +1,73 @@
+//! Run N steps + checkpoint + resume + N steps gives the same bytes as 2N
+//! steps, with bonds, a moving plate, contact history and rolling friction;
+//! also through a log file (McapSink → checkpoint → restore).
+use slope::cli_sim::read_checkpoint;
+use slope::config::raw::*;
+use slope::config::{parse_toml, Scene};
+use slope::presets;
+use slope::record::{McapOptions, McapSink, Sink};
+use slope::run::{record, RecordPlan};
+use slope::sim::{World, WorldOptions};
+use std::sync::atomic::AtomicBool;
+
+fn scene() -> Scene {
+    let mut raw = presets::paper_base();
+    raw.particles = vec![RawParticles::HexLattice { material: "soil".into(), radius: 1.5e-3, spacing: 3.0e-3, origin: [-0.03, 1.5e-3], columns: 20, rows: 8 }];
+    raw.run.initial_overlap_limit = 1e-6;
+    let top = 1.5e-3 + 7.0 * 3.0e-3 * 0.866 + 1.5e-3;
+    raw.plate = Some(RawPlate { material: "steel".into(), width: 0.01, height: 0.005, bottom_center: [-0.002, top + 2e-5], velocity: [0.0, -0.05], t_start: 0.0, t_stop: 1.0 });
+    Scene::resolve(raw).unwrap()
+}
+
+fn bits(w: &World) -> Vec<u64> {
+    let p = &w.p;
+    let mut v: Vec<u64> = Vec::new();
+    for k in 0..p.len() {
+        v.extend([p.pos[k].x, p.pos[k].y, p.vel[k].x, p.vel[k].y, p.omega[k], p.theta[k], p.force[k].x, p.force[k].y, p.torque[k]].map(f64::to_bits));
+    }
+    if let Some(b) = &w.bonds {
+        v.extend(b.force_n.iter().chain(&b.force_t).chain(&b.moment).map(|x| x.to_bits()));
+        v.push(b.broken);
+    }
+    v.push(w.time.to_bits());
+    v.push(w.step);
+    v
+}
+
+#[test]
+fn resume_gives_the_same_bytes_as_an_uninterrupted_run() {
+    let n = 4000;
+    let mut a = World::new(scene(), WorldOptions::default()).unwrap();
+    a.run_steps(2 * n).unwrap();
+    let mut b = World::new(scene(), WorldOptions::default()).unwrap();
+    b.run_steps(n).unwrap();
+    let ck = b.checkpoint();
+    let raw = parse_toml(&ck.scene_toml, "checkpoint").unwrap();
+    let mut c = World::restore(Scene::resolve(raw).unwrap(), &ck, WorldOptions::default()).unwrap();
+    c.run_steps(n).unwrap();
+    // The run is not trivial: the plate has pressed into the bonded block.
+    assert!(a.bonds.as_ref().unwrap().force_n.iter().any(|f| f.abs() > 1e-3));
+    assert!(a.plate.as_ref().unwrap().force.norm() > 0.0);
+    assert_eq!(bits(&a), bits(&c));
+}
+
+#[test]
+fn resume_through_a_log_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("first.mcap");
+    let n = 3000;
+    let mut a = World::new(scene(), WorldOptions::default()).unwrap();
+    a.run_steps(2 * n).unwrap();
+    let mut b = World::new(scene(), WorldOptions::default()).unwrap();
+    let end = n as f64 * b.dt();
+    let mut sink = McapSink::create(&path, McapOptions::default()).unwrap();
+    let plan = RecordPlan { end_time: end - 0.1 * b.dt(), frame_interval: 1e-3, checkpoint_every: None, progress: false };
+    let report = record(&mut b, &mut sink as &mut dyn Sink, &plan, &AtomicBool::new(false)).unwrap();
+    assert_eq!(report.steps, n);
+    let ck = read_checkpoint(&path, None).unwrap();
+    assert_eq!(ck.step, n);
+    let raw = parse_toml(&ck.scene_toml, "checkpoint").unwrap();
+    let mut c = World::restore(Scene::resolve(raw).unwrap(), &ck, WorldOptions { threads: 2, ..WorldOptions::default() }).unwrap();
+    c.run_steps(n).unwrap();
+    assert_eq!(bits(&a), bits(&c));
+}
