@@ -11,9 +11,11 @@
 //! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
 //! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
+//! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod plot;
 pub mod record;
 pub mod sim;
 pub mod topo;

@@ -10,9 +10,21 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Persistence barcodes (Vietoris–Rips, H0–H2) of a point cloud or distance matrix.
+    Ph(slope::topo::cli::PhArgs),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.cmd {}
+    let result = match &cli.cmd {
+        Cmd::Ph(args) => slope::topo::cli::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("slope-topo: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
 }

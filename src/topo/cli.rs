@@ -1,1 +1,317 @@
-pub fn _x(){}
+//! `slope-topo ph`: barcodes of a point cloud or distance matrix from CSV.
+//!
+//! CSV here means: one row per line, values separated by commas or whitespace,
+//! `#` starts a comment, and an optional header line (a first line with no number).
+
+use super::barcode::{Barcode, JavaPlex};
+use super::rips::{self, RipsOptions};
+use super::TopoError;
+use anyhow::{Context, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Output format of `ph`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// `{"dim0": [[birth, death|null], …], …}`
+    Json,
+    /// `dim,birth,death` rows, `inf` for infinite deaths
+    Csv,
+    /// A readable listing with counts
+    Text,
+}
+
+/// Arguments of `slope-topo ph`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["points", "distance_matrix"])))]
+pub struct PhArgs {
+    /// Point cloud: one point per row (2 columns use the grid; any dimension works).
+    #[arg(long, value_name = "FILE.csv")]
+    pub points: Option<PathBuf>,
+    /// Full symmetric distance matrix (diagonal = vertex births, normally 0).
+    #[arg(long, value_name = "FILE.csv")]
+    pub distance_matrix: Option<PathBuf>,
+    /// Highest homology dimension (0, 1 or 2).
+    #[arg(long, default_value_t = 1)]
+    pub max_dim: usize,
+    /// Distance threshold t, edges with d ≤ t; default: the enclosing radius (full filtration).
+    #[arg(long, allow_negative_numbers = true)]
+    pub threshold: Option<f64>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Json)]
+    pub format: Format,
+    /// Write the barcode here instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Also draw the barcode as an SVG figure.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Quantise like JavaPlex: values rounded down to multiples of MAXF/DIVISIONS.
+    #[arg(long, value_name = "MAXF,DIVISIONS", value_parser = parse_javaplex)]
+    pub javaplex: Option<JavaPlex>,
+    /// Time the computation K times (after one warm-up) and report on stderr.
+    #[arg(long, value_name = "K")]
+    pub bench_repeat: Option<usize>,
+}
+
+fn parse_javaplex(s: &str) -> Result<JavaPlex, String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected MAXF,DIVISIONS such as 3,1000, got '{s}'"))?;
+    let max_filtration: f64 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("MAXF '{a}' is not a number"))?;
+    let divisions: u32 = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("DIVISIONS '{b}' is not a positive integer"))?;
+    if !(max_filtration.is_finite() && max_filtration > 0.0) || divisions == 0 {
+        return Err(format!("need MAXF > 0 and DIVISIONS ≥ 1, got '{s}'"));
+    }
+    Ok(JavaPlex {
+        max_filtration,
+        divisions,
+    })
+}
+
+/// A numeric table read from CSV: `rows × cols` values, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// Number of columns (0 when there are no rows).
+    pub cols: usize,
+    /// Values, row-major.
+    pub values: Vec<f64>,
+    /// 1-based source line of each row.
+    pub lines: Vec<usize>,
+}
+
+impl Table {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.lines.len()
+    }
+}
+
+/// Parses CSV text (see the module doc). `file` names the source in errors.
+pub fn parse_table(text: &str, file: &str) -> Result<Table, TopoError> {
+    let err = |line: usize, message: String| TopoError::Parse {
+        file: file.to_string(),
+        line,
+        message,
+    };
+    let mut t = Table {
+        cols: 0,
+        values: Vec::new(),
+        lines: Vec::new(),
+    };
+    let mut first = true;
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let body = raw.split('#').next().unwrap_or("").trim();
+        if body.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = if body.contains(',') {
+            body.split(',').map(str::trim).collect()
+        } else {
+            body.split_whitespace().collect()
+        };
+        if first && fields.iter().all(|f| f.parse::<f64>().is_err()) {
+            first = false;
+            continue; // header
+        }
+        first = false;
+        if t.lines.is_empty() {
+            t.cols = fields.len();
+        } else if fields.len() != t.cols {
+            return Err(err(
+                line,
+                format!(
+                    "row has {} values but the first row (line {}) has {}; every row needs the same number of columns",
+                    fields.len(),
+                    t.lines[0],
+                    t.cols
+                ),
+            ));
+        }
+        for (c, f) in fields.iter().enumerate() {
+            let v: f64 = f.parse().map_err(|_| {
+                err(
+                    line,
+                    if f.is_empty() {
+                        format!("column {} is empty; give a number", c + 1)
+                    } else {
+                        format!("value '{f}' in column {} is not a number; fix or remove the line", c + 1)
+                    },
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(err(
+                    line,
+                    format!("value '{f}' in column {} is not finite; give a finite number", c + 1),
+                ));
+            }
+            t.values.push(v + 0.0);
+        }
+        t.lines.push(line);
+    }
+    Ok(t)
+}
+
+/// Reads and parses a CSV file.
+pub fn read_table(path: &Path) -> Result<Table> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(parse_table(&text, &path.display().to_string())?)
+}
+
+/// The computation `ph` runs, separated from parsing so it can be timed alone.
+enum Input {
+    Points2d(Vec<[f64; 2]>),
+    PointsNd(Vec<f64>, usize),
+    Matrix(usize, Vec<f64>),
+}
+
+impl Input {
+    fn compute(&self, opts: &RipsOptions) -> Result<Barcode, TopoError> {
+        match self {
+            Input::Points2d(p) => rips::barcodes(p, opts),
+            Input::PointsNd(c, d) => rips::barcodes_nd(c, *d, opts),
+            Input::Matrix(n, d) => rips::barcodes_distance_matrix(*n, d, opts),
+        }
+    }
+}
+
+fn load_input(args: &PhArgs) -> Result<Input> {
+    if let Some(p) = &args.points {
+        let t = read_table(p)?;
+        let name = p.display();
+        if t.rows() == 0 {
+            anyhow::bail!("{name}: no points found; the file needs one point per line, e.g. '0.5,1.25'");
+        }
+        return Ok(if t.cols == 2 {
+            Input::Points2d(t.values.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+        } else {
+            Input::PointsNd(t.values, t.cols)
+        });
+    }
+    let Some(p) = &args.distance_matrix else {
+        anyhow::bail!("give --points FILE.csv or --distance-matrix FILE.csv");
+    };
+    let t = read_table(p)?;
+    let name = p.display();
+    if t.rows() == 0 {
+        anyhow::bail!("{name}: no rows found; a distance matrix needs n rows of n values");
+    }
+    if t.cols != t.rows() {
+        return Err(TopoError::NotSquare {
+            rows: t.rows(),
+            row: 1,
+            cols: t.cols,
+        })
+        .with_context(|| format!("{name}: need n rows of n values"));
+    }
+    Ok(Input::Matrix(t.rows(), t.values))
+}
+
+/// Runs `slope-topo ph`.
+pub fn run(args: &PhArgs) -> Result<()> {
+    let opts = RipsOptions {
+        max_dim: args.max_dim,
+        threshold: args.threshold,
+    };
+    let input = load_input(args)?;
+    let src = args
+        .points
+        .as_ref()
+        .or(args.distance_matrix.as_ref())
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let mut barcode = input.compute(&opts).with_context(|| format!("computing barcodes of {src}"))?;
+    if let Some(k) = args.bench_repeat {
+        let mut ms: Vec<f64> = (0..k.max(1))
+            .map(|_| {
+                let t0 = Instant::now();
+                let b = input.compute(&opts);
+                let dt = t0.elapsed().as_secs_f64() * 1e3;
+                std::hint::black_box(b).ok();
+                dt
+            })
+            .collect();
+        ms.sort_by(f64::total_cmp);
+        eprintln!(
+            "bench: repeats={} median_ms={:.3} min_ms={:.3}",
+            ms.len(),
+            ms[ms.len() / 2],
+            ms[0]
+        );
+    }
+    if let Some(q) = args.javaplex {
+        barcode = barcode.javaplex(q);
+    }
+    let text = match args.format {
+        Format::Json => barcode.to_json().to_string() + "\n",
+        Format::Csv => barcode.to_csv(),
+        Format::Text => barcode.to_text(),
+    };
+    match &args.out {
+        Some(p) => std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))?,
+        None => {
+            let r = std::io::stdout().lock().write_all(text.as_bytes());
+            match r {
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+                r => r.context("cannot write to standard output")?,
+            }
+        }
+    }
+    if let Some(p) = &args.plot {
+        let opts = crate::plot::barcode::BarcodePlot {
+            title: Some(src.clone()),
+            x_max: args.threshold.filter(|t| t.is_finite()),
+            ..Default::default()
+        };
+        let svg = crate::plot::barcode::barcode_svg(&barcode, &opts);
+        std::fs::write(p, svg).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_comments_and_separators() {
+        let t = parse_table("# cloud\nx,y\n1, 2\n\n3 4 # tail\n", "f.csv");
+        // mixing separators per line is allowed
+        let t = t.unwrap();
+        assert_eq!((t.cols, t.values.clone(), t.lines.clone()), (2, vec![1.0, 2.0, 3.0, 4.0], vec![3, 5]));
+    }
+
+    #[test]
+    fn errors_name_line_and_value() {
+        let e = parse_table("1,2\n3,abc\n", "p.csv").unwrap_err().to_string();
+        assert!(e.contains("p.csv:2") && e.contains("'abc'"), "{e}");
+        let e = parse_table("1,2\n3\n", "p.csv").unwrap_err().to_string();
+        assert!(e.contains("p.csv:2") && e.contains("same number of columns"), "{e}");
+        let e = parse_table("1,NaN\n", "p.csv").unwrap_err().to_string();
+        assert!(e.contains("not finite"), "{e}");
+        let e = parse_table("1,,2\n", "p.csv").unwrap_err().to_string();
+        assert!(e.contains("empty"), "{e}");
+    }
+
+    #[test]
+    fn javaplex_arg() {
+        assert_eq!(
+            parse_javaplex("3,1000"),
+            Ok(JavaPlex {
+                max_filtration: 3.0,
+                divisions: 1000
+            })
+        );
+        assert!(parse_javaplex("3").is_err());
+        assert!(parse_javaplex("0,10").is_err());
+        assert!(parse_javaplex("3,x").is_err());
+    }
+}
