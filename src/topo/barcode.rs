@@ -82,6 +82,9 @@ impl Barcode {
     pub fn javaplex(&self, q: JavaPlex) -> Barcode {
         let delta = q.max_filtration / q.divisions as f64;
         let idx = |v: f64| (v / delta).floor();
+        // idx·maxF/div rather than idx·δ: the same number, without δ's rounding
+        // error (6·0.15 = 0.8999999999999999, but 6·3/20 = 0.9)
+        let val = |i: f64| i * q.max_filtration / q.divisions as f64;
         let dims = self
             .dims
             .iter()
@@ -90,10 +93,10 @@ impl Barcode {
                     .filter_map(|b| {
                         let s = idx(b.birth);
                         if b.is_infinite() {
-                            return Some(Bar::new(s * delta, f64::INFINITY));
+                            return Some(Bar::new(val(s), f64::INFINITY));
                         }
                         let e = idx(b.death);
-                        (e > s).then(|| Bar::new(s * delta, e * delta))
+                        (e > s).then(|| Bar::new(val(s), val(e)))
                     })
                     .collect()
             })
