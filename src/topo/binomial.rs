@@ -56,6 +56,20 @@ impl Binomial {
         row.partition_point(|&c| c <= idx) - 1
     }
 
+    /// The two vertices `[v, u]` (`v < u`) of edge `idx = C(u,2) + v`, in closed
+    /// form: `u = ⌊(1 + √(1 + 8·idx)) / 2⌋`, corrected for rounding.
+    #[inline]
+    pub fn decode_edge(&self, idx: Index) -> [u32; 2] {
+        let mut u = ((1.0 + (1.0 + 8.0 * idx as f64).sqrt()) / 2.0) as u64;
+        while u * (u.saturating_sub(1)) / 2 > idx {
+            u -= 1;
+        }
+        while (u + 1) * u / 2 <= idx {
+            u += 1;
+        }
+        [(idx - u * (u - 1) / 2) as u32, u as u32]
+    }
+
     /// Writes the `dim + 1` vertices of simplex `idx` into `out` in ascending order.
     pub fn decode_into(&self, mut idx: Index, dim: usize, out: &mut [u32]) {
         let mut top = self.n;
@@ -108,6 +122,16 @@ mod tests {
                 assert!(v.iter().all(|&x| (x as usize) < n));
                 assert_eq!(b.encode(&v), idx);
             }
+        }
+    }
+
+    #[test]
+    fn edge_decode_closed_form() {
+        let b = Binomial::new(70_000, 2);
+        for idx in (0..5000).chain([2_449_965_000 - 1, 2_449_965_000, 2_449_965_001]) {
+            let mut v = [0u32; 2];
+            b.decode_into(idx, 1, &mut v);
+            assert_eq!(b.decode_edge(idx), v, "idx {idx}");
         }
     }
 

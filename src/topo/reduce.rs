@@ -248,6 +248,14 @@ impl<'a> Cofacets<'a> {
             c.vs[i] = v;
         }
         // vertex i sits at position i below j and at i+1 above it
+        if k1 == 2 {
+            let (v0, v1) = (vs[0] as usize, vs[1] as usize);
+            let (a0, a1) = (binom.get(v0, 2), binom.get(v1, 3));
+            let (b0, b1) = (v0 as Index, binom.get(v1, 2));
+            c.above = [a0 + a1, a1, 0, 0];
+            c.below = [0, b0, b0 + b1, 0];
+            return c;
+        }
         for p in 0..=k1 {
             c.above[p] = (p..k1).map(|i| binom.get(vs[i] as usize, i + 2)).sum();
             c.below[p] = (0..p).map(|i| binom.get(vs[i] as usize, i + 1)).sum();
@@ -257,6 +265,44 @@ impl<'a> Cofacets<'a> {
 
     #[inline]
     fn next(&mut self) -> Option<Cofacet> {
+        if self.k1 == 2 {
+            return self.next_of_edge();
+        }
+        self.next_general()
+    }
+
+    /// Two-row merge for an edge, branch-light: the hot loop of H1.
+    #[inline(always)]
+    fn next_of_edge(&mut self) -> Option<Cofacet> {
+        let (a, b) = (self.ids[0], self.ids[1]);
+        let (mut i, mut k) = (self.pos[0], self.pos[1]);
+        while i > 0 && k > 0 {
+            let (x, y) = (a[i - 1], b[k - 1]);
+            if x == y {
+                i -= 1;
+                k -= 1;
+                self.pos = [i, k, 0];
+                if self.only_top && x < self.vs[1] {
+                    return None;
+                }
+                let (d0, d1) = (self.vals[0][i], self.vals[1][k]);
+                let p = (x > self.vs[0]) as usize + (x > self.vs[1]) as usize;
+                let index = self.above[p] + self.binom.get(x as usize, p + 1) + self.below[p];
+                return Some(Cofacet {
+                    value: self.diam.max(d0).max(d1),
+                    index,
+                    j: x,
+                    dj: [d0, d1, 0.0],
+                });
+            }
+            i -= (x > y) as usize;
+            k -= (y > x) as usize;
+        }
+        self.pos = [i, k, 0];
+        None
+    }
+
+    fn next_general(&mut self) -> Option<Cofacet> {
         let k1 = self.k1;
         'outer: loop {
             if self.pos[0] == 0 {
@@ -369,9 +415,8 @@ impl Engine<'_> {
         let g = self.g;
         let mut uf = UnionFind::new(&g.vertex_birth);
         let mut columns = Vec::new();
-        let mut vs = [0u32; 2];
         for &k in edges {
-            self.binom.decode_into(key_index(k), 1, &mut vs);
+            let vs = self.binom.decode_edge(key_index(k));
             let d = key_value(k);
             let (a, b) = (uf.find(vs[0]), uf.find(vs[1]));
             if a != b {
@@ -380,7 +425,7 @@ impl Engine<'_> {
                 if d > birth {
                     bars.push(Bar::new(birth, d));
                 }
-            } else if want_columns && self.zero_apparent_cofacet(&self.edge_simplex(vs, d), d).is_none() {
+            } else if want_columns && self.zero_apparent_cofacet(&self.edge_simplex(vs, d), key_index(k), d).is_none() {
                 columns.push(k);
             }
         }
@@ -463,7 +508,13 @@ impl Engine<'_> {
                     v: [0; 4],
                     pd: [[0.0; 4]; 4],
                 };
-                let keep: Vec<usize> = (0..t.len).filter(|&i| i != r).collect();
+                let mut keep = [0usize; 4];
+                let mut m = 0;
+                for i in (0..t.len).filter(|&i| i != r) {
+                    keep[m] = i;
+                    m += 1;
+                }
+                let keep = &keep[..m];
                 let mut idx = 0;
                 for (i, &a) in keep.iter().enumerate() {
                     f.v[i] = t.v[a];
@@ -491,11 +542,11 @@ impl Engine<'_> {
     }
 
     /// τ when (σ, τ) is a zero-persistence apparent pair.
-    fn zero_apparent_cofacet(&self, s: &Simplex, value: f64) -> Option<Cofacet> {
+    fn zero_apparent_cofacet(&self, s: &Simplex, s_index: Index, value: f64) -> Option<Cofacet> {
         let c = self.zero_pivot_cofacet(s, value)?;
         let t = Self::extend(s, &c);
         let (fi, _) = self.zero_pivot_facet(&t, value)?;
-        (fi == self.binom.encode(&s.v[..s.len])).then_some(c)
+        (fi == s_index).then_some(c)
     }
 
     /// σ (its index) when (σ, τ) is a zero-persistence apparent pair.
@@ -508,7 +559,12 @@ impl Engine<'_> {
     /// Pushes the coboundary of simplex `k` (dimension `dim`) onto the heap.
     fn push_coboundary(&mut self, k: Key, dim: usize) {
         let mut vs = [0u32; 3];
-        self.binom.decode_into(key_index(k), dim, &mut vs[..dim + 1]);
+        if dim == 1 {
+            let e = self.binom.decode_edge(key_index(k));
+            vs[..2].copy_from_slice(&e);
+        } else {
+            self.binom.decode_into(key_index(k), dim, &mut vs[..dim + 1]);
+        }
         let mut it = Cofacets::new(self.g, &self.binom, &vs[..dim + 1], key_value(k), false);
         while let Some(c) = it.next() {
             self.heap.push(make_key(c.value, c.index));
@@ -582,7 +638,11 @@ impl Engine<'_> {
     /// shortcut when σ's first equal-value cofacet is free (Bauer 2021, §3.6).
     fn init_column(&mut self, col: Key, dim: usize, pivots: &PivotMap) -> Option<Key> {
         let value = key_value(col);
-        let s = self.simplex(key_index(col), dim);
+        let s = if dim == 1 {
+            self.edge_simplex(self.binom.decode_edge(key_index(col)), value)
+        } else {
+            self.simplex(key_index(col), dim)
+        };
         let mut it = Cofacets::new(self.g, &self.binom, &s.v[..s.len], value, false);
         self.buf.clear();
         let mut check_emergent = true;
@@ -610,9 +670,8 @@ impl Engine<'_> {
     /// zero-persistence apparent pair; reverse filtration order.
     fn assemble_triangles(&self, edges: &[Key], pivots: &PivotMap) -> Vec<Key> {
         let mut out = Vec::new();
-        let mut vs = [0u32; 2];
         for &k in edges {
-            self.binom.decode_into(key_index(k), 1, &mut vs);
+            let vs = self.binom.decode_edge(key_index(k));
             let d = key_value(k);
             let mut it = Cofacets::new(self.g, &self.binom, &vs, d, true);
             let s = self.edge_simplex(vs, d);
@@ -622,7 +681,7 @@ impl Engine<'_> {
                 }
                 let t = Self::extend(&s, &c);
                 if self.zero_apparent_facet(&t, c.index, c.value).is_some()
-                    || self.zero_apparent_cofacet(&t, c.value).is_some()
+                    || self.zero_apparent_cofacet(&t, c.index, c.value).is_some()
                 {
                     continue;
                 }
