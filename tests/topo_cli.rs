@@ -3,7 +3,10 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_slope-topo")).args(args).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_slope-topo"))
+        .args(args)
+        .output()
+        .unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into(),
@@ -35,9 +38,20 @@ fn json_output_of_unit_square() {
 fn javaplex_csv_text_out_and_plot() {
     let d = tempfile::tempdir().unwrap();
     let p = file(&d, "sq.csv", SQUARE);
-    let (code, out, _) = run(&["ph", "--points", &p, "--javaplex", "3,20", "--format", "csv"]);
+    let (code, out, _) = run(&[
+        "ph",
+        "--points",
+        &p,
+        "--javaplex",
+        "3,20",
+        "--format",
+        "csv",
+    ]);
     assert_eq!(code, 0);
-    assert!(out.contains("0,0,0.9") && out.contains("1,0.9") && out.contains("0,0,inf"), "{out}");
+    assert!(
+        out.contains("0,0,0.9") && out.contains("1,0.9") && out.contains("0,0,inf"),
+        "{out}"
+    );
     let (code, out, _) = run(&["ph", "--points", &p, "--javaplex", "3,1000"]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -46,10 +60,20 @@ fn javaplex_csv_text_out_and_plot() {
     let svg = d.path().join("b.svg");
     let outf = d.path().join("b.txt");
     let (code, _, err) = run(&[
-        "ph", "--points", &p, "--format", "text", "--out", outf.to_str().unwrap(), "--plot", svg.to_str().unwrap(),
+        "ph",
+        "--points",
+        &p,
+        "--format",
+        "text",
+        "--out",
+        outf.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(std::fs::read_to_string(outf).unwrap().starts_with("H0: 4 bars"));
+    assert!(std::fs::read_to_string(outf)
+        .unwrap()
+        .starts_with("H0: 4 bars"));
     assert!(std::fs::read_to_string(svg).unwrap().contains("<svg"));
 }
 
@@ -82,21 +106,45 @@ fn bad_inputs_are_clear_errors() {
     let header_only = file(&d, "h.csv", "x,y\n# nothing\n");
     fails_with(&["ph", "--points", &header_only], &["no points"]);
     let nan = file(&d, "nan.csv", "0,0\n1,nan\n");
-    fails_with(&["ph", "--points", &nan], &["nan.csv:2", "'nan'", "not finite"]);
+    fails_with(
+        &["ph", "--points", &nan],
+        &["nan.csv:2", "'nan'", "not finite"],
+    );
     let word = file(&d, "w.csv", "0,0\n1,abc\n");
-    fails_with(&["ph", "--points", &word], &["w.csv:2", "'abc'", "not a number"]);
+    fails_with(
+        &["ph", "--points", &word],
+        &["w.csv:2", "'abc'", "not a number"],
+    );
     let ragged = file(&d, "r.csv", "0,0\n1,2,3\n");
-    fails_with(&["ph", "--points", &ragged], &["r.csv:2", "same number of columns"]);
+    fails_with(
+        &["ph", "--points", &ragged],
+        &["r.csv:2", "same number of columns"],
+    );
     let nonsq = file(&d, "ns.csv", "0,1,2\n1,0,3\n");
-    fails_with(&["ph", "--distance-matrix", &nonsq], &["ns.csv", "not square"]);
+    fails_with(
+        &["ph", "--distance-matrix", &nonsq],
+        &["ns.csv", "not square"],
+    );
     let asym = file(&d, "as.csv", "0,1\n2,0\n");
-    fails_with(&["ph", "--distance-matrix", &asym], &["not symmetric", "d(0,1) = 1"]);
+    fails_with(
+        &["ph", "--distance-matrix", &asym],
+        &["not symmetric", "d(0,1) = 1"],
+    );
     let negd = file(&d, "neg.csv", "0,-1\n-1,0\n");
     fails_with(&["ph", "--distance-matrix", &negd], &["negative"]);
     let sq = file(&d, "sq.csv", SQUARE);
-    fails_with(&["ph", "--points", &sq, "--threshold", "-1"], &["threshold -1 is negative"]);
-    fails_with(&["ph", "--points", &sq, "--max-dim", "3"], &["max dimension 3"]);
-    fails_with(&["ph", "--points", "/nonexistent/p.csv"], &["cannot read /nonexistent/p.csv"]);
+    fails_with(
+        &["ph", "--points", &sq, "--threshold", "-1"],
+        &["threshold -1 is negative"],
+    );
+    fails_with(
+        &["ph", "--points", &sq, "--max-dim", "3"],
+        &["max dimension 3"],
+    );
+    fails_with(
+        &["ph", "--points", "/nonexistent/p.csv"],
+        &["cannot read /nonexistent/p.csv"],
+    );
     let (code, _, err) = run(&["ph", "--points", &sq, "--javaplex", "3"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("MAXF,DIVISIONS"));
@@ -116,5 +164,8 @@ fn one_point_and_duplicates_are_fine() {
     let three_d = file(&d, "p3.csv", "0 0 0\n1 0 0\n1 1 0\n0 1 0\n");
     let (code, out, _) = run(&["ph", "--points", &three_d]);
     assert_eq!(code, 0);
-    assert!(out.contains(r#""dim1":[[1.0,1.4142135623730951]]"#), "{out}");
+    assert!(
+        out.contains(r#""dim1":[[1.0,1.4142135623730951]]"#),
+        "{out}"
+    );
 }

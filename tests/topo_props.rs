@@ -8,7 +8,10 @@ fn sorted(b: &Barcode) -> Vec<Vec<(u64, u64)>> {
     b.dims
         .iter()
         .map(|bars| {
-            let mut v: Vec<(u64, u64)> = bars.iter().map(|x: &Bar| (x.birth.to_bits(), x.death.to_bits())).collect();
+            let mut v: Vec<(u64, u64)> = bars
+                .iter()
+                .map(|x: &Bar| (x.birth.to_bits(), x.death.to_bits()))
+                .collect();
             v.sort_unstable();
             v
         })
@@ -18,7 +21,13 @@ fn sorted(b: &Barcode) -> Vec<Vec<(u64, u64)>> {
 fn check(g: &NeighborGraph, max_dim: usize) -> Result<(), TestCaseError> {
     let fast = reduce::compute(g, max_dim).cleaned();
     let slow = reduce_naive::compute(g, max_dim).cleaned();
-    prop_assert_eq!(sorted(&fast), sorted(&slow), "fast {:?}\nnaive {:?}", fast, slow);
+    prop_assert_eq!(
+        sorted(&fast),
+        sorted(&slow),
+        "fast {:?}\nnaive {:?}",
+        fast,
+        slow
+    );
     Ok(())
 }
 

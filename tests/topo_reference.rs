@@ -39,7 +39,12 @@ fn unmatched(reference: &[Vec<f64>], cand: &[Vec<f64>]) -> usize {
         })
         .collect();
     let mut owner: Vec<Option<usize>> = vec![None; cand.len()];
-    fn augment(i: usize, adj: &[Vec<usize>], owner: &mut [Option<usize>], seen: &mut [bool]) -> bool {
+    fn augment(
+        i: usize,
+        adj: &[Vec<usize>],
+        owner: &mut [Option<usize>],
+        seen: &mut [bool],
+    ) -> bool {
         for &j in &adj[i] {
             if !seen[j] {
                 seen[j] = true;
@@ -67,7 +72,11 @@ fn split(bars: &[Bar]) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         .filter(|b| !b.is_infinite() && b.death - b.birth > tol(b.birth, b.death))
         .map(|b| vec![b.birth, b.death])
         .collect();
-    let inf = bars.iter().filter(|b| b.is_infinite()).map(|b| vec![b.birth]).collect();
+    let inf = bars
+        .iter()
+        .filter(|b| b.is_infinite())
+        .map(|b| vec![b.birth])
+        .collect();
     (fin, inf)
 }
 
@@ -79,10 +88,18 @@ pub fn compare(reference: &Barcode, cand: &Barcode) -> Result<(), String> {
         let (cf, ci) = split(cand.dims.get(k).unwrap_or(&empty));
         let (a, b) = (unmatched(&rf, &cf), unmatched(&cf, &rf));
         if a > 0 || b > 0 || rf.len() != cf.len() {
-            return Err(format!("H{k}: ref {} finite, cand {}; unmatched ref {a}, cand {b}", rf.len(), cf.len()));
+            return Err(format!(
+                "H{k}: ref {} finite, cand {}; unmatched ref {a}, cand {b}",
+                rf.len(),
+                cf.len()
+            ));
         }
         if ri.len() != ci.len() || unmatched(&ri, &ci) > 0 {
-            return Err(format!("H{k}: infinite bars differ: ref {}, cand {}", ri.len(), ci.len()));
+            return Err(format!(
+                "H{k}: infinite bars differ: ref {}, cand {}",
+                ri.len(),
+                ci.len()
+            ));
         }
     }
     Ok(())
@@ -95,16 +112,25 @@ fn engine_matches_gudhi_references() {
         .expect("tests/data/ph exists")
         .filter_map(|e| {
             let p = e.ok()?.path();
-            let name = p.file_name()?.to_str()?.strip_suffix(".gudhi.json")?.to_string();
+            let name = p
+                .file_name()?
+                .to_str()?
+                .strip_suffix(".gudhi.json")?
+                .to_string();
             Some(name)
         })
         .collect();
     cases.sort();
-    assert!(cases.len() >= 10, "expected the committed reference cases, found {cases:?}");
+    assert!(
+        cases.len() >= 10,
+        "expected the committed reference cases, found {cases:?}"
+    );
     let mut failures = Vec::new();
     for name in &cases {
-        let json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join(format!("{name}.gudhi.json"))).unwrap()).unwrap();
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{name}.gudhi.json"))).unwrap(),
+        )
+        .unwrap();
         let reference = Barcode::from_json(&json).unwrap();
         let text = std::fs::read_to_string(dir.join(format!("{name}.points.csv"))).unwrap();
         let t = parse_table(&text, name).unwrap();
@@ -124,10 +150,21 @@ fn engine_matches_gudhi_references() {
 
 #[test]
 fn compare_rule_detects_differences() {
-    let a = Barcode { dims: vec![vec![Bar::new(0.0, 1.0), Bar::new(0.0, f64::INFINITY)]] };
-    let b = Barcode { dims: vec![vec![Bar::new(0.0, 1.0 + 1e-7), Bar::new(0.0, f64::INFINITY)]] };
-    let c = Barcode { dims: vec![vec![Bar::new(0.0, 1.001), Bar::new(0.0, f64::INFINITY)]] };
-    let d = Barcode { dims: vec![vec![Bar::new(0.0, 1.0), Bar::new(0.0, 1e-12)]] };
+    let a = Barcode {
+        dims: vec![vec![Bar::new(0.0, 1.0), Bar::new(0.0, f64::INFINITY)]],
+    };
+    let b = Barcode {
+        dims: vec![vec![
+            Bar::new(0.0, 1.0 + 1e-7),
+            Bar::new(0.0, f64::INFINITY),
+        ]],
+    };
+    let c = Barcode {
+        dims: vec![vec![Bar::new(0.0, 1.001), Bar::new(0.0, f64::INFINITY)]],
+    };
+    let d = Barcode {
+        dims: vec![vec![Bar::new(0.0, 1.0), Bar::new(0.0, 1e-12)]],
+    };
     assert!(compare(&a, &b).is_ok());
     assert!(compare(&a, &c).is_err());
     assert!(compare(&a, &d).is_err(), "infinite count");

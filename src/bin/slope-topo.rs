@@ -3,7 +3,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "slope-topo", version, about = "Replay slope logs and compute force-chain topology")]
+#[command(
+    name = "slope-topo",
+    version,
+    about = "Replay slope logs and compute force-chain topology"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,

@@ -64,7 +64,13 @@ impl Axes {
         };
         for t in nice_ticks(self.xlim.0, self.xlim.1, 6) {
             let x = self.px(t);
-            doc.line(x, r.y + r.h, x, r.y + r.h + 4.0, &Style::stroke(Color::BLACK, 1.0));
+            doc.line(
+                x,
+                r.y + r.h,
+                x,
+                r.y + r.h + 4.0,
+                &Style::stroke(Color::BLACK, 1.0),
+            );
             doc.text(x, r.y + r.h + 16.0, &fmt_tick(t), &ts);
         }
         if !label.is_empty() {
@@ -147,7 +153,16 @@ mod tests {
 
     #[test]
     fn transforms() {
-        let a = Axes::new(Rect { x: 10.0, y: 20.0, w: 100.0, h: 50.0 }, (0.0, 2.0), (0.0, 1.0));
+        let a = Axes::new(
+            Rect {
+                x: 10.0,
+                y: 20.0,
+                w: 100.0,
+                h: 50.0,
+            },
+            (0.0, 2.0),
+            (0.0, 1.0),
+        );
         assert_eq!(a.px(0.0), 10.0);
         assert_eq!(a.px(2.0), 110.0);
         assert_eq!(a.py(0.0), 70.0);
@@ -156,8 +171,14 @@ mod tests {
 
     #[test]
     fn ticks_are_round() {
-        assert_eq!(nice_ticks(0.0, 3.0, 6), vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0]);
-        assert_eq!(nice_ticks(0.0, 1.0, 5), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        assert_eq!(
+            nice_ticks(0.0, 3.0, 6),
+            vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+        );
+        assert_eq!(
+            nice_ticks(0.0, 1.0, 5),
+            vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]
+        );
         assert!(nice_ticks(1.0, 1.0, 5).is_empty());
     }
 }

@@ -34,13 +34,26 @@ const COLORS: [Color; 3] = [Color::BLUE, Color::RED, Color::GREEN];
 
 /// Draws `b` as an SVG document.
 pub fn barcode_svg(b: &Barcode, o: &BarcodePlot) -> String {
-    let finite = b.dims.iter().flatten().flat_map(|x| [x.birth, x.death]).filter(|v| v.is_finite());
-    let (lo, hi) = finite.fold((0.0f64, f64::NEG_INFINITY), |(a, c), v| (a.min(v), c.max(v)));
-    let x_max = o
-        .x_max
-        .unwrap_or(if hi.is_finite() && hi > lo { lo + 1.2 * (hi - lo) } else { lo + 1.0 });
+    let finite = b
+        .dims
+        .iter()
+        .flatten()
+        .flat_map(|x| [x.birth, x.death])
+        .filter(|v| v.is_finite());
+    let (lo, hi) = finite.fold((0.0f64, f64::NEG_INFINITY), |(a, c), v| {
+        (a.min(v), c.max(v))
+    });
+    let x_max = o.x_max.unwrap_or(if hi.is_finite() && hi > lo {
+        lo + 1.2 * (hi - lo)
+    } else {
+        lo + 1.0
+    });
     let (left, right, top) = (70.0, 30.0, if o.title.is_some() { 34.0 } else { 14.0 });
-    let heights: Vec<f64> = b.dims.iter().map(|bars| (bars.len() as f64 * 3.0).clamp(60.0, 420.0)).collect();
+    let heights: Vec<f64> = b
+        .dims
+        .iter()
+        .map(|bars| (bars.len() as f64 * 3.0).clamp(60.0, 420.0))
+        .collect();
     let gap = 52.0;
     let total = top + heights.iter().sum::<f64>() + gap * b.dims.len() as f64;
     let mut doc = Document::new(o.width, total.max(80.0));
@@ -56,7 +69,11 @@ pub fn barcode_svg(b: &Barcode, o: &BarcodePlot) -> String {
     let mut y = top;
     for (k, bars) in b.dims.iter().enumerate() {
         let mut sorted: Vec<Bar> = bars.clone();
-        sorted.sort_by(|a, c| a.birth.total_cmp(&c.birth).then(a.length().total_cmp(&c.length())));
+        sorted.sort_by(|a, c| {
+            a.birth
+                .total_cmp(&c.birth)
+                .then(a.length().total_cmp(&c.length()))
+        });
         let h = heights[k];
         let ax = Axes::new(
             Rect {
@@ -88,7 +105,14 @@ pub fn barcode_svg(b: &Barcode, o: &BarcodePlot) -> String {
             }
         }
         ax.frame(&mut doc);
-        ax.x_axis(&mut doc, if k + 1 == b.dims.len() { &o.x_label } else { "" });
+        ax.x_axis(
+            &mut doc,
+            if k + 1 == b.dims.len() {
+                &o.x_label
+            } else {
+                ""
+            },
+        );
         let label = format!("H{k} ({} bars)", bars.len());
         let ts = TextStyle {
             size: 12.0,
@@ -109,7 +133,10 @@ mod tests {
     #[test]
     fn panels_and_arrows() {
         let b = Barcode {
-            dims: vec![vec![Bar::new(0.0, 1.0), Bar::new(0.0, f64::INFINITY)], vec![Bar::new(1.0, 1.5)]],
+            dims: vec![
+                vec![Bar::new(0.0, 1.0), Bar::new(0.0, f64::INFINITY)],
+                vec![Bar::new(1.0, 1.5)],
+            ],
         };
         let s = barcode_svg(&b, &BarcodePlot::default());
         assert!(s.contains("H0 (2 bars)") && s.contains("H1 (1 bars)"));

@@ -79,7 +79,12 @@ impl Style {
         let mut s = String::new();
         match self.stroke {
             Some(c) => {
-                let _ = write!(s, r#" stroke="{}" stroke-width="{}""#, c.hex(), num(self.stroke_width));
+                let _ = write!(
+                    s,
+                    r#" stroke="{}" stroke-width="{}""#,
+                    c.hex(),
+                    num(self.stroke_width)
+                );
             }
             None => s.push_str(r#" stroke="none""#),
         }
@@ -162,7 +167,10 @@ fn num(v: f64) -> String {
 
 /// Escapes text for XML.
 pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 impl Document {
@@ -239,8 +247,16 @@ impl Document {
 
     /// An open polyline through the points.
     pub fn polyline(&mut self, pts: &[(f64, f64)], st: &Style) {
-        let p: Vec<String> = pts.iter().map(|&(x, y)| format!("{},{}", num(x), num(y))).collect();
-        let _ = writeln!(self.body, r#"<polyline points="{}"{}/>"#, p.join(" "), st.attrs());
+        let p: Vec<String> = pts
+            .iter()
+            .map(|&(x, y)| format!("{},{}", num(x), num(y)))
+            .collect();
+        let _ = writeln!(
+            self.body,
+            r#"<polyline points="{}"{}/>"#,
+            p.join(" "),
+            st.attrs()
+        );
     }
 
     /// Text anchored at `(x, y)` (baseline).
@@ -251,11 +267,20 @@ impl Document {
             TextAnchor::End => "end",
         };
         let rot = if ts.rotate != 0.0 {
-            format!(r#" transform="rotate({} {} {})""#, num(ts.rotate), num(x), num(y))
+            format!(
+                r#" transform="rotate({} {} {})""#,
+                num(ts.rotate),
+                num(x),
+                num(y)
+            )
         } else {
             String::new()
         };
-        let style = if ts.italic { r#" font-style="italic""# } else { "" };
+        let style = if ts.italic {
+            r#" font-style="italic""#
+        } else {
+            ""
+        };
         let _ = writeln!(
             self.body,
             r#"<text x="{}" y="{}" font-family="sans-serif" font-size="{}" text-anchor="{anchor}" fill="{}"{style}{rot}>{}</text>"#,
@@ -294,7 +319,16 @@ mod tests {
         let mut d = Document::new(100.0, 50.0);
         d.arrow_marker();
         d.arrow_marker();
-        d.line(0.0, 0.0, 10.5, 3.333, &Style { arrow_end: true, ..Style::stroke(Color::RED, 2.0) });
+        d.line(
+            0.0,
+            0.0,
+            10.5,
+            3.333,
+            &Style {
+                arrow_end: true,
+                ..Style::stroke(Color::RED, 2.0)
+            },
+        );
         d.text(5.0, 5.0, "a<b & ε", &TextStyle::default());
         d.circle(1.0, 1.0, 0.5, &Style::fill(Color::BLUE));
         let s = d.finish();

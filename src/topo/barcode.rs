@@ -66,7 +66,11 @@ impl Barcode {
     pub fn cleaned(mut self) -> Self {
         for bars in &mut self.dims {
             bars.retain(|b| !b.is_noise());
-            bars.sort_by(|a, b| a.birth.total_cmp(&b.birth).then(a.death.total_cmp(&b.death)));
+            bars.sort_by(|a, b| {
+                a.birth
+                    .total_cmp(&b.birth)
+                    .then(a.death.total_cmp(&b.death))
+            });
         }
         self
     }
@@ -129,7 +133,10 @@ impl Barcode {
         let obj = v.as_object()?;
         let mut dims: Vec<Vec<Bar>> = Vec::new();
         for (key, val) in obj {
-            let Some(k) = key.strip_prefix("dim").and_then(|s| s.parse::<usize>().ok()) else {
+            let Some(k) = key
+                .strip_prefix("dim")
+                .and_then(|s| s.parse::<usize>().ok())
+            else {
                 continue;
             };
             if dims.len() <= k {
@@ -168,7 +175,12 @@ impl Barcode {
         let mut s = String::new();
         for (k, bars) in self.dims.iter().enumerate() {
             let inf = bars.iter().filter(|b| b.is_infinite()).count();
-            let _ = writeln!(s, "H{k}: {} bars ({} finite, {inf} infinite)", bars.len(), bars.len() - inf);
+            let _ = writeln!(
+                s,
+                "H{k}: {} bars ({} finite, {inf} infinite)",
+                bars.len(),
+                bars.len() - inf
+            );
             for b in bars {
                 let _ = writeln!(s, "  [{:.6}, {})", b.birth, fmt_death_text(b.death));
             }
@@ -210,7 +222,12 @@ mod tests {
         let s = 2f64.sqrt();
         Barcode {
             dims: vec![
-                vec![Bar::new(0.0, 1.0), Bar::new(0.0, 1.0), Bar::new(0.0, 1.0), Bar::new(0.0, f64::INFINITY)],
+                vec![
+                    Bar::new(0.0, 1.0),
+                    Bar::new(0.0, 1.0),
+                    Bar::new(0.0, 1.0),
+                    Bar::new(0.0, f64::INFINITY),
+                ],
                 vec![Bar::new(1.0, s)],
             ],
         }
@@ -218,7 +235,10 @@ mod tests {
 
     #[test]
     fn javaplex_fine_resolution() {
-        let q = unit_square().javaplex(JavaPlex { max_filtration: 3.0, divisions: 1000 });
+        let q = unit_square().javaplex(JavaPlex {
+            max_filtration: 3.0,
+            divisions: 1000,
+        });
         for b in &q.dims[0][..3] {
             assert!((b.death - 0.999).abs() < 1e-12, "{b:?}");
         }
@@ -230,7 +250,10 @@ mod tests {
 
     #[test]
     fn javaplex_default_resolution() {
-        let q = unit_square().javaplex(JavaPlex { max_filtration: 3.0, divisions: 20 });
+        let q = unit_square().javaplex(JavaPlex {
+            max_filtration: 3.0,
+            divisions: 20,
+        });
         assert!((q.dims[0][0].death - 0.9).abs() < 1e-12);
         assert!((q.dims[1][0].birth - 0.9).abs() < 1e-12);
         assert!((q.dims[1][0].death - 1.35).abs() < 1e-12);
@@ -238,20 +261,31 @@ mod tests {
 
     #[test]
     fn javaplex_drops_short_bars() {
-        let b = Barcode { dims: vec![vec![Bar::new(1.0, 1.04), Bar::new(0.0, 0.2)]] };
-        let q = b.javaplex(JavaPlex { max_filtration: 3.0, divisions: 20 });
+        let b = Barcode {
+            dims: vec![vec![Bar::new(1.0, 1.04), Bar::new(0.0, 0.2)]],
+        };
+        let q = b.javaplex(JavaPlex {
+            max_filtration: 3.0,
+            divisions: 20,
+        });
         assert_eq!(q.dims[0], vec![Bar::new(0.0, 0.15)]);
     }
 
     #[test]
     fn noise_bars_dropped_and_json_round_trip() {
         let b = Barcode {
-            dims: vec![vec![Bar::new(0.0, 2.0), Bar::new(0.0, f64::INFINITY)], vec![Bar::new(1.0, 1.0 + 1e-16)]],
+            dims: vec![
+                vec![Bar::new(0.0, 2.0), Bar::new(0.0, f64::INFINITY)],
+                vec![Bar::new(1.0, 1.0 + 1e-16)],
+            ],
         }
         .cleaned();
         assert_eq!(b.count(1), 0);
         let j = b.to_json();
-        assert_eq!(j.to_string(), r#"{"dim0":[[0.0,2.0],[0.0,null]],"dim1":[]}"#);
+        assert_eq!(
+            j.to_string(),
+            r#"{"dim0":[[0.0,2.0],[0.0,null]],"dim1":[]}"#
+        );
         assert_eq!(Barcode::from_json(&j).unwrap(), b);
         assert!(b.to_csv().contains("0,0,inf"));
     }

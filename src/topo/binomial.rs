@@ -23,7 +23,7 @@ impl Binomial {
             table[x] = 1;
             for k in 1..=k_max.min(x) {
                 let a: Index = table[(k - 1) * w + x - 1];
-                let b = if k <= x - 1 { table[k * w + x - 1] } else { 0 };
+                let b = if k < x { table[k * w + x - 1] } else { 0 };
                 table[k * w + x] = a.saturating_add(b);
             }
         }

@@ -143,14 +143,20 @@ pub fn parse_table(text: &str, file: &str) -> Result<Table, TopoError> {
                     if f.is_empty() {
                         format!("column {} is empty; give a number", c + 1)
                     } else {
-                        format!("value '{f}' in column {} is not a number; fix or remove the line", c + 1)
+                        format!(
+                            "value '{f}' in column {} is not a number; fix or remove the line",
+                            c + 1
+                        )
                     },
                 )
             })?;
             if !v.is_finite() {
                 return Err(err(
                     line,
-                    format!("value '{f}' in column {} is not finite; give a finite number", c + 1),
+                    format!(
+                        "value '{f}' in column {} is not finite; give a finite number",
+                        c + 1
+                    ),
                 ));
             }
             t.values.push(v + 0.0);
@@ -162,7 +168,8 @@ pub fn parse_table(text: &str, file: &str) -> Result<Table, TopoError> {
 
 /// Reads and parses a CSV file.
 pub fn read_table(path: &Path) -> Result<Table> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     Ok(parse_table(&text, &path.display().to_string())?)
 }
 
@@ -188,7 +195,9 @@ fn load_input(args: &PhArgs) -> Result<Input> {
         let t = read_table(p)?;
         let name = p.display();
         if t.rows() == 0 {
-            anyhow::bail!("{name}: no points found; the file needs one point per line, e.g. '0.5,1.25'");
+            anyhow::bail!(
+                "{name}: no points found; the file needs one point per line, e.g. '0.5,1.25'"
+            );
         }
         return Ok(if t.cols == 2 {
             Input::Points2d(t.values.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
@@ -228,7 +237,9 @@ pub fn run(args: &PhArgs) -> Result<()> {
         .or(args.distance_matrix.as_ref())
         .map(|p| p.display().to_string())
         .unwrap_or_default();
-    let mut barcode = input.compute(&opts).with_context(|| format!("computing barcodes of {src}"))?;
+    let mut barcode = input
+        .compute(&opts)
+        .with_context(|| format!("computing barcodes of {src}"))?;
     if let Some(k) = args.bench_repeat {
         let mut ms: Vec<f64> = (0..k.max(1))
             .map(|_| {
@@ -256,7 +267,9 @@ pub fn run(args: &PhArgs) -> Result<()> {
         Format::Text => barcode.to_text(),
     };
     match &args.out {
-        Some(p) => std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))?,
+        Some(p) => {
+            std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))?
+        }
         None => {
             let r = std::io::stdout().lock().write_all(text.as_bytes());
             match r {
@@ -286,15 +299,23 @@ mod tests {
         let t = parse_table("# cloud\nx,y\n1, 2\n\n3 4 # tail\n", "f.csv");
         // mixing separators per line is allowed
         let t = t.unwrap();
-        assert_eq!((t.cols, t.values.clone(), t.lines.clone()), (2, vec![1.0, 2.0, 3.0, 4.0], vec![3, 5]));
+        assert_eq!(
+            (t.cols, t.values.clone(), t.lines.clone()),
+            (2, vec![1.0, 2.0, 3.0, 4.0], vec![3, 5])
+        );
     }
 
     #[test]
     fn errors_name_line_and_value() {
-        let e = parse_table("1,2\n3,abc\n", "p.csv").unwrap_err().to_string();
+        let e = parse_table("1,2\n3,abc\n", "p.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("p.csv:2") && e.contains("'abc'"), "{e}");
         let e = parse_table("1,2\n3\n", "p.csv").unwrap_err().to_string();
-        assert!(e.contains("p.csv:2") && e.contains("same number of columns"), "{e}");
+        assert!(
+            e.contains("p.csv:2") && e.contains("same number of columns"),
+            "{e}"
+        );
         let e = parse_table("1,NaN\n", "p.csv").unwrap_err().to_string();
         assert!(e.contains("not finite"), "{e}");
         let e = parse_table("1,,2\n", "p.csv").unwrap_err().to_string();

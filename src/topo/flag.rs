@@ -44,7 +44,11 @@ impl FilteredGraph {
         for (e, &(u, v, w)) in self.edges.iter().enumerate() {
             for x in [u, v] {
                 if x as usize >= n {
-                    return Err(TopoError::VertexOutOfRange { edge: e, vertex: x, n });
+                    return Err(TopoError::VertexOutOfRange {
+                        edge: e,
+                        vertex: x,
+                        n,
+                    });
                 }
             }
             if u == v {
@@ -90,7 +94,12 @@ mod tests {
         let b = barcodes(&g, 1).unwrap();
         assert_eq!(
             b.dims[0],
-            vec![Bar::new(0.0, 1.0), Bar::new(0.0, f64::INFINITY), Bar::new(0.2, 2.0), Bar::new(0.5, 1.0)]
+            vec![
+                Bar::new(0.0, 1.0),
+                Bar::new(0.0, f64::INFINITY),
+                Bar::new(0.2, 2.0),
+                Bar::new(0.5, 1.0)
+            ]
         );
         assert_eq!(b.dims[1], vec![Bar::new(3.0, f64::INFINITY)]);
     }
@@ -110,13 +119,19 @@ mod tests {
     fn rejects_bad_graphs() {
         let mut g = FilteredGraph::new(2);
         g.add_edge(0, 2, 1.0);
-        assert!(matches!(barcodes(&g, 1), Err(TopoError::VertexOutOfRange { vertex: 2, .. })));
+        assert!(matches!(
+            barcodes(&g, 1),
+            Err(TopoError::VertexOutOfRange { vertex: 2, .. })
+        ));
         let mut g = FilteredGraph::new(2);
         g.add_edge(1, 1, 1.0);
         assert!(matches!(barcodes(&g, 1), Err(TopoError::SelfLoop { .. })));
         let mut g = FilteredGraph::new(2);
         g.add_edge(0, 1, f64::NAN);
         assert!(matches!(barcodes(&g, 1), Err(TopoError::NonFinite { .. })));
-        assert!(matches!(barcodes(&FilteredGraph::new(1), 3), Err(TopoError::MaxDim(3))));
+        assert!(matches!(
+            barcodes(&FilteredGraph::new(1), 3),
+            Err(TopoError::MaxDim(3))
+        ));
     }
 }

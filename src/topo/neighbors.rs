@@ -141,7 +141,10 @@ impl NeighborGraph {
                 if i == j {
                     continue;
                 }
-                let d = euclid(&coords[i * dim..(i + 1) * dim], &coords[j * dim..(j + 1) * dim]);
+                let d = euclid(
+                    &coords[i * dim..(i + 1) * dim],
+                    &coords[j * dim..(j + 1) * dim],
+                );
                 if d <= t {
                     nbr.push(j as u32);
                     value.push(d);
@@ -269,7 +272,9 @@ mod tests {
     fn lcg_points(n: usize, seed: u64, scale: f64) -> Vec<[f64; 2]> {
         let mut s = seed;
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         (0..n).map(|_| [next() * scale, next() * scale]).collect()
@@ -284,7 +289,12 @@ mod tests {
 
     #[test]
     fn grid_matches_brute_force() {
-        for (n, t, scale) in [(300, 1.5, 20.0), (50, 0.0, 5.0), (200, 100.0, 10.0), (400, 0.3, 30.0)] {
+        for (n, t, scale) in [
+            (300, 1.5, 20.0),
+            (50, 0.0, 5.0),
+            (200, 100.0, 10.0),
+            (400, 0.3, 30.0),
+        ] {
             let pts = lcg_points(n, n as u64, scale);
             let g = NeighborGraph::from_points_2d(&pts, t).unwrap();
             let flat: Vec<f64> = pts.iter().flat_map(|p| [p[0], p[1]]).collect();
@@ -311,7 +321,8 @@ mod tests {
 
     #[test]
     fn edges_dedup_and_raise_to_births() {
-        let g = NeighborGraph::from_edges(&[0.0, 2.0, 0.0], &[(0, 1, 1.0), (1, 0, 0.5), (1, 2, 3.0)]);
+        let g =
+            NeighborGraph::from_edges(&[0.0, 2.0, 0.0], &[(0, 1, 1.0), (1, 0, 0.5), (1, 2, 3.0)]);
         assert_eq!(g.num_edges(), 2);
         assert_eq!(g.edge_value(0, 1), Some(2.0));
         assert_eq!(g.edge_value(2, 1), Some(3.0));

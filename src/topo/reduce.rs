@@ -95,7 +95,11 @@ impl MinHeap {
             if l >= n {
                 break;
             }
-            let c = if l + 1 < n && d[l + 1] < d[l] { l + 1 } else { l };
+            let c = if l + 1 < n && d[l + 1] < d[l] {
+                l + 1
+            } else {
+                l
+            };
             if d[c] >= last {
                 break;
             }
@@ -223,7 +227,13 @@ struct Cofacets<'a> {
 
 impl<'a> Cofacets<'a> {
     #[inline]
-    fn new(g: &'a NeighborGraph, binom: &'a Binomial, vs: &[u32], diam: f64, only_top: bool) -> Self {
+    fn new(
+        g: &'a NeighborGraph,
+        binom: &'a Binomial,
+        vs: &[u32],
+        diam: f64,
+        only_top: bool,
+    ) -> Self {
         let k1 = vs.len();
         debug_assert!((2..=3).contains(&k1));
         let empty: &[u32] = &[];
@@ -335,10 +345,10 @@ impl<'a> Cofacets<'a> {
             }
             let mut dj = [0.0; 3];
             let mut value = self.diam;
-            for r in 0..k1 {
+            for (r, slot) in dj.iter_mut().enumerate().take(k1) {
                 self.pos[r] -= 1;
                 let d = self.vals[r][self.pos[r]];
-                dj[r] = d;
+                *slot = d;
                 value = value.max(d);
             }
             let p = self.vs[..k1].iter().filter(|&&v| v < c).count();
@@ -425,7 +435,11 @@ impl Engine<'_> {
                 if d > birth {
                     bars.push(Bar::new(birth, d));
                 }
-            } else if want_columns && self.zero_apparent_cofacet(&self.edge_simplex(vs, d), key_index(k), d).is_none() {
+            } else if want_columns
+                && self
+                    .zero_apparent_cofacet(&self.edge_simplex(vs, d), key_index(k), d)
+                    .is_none()
+            {
                 columns.push(k);
             }
         }
@@ -563,7 +577,8 @@ impl Engine<'_> {
             let e = self.binom.decode_edge(key_index(k));
             vs[..2].copy_from_slice(&e);
         } else {
-            self.binom.decode_into(key_index(k), dim, &mut vs[..dim + 1]);
+            self.binom
+                .decode_into(key_index(k), dim, &mut vs[..dim + 1]);
         }
         let mut it = Cofacets::new(self.g, &self.binom, &vs[..dim + 1], key_value(k), false);
         while let Some(c) = it.next() {
@@ -594,8 +609,7 @@ impl Engine<'_> {
                     self.red.push(add);
                     self.push_coboundary(add, dim);
                     let (a, b) = (v_off[cj as usize] as usize, v_off[cj as usize + 1] as usize);
-                    for i in a..b {
-                        let s = v_entries[i];
+                    for &s in &v_entries[a..b] {
                         self.red.push(s);
                         self.push_coboundary(s, dim);
                     }

@@ -15,7 +15,9 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
         simplices.push((g.vertex_birth[u as usize], 0, vec![u]));
     }
     // grow cliques one vertex at a time, new vertices above the current maximum
-    let mut frontier: Vec<(f64, Vec<u32>)> = (0..n).map(|u| (g.vertex_birth[u as usize], vec![u])).collect();
+    let mut frontier: Vec<(f64, Vec<u32>)> = (0..n)
+        .map(|u| (g.vertex_birth[u as usize], vec![u]))
+        .collect();
     for dim in 1..=max_dim + 1 {
         let mut next = Vec::new();
         for (val, s) in &frontier {
@@ -47,8 +49,11 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
     }
     // filtration order: value, then dimension (faces first), then vertices
     simplices.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let pos: std::collections::HashMap<Vec<u32>, usize> =
-        simplices.iter().enumerate().map(|(i, s)| (s.2.clone(), i)).collect();
+    let pos: std::collections::HashMap<Vec<u32>, usize> = simplices
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (s.2.clone(), i))
+        .collect();
     let mut columns: Vec<Vec<usize>> = simplices
         .iter()
         .map(|(_, dim, s)| {
@@ -57,7 +62,12 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
             }
             let mut c: Vec<usize> = (0..s.len())
                 .map(|r| {
-                    let f: Vec<u32> = s.iter().enumerate().filter(|&(i, _)| i != r).map(|(_, &x)| x).collect();
+                    let f: Vec<u32> = s
+                        .iter()
+                        .enumerate()
+                        .filter(|&(i, _)| i != r)
+                        .map(|(_, &x)| x)
+                        .collect();
                     pos[&f]
                 })
                 .collect();

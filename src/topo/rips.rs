@@ -93,7 +93,11 @@ pub fn barcodes_nd(coords: &[f64], dim: usize, opts: &RipsOptions) -> Result<Bar
 
 /// Barcodes of the Rips filtration of a full `n × n` distance matrix (row-major).
 /// The diagonal holds vertex births (ripser's convention; 0 for plain Rips).
-pub fn barcodes_distance_matrix(n: usize, d: &[f64], opts: &RipsOptions) -> Result<Barcode, TopoError> {
+pub fn barcodes_distance_matrix(
+    n: usize,
+    d: &[f64],
+    opts: &RipsOptions,
+) -> Result<Barcode, TopoError> {
     opts.validate()?;
     if d.len() != n * n {
         return Err(TopoError::NotSquare {
@@ -137,7 +141,12 @@ pub fn enclosing_radius(n: usize, d: impl Fn(usize, usize) -> f64) -> f64 {
         return 0.0;
     }
     (0..n)
-        .map(|i| (0..n).filter(|&j| j != i).map(|j| d(i, j)).fold(0.0, f64::max))
+        .map(|i| {
+            (0..n)
+                .filter(|&j| j != i)
+                .map(|j| d(i, j))
+                .fold(0.0, f64::max)
+        })
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -166,7 +175,11 @@ mod tests {
             assert_eq!(b.dims[1].len(), 1, "k={k}: {:?}", b.dims[1]);
             let bar = b.dims[1][0];
             assert!((bar.birth - 1.0).abs() < 1e-12, "k={k}");
-            assert!((bar.death - want).abs() < 1e-12, "k={k}: {} vs {want}", bar.death);
+            assert!(
+                (bar.death - want).abs() < 1e-12,
+                "k={k}: {} vs {want}",
+                bar.death
+            );
             assert_eq!(b.dims[0].len(), k);
         }
     }
@@ -231,16 +244,24 @@ mod tests {
             threshold: Some(-1.0),
             ..o
         };
-        assert!(matches!(barcodes(&[[0.0, 0.0]], &neg), Err(TopoError::NegativeThreshold(_))));
+        assert!(matches!(
+            barcodes(&[[0.0, 0.0]], &neg),
+            Err(TopoError::NegativeThreshold(_))
+        ));
     }
 
     #[test]
     fn distance_matrix_matches_points() {
         let pts = ring(7);
         let n = pts.len();
-        let d: Vec<f64> = (0..n * n).map(|k| dist2d(&pts[k / n], &pts[k % n])).collect();
+        let d: Vec<f64> = (0..n * n)
+            .map(|k| dist2d(&pts[k / n], &pts[k % n]))
+            .collect();
         let o = RipsOptions::default();
-        assert_eq!(barcodes_distance_matrix(n, &d, &o).unwrap(), barcodes(&pts, &o).unwrap());
+        assert_eq!(
+            barcodes_distance_matrix(n, &d, &o).unwrap(),
+            barcodes(&pts, &o).unwrap()
+        );
         let flat: Vec<f64> = pts.iter().flat_map(|p| [p[0], p[1], 0.0]).collect();
         let b3 = barcodes_nd(&flat, 3, &o).unwrap();
         assert_eq!(b3.count(1), 1);

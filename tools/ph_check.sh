@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Regenerate the GUDHI reference barcodes into a temp dir, run `slope-topo ph` on
+# every case and compare with tools/compare_barcodes.py (rtol 1e-6, atol 1e-9).
+# Needs the Python venv:  python3 -m venv .venv && .venv/bin/pip install -r tools/requirements-ph.txt
+# Usage: tools/ph_check.sh [PYTHON] [SLOPE_TOPO]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${1:-.venv/bin/python}
+BIN=${2:-target/release/slope-topo}
+[ -x "$BIN" ] || cargo build --release --bin slope-topo
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$PY" tools/gen_ph_refs.py "$tmp"
+fail=0
+for ref in "$tmp"/*.gudhi.json; do
+    case=$(basename "$ref" .gudhi.json)
+    read -r t dim < <("$PY" -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["threshold"] if d["threshold"] is not None else "none", d["max_dim"])' "$ref")
+    args=(ph --points "$tmp/$case.points.csv" --max-dim "$dim" --out "$tmp/$case.ours.json")
+    [ "$t" = none ] || args+=(--threshold "$t")
+    "$BIN" "${args[@]}"
+    "$PY" tools/compare_barcodes.py "$tmp/$case.ours.json" "$ref" || fail=1
+done
+exit $fail
