@@ -128,7 +128,8 @@ mod tests {
     #[test]
     fn edge_decode_closed_form() {
         let b = Binomial::new(70_000, 2);
-        for idx in (0..5000).chain([2_449_965_000 - 1, 2_449_965_000, 2_449_965_001]) {
+        // C(69_999, 2) = 2_449_895_001 and C(70_000, 2) = 2_449_965_000 bracket the top row
+        for idx in (0..5000).chain([2_449_895_000, 2_449_895_001, 2_449_895_002, 2_449_964_999]) {
             let mut v = [0u32; 2];
             b.decode_into(idx, 1, &mut v);
             assert_eq!(b.decode_edge(idx), v, "idx {idx}");
