@@ -58,6 +58,15 @@ pub fn key_index(k: Key) -> Index {
     !(k as u64)
 }
 
+/// Splits an edge key of [`Engine::sorted_edges`] into the plain key and its tag.
+/// The tag is the low bit; `!index` is shifted up one, which keeps the order since
+/// its top bit is always set (indices are below 2^63).
+#[inline(always)]
+fn untag(k: Key) -> (Key, bool) {
+    let low = ((k as u64) >> 1) | (1 << 63);
+    ((k & !(u64::MAX as u128)) | low as u128, k & 1 == 1)
+}
+
 /// Binary min-heap of keys; the working coboundary column (§5.3).
 #[derive(Default)]
 struct MinHeap {
@@ -389,7 +398,7 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
         buf: Vec::new(),
         red: Vec::new(),
     };
-    let edges = e.sorted_edges();
+    let edges = e.sorted_edges(max_dim >= 1);
     let columns = e.dim0(&edges, max_dim >= 1, &mut out.dims[0]);
     if max_dim >= 1 {
         let pivots = e.compute_pairs(1, &columns, &mut out.dims[1]);
@@ -402,18 +411,56 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
 }
 
 impl Engine<'_> {
-    /// All edges `{u > v}`, index `C(u,2) + v`, in filtration order.
-    fn sorted_edges(&self) -> Vec<Key> {
+    /// All edges `{u > v}`, index `C(u,2) + v`, in filtration order, each tagged (see
+    /// [`untag`]) with whether it has a zero-apparent cofacet when `with_apparent`.
+    ///
+    /// The apparent test runs here, row by row, rather than in the H0 loop: with
+    /// `mark[j] = d(u, j)` for the neighbours of `u`, the earliest cofacet of edge
+    /// `uv` is the first `j` down `v`'s row with `d(v,j) ≤ d` and `mark[j] ≤ d`,
+    /// usually a few steps instead of a full two-row merge.
+    fn sorted_edges(&self, with_apparent: bool) -> Vec<Key> {
         let g = self.g;
+        let n = g.num_vertices();
         let mut edges = Vec::with_capacity(g.num_edges());
-        for u in 0..g.num_vertices() as u32 {
+        let mut mark = vec![f64::INFINITY; if with_apparent { n } else { 0 }];
+        for u in 0..n as u32 {
             let (ids, vals) = g.row(u);
             let base = self.binom.get(u as usize, 2);
+            if with_apparent {
+                for (&j, &d) in ids.iter().zip(vals) {
+                    mark[j as usize] = d;
+                }
+            }
             for (&v, &d) in ids.iter().zip(vals) {
                 if v >= u {
                     break;
                 }
-                edges.push(make_key(d, base + v as Index));
+                let index = base + v as Index;
+                let apparent = with_apparent && {
+                    let (vi, vv) = g.row(v);
+                    let hit = vi
+                        .iter()
+                        .zip(vv)
+                        .rev()
+                        .find(|&(&j, &dv)| dv <= d && mark[j as usize] <= d);
+                    hit.is_some_and(|(&j, &dv)| {
+                        let c = Cofacet {
+                            value: d,
+                            index: 0,
+                            j,
+                            dj: [dv, mark[j as usize], 0.0],
+                        };
+                        let t = Self::extend(&self.edge_simplex([v, u], d), &c);
+                        self.zero_pivot_facet(&t, d).is_some_and(|(fi, _)| fi == index)
+                    })
+                };
+                let k = make_key(d, index);
+                edges.push((k & !(u64::MAX as u128)) | (((k as u64) << 1) | apparent as u64) as u128);
+            }
+            if with_apparent {
+                for &j in ids {
+                    mark[j as usize] = f64::INFINITY;
+                }
             }
         }
         edges.sort_unstable();
@@ -425,7 +472,8 @@ impl Engine<'_> {
         let g = self.g;
         let mut uf = UnionFind::new(&g.vertex_birth);
         let mut columns = Vec::new();
-        for &k in edges {
+        for &tagged in edges {
+            let (k, apparent) = untag(tagged);
             let vs = self.binom.decode_edge(key_index(k));
             let d = key_value(k);
             let (a, b) = (uf.find(vs[0]), uf.find(vs[1]));
@@ -435,11 +483,7 @@ impl Engine<'_> {
                 if d > birth {
                     bars.push(Bar::new(birth, d));
                 }
-            } else if want_columns
-                && self
-                    .zero_apparent_cofacet(&self.edge_simplex(vs, d), key_index(k), d)
-                    .is_none()
-            {
+            } else if want_columns && !apparent {
                 columns.push(k);
             }
         }
@@ -684,7 +728,8 @@ impl Engine<'_> {
     /// zero-persistence apparent pair; reverse filtration order.
     fn assemble_triangles(&self, edges: &[Key], pivots: &PivotMap) -> Vec<Key> {
         let mut out = Vec::new();
-        for &k in edges {
+        for &tagged in edges {
+            let (k, _) = untag(tagged);
             let vs = self.binom.decode_edge(key_index(k));
             let d = key_value(k);
             let mut it = Cofacets::new(self.g, &self.binom, &vs, d, true);
