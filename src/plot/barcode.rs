@@ -43,11 +43,18 @@ pub fn barcode_svg(b: &Barcode, o: &BarcodePlot) -> String {
     let (lo, hi) = finite.fold((0.0f64, f64::NEG_INFINITY), |(a, c), v| {
         (a.min(v), c.max(v))
     });
+    let last_birth = b.dims.iter().flatten().map(|x| x.birth).fold(lo, f64::max);
     let x_max = o.x_max.unwrap_or(if hi.is_finite() && hi > lo {
         lo + 1.2 * (hi - lo)
     } else {
         lo + 1.0
     });
+    // bars born at the axis end (e.g. loops alive at the threshold) need room to show
+    let x_max = if last_birth >= x_max - 0.02 * (x_max - lo) {
+        last_birth + 0.1 * (last_birth - lo).max(1.0)
+    } else {
+        x_max
+    };
     let (left, right, top) = (70.0, 30.0, if o.title.is_some() { 34.0 } else { 14.0 });
     let heights: Vec<f64> = b
         .dims

@@ -200,8 +200,8 @@ impl Document {
     pub fn arrow_marker(&mut self) {
         if !self.defs.contains(r#"id="arrow""#) {
             self.defs.push_str(concat!(
-                r#"<marker id="arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" "#,
-                r#"markerHeight="5" orient="auto-start-reverse"><path d="M0,0L10,5L0,10z" "#,
+                r#"<marker id="arrow" viewBox="0 0 10 10" refX="9" refY="5" markerUnits="userSpaceOnUse" markerWidth="9" "#,
+                r#"markerHeight="9" orient="auto-start-reverse"><path d="M0,0L10,5L0,10z" "#,
                 r#"fill="context-stroke"/></marker>"#
             ));
         }

@@ -451,11 +451,14 @@ impl Engine<'_> {
                             dj: [dv, mark[j as usize], 0.0],
                         };
                         let t = Self::extend(&self.edge_simplex([v, u], d), &c);
-                        self.zero_pivot_facet(&t, d).is_some_and(|(fi, _)| fi == index)
+                        self.zero_pivot_facet(&t, d)
+                            .is_some_and(|(fi, _)| fi == index)
                     })
                 };
                 let k = make_key(d, index);
-                edges.push((k & !(u64::MAX as u128)) | (((k as u64) << 1) | apparent as u64) as u128);
+                edges.push(
+                    (k & !(u64::MAX as u128)) | (((k as u64) << 1) | apparent as u64) as u128,
+                );
             }
             if with_apparent {
                 for &j in ids {
