@@ -75,6 +75,7 @@ pub fn barcodes(graph: &FilteredGraph, max_dim: usize) -> Result<Barcode, TopoEr
     if max_dim > 2 {
         return Err(TopoError::MaxDim(max_dim));
     }
+    reduce::check_size(graph.vertex_birth.len(), max_dim)?;
     Ok(reduce::compute(&graph.neighbor_graph()?, max_dim).cleaned())
 }
 

@@ -102,6 +102,16 @@ pub enum TopoError {
         /// The value.
         value: f64,
     },
+    /// Too many vertices for u64 simplex indices in the requested dimension.
+    #[error("{n} vertices are too many for dimension {max_dim}: simplex indices C(n, {k}) overflow 63 bits; lower --max-dim or split the cloud")]
+    TooLarge {
+        /// Number of vertices.
+        n: usize,
+        /// Requested homology dimension.
+        max_dim: usize,
+        /// Simplex size whose count overflows.
+        k: usize,
+    },
     /// The input file could not be parsed.
     #[error("{file}:{line}: {message}")]
     Parse {

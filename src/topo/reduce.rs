@@ -381,6 +381,21 @@ struct Engine<'a> {
     red: Vec<Key>,
 }
 
+/// Checks that every simplex index up to dimension `max_dim + 1` fits in 63 bits
+/// (the top bit is used to tag edges), i.e. `C(n, max_dim + 2) < 2^63`.
+pub fn check_size(n: usize, max_dim: usize) -> Result<(), super::TopoError> {
+    let k = max_dim.min(2) + 2;
+    // C(n, k) without a table: multiply up in u128, dividing as we go (exact)
+    let mut c: u128 = 1;
+    for i in 0..k as u128 {
+        c = c * (n as u128).saturating_sub(i) / (i + 1);
+        if c >= 1 << 63 {
+            return Err(super::TopoError::TooLarge { n, max_dim, k });
+        }
+    }
+    Ok(())
+}
+
 /// Persistence barcodes of the flag complex of `g` in dimensions `0..=max_dim`
 /// (`max_dim ≤ 2`). Bars of zero length are not emitted; noise bars are left to
 /// [`Barcode::cleaned`].
@@ -770,6 +785,14 @@ mod tests {
             assert_eq!(key_value(make_key(v, 42)), v);
             assert_eq!(key_index(make_key(v, 42)), 42);
         }
+    }
+
+    #[test]
+    fn size_limits() {
+        assert!(check_size(5000, 2).is_ok());
+        assert!(check_size(3_000_000, 1).is_ok());
+        assert!(check_size(5_000_000, 1).is_err());
+        assert!(check_size(200_000, 2).is_err());
     }
 
     #[test]

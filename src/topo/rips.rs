@@ -28,10 +28,11 @@ impl Default for RipsOptions {
 }
 
 impl RipsOptions {
-    fn validate(&self) -> Result<(), TopoError> {
+    fn validate(&self, n: usize) -> Result<(), TopoError> {
         if self.max_dim > 2 {
             return Err(TopoError::MaxDim(self.max_dim));
         }
+        reduce::check_size(n, self.max_dim)?;
         match self.threshold {
             Some(t) if t.is_nan() => Err(TopoError::NonFinite {
                 what: "threshold".into(),
@@ -63,7 +64,7 @@ pub fn barcodes(points: &[[f64; 2]], opts: &RipsOptions) -> Result<Barcode, Topo
 
 /// The sparse 1-skeleton used by [`barcodes`] (vertices renumbered in grid order).
 pub fn graph_2d(points: &[[f64; 2]], opts: &RipsOptions) -> Result<NeighborGraph, TopoError> {
-    opts.validate()?;
+    opts.validate(points.len())?;
     check_finite(points.as_flattened(), 2)?;
     let t = match opts.finite_threshold() {
         Some(t) => t,
@@ -75,7 +76,7 @@ pub fn graph_2d(points: &[[f64; 2]], opts: &RipsOptions) -> Result<NeighborGraph
 /// Barcodes of the Rips filtration of points in any dimension (`coords` row-major,
 /// `dim` coordinates per point); brute-force neighbour search.
 pub fn barcodes_nd(coords: &[f64], dim: usize, opts: &RipsOptions) -> Result<Barcode, TopoError> {
-    opts.validate()?;
+    opts.validate(coords.len().checked_div(dim).unwrap_or(0))?;
     if dim == 2 {
         let pts: Vec<[f64; 2]> = coords.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
         return barcodes(&pts, opts);
@@ -98,7 +99,7 @@ pub fn barcodes_distance_matrix(
     d: &[f64],
     opts: &RipsOptions,
 ) -> Result<Barcode, TopoError> {
-    opts.validate()?;
+    opts.validate(n)?;
     if d.len() != n * n {
         return Err(TopoError::NotSquare {
             rows: n,
