@@ -169,3 +169,23 @@ fn one_point_and_duplicates_are_fine() {
         "{out}"
     );
 }
+
+#[test]
+fn filtered_graph_input() {
+    let d = tempfile::tempdir().unwrap();
+    // a 4-cycle whose last edge closes a loop at -1 (superlevel of force 1)
+    let e = file(&d, "e.csv", "u,v,value\n0,1,-5\n1,2,-4\n2,3,-3\n3,0,-1\n");
+    let b = file(&d, "b.csv", "-5\n-5\n-4\n-3\n-2\n");
+    let (code, out, err) = run(&["ph", "--edges", &e, "--vertex-births", &b]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["dim1"], serde_json::json!([[-1.0, null]]));
+    assert_eq!(v["dim0"].as_array().unwrap().len(), 2, "{out}");
+    let bad = file(&d, "bad.csv", "0,1.5,2\n");
+    fails_with(&["ph", "--edges", &bad], &["bad.csv:1", "vertex id 1.5"]);
+    let short = file(&d, "s.csv", "-1\n");
+    fails_with(
+        &["ph", "--edges", &e, "--vertex-births", &short],
+        &["1 births", "vertex 3"],
+    );
+}

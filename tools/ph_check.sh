@@ -6,6 +6,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${1:-.venv/bin/python}
+if [ ! -x "$PY" ] && [ "$PY" = .venv/bin/python ]; then
+    python3 -m venv .venv
+    .venv/bin/pip install -q -r tools/requirements-ph.txt
+fi
 BIN=${2:-target/release/slope-topo}
 [ -x "$BIN" ] || cargo build --release --bin slope-topo
 tmp=$(mktemp -d)

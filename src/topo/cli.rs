@@ -24,7 +24,7 @@ pub enum Format {
 
 /// Arguments of `slope-topo ph`.
 #[derive(Debug, Clone, clap::Args)]
-#[command(group(clap::ArgGroup::new("input").required(true).args(["points", "distance_matrix"])))]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["points", "distance_matrix", "edges"])))]
 pub struct PhArgs {
     /// Point cloud: one point per row (2 columns use the grid; any dimension works).
     #[arg(long, value_name = "FILE.csv")]
@@ -32,6 +32,12 @@ pub struct PhArgs {
     /// Full symmetric distance matrix (diagonal = vertex births, normally 0).
     #[arg(long, value_name = "FILE.csv")]
     pub distance_matrix: Option<PathBuf>,
+    /// Filtered graph (flag complex): rows `u,v,value` with 0-based vertex ids.
+    #[arg(long, value_name = "FILE.csv")]
+    pub edges: Option<PathBuf>,
+    /// With --edges: vertex birth values, one per row (also fixes the vertex count).
+    #[arg(long, value_name = "FILE.csv", requires = "edges")]
+    pub vertex_births: Option<PathBuf>,
     /// Highest homology dimension (0, 1 or 2).
     #[arg(long, default_value_t = 1)]
     pub max_dim: usize,
@@ -178,6 +184,7 @@ enum Input {
     Points2d(Vec<[f64; 2]>),
     PointsNd(Vec<f64>, usize),
     Matrix(usize, Vec<f64>),
+    Graph(super::FilteredGraph),
 }
 
 impl Input {
@@ -186,6 +193,17 @@ impl Input {
             Input::Points2d(p) => rips::barcodes(p, opts),
             Input::PointsNd(c, d) => rips::barcodes_nd(c, *d, opts),
             Input::Matrix(n, d) => rips::barcodes_distance_matrix(*n, d, opts),
+            Input::Graph(g) => {
+                if let Some(t) = opts.threshold {
+                    if t.is_nan() || t < 0.0 {
+                        return Err(TopoError::NegativeThreshold(t));
+                    }
+                    let mut cut = g.clone();
+                    cut.edges.retain(|e| e.2 <= t);
+                    return super::flag::barcodes(&cut, opts.max_dim);
+                }
+                super::flag::barcodes(g, opts.max_dim)
+            }
         }
     }
 }
@@ -205,8 +223,11 @@ fn load_input(args: &PhArgs) -> Result<Input> {
             Input::PointsNd(t.values, t.cols)
         });
     }
+    if let Some(p) = &args.edges {
+        return load_graph(p, args.vertex_births.as_deref()).map(Input::Graph);
+    }
     let Some(p) = &args.distance_matrix else {
-        anyhow::bail!("give --points FILE.csv or --distance-matrix FILE.csv");
+        anyhow::bail!("give --points FILE.csv, --distance-matrix FILE.csv or --edges FILE.csv");
     };
     let t = read_table(p)?;
     let name = p.display();
@@ -224,6 +245,73 @@ fn load_input(args: &PhArgs) -> Result<Input> {
     Ok(Input::Matrix(t.rows(), t.values))
 }
 
+/// Reads `u,v,value` rows (and optional births) into a [`super::FilteredGraph`].
+fn load_graph(path: &Path, births: Option<&Path>) -> Result<super::FilteredGraph> {
+    let t = read_table(path)?;
+    let name = path.display();
+    if t.rows() > 0 && t.cols != 3 {
+        anyhow::bail!(
+            "{name}:{}: an edge row needs 3 values 'u,v,value', got {}",
+            t.lines[0],
+            t.cols
+        );
+    }
+    let mut edges = Vec::with_capacity(t.rows());
+    for (r, row) in t.values.chunks_exact(3).enumerate() {
+        let mut id = |x: f64| -> Result<u32> {
+            if x < 0.0 || x.fract() != 0.0 || x > u32::MAX as f64 {
+                anyhow::bail!(
+                    "{name}:{}: vertex id {x} is not a non-negative integer; ids are 0-based row numbers",
+                    t.lines[r]
+                );
+            }
+            Ok(x as u32)
+        };
+        let (u, v) = (id(row[0])?, id(row[1])?);
+        if u == v {
+            anyhow::bail!(
+                "{name}:{}: edge {u}-{v} is a self-loop; remove the row",
+                t.lines[r]
+            );
+        }
+        edges.push((u, v, row[2]));
+    }
+    let max_id = edges
+        .iter()
+        .map(|e| e.0.max(e.1) as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let vertex_birth = match births {
+        Some(bp) => {
+            let b = read_table(bp)?;
+            if b.rows() > 0 && b.cols != 1 {
+                anyhow::bail!(
+                    "{}: need one birth value per row, got {} columns",
+                    bp.display(),
+                    b.cols
+                );
+            }
+            if b.rows() < max_id {
+                anyhow::bail!(
+                    "{}: {} births, but {name} uses vertex {}; give a birth for every vertex",
+                    bp.display(),
+                    b.rows(),
+                    max_id - 1
+                );
+            }
+            b.values
+        }
+        None => vec![0.0; max_id],
+    };
+    if vertex_birth.is_empty() {
+        anyhow::bail!("{name}: no edges found; give rows 'u,v,value' (and --vertex-births for isolated vertices)");
+    }
+    Ok(super::FilteredGraph {
+        vertex_birth,
+        edges,
+    })
+}
+
 /// Runs `slope-topo ph`.
 pub fn run(args: &PhArgs) -> Result<()> {
     let opts = RipsOptions {
@@ -235,6 +323,7 @@ pub fn run(args: &PhArgs) -> Result<()> {
         .points
         .as_ref()
         .or(args.distance_matrix.as_ref())
+        .or(args.edges.as_ref())
         .map(|p| p.display().to_string())
         .unwrap_or_default();
     let mut barcode = input
