@@ -258,7 +258,7 @@ fn load_graph(path: &Path, births: Option<&Path>) -> Result<super::FilteredGraph
     }
     let mut edges = Vec::with_capacity(t.rows());
     for (r, row) in t.values.chunks_exact(3).enumerate() {
-        let mut id = |x: f64| -> Result<u32> {
+        let id = |x: f64| -> Result<u32> {
             if x < 0.0 || x.fract() != 0.0 || x > u32::MAX as f64 {
                 anyhow::bail!(
                     "{name}:{}: vertex id {x} is not a non-negative integer; ids are 0-based row numbers",
