@@ -73,6 +73,19 @@ impl Binomial {
     /// Writes the `dim + 1` vertices of simplex `idx` into `out` in ascending order.
     pub fn decode_into(&self, mut idx: Index, dim: usize, out: &mut [u32]) {
         let mut top = self.n;
+        if dim >= 1 {
+            for k in (3..=dim + 1).rev() {
+                let v = self.max_vertex(idx, k, top);
+                out[k - 1] = v as u32;
+                idx -= self.get(v, k);
+                top = v;
+            }
+            // the last two vertices form an edge index: closed form, no search
+            let e = self.decode_edge(idx);
+            out[0] = e[0];
+            out[1] = e[1];
+            return;
+        }
         for k in (1..=dim + 1).rev() {
             let v = self.max_vertex(idx, k, top);
             out[k - 1] = v as u32;
