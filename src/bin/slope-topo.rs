@@ -15,7 +15,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Persistence barcodes (Vietoris–Rips, H0–H2) of a point cloud or distance matrix.
+    /// Persistence barcodes (H0–H2) of a point cloud, distance matrix (Rips) or filtered graph (flag).
     Ph(slope::topo::cli::PhArgs),
 }
 
