@@ -78,3 +78,26 @@ proptest! {
         check(&NeighborGraph::from_edges(&vec![0.0; n], &edges), 2)?;
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    /// The flag-complex entry point on a cloud's edges gives the Rips barcode.
+    #[test]
+    fn flag_of_rips_edges_is_rips(pts in prop::collection::vec((0.0f64..6.0, 0.0f64..6.0), 1..40), t in 0.5f64..3.0) {
+        use slope::topo::{flag, rips, FilteredGraph, RipsOptions};
+        let p: Vec<[f64; 2]> = pts.iter().map(|&(x, y)| [x, y]).collect();
+        let mut g = FilteredGraph::new(p.len());
+        for i in 0..p.len() {
+            for j in 0..i {
+                let d = slope::topo::neighbors::dist2d(&p[i], &p[j]);
+                if d <= t {
+                    g.add_edge(i as u32, j as u32, d);
+                }
+            }
+        }
+        let a = flag::barcodes(&g, 2).unwrap();
+        let b = rips::barcodes(&p, &RipsOptions { max_dim: 2, threshold: Some(t) }).unwrap();
+        prop_assert_eq!(sorted(&a), sorted(&b));
+    }
+}
