@@ -136,21 +136,21 @@ impl MinHeap {
 
 /// Open-addressing map from a pivot simplex index to its column (linear probing;
 /// a dense array would not fit the triangle index range).
-struct PivotMap {
+struct PivotMap<V: Copy + Default = u32> {
     keys: Vec<Index>,
-    vals: Vec<u32>,
+    vals: Vec<V>,
     len: usize,
     shift: u32,
 }
 
 const EMPTY: Index = Index::MAX;
 
-impl PivotMap {
+impl<V: Copy + Default> PivotMap<V> {
     fn with_capacity(n: usize) -> Self {
         let cap = (2 * n.max(8)).next_power_of_two();
         PivotMap {
             keys: vec![EMPTY; cap],
-            vals: vec![0; cap],
+            vals: vec![V::default(); cap],
             len: 0,
             shift: 64 - cap.trailing_zeros(),
         }
@@ -162,7 +162,7 @@ impl PivotMap {
     }
 
     #[inline]
-    fn get(&self, k: Index) -> Option<u32> {
+    fn get(&self, k: Index) -> Option<V> {
         let mask = self.keys.len() - 1;
         let mut i = self.slot(k);
         loop {
@@ -177,7 +177,7 @@ impl PivotMap {
         }
     }
 
-    fn insert(&mut self, k: Index, v: u32) {
+    fn insert(&mut self, k: Index, v: V) {
         if 2 * (self.len + 1) > self.keys.len() {
             let old = std::mem::replace(self, PivotMap::with_capacity(self.keys.len()));
             for (&k, &v) in old.keys.iter().zip(&old.vals) {
@@ -379,6 +379,11 @@ struct Engine<'a> {
     heap: MinHeap,
     buf: Vec<Key>,
     red: Vec<Key>,
+    /// With H2 only: zero-persistence apparent pairs (edge, triangle) keyed by the
+    /// triangle, so that assembling the triangle columns tests apparent facets by
+    /// lookup (cf. Ripser++'s apparent-pair table). For H1 alone building it costs
+    /// more than it saves.
+    apparent_tri: Option<PivotMap<Index>>,
 }
 
 /// Checks that every simplex index up to dimension `max_dim + 1` fits in 63 bits
@@ -412,8 +417,10 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
         heap: MinHeap::default(),
         buf: Vec::new(),
         red: Vec::new(),
+        apparent_tri: None,
     };
-    let edges = e.sorted_edges(max_dim >= 1);
+    let (edges, apparent_tri) = e.sorted_edges(max_dim >= 1, max_dim >= 2);
+    e.apparent_tri = apparent_tri;
     let columns = e.dim0(&edges, max_dim >= 1, &mut out.dims[0]);
     if max_dim >= 1 {
         let pivots = e.compute_pairs(1, &columns, &mut out.dims[1]);
@@ -433,10 +440,15 @@ impl Engine<'_> {
     /// `mark[j] = d(u, j)` for the neighbours of `u`, the earliest cofacet of edge
     /// `uv` is the first `j` down `v`'s row with `d(v,j) ≤ d` and `mark[j] ≤ d`,
     /// usually a few steps instead of a full two-row merge.
-    fn sorted_edges(&self, with_apparent: bool) -> Vec<Key> {
+    fn sorted_edges(
+        &self,
+        with_apparent: bool,
+        with_map: bool,
+    ) -> (Vec<Key>, Option<PivotMap<Index>>) {
         let g = self.g;
         let n = g.num_vertices();
         let mut edges = Vec::with_capacity(g.num_edges());
+        let mut map = with_map.then(|| PivotMap::with_capacity(g.num_edges()));
         let mut mark = vec![f64::INFINITY; if with_apparent { n } else { 0 }];
         for u in 0..n as u32 {
             let (ids, vals) = g.row(u);
@@ -466,8 +478,14 @@ impl Engine<'_> {
                             dj: [dv, mark[j as usize], 0.0],
                         };
                         let t = Self::extend(&self.edge_simplex([v, u], d), &c);
-                        self.zero_pivot_facet(&t, d)
-                            .is_some_and(|(fi, _)| fi == index)
+                        let ok = self
+                            .zero_pivot_facet(&t, d)
+                            .is_some_and(|(fi, _)| fi == index);
+                        if let (true, Some(m)) = (ok, map.as_mut()) {
+                            let ti = (0..3).map(|i| self.binom.get(t.v[i] as usize, i + 1)).sum();
+                            m.insert(ti, index);
+                        }
+                        ok
                     })
                 };
                 let k = make_key(d, index);
@@ -482,7 +500,7 @@ impl Engine<'_> {
             }
         }
         edges.sort_unstable();
-        edges
+        (edges, map)
     }
 
     /// H0 by union-find; returns the dimension-1 columns in reverse filtration order.
@@ -757,8 +775,11 @@ impl Engine<'_> {
                     continue;
                 }
                 let t = Self::extend(&s, &c);
-                if self.zero_apparent_facet(&t, c.index, c.value).is_some()
-                    || self.zero_apparent_cofacet(&t, c.index, c.value).is_some()
+                let has_apparent_facet = match &self.apparent_tri {
+                    Some(m) => m.get(c.index).is_some(),
+                    None => self.zero_apparent_facet(&t, c.index, c.value).is_some(),
+                };
+                if has_apparent_facet || self.zero_apparent_cofacet(&t, c.index, c.value).is_some()
                 {
                     continue;
                 }
