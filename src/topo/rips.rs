@@ -136,6 +136,24 @@ pub fn barcodes_distance_matrix(
     Ok(reduce::compute(&g, opts.max_dim).cleaned())
 }
 
+/// Barcodes of many clouds (e.g. the frames of a run): one engine per cloud,
+/// clouds spread over threads with rayon (feature `parallel`), since threads inside
+/// one frame do not pay off (notes/topology.md §1).
+pub fn barcodes_batch(
+    clouds: &[Vec<[f64; 2]>],
+    opts: &RipsOptions,
+) -> Vec<Result<Barcode, TopoError>> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        clouds.par_iter().map(|c| barcodes(c, opts)).collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        clouds.iter().map(|c| barcodes(c, opts)).collect()
+    }
+}
+
 /// `min_i max_j d(i, j)`; 0 for fewer than two points.
 pub fn enclosing_radius(n: usize, d: impl Fn(usize, usize) -> f64) -> f64 {
     if n < 2 {
@@ -249,6 +267,16 @@ mod tests {
             barcodes(&[[0.0, 0.0]], &neg),
             Err(TopoError::NegativeThreshold(_))
         ));
+    }
+
+    #[test]
+    fn batch_equals_one_by_one() {
+        let clouds: Vec<Vec<[f64; 2]>> = (4..=10).map(ring).collect();
+        let o = RipsOptions::default();
+        let batch = barcodes_batch(&clouds, &o);
+        for (c, b) in clouds.iter().zip(batch) {
+            assert_eq!(b.unwrap(), barcodes(c, &o).unwrap());
+        }
     }
 
     #[test]
