@@ -77,6 +77,9 @@ pub fn graph_2d(points: &[[f64; 2]], opts: &RipsOptions) -> Result<NeighborGraph
 /// `dim` coordinates per point); brute-force neighbour search.
 pub fn barcodes_nd(coords: &[f64], dim: usize, opts: &RipsOptions) -> Result<Barcode, TopoError> {
     opts.validate(coords.len().checked_div(dim).unwrap_or(0))?;
+    if dim == 0 {
+        return Ok(Barcode::empty(opts.max_dim));
+    }
     if dim == 2 {
         let pts: Vec<[f64; 2]> = coords.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
         return barcodes(&pts, opts);
