@@ -22,6 +22,8 @@ enum Cmd {
     Verify(cli::VerifyArgs),
     /// Rebuild a truncated or unfinished log from its complete chunks.
     Recover(cli::RecoverArgs),
+    /// Persistence barcodes (H0–H2) of a point cloud, distance matrix (Rips) or filtered graph (flag).
+    Ph(slope::topo::cli::PhArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
         Cmd::Info(a) => cli::info(&a),
         Cmd::Verify(a) => cli::verify(&a),
         Cmd::Recover(a) => cli::recover(&a),
+        Cmd::Ph(a) => slope::topo::cli::run(&a).map(|()| ExitCode::SUCCESS),
     };
     result.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");
