@@ -1079,6 +1079,7 @@ fn bond_pair_cases(out: &mut Vec<CaseResult>) {
 }
 
 /// A bonded pair (or triangle) in prescribed rigid rotation keeps zero bond forces.
+#[allow(clippy::needless_range_loop)]
 fn bond_rigid_rotation(out: &mut Vec<CaseResult>) {
     let r = 1.5e-3;
     let heavy = RawMaterial {

@@ -571,13 +571,13 @@ fn resolve_materials(raw: &[RawMaterial]) -> Result<Vec<Material>, ConfigError> 
             (None, Some(g)) => (2.0 * g * (1.0 + nu), g),
             _ => {
                 return Err(ConfigError::invalid(
-                    format!("{key}"),
+                    key.to_string(),
                     &m.name,
                     "give exactly one of `youngs_modulus` or `shear_modulus` (Pa)",
                 ))
             }
         };
-        if !(e > 0.0 && !e.is_nan()) {
+        if e <= 0.0 || e.is_nan() {
             return Err(ConfigError::invalid(
                 format!("{key}.youngs_modulus"),
                 e,
@@ -755,7 +755,7 @@ fn add_group(
                 }
                 _ => {
                     return Err(ConfigError::invalid(
-                        format!("{key}"),
+                        key.to_string(),
                         "radius",
                         "give exactly one of `radius` or `radii` (m)",
                     ))

@@ -16,6 +16,7 @@ pub enum DecodeError {
 
 /// One decoded message of a slope log, tagged by its topic.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // boxed decoding would cost an allocation per frame
 pub enum Record {
     /// `/dem/scene`
     Scene(pb::Scene),

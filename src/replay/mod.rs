@@ -1,8 +1,8 @@
 //! Replay: reading slope logs back.
 //!
 //! - [`Log`]: open a log (summary only), read messages or joined [`Frame`]s by time window.
-//! - [`verify`]: a CRC-validated linear pass and index checks (`slope-topo verify`).
-//! - [`recover`]: rebuild a truncated log from its complete chunks (`slope-topo recover`).
+//! - [`mod@verify`]: a CRC-validated linear pass and index checks (`slope-topo verify`).
+//! - [`mod@recover`]: rebuild a truncated log from its complete chunks (`slope-topo recover`).
 //! - [`cli`]: the `info`, `verify` and `recover` subcommands.
 
 pub mod cli;

@@ -278,6 +278,7 @@ impl BondSet {
 /// M^-1/2 K M^-1/2 over (x, y, theta) of every particle, found by power iteration.
 /// K holds each bond's normal spring, shear spring (coupled to the rotations
 /// through the lever arms) and bending spring.
+#[allow(clippy::needless_range_loop)] // bonds index three parallel columns
 pub fn critical_step(
     bonds: &BondSet,
     c: &BondConstants,
