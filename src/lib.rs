@@ -11,10 +11,12 @@
 //! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
 //! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
+//! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod kinematics;
 pub mod cli_sim;
 pub mod config;
 pub mod plot;

@@ -24,6 +24,8 @@ enum Cmd {
     Recover(cli::RecoverArgs),
     /// Persistence barcodes (H0–H2) of a point cloud, distance matrix (Rips) or filtered graph (flag).
     Ph(slope::topo::cli::PhArgs),
+    /// Velocity fields, monitoring point, plate force, broken bonds and the slip surface (figures, CSV, JSON).
+    Kinematics(slope::kinematics::cli::KinematicsArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
         Cmd::Verify(a) => cli::verify(&a),
         Cmd::Recover(a) => cli::recover(&a),
         Cmd::Ph(a) => slope::topo::cli::run(&a).map(|()| ExitCode::SUCCESS),
+        Cmd::Kinematics(a) => slope::kinematics::cli::run(&a).map(|_| ExitCode::SUCCESS).map_err(Into::into),
     };
     result.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");

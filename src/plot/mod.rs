@@ -7,6 +7,7 @@
 
 pub mod axes;
 pub mod barcode;
+pub mod charts;
 pub mod colormap;
 pub mod svg;
 
