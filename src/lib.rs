@@ -16,9 +16,9 @@
 #![warn(missing_docs)]
 
 pub mod bench;
-pub mod kinematics;
 pub mod cli_sim;
 pub mod config;
+pub mod kinematics;
 pub mod plot;
 pub mod prepare;
 pub mod presets;

@@ -34,7 +34,9 @@ fn main() -> ExitCode {
         Cmd::Verify(a) => cli::verify(&a),
         Cmd::Recover(a) => cli::recover(&a),
         Cmd::Ph(a) => slope::topo::cli::run(&a).map(|()| ExitCode::SUCCESS),
-        Cmd::Kinematics(a) => slope::kinematics::cli::run(&a).map(|_| ExitCode::SUCCESS).map_err(Into::into),
+        Cmd::Kinematics(a) => slope::kinematics::cli::run(&a)
+            .map(|_| ExitCode::SUCCESS)
+            .map_err(Into::into),
     };
     result.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");

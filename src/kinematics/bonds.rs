@@ -121,14 +121,25 @@ mod tests {
         };
         let evs = [
             ev(pb::EventKind::BondBroken, pb::BondBreakMode::Tension, 0.1),
-            ev(pb::EventKind::ContactMade, pb::BondBreakMode::BreakModeUnspecified, 0.15),
+            ev(
+                pb::EventKind::ContactMade,
+                pb::BondBreakMode::BreakModeUnspecified,
+                0.15,
+            ),
             ev(pb::EventKind::BondBroken, pb::BondBreakMode::Shear, 0.2),
             ev(pb::EventKind::BondBroken, pb::BondBreakMode::Tension, 0.3),
         ];
         let b: Vec<_> = evs.iter().filter_map(BrokenBond::from_event).collect();
         assert_eq!(b.len(), 3);
         let c = cumulative(&b);
-        assert_eq!(c[2].1, Counts { total: 3, tension: 2, shear: 1 });
+        assert_eq!(
+            c[2].1,
+            Counts {
+                total: 3,
+                tension: 2,
+                shear: 1
+            }
+        );
         assert_eq!(c[1].0, 0.2);
     }
 }

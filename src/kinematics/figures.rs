@@ -7,16 +7,23 @@ use super::bonds::{cumulative, BrokenBond, Mode};
 use super::plate::PlateSample;
 use super::slip::Slip;
 use super::velocity::{Field, MonitorSample, Peaks};
-use crate::plot::charts::{clip_segment, colorbar, line_plot, Mark, Series};
+use crate::plot::charts::{arrow, clip_segment, colorbar, line_plot, Mark, Series};
 use crate::plot::{viridis, Axes, Color, Document, Rect, Style, TextAnchor, TextStyle};
 use crate::record::pb;
 
 /// The data extent of the slope figures, m: `(x_min, x_max, y_min, y_max)`.
 pub type Extent = (f64, f64, f64, f64);
 
-/// The extent of `fields` (all particles) with a margin, including the plate's top.
+/// The extent of the particles in `positions` with a margin, including the
+/// plate's top. Give the first frame: particles ejected later are clipped
+/// rather than shrinking the slope to a corner of the figure.
 pub fn extent(positions: &[&[[f64; 2]]], scene: &pb::Scene) -> Extent {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in positions.iter().flat_map(|v| v.iter()) {
         x0 = x0.min(p[0]);
         x1 = x1.max(p[0]);
@@ -33,6 +40,24 @@ pub fn extent(positions: &[&[[f64; 2]]], scene: &pb::Scene) -> Extent {
     (x0 - m, x1 + m, (y0 - m).min(0.0), y1 + m)
 }
 
+/// The colour-scale top: the 99th percentile of the speeds of the particles
+/// in view (a few ejected grains would otherwise turn the slope dark).
+fn speed_scale(f: &Field, e: Extent) -> f64 {
+    let mut v: Vec<f64> = (0..f.len())
+        .filter(|&k| inside(f, k, e))
+        .map(|k| f.speed(k))
+        .collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * 0.99).round() as usize]
+}
+
+fn inside(f: &Field, k: usize, e: Extent) -> bool {
+    f.x[k] >= e.0 && f.x[k] <= e.1 && f.y[k] >= e.2 && f.y[k] <= e.3
+}
+
 const LEFT: f64 = 60.0;
 const TOP: f64 = 34.0;
 const BAR: f64 = 100.0;
@@ -40,8 +65,17 @@ const BAR: f64 = 100.0;
 /// A canvas with equal-aspect axes on `e`, `width` pixels for the data.
 fn canvas(e: Extent, width: f64, title: &str) -> (Document, Axes) {
     let h = width * (e.3 - e.2) / (e.1 - e.0).max(1e-12);
-    let mut doc = Document::new(LEFT + width + BAR, TOP + h + 50.0);
-    let a = Axes::new(Rect { x: LEFT, y: TOP, w: width, h }, (e.0 * 1e3, e.1 * 1e3), (e.2 * 1e3, e.3 * 1e3));
+    let mut doc = Document::new(LEFT + width + BAR, TOP + h + 64.0);
+    let a = Axes::new(
+        Rect {
+            x: LEFT,
+            y: TOP,
+            w: width,
+            h,
+        },
+        (e.0 * 1e3, e.1 * 1e3),
+        (e.2 * 1e3, e.3 * 1e3),
+    );
     let ts = TextStyle {
         size: 13.0,
         anchor: TextAnchor::Middle,
@@ -62,46 +96,91 @@ fn finish(mut doc: Document, a: &Axes) -> String {
 fn walls_and_plate(doc: &mut Document, a: &Axes, scene: &pb::Scene, plate: Option<&PlateSample>) {
     let st = Style::stroke(Color(60, 60, 60), 2.5);
     for w in &scene.walls {
-        let c = clip_segment((w.x0 * 1e3, w.y0 * 1e3), (w.x1 * 1e3, w.y1 * 1e3), a.xlim, a.ylim);
+        let c = clip_segment(
+            (w.x0 * 1e3, w.y0 * 1e3),
+            (w.x1 * 1e3, w.y1 * 1e3),
+            a.xlim,
+            a.ylim,
+        );
         if let Some((p, q)) = c {
             doc.line(a.px(p.0), a.py(p.1), a.px(q.0), a.py(q.1), &st);
         }
     }
     if let Some(pl) = &scene.plate {
-        let (xc, yb) = plate.map(|p| (p.x_center, p.y_bottom)).unwrap_or((pl.x_center0, pl.y_bottom0));
-        let (x, y) = (a.px((xc - pl.width / 2.0) * 1e3), a.py((yb + pl.height) * 1e3));
+        let (xc, yb) = plate
+            .map(|p| (p.x_center, p.y_bottom))
+            .unwrap_or((pl.x_center0, pl.y_bottom0));
+        let (x, y) = (
+            a.px((xc - pl.width / 2.0) * 1e3),
+            a.py((yb + pl.height) * 1e3),
+        );
         let (w, h) = (a.px((xc + pl.width / 2.0) * 1e3) - x, a.py(yb * 1e3) - y);
-        doc.rect(x, y, w, h, &Style { fill: Some(Color(150, 150, 170)), ..Style::stroke(Color::BLACK, 1.0) });
+        doc.rect(
+            x,
+            y,
+            w,
+            h,
+            &Style {
+                fill: Some(Color(150, 150, 170)),
+                ..Style::stroke(Color::BLACK, 1.0)
+            },
+        );
     }
 }
 
 fn bar_rect(a: &Axes) -> Rect {
-    Rect { x: a.rect.x + a.rect.w + 14.0, y: a.rect.y, w: 14.0, h: a.rect.h.max(60.0) }
+    Rect {
+        x: a.rect.x + a.rect.w + 14.0,
+        y: a.rect.y,
+        w: 14.0,
+        h: a.rect.h.max(60.0),
+    }
 }
 
 /// Fig. 2: one arrow per particle, length ∝ speed (the fastest is 4 mean
 /// diameters long), coloured by speed; walls and plate drawn.
-pub fn velocity_svg(f: &Field, scene: &pb::Scene, plate: Option<&PlateSample>, e: Extent) -> String {
-    let vmax = f.max_speed();
-    let title = format!("Velocity vectors, t = {:.3} s (max {:.3} m/s)", f.time, vmax);
+pub fn velocity_svg(
+    f: &Field,
+    scene: &pb::Scene,
+    plate: Option<&PlateSample>,
+    e: Extent,
+) -> String {
+    let vmax = speed_scale(f, e);
+    let title = format!(
+        "Velocity vectors, t = {:.3} s (colour scale to the 99th percentile, {:.3} m/s; max {:.3} m/s)",
+        f.time,
+        vmax,
+        f.max_speed()
+    );
     let (mut doc, a) = canvas(e, 1100.0, &title);
-    doc.arrow_marker();
     walls_and_plate(&mut doc, &a, scene, plate);
     let d = 2e3 * f.r.iter().sum::<f64>() / f.r.len().max(1) as f64;
-    let scale = if vmax > 0.0 { 4.0 * d / vmax } else { 0.0 };
-    for k in 0..f.len() {
+    let scale = if vmax > 0.0 { 3.0 * d / vmax } else { 0.0 };
+    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
         let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
-        doc.circle(a.px(x), a.py(y), (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5), &Style::stroke(Color(215, 215, 215), 0.5));
+        doc.circle(
+            a.px(x),
+            a.py(y),
+            (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
+            &Style::stroke(Color(215, 215, 215), 0.5),
+        );
     }
-    for k in 0..f.len() {
+    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
         let s = f.speed(k);
-        if vmax <= 0.0 || s < 0.02 * vmax {
+        if vmax <= 0.0 || s < 0.05 * vmax {
             continue; // nearly still: an arrow would be a dot
         }
+        // arrows of the fastest grains are capped at the colour-scale length
+        let c = (vmax / s).min(1.0) * scale;
         let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
-        let (x2, y2) = (x + f.vx[k] * scale, y + f.vy[k] * scale);
-        let st = Style { arrow_end: true, ..Style::stroke(viridis(s / vmax), 1.0) };
-        doc.line(a.px(x), a.py(y), a.px(x2), a.py(y2), &st);
+        let (x2, y2) = (x + f.vx[k] * c, y + f.vy[k] * c);
+        arrow(
+            &mut doc,
+            (a.px(x), a.py(y)),
+            (a.px(x2), a.py(y2)),
+            viridis(s / vmax),
+            1.0,
+        );
     }
     colorbar(&mut doc, bar_rect(&a), 0.0, vmax, "speed (m/s)");
     finish(doc, &a)
@@ -109,37 +188,100 @@ pub fn velocity_svg(f: &Field, scene: &pb::Scene, plate: Option<&PlateSample>, e
 
 /// Fig. 3: particles filled by speed, with a colour bar.
 pub fn speed_svg(f: &Field, scene: &pb::Scene, plate: Option<&PlateSample>, e: Extent) -> String {
-    let vmax = f.max_speed();
-    let title = format!("Speed, t = {:.3} s", f.time);
+    let vmax = speed_scale(f, e);
+    let title = format!(
+        "Speed, t = {:.3} s (colour scale to the 99th percentile; max {:.3} m/s)",
+        f.time,
+        f.max_speed()
+    );
     let (mut doc, a) = canvas(e, 1100.0, &title);
     walls_and_plate(&mut doc, &a, scene, plate);
-    for k in 0..f.len() {
+    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
         let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
         let c = viridis(if vmax > 0.0 { f.speed(k) / vmax } else { 0.0 });
-        doc.circle(a.px(x), a.py(y), (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5), &Style::fill(c));
+        doc.circle(
+            a.px(x),
+            a.py(y),
+            (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
+            &Style::fill(c),
+        );
     }
     colorbar(&mut doc, bar_rect(&a), 0.0, vmax, "speed (m/s)");
     finish(doc, &a)
 }
 
 /// Fig. 4: the monitor's mean y-velocity against time, with its peaks.
-pub fn monitor_svg(name: &str, samples: &[MonitorSample], peaks: &Peaks) -> String {
-    let pts = samples.iter().map(|s| (s.time, s.vy.map_or(f64::NAN, |v| v * 1e3))).collect();
-    let series = [Series { label: format!("{name} (particles)"), color: Color::BLUE, points: pts, steps: false }];
+/// With `smoothed` (the moving average, its window in s), the raw series is
+/// drawn light and the peaks are those of the smoothed one.
+pub fn monitor_svg(
+    name: &str,
+    samples: &[MonitorSample],
+    peaks: &Peaks,
+    smoothed: Option<(&[(f64, f64)], f64)>,
+) -> String {
+    let pts = samples
+        .iter()
+        .map(|s| (s.time, s.vy.map_or(f64::NAN, |v| v * 1e3)))
+        .collect();
+    let mut series = vec![Series {
+        label: format!("{name}, frames"),
+        color: if smoothed.is_some() {
+            Color(170, 200, 230)
+        } else {
+            Color::BLUE
+        },
+        points: pts,
+        steps: false,
+    }];
+    if let Some((sm, w)) = smoothed {
+        series.push(Series {
+            label: format!("{:.0} ms average", w * 1e3),
+            color: Color::BLUE,
+            points: sm.iter().map(|&(t, v)| (t, v * 1e3)).collect(),
+            steps: false,
+        });
+    }
     let mut marks = Vec::new();
-    for (p, what) in [(peaks.upward, "upward peak"), (peaks.downward, "downward peak")] {
+    for (p, what) in [
+        (peaks.upward, "upward peak"),
+        (peaks.downward, "downward peak"),
+    ] {
         if let Some(p) = p {
-            marks.push(Mark { x: p.time_s, y: Some(p.value * 1e3), label: format!("{what} {:.2} mm/s at {:.3} s", p.value * 1e3, p.time_s) });
+            marks.push(Mark {
+                x: p.time_s,
+                y: Some(p.value * 1e3),
+                label: format!("{what} {:.2} mm/s at {:.3} s", p.value * 1e3, p.time_s),
+            });
         }
     }
-    line_plot(&format!("Mean y-velocity of monitoring point {name}"), "t (s)", "vy (mm/s)", &series, &marks)
+    line_plot(
+        &format!("Mean y-velocity of monitoring point {name}"),
+        "t (s)",
+        "vy (mm/s)",
+        &series,
+        &marks,
+    )
 }
 
 /// The plate's resisting force against its displacement.
 pub fn plate_svg(samples: &[PlateSample]) -> String {
-    let pts = samples.iter().map(|s| (s.displacement * 1e3, s.force_y)).collect();
-    let series = [Series { label: "force y".into(), color: Color::RED, points: pts, steps: false }];
-    line_plot("Plate force against displacement", "plate displacement (mm)", "force of the soil on the plate, y (N)", &series, &[])
+    let pts = samples
+        .iter()
+        .map(|s| (s.displacement * 1e3, s.force_y))
+        .collect();
+    let series = [Series {
+        label: "force y".into(),
+        color: Color::RED,
+        points: pts,
+        steps: false,
+    }];
+    line_plot(
+        "Plate force against displacement",
+        "plate displacement (mm)",
+        "force of the soil on the plate, y (N)",
+        &series,
+        &[],
+    )
 }
 
 /// Cumulative broken bonds over time, total and by mode.
@@ -152,49 +294,148 @@ pub fn bonds_time_svg(bonds: &[BrokenBond], t_range: (f64, f64), formed_at: Opti
         v
     };
     let series = [
-        Series { label: "total".into(), color: Color::BLACK, points: mk(&|k| k.total), steps: true },
-        Series { label: "tension".into(), color: Color::BLUE, points: mk(&|k| k.tension), steps: true },
-        Series { label: "shear".into(), color: Color::RED, points: mk(&|k| k.shear), steps: true },
+        Series {
+            label: "total".into(),
+            color: Color::BLACK,
+            points: mk(&|k| k.total),
+            steps: true,
+        },
+        Series {
+            label: "tension".into(),
+            color: Color::BLUE,
+            points: mk(&|k| k.tension),
+            steps: true,
+        },
+        Series {
+            label: "shear".into(),
+            color: Color::RED,
+            points: mk(&|k| k.shear),
+            steps: true,
+        },
     ];
-    let marks: Vec<Mark> = formed_at.map(|t| Mark { x: t, y: None, label: format!("slip surface formed {t:.3} s") }).into_iter().collect();
-    line_plot("Broken bonds (cumulative)", "t (s)", "bonds broken", &series, &marks)
+    let marks: Vec<Mark> = formed_at
+        .map(|t| Mark {
+            x: t,
+            y: None,
+            label: format!("slip surface formed {t:.3} s"),
+        })
+        .into_iter()
+        .collect();
+    line_plot(
+        "Broken bonds (cumulative)",
+        "t (s)",
+        "bonds broken",
+        &series,
+        &marks,
+    )
 }
 
 /// Where bonds broke (coloured by time; circle = tension, square = shear)
 /// over the particles of `f` in grey, with the fitted slip line.
-pub fn bond_map_svg(f: &Field, bonds: &[BrokenBond], slip: &Slip, scene: &pb::Scene, t_range: (f64, f64), e: Extent) -> String {
+pub fn bond_map_svg(
+    f: &Field,
+    bonds: &[BrokenBond],
+    slip: &Slip,
+    scene: &pb::Scene,
+    t_range: (f64, f64),
+    e: Extent,
+) -> String {
     let title = match slip {
-        Slip::Surface(s) => format!("Broken bonds and slip surface: {:.1}° ± {:.1}° (particles at t = {:.3} s)", s.angle_deg, s.angle_uncertainty_deg, f.time),
-        Slip::None { .. } => format!("Broken bonds: no slip surface (particles at t = {:.3} s)", f.time),
+        Slip::Surface(s) => format!(
+            "Broken bonds and slip surface: {:.1}° ± {:.1}° (particles at t = {:.3} s)",
+            s.angle_deg, s.angle_uncertainty_deg, f.time
+        ),
+        Slip::None { .. } => format!(
+            "Broken bonds: no slip surface (particles at t = {:.3} s)",
+            f.time
+        ),
     };
     let (mut doc, a) = canvas(e, 1100.0, &title);
     walls_and_plate(&mut doc, &a, scene, None);
-    for k in 0..f.len() {
+    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
         let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
-        doc.circle(a.px(x), a.py(y), (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5), &Style::stroke(Color(200, 200, 200), 0.6));
+        doc.circle(
+            a.px(x),
+            a.py(y),
+            (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
+            &Style::stroke(Color(200, 200, 200), 0.6),
+        );
     }
     let span = (t_range.1 - t_range.0).max(1e-12);
-    for b in bonds {
+    for b in bonds
+        .iter()
+        .filter(|b| b.x >= e.0 && b.x <= e.1 && b.y >= e.2 && b.y <= e.3)
+    {
         let c = viridis((b.time - t_range.0) / span);
         let (x, y) = (a.px(b.x * 1e3), a.py(b.y * 1e3));
         match b.mode {
-            Mode::Shear => doc.rect(x - 3.0, y - 3.0, 6.0, 6.0, &Style { fill: Some(c), ..Style::stroke(Color::BLACK, 0.4) }),
-            _ => doc.circle(x, y, 3.2, &Style { fill: Some(c), ..Style::stroke(Color::BLACK, 0.4) }),
+            Mode::Shear => doc.rect(
+                x - 3.0,
+                y - 3.0,
+                6.0,
+                6.0,
+                &Style {
+                    fill: Some(c),
+                    ..Style::stroke(Color::BLACK, 0.4)
+                },
+            ),
+            _ => doc.circle(
+                x,
+                y,
+                3.2,
+                &Style {
+                    fill: Some(c),
+                    ..Style::stroke(Color::BLACK, 0.4)
+                },
+            ),
         }
     }
     if let Slip::Surface(s) = slip {
         let [p, q] = s.ends;
-        let st = Style { dash: Some("6 3".into()), ..Style::stroke(Color::RED, 2.2) };
-        doc.line(a.px(p[0] * 1e3), a.py(p[1] * 1e3), a.px(q[0] * 1e3), a.py(q[1] * 1e3), &st);
+        let st = Style {
+            dash: Some("6 3".into()),
+            ..Style::stroke(Color::RED, 2.2)
+        };
+        doc.line(
+            a.px(p[0] * 1e3),
+            a.py(p[1] * 1e3),
+            a.px(q[0] * 1e3),
+            a.py(q[1] * 1e3),
+            &st,
+        );
     }
-    colorbar(&mut doc, bar_rect(&a), t_range.0, t_range.1, "break time (s)");
-    let ts = TextStyle { size: 10.5, ..Default::default() };
+    colorbar(
+        &mut doc,
+        bar_rect(&a),
+        t_range.0,
+        t_range.1,
+        "break time (s)",
+    );
+    let ts = TextStyle {
+        size: 10.5,
+        ..Default::default()
+    };
     let y = a.rect.y + a.rect.h + 44.0;
     doc.circle(LEFT + 6.0, y - 4.0, 3.2, &Style::stroke(Color::BLACK, 0.6));
     doc.text(LEFT + 14.0, y, "tension", &ts);
-    doc.rect(LEFT + 70.0, y - 7.0, 6.0, 6.0, &Style::stroke(Color::BLACK, 0.6));
+    doc.rect(
+        LEFT + 70.0,
+        y - 7.0,
+        6.0,
+        6.0,
+        &Style::stroke(Color::BLACK, 0.6),
+    );
     doc.text(LEFT + 82.0, y, "shear", &ts);
-    doc.line(LEFT + 130.0, y - 4.0, LEFT + 155.0, y - 4.0, &Style { dash: Some("6 3".into()), ..Style::stroke(Color::RED, 2.2) });
+    doc.line(
+        LEFT + 130.0,
+        y - 4.0,
+        LEFT + 155.0,
+        y - 4.0,
+        &Style {
+            dash: Some("6 3".into()),
+            ..Style::stroke(Color::RED, 2.2)
+        },
+    );
     doc.text(LEFT + 160.0, y, "fitted slip surface", &ts);
     finish(doc, &a)
 }

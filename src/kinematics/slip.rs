@@ -186,7 +186,10 @@ impl Line {
     /// Along-line coordinate and signed normal distance (> 0 on the upper-left side).
     fn coords(&self, p: [f64; 2]) -> (f64, f64) {
         let (dx, dy) = (p[0] - self.c[0], p[1] - self.c[1]);
-        (dx * self.t[0] + dy * self.t[1], -dx * self.t[1] + dy * self.t[0])
+        (
+            dx * self.t[0] + dy * self.t[1],
+            -dx * self.t[1] + dy * self.t[0],
+        )
     }
     fn at(&self, s: f64) -> [f64; 2] {
         [self.c[0] + s * self.t[0], self.c[1] + s * self.t[1]]
@@ -250,7 +253,12 @@ fn jump_of(inp: &SlipInput, i: usize, j: usize) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-fn candidates(inp: &SlipInput, pairs: &[(usize, usize)], d: f64, o: &SlipOptions) -> Vec<Candidate> {
+fn candidates(
+    inp: &SlipInput,
+    pairs: &[(usize, usize)],
+    d: f64,
+    o: &SlipOptions,
+) -> Vec<Candidate> {
     let mut out = Vec::new();
     for (k, b) in inp.bonds.iter().enumerate() {
         let jump = jump_of(inp, b.i as usize, b.j as usize) / d;
@@ -457,7 +465,11 @@ pub fn detect(inp: &SlipInput, o: &SlipOptions) -> Slip {
         let span = h.s1 - h.s0;
         let (along, opening, n_up, n_dn) = jump_across(inp, &h.line, h.s0, h.s1, d);
         let fail = if h.idx.len() < o.min_support {
-            Some(format!("{} candidates on the line (needs {})", h.idx.len(), o.min_support))
+            Some(format!(
+                "{} candidates on the line (needs {})",
+                h.idx.len(),
+                o.min_support
+            ))
         } else if span < o.min_span * d {
             Some(format!(
                 "the candidates span {:.1} mm (needs {:.1} mm = {} d)",
@@ -564,8 +576,15 @@ pub fn formation_time(
     let line = Line::through(a, b)?;
     let (s0, s1) = (line.coords(a).0, line.coords(b).0);
     for &(t, pos) in frames {
-        let at = SlipInput { current: pos, ..*inp };
-        let bonds = s.bond_inliers.iter().filter(|&&k| inp.bonds[k].time <= t).count();
+        let at = SlipInput {
+            current: pos,
+            ..*inp
+        };
+        let bonds = s
+            .bond_inliers
+            .iter()
+            .filter(|&&k| inp.bonds[k].time <= t)
+            .count();
         let pairs = s
             .pair_inliers
             .iter()

@@ -37,7 +37,9 @@ impl Field {
             y: f(&p.y),
             vx: f(&p.vx),
             vy: f(&p.vy),
-            r: (0..n).map(|k| radius.get(k).copied().unwrap_or(0.0)).collect(),
+            r: (0..n)
+                .map(|k| radius.get(k).copied().unwrap_or(0.0))
+                .collect(),
         }
     }
 
@@ -143,6 +145,33 @@ pub fn peaks(samples: impl IntoIterator<Item = (f64, f64)>) -> Peaks {
     }
 }
 
+/// A centred moving average of `(time, value)` samples (sorted by time)
+/// over a window of `width` s; non-finite values are left out of the means.
+pub fn smooth(samples: &[(f64, f64)], width: f64) -> Vec<(f64, f64)> {
+    let h = 0.5 * width.max(0.0);
+    let (mut lo, mut hi) = (0, 0);
+    let (mut sum, mut n) = (0.0, 0usize);
+    let mut out = Vec::with_capacity(samples.len());
+    for &(t, _) in samples {
+        while hi < samples.len() && samples[hi].0 <= t + h {
+            if samples[hi].1.is_finite() {
+                sum += samples[hi].1;
+                n += 1;
+            }
+            hi += 1;
+        }
+        while samples[lo].0 < t - h {
+            if samples[lo].1.is_finite() {
+                sum -= samples[lo].1;
+                n -= 1;
+            }
+            lo += 1;
+        }
+        out.push((t, if n > 0 { sum / n as f64 } else { f64::NAN }));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,7 +196,12 @@ mod tests {
             radius: 1.0,
         };
         // inside: 1, 3 and the boundary point (vy 5); outside: 100
-        let f = frame(&[(0.0, 0.0, 1.0), (0.5, 0.5, 3.0), (1.0, 0.0, 5.0), (2.0, 0.0, 100.0)]);
+        let f = frame(&[
+            (0.0, 0.0, 1.0),
+            (0.5, 0.5, 3.0),
+            (1.0, 0.0, 5.0),
+            (2.0, 0.0, 100.0),
+        ]);
         let s = monitor_mean(&f, &m);
         assert_eq!(s.count, 3);
         assert!((s.vy.unwrap() - 3.0).abs() < 1e-12);
@@ -177,10 +211,45 @@ mod tests {
 
     #[test]
     fn peaks_are_the_first_extremes() {
-        let s = [(0.0, 0.0), (0.1, 2.0), (0.2, f64::NAN), (0.3, 2.0), (0.4, -1.5), (0.5, 0.3)];
+        let s = [
+            (0.0, 0.0),
+            (0.1, 2.0),
+            (0.2, f64::NAN),
+            (0.3, 2.0),
+            (0.4, -1.5),
+            (0.5, 0.3),
+        ];
         let p = peaks(s);
-        assert_eq!(p.upward, Some(Peak { time_s: 0.1, value: 2.0 }));
-        assert_eq!(p.downward, Some(Peak { time_s: 0.4, value: -1.5 }));
+        assert_eq!(
+            p.upward,
+            Some(Peak {
+                time_s: 0.1,
+                value: 2.0
+            })
+        );
+        assert_eq!(
+            p.downward,
+            Some(Peak {
+                time_s: 0.4,
+                value: -1.5
+            })
+        );
         assert_eq!(peaks([]).upward, None);
+    }
+
+    #[test]
+    fn smoothing_is_a_centred_moving_average() {
+        let s = [
+            (0.0, 0.0),
+            (1.0, 3.0),
+            (2.0, 0.0),
+            (3.0, f64::NAN),
+            (4.0, 6.0),
+        ];
+        let m = smooth(&s, 2.0);
+        assert_eq!(m[0], (0.0, 1.5));
+        assert_eq!(m[1], (1.0, 1.0));
+        assert_eq!(m[3], (3.0, 3.0));
+        assert_eq!(smooth(&s, 0.0)[1], (1.0, 3.0));
     }
 }

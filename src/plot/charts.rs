@@ -12,18 +12,44 @@ pub fn colorbar(doc: &mut Document, r: Rect, lo: f64, hi: f64, label: &str) {
     for k in 0..n {
         let f = k as f64 / n as f64;
         let y = r.y + r.h * (1.0 - f - 1.0 / n as f64);
-        doc.rect(r.x, y, r.w, r.h / n as f64 + 0.5, &Style::fill(viridis(f + 0.5 / n as f64)));
+        doc.rect(
+            r.x,
+            y,
+            r.w,
+            r.h / n as f64 + 0.5,
+            &Style::fill(viridis(f + 0.5 / n as f64)),
+        );
     }
     doc.rect(r.x, r.y, r.w, r.h, &Style::stroke(Color::BLACK, 0.8));
-    let a = Axes::new(Rect { x: r.x, y: r.y, w: r.w, h: r.h }, (0.0, 1.0), (lo, hi));
+    let a = Axes::new(
+        Rect {
+            x: r.x,
+            y: r.y,
+            w: r.w,
+            h: r.h,
+        },
+        (0.0, 1.0),
+        (lo, hi),
+    );
     let ts = TextStyle {
         size: 10.0,
         ..Default::default()
     };
     for t in super::axes::nice_ticks(a.ylim.0, a.ylim.1, 5) {
         let y = a.py(t);
-        doc.line(r.x + r.w, y, r.x + r.w + 3.0, y, &Style::stroke(Color::BLACK, 0.8));
-        doc.text(r.x + r.w + 5.0, y + 3.5, &format!("{}", (t * 1e6).round() / 1e6), &ts);
+        doc.line(
+            r.x + r.w,
+            y,
+            r.x + r.w + 3.0,
+            y,
+            &Style::stroke(Color::BLACK, 0.8),
+        );
+        doc.text(
+            r.x + r.w + 5.0,
+            y + 3.5,
+            &format!("{}", (t * 1e6).round() / 1e6),
+            &ts,
+        );
     }
     let ls = TextStyle {
         size: 11.0,
@@ -32,6 +58,37 @@ pub fn colorbar(doc: &mut Document, r: Rect, lo: f64, hi: f64, label: &str) {
         ..Default::default()
     };
     doc.text(r.x + r.w + 48.0, r.y + r.h / 2.0, label, &ls);
+}
+
+/// An arrow from `(x1, y1)` to `(x2, y2)` in pixels with a filled head
+/// scaled to its length (short arrows get small heads, not a sea of markers).
+pub fn arrow(
+    doc: &mut Document,
+    (x1, y1): (f64, f64),
+    (x2, y2): (f64, f64),
+    color: Color,
+    width: f64,
+) {
+    let (dx, dy) = (x2 - x1, y2 - y1);
+    let len = dx.hypot(dy);
+    if len <= 0.0 {
+        return;
+    }
+    let head = (0.35 * len).min(6.0);
+    let (ux, uy) = (dx / len, dy / len);
+    let (bx, by) = (x2 - head * ux, y2 - head * uy);
+    doc.line(x1, y1, bx, by, &Style::stroke(color, width));
+    let h = 0.45 * head;
+    doc.raw(&format!(
+        r#"<path d="M{:.2},{:.2}L{:.2},{:.2}L{:.2},{:.2}z" fill="{}"/>"#,
+        x2,
+        y2,
+        bx - h * uy,
+        by + h * ux,
+        bx + h * uy,
+        by - h * ux,
+        color.hex()
+    ));
 }
 
 /// One series of a line plot.
@@ -59,11 +116,27 @@ pub struct Mark {
 }
 
 /// A line plot of `series` with axis labels, legend and marks.
-pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], marks: &[Mark]) -> String {
+pub fn line_plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    marks: &[Mark],
+) -> String {
     let (w, h) = (760.0, 440.0);
     let mut doc = Document::new(w, h);
-    let pts = || series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let pts = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+    };
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in pts() {
         x0 = x0.min(p.0);
         x1 = x1.max(p.0);
@@ -74,10 +147,25 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], m
         (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
     }
     let pad = 0.06 * (y1 - y0).max(1e-12);
-    let a = Axes::new(Rect { x: 80.0, y: 40.0, w: w - 110.0, h: h - 100.0 }, (x0, x1), (y0 - pad, y1 + pad));
+    let a = Axes::new(
+        Rect {
+            x: 80.0,
+            y: 40.0,
+            w: w - 110.0,
+            h: h - 100.0,
+        },
+        (x0, x1),
+        (y0 - pad, y1 + pad),
+    );
     a.x_grid(&mut doc);
     if a.ylim.0 < 0.0 && a.ylim.1 > 0.0 {
-        doc.line(a.rect.x, a.py(0.0), a.rect.x + a.rect.w, a.py(0.0), &Style::stroke(Color::GREY, 0.8));
+        doc.line(
+            a.rect.x,
+            a.py(0.0),
+            a.rect.x + a.rect.w,
+            a.py(0.0),
+            &Style::stroke(Color::GREY, 0.8),
+        );
     }
     for s in series {
         let mut run: Vec<(f64, f64)> = Vec::new();
@@ -142,7 +230,15 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], m
             let y = a.rect.y + 14.0 + 16.0 * k as f64;
             let x = a.rect.x + a.rect.w - 130.0;
             doc.line(x, y - 4.0, x + 20.0, y - 4.0, &Style::stroke(s.color, 2.0));
-            doc.text(x + 26.0, y, &s.label, &TextStyle { size: 11.0, ..Default::default() });
+            doc.text(
+                x + 26.0,
+                y,
+                &s.label,
+                &TextStyle {
+                    size: 11.0,
+                    ..Default::default()
+                },
+            );
         }
     }
     doc.finish()
@@ -150,10 +246,20 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], m
 
 /// Clips the segment `a`–`b` to the rectangle `[x0, x1] × [y0, y1]`
 /// (Liang–Barsky); `None` when it lies outside.
-pub fn clip_segment(a: (f64, f64), b: (f64, f64), x: (f64, f64), y: (f64, f64)) -> Option<((f64, f64), (f64, f64))> {
+pub fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (p, q) in [(-dx, a.0 - x.0), (dx, x.1 - a.0), (-dy, a.1 - y.0), (dy, y.1 - a.1)] {
+    for (p, q) in [
+        (-dx, a.0 - x.0),
+        (dx, x.1 - a.0),
+        (-dy, a.1 - y.0),
+        (dy, y.1 - a.1),
+    ] {
         if p == 0.0 {
             if q < 0.0 {
                 return None;
@@ -167,7 +273,12 @@ pub fn clip_segment(a: (f64, f64), b: (f64, f64), x: (f64, f64), y: (f64, f64)) 
             }
         }
     }
-    (t0 <= t1).then(|| ((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
+    (t0 <= t1).then(|| {
+        (
+            (a.0 + t0 * dx, a.1 + t0 * dy),
+            (a.0 + t1 * dx, a.1 + t1 * dy),
+        )
+    })
 }
 
 #[cfg(test)]
@@ -183,8 +294,23 @@ mod tests {
 
     #[test]
     fn line_plot_is_an_svg() {
-        let s = Series { label: "a".into(), color: Color::BLUE, points: vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 2.0)], steps: false };
-        let svg = line_plot("t", "x", "y", &[s], &[Mark { x: 1.0, y: None, label: "m".into() }]);
+        let s = Series {
+            label: "a".into(),
+            color: Color::BLUE,
+            points: vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 2.0)],
+            steps: false,
+        };
+        let svg = line_plot(
+            "t",
+            "x",
+            "y",
+            &[s],
+            &[Mark {
+                x: 1.0,
+                y: None,
+                label: "m".into(),
+            }],
+        );
         assert!(svg.starts_with("<svg") && svg.contains("polyline"));
     }
 }
