@@ -31,7 +31,17 @@ fn lattice(x0: f64, cols: usize, rows: usize) -> Vec<[f64; 2]> {
 }
 
 fn bond(i: usize, j: usize, p: &[[f64; 2]], t: f64, mode: Mode) -> BrokenBond {
-    BrokenBond { time: t, step: 0, i: i as u32, j: j as u32, x: 0.5 * (p[i][0] + p[j][0]), y: 0.5 * (p[i][1] + p[j][1]), mode, tensile_stress: 0.0, shear_stress: 0.0 }
+    BrokenBond {
+        time: t,
+        step: 0,
+        i: i as u32,
+        j: j as u32,
+        x: 0.5 * (p[i][0] + p[j][0]),
+        y: 0.5 * (p[i][1] + p[j][1]),
+        mode,
+        tensile_stress: 0.0,
+        shear_stress: 0.0,
+    }
 }
 
 /// A block above a plane through (0, 30 mm) at `angle` (dipping toward +x)
@@ -45,7 +55,13 @@ struct Sliding {
     bonds: Vec<BrokenBond>,
 }
 
-fn sliding_block(angle_deg: f64, slide: f64, outliers: usize, with_bonds: bool, seed: u64) -> Sliding {
+fn sliding_block(
+    angle_deg: f64,
+    slide: f64,
+    outliers: usize,
+    with_bonds: bool,
+    seed: u64,
+) -> Sliding {
     let reference = lattice(-0.06, 40, 26);
     let (s, c) = angle_deg.to_radians().sin_cos();
     let above = |p: &[f64; 2]| p[1] - 0.030 > -(s / c) * p[0];
@@ -53,8 +69,15 @@ fn sliding_block(angle_deg: f64, slide: f64, outliers: usize, with_bonds: bool, 
     let current: Vec<[f64; 2]> = reference
         .iter()
         .map(|p| {
-            let (ux, uy) = if above(p) { (slide * c, -slide * s) } else { (0.0, 0.0) };
-            [p[0] + ux + 1e-4 * rng.signed(), p[1] + uy + 1e-4 * rng.signed()]
+            let (ux, uy) = if above(p) {
+                (slide * c, -slide * s)
+            } else {
+                (0.0, 0.0)
+            };
+            [
+                p[0] + ux + 1e-4 * rng.signed(),
+                p[1] + uy + 1e-4 * rng.signed(),
+            ]
         })
         .collect();
     let mut bonds = Vec::new();
@@ -64,7 +87,11 @@ fn sliding_block(angle_deg: f64, slide: f64, outliers: usize, with_bonds: bool, 
             let d = (reference[i][0] - reference[j][0]).hypot(reference[i][1] - reference[j][1]);
             if with_bonds && d < 2.1 * R && above(&reference[i]) != above(&reference[j]) {
                 let t = 0.3 + 0.5 * (reference[i][0] + 0.06) / 0.12 + 0.01 * rng.uniform();
-                let mode = if rng.uniform() < 0.7 { Mode::Shear } else { Mode::Tension };
+                let mode = if rng.uniform() < 0.7 {
+                    Mode::Shear
+                } else {
+                    Mode::Tension
+                };
                 bonds.push(bond(i, j, &reference, t, mode));
             }
         }
@@ -75,11 +102,22 @@ fn sliding_block(angle_deg: f64, slide: f64, outliers: usize, with_bonds: bool, 
         bonds.push(bond(i, j, &reference, rng.uniform(), Mode::Tension));
     }
     bonds.sort_by(|a, b| a.time.total_cmp(&b.time));
-    Sliding { radius: vec![R; n], reference, current, bonds }
+    Sliding {
+        radius: vec![R; n],
+        reference,
+        current,
+        bonds,
+    }
 }
 
 fn input(s: &Sliding, footprint: Option<(f64, f64)>) -> SlipInput<'_> {
-    SlipInput { reference: &s.reference, current: &s.current, radius: &s.radius, bonds: &s.bonds, footprint }
+    SlipInput {
+        reference: &s.reference,
+        current: &s.current,
+        radius: &s.radius,
+        bonds: &s.bonds,
+        footprint,
+    }
 }
 
 /// Within 3° (one grain over the ~25 grain long surface is about 2°).
@@ -90,9 +128,24 @@ fn a_block_sliding_on_a_40_degree_plane_gives_40_degrees() {
     for (seed, outliers) in [(1, 0), (2, 30), (3, 60)] {
         let s = sliding_block(40.0, 3e-3, outliers, true, seed);
         let slip = detect(&input(&s, Some((-0.050, -0.040))), &SlipOptions::default());
-        let Slip::Surface(sf) = slip else { panic!("no surface found: {slip:?}") };
-        assert!((sf.angle_deg - 40.0).abs() < TOL_DEG, "seed {seed}: {} ± {}", sf.angle_deg, sf.angle_uncertainty_deg);
-        assert!(sf.angle_uncertainty_deg < 3.0, "{}", sf.angle_uncertainty_deg);
+        let Slip::Surface(sf) = slip else {
+            panic!("no surface found: {slip:?}")
+        };
+        eprintln!(
+            "seed {seed}: {:.2} ± {:.2}°, {} bonds, {} pairs",
+            sf.angle_deg, sf.angle_uncertainty_deg, sf.n_broken_bonds_used, sf.n_pairs_used
+        );
+        assert!(
+            (sf.angle_deg - 40.0).abs() < TOL_DEG,
+            "seed {seed}: {} ± {}",
+            sf.angle_deg,
+            sf.angle_uncertainty_deg
+        );
+        assert!(
+            sf.angle_uncertainty_deg < 3.0,
+            "{}",
+            sf.angle_uncertainty_deg
+        );
         assert_eq!(sf.dips_toward, "+x");
         assert!(sf.n_broken_bonds_used >= 20, "{}", sf.n_broken_bonds_used);
         assert!((sf.jump_m - 3e-3).abs() < 0.5e-3, "jump {}", sf.jump_m);
@@ -103,12 +156,20 @@ fn a_block_sliding_on_a_40_degree_plane_gives_40_degrees() {
 fn other_angles_and_a_surface_without_bonds() {
     for angle in [25.0, 60.0] {
         let s = sliding_block(angle, 3e-3, 20, true, 4);
-        let Slip::Surface(sf) = detect(&input(&s, None), &SlipOptions::default()) else { panic!("no surface at {angle}°") };
-        assert!((sf.angle_deg - angle).abs() < TOL_DEG, "{angle}: {}", sf.angle_deg);
+        let Slip::Surface(sf) = detect(&input(&s, None), &SlipOptions::default()) else {
+            panic!("no surface at {angle}°")
+        };
+        assert!(
+            (sf.angle_deg - angle).abs() < TOL_DEG,
+            "{angle}: {}",
+            sf.angle_deg
+        );
     }
     // unbonded: the surface is found from the displacement field alone
     let s = sliding_block(40.0, 3e-3, 0, false, 5);
-    let Slip::Surface(sf) = detect(&input(&s, None), &SlipOptions::default()) else { panic!("no surface from displacements") };
+    let Slip::Surface(sf) = detect(&input(&s, None), &SlipOptions::default()) else {
+        panic!("no surface from displacements")
+    };
     assert!((sf.angle_deg - 40.0).abs() < TOL_DEG, "{}", sf.angle_deg);
     assert_eq!(sf.n_broken_bonds_used, 0);
 }
@@ -118,13 +179,22 @@ fn formation_time_is_when_the_surface_is_supported() {
     let s = sliding_block(40.0, 3e-3, 10, true, 6);
     let inp = input(&s, None);
     let o = SlipOptions::default();
-    let Slip::Surface(sf) = detect(&inp, &o) else { panic!() };
+    let Slip::Surface(sf) = detect(&inp, &o) else {
+        panic!()
+    };
     // the block starts to slide at 0.5 s; bonds break from 0.3 s on
     let frames: Vec<(f64, Vec<[f64; 2]>)> = (0..=10)
         .map(|k| {
             let t = k as f64 * 0.1;
             let f = ((t - 0.5) / 0.5).clamp(0.0, 1.0);
-            (t, s.reference.iter().zip(&s.current).map(|(r, c)| [r[0] + f * (c[0] - r[0]), r[1] + f * (c[1] - r[1])]).collect())
+            (
+                t,
+                s.reference
+                    .iter()
+                    .zip(&s.current)
+                    .map(|(r, c)| [r[0] + f * (c[0] - r[0]), r[1] + f * (c[1] - r[1])])
+                    .collect(),
+            )
         })
         .collect();
     let fr: Vec<(f64, &[[f64; 2]])> = frames.iter().map(|(t, p)| (*t, p.as_slice())).collect();
@@ -144,7 +214,11 @@ fn compression_under_a_plate_is_no_slip_surface() {
     let current: Vec<[f64; 2]> = reference
         .iter()
         .map(|p| {
-            let uy = if p[0].abs() <= half + 2.0 * R { -u * p[1] / h } else { 0.0 };
+            let uy = if p[0].abs() <= half + 2.0 * R {
+                -u * p[1] / h
+            } else {
+                0.0
+            };
             [p[0] + 1e-4 * rng.signed(), p[1] + uy + 1e-4 * rng.signed()]
         })
         .collect();
@@ -153,8 +227,15 @@ fn compression_under_a_plate_is_no_slip_surface() {
     for i in 0..n {
         for j in i + 1..n {
             let d = (reference[i][0] - reference[j][0]).hypot(reference[i][1] - reference[j][1]);
-            let mid = [0.5 * (reference[i][0] + reference[j][0]), 0.5 * (reference[i][1] + reference[j][1])];
-            if d < 2.1 * R && mid[0].abs() <= half + 2.0 * R && mid[1] > h - 0.03 && rng.uniform() < 0.3 {
+            let mid = [
+                0.5 * (reference[i][0] + reference[j][0]),
+                0.5 * (reference[i][1] + reference[j][1]),
+            ];
+            if d < 2.1 * R
+                && mid[0].abs() <= half + 2.0 * R
+                && mid[1] > h - 0.03
+                && rng.uniform() < 0.3
+            {
                 bonds.push(bond(i, j, &reference, rng.uniform(), Mode::Tension));
             }
         }
@@ -162,14 +243,29 @@ fn compression_under_a_plate_is_no_slip_surface() {
     bonds.sort_by(|a, b| a.time.total_cmp(&b.time));
     assert!(bonds.len() > 40);
     let radius = vec![R; n];
-    let inp = SlipInput { reference: &reference, current: &current, radius: &radius, bonds: &bonds, footprint: Some((-half, half)) };
+    let inp = SlipInput {
+        reference: &reference,
+        current: &current,
+        radius: &radius,
+        bonds: &bonds,
+        footprint: Some((-half, half)),
+    };
     match detect(&inp, &SlipOptions::default()) {
-        Slip::None { reason } => assert!(reason.contains("fails"), "{reason}"),
+        Slip::None { reason } => {
+            eprintln!("no-slip reason: {reason}");
+            assert!(reason.contains("fails"), "{reason}")
+        }
         Slip::Surface(s) => panic!("found a surface under a plate: {s:?}"),
     }
     // nothing moved, nothing broke
-    let inp = SlipInput { current: &reference, bonds: &[], ..inp };
-    let Slip::None { reason } = detect(&inp, &SlipOptions::default()) else { panic!() };
+    let inp = SlipInput {
+        current: &reference,
+        bonds: &[],
+        ..inp
+    };
+    let Slip::None { reason } = detect(&inp, &SlipOptions::default()) else {
+        panic!()
+    };
     assert!(reason.contains("only 0 broken bonds"), "{reason}");
 }
 
@@ -177,12 +273,31 @@ fn compression_under_a_plate_is_no_slip_surface() {
 
 fn scene(monitor: bool) -> Scene {
     let mut raw = presets::paper_base();
-    raw.particles = vec![RawParticles::HexLattice { material: "soil".into(), radius: 1.5e-3, spacing: 3.0e-3, origin: [-0.03, 1.5e-3], columns: 20, rows: 8 }];
+    raw.particles = vec![RawParticles::HexLattice {
+        material: "soil".into(),
+        radius: 1.5e-3,
+        spacing: 3.0e-3,
+        origin: [-0.03, 1.5e-3],
+        columns: 20,
+        rows: 8,
+    }];
     raw.run.initial_overlap_limit = 1e-6;
     let top = 1.5e-3 + 7.0 * 3.0e-3 * 0.866 + 1.5e-3;
-    raw.plate = Some(RawPlate { material: "steel".into(), width: 0.01, height: 0.005, bottom_center: [-0.002, top + 2e-5], velocity: [0.0, -0.05], t_start: 0.0, t_stop: 1.0 });
+    raw.plate = Some(RawPlate {
+        material: "steel".into(),
+        width: 0.01,
+        height: 0.005,
+        bottom_center: [-0.002, top + 2e-5],
+        velocity: [0.0, -0.05],
+        t_start: 0.0,
+        t_stop: 1.0,
+    });
     if monitor {
-        raw.monitors = vec![RawMonitor { name: "E".into(), position: [0.015, top - 0.004], radius: 0.006 }];
+        raw.monitors = vec![RawMonitor {
+            name: "E".into(),
+            position: [0.015, top - 0.004],
+            radius: 0.006,
+        }];
     }
     Scene::resolve(raw).unwrap()
 }
@@ -190,14 +305,39 @@ fn scene(monitor: bool) -> Scene {
 fn record_log(dir: &Path, name: &str, topics: TopicSet, monitor: bool) -> PathBuf {
     let path = dir.join(name);
     let mut w = World::new(scene(monitor), WorldOptions::default()).unwrap();
-    let mut sink = McapSink::create(&path, McapOptions { topics, ..McapOptions::default() }).unwrap();
-    let plan = RecordPlan { end_time: 2000.0 * w.dt(), frame_interval: 200.0 * w.dt(), checkpoint_every: None, progress: false };
-    record(&mut w, &mut sink as &mut dyn Sink, &plan, &AtomicBool::new(false)).unwrap();
+    let mut sink = McapSink::create(
+        &path,
+        McapOptions {
+            topics,
+            ..McapOptions::default()
+        },
+    )
+    .unwrap();
+    let plan = RecordPlan {
+        end_time: 2000.0 * w.dt(),
+        frame_interval: 200.0 * w.dt(),
+        checkpoint_every: None,
+        progress: false,
+    };
+    record(
+        &mut w,
+        &mut sink as &mut dyn Sink,
+        &plan,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     path
 }
 
 fn args(log: &Path, out: &Path, times: Vec<f64>) -> KinematicsArgs {
-    KinematicsArgs { log: log.to_path_buf(), times, out: out.to_path_buf(), monitor: None, smooth: None, quiet: true }
+    KinematicsArgs {
+        log: log.to_path_buf(),
+        times,
+        out: out.to_path_buf(),
+        monitor: None,
+        smooth: None,
+        quiet: true,
+    }
 }
 
 #[test]
@@ -206,20 +346,42 @@ fn the_subcommand_on_a_recorded_log() {
     let log = record_log(dir.path(), "run.mcap", TopicSet::all(), true);
     let out = dir.path().join("out");
     let l = slope::replay::Log::open(&log).unwrap();
-    let times: Vec<f64> = l.frame_times(Topic::Particles).unwrap().into_iter().map(slope::record::ns_to_time).collect();
+    let times: Vec<f64> = l
+        .frame_times(Topic::Particles)
+        .unwrap()
+        .into_iter()
+        .map(slope::record::ns_to_time)
+        .collect();
     let (t_mid, t_end) = (times[times.len() / 2], *times.last().unwrap());
     let rep = run(&args(&log, &out, vec![t_mid, t_end, 5.0])).unwrap();
     let j = &rep.json;
     assert_eq!(j["frames"].as_u64().unwrap() as usize, times.len());
     assert_eq!(j["times"]["skipped_s"][0].as_f64(), Some(5.0));
     assert_eq!(j["times"]["used"].as_array().unwrap().len(), 2);
-    assert!(j["monitor"]["mean_count"].as_f64().unwrap() > 3.0, "{}", j["monitor"]);
+    assert!(
+        j["monitor"]["mean_count"].as_f64().unwrap() > 3.0,
+        "{}",
+        j["monitor"]
+    );
     assert!(j["monitor"]["upward_peak"]["time_s"].is_f64());
     assert!(j["slip"]["no_slip_surface"].as_bool().is_some() || j["slip"]["angle_deg"].is_f64());
-    for f in ["kinematics.json", "monitor_E.csv", "monitor_E.svg", "plate.csv", "plate_force.svg", "bonds_broken.csv", "bonds_broken_time.svg", "bonds_broken_map.svg"] {
+    for f in [
+        "kinematics.json",
+        "monitor_E.csv",
+        "monitor_E.svg",
+        "plate.csv",
+        "plate_force.svg",
+        "bonds_broken.csv",
+        "bonds_broken_time.svg",
+        "bonds_broken_map.svg",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing; wrote {:?}", rep.files);
     }
-    let svgs = rep.files.iter().filter(|f| f.starts_with("velocity_") || f.starts_with("speed_")).count();
+    let svgs = rep
+        .files
+        .iter()
+        .filter(|f| f.starts_with("velocity_") || f.starts_with("speed_"))
+        .count();
     assert_eq!(svgs, 4);
     // the monitor recomputed from the particles agrees with the simulator's /dem/stats
     let csv = std::fs::read_to_string(out.join("monitor_E.csv")).unwrap();
@@ -238,15 +400,27 @@ fn bad_input_is_reported() {
     let dir = tempfile::tempdir().unwrap();
     let log = record_log(dir.path(), "run.mcap", TopicSet::all(), true);
     let out = dir.path().join("out");
-    let e = run(&KinematicsArgs { monitor: Some("F".into()), ..args(&log, &out, vec![]) }).unwrap_err();
+    let e = run(&KinematicsArgs {
+        monitor: Some("F".into()),
+        ..args(&log, &out, vec![])
+    })
+    .unwrap_err();
     assert!(matches!(e, KinematicsError::UnknownMonitor { .. }), "{e}");
-    assert!(e.to_string().contains("`F`") && e.to_string().contains("defines: E"), "{e}");
+    assert!(
+        e.to_string().contains("`F`") && e.to_string().contains("defines: E"),
+        "{e}"
+    );
     // every time outside the log: all reported as skipped, the rest still written
     let rep = run(&args(&log, &out, vec![-1.0, 7.0])).unwrap();
     assert_eq!(rep.json["times"]["skipped_s"].as_array().unwrap().len(), 2);
     assert!(out.join("kinematics.json").is_file());
     // a log without particle frames
-    let no_particles = record_log(dir.path(), "np.mcap", TopicSet::all().without(Topic::Particles), true);
+    let no_particles = record_log(
+        dir.path(),
+        "np.mcap",
+        TopicSet::all().without(Topic::Particles),
+        true,
+    );
     let e = run(&args(&no_particles, &out, vec![])).unwrap_err();
     assert!(e.to_string().contains("/dem/particles"), "{e}");
     // a scene without monitors: no monitor outputs, no error
