@@ -600,3 +600,53 @@ pub fn formation_time(
     }
     None
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tls_recovers_a_line_and_angles_wrap() {
+        let pts: Vec<([f64; 2], f64)> = (0..10)
+            .map(|k| ([k as f64, 2.0 - 0.5 * k as f64], 1.0))
+            .collect();
+        let l = tls(pts.iter().copied()).unwrap();
+        assert!((wrap180(l.angle_deg()) + 0.5f64.atan().to_degrees()).abs() < 1e-9);
+        assert!(l.t[0] > 0.0);
+        assert_eq!(wrap180(170.0), -10.0);
+        assert_eq!(wrap180(-100.0), 80.0);
+        assert!(tls(std::iter::empty()).is_none());
+    }
+
+    #[test]
+    fn touching_pairs_of_a_row() {
+        let pos = [[0.0, 0.0], [2.0, 0.0], [4.1, 0.0], [9.0, 0.0]];
+        assert_eq!(touching_pairs(&pos, &[1.0; 4]), vec![(0, 1), (1, 2)]);
+        assert!(touching_pairs(&[], &[]).is_empty());
+    }
+
+    #[test]
+    fn inliers_keep_the_heaviest_contiguous_run() {
+        let c = |x: f64, w: f64| Candidate {
+            p: [x, 0.0],
+            w,
+            src: Source::Bond(0),
+        };
+        // a run of three near 0, a gap, a heavier pair near 20, and one off the line
+        let cands = [
+            c(0.0, 1.0),
+            c(1.0, 1.0),
+            c(2.0, 1.0),
+            c(20.0, 2.0),
+            c(21.0, 2.0),
+            Candidate {
+                p: [5.0, 9.0],
+                w: 9.0,
+                src: Source::Bond(0),
+            },
+        ];
+        let line = Line::through([0.0, 0.0], [1.0, 0.0]).unwrap();
+        let (idx, w, s0, s1) = inliers(&line, &cands, 1.0, 3.0);
+        assert_eq!((idx, w, s0, s1), (vec![3, 4], 4.0, 20.0, 21.0));
+    }
+}
