@@ -61,3 +61,59 @@ fn one_and_two_threads_give_identical_bytes() {
     assert_eq!(bits(&a), bits(&b));
     assert_eq!(a.rebuilds, b.rebuilds);
 }
+
+#[test]
+fn bonded_slope_under_the_plate_is_identical_for_one_and_two_threads() {
+    use slope::cli_sim::read_checkpoint;
+    use slope::config::parse_toml;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("recordings/paper-packed/packed.mcap");
+    let ck = read_checkpoint(&path, None).unwrap();
+    let run = |threads: usize| {
+        let mut raw = parse_toml(&ck.scene_toml, "packed").unwrap();
+        raw.plate = Some(slope::config::raw::RawPlate {
+            material: "steel".into(),
+            width: 0.01,
+            height: 0.005,
+            bottom_center: [-0.0625, 0.0929],
+            velocity: [0.0, -0.5],
+            t_start: 0.0,
+            t_stop: 1.0,
+        });
+        let mut w = World::restore(
+            Scene::resolve(raw).unwrap(),
+            &ck,
+            WorldOptions {
+                threads,
+                ..WorldOptions::default()
+            },
+        )
+        .unwrap();
+        w.run_steps(3000).unwrap();
+        w
+    };
+    let (a, b) = (run(1), run(2));
+    let ba = a.bonds.as_ref().unwrap();
+    assert!(ba.len() > 2 * 512, "enough bonds for parallel chunks");
+    assert!(
+        a.plate.as_ref().unwrap().force.norm() > 0.0,
+        "the plate presses on the slope"
+    );
+    let bits = |w: &World| -> Vec<u64> {
+        let mut v: Vec<u64> =
+            w.p.pos
+                .iter()
+                .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+                .collect();
+        let b = w.bonds.as_ref().unwrap();
+        v.extend(
+            b.force_n
+                .iter()
+                .chain(&b.force_t)
+                .chain(&b.moment)
+                .map(|x| x.to_bits()),
+        );
+        v
+    };
+    assert_eq!(bits(&a), bits(&b));
+}

@@ -18,13 +18,28 @@ fn prepared_slope_is_complete_settled_and_bonded() {
     assert_eq!(ck.x.len(), paper::COUNT);
     let r = paper::RADIUS;
     for k in 0..ck.x.len() {
-        assert!(ck.x[k] - r >= paper::X_LEFT - 1e-6 && ck.x[k] + r <= paper::X_RIGHT + 1e-6 && ck.y[k] - r >= -1e-6, "particle {k} outside the walls at ({}, {})", ck.x[k], ck.y[k]);
+        assert!(
+            ck.x[k] - r >= paper::X_LEFT - 1e-6
+                && ck.x[k] + r <= paper::X_RIGHT + 1e-6
+                && ck.y[k] - r >= -1e-6,
+            "particle {k} outside the walls at ({}, {})",
+            ck.x[k],
+            ck.y[k]
+        );
     }
     let w = World::restore(scene, &ck, WorldOptions::default()).unwrap();
     // Settled: below 1e-5 J in all (a 3 mm grain at 2.7 cm/s; the whole slope ~ 6e-4 J at 1 cm/s each).
-    assert!(w.kinetic_energy < 1e-5, "kinetic energy {}", w.kinetic_energy);
+    assert!(
+        w.kinetic_energy < 1e-5,
+        "kinetic energy {}",
+        w.kinetic_energy
+    );
     let bonds = w.bonds.as_ref().expect("bonded");
-    assert!(bonds.len() > 3 * paper::COUNT / 2, "only {} bonds", bonds.len());
+    assert!(
+        bonds.len() > 3 * paper::COUNT / 2,
+        "only {} bonds",
+        bonds.len()
+    );
     assert_eq!(bonds.broken, 0);
     assert!(w.scene.regions.iter().any(|r| r.name == "slope-top"));
     assert!(w.scene.monitors.iter().any(|m| m.name == "E"));

@@ -151,6 +151,89 @@ pub struct BondSet {
     pub moment: Vec<f64>,
     /// Bonds broken so far.
     pub broken: u64,
+    /// Per-step evaluation buffer (not state).
+    pub scratch: Vec<BondOut>,
+}
+
+impl PartialEq for BondOut {
+    fn eq(&self, _: &Self) -> bool {
+        true // scratch: never part of a state comparison
+    }
+}
+
+/// One bond's evaluation for this step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BondOut {
+    /// Force on i, N.
+    pub force: Vector2<f64>,
+    /// Torque on i, N m.
+    pub torque_a: f64,
+    /// Torque on j, N m.
+    pub torque_b: f64,
+    /// New normal force, N.
+    pub force_n: f64,
+    /// New shear force, N.
+    pub force_t: f64,
+    /// New moment, N m.
+    pub moment: f64,
+    /// Midpoint, m.
+    pub point: Vector2<f64>,
+    /// The bond breaks this step.
+    pub broke: Option<BreakMode>,
+}
+
+const BOND_CHUNK: usize = 512;
+
+/// Increment one bond (see the module doc for the law).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn evaluate(
+    c: &BondConstants,
+    criterion: BreakCriterion,
+    a: usize,
+    b: usize,
+    f_n: f64,
+    f_t: f64,
+    mom: f64,
+    pos: &[Vector2<f64>],
+    vel: &[Vector2<f64>],
+    omega: &[f64],
+    radius: &[f64],
+    dt: f64,
+) -> BondOut {
+    let d = pos[b] - pos[a];
+    let len = d.norm();
+    let n = d / len;
+    let t = Vector2::new(-n.y, n.x);
+    // Increments use the mid-step geometry, where the Verlet velocity lives
+    // (x - v dt/2): then a rigid rotation gives no normal or slip velocity
+    // to second order in dt.
+    let dm = d - 0.5 * dt * (vel[b] - vel[a]);
+    let len_m = dm.norm();
+    let n_m = dm / len_m;
+    let t_m = Vector2::new(-n_m.y, n_m.x);
+    // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
+    let (ra, rb) = (radius[a], radius[b]);
+    let arm_a = len * ra / (ra + rb);
+    let arm_b = len - arm_a;
+    let dv = vel[a] - vel[b];
+    let v_n = dv.dot(&n_m);
+    let v_t = dv.dot(&t_m) + (omega[a] * ra + omega[b] * rb) * len_m / (ra + rb);
+    let force_n = f_n + v_n * c.k_n * dt;
+    let force_t = f_t - v_t * c.k_t * dt;
+    let moment = mom - (omega[a] - omega[b]) * c.k_b * dt;
+    let point = pos[a] + d * (ra / (ra + rb));
+    let broke = c.breaks(force_n, force_t, moment, criterion);
+    BondOut {
+        force: -force_n * n + force_t * t,
+        torque_a: arm_a * force_t + moment,
+        torque_b: arm_b * force_t - moment,
+        force_n,
+        force_t,
+        moment,
+        point,
+        broke,
+    }
 }
 
 impl BondSet {
@@ -186,7 +269,9 @@ impl BondSet {
     }
 
     /// Update every bond by one step, add its forces and torques to the
-    /// particles, remove the bonds that break and report them.
+    /// particles, remove the bonds that break and report them. With a pool,
+    /// bonds are evaluated in parallel chunks into a buffer and then applied
+    /// in bond order on one thread: the bytes do not depend on the threads.
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -200,69 +285,84 @@ impl BondSet {
         force: &mut [Vector2<f64>],
         torque: &mut [f64],
         breaks: &mut Vec<BondBreak>,
+        pool: Option<&rayon::ThreadPool>,
     ) {
+        let n = self.i.len();
+        let mut out = std::mem::take(&mut self.scratch);
+        out.resize(n, BondOut::default());
+        {
+            let (bi, bj, bf, bt, bm) =
+                (&self.i, &self.j, &self.force_n, &self.force_t, &self.moment);
+            let eval = |s: usize, o: &mut [BondOut]| {
+                for (q, slot) in o.iter_mut().enumerate() {
+                    let k = s + q;
+                    *slot = evaluate(
+                        c,
+                        criterion,
+                        bi[k] as usize,
+                        bj[k] as usize,
+                        bf[k],
+                        bt[k],
+                        bm[k],
+                        pos,
+                        vel,
+                        omega,
+                        radius,
+                        dt,
+                    );
+                }
+            };
+            match pool {
+                Some(p) if n > 2 * BOND_CHUNK => {
+                    use rayon::prelude::*;
+                    p.install(|| {
+                        out.par_chunks_mut(BOND_CHUNK)
+                            .enumerate()
+                            .for_each(|(ci, o)| eval(ci * BOND_CHUNK, o))
+                    });
+                }
+                _ => eval(0, &mut out),
+            }
+        }
         let mut any_broken = false;
-        for k in 0..self.i.len() {
+        for k in 0..n {
+            let o = &out[k];
             let (a, b) = (self.i[k] as usize, self.j[k] as usize);
-            let d = pos[b] - pos[a];
-            let len = d.norm();
-            let n = d / len;
-            let t = Vector2::new(-n.y, n.x);
-            // Increments use the mid-step geometry, where the Verlet velocity
-            // lives (x - v dt/2): then a rigid rotation gives no normal or
-            // slip velocity to second order in dt.
-            let dm = d - 0.5 * dt * (vel[b] - vel[a]);
-            let len_m = dm.norm();
-            let n_m = dm / len_m;
-            let t_m = Vector2::new(-n_m.y, n_m.x);
-            // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
-            let (ra, rb) = (radius[a], radius[b]);
-            let arm_a = len * ra / (ra + rb);
-            let arm_b = len - arm_a;
-            let dv = vel[a] - vel[b];
-            let v_n = dv.dot(&n_m);
-            let v_t = dv.dot(&t_m) + (omega[a] * ra + omega[b] * rb) * len_m / (ra + rb);
-            let fn_ = self.force_n[k] + v_n * c.k_n * dt;
-            let ft = self.force_t[k] - v_t * c.k_t * dt;
-            let m = self.moment[k] - (omega[a] - omega[b]) * c.k_b * dt;
-            if let Some(mode) = c.breaks(fn_, ft, m, criterion) {
-                let (sigma, tau) = c.stresses(fn_, ft, m);
+            if let Some(mode) = o.broke {
+                let (sigma, tau) = c.stresses(o.force_n, o.force_t, o.moment);
                 breaks.push(BondBreak {
                     i: a as u32,
                     j: b as u32,
                     mode,
                     tensile_stress: sigma,
                     shear_stress: tau,
-                    force_n: fn_,
-                    point: pos[a] + d * (ra / (ra + rb)),
+                    force_n: o.force_n,
+                    point: o.point,
                 });
-                // Mark; removed below so the order of the survivors is kept.
-                self.force_n[k] = f64::NAN;
                 any_broken = true;
                 continue;
             }
-            self.force_n[k] = fn_;
-            self.force_t[k] = ft;
-            self.moment[k] = m;
-            let f = -fn_ * n + ft * t;
-            force[a] += f;
-            force[b] -= f;
-            torque[a] += arm_a * ft + m;
-            torque[b] += arm_b * ft - m;
+            self.force_n[k] = o.force_n;
+            self.force_t[k] = o.force_t;
+            self.moment[k] = o.moment;
+            force[a] += o.force;
+            force[b] -= o.force;
+            torque[a] += o.torque_a;
+            torque[b] += o.torque_b;
         }
         if any_broken {
-            let keep: Vec<bool> = self.force_n.iter().map(|f| !f.is_nan()).collect();
-            let mut it = keep.iter();
-            self.i.retain(|_| *it.next().unwrap_or(&true));
-            let mut it = keep.iter();
-            self.j.retain(|_| *it.next().unwrap_or(&true));
-            let mut it = keep.iter();
-            self.force_t.retain(|_| *it.next().unwrap_or(&true));
-            let mut it = keep.iter();
-            self.moment.retain(|_| *it.next().unwrap_or(&true));
-            self.force_n.retain(|f| !f.is_nan());
+            let keep: Vec<bool> = out.iter().map(|o| o.broke.is_none()).collect();
+            for col in [&mut self.force_n, &mut self.force_t, &mut self.moment] {
+                let mut it = keep.iter();
+                col.retain(|_| *it.next().unwrap_or(&true));
+            }
+            for col in [&mut self.i, &mut self.j] {
+                let mut it = keep.iter();
+                col.retain(|_| *it.next().unwrap_or(&true));
+            }
             self.broken += keep.iter().filter(|k| !**k).count() as u64;
         }
+        self.scratch = out;
     }
 
     /// Total elastic energy of the bonds, J.

@@ -336,6 +336,7 @@ impl World {
                 force_t: c.bond_force_t.clone(),
                 moment: c.bond_moment.clone(),
                 broken: c.bonds_broken as u64,
+                scratch: Vec::new(),
             });
         }
         w.step = c.step;

@@ -818,6 +818,7 @@ impl World {
                 &mut force,
                 &mut torque,
                 &mut self.bond_breaks,
+                self.pool.as_ref(),
             );
         }
         self.p.force = force;
