@@ -272,7 +272,7 @@ impl BondSet {
     /// particles, remove the bonds that break and report them. With a pool,
     /// bonds are evaluated in parallel chunks into a buffer and then applied
     /// in bond order on one thread: the bytes do not depend on the threads.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
     pub fn update(
         &mut self,
         c: &BondConstants,
