@@ -27,6 +27,21 @@ pub fn steel() -> RawMaterial {
     }
 }
 
+/// The contact slots of the paper and of the LIGGGHTS peer: Hertz-Mindlin, e = 0.5
+/// (not in the paper; the peer's assumption for soil), mu = 0.5 and mu_r = 0.001
+/// (Tab. 1), rolling type A (EDEM's default and the peer's `cdt`).
+pub fn soil_contact() -> RawContact {
+    RawContact {
+        normal: RawNormal::Hertz,
+        damping: RawDamping::Tsuji { restitution: 0.5 },
+        tangential: RawTangential::Mindlin {
+            friction: 0.5,
+            coulomb: CoulombBasis::Elastic,
+        },
+        rolling: RawRolling::Cdt { friction: 0.001 },
+    }
+}
+
 /// Lattice sites of `gen_slope.py`, in the same order (rows bottom-up, then x).
 pub fn liggghts_slope_sites(n_target: usize) -> Vec<[f64; 2]> {
     let (d, a) = (3.0e-3, 3.03e-3);
@@ -75,15 +90,7 @@ pub fn liggghts_slope() -> RawScene {
             ..RawRun::default()
         },
         materials: vec![soil(), steel()],
-        contact: RawContact {
-            normal: RawNormal::Hertz,
-            damping: RawDamping::Tsuji { restitution: 0.5 },
-            tangential: RawTangential::Mindlin {
-                friction: 0.5,
-                coulomb: CoulombBasis::Elastic,
-            },
-            rolling: RawRolling::Cdt { friction: 0.001 },
-        },
+        contact: soil_contact(),
         interactions: vec![],
         particles: vec![RawParticles::List {
             material: "soil".into(),
@@ -233,18 +240,7 @@ pub fn paper_base() -> RawScene {
             ..RawRun::default()
         },
         materials: vec![soil(), steel()],
-        contact: RawContact {
-            normal: RawNormal::Hertz,
-            // Restitution is not in the paper: 0.5, the LIGGGHTS peer's assumption for soil.
-            damping: RawDamping::Tsuji { restitution: 0.5 },
-            // Tab. 1: static friction 0.5.
-            tangential: RawTangential::Mindlin {
-                friction: 0.5,
-                coulomb: CoulombBasis::Elastic,
-            },
-            // Tab. 1: rolling friction 0.001; EDEM's default rolling model is type A.
-            rolling: RawRolling::Cdt { friction: 0.001 },
-        },
+        contact: soil_contact(),
         interactions: vec![],
         particles: vec![],
         walls: vec![

@@ -448,6 +448,24 @@ fn sliding_rebound(m: f64, r: f64, vn: f64, vt: f64, omega: f64, e: f64, mu: f64
     (vt + jt / m, omega + jt * r / inertia)
 }
 
+/// The two rigid-body rebound checks of the sliding branch (tests 6 and 8).
+fn push_rebound(out: &mut Vec<CaseResult>, case: &str, v_t: f64, omega: f64, w: &World) {
+    out.push(CaseResult::rel(
+        case,
+        "rebound tangential speed (m/s)",
+        v_t,
+        w.p.vel[0].x,
+        5e-3,
+    ));
+    out.push(CaseResult::rel(
+        case,
+        "rebound spin (rad/s)",
+        omega,
+        w.p.omega[0],
+        5e-3,
+    ));
+}
+
 /// Test 4: oblique impact at constant speed and varying angle (sliding branch).
 fn test4(out: &mut Vec<CaseResult>, level: Level) {
     let angles: &[f64] = if level == Level::Fast {
@@ -527,20 +545,7 @@ fn test6(out: &mut Vec<CaseResult>, level: Level) {
             let w = plane_impact(m, r, [0.0, -vn], om, e, mu, 2000.0, 20.0);
             let (vt2, om2) = sliding_rebound(mass(m, r), r, vn, 0.0, om, e, mu);
             let case = format!("C&O 6 spin {} omega0={om} (sliding)", m.name);
-            out.push(CaseResult::rel(
-                &case,
-                "rebound tangential speed (m/s)",
-                vt2,
-                w.p.vel[0].x,
-                5e-3,
-            ));
-            out.push(CaseResult::rel(
-                &case,
-                "rebound spin (rad/s)",
-                om2,
-                w.p.omega[0],
-                5e-3,
-            ));
+            push_rebound(out, &case, vt2, om2, &w);
             out.push(CaseResult::rel(
                 &case,
                 "normal restitution",
@@ -637,20 +642,7 @@ fn test8(out: &mut Vec<CaseResult>, level: Level) {
                 "C&O 8 sphere on heavy sphere {} omega0={om} (sliding)",
                 m.name
             );
-            out.push(CaseResult::rel(
-                &case,
-                "rebound tangential speed (m/s)",
-                vt1,
-                w.p.vel[0].x,
-                5e-3,
-            ));
-            out.push(CaseResult::rel(
-                &case,
-                "rebound spin (rad/s)",
-                om1,
-                w.p.omega[0],
-                5e-3,
-            ));
+            push_rebound(out, &case, vt1, om1, &w);
         }
     }
 }
@@ -907,6 +899,17 @@ fn momentum(out: &mut Vec<CaseResult>) {
     ));
 }
 
+/// Soil 1e12 times denser: its motion is prescribed, as forces cannot change it.
+fn heavy_soil() -> RawMaterial {
+    RawMaterial {
+        name: "heavy".into(),
+        density: 2000.0 * 1e12,
+        youngs_modulus: None,
+        shear_modulus: Some(469e6),
+        poisson_ratio: 0.35,
+    }
+}
+
 /// Paper Tab. 2 bond parameters with the given bonding distance ratio.
 fn paper_bonds(ratio: f64, t_bond: f64) -> RawBonds {
     RawBonds {
@@ -932,13 +935,7 @@ fn driven_pair(
     criterion: crate::sim::bonds::BreakCriterion,
 ) -> Option<((f64, f64, f64), crate::sim::bonds::BreakMode)> {
     let r = 1.5e-3;
-    let heavy = RawMaterial {
-        name: "heavy".into(),
-        density: 2000.0 * 1e12,
-        youngs_modulus: None,
-        shear_modulus: Some(469e6),
-        poisson_ratio: 0.35,
-    };
+    let heavy = heavy_soil();
     let mut raw = base_scene(vec![heavy], 1.0, 0.0, dt);
     raw.bonds = Some(paper_bonds(1.001, 0.0));
     raw.particles = vec![
@@ -1082,13 +1079,7 @@ fn bond_pair_cases(out: &mut Vec<CaseResult>) {
 #[allow(clippy::needless_range_loop)]
 fn bond_rigid_rotation(out: &mut Vec<CaseResult>) {
     let r = 1.5e-3;
-    let heavy = RawMaterial {
-        name: "heavy".into(),
-        density: 2000.0 * 1e12,
-        youngs_modulus: None,
-        shear_modulus: Some(469e6),
-        poisson_ratio: 0.35,
-    };
+    let heavy = heavy_soil();
     let mut raw = base_scene(vec![heavy], 1.0, 0.0, 1e-6);
     raw.bonds = Some(paper_bonds(1.01, 0.0));
     let h = 2.0 * r * 3f64.sqrt() / 2.0;
@@ -1160,13 +1151,7 @@ fn bond_rigid_rotation(out: &mut Vec<CaseResult>) {
 fn bond_overlap_at_creation(out: &mut Vec<CaseResult>) {
     let r = 1.5e-3;
     let delta0 = 1e-5;
-    let heavy = RawMaterial {
-        name: "heavy".into(),
-        density: 2000.0 * 1e12,
-        youngs_modulus: None,
-        shear_modulus: Some(469e6),
-        poisson_ratio: 0.35,
-    };
+    let heavy = heavy_soil();
     let mut raw = base_scene(vec![heavy], 1.0, 0.5, 1e-6);
     raw.run.initial_overlap_limit = 0.01;
     raw.bonds = Some(paper_bonds(1.001, 0.0));
