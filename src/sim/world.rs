@@ -871,7 +871,7 @@ fn pair_chunk(
             continue;
         }
         let dist = dist2.sqrt();
-        let nrm = d / dist;
+        let nrm = d * (1.0 / dist);
         let t = Vector2::new(-nrm.y, nrm.x);
         let dv = p.vel[a] - p.vel[b];
         let geo = ContactGeometry {

@@ -61,7 +61,7 @@ pub struct ContactForces {
 }
 
 /// Evaluate the contact law for one overlapping contact, updating its history.
-#[inline]
+#[inline(always)]
 pub fn contact_forces(
     model: &ContactModel,
     c: &PairCoefficients,
