@@ -122,7 +122,11 @@ pub fn read_checkpoint(path: &std::path::Path, at: Option<f64>) -> anyhow::Resul
 fn plate_for(positions: &[(f64, f64, f64)], x: f64) -> RawPlate {
     // Bottom 0.1 mm above the highest particle under the plate's footprint.
     let half = 0.5 * paper::PLATE_WIDTH;
-    let top = positions.iter().filter(|(px, _, r)| (px - x).abs() < half + r).map(|(_, py, r)| py + r).fold(0.0, f64::max);
+    let top = positions
+        .iter()
+        .filter(|(px, _, r)| (px - x).abs() < half + r)
+        .map(|(_, py, r)| py + r)
+        .fold(0.0, f64::max);
     RawPlate {
         material: "steel".into(),
         width: paper::PLATE_WIDTH,
@@ -142,14 +146,30 @@ fn load_x(text: &str) -> anyhow::Result<f64> {
 }
 
 /// Build the world the command starts from.
-pub fn start_world(src: &SourceArgs, load: Option<&str>, duration: Option<f64>, opts: WorldOptions, progress: bool) -> anyhow::Result<World> {
+pub fn start_world(
+    src: &SourceArgs,
+    load: Option<&str>,
+    duration: Option<f64>,
+    opts: WorldOptions,
+    progress: bool,
+) -> anyhow::Result<World> {
     if let Some(path) = &src.from {
-        let at = src.at.as_deref().map(parse_time).transpose().map_err(|e| anyhow::anyhow!("--at: {e}"))?;
+        let at = src
+            .at
+            .as_deref()
+            .map(parse_time)
+            .transpose()
+            .map_err(|e| anyhow::anyhow!("--at: {e}"))?;
         let ck = read_checkpoint(path, at)?;
-        let mut raw: RawScene = config::parse_toml(&ck.scene_toml, &format!("{} (checkpoint scene)", path.display()))?;
+        let mut raw: RawScene = config::parse_toml(
+            &ck.scene_toml,
+            &format!("{} (checkpoint scene)", path.display()),
+        )?;
         if let Some(l) = load {
             let x = load_x(l)?;
-            let pos: Vec<(f64, f64, f64)> = (0..ck.x.len()).map(|k| (ck.x[k], ck.y[k], paper::RADIUS)).collect();
+            let pos: Vec<(f64, f64, f64)> = (0..ck.x.len())
+                .map(|k| (ck.x[k], ck.y[k], paper::RADIUS))
+                .collect();
             raw.plate = Some(plate_for(&pos, x));
         }
         if let Some(d) = duration {
@@ -171,11 +191,17 @@ pub fn start_world(src: &SourceArgs, load: Option<&str>, duration: Option<f64>, 
     }
     match src.preset.as_deref().unwrap_or("paper") {
         "paper" => {
-            let prep = prepare::prepare_paper(&PrepareOptions { threads: opts.threads.max(1), progress, ..PrepareOptions::default() })?;
+            let prep = prepare::prepare_paper(&PrepareOptions {
+                threads: opts.threads.max(1),
+                progress,
+                ..PrepareOptions::default()
+            })?;
             let mut w = prep.world;
             let ck = w.checkpoint();
             let mut raw = w.scene.raw.clone();
-            let pos: Vec<(f64, f64, f64)> = (0..w.p.len()).map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k])).collect();
+            let pos: Vec<(f64, f64, f64)> = (0..w.p.len())
+                .map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k]))
+                .collect();
             raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?));
             if let Some(d) = duration {
                 raw.run.duration = d;
@@ -196,11 +222,34 @@ pub fn start_world(src: &SourceArgs, load: Option<&str>, duration: Option<f64>, 
 
 /// `slope-sim record`.
 pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
-    let topics: TopicSet = args.topics.parse().map_err(|e| anyhow::anyhow!("--topics: {e}"))?;
-    let frame_interval = if args.frame_interval == "step" { 0.0 } else { parse_time(&args.frame_interval).map_err(|e| anyhow::anyhow!("--frame-interval: {e}"))? };
-    let duration = args.duration.as_deref().map(parse_time).transpose().map_err(|e| anyhow::anyhow!("--duration: {e}"))?;
-    let opts = WorldOptions { threads: args.threads, force_dt: args.force, contact_events: args.contact_events && topics.contains(Topic::Events), ..WorldOptions::default() };
-    let mut w = start_world(&args.source, args.load_position.as_deref(), duration, opts, !args.quiet)?;
+    let topics: TopicSet = args
+        .topics
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--topics: {e}"))?;
+    let frame_interval = if args.frame_interval == "step" {
+        0.0
+    } else {
+        parse_time(&args.frame_interval).map_err(|e| anyhow::anyhow!("--frame-interval: {e}"))?
+    };
+    let duration = args
+        .duration
+        .as_deref()
+        .map(parse_time)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("--duration: {e}"))?;
+    let opts = WorldOptions {
+        threads: args.threads,
+        force_dt: args.force,
+        contact_events: args.contact_events && topics.contains(Topic::Events),
+        ..WorldOptions::default()
+    };
+    let mut w = start_world(
+        &args.source,
+        args.load_position.as_deref(),
+        duration,
+        opts,
+        !args.quiet,
+    )?;
     if let Some(f) = args.dt_fraction {
         w.set_dt_fraction(f, args.force)?;
     }
@@ -219,20 +268,42 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         w.time,
         end_time
     );
-    let mut mopts = McapOptions { topics, ..McapOptions::default() };
+    let mut mopts = McapOptions {
+        topics,
+        ..McapOptions::default()
+    };
     if args.plain_floats {
         mopts.shuffle_floats = false;
     }
     let mut sink = McapSink::create(&args.out, mopts)?;
-    let frames = if frame_interval > 0.0 { ((end_time - w.time) / frame_interval) as u64 + 1 } else { ((end_time - w.time) / w.dt()) as u64 + 1 };
-    eprintln!("recording {} frames to {} (about {:.0} MB)", frames, args.out.display(), run::estimate_bytes(&w, frames, &sink) as f64 / 1e6);
+    let frames = if frame_interval > 0.0 {
+        ((end_time - w.time) / frame_interval) as u64 + 1
+    } else {
+        ((end_time - w.time) / w.dt()) as u64 + 1
+    };
+    eprintln!(
+        "recording {} frames to {} (about {:.0} MB)",
+        frames,
+        args.out.display(),
+        run::estimate_bytes(&w, frames, &sink) as f64 / 1e6
+    );
     let stop = Arc::new(AtomicBool::new(false));
     {
         let s = stop.clone();
         // A second handler cannot be installed in tests that call this twice; ignore that.
         let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
     }
-    let plan = RecordPlan { end_time, frame_interval, checkpoint_every: args.checkpoint_every.as_deref().map(parse_time).transpose().map_err(|e| anyhow::anyhow!("--checkpoint-every: {e}"))?, progress: !args.quiet };
+    let plan = RecordPlan {
+        end_time,
+        frame_interval,
+        checkpoint_every: args
+            .checkpoint_every
+            .as_deref()
+            .map(parse_time)
+            .transpose()
+            .map_err(|e| anyhow::anyhow!("--checkpoint-every: {e}"))?,
+        progress: !args.quiet,
+    };
     let report = run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop);
     match report {
         Ok(r) => {
@@ -260,10 +331,20 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
         bail!("unknown preset `{}` for prepare; known: paper", args.preset);
     }
     let t0 = std::time::Instant::now();
-    let prep = prepare::prepare_paper(&PrepareOptions { threads: args.threads, seed: args.seed, progress: !args.quiet, ..PrepareOptions::default() })?;
+    let prep = prepare::prepare_paper(&PrepareOptions {
+        threads: args.threads,
+        seed: args.seed,
+        progress: !args.quiet,
+        ..PrepareOptions::default()
+    })?;
     let w = prep.world;
     let mut sink = McapSink::create(&args.out, McapOptions::default())?;
-    let plan = RecordPlan { end_time: 0.0, frame_interval: 0.0, checkpoint_every: None, progress: false };
+    let plan = RecordPlan {
+        end_time: 0.0,
+        frame_interval: 0.0,
+        checkpoint_every: None,
+        progress: false,
+    };
     let stop = AtomicBool::new(false);
     let mut w = w;
     let r = run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop)?;

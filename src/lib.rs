@@ -11,9 +11,11 @@
 //! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
 //! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
+//! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod bench;
 pub mod cli_sim;
 pub mod config;

@@ -27,7 +27,14 @@ pub struct PrepareOptions {
 
 impl Default for PrepareOptions {
     fn default() -> Self {
-        PrepareOptions { rain_count: 2400, rain_time: 0.5, settle_time: 0.002, threads: 2, seed: 1, progress: false }
+        PrepareOptions {
+            rain_count: 2400,
+            rain_time: 0.5,
+            settle_time: 0.002,
+            threads: 2,
+            seed: 1,
+            progress: false,
+        }
     }
 }
 
@@ -55,7 +62,12 @@ fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::
     let steps = ((until - w.time) / w.dt()).max(0.0) as u64;
     let bar = progress.then(|| {
         let b = indicatif::ProgressBar::new(steps);
-        b.set_style(indicatif::ProgressStyle::with_template("{msg:>22} {bar:30} {pos}/{len} steps ETA {eta}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{msg:>22} {bar:30} {pos}/{len} steps ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
         b.set_message(label.to_string());
         b
     });
@@ -76,11 +88,26 @@ fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::
 /// The paper's slope with its named region and monitor for crest height h.
 pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64) -> RawScene {
     let mut s = presets::paper_base();
-    s.particles = vec![RawParticles::List { material: "soil".into(), radius: Some(paper::RADIUS), radii: None, positions, velocities: None, omegas: None }];
+    s.particles = vec![RawParticles::List {
+        material: "soil".into(),
+        radius: Some(paper::RADIUS),
+        radii: None,
+        positions,
+        velocities: None,
+        omegas: None,
+    }];
     // Fig. 5 frame: the crest and the upper face, around the load positions.
-    s.regions = vec![RawRegion { name: "slope-top".into(), x: [-0.095, 0.030], y: [crest_height - 0.045, crest_height + 0.010] }];
+    s.regions = vec![RawRegion {
+        name: "slope-top".into(),
+        x: [-0.095, 0.030],
+        y: [crest_height - 0.045, crest_height + 0.010],
+    }];
     // Monitoring point E on the crest, near its edge (paper §3.3); particles within 6 mm.
-    s.monitors = vec![RawMonitor { name: "E".into(), position: [-0.005, crest_height - 0.004], radius: 0.006 }];
+    s.monitors = vec![RawMonitor {
+        name: "E".into(),
+        position: [-0.005, crest_height - 0.004],
+        radius: 0.006,
+    }];
     s.run.initial_overlap_limit = 0.05;
     s
 }
@@ -95,10 +122,27 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     rain.run.dt_fraction = Some(0.3); // impacts at ~2 m/s: 10 steps per collision
     rain.run.seed = opts.seed;
     rain.walls[0].to = [toe, 0.0];
-    rain.walls[2] = RawWall { name: "right".into(), from: [toe, 0.0], to: [toe, 0.6], material: "steel".into() };
-    rain.particles = vec![RawParticles::RandomFill { material: "soil".into(), radius: paper::RADIUS, radius_max: None, region: [paper::X_LEFT, 0.0, toe, 0.30], count: opts.rain_count }];
+    rain.walls[2] = RawWall {
+        name: "right".into(),
+        from: [toe, 0.0],
+        to: [toe, 0.6],
+        material: "steel".into(),
+    };
+    rain.particles = vec![RawParticles::RandomFill {
+        material: "soil".into(),
+        radius: paper::RADIUS,
+        radius_max: None,
+        region: [paper::X_LEFT, 0.0, toe, 0.30],
+        count: opts.rain_count,
+    }];
     let scene = Scene::resolve(rain)?;
-    let mut w = World::new(scene, WorldOptions { threads: opts.threads, ..WorldOptions::default() })?;
+    let mut w = World::new(
+        scene,
+        WorldOptions {
+            threads: opts.threads,
+            ..WorldOptions::default()
+        },
+    )?;
     run_phase(&mut w, opts.rain_time, "rain and settle", opts.progress)?;
     let mut steps = w.step;
     let ke_rain = w.kinetic_energy;
@@ -109,7 +153,10 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let count = |h: f64| pos.iter().filter(|p| inside(p.x, p.y, h)).count();
     let (mut lo, mut hi) = (0.0, 0.4);
     if count(hi) < paper::COUNT {
-        anyhow::bail!("the rain left only {} particles in the slope profile; raise the rain count", count(hi));
+        anyhow::bail!(
+            "the rain left only {} particles in the slope profile; raise the rain count",
+            count(hi)
+        );
     }
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
@@ -132,7 +179,11 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     kept.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap_or(std::cmp::Ordering::Equal));
     kept.truncate(paper::COUNT);
     let mut positions: Vec<[f64; 2]> = kept.into_iter().map(|k| k.1).collect();
-    positions.sort_by(|a, b| (a[1], a[0]).partial_cmp(&(b[1], b[0])).unwrap_or(std::cmp::Ordering::Equal));
+    positions.sort_by(|a, b| {
+        (a[1], a[0])
+            .partial_cmp(&(b[1], b[0]))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     let crest = positions.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + paper::RADIUS;
 
     // Phase 3: settle the carved slope (unbonded), then bond at t_BOND.
@@ -141,8 +192,19 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         b.t_bond = opts.settle_time;
     }
     let scene = Scene::resolve(raw.clone())?;
-    let mut w = World::new(scene, WorldOptions { threads: opts.threads, ..WorldOptions::default() })?;
-    run_phase(&mut w, opts.settle_time, "settle carved slope", opts.progress)?;
+    let mut w = World::new(
+        scene,
+        WorldOptions {
+            threads: opts.threads,
+            ..WorldOptions::default()
+        },
+    )?;
+    run_phase(
+        &mut w,
+        opts.settle_time,
+        "settle carved slope",
+        opts.progress,
+    )?;
     while w.bonds.is_none() {
         w.step()?;
     }
@@ -159,5 +221,11 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     if opts.progress {
         eprintln!("kinetic energy: {ke_rain:.2e} J after the rain, {ke:.2e} J at bonding");
     }
-    Ok(Prepared { scene: w.scene.clone(), world: w, crest_height: crest, kinetic_energy: ke, steps })
+    Ok(Prepared {
+        scene: w.scene.clone(),
+        world: w,
+        crest_height: crest,
+        kinetic_energy: ke,
+        steps,
+    })
 }

@@ -185,7 +185,12 @@ pub mod paper {
     /// Radius, m.
     pub const RADIUS: f64 = 1.5e-3;
     /// Load positions (paper §3.1), m.
-    pub const LOAD_POSITIONS: [(&str, f64); 4] = [("A", -0.0525), ("B", -0.0625), ("C", -0.0725), ("D", -0.0825)];
+    pub const LOAD_POSITIONS: [(&str, f64); 4] = [
+        ("A", -0.0525),
+        ("B", -0.0625),
+        ("C", -0.0725),
+        ("D", -0.0825),
+    ];
     /// Plate width, m: 10 mm keeps the four positions (10 mm apart) distinct.
     pub const PLATE_WIDTH: f64 = 0.010;
     /// Plate height, m (only its bottom face touches the soil).
@@ -197,7 +202,10 @@ pub mod paper {
 
     /// Load position by name.
     pub fn load_position(name: &str) -> Option<f64> {
-        LOAD_POSITIONS.iter().find(|(n, _)| n.eq_ignore_ascii_case(name)).map(|(_, x)| *x)
+        LOAD_POSITIONS
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(name))
+            .map(|(_, x)| *x)
     }
 }
 
@@ -225,21 +233,47 @@ pub fn paper_base() -> RawScene {
             // Restitution is not in the paper: 0.5, the LIGGGHTS peer's assumption for soil.
             damping: RawDamping::Tsuji { restitution: 0.5 },
             // Tab. 1: static friction 0.5.
-            tangential: RawTangential::Mindlin { friction: 0.5, coulomb: CoulombBasis::Elastic },
+            tangential: RawTangential::Mindlin {
+                friction: 0.5,
+                coulomb: CoulombBasis::Elastic,
+            },
             // Tab. 1: rolling friction 0.001; EDEM's default rolling model is type A.
             rolling: RawRolling::Cdt { friction: 0.001 },
         },
         interactions: vec![],
         particles: vec![],
         walls: vec![
-            RawWall { name: "floor".into(), from: [paper::X_LEFT, 0.0], to: [paper::X_RIGHT, 0.0], material: "steel".into() },
-            RawWall { name: "left".into(), from: [paper::X_LEFT, 0.0], to: [paper::X_LEFT, 0.4], material: "steel".into() },
-            RawWall { name: "right".into(), from: [paper::X_RIGHT, 0.0], to: [paper::X_RIGHT, 0.4], material: "steel".into() },
+            RawWall {
+                name: "floor".into(),
+                from: [paper::X_LEFT, 0.0],
+                to: [paper::X_RIGHT, 0.0],
+                material: "steel".into(),
+            },
+            RawWall {
+                name: "left".into(),
+                from: [paper::X_LEFT, 0.0],
+                to: [paper::X_LEFT, 0.4],
+                material: "steel".into(),
+            },
+            RawWall {
+                name: "right".into(),
+                from: [paper::X_RIGHT, 0.0],
+                to: [paper::X_RIGHT, 0.4],
+                material: "steel".into(),
+            },
         ],
         plate: None,
         // Tab. 2. Contact radius 1.05 (r_i + r_j): pairs within 5 % of d of touching count as
         // "in contact" at t_BOND (EDEM requires a contact radius above the physical one).
-        bonds: Some(RawBonds { normal_stiffness: 1670e9, shear_stiffness: 667e9, normal_strength: 36e6, shear_strength: 24e6, bond_radius: 0.8e-3, contact_radius_ratio: 1.05, t_bond: 0.0 }),
+        bonds: Some(RawBonds {
+            normal_stiffness: 1670e9,
+            shear_stiffness: 667e9,
+            normal_strength: 36e6,
+            shear_strength: 24e6,
+            bond_radius: 0.8e-3,
+            contact_radius_ratio: 1.05,
+            t_bond: 0.0,
+        }),
         regions: vec![],
         monitors: vec![],
     }

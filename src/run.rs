@@ -53,7 +53,11 @@ pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
         seed: s.run.seed,
         dt: w.limits.dt,
         dt_rayleigh: w.limits.rayleigh,
-        dt_bond: if w.limits.bond.is_finite() { w.limits.bond } else { 0.0 },
+        dt_bond: if w.limits.bond.is_finite() {
+            w.limits.bond
+        } else {
+            0.0
+        },
         dt_critical: w.limits.critical,
         gravity_x: s.gravity[0],
         gravity_y: s.gravity[1],
@@ -67,9 +71,25 @@ pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
         materials: s
             .materials
             .iter()
-            .map(|m| pb::Material { name: m.name.clone(), density: m.density, youngs_modulus: m.youngs_modulus, poisson_ratio: m.poisson_ratio })
+            .map(|m| pb::Material {
+                name: m.name.clone(),
+                density: m.density,
+                youngs_modulus: m.youngs_modulus,
+                poisson_ratio: m.poisson_ratio,
+            })
             .collect(),
-        walls: s.walls.iter().map(|wl| pb::Wall { name: wl.name.clone(), x0: wl.from[0], y0: wl.from[1], x1: wl.to[0], y1: wl.to[1], material: wl.material as u32 }).collect(),
+        walls: s
+            .walls
+            .iter()
+            .map(|wl| pb::Wall {
+                name: wl.name.clone(),
+                x0: wl.from[0],
+                y0: wl.from[1],
+                x1: wl.to[0],
+                y1: wl.to[1],
+                material: wl.material as u32,
+            })
+            .collect(),
         plate: s.plate.as_ref().map(|p| pb::Plate {
             width: p.width,
             height: p.height,
@@ -81,8 +101,27 @@ pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
             t_stop: p.t_stop,
             material: p.material as u32,
         }),
-        regions: s.regions.iter().map(|r| pb::Region { name: r.name.clone(), x_min: r.x[0], x_max: r.x[1], y_min: r.y[0], y_max: r.y[1] }).collect(),
-        monitors: s.monitors.iter().map(|m| pb::MonitorPoint { name: m.name.clone(), x: m.position[0], y: m.position[1], radius: m.radius }).collect(),
+        regions: s
+            .regions
+            .iter()
+            .map(|r| pb::Region {
+                name: r.name.clone(),
+                x_min: r.x[0],
+                x_max: r.x[1],
+                y_min: r.y[0],
+                y_max: r.y[1],
+            })
+            .collect(),
+        monitors: s
+            .monitors
+            .iter()
+            .map(|m| pb::MonitorPoint {
+                name: m.name.clone(),
+                x: m.position[0],
+                y: m.position[1],
+                radius: m.radius,
+            })
+            .collect(),
         bonds: s.bonds.map(|b| pb::BondModel {
             normal_stiffness: b.normal_stiffness,
             shear_stiffness: b.shear_stiffness,
@@ -98,7 +137,8 @@ pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
 /// Rough size of a log with `frames` frames (zstd keeps about 3/4 of f32 data).
 pub fn estimate_bytes(w: &World, frames: u64, sink: &dyn Sink) -> u64 {
     let n = w.p.len() as u64;
-    let contacts = w.pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64 + w.wall_pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64;
+    let contacts = w.pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64
+        + w.wall_pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64;
     let bonds = w.bonds.as_ref().map(|b| b.len() as u64).unwrap_or(0);
     let mut per = 100;
     if sink.wants(Topic::Particles) {
@@ -114,7 +154,11 @@ pub fn estimate_bytes(w: &World, frames: u64, sink: &dyn Sink) -> u64 {
 }
 
 /// Write every wanted frame topic of the current state.
-pub fn write_frame(w: &World, sink: &mut dyn Sink, rate: f64) -> Result<(), crate::record::RecordError> {
+pub fn write_frame(
+    w: &World,
+    sink: &mut dyn Sink,
+    rate: f64,
+) -> Result<(), crate::record::RecordError> {
     if sink.wants(Topic::Particles) {
         sink.particles(&w.particle_frame())?;
     }
@@ -143,15 +187,31 @@ fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::Re
     }
     let mut n = 0;
     if w.bonds_created_now > 0 {
-        sink.event(&pb::Event { step: w.step, time: w.time, kind: pb::EventKind::BondsCreated as i32, i: w.bonds_created_now as u32, ..Default::default() })?;
-        n += 1;
-    }
-    for e in &w.events {
-        let partner = if !e.rigid { pb::PartnerKind::Particle } else if e.j == PLATE_BODY { pb::PartnerKind::Plate } else { pb::PartnerKind::Wall };
         sink.event(&pb::Event {
             step: w.step,
             time: w.time,
-            kind: if e.kind == ContactEventKind::Made { pb::EventKind::ContactMade } else { pb::EventKind::ContactLost } as i32,
+            kind: pb::EventKind::BondsCreated as i32,
+            i: w.bonds_created_now as u32,
+            ..Default::default()
+        })?;
+        n += 1;
+    }
+    for e in &w.events {
+        let partner = if !e.rigid {
+            pb::PartnerKind::Particle
+        } else if e.j == PLATE_BODY {
+            pb::PartnerKind::Plate
+        } else {
+            pb::PartnerKind::Wall
+        };
+        sink.event(&pb::Event {
+            step: w.step,
+            time: w.time,
+            kind: if e.kind == ContactEventKind::Made {
+                pb::EventKind::ContactMade
+            } else {
+                pb::EventKind::ContactLost
+            } as i32,
             i: e.i,
             j: if e.j == PLATE_BODY { 0 } else { e.j },
             partner: partner as i32,
@@ -186,11 +246,24 @@ fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::Re
 
 /// Step `w` to `plan.end_time`, recording into `sink`. The sink is always
 /// finished, also when the run fails or `stop` is raised (Ctrl-C).
-pub fn record(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &AtomicBool) -> anyhow::Result<RunReport> {
+pub fn record(
+    w: &mut World,
+    sink: &mut dyn Sink,
+    plan: &RecordPlan,
+    stop: &AtomicBool,
+) -> anyhow::Result<RunReport> {
     let t0 = Instant::now();
     let start_step = w.step;
     let broken0 = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0);
-    let mut report = RunReport { steps: 0, frames: 0, events: 0, bonds_broken: 0, wall_s: 0.0, bytes: 0, outcome: RunOutcome::Complete };
+    let mut report = RunReport {
+        steps: 0,
+        frames: 0,
+        events: 0,
+        bonds_broken: 0,
+        wall_s: 0.0,
+        bytes: 0,
+        outcome: RunOutcome::Complete,
+    };
     let result = record_inner(w, sink, plan, stop, &mut report, t0);
     report.steps = w.step - start_step;
     report.wall_s = t0.elapsed().as_secs_f64();
@@ -202,8 +275,12 @@ pub fn record(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &Atom
     let mut status = RunStatus::new(outcome.clone());
     status.wall_time_s = report.wall_s;
     status.steps = report.steps;
-    status.extra.insert("threads".into(), w.threads().to_string());
-    status.extra.insert("end_time_s".into(), format!("{}", w.time));
+    status
+        .extra
+        .insert("threads".into(), w.threads().to_string());
+    status
+        .extra
+        .insert("end_time_s".into(), format!("{}", w.time));
     // A failed step leaves the state at the step before; record it for a restart.
     if !matches!(outcome, RunOutcome::Failed(_)) && sink.wants(Topic::Checkpoint) {
         let _ = sink.checkpoint(&w.checkpoint());
@@ -218,7 +295,14 @@ pub fn record(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &Atom
     }
 }
 
-fn record_inner(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &AtomicBool, report: &mut RunReport, t0: Instant) -> anyhow::Result<RunOutcome> {
+fn record_inner(
+    w: &mut World,
+    sink: &mut dyn Sink,
+    plan: &RecordPlan,
+    stop: &AtomicBool,
+    report: &mut RunReport,
+    t0: Instant,
+) -> anyhow::Result<RunOutcome> {
     sink.scene(&scene_message(w, plan))?;
     let dt = w.dt();
     let first_step = w.step;
@@ -226,8 +310,10 @@ fn record_inner(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &At
     let bar = if plan.progress {
         let b = indicatif::ProgressBar::new(total_steps);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         Some(b)
     } else {
@@ -286,7 +372,12 @@ fn record_inner(w: &mut World, sink: &mut dyn Sink, plan: &RecordPlan, stop: &At
     }
     let _ = t0;
     if let Some(b) = &bar {
-        b.finish_with_message(format!("t = {:.4} s | {} frames | {:.1} MB", w.time, report.frames, sink.bytes_written() as f64 / 1e6));
+        b.finish_with_message(format!(
+            "t = {:.4} s | {} frames | {:.1} MB",
+            w.time,
+            report.frames,
+            sink.bytes_written() as f64 / 1e6
+        ));
     }
     Ok(RunOutcome::Complete)
 }

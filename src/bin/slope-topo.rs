@@ -24,6 +24,8 @@ enum Cmd {
     Recover(cli::RecoverArgs),
     /// Persistence barcodes (H0–H2) of a point cloud, distance matrix (Rips) or filtered graph (flag).
     Ph(slope::topo::cli::PhArgs),
+    /// Force-chain topology of a window: barcodes, indicators, figures and the early warning.
+    Analyze(slope::analysis::cli::AnalyzeArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +34,9 @@ fn main() -> ExitCode {
         Cmd::Verify(a) => cli::verify(&a),
         Cmd::Recover(a) => cli::recover(&a),
         Cmd::Ph(a) => slope::topo::cli::run(&a).map(|()| ExitCode::SUCCESS),
+        Cmd::Analyze(a) => slope::analysis::cli::run(&a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(Into::into),
     };
     result.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");

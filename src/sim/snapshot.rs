@@ -32,7 +32,11 @@ impl World {
 
     /// `/dem/contacts` frame: every touching pair, particle pairs first, then walls and plate.
     pub fn contact_frame(&self) -> pb::ContactFrame {
-        let mut f = pb::ContactFrame { step: self.step, time: self.time, ..Default::default() };
+        let mut f = pb::ContactFrame {
+            step: self.step,
+            time: self.time,
+            ..Default::default()
+        };
         for k in 0..self.pairs.i.len() {
             let o = &self.pairs.out[k];
             if o.overlap > 0.0 {
@@ -53,7 +57,11 @@ impl World {
                 f.force_n.push(o.force_n as f32);
                 f.force_t.push(o.force_t as f32);
                 f.overlap.push(o.overlap as f32);
-                f.kind.push(if body == PLATE_BODY { pb::PartnerKind::Plate } else { pb::PartnerKind::Wall } as i32);
+                f.kind.push(if body == PLATE_BODY {
+                    pb::PartnerKind::Plate
+                } else {
+                    pb::PartnerKind::Wall
+                } as i32);
             }
         }
         f
@@ -106,7 +114,14 @@ impl World {
                         n += 1;
                     }
                 }
-                (if n > 0 { sum / n as f64 } else { Vector2::zeros() }, n)
+                (
+                    if n > 0 {
+                        sum / n as f64
+                    } else {
+                        Vector2::zeros()
+                    },
+                    n,
+                )
             })
             .collect()
     }
@@ -120,7 +135,12 @@ impl World {
                 sum += o.force_n;
             }
         }
-        let walls = self.wall_pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u32;
+        let walls = self
+            .wall_pairs
+            .out
+            .iter()
+            .filter(|o| o.overlap > 0.0)
+            .count() as u32;
         let mon = self.monitor_velocities();
         pb::FrameStats {
             step: self.step,
@@ -134,7 +154,11 @@ impl World {
             monitor_vx: mon.iter().map(|m| m.0.x).collect(),
             monitor_vy: mon.iter().map(|m| m.0.y).collect(),
             monitor_count: mon.iter().map(|m| m.1).collect(),
-            steps_per_second: if steps_per_second.is_finite() { steps_per_second } else { 0.0 },
+            steps_per_second: if steps_per_second.is_finite() {
+                steps_per_second
+            } else {
+                0.0
+            },
         }
     }
 
@@ -158,7 +182,11 @@ impl World {
             neighbor_ref_y: self.neighbor_ref.iter().map(|v| v.y).collect(),
             dt: self.limits.dt,
             dt_rayleigh: self.limits.rayleigh,
-            dt_bond: if self.limits.bond.is_finite() { self.limits.bond } else { 0.0 },
+            dt_bond: if self.limits.bond.is_finite() {
+                self.limits.bond
+            } else {
+                0.0
+            },
             dt_critical: self.limits.critical,
             energy_in: self.ledger.plate_work,
             rebuilds: self.rebuilds,
@@ -175,11 +203,20 @@ impl World {
             }
         };
         for k in 0..self.pairs.i.len() {
-            push_hist(self.pairs.i[k], self.pairs.j[k], pb::PartnerKind::Particle, &self.pairs.hist[k]);
+            push_hist(
+                self.pairs.i[k],
+                self.pairs.j[k],
+                pb::PartnerKind::Particle,
+                &self.pairs.hist[k],
+            );
         }
         for k in 0..self.wall_pairs.i.len() {
             let body = self.wall_pairs.body[k];
-            let kind = if body == PLATE_BODY { pb::PartnerKind::Plate } else { pb::PartnerKind::Wall };
+            let kind = if body == PLATE_BODY {
+                pb::PartnerKind::Plate
+            } else {
+                pb::PartnerKind::Wall
+            };
             push_hist(self.wall_pairs.i[k], body, kind, &self.wall_pairs.hist[k]);
         }
         if let Some(b) = &self.bonds {
@@ -207,9 +244,25 @@ impl World {
 
     /// A world in the state of `c`, for `scene` (normally the checkpoint's own scene,
     /// possibly with a new duration, plate or recording settings).
-    pub fn restore(scene: Scene, c: &pb::Checkpoint, opts: WorldOptions) -> Result<World, SimError> {
+    pub fn restore(
+        scene: Scene,
+        c: &pb::Checkpoint,
+        opts: WorldOptions,
+    ) -> Result<World, SimError> {
         let n = scene.particles.len();
-        let lens = [c.x.len(), c.y.len(), c.vx.len(), c.vy.len(), c.theta.len(), c.omega.len(), c.force_x.len(), c.force_y.len(), c.torque.len(), c.neighbor_ref_x.len(), c.neighbor_ref_y.len()];
+        let lens = [
+            c.x.len(),
+            c.y.len(),
+            c.vx.len(),
+            c.vy.len(),
+            c.theta.len(),
+            c.omega.len(),
+            c.force_x.len(),
+            c.force_y.len(),
+            c.torque.len(),
+            c.neighbor_ref_x.len(),
+            c.neighbor_ref_y.len(),
+        ];
         if lens.iter().any(|&l| l != n) {
             return Err(SimError::Setup(format!("checkpoint holds {:?} values per column but the scene has {n} particles; it belongs to another scene", lens)));
         }
@@ -224,8 +277,14 @@ impl World {
         }
         w.rebuild_neighbors();
         w.rebuilds = c.rebuilds;
-        w.pairs.hist.iter_mut().for_each(|h| *h = ContactHistory::default());
-        w.wall_pairs.hist.iter_mut().for_each(|h| *h = ContactHistory::default());
+        w.pairs
+            .hist
+            .iter_mut()
+            .for_each(|h| *h = ContactHistory::default());
+        w.wall_pairs
+            .hist
+            .iter_mut()
+            .for_each(|h| *h = ContactHistory::default());
         for k in 0..n {
             w.p.pos[k] = Vector2::new(c.x[k], c.y[k]);
             w.p.vel[k] = Vector2::new(c.vx[k], c.vy[k]);
@@ -241,7 +300,11 @@ impl World {
         }
         // Contact history by merge (both sorted the same way).
         for q in 0..c.hist_i.len() {
-            let h = ContactHistory { tangential: c.hist_tangential.get(q).copied().unwrap_or(0.0), rolling: c.hist_rolling.get(q).copied().unwrap_or(0.0), touching: c.hist_touching.get(q).copied().unwrap_or(false) };
+            let h = ContactHistory {
+                tangential: c.hist_tangential.get(q).copied().unwrap_or(0.0),
+                rolling: c.hist_rolling.get(q).copied().unwrap_or(0.0),
+                touching: c.hist_touching.get(q).copied().unwrap_or(false),
+            };
             let (i, j) = (c.hist_i[q], c.hist_j[q]);
             if c.hist_kind.get(q).copied().unwrap_or(0) == pb::PartnerKind::Particle as i32 {
                 if let Some(k) = w.pairs.find(i, j) {
@@ -253,16 +316,43 @@ impl World {
         }
         if had_bonds {
             let m = c.bond_i.len();
-            if [c.bond_j.len(), c.bond_force_n.len(), c.bond_force_t.len(), c.bond_moment.len()].iter().any(|&l| l != m) {
-                return Err(SimError::Setup("checkpoint bond columns have different lengths; the log is damaged".into()));
+            if [
+                c.bond_j.len(),
+                c.bond_force_n.len(),
+                c.bond_force_t.len(),
+                c.bond_moment.len(),
+            ]
+            .iter()
+            .any(|&l| l != m)
+            {
+                return Err(SimError::Setup(
+                    "checkpoint bond columns have different lengths; the log is damaged".into(),
+                ));
             }
-            w.bonds = Some(BondSet { i: c.bond_i.clone(), j: c.bond_j.clone(), force_n: c.bond_force_n.clone(), force_t: c.bond_force_t.clone(), moment: c.bond_moment.clone(), broken: c.bonds_broken as u64 });
+            w.bonds = Some(BondSet {
+                i: c.bond_i.clone(),
+                j: c.bond_j.clone(),
+                force_n: c.bond_force_n.clone(),
+                force_t: c.bond_force_t.clone(),
+                moment: c.bond_moment.clone(),
+                broken: c.bonds_broken as u64,
+            });
         }
         w.step = c.step;
         w.time = c.time;
         if c.dt > 0.0 {
-            let bond = if c.dt_bond > 0.0 { c.dt_bond } else { f64::INFINITY };
-            w.limits = TimeStepLimits { rayleigh: c.dt_rayleigh, spring: w.limits.spring, bond, critical: c.dt_critical, dt: c.dt };
+            let bond = if c.dt_bond > 0.0 {
+                c.dt_bond
+            } else {
+                f64::INFINITY
+            };
+            w.limits = TimeStepLimits {
+                rayleigh: c.dt_rayleigh,
+                spring: w.limits.spring,
+                bond,
+                critical: c.dt_critical,
+                dt: c.dt,
+            };
         }
         w.ledger.plate_work = c.energy_in;
         w.kinetic_energy = w.p.kinetic_energy();

@@ -335,11 +335,20 @@ impl World {
     /// Use dt = fraction x the critical step from now on (refused above the limit unless `force`).
     pub fn set_dt_fraction(&mut self, fraction: f64, force: bool) -> Result<(), SimError> {
         if !(fraction.is_finite() && fraction > 0.0) {
-            return Err(SimError::Setup(format!("dt fraction {fraction} must be a number > 0")));
+            return Err(SimError::Setup(format!(
+                "dt fraction {fraction} must be a number > 0"
+            )));
         }
         let dt = fraction * self.limits.critical;
         if dt > self.limits.critical * (1.0 + 1e-12) && !force {
-            return Err(timestep::UnstableTimeStep { dt, critical: self.limits.critical, ratio: fraction, rayleigh: self.limits.rayleigh, bond: self.limits.bond }.into());
+            return Err(timestep::UnstableTimeStep {
+                dt,
+                critical: self.limits.critical,
+                ratio: fraction,
+                rayleigh: self.limits.rayleigh,
+                bond: self.limits.bond,
+            }
+            .into());
         }
         self.limits.dt = dt;
         self.scene.raw.run.dt = None;

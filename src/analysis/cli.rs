@@ -1,0 +1,130 @@
+//! `slope-topo analyze`: force-chain topology of a recorded window.
+
+use super::filtration::{Filtration, FiltrationOptions};
+use super::network::{ForceThreshold, Links};
+use super::run::{analyze, AnalyzeOptions, WindowSpec};
+use super::warning::WarningRule;
+use super::AnalysisError;
+use std::path::PathBuf;
+
+/// Arguments of `slope-topo analyze`.
+#[derive(Debug, clap::Args)]
+pub struct AnalyzeArgs {
+    /// The log (`slope-sim record` output).
+    pub log: PathBuf,
+    /// One time (`0.6s`: the recorded frame nearest it) or a range (`0.2s..1.0s`, inclusive).
+    #[arg(long, default_value = "0s..1e9s")]
+    pub window: WindowSpec,
+    /// Analyse every Nth frame of the range.
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
+    /// `rips`: node centres, ε in mean diameters; `force`: flag complex by decreasing normal force.
+    #[arg(long, value_enum, default_value_t = Filtration::Rips)]
+    pub filtration: Filtration,
+    /// Highest homology dimension (0–2).
+    #[arg(long, default_value_t = 1)]
+    pub max_dim: usize,
+    /// Rips threshold in mean particle diameters.
+    #[arg(long, default_value_t = 3.0)]
+    pub threshold: f64,
+    /// A scene region name (e.g. `slope-top`) or a box `x0:x1,y0:y1` in mm; default `slope-top` if the scene has it, else everything.
+    #[arg(long)]
+    pub region: Option<String>,
+    /// Which links make the network.
+    #[arg(long, value_enum, default_value_t = Links::Contacts)]
+    pub links: Links,
+    /// Keep links with force ≥ VALUE (N), or ≥ the frame's mean (`mean`: the strong network).
+    #[arg(long, default_value = "none")]
+    pub force_threshold: ForceThreshold,
+    /// Output directory.
+    #[arg(long, default_value = "analysis")]
+    pub out: PathBuf,
+    /// Frames that get barcode/network figures, e.g. `0.2s,0.6s,1s` (default: first, middle, last).
+    #[arg(long, value_delimiter = ',', value_parser = crate::units::parse_time)]
+    pub plot_times: Option<Vec<f64>>,
+    /// Early warning: robust standard deviations above the baseline median.
+    #[arg(long, default_value_t = 3.0)]
+    pub warn_k: f64,
+    /// Early warning: consecutive frames above the level.
+    #[arg(long, default_value_t = 3)]
+    pub warn_persist: usize,
+    /// Early warning: fraction of the analysed frames used as baseline.
+    #[arg(long, default_value_t = 0.2)]
+    pub warn_baseline: f64,
+    /// Frames per parallel batch (memory is a few batches).
+    #[arg(long, default_value_t = 32)]
+    pub batch: usize,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Runs `analyze` and prints a short report on stdout.
+pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
+    if !(a.threshold.is_finite() && a.threshold > 0.0) {
+        return Err(AnalysisError::BadOption {
+            option: "--threshold",
+            text: a.threshold.to_string(),
+            reason: "must be a positive number of diameters, e.g. 3".into(),
+        });
+    }
+    if a.max_dim > 2 {
+        return Err(AnalysisError::BadOption {
+            option: "--max-dim",
+            text: a.max_dim.to_string(),
+            reason: "use 0, 1 or 2".into(),
+        });
+    }
+    if !(0.0 < a.warn_baseline && a.warn_baseline < 1.0) {
+        return Err(AnalysisError::BadOption {
+            option: "--warn-baseline",
+            text: a.warn_baseline.to_string(),
+            reason: "must lie strictly between 0 and 1, e.g. 0.2".into(),
+        });
+    }
+    let opts = AnalyzeOptions {
+        window: a.window,
+        every: a.every,
+        filtration: FiltrationOptions {
+            kind: a.filtration,
+            max_dim: a.max_dim,
+            threshold: a.threshold,
+        },
+        region: a.region.clone(),
+        links: a.links,
+        force_threshold: a.force_threshold,
+        out: a.out.clone(),
+        plot_times: a.plot_times.clone(),
+        warning: WarningRule {
+            k: a.warn_k,
+            persist: a.warn_persist,
+            baseline: a.warn_baseline,
+        },
+        batch: a.batch,
+        progress: !a.quiet,
+    };
+    let r = analyze(&a.log, &opts)?;
+    let sparse = r.series.iter().filter(|s| s.nodes < 2).count();
+    if sparse > 0 {
+        eprintln!(
+            "note: {sparse} of {} frames have fewer than 2 nodes in region {} (their barcodes are empty or a single H0 bar); widen --region or lower --force-threshold",
+            r.series.len(),
+            r.region.name
+        );
+    }
+    let (t0, t1) = (
+        r.series.first().map_or(0.0, |s| s.time),
+        r.series.last().map_or(0.0, |s| s.time),
+    );
+    println!(
+        "analysed {} frames [{t0:.4} s, {t1:.4} s] of {} in {:.2} s; region {}; {} filtration",
+        r.series.len(),
+        a.log.display(),
+        r.seconds,
+        r.region.name,
+        a.filtration.name()
+    );
+    println!("{}", r.warning.line());
+    println!("wrote {} files to {}", r.files.len(), a.out.display());
+    Ok(())
+}

@@ -1,0 +1,64 @@
+//! Errors of the analysis: each names the problem, its values and the fix.
+
+use crate::replay::ReplayError;
+use crate::topo::TopoError;
+
+/// An error of `slope-topo analyze`.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    /// Reading the log failed (includes windows outside the log and missing topics).
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    /// The persistence engine refused its input.
+    #[error("persistence of the frame at {time:.6} s: {source}")]
+    Topo {
+        /// Frame time, s.
+        time: f64,
+        /// The engine's error.
+        source: TopoError,
+    },
+    /// A region name the scene does not define.
+    #[error("the log's scene has no region `{name}`; known regions: {known}; or give a box in mm as --region x0:x1,y0:y1")]
+    UnknownRegion {
+        /// The name asked for.
+        name: String,
+        /// The scene's regions, with their boxes.
+        known: String,
+    },
+    /// A malformed `--region` box.
+    #[error("--region `{text}` is neither a region name nor a box x0:x1,y0:y1 in mm ({reason}); write e.g. --region slope-top or --region 0:52.5,40:80")]
+    BadRegion {
+        /// The text given.
+        text: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A malformed command-line value.
+    #[error("{option} `{text}`: {reason}")]
+    BadOption {
+        /// The option.
+        option: &'static str,
+        /// The text given.
+        text: String,
+        /// What is wrong and how to write it.
+        reason: String,
+    },
+    /// The window holds no recorded frame.
+    #[error("window {window} holds no recorded frame; the log's frames span [{first:.6} s, {last:.6} s]")]
+    NoFrames {
+        /// The window as given.
+        window: String,
+        /// First frame time, s.
+        first: f64,
+        /// Last frame time, s.
+        last: f64,
+    },
+    /// Writing an output failed.
+    #[error("cannot write {path}: {source}; check that the --out directory is writable")]
+    Write {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}

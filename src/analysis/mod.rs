@@ -1,0 +1,27 @@
+//! Force-chain topology of a recorded run (`slope-topo analyze`, DESIGN §3).
+//!
+//! Pipeline, one concept per module:
+//! - [`region`]: which part of the slope (a named scene region or a box in mm).
+//! - [`network`]: the force-chain network of one frame over the region.
+//! - [`filtration`]: `rips` (node centres, ε in mean diameters) or `force`
+//!   (flag complex by decreasing normal force) → a barcode.
+//! - [`distance`]: exact bottleneck and 1-Wasserstein distances between diagrams.
+//! - [`indicators`]: per-frame summaries (counts, total persistence, entropy,
+//!   Betti curves, distance to the previous frame).
+//! - [`warning`]: the early-warning rule over the indicator time series.
+//! - [`figures`]: SVG figures (barcodes, Betti heat map, network, time series).
+//! - [`run`]: streaming, parallel analysis of a window into an output directory.
+//! - [`cli`]: the `analyze` subcommand.
+
+pub mod cli;
+pub mod distance;
+mod error;
+pub mod figures;
+pub mod filtration;
+pub mod indicators;
+pub mod network;
+pub mod region;
+pub mod run;
+pub mod warning;
+
+pub use error::AnalysisError;

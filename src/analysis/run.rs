@@ -1,0 +1,561 @@
+//! The analysis of a window: frames are read in order, analysed in parallel
+//! batches (rayon), and streamed to `barcodes.json` and `indicators.csv`, so
+//! memory is bounded by a few batches, not by the window length. Figures and
+//! `summary.json` are written at the end from the small per-frame indicators.
+
+use super::filtration::{self, FiltrationOptions};
+use super::indicators::{self, Grid, Indicators};
+use super::network::{self, ForceThreshold, Links, Network, NetworkOptions};
+use super::region::Region;
+use super::warning::{self, Warning, WarningRule};
+use super::{figures, AnalysisError};
+use crate::plot::barcode::{barcode_svg, BarcodePlot};
+use crate::record::{ns_to_time, time_to_ns, Topic};
+use crate::replay::{Frame, Log, ReplayError, Window};
+use crate::topo::Barcode;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use std::collections::HashSet;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// `--window`: one time (the nearest recorded frame) or a range `a..b` (inclusive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WindowSpec {
+    /// The frame nearest this time, s.
+    At(f64),
+    /// Every frame with time in `[a, b]`, s.
+    Range(f64, f64),
+}
+
+impl std::str::FromStr for WindowSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let t = |v: &str| crate::units::parse_time(v);
+        match s.split_once("..") {
+            Some((a, b)) => {
+                let (a, b) = (t(a)?, t(b)?);
+                if b < a {
+                    return Err(format!(
+                        "`{s}`: the range end comes before its start; write e.g. 0.2s..1.0s"
+                    ));
+                }
+                Ok(WindowSpec::Range(a, b))
+            }
+            None => Ok(WindowSpec::At(t(s)?)),
+        }
+    }
+}
+
+impl std::fmt::Display for WindowSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WindowSpec::At(t) => write!(f, "{t} s"),
+            WindowSpec::Range(a, b) => write!(f, "{a} s..{b} s"),
+        }
+    }
+}
+
+/// Everything `analyze` needs besides the log.
+#[derive(Debug, Clone)]
+pub struct AnalyzeOptions {
+    /// The frames.
+    pub window: WindowSpec,
+    /// Analyse every Nth frame of the window (1 = all).
+    pub every: usize,
+    /// The filtration.
+    pub filtration: FiltrationOptions,
+    /// `--region` text; `None`: `slope-top` if the scene has it, else everything.
+    pub region: Option<String>,
+    /// Which links.
+    pub links: Links,
+    /// The force cut.
+    pub force_threshold: ForceThreshold,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Frames that get barcode and network figures; `None`: first, middle, last.
+    pub plot_times: Option<Vec<f64>>,
+    /// The early-warning rule.
+    pub warning: WarningRule,
+    /// Frames per parallel batch.
+    pub batch: usize,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+impl Default for AnalyzeOptions {
+    fn default() -> Self {
+        AnalyzeOptions {
+            window: WindowSpec::Range(0.0, f64::MAX),
+            every: 1,
+            filtration: FiltrationOptions::default(),
+            region: None,
+            links: Links::Contacts,
+            force_threshold: ForceThreshold::None,
+            out: PathBuf::from("analysis"),
+            plot_times: None,
+            warning: WarningRule::default(),
+            batch: 32,
+            progress: false,
+        }
+    }
+}
+
+/// The outcome of [`analyze`].
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// Per-frame indicators, in time order.
+    pub series: Vec<Indicators>,
+    /// The early-warning result.
+    pub warning: Warning,
+    /// The region used.
+    pub region: Region,
+    /// Times of the frames that got figures.
+    pub plotted: Vec<f64>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// Wall time, s.
+    pub seconds: f64,
+}
+
+/// The frame times (ns) of the window, before `--every`.
+fn select(log: &Log, spec: WindowSpec) -> Result<Vec<u64>, AnalysisError> {
+    let times = log.frame_times(Topic::Particles)?;
+    let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
+        return Err(missing(log, Topic::Particles));
+    };
+    let (a, b) = log.time_range();
+    let outside = |s: f64, e: f64| ReplayError::WindowOutside {
+        start_ns: time_to_ns(s).unwrap_or(0),
+        end_ns: time_to_ns(e).unwrap_or(u64::MAX),
+        log_start_ns: a,
+        log_end_ns: b,
+    };
+    match spec {
+        WindowSpec::At(t) => {
+            // nearest frame, but only within half a frame interval of the recorded frames
+            let gap = if times.len() > 1 {
+                (last - first) / (times.len() as u64 - 1)
+            } else {
+                0
+            };
+            let tn = time_to_ns(t.max(0.0)).unwrap_or(u64::MAX);
+            if t < 0.0 || tn + gap / 2 < first || tn > last.saturating_add(gap / 2) {
+                return Err(outside(t, t).into());
+            }
+            let i = times.partition_point(|&x| x < tn);
+            let best = match (i.checked_sub(1).map(|j| times[j]), times.get(i).copied()) {
+                (Some(x), Some(y)) => {
+                    if tn - x <= y - tn {
+                        x
+                    } else {
+                        y
+                    }
+                }
+                (x, y) => x.or(y).unwrap_or(first),
+            };
+            Ok(vec![best])
+        }
+        WindowSpec::Range(s, e) => {
+            let (sn, en) = (
+                time_to_ns(s.max(0.0)).unwrap_or(0),
+                time_to_ns(e).unwrap_or(u64::MAX),
+            );
+            let sel: Vec<u64> = times
+                .iter()
+                .copied()
+                .filter(|&x| sn <= x && x <= en)
+                .collect();
+            if sel.is_empty() {
+                if en < first || sn > last {
+                    return Err(outside(s, e).into());
+                }
+                return Err(AnalysisError::NoFrames {
+                    window: spec.to_string(),
+                    first: ns_to_time(first),
+                    last: ns_to_time(last),
+                });
+            }
+            Ok(sel)
+        }
+    }
+}
+
+fn missing(log: &Log, topic: Topic) -> AnalysisError {
+    let recorded = log
+        .topics()
+        .iter()
+        .filter(|t| t.message_count > 0)
+        .map(|t| t.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    ReplayError::MissingTopic {
+        path: log.path().display().to_string(),
+        topic: topic.name(),
+        short: topic.short_name(),
+        recorded,
+    }
+    .into()
+}
+
+/// The Betti grid: ε in [0, threshold] for Rips, −f/⟨f⟩ in [−4, 0] for force.
+pub fn grid_for(o: &FiltrationOptions) -> Grid {
+    match o.kind {
+        filtration::Filtration::Rips => Grid::linspace(0.0, o.threshold, 61),
+        filtration::Filtration::Force => Grid::linspace(-4.0, 0.0, 41),
+    }
+}
+
+struct Done {
+    time: f64,
+    step: u64,
+    net: Network,
+    barcode: Barcode,
+    plot: bool,
+    particles: Vec<([f64; 2], f64)>,
+}
+
+struct Out {
+    path: PathBuf,
+    w: BufWriter<File>,
+}
+
+impl Out {
+    fn create(path: PathBuf) -> Result<Out, AnalysisError> {
+        let f = File::create(&path).map_err(|source| AnalysisError::Write {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Ok(Out {
+            path,
+            w: BufWriter::new(f),
+        })
+    }
+    fn put(&mut self, s: &str) -> Result<(), AnalysisError> {
+        self.w
+            .write_all(s.as_bytes())
+            .map_err(|source| AnalysisError::Write {
+                path: self.path.display().to_string(),
+                source,
+            })
+    }
+    fn finish(mut self) -> Result<PathBuf, AnalysisError> {
+        self.w.flush().map_err(|source| AnalysisError::Write {
+            path: self.path.display().to_string(),
+            source,
+        })?;
+        Ok(self.path)
+    }
+}
+
+fn write_file(path: PathBuf, text: &str) -> Result<PathBuf, AnalysisError> {
+    let mut o = Out::create(path)?;
+    o.put(text)?;
+    o.finish()
+}
+
+fn region_json(r: &Region) -> Value {
+    let f = |v: f64| {
+        if v.is_finite() {
+            json!(v * 1e3)
+        } else {
+            Value::Null
+        }
+    };
+    json!({"name": r.name, "x_mm": [f(r.x_min), f(r.x_max)], "y_mm": [f(r.y_min), f(r.y_max)]})
+}
+
+/// Analyses `log_path` into `opts.out` (see the module docs).
+pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, AnalysisError> {
+    let started = std::time::Instant::now();
+    let log = Log::open(log_path)?;
+    let scene = log.scene();
+    let region = match &opts.region {
+        Some(t) => Region::resolve(t, scene)?,
+        None if scene.regions.iter().any(|r| r.name == "slope-top") => {
+            Region::resolve("slope-top", scene)?
+        }
+        None => Region::everything(),
+    };
+    if opts.links != Links::Bonds && log.message_count(Topic::Contacts) == 0 {
+        return Err(missing(&log, Topic::Contacts));
+    }
+    if opts.links == Links::Bonds && log.message_count(Topic::Bonds) == 0 {
+        return Err(missing(&log, Topic::Bonds));
+    }
+    let every = opts.every.max(1);
+    let selected: Vec<u64> = select(&log, opts.window)?
+        .into_iter()
+        .step_by(every)
+        .collect();
+    let wanted: HashSet<u64> = selected.iter().copied().collect();
+    let plot_ns: HashSet<u64> = match &opts.plot_times {
+        Some(ts) => ts
+            .iter()
+            .map(|&t| {
+                let tn = time_to_ns(t.max(0.0)).unwrap_or(0);
+                *selected
+                    .iter()
+                    .min_by_key(|&&x| x.abs_diff(tn))
+                    .unwrap_or(&selected[0])
+            })
+            .collect(),
+        None => [
+            selected[0],
+            selected[selected.len() / 2],
+            selected[selected.len() - 1],
+        ]
+        .into(),
+    };
+    std::fs::create_dir_all(&opts.out).map_err(|source| AnalysisError::Write {
+        path: opts.out.display().to_string(),
+        source,
+    })?;
+    let net_opts = NetworkOptions {
+        region: region.clone(),
+        links: opts.links,
+        threshold: opts.force_threshold,
+    };
+    let grid = grid_for(&opts.filtration);
+    let fo = opts.filtration;
+    let radius = &scene.radius;
+
+    let mut bj = Out::create(opts.out.join("barcodes.json"))?;
+    bj.put(&format!(
+        "{{\"log\": {}, \"filtration\": \"{}\", \"max_dim\": {}, \"threshold\": {}, \"region\": {}, \"links\": \"{:?}\", \"frames\": [\n",
+        json!(log_path.display().to_string()),
+        fo.kind.name(),
+        fo.max_dim,
+        fo.threshold,
+        region_json(&region),
+        opts.links
+    ))?;
+    let mut csv = Out::create(opts.out.join("indicators.csv"))?;
+    csv.put(&indicators::csv_header(fo.max_dim, &grid))?;
+    csv.put("\n")?;
+
+    let bar = if opts.progress {
+        let b = indicatif::ProgressBar::new(selected.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} analyze [{bar:30}] {pos}/{len} frames {per_sec} eta {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+
+    let window = Window {
+        start_ns: selected[0],
+        end_ns: selected[selected.len() - 1] + 1,
+    };
+    let mut frames = log.frames(window)?;
+    let mut series: Vec<Indicators> = Vec::with_capacity(selected.len());
+    let mut plots: Vec<Done> = Vec::new();
+    let mut prev: Option<Barcode> = None;
+    let mut first_frame = true;
+    let batch = opts.batch.max(1);
+    loop {
+        let mut chunk: Vec<Frame> = Vec::with_capacity(batch);
+        for f in frames.by_ref() {
+            let f = f?;
+            if wanted.contains(&time_to_ns(f.time).unwrap_or(u64::MAX)) {
+                chunk.push(f);
+                if chunk.len() == batch {
+                    break;
+                }
+            }
+        }
+        if chunk.is_empty() {
+            break;
+        }
+        let done: Vec<Result<Done, AnalysisError>> = chunk
+            .par_iter()
+            .map(|f| {
+                let net = network::build(f, radius, &net_opts);
+                let barcode =
+                    filtration::barcode(&net, &fo).map_err(|source| AnalysisError::Topo {
+                        time: f.time,
+                        source,
+                    })?;
+                let plot = plot_ns.contains(&time_to_ns(f.time).unwrap_or(0));
+                let particles = if plot {
+                    let p = &f.particles;
+                    (0..p.x.len().min(p.y.len()))
+                        .filter(|&i| region.contains(p.x[i] as f64, p.y[i] as f64))
+                        .map(|i| {
+                            (
+                                [p.x[i] as f64, p.y[i] as f64],
+                                radius.get(i).copied().unwrap_or(0.0),
+                            )
+                        })
+                        .collect()
+                } else {
+                    vec![]
+                };
+                Ok(Done {
+                    time: f.time,
+                    step: f.step,
+                    net,
+                    barcode,
+                    plot,
+                    particles,
+                })
+            })
+            .collect();
+        drop(chunk);
+        let done: Vec<Done> = done.into_iter().collect::<Result<_, _>>()?;
+        let inds: Vec<Indicators> = (0..done.len())
+            .into_par_iter()
+            .map(|i| {
+                let d = &done[i];
+                let p = if i == 0 {
+                    prev.as_ref()
+                } else {
+                    Some(&done[i - 1].barcode)
+                };
+                indicators::compute(
+                    d.time,
+                    d.step,
+                    d.net.len(),
+                    d.net.edges.len(),
+                    d.net.mean_force(),
+                    &d.barcode,
+                    p,
+                    &grid,
+                )
+            })
+            .collect();
+        for (d, ind) in done.iter().zip(&inds) {
+            let mut obj = json!({"time": d.time, "step": d.step, "nodes": d.net.len(), "edges": d.net.edges.len(),
+                "mean_diameter_mm": d.net.mean_diameter() * 1e3});
+            if let (Value::Object(m), Value::Object(b)) = (&mut obj, d.barcode.to_json()) {
+                m.extend(b);
+            }
+            bj.put(if first_frame { "  " } else { ",\n  " })?;
+            first_frame = false;
+            bj.put(&obj.to_string())?;
+            csv.put(&indicators::csv_row(ind))?;
+            csv.put("\n")?;
+        }
+        bar.inc(done.len() as u64);
+        series.extend(inds);
+        let mut done = done;
+        prev = done.last().map(|d| d.barcode.clone());
+        plots.extend(done.drain(..).filter(|d| d.plot));
+    }
+    bar.finish_and_clear();
+    bj.put("\n]}\n")?;
+    let mut files = vec![bj.finish()?, csv.finish()?];
+
+    let warn = warning::evaluate(&series, &opts.warning);
+    let eps_label = match fo.kind {
+        filtration::Filtration::Rips => "ε (diameters)",
+        filtration::Filtration::Force => "−f/⟨f⟩",
+    };
+    for d in &plots {
+        let ms = (d.time * 1e3).round() as i64;
+        let tag = format!("{:.4}s", d.time);
+        let title = format!(
+            "Barcode at {tag} ({} filtration, region {}, {} nodes)",
+            fo.kind.name(),
+            region.name,
+            d.net.len()
+        );
+        let svg = barcode_svg(
+            &d.barcode,
+            &BarcodePlot {
+                title: Some(title),
+                x_max: (fo.kind == filtration::Filtration::Rips).then_some(fo.threshold),
+                x_label: eps_label.into(),
+                ..Default::default()
+            },
+        );
+        files.push(write_file(
+            opts.out.join(format!("barcode_{ms:05}ms.svg")),
+            &svg,
+        )?);
+        let svg = figures::network_svg(
+            &d.net,
+            &d.particles,
+            &region,
+            &format!("Force-chain network at {tag}"),
+        );
+        files.push(write_file(
+            opts.out.join(format!("network_{ms:05}ms.svg")),
+            &svg,
+        )?);
+    }
+    files.push(write_file(
+        opts.out.join("betti.svg"),
+        &figures::betti_heatmap(&series, &grid, eps_label),
+    )?);
+    type G = fn(&Indicators) -> Option<f64>;
+    let panels: Vec<(&str, G)> = vec![
+        ("nodes", |i| Some(i.nodes as f64)),
+        ("H0 largest death", |i| i.dims.first().map(|d| d.max_death)),
+        ("H0 sd of deaths", |i| i.dims.first().map(|d| d.sd_death)),
+        ("H0 total persistence", |i| {
+            i.dims.first().map(|d| d.total_persistence)
+        }),
+        ("H1 bars with death > 1.5", |i| {
+            i.dims.get(1).map(|d| d.death_gt_cut as f64)
+        }),
+        ("H1 bars with length > 1.5", |i| {
+            i.dims.get(1).map(|d| d.length_gt_cut as f64)
+        }),
+        ("H1 longest bar", |i| i.dims.get(1).map(|d| d.max_length)),
+        ("H1 bottleneck to previous", |i| {
+            i.change.get(1).copied().flatten().map(|c| c.bottleneck)
+        }),
+        ("H1 W1 to previous", |i| {
+            i.change.get(1).copied().flatten().map(|c| c.w1)
+        }),
+    ];
+    files.push(write_file(
+        opts.out.join("indicators.svg"),
+        &figures::timeseries_svg(&series, &panels, warn.trigger_time),
+    )?);
+    let seconds = started.elapsed().as_secs_f64();
+    let plotted: Vec<f64> = plots.iter().map(|d| d.time).collect();
+    let summary = json!({
+        "log": log_path.display().to_string(),
+        "window": opts.window.to_string(),
+        "every": every,
+        "frames_analysed": series.len(),
+        "first_time": series.first().map(|s| s.time),
+        "last_time": series.last().map(|s| s.time),
+        "filtration": fo.kind.name(),
+        "max_dim": fo.max_dim,
+        "threshold": fo.threshold,
+        "region": region_json(&region),
+        "links": format!("{:?}", opts.links).to_lowercase(),
+        "force_threshold": match opts.force_threshold {
+            ForceThreshold::None => json!("none"),
+            ForceThreshold::Mean => json!("mean"),
+            ForceThreshold::Value(v) => json!(v),
+        },
+        "early_warning": {
+            "trigger_time": warn.trigger_time,
+            "result": warn.trigger_time.map_or("no trigger".to_string(), |t| format!("trigger at {t} s")),
+            "fired": warn.fired,
+            "detail": warn,
+            "rule": "first frame after the baseline from which an indicator stays above median + k*1.4826*MAD of the baseline for `persist` frames; watched: h0_max_death, h0_sd_death, h0_tp, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs)",
+        },
+        "plotted_times": plotted,
+        "seconds": seconds,
+    });
+    let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    files.push(write_file(opts.out.join("summary.json"), &text)?);
+    Ok(Report {
+        series,
+        warning: warn,
+        region,
+        plotted,
+        files,
+        seconds,
+    })
+}
