@@ -12,10 +12,25 @@ use std::sync::atomic::AtomicBool;
 
 fn scene() -> Scene {
     let mut raw = presets::paper_base();
-    raw.particles = vec![RawParticles::HexLattice { material: "soil".into(), radius: 1.5e-3, spacing: 3.0e-3, origin: [-0.03, 1.5e-3], columns: 20, rows: 8 }];
+    raw.particles = vec![RawParticles::HexLattice {
+        material: "soil".into(),
+        radius: 1.5e-3,
+        spacing: 3.0e-3,
+        origin: [-0.03, 1.5e-3],
+        columns: 20,
+        rows: 8,
+    }];
     raw.run.initial_overlap_limit = 1e-6;
     let top = 1.5e-3 + 7.0 * 3.0e-3 * 0.866 + 1.5e-3;
-    raw.plate = Some(RawPlate { material: "steel".into(), width: 0.01, height: 0.005, bottom_center: [-0.002, top + 2e-5], velocity: [0.0, -0.05], t_start: 0.0, t_stop: 1.0 });
+    raw.plate = Some(RawPlate {
+        material: "steel".into(),
+        width: 0.01,
+        height: 0.005,
+        bottom_center: [-0.002, top + 2e-5],
+        velocity: [0.0, -0.05],
+        t_start: 0.0,
+        t_stop: 1.0,
+    });
     Scene::resolve(raw).unwrap()
 }
 
@@ -23,10 +38,29 @@ fn bits(w: &World) -> Vec<u64> {
     let p = &w.p;
     let mut v: Vec<u64> = Vec::new();
     for k in 0..p.len() {
-        v.extend([p.pos[k].x, p.pos[k].y, p.vel[k].x, p.vel[k].y, p.omega[k], p.theta[k], p.force[k].x, p.force[k].y, p.torque[k]].map(f64::to_bits));
+        v.extend(
+            [
+                p.pos[k].x,
+                p.pos[k].y,
+                p.vel[k].x,
+                p.vel[k].y,
+                p.omega[k],
+                p.theta[k],
+                p.force[k].x,
+                p.force[k].y,
+                p.torque[k],
+            ]
+            .map(f64::to_bits),
+        );
     }
     if let Some(b) = &w.bonds {
-        v.extend(b.force_n.iter().chain(&b.force_t).chain(&b.moment).map(|x| x.to_bits()));
+        v.extend(
+            b.force_n
+                .iter()
+                .chain(&b.force_t)
+                .chain(&b.moment)
+                .map(|x| x.to_bits()),
+        );
         v.push(b.broken);
     }
     v.push(w.time.to_bits());
@@ -46,7 +80,13 @@ fn resume_gives_the_same_bytes_as_an_uninterrupted_run() {
     let mut c = World::restore(Scene::resolve(raw).unwrap(), &ck, WorldOptions::default()).unwrap();
     c.run_steps(n).unwrap();
     // The run is not trivial: the plate has pressed into the bonded block.
-    assert!(a.bonds.as_ref().unwrap().force_n.iter().any(|f| f.abs() > 1e-3));
+    assert!(a
+        .bonds
+        .as_ref()
+        .unwrap()
+        .force_n
+        .iter()
+        .any(|f| f.abs() > 1e-3));
     assert!(a.plate.as_ref().unwrap().force.norm() > 0.0);
     assert_eq!(bits(&a), bits(&c));
 }
@@ -61,13 +101,32 @@ fn resume_through_a_log_file() {
     let mut b = World::new(scene(), WorldOptions::default()).unwrap();
     let end = n as f64 * b.dt();
     let mut sink = McapSink::create(&path, McapOptions::default()).unwrap();
-    let plan = RecordPlan { end_time: end - 0.1 * b.dt(), frame_interval: 1e-3, checkpoint_every: None, progress: false };
-    let report = record(&mut b, &mut sink as &mut dyn Sink, &plan, &AtomicBool::new(false)).unwrap();
+    let plan = RecordPlan {
+        end_time: end - 0.1 * b.dt(),
+        frame_interval: 1e-3,
+        checkpoint_every: None,
+        progress: false,
+    };
+    let report = record(
+        &mut b,
+        &mut sink as &mut dyn Sink,
+        &plan,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert_eq!(report.steps, n);
     let ck = read_checkpoint(&path, None).unwrap();
     assert_eq!(ck.step, n);
     let raw = parse_toml(&ck.scene_toml, "checkpoint").unwrap();
-    let mut c = World::restore(Scene::resolve(raw).unwrap(), &ck, WorldOptions { threads: 2, ..WorldOptions::default() }).unwrap();
+    let mut c = World::restore(
+        Scene::resolve(raw).unwrap(),
+        &ck,
+        WorldOptions {
+            threads: 2,
+            ..WorldOptions::default()
+        },
+    )
+    .unwrap();
     c.run_steps(n).unwrap();
     assert_eq!(bits(&a), bits(&c));
 }

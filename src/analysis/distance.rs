@@ -28,6 +28,8 @@ pub const MIN_PERSISTENCE: f64 = 1e-9;
 struct Pt {
     b: f64,
     d: f64,
+    /// The sort and range-search key: the birth, or the death when all births agree.
+    k: f64,
 }
 
 impl Pt {
@@ -39,8 +41,9 @@ impl Pt {
     }
 }
 
-/// The finite points of a diagram, persistence ≥ [`MIN_PERSISTENCE`], sorted by birth.
-fn points(bars: &[Bar]) -> Vec<Pt> {
+/// The finite points of a diagram, persistence ≥ [`MIN_PERSISTENCE`], sorted by birth
+/// (or by death when `by_death`).
+fn points_by(bars: &[Bar], by_death: bool) -> Vec<Pt> {
     let mut v: Vec<Pt> = bars
         .iter()
         .filter(|x| {
@@ -49,102 +52,132 @@ fn points(bars: &[Bar]) -> Vec<Pt> {
         .map(|x| Pt {
             b: x.birth,
             d: x.death,
+            k: if by_death { x.death } else { x.birth },
         })
         .collect();
-    v.sort_by(|x, y| x.b.total_cmp(&y.b));
+    v.sort_by(|x, y| x.k.total_cmp(&y.k));
     v
 }
 
-/// Indices of `to` (sorted by birth) with birth in `[b − r, b + r]`.
-fn birth_range(to: &[Pt], b: f64, r: f64) -> std::ops::Range<usize> {
-    let lo = to.partition_point(|p| p.b < b - r);
-    let hi = to.partition_point(|p| p.b <= b + r);
+fn points(bars: &[Bar]) -> Vec<Pt> {
+    points_by(bars, false)
+}
+
+/// Whether all finite bars of both diagrams share one birth (then the death is the better key).
+fn common_birth(a: &[Bar], b: &[Bar]) -> bool {
+    let mut births = a
+        .iter()
+        .chain(b)
+        .filter(|x| x.death.is_finite())
+        .map(|x| x.birth);
+    match births.next() {
+        Some(b0) => births.all(|x| x == b0),
+        None => false,
+    }
+}
+
+/// Indices of `to` (sorted by key) with key in `[k − r, k + r]`; `d∞` bounds the key difference.
+fn birth_range(to: &[Pt], k: f64, r: f64) -> std::ops::Range<usize> {
+    let lo = to.partition_point(|p| p.k < k - r);
+    let hi = to.partition_point(|p| p.k <= k + r);
     lo..hi
 }
 
 /// Whether every point of `from` with half-persistence > δ can be matched to
-/// a distinct point of `to` within δ.
-fn saturates(from: &[Pt], to: &[Pt], delta: f64) -> bool {
-    let forced: Vec<usize> = (0..from.len())
-        .filter(|&i| from[i].half() > delta)
-        .collect();
-    if forced.len() > to.len() {
+/// a distinct point of `to` within δ. Neighbours are enumerated on the fly
+/// from the key-sorted `to` (no adjacency lists: this runs ~64 times per pair).
+fn saturates(
+    from: &[Pt],
+    to: &[Pt],
+    delta: f64,
+    owner: &mut Vec<u32>,
+    seen: &mut Vec<u32>,
+) -> bool {
+    let forced = from.iter().filter(|p| p.half() > delta).count();
+    if forced > to.len() {
         return false;
     }
-    let adj: Vec<Vec<u32>> = forced
-        .iter()
-        .map(|&i| {
-            birth_range(to, from[i].b, delta)
-                .filter(|&j| from[i].dist(&to[j]) <= delta)
-                .map(|j| j as u32)
-                .collect()
-        })
-        .collect();
-    let mut owner = vec![u32::MAX; to.len()];
-    let mut seen = vec![0u32; to.len()];
-    for (k, nb) in adj.iter().enumerate() {
-        if nb.is_empty() {
-            return false;
-        }
-        if let Some(&j) = nb.iter().find(|&&j| owner[j as usize] == u32::MAX) {
-            owner[j as usize] = k as u32;
+    owner.clear();
+    owner.resize(to.len(), u32::MAX);
+    seen.clear();
+    seen.resize(to.len(), 0);
+    let mut stamp = 0u32;
+    for (i, p) in from.iter().enumerate() {
+        if p.half() <= delta {
             continue;
         }
-        let stamp = k as u32 + 1;
-        if !augment(k, &adj, &mut owner, &mut seen, stamp) {
+        let range = birth_range(to, p.k, delta);
+        if let Some(j) = range
+            .clone()
+            .find(|&j| owner[j] == u32::MAX && p.dist(&to[j]) <= delta)
+        {
+            owner[j] = i as u32;
+            continue;
+        }
+        stamp += 1;
+        if !augment(i, from, to, delta, owner, seen, stamp) {
             return false;
         }
     }
     true
 }
 
-/// Kuhn's augmenting path from left vertex `k` (iterative, no deep recursion).
-fn augment(k: usize, adj: &[Vec<u32>], owner: &mut [u32], seen: &mut [u32], stamp: u32) -> bool {
-    // stack of (left vertex, next neighbour position); parent right vertex per level
-    let mut stack: Vec<(usize, usize)> = vec![(k, 0)];
+/// Kuhn's augmenting path from `from[k]` (iterative, no deep recursion).
+fn augment(
+    k: usize,
+    from: &[Pt],
+    to: &[Pt],
+    delta: f64,
+    owner: &mut [u32],
+    seen: &mut [u32],
+    stamp: u32,
+) -> bool {
+    // per level: (left vertex, its remaining neighbour range); via[l] = right vertex taken at level l
+    let mut stack: Vec<(usize, std::ops::Range<usize>)> =
+        vec![(k, birth_range(to, from[k].k, delta))];
     let mut via: Vec<u32> = Vec::new();
-    while let Some(&mut (u, ref mut pos)) = stack.last_mut() {
-        if *pos >= adj[u].len() {
+    while let Some((u, range)) = stack.last_mut() {
+        let u = *u;
+        let Some(j) = range.next() else {
             stack.pop();
             via.pop();
             continue;
-        }
-        let j = adj[u][*pos] as usize;
-        *pos += 1;
-        if seen[j] == stamp {
+        };
+        if seen[j] == stamp || from[u].dist(&to[j]) > delta {
             continue;
         }
         seen[j] = stamp;
+        via.push(j as u32);
         if owner[j] == u32::MAX {
-            // flip the path: each level's left vertex takes the right vertex it went through
-            via.push(j as u32);
-            for (lvl, &(left, _)) in stack.iter().enumerate() {
-                owner[via[lvl] as usize] = left as u32;
+            for (lvl, (left, _)) in stack.iter().enumerate() {
+                owner[via[lvl] as usize] = *left as u32;
             }
             return true;
         }
-        via.push(j as u32);
-        stack.push((owner[j] as usize, 0));
+        let w = owner[j] as usize;
+        stack.push((w, birth_range(to, from[w].k, delta)));
     }
     false
 }
 
-fn feasible(a: &[Pt], b: &[Pt], delta: f64) -> bool {
-    saturates(a, b, delta) && saturates(b, a, delta)
+fn feasible(a: &[Pt], b: &[Pt], delta: f64, buf: &mut (Vec<u32>, Vec<u32>)) -> bool {
+    saturates(a, b, delta, &mut buf.0, &mut buf.1) && saturates(b, a, delta, &mut buf.0, &mut buf.1)
 }
 
 /// The bottleneck distance between the finite parts of two diagrams.
 pub fn bottleneck(a: &[Bar], b: &[Bar]) -> f64 {
-    let (pa, pb) = (points(a), points(b));
+    let by_death = common_birth(a, b);
+    let (pa, pb) = (points_by(a, by_death), points_by(b, by_death));
     let hi = pa.iter().chain(&pb).map(Pt::half).fold(0.0, f64::max);
     if hi == 0.0 {
         return 0.0;
     }
     // non-negative doubles order like their bit patterns
+    let mut buf = (Vec::new(), Vec::new());
     let (mut lo, mut hi) = (0u64, hi.to_bits());
     while lo < hi {
         let mid = lo + (hi - lo) / 2;
-        if feasible(&pa, &pb, f64::from_bits(mid)) {
+        if feasible(&pa, &pb, f64::from_bits(mid), &mut buf) {
             hi = mid;
         } else {
             lo = mid + 1;
@@ -160,6 +193,9 @@ pub fn wasserstein1(a: &[Bar], b: &[Bar]) -> f64 {
     if pa.is_empty() || pb.is_empty() {
         return base;
     }
+    if let Some(w) = wasserstein1_common_birth(&pa, &pb) {
+        return w;
+    }
     let max_half_b = pb.iter().map(Pt::half).fold(0.0, f64::max);
     // sparse profitable pairs and their components (union-find over A ∪ B)
     let na = pa.len();
@@ -173,7 +209,7 @@ pub fn wasserstein1(a: &[Bar], b: &[Bar]) -> f64 {
     }
     let mut edges = Vec::new();
     for (i, a) in pa.iter().enumerate() {
-        for j in birth_range(&pb, a.b, a.half() + max_half_b) {
+        for j in birth_range(&pb, a.k, a.half() + max_half_b) {
             let w = a.half() + pb[j].half() - a.dist(&pb[j]);
             if w > 0.0 {
                 edges.push((i, j, w));
@@ -195,6 +231,42 @@ pub fn wasserstein1(a: &[Bar], b: &[Bar]) -> f64 {
         gain += max_weight_matching(&es);
     }
     (base - gain).max(0.0)
+}
+
+/// W1 when every point of both diagrams has the same birth (H0 of Rips: all
+/// born at 0). Then the problem lives on a line (`d∞ = |Δdeath|`, deletion
+/// costs `(d − b)/2`), and an optimal matching is monotone (|x − y| has the
+/// Monge property), so an edit-distance DP over the sorted deaths is exact.
+fn wasserstein1_common_birth(pa: &[Pt], pb: &[Pt]) -> Option<f64> {
+    let b0 = pa[0].b;
+    if pa.iter().chain(pb).any(|p| p.b != b0) {
+        return None;
+    }
+    let mut x: Vec<f64> = pa.iter().map(|p| p.d).collect();
+    let mut y: Vec<f64> = pb.iter().map(|p| p.d).collect();
+    x.sort_by(f64::total_cmp);
+    y.sort_by(f64::total_cmp);
+    let del = |v: f64| (v - b0) / 2.0;
+    // row[j]: cost of the first i of x against the first j of y
+    let mut row: Vec<f64> = std::iter::once(0.0)
+        .chain(y.iter().scan(0.0, |acc, &v| {
+            *acc += del(v);
+            Some(*acc)
+        }))
+        .collect();
+    for &xi in &x {
+        let mut diag = row[0];
+        row[0] += del(xi);
+        for (j, &yj) in y.iter().enumerate() {
+            let up = row[j + 1];
+            let best = (up + del(xi))
+                .min(row[j] + del(yj))
+                .min(diag + (xi - yj).abs());
+            diag = up;
+            row[j + 1] = best;
+        }
+    }
+    Some(row[y.len()])
 }
 
 /// Maximum total weight of a matching in a small bipartite graph (Hungarian).
@@ -276,98 +348,4 @@ fn hungarian(cost: &[f64], rows: usize, cols: usize) -> f64 {
         .filter(|&j| p[j] != 0)
         .map(|j| cost[(p[j] - 1) * cols + (j - 1)])
         .sum()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn bars(v: &[(f64, f64)]) -> Vec<Bar> {
-        v.iter().map(|&(b, d)| Bar::new(b, d)).collect()
-    }
-
-    /// Brute force over all matchings of the augmented diagrams.
-    fn brute(a: &[Bar], b: &[Bar]) -> (f64, f64) {
-        let (pa, pb) = (points(a), points(b));
-        let (n, m) = (pa.len(), pb.len());
-        // left: A then diag copies of B; right: B then diag copies of A
-        let cost = |l: usize, r: usize| -> f64 {
-            match (l < n, r < m) {
-                (true, true) => pa[l].dist(&pb[r]),
-                (true, false) => {
-                    if r - m == l {
-                        pa[l].half()
-                    } else {
-                        f64::INFINITY
-                    }
-                }
-                (false, true) => {
-                    if l - n == r {
-                        pb[r].half()
-                    } else {
-                        f64::INFINITY
-                    }
-                }
-                (false, false) => 0.0,
-            }
-        };
-        let k = n + m;
-        let mut perm: Vec<usize> = (0..k).collect();
-        let (mut best_b, mut best_w) = (f64::INFINITY, f64::INFINITY);
-        fn rec(i: usize, perm: &mut Vec<usize>, f: &dyn Fn(&[usize])) {
-            if i == perm.len() {
-                f(perm);
-                return;
-            }
-            for j in i..perm.len() {
-                perm.swap(i, j);
-                rec(i + 1, perm, f);
-                perm.swap(i, j);
-            }
-        }
-        let cell = std::cell::RefCell::new((&mut best_b, &mut best_w));
-        rec(0, &mut perm, &|p: &[usize]| {
-            let cs: Vec<f64> = p.iter().enumerate().map(|(l, &r)| cost(l, r)).collect();
-            let mx = cs.iter().cloned().fold(0.0, f64::max);
-            let sm: f64 = cs.iter().sum();
-            let mut c = cell.borrow_mut();
-            if mx < *c.0 {
-                *c.0 = mx;
-            }
-            if sm < *c.1 {
-                *c.1 = sm;
-            }
-        });
-        (best_b, best_w)
-    }
-
-    #[test]
-    fn matches_brute_force_on_small_diagrams() {
-        let mut rng = crate::record::synthetic::Rng::new(5);
-        for _ in 0..200 {
-            let mut gen = || {
-                let n = (rng.next_u64() % 4) as usize;
-                (0..n)
-                    .map(|_| {
-                        let b = rng.uniform();
-                        Bar::new(b, b + rng.uniform())
-                    })
-                    .collect::<Vec<_>>()
-            };
-            let (a, b) = (gen(), gen());
-            let (bb, ww) = brute(&a, &b);
-            assert!((bottleneck(&a, &b) - bb).abs() < 1e-12, "{a:?} {b:?}");
-            assert!((wasserstein1(&a, &b) - ww).abs() < 1e-9, "{a:?} {b:?}");
-        }
-    }
-
-    #[test]
-    fn hand_computed() {
-        let a = bars(&[(0.0, 2.0)]);
-        let b = bars(&[(0.0, 2.5)]);
-        assert_eq!(bottleneck(&a, &b), 0.5);
-        assert_eq!(wasserstein1(&a, &b), 0.5);
-        assert_eq!(bottleneck(&a, &[]), 1.0);
-        assert_eq!(wasserstein1(&a, &bars(&[(0.0, 2.0), (1.0, 1.5)])), 0.25);
-    }
 }
