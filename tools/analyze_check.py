@@ -1,0 +1,213 @@
+#!/usr/bin/env python3
+"""Independent check of `slope-topo analyze` output.
+
+Reads the log with the upstream Python `mcap` + `mcap-protobuf-support`
+packages, decoding with ONLY the schemas embedded in the log (none of our Rust
+code), un-shuffles `shuffled_f32` blocks (src/record/shuffle.rs: all first
+bytes, then all second bytes, ... of the little-endian f32s, fields in message
+order) when the repeated float fields are empty, rebuilds the force-chain
+network of several frames with the rule of src/analysis/network.rs, computes
+the barcodes with GUDHI (Z/2, `persistence_dim_max=True`) and compares them
+with OUTDIR/barcodes.json using tools/compare_barcodes.py's rule (rtol 1e-6).
+Node and edge counts must agree exactly.
+
+Network rule: links are particle-particle contacts with force_n > 0 and/or
+intact bonds with |force_n| (`both`: one link per pair, the larger force);
+candidates have at least one end in the region; the force cut (`mean`: the
+mean over candidates) keeps f >= cut; nodes are region particles with a kept
+link; edges are kept links with both ends in the region.
+Rips: centres / mean node diameter, edges with distance <= threshold.
+Force: flag complex, edge value -f/<f> (<f> = mean edge force), vertex birth
+-f_max/<f> of its strongest kept link.
+
+Usage: analyze_check.py LOG OUTDIR [--frames K] [--rtol 1e-6]
+Exit: 0 all match, 1 mismatch, 2 unreadable input.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import compare_barcodes  # noqa: E402
+
+
+def unshuffle(block, fields, n):
+    a = np.frombuffer(block, "u1")
+    if a.size != 4 * fields * n:
+        raise ValueError(f"shuffled_f32 of {a.size} bytes does not hold {fields} fields of {n} floats")
+    return a.reshape(4, -1).T.copy().view("<f4").reshape(fields, -1)
+
+
+def floats(msg, names, n):
+    """The repeated float fields `names` (n values each), un-shuffled when needed."""
+    first = getattr(msg, names[0])
+    if len(first) == n or n == 0:
+        return [np.asarray(getattr(msg, f), dtype=np.float32) for f in names]
+    blk = bytes(msg.shuffled_f32)
+    fields = len(blk) // (4 * n)
+    arr = unshuffle(blk, fields, n)
+    return [arr[k] for k in range(len(names))]
+
+
+def read(log, want_ns):
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    scene, frames = None, {t: {} for t in want_ns}
+    with open(log, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, ch, msg, obj in reader.iter_decoded_messages(
+                topics=["/dem/scene", "/dem/particles", "/dem/contacts", "/dem/bonds"]):
+            if ch.topic == "/dem/scene":
+                scene = obj
+            elif msg.log_time in frames:
+                frames[msg.log_time][ch.topic] = obj
+    return scene, frames
+
+
+def network(fr, radius, region, links, cut_spec):
+    p = fr["/dem/particles"]
+    n = len(p.x) if len(p.x) else len(bytes(p.shuffled_f32)) // 24
+    x, y = floats(p, ["x", "y", "vx", "vy", "theta", "omega"], n)[:2]
+    x, y = x.astype(np.float64), y.astype(np.float64)
+    (x0, x1), (y0, y1) = region
+    inside = np.ones(n, bool)
+    if x0 is not None:
+        inside = (x0 * 1e-3 <= x) & (x <= x1 * 1e-3) & (y0 * 1e-3 <= y) & (y <= y1 * 1e-3)
+    link = {}
+
+    def put(i, j, f):
+        if i == j:
+            return
+        k = (min(i, j), max(i, j))
+        link[k] = max(link.get(k, f), f)
+
+    if links in ("contacts", "both"):
+        c = fr.get("/dem/contacts")
+        if c is None:
+            raise ValueError("frame without /dem/contacts")
+        m = len(c.i)
+        fn = floats(c, ["force_n", "force_t", "overlap"], m)[0].astype(np.float64)
+        kind = list(c.kind) if len(c.kind) else [0] * m
+        for k in range(m):
+            if kind[k] == 0 and fn[k] > 0:
+                put(int(c.i[k]), int(c.j[k]), float(fn[k]))
+    if links in ("bonds", "both"):
+        b = fr.get("/dem/bonds")
+        if b is not None:
+            m = len(b.i)
+            fn = floats(b, ["force_n", "force_t", "moment"], m)[0].astype(np.float64)
+            for k in range(m):
+                put(int(b.i[k]), int(b.j[k]), abs(float(fn[k])))
+    cand = [(i, j, f) for (i, j), f in link.items() if i < n and j < n and (inside[i] or inside[j])]
+    if cut_spec == "none":
+        cut = 0.0
+    elif cut_spec == "mean":
+        cut = sum(f for _, _, f in cand) / len(cand) if cand else 0.0
+    else:
+        cut = float(cut_spec)
+    kept = [l for l in cand if l[2] >= cut]
+    strongest = {}
+    for i, j, f in kept:
+        for v in (i, j):
+            if inside[v]:
+                strongest[v] = max(strongest.get(v, -math.inf), f)
+    ids = sorted(strongest)
+    idx = {v: k for k, v in enumerate(ids)}
+    edges = [(idx[i], idx[j], f) for i, j, f in kept if inside[i] and inside[j]]
+    pos = np.array([[x[v], y[v]] for v in ids]).reshape(-1, 2)
+    rad = np.array([radius[v] for v in ids])
+    return ids, pos, rad, [strongest[v] for v in ids], edges
+
+
+def barcode_rips(pos, rad, threshold, max_dim):
+    import gudhi
+
+    if len(pos) == 0:
+        return {k: [] for k in range(max_dim + 1)}
+    pts = pos / (2.0 * rad.mean())
+    st = gudhi.RipsComplex(points=pts, max_edge_length=threshold).create_simplex_tree(max_dimension=max_dim + 1)
+    return intervals(st, max_dim)
+
+
+def barcode_force(strongest, edges, max_dim):
+    import gudhi
+
+    st = gudhi.SimplexTree()
+    mean = sum(f for _, _, f in edges) / len(edges) if edges else max(strongest + [1e-300])
+    for v, f in enumerate(strongest):
+        st.insert([v], filtration=-f / mean)
+    for u, v, f in edges:
+        st.insert([u, v], filtration=-f / mean)
+    st.expansion(max_dim + 1)
+    return intervals(st, max_dim)
+
+
+def intervals(st, max_dim):
+    st.persistence(homology_coeff_field=2, min_persistence=0, persistence_dim_max=True)
+    out = {}
+    for k in range(max_dim + 1):
+        bars = []
+        for b, d in st.persistence_intervals_in_dimension(k):
+            if math.isfinite(d) and d - b <= 1e-9 * max(1.0, abs(d)):
+                continue
+            bars.append((float(b), float(d)))
+        out[k] = bars
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("log")
+    ap.add_argument("outdir")
+    ap.add_argument("--frames", type=int, default=4)
+    ap.add_argument("--rtol", type=float, default=1e-6)
+    a = ap.parse_args()
+    try:
+        bj = json.load(open(os.path.join(a.outdir, "barcodes.json")))
+        sm = json.load(open(os.path.join(a.outdir, "summary.json")))
+    except (OSError, ValueError) as e:
+        print(f"analyze_check: cannot read {a.outdir}: {e}", file=sys.stderr)
+        return 2
+    frames = bj["frames"]
+    if not frames:
+        print("analyze_check: barcodes.json has no frames", file=sys.stderr)
+        return 1
+    k = min(a.frames, len(frames))
+    pick = sorted({round(i * (len(frames) - 1) / max(k - 1, 1)) for i in range(k)})
+    chosen = {round(frames[i]["time"] * 1e9): frames[i] for i in pick}
+    scene, logf = read(a.log, set(chosen))
+    radius = list(scene.radius)
+    reg = sm["region"]
+    region = (tuple(reg["x_mm"]), tuple(reg["y_mm"]))
+    ok = True
+    for t, fr in sorted(chosen.items()):
+        got = logf.get(t, {})
+        if "/dem/particles" not in got:
+            print(f"frame at {t} ns: not found in the log")
+            ok = False
+            continue
+        ids, pos, rad, strongest, edges = network(got, radius, region, sm["links"], str(sm["force_threshold"]))
+        if (len(ids), len(edges)) != (fr["nodes"], fr["edges"]):
+            print(f"t={fr['time']:.6f} s: network differs: python {len(ids)} nodes/{len(edges)} edges, "
+                  f"slope-topo {fr['nodes']}/{fr['edges']}")
+            ok = False
+        if sm["filtration"] == "rips":
+            ref = barcode_rips(pos, rad, sm["threshold"], sm["max_dim"])
+        else:
+            ref = barcode_force(strongest, edges, sm["max_dim"])
+        cand = {int(key[3:]): [(b, math.inf if d is None else d) for b, d in v]
+                for key, v in fr.items() if key.startswith("dim")}
+        same, reps = compare_barcodes.compare(ref, cand, rtol=a.rtol)
+        print(f"t={fr['time']:.6f} s ({len(ids)} nodes): {compare_barcodes.summary(same, reps)}")
+        ok = ok and same
+    print("analyze_check: " + ("MATCH" if ok else "MISMATCH") + f" on {len(chosen)} frames")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
