@@ -218,19 +218,31 @@ pub fn wasserstein1(a: &[Bar], b: &[Bar]) -> f64 {
             }
         }
     }
-    let mut comp_edges: std::collections::HashMap<usize, Vec<(usize, usize, f64)>> =
+    let mut comp_edges: std::collections::BTreeMap<usize, Vec<(usize, usize, f64)>> =
         Default::default();
     for e in edges {
         let r = find(&mut parent, e.0);
         comp_edges.entry(r).or_default().push(e);
     }
-    let mut gain = 0.0;
-    let mut roots: Vec<_> = comp_edges.into_iter().collect();
-    roots.sort_by_key(|(r, _)| *r); // deterministic summation order
-    for (_, es) in roots {
-        gain += max_weight_matching(&es);
+    // sum the costs of the optimal matching itself (not base − gain, whose
+    // cancellation would leave ~1e-14 for identical diagrams)
+    let (mut used_a, mut used_b) = (vec![false; na], vec![false; pb.len()]);
+    let mut total = 0.0;
+    for (_, es) in comp_edges {
+        for (i, j) in max_weight_matching(&es) {
+            used_a[i] = true;
+            used_b[j] = true;
+            total += pa[i].dist(&pb[j]);
+        }
     }
-    (base - gain).max(0.0)
+    let unmatched = |p: &[Pt], used: &[bool]| -> f64 {
+        p.iter()
+            .zip(used)
+            .filter(|(_, u)| !**u)
+            .map(|(p, _)| p.half())
+            .sum()
+    };
+    total + unmatched(&pa, &used_a) + unmatched(&pb, &used_b)
 }
 
 /// W1 when every point of both diagrams has the same birth (H0 of Rips: all
@@ -270,7 +282,7 @@ fn wasserstein1_common_birth(pa: &[Pt], pb: &[Pt]) -> Option<f64> {
 }
 
 /// Maximum total weight of a matching in a small bipartite graph (Hungarian).
-fn max_weight_matching(edges: &[(usize, usize, f64)]) -> f64 {
+fn max_weight_matching(edges: &[(usize, usize, f64)]) -> Vec<(usize, usize)> {
     let mut left: Vec<usize> = edges.iter().map(|e| e.0).collect();
     let mut right: Vec<usize> = edges.iter().map(|e| e.1).collect();
     left.sort_unstable();
@@ -291,11 +303,22 @@ fn max_weight_matching(edges: &[(usize, usize, f64)]) -> f64 {
         let (r, c) = if transpose { (rj, li) } else { (li, rj) };
         cost[r * cols + c] = -w;
     }
-    -hungarian(&cost, rows, cols)
+    hungarian(&cost, rows, cols)
+        .into_iter()
+        .filter(|&(r, c)| cost[r * cols + c] < 0.0)
+        .map(|(r, c)| {
+            if transpose {
+                (left[c], right[r])
+            } else {
+                (left[r], right[c])
+            }
+        })
+        .collect()
 }
 
-/// Minimum-cost assignment of `rows ≤ cols` rows (dense, O(rows²·cols)).
-fn hungarian(cost: &[f64], rows: usize, cols: usize) -> f64 {
+/// Minimum-cost assignment of `rows ≤ cols` rows (dense, O(rows²·cols)):
+/// the `(row, column)` pairs.
+fn hungarian(cost: &[f64], rows: usize, cols: usize) -> Vec<(usize, usize)> {
     let inf = f64::INFINITY;
     let (mut u, mut v) = (vec![0.0; rows + 1], vec![0.0; cols + 1]);
     let mut p = vec![0usize; cols + 1]; // p[j]: row assigned to column j (1-based, 0 = none)
@@ -346,6 +369,6 @@ fn hungarian(cost: &[f64], rows: usize, cols: usize) -> f64 {
     }
     (1..=cols)
         .filter(|&j| p[j] != 0)
-        .map(|j| cost[(p[j] - 1) * cols + (j - 1)])
-        .sum()
+        .map(|j| (p[j] - 1, j - 1))
+        .collect()
 }

@@ -158,10 +158,15 @@ fn select(log: &Log, spec: WindowSpec) -> Result<Vec<u64>, AnalysisError> {
             Ok(vec![best])
         }
         WindowSpec::Range(s, e) => {
-            let (sn, en) = (
-                time_to_ns(s.max(0.0)).unwrap_or(0),
-                time_to_ns(e).unwrap_or(u64::MAX),
-            );
+            // frame times jitter a little around the nominal grid (dt need not divide the
+            // frame interval): a quarter frame of slack at both ends keeps "..0.1s" inclusive
+            let gap = if times.len() > 1 {
+                (last - first) / (times.len() as u64 - 1)
+            } else {
+                0
+            };
+            let sn = time_to_ns(s.max(0.0)).unwrap_or(0).saturating_sub(gap / 4);
+            let en = time_to_ns(e).unwrap_or(u64::MAX).saturating_add(gap / 4);
             let sel: Vec<u64> = times
                 .iter()
                 .copied()

@@ -16,7 +16,8 @@
 //!    - `h1_death_gt_1.5`: the count of H1 bars with death > 1.5,
 //!    - `h1_len_gt_1.5`: the count of H1 bars with length > 1.5.
 //!
-//! Defaults: `k = 3`, `persist = 3`, `baseline = 0.2`.
+//! Frames with fewer than 2 nodes are left out. Defaults: `k = 3`,
+//! `persist = 3`, `baseline = 0.2`.
 
 use super::indicators::Indicators;
 use serde::Serialize;
@@ -118,8 +119,12 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Applies `rule` to the indicator series (in time order).
+/// Applies `rule` to the indicator series (in time order). Frames with fewer
+/// than 2 nodes (e.g. the first frame of a run, before contacts are detected)
+/// carry no topology and are left out.
 pub fn evaluate(series: &[Indicators], rule: &WarningRule) -> Warning {
+    let series: Vec<Indicators> = series.iter().filter(|s| s.nodes >= 2).cloned().collect();
+    let series = &series[..];
     let nb = ((series.len() as f64 * rule.baseline).ceil() as usize).max(MIN_BASELINE);
     let mut out = Warning {
         rule: *rule,
