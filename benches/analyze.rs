@@ -38,23 +38,34 @@ fn main() {
         size as f64 / 1e6,
         t.elapsed().as_secs_f64()
     );
-    let opts = AnalyzeOptions {
-        window: WindowSpec::Range(0.0, 1e9),
-        region: Some("-1e6:1e6,-1e6:1e6".into()),
-        out: dir.path().join("out"),
-        ..Default::default()
+    let run = |frames_end: f64, distances: bool| {
+        let opts = AnalyzeOptions {
+            window: WindowSpec::Range(0.0, frames_end),
+            region: Some("-1e6:1e6,-1e6:1e6".into()),
+            out: dir.path().join("out"),
+            distances,
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let r = analyze(&log, &opts).expect("analyze");
+        let secs = t.elapsed().as_secs_f64();
+        let n = r.series.len().max(1) as f64;
+        let nodes = r.series.iter().map(|s| s.nodes).sum::<usize>() as f64 / n;
+        let h1 = r.series.iter().map(|s| s.dims[1].bars).sum::<usize>() as f64 / n;
+        println!(
+            "analyze (distances {}): {} frames, {nodes:.0} nodes and {h1:.0} H1 bars per frame, {secs:.2} s end to end ({:.1} ms/frame, {} threads)",
+            if distances { "on" } else { "off" },
+            r.series.len(),
+            1e3 * secs / n,
+            rayon::current_num_threads()
+        );
     };
-    let t = Instant::now();
-    let r = analyze(&log, &opts).expect("analyze");
-    let secs = t.elapsed().as_secs_f64();
-    let nodes =
-        r.series.iter().map(|s| s.nodes).sum::<usize>() as f64 / r.series.len().max(1) as f64;
-    let h1 = r.series.iter().map(|s| s.dims[1].bars).sum::<usize>() as f64
-        / r.series.len().max(1) as f64;
-    println!(
-        "analyze: {} frames, {nodes:.0} nodes and {h1:.0} H1 bars per frame, {secs:.2} s end to end ({:.1} ms/frame, {} threads) [target <= 10 s]",
-        r.series.len(),
-        1e3 * secs / r.series.len().max(1) as f64,
-        rayon::current_num_threads()
+    let frame_dt = 500.0 * 2e-6;
+    // the whole window without the distances: the issue-6 target (<= 10 s)
+    run(1e9, false);
+    // with the exact distances on the first ANALYZE_DIST_FRAMES frames
+    run(
+        env("ANALYZE_DIST_FRAMES", 50) as f64 * frame_dt - frame_dt / 2.0,
+        true,
     );
 }

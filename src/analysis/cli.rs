@@ -54,6 +54,9 @@ pub struct AnalyzeArgs {
     /// Frames per parallel batch (memory is a few batches).
     #[arg(long, default_value_t = 32)]
     pub batch: usize,
+    /// Skip the bottleneck/W1 distances to the previous frame (their columns stay empty).
+    #[arg(long)]
+    pub no_distances: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -102,6 +105,7 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
         },
         batch: a.batch,
         progress: !a.quiet,
+        distances: !a.no_distances,
     };
     let r = analyze(&a.log, &opts)?;
     let sparse = r.series.iter().filter(|s| s.nodes < 2).count();

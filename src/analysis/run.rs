@@ -82,6 +82,9 @@ pub struct AnalyzeOptions {
     pub batch: usize,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// Compute the bottleneck and W1 distances to the previous frame (exact;
+    /// the W1 Hungarian step dominates the run time on large dense diagrams).
+    pub distances: bool,
 }
 
 impl Default for AnalyzeOptions {
@@ -98,6 +101,7 @@ impl Default for AnalyzeOptions {
             warning: WarningRule::default(),
             batch: 32,
             progress: false,
+            distances: true,
         }
     }
 }
@@ -417,7 +421,9 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             .into_par_iter()
             .map(|i| {
                 let d = &done[i];
-                let p = if i == 0 {
+                let p = if !opts.distances {
+                    None
+                } else if i == 0 {
                     prev.as_ref()
                 } else {
                     Some(&done[i - 1].barcode)
@@ -550,6 +556,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             "detail": warn,
             "rule": "first frame after the baseline from which an indicator stays above median + k*1.4826*MAD of the baseline for `persist` frames; watched: h0_max_death, h0_sd_death, h0_tp, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs)",
         },
+        "distances": opts.distances,
         "plotted_times": plotted,
         "seconds": seconds,
     });
