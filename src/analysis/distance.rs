@@ -289,41 +289,52 @@ fn max_weight_matching(edges: &[(usize, usize, f64)]) -> Vec<(usize, usize)> {
     left.dedup();
     right.sort_unstable();
     right.dedup();
-    let transpose = left.len() > right.len();
-    let (rows, cols) = if transpose {
-        (right.len(), left.len())
-    } else {
-        (left.len(), right.len())
-    };
-    // cost = −w; a missing pair costs 0 (= both to the diagonal)
-    let mut cost = vec![0.0; rows * cols];
+    // square k×k: padding rows/columns and missing pairs cost 0 (= to the diagonal)
+    let k = left.len().max(right.len());
+    let mut cost = vec![0.0; k * k];
     for &(i, j, w) in edges {
-        let li = left.binary_search(&i).unwrap_or(0);
-        let rj = right.binary_search(&j).unwrap_or(0);
-        let (r, c) = if transpose { (rj, li) } else { (li, rj) };
-        cost[r * cols + c] = -w;
+        let r = left.binary_search(&i).unwrap_or(0);
+        let c = right.binary_search(&j).unwrap_or(0);
+        cost[r * k + c] = -w;
     }
-    hungarian(&cost, rows, cols)
+    hungarian(&cost, k)
         .into_iter()
-        .filter(|&(r, c)| cost[r * cols + c] < 0.0)
-        .map(|(r, c)| {
-            if transpose {
-                (left[c], right[r])
-            } else {
-                (left[r], right[c])
-            }
-        })
+        .filter(|&(r, c)| cost[r * k + c] < 0.0)
+        .map(|(r, c)| (left[r], right[c]))
         .collect()
 }
 
-/// Minimum-cost assignment of `rows ≤ cols` rows (dense, O(rows²·cols)):
-/// the `(row, column)` pairs.
-fn hungarian(cost: &[f64], rows: usize, cols: usize) -> Vec<(usize, usize)> {
+/// Minimum-cost perfect assignment of a square `n×n` matrix: the
+/// `(row, column)` pairs. Hungarian algorithm (shortest augmenting paths with
+/// potentials), warm-started by column reduction (`v_j = min_i c_ij`, each
+/// column's argmin row taken when free): between consecutive frames most
+/// points have an obvious partner, so few rows need an augmenting search.
+fn hungarian(cost: &[f64], n: usize) -> Vec<(usize, usize)> {
+    let (rows, cols) = (n, n);
     let inf = f64::INFINITY;
     let (mut u, mut v) = (vec![0.0; rows + 1], vec![0.0; cols + 1]);
     let mut p = vec![0usize; cols + 1]; // p[j]: row assigned to column j (1-based, 0 = none)
     let mut way = vec![0usize; cols + 1];
+    let mut assigned = vec![false; rows + 1];
+    for j in 1..=cols {
+        let (mut best, mut arg) = (inf, 0);
+        for i in 1..=rows {
+            let c = cost[(i - 1) * cols + (j - 1)];
+            if c < best {
+                best = c;
+                arg = i;
+            }
+        }
+        v[j] = best; // u = 0: every reduced cost c − u − v ≥ 0
+        if !assigned[arg] {
+            assigned[arg] = true;
+            p[j] = arg; // tight: c = v
+        }
+    }
     for i in 1..=rows {
+        if assigned[i] {
+            continue;
+        }
         p[0] = i;
         let mut j0 = 0;
         let mut minv = vec![inf; cols + 1];
