@@ -331,10 +331,8 @@ fn hungarian(cost: &[f64], n: usize) -> Vec<(usize, usize)> {
             p[j] = arg; // tight: c = v
         }
     }
-    for i in 1..=rows {
-        if assigned[i] {
-            continue;
-        }
+    let free: Vec<usize> = (1..=rows).filter(|&i| !assigned[i]).collect();
+    for i in free {
         p[0] = i;
         let mut j0 = 0;
         let mut minv = vec![inf; cols + 1];

@@ -195,12 +195,11 @@ pub fn network_svg(
     doc.finish()
 }
 
+/// One time-series panel: its label and how to read the value off a frame.
+pub type Panel<'a> = (&'a str, fn(&Indicators) -> Option<f64>);
+
 /// Stacked time series of the chosen indicators with the trigger time marked.
-pub fn timeseries_svg(
-    series: &[Indicators],
-    panels: &[(&str, fn(&Indicators) -> Option<f64>)],
-    trigger: Option<f64>,
-) -> String {
+pub fn timeseries_svg(series: &[Indicators], panels: &[Panel<'_>], trigger: Option<f64>) -> String {
     let (w, ph, gap, left) = (760.0, 110.0, 34.0, 80.0);
     let mut doc = Document::new(w, 40.0 + panels.len() as f64 * (ph + gap));
     title(&mut doc, w / 2.0, "Indicators over time");

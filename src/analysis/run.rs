@@ -504,8 +504,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         opts.out.join("betti.svg"),
         &figures::betti_heatmap(&series, &grid, eps_label),
     )?);
-    type G = fn(&Indicators) -> Option<f64>;
-    let panels: Vec<(&str, G)> = vec![
+    let panels: Vec<figures::Panel> = vec![
         ("nodes", |i| Some(i.nodes as f64)),
         ("H0 largest death", |i| i.dims.first().map(|d| d.max_death)),
         ("H0 sd of deaths", |i| i.dims.first().map(|d| d.sd_death)),
