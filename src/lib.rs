@@ -12,9 +12,11 @@
 //! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
+//! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod bench;
 pub mod cli_sim;
 pub mod config;

@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Regenerate the GUDHI reference barcodes into a temp dir, run `slope-topo ph` on
 # every case and compare with tools/compare_barcodes.py (rtol 1e-6, atol 1e-9).
-# Needs the Python venv:  python3 -m venv .venv && .venv/bin/pip install -r tools/requirements-ph.txt
+# Needs the Python venv:  python3 -m venv .venv && .venv/bin/python -m pip install -r tools/requirements-ph.txt
 # Usage: tools/ph_check.sh [PYTHON] [SLOPE_TOPO]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${1:-.venv/bin/python}
 if [ ! -x "$PY" ] && [ "$PY" = .venv/bin/python ]; then
     python3 -m venv .venv
-    .venv/bin/pip install -q -r tools/requirements-ph.txt
+    .venv/bin/python -m pip install -q -r tools/requirements-ph.txt
 fi
 BIN=${2:-target/release/slope-topo}
 [ -x "$BIN" ] || cargo build --release --bin slope-topo

@@ -26,6 +26,8 @@ enum Cmd {
     Ph(slope::topo::cli::PhArgs),
     /// Velocity fields, monitoring point, plate force, broken bonds and the slip surface (figures, CSV, JSON).
     Kinematics(slope::kinematics::cli::KinematicsArgs),
+    /// Force-chain topology of a window: barcodes, indicators, figures and the early warning.
+    Analyze(slope::analysis::cli::AnalyzeArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +38,9 @@ fn main() -> ExitCode {
         Cmd::Ph(a) => slope::topo::cli::run(&a).map(|()| ExitCode::SUCCESS),
         Cmd::Kinematics(a) => slope::kinematics::cli::run(&a)
             .map(|_| ExitCode::SUCCESS)
+            .map_err(Into::into),
+        Cmd::Analyze(a) => slope::analysis::cli::run(&a)
+            .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
     };
     result.unwrap_or_else(|e| {
