@@ -47,8 +47,10 @@ pub struct RecordArgs {
     /// Time between recorded frames (1ms, ...) or `step` for every step.
     #[arg(long, default_value = "1ms")]
     pub frame_interval: String,
-    /// Threads for the force loops (results are identical for any count).
-    #[arg(long, default_value_t = 2)]
+    /// Threads for the force loops (results are identical for any count). 1 by
+    /// default: on 2 cores the per-step fork-join cost more than it saved for the
+    /// 1637-particle slope (README, Benchmarks).
+    #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Output log.
     #[arg(long, short, default_value = "run.mcap")]
