@@ -41,6 +41,12 @@ fn prepared_slope_is_complete_settled_and_bonded() {
         bonds.len()
     );
     assert_eq!(bonds.broken, 0);
+    // The first frame of a resumed run records the contacts of the restored state.
+    assert!(
+        w.contact_frame().i.len() > paper::COUNT,
+        "contacts of the restored state: {}",
+        w.contact_frame().i.len()
+    );
     assert!(w.scene.regions.iter().any(|r| r.name == "slope-top"));
     assert!(w.scene.monitors.iter().any(|m| m.name == "E"));
 }

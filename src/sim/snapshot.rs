@@ -355,6 +355,19 @@ impl World {
                 dt: c.dt,
             };
         }
+        // The contact outputs (what the first frame records: forces, overlaps,
+        // plate force) are not state: evaluate them once without touching the
+        // history, the bonds or the forces that the next step starts from.
+        let (hist, wall_hist) = (w.pairs.hist.clone(), w.wall_pairs.hist.clone());
+        let (force, torque) = (w.p.force.clone(), w.p.torque.clone());
+        let bonds = w.bonds.take();
+        w.compute_forces();
+        w.events.clear();
+        w.pairs.hist = hist;
+        w.wall_pairs.hist = wall_hist;
+        w.p.force = force;
+        w.p.torque = torque;
+        w.bonds = bonds;
         w.ledger.plate_work = c.energy_in;
         w.kinetic_energy = w.p.kinetic_energy();
         w.ledger.kinetic0 = w.kinetic_energy;
