@@ -198,7 +198,7 @@ pub struct World {
     grid: CellGrid,
     scratch_i: Vec<u32>,
     scratch_j: Vec<u32>,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     opts: WorldOptions,
     start_pos: Vec<Vector2<f64>>,
 }
@@ -245,12 +245,12 @@ impl World {
             opts.threads
         };
         let pool = if threads > 1 {
-            Some(
+            Some(std::sync::Arc::new(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
                     .map_err(|e| SimError::Setup(format!("cannot start {threads} threads: {e}")))?,
-            )
+            ))
         } else {
             None
         };
@@ -495,10 +495,22 @@ impl World {
 
     /// Run `steps` steps.
     pub fn run_steps(&mut self, steps: u64) -> Result<(), SimError> {
-        for _ in 0..steps {
-            self.step()?;
+        self.in_pool(|w| {
+            for _ in 0..steps {
+                w.step()?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Run `f` on a worker of the force pool (directly without one). The serial
+    /// phases of each step then run on a pool thread, so an idle worker waits
+    /// on the other core instead of competing with the calling thread.
+    pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut World) -> R + Send) -> R {
+        match self.pool.clone() {
+            Some(pool) => pool.install(|| f(self)),
+            None => f(self),
         }
-        Ok(())
     }
 
     fn watchdog(&mut self) -> Result<(), SimError> {
@@ -818,7 +830,7 @@ impl World {
                 &mut force,
                 &mut torque,
                 &mut self.bond_breaks,
-                self.pool.as_ref(),
+                self.pool.as_deref(),
             );
         }
         self.p.force = force;
