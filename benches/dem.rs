@@ -1,1 +1,29 @@
-fn main() {}
+//! `cargo bench --bench dem`: particle-steps per second of the DEM on the
+//! LIGGGHTS peer slope (short settle, then the timed gravity and plate
+//! segments), 1 and 2 threads. `slope-sim bench` runs the full-length version
+//! and `tools/bench_vs_liggghts.sh` puts LIGGGHTS beside it.
+fn main() {
+    let (settle, steps) = (20_000, 20_000);
+    println!("| threads | segment | steps | seconds | particle-steps/s |");
+    println!("|---|---|---|---|---|");
+    for threads in [1, 2] {
+        match slope::bench::peer_slope(threads, settle, steps) {
+            Ok((segments, _)) => {
+                for s in segments {
+                    println!(
+                        "| {} | {} | {} | {:.2} | {:.2} M |",
+                        s.threads,
+                        s.name,
+                        s.steps,
+                        s.seconds,
+                        s.rate / 1e6
+                    );
+                }
+            }
+            Err(e) => {
+                eprintln!("bench failed: {e:#}");
+                std::process::exit(1);
+            }
+        }
+    }
+}
