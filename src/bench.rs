@@ -67,33 +67,27 @@ pub fn peer_slope(
     )?;
     w.run_steps(settle)?;
     let mut out = Vec::new();
-    let t = Instant::now();
-    w.run_steps(steps)?;
-    let s = t.elapsed().as_secs_f64();
-    out.push(Segment {
-        threads,
-        name: "A gravity (settled)",
-        steps,
-        seconds: s,
-        rate: n * steps as f64 / s,
-        contacts: contacts(&w),
-    });
+    let mut timed = |w: &mut World, name: &'static str| -> anyhow::Result<()> {
+        let t = Instant::now();
+        w.run_steps(steps)?;
+        let seconds = t.elapsed().as_secs_f64();
+        out.push(Segment {
+            threads,
+            name,
+            steps,
+            seconds,
+            rate: n * steps as f64 / seconds,
+            contacts: contacts(w),
+        });
+        Ok(())
+    };
+    timed(&mut w, "A gravity (settled)")?;
     // Plate 50 um above the highest sphere, moving down from now on (as the peer input).
     let top = (0..w.p.len())
         .map(|k| w.p.pos[k].y + w.p.radius[k])
         .fold(f64::MIN, f64::max);
     w.place_plate(Vector2::new(0.035, top + 50e-6), w.time, f64::INFINITY);
-    let t = Instant::now();
-    w.run_steps(steps)?;
-    let s = t.elapsed().as_secs_f64();
-    out.push(Segment {
-        threads,
-        name: "B plate",
-        steps,
-        seconds: s,
-        rate: n * steps as f64 / s,
-        contacts: contacts(&w),
-    });
+    timed(&mut w, "B plate")?;
     Ok((out, w))
 }
 

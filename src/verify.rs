@@ -1251,7 +1251,6 @@ fn bond_lattice_energy(out: &mut Vec<CaseResult>, level: Level) {
     let r = 1.5e-3;
     let mut raw = base_scene(vec![raw_material(SOIL, "soil")], 1.0, 0.0, 0.0);
     raw.run.dt = None;
-    raw.run.dt_fraction = Some(0.2);
     // Verlet's energy error oscillates with (omega dt)^2 / 8 for the fastest mode: 2e-4 at 0.02.
     raw.run.dt_fraction = Some(0.02);
     raw.bonds = Some(paper_bonds(1.01, 0.0));
