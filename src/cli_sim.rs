@@ -64,6 +64,14 @@ pub struct RecordArgs {
     /// Run even if dt is above the stability limit.
     #[arg(long)]
     pub force: bool,
+    /// Cundall local damping alpha (overrides the scene's run.local_damping;
+    /// 0 = none, as in EDEM; PFC's bonded-particle model uses 0.7).
+    #[arg(long)]
+    pub local_damping: Option<f64>,
+    /// Bond dashpot as a fraction of critical damping (overrides the scene's
+    /// bonds.damping_ratio; 0 = none, as in EDEM).
+    #[arg(long)]
+    pub bond_damping: Option<f64>,
     /// Time step as a fraction of the critical step (overrides the scene's run.dt_fraction).
     #[arg(long)]
     pub dt_fraction: Option<f64>,
@@ -156,6 +164,19 @@ pub fn start_world(
     opts: WorldOptions,
     progress: bool,
 ) -> anyhow::Result<World> {
+    start_world_edited(src, load, duration, opts, progress, &|_| {})
+}
+
+/// [`start_world`] with a last edit of a resumed log's scene before it is
+/// resolved (the accuracy study varies the skin and the normal law this way).
+pub fn start_world_edited(
+    src: &SourceArgs,
+    load: Option<&str>,
+    duration: Option<f64>,
+    opts: WorldOptions,
+    progress: bool,
+    edit: &dyn Fn(&mut RawScene),
+) -> anyhow::Result<World> {
     if let Some(path) = &src.from {
         let at = src
             .at
@@ -174,10 +195,12 @@ pub fn start_world(
                 .map(|k| (ck.x[k], ck.y[k], paper::RADIUS))
                 .collect();
             raw.plate = Some(plate_for(&pos, x));
+            raw.run.local_damping = paper::LOCAL_DAMPING;
         }
         if let Some(d) = duration {
             raw.run.duration = d;
         }
+        edit(&mut raw);
         let scene = Scene::resolve(raw)?;
         return Ok(World::restore(scene, &ck, opts)?);
     }
@@ -206,6 +229,7 @@ pub fn start_world(
                 .map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k]))
                 .collect();
             raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?));
+            raw.run.local_damping = paper::LOCAL_DAMPING;
             if let Some(d) = duration {
                 raw.run.duration = d;
             }
@@ -253,13 +277,26 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         opts,
         !args.quiet,
     )?;
+    if let Some(a) = args.local_damping {
+        w.set_local_damping(a)?;
+    }
+    if let Some(z) = args.bond_damping {
+        w.set_bond_damping(z)?;
+    }
     if let Some(f) = args.dt_fraction {
         w.set_dt_fraction(f, args.force)?;
     }
     let end_time = w.time + duration.unwrap_or(w.scene.run.duration);
     let l = w.limits;
+    let mut damping = String::new();
+    if w.scene.run.local_damping > 0.0 {
+        damping += &format!(", local damping {}", w.scene.run.local_damping);
+    }
+    if let Some(b) = w.scene.bonds.filter(|b| b.damping_ratio > 0.0) {
+        damping += &format!(", bond damping ratio {}", b.damping_ratio);
+    }
     eprintln!(
-        "scene `{}`: {} particles, {} bonds, dt = {:.4e} s ({:.3} of the critical step {:.4e} s; Rayleigh {:.4e} s, bond {:.4e} s), t = {:.4} → {:.4} s",
+        "scene `{}`: {} particles, {} bonds{damping}, dt = {:.4e} s ({:.3} of the critical step {:.4e} s; Rayleigh {:.4e} s, bond {:.4e} s), t = {:.4} → {:.4} s",
         w.scene.name,
         w.p.len(),
         w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),

@@ -13,9 +13,11 @@
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
+//! - [`accuracy`]: the speed–accuracy study (`slope-sim study accuracy`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 #![warn(missing_docs)]
 
+pub mod accuracy;
 pub mod analysis;
 pub mod bench;
 pub mod cli_sim;

@@ -207,6 +207,14 @@ pub mod paper {
     /// Plate stops at, s; the paper's figures run to 1 s with the plate stopped before.
     pub const PLATE_STOP: f64 = 0.5;
 
+    /// Cundall local damping of the loading phase (a documented deviation from
+    /// EDEM, which has none). Potyondy & Cundall (2004) run their bonded-particle
+    /// model at 0.7 for quasi-static loading. Undamped, the Tab. 2 bonds (72 N
+    /// in tension, 2.5e5 x a grain's weight, each storing 7.8e-4 J at failure)
+    /// make the slope fail explosively under the plate (README, Paper study).
+    /// `--local-damping 0` gives the EDEM-literal run.
+    pub const LOCAL_DAMPING: f64 = 0.7;
+
     /// Load position by name.
     pub fn load_position(name: &str) -> Option<f64> {
         LOAD_POSITIONS
@@ -274,6 +282,7 @@ pub fn paper_base() -> RawScene {
             bond_radius: 0.8e-3,
             contact_radius_ratio: 1.05,
             t_bond: 0.0,
+            damping_ratio: 0.0,
         }),
         regions: vec![],
         monitors: vec![],

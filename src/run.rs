@@ -130,6 +130,7 @@ pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
             bond_radius: b.bond_radius,
             contact_radius_ratio: b.contact_radius_ratio,
             t_bond: b.t_bond,
+            damping_ratio: b.damping_ratio,
         }),
     }
 }

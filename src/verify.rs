@@ -920,6 +920,7 @@ fn paper_bonds(ratio: f64, t_bond: f64) -> RawBonds {
         bond_radius: 0.8e-3,
         contact_radius_ratio: ratio,
         t_bond,
+        damping_ratio: 0.0,
     }
 }
 
@@ -976,6 +977,7 @@ fn bond_pair_cases(out: &mut Vec<CaseResult>) {
         bond_radius: p.bond_radius,
         contact_radius_ratio: p.contact_radius_ratio,
         t_bond: 0.0,
+        damping_ratio: 0.0,
     });
     let v = 0.01;
     let dt = 1e-7; // force step per step: Kn v dt = 3.4e-3 N (5e-5 of the strength)
@@ -1180,6 +1182,97 @@ fn bond_overlap_at_creation(out: &mut Vec<CaseResult>) {
     ));
 }
 
+/// A free bonded pair with a dashpot of ratio zeta rings down with the
+/// logarithmic decrement of a damped oscillator: successive tensile peaks of
+/// the bond force shrink by exp(-2 pi zeta / sqrt(1 - zeta^2)), and their
+/// spacing is the damped period 2 pi / (omega sqrt(1 - zeta^2)),
+/// omega = sqrt(Kn / m*). A gap keeps Hertz out (the amplitude is 1e-8 m).
+fn bond_damped_pair(out: &mut Vec<CaseResult>) {
+    let r = 1.5e-3;
+    let zeta = 0.1;
+    let mut raw = base_scene(vec![raw_material(SOIL, "soil")], 1.0, 0.0, 2e-9);
+    let mut bonds = paper_bonds(1.001, 0.0);
+    bonds.damping_ratio = zeta;
+    raw.bonds = Some(bonds);
+    raw.particles = vec![
+        particle("soil", r, [0.0, 0.0], [-0.005, 0.0], 0.0),
+        particle("soil", r, [2.0005 * r, 0.0], [0.005, 0.0], 0.0),
+    ];
+    let mut w = world(raw);
+    let c = *w.bond_constants.as_ref().expect("bond constants");
+    let m = mass(SOIL, r);
+    let omega = (c.k_n / (0.5 * m)).sqrt();
+    let period = 2.0 * std::f64::consts::PI / (omega * (1.0 - zeta * zeta).sqrt());
+    // Tensile peaks (most negative F_n), refined by a parabola through 3 samples.
+    let mut peaks: Vec<(f64, f64)> = Vec::new();
+    let mut hist = [0.0f64; 3];
+    let steps = (3.2 * period / w.dt()) as usize;
+    for k in 0..steps {
+        w.step().expect("damped pair step");
+        let f = w.bonds.as_ref().expect("bond intact").force_n[0];
+        hist = [hist[1], hist[2], f];
+        if k >= 2 && hist[1] < hist[0] && hist[1] <= hist[2] {
+            let (a, b, cc) = (hist[0], hist[1], hist[2]);
+            let denom = a - 2.0 * b + cc;
+            let off = if denom != 0.0 {
+                0.5 * (a - cc) / denom
+            } else {
+                0.0
+            };
+            let t = w.time - w.dt() * (1.0 - off);
+            peaks.push((t, b - 0.25 * (a - cc) * off));
+        }
+    }
+    let case = "bond dashpot: free pair rings down (zeta 0.1)";
+    if peaks.len() < 3 {
+        out.push(CaseResult::abs(
+            case,
+            "tensile peaks seen (>= 3)",
+            3.0,
+            peaks.len() as f64,
+            0.0,
+        ));
+        return;
+    }
+    let decrement = 2.0 * std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt();
+    out.push(CaseResult::rel(
+        case,
+        "peak ratio F(k+1)/F(k)",
+        (-decrement).exp(),
+        peaks[2].1 / peaks[1].1,
+        5e-3,
+    ));
+    out.push(CaseResult::rel(
+        case,
+        "damped period (s)",
+        period,
+        peaks[2].0 - peaks[1].0,
+        5e-3,
+    ));
+}
+
+/// Cundall local damping on a particle in free fall: the unbalanced force mg
+/// is cut by alpha, so the particle falls at (1 - alpha) g.
+fn local_damping_free_fall(out: &mut Vec<CaseResult>) {
+    let r = 1.5e-3;
+    let alpha = 0.7;
+    let mut raw = base_scene(vec![raw_material(SOIL, "soil")], 1.0, 0.0, 1e-5);
+    raw.gravity = [0.0, -9.81];
+    raw.run.local_damping = alpha;
+    raw.particles = vec![particle("soil", r, [0.0, 0.0], [0.0, -0.01], 0.0)];
+    let mut w = world(raw);
+    w.run_steps(10_000).expect("free fall");
+    let t = w.time;
+    let expected = -0.01 * t - 0.5 * (1.0 - alpha) * 9.81 * t * t;
+    out.push(CaseResult::rel(
+        "local damping 0.7: free fall at (1 - alpha) g",
+        "drop after 0.1 s (m)",
+        expected,
+        w.p.pos[0].y,
+        1e-3,
+    ));
+}
+
 /// A smooth pulse travels along a bonded chain at sqrt(Kn/m) L.
 fn bond_chain_wave(out: &mut Vec<CaseResult>) {
     let r = 1.5e-3;
@@ -1247,29 +1340,36 @@ fn bond_chain_wave(out: &mut Vec<CaseResult>) {
 }
 
 /// Undamped bonded lattice: energy (kinetic + bond springs) is conserved.
-fn bond_lattice_energy(out: &mut Vec<CaseResult>, level: Level) {
+/// A hexagonal `n` x `n` layer of soil spheres, bonded at the first step,
+/// with small random velocities and spins (seeded), stepped at `dt_fraction`.
+fn shaken_bonded_lattice(n: usize, dt_fraction: f64, bonds: RawBonds, seed: u64) -> World {
     let r = 1.5e-3;
     let mut raw = base_scene(vec![raw_material(SOIL, "soil")], 1.0, 0.0, 0.0);
     raw.run.dt = None;
-    // Verlet's energy error oscillates with (omega dt)^2 / 8 for the fastest mode: 2e-4 at 0.02.
-    raw.run.dt_fraction = Some(0.02);
-    raw.bonds = Some(paper_bonds(1.01, 0.0));
+    raw.run.dt_fraction = Some(dt_fraction);
+    raw.bonds = Some(bonds);
     raw.particles = vec![RawParticles::HexLattice {
         material: "soil".into(),
         radius: r,
         spacing: 2.0 * r + 1e-6,
         origin: [0.0, 0.0],
-        columns: 10,
-        rows: 10,
+        columns: n,
+        rows: n,
     }];
     let mut w = world(raw);
-    let mut rng = crate::sim::rng::Rng::new(9);
+    let mut rng = crate::sim::rng::Rng::new(seed);
     for v in w.p.vel.iter_mut() {
         *v = nalgebra::Vector2::new(1e-3 * (rng.next_f64() - 0.5), 1e-3 * (rng.next_f64() - 0.5));
     }
     for om in w.p.omega.iter_mut() {
         *om = 0.5 * (rng.next_f64() - 0.5);
     }
+    w
+}
+
+fn bond_lattice_energy(out: &mut Vec<CaseResult>, level: Level) {
+    // Verlet's energy error oscillates with (omega dt)^2 / 8 for the fastest mode: 2e-4 at 0.02.
+    let mut w = shaken_bonded_lattice(10, 0.02, paper_bonds(1.01, 0.0), 9);
     w.reset_energy_ledger();
     let energy = |w: &World| w.p.kinetic_energy() + w.bond_energy();
     let e0 = energy(&w);
@@ -1286,6 +1386,36 @@ fn bond_lattice_energy(out: &mut Vec<CaseResult>, level: Level) {
         0.0,
         worst,
         1e-3,
+    ));
+}
+
+/// A bonded lattice with bond dashpots (zeta 0.3) at 0.98 of the damped
+/// critical step: the central-difference scheme must stay stable, so the
+/// energy (kinetic + bond) late in the run is no larger than early on. A
+/// limit that ignored the dashpot (or the slip mode's higher damping ratio)
+/// lets the fastest mode grow without bound here.
+fn bond_damped_lattice_stability(out: &mut Vec<CaseResult>, level: Level) {
+    let mut bonds = paper_bonds(1.01, 0.0);
+    bonds.damping_ratio = 0.3;
+    let mut w = shaken_bonded_lattice(8, 0.98, bonds, 11);
+    let energy = |w: &World| w.p.kinetic_energy() + w.bond_energy();
+    let steps = if level == Level::Fast { 4_000 } else { 40_000 };
+    let (mut early, mut late) = (0.0f64, 0.0f64);
+    for k in 0..steps {
+        w.step().expect("damped lattice step");
+        let e = energy(&w);
+        if k < 200 {
+            early = early.max(e);
+        } else if k >= steps - 200 {
+            late = late.max(e);
+        }
+    }
+    out.push(CaseResult::abs(
+        "bond dashpot 0.3: lattice stable at 0.98 x damped limit",
+        "max(0, E_late / E_early - 1)",
+        0.0,
+        (late / early - 1.0).max(0.0),
+        0.0,
     ));
 }
 
@@ -1334,7 +1464,10 @@ pub fn run_suite(level: Level) -> Vec<CaseResult> {
     bond_rigid_rotation(&mut out);
     bond_overlap_at_creation(&mut out);
     bond_chain_wave(&mut out);
+    bond_damped_pair(&mut out);
+    local_damping_free_fall(&mut out);
     bond_lattice_energy(&mut out, level);
+    bond_damped_lattice_stability(&mut out, level);
     bond_critical_step(&mut out);
     let _ = damping_beta;
     out

@@ -132,3 +132,24 @@ fn a_run_that_blows_up_stops_with_a_clear_error() {
             || matches!(err, SimError::NonFinite { .. })
     );
 }
+
+#[test]
+fn damping_out_of_range_is_named_with_its_range() {
+    let e = resolve(&GOOD.replace(
+        "dt_fraction = 0.2",
+        "dt_fraction = 0.2\nlocal_damping = 1.5",
+    ))
+    .unwrap_err();
+    assert!(
+        e.contains("run.local_damping") && e.contains("[0, 1)"),
+        "{e}"
+    );
+    let bonded = format!(
+        "{GOOD}\n[bonds]\nnormal_stiffness = 1670e9\nshear_stiffness = 667e9\nnormal_strength = 36e6\nshear_strength = 24e6\nbond_radius = 0.8e-3\ncontact_radius_ratio = 1.05\nt_bond = 0.0\ndamping_ratio = -0.1\n"
+    );
+    let e = resolve(&bonded).unwrap_err();
+    assert!(
+        e.contains("bonds.damping_ratio") && e.contains("[0, 1)"),
+        "{e}"
+    );
+}

@@ -24,9 +24,19 @@ enum Cmd {
     /// Benchmark particle-steps per second on the 1637-sphere slope, 1 and 2 threads.
     Bench(slope::bench::BenchArgs),
     /// Run a scene and record every frame and event to an MCAP log.
-    Record(slope::cli_sim::RecordArgs),
+    Record(Box<slope::cli_sim::RecordArgs>),
     /// Prepare the paper's slope once (rain, settle, carve, settle, bond) and save it as a checkpoint log.
     Prepare(slope::cli_sim::PrepareArgs),
+    /// Studies over many runs: `accuracy` (the speed–accuracy trade).
+    #[command(subcommand)]
+    Study(StudyCmd),
+}
+
+#[derive(Subcommand)]
+enum StudyCmd {
+    /// Vary dt, normal law, skin, frame interval and threads one at a time on a load case and
+    /// score each run's wall time and error against the finest (table + Pareto figure).
+    Accuracy(slope::accuracy::AccuracyArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +59,12 @@ fn main() -> ExitCode {
         Cmd::Bench(args) => slope::bench::run(&args),
         Cmd::Record(args) => slope::cli_sim::record(&args),
         Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
+        Cmd::Study(StudyCmd::Accuracy(args)) => slope::accuracy::run(&args).map(|rows| {
+            if let Ok(md) = std::fs::read_to_string(args.out.join("accuracy.md")) {
+                print!("{md}");
+            }
+            eprintln!("{} runs; wrote {}", rows.len(), args.out.display());
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -80,6 +80,11 @@ pub struct RawRun {
     /// Overlap allowed between particles as placed, as a fraction of the smaller radius.
     #[serde(default = "default_initial_overlap")]
     pub initial_overlap_limit: f64,
+    /// Cundall's local (non-viscous) damping coefficient alpha (0 = none, as in
+    /// EDEM). A deviation from EDEM used by PFC's bonded-particle model; see
+    /// `sim::world::local_damping`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub local_damping: f64,
 }
 
 fn default_duration() -> f64 {
@@ -112,6 +117,7 @@ impl Default for RawRun {
             skin_fraction: default_skin(),
             overlap_limit: default_overlap_limit(),
             initial_overlap_limit: default_initial_overlap(),
+            local_damping: 0.0,
         }
     }
 }
@@ -386,6 +392,14 @@ pub struct RawBonds {
     pub contact_radius_ratio: f64,
     /// Time the bonds form, s.
     pub t_bond: f64,
+    /// Viscous damping of the bond springs as a fraction of critical (0 = none,
+    /// as in EDEM). A deviation from EDEM; see `sim::bonds`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub damping_ratio: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// An axis-aligned region, m.

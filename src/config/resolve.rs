@@ -191,6 +191,8 @@ pub struct BondParams {
     pub contact_radius_ratio: f64,
     /// s
     pub t_bond: f64,
+    /// Bond dashpot as a fraction of critical damping (0 = EDEM, none).
+    pub damping_ratio: f64,
 }
 
 impl BondParams {
@@ -228,6 +230,8 @@ pub struct RunSettings {
     pub skin_fraction: f64,
     /// Watchdog overlap limit, fraction of the smaller radius.
     pub overlap_limit: f64,
+    /// Cundall local damping alpha (0 = none).
+    pub local_damping: f64,
 }
 
 /// A named axis-aligned region, m.
@@ -429,6 +433,13 @@ impl Scene {
                         "must be ≥ 1 (bonding distance / (r_i + r_j))",
                     ));
                 }
+                if !(b.damping_ratio.is_finite() && (0.0..1.0).contains(&b.damping_ratio)) {
+                    return Err(ConfigError::invalid(
+                        "bonds.damping_ratio",
+                        b.damping_ratio,
+                        "must be in [0, 1) (fraction of critical damping; 0 = none, as in EDEM)",
+                    ));
+                }
                 Some(BondParams {
                     normal_stiffness: b.normal_stiffness,
                     shear_stiffness: b.shear_stiffness,
@@ -437,6 +448,7 @@ impl Scene {
                     bond_radius: b.bond_radius,
                     contact_radius_ratio: b.contact_radius_ratio,
                     t_bond: b.t_bond,
+                    damping_ratio: b.damping_ratio,
                 })
             }
         };
@@ -536,6 +548,13 @@ fn resolve_run(r: &RawRun) -> Result<RunSettings, ConfigError> {
         r.initial_overlap_limit,
         "fraction of the radius",
     )?;
+    if !(r.local_damping.is_finite() && (0.0..1.0).contains(&r.local_damping)) {
+        return Err(ConfigError::invalid(
+            "run.local_damping",
+            r.local_damping,
+            "must be in [0, 1) (Cundall's alpha; 0 = none, PFC uses 0.7)",
+        ));
+    }
     Ok(RunSettings {
         duration: r.duration,
         time_step,
@@ -543,6 +562,7 @@ fn resolve_run(r: &RawRun) -> Result<RunSettings, ConfigError> {
         frame_interval: r.frame_interval,
         skin_fraction: r.skin_fraction,
         overlap_limit: r.overlap_limit,
+        local_damping: r.local_damping,
     })
 }
 

@@ -180,6 +180,7 @@ impl Synthetic {
                 bond_radius: 0.001,
                 contact_radius_ratio: 1.05,
                 t_bond: 0.0,
+                damping_ratio: 0.0,
             }),
         }
     }

@@ -14,8 +14,14 @@
 //! `tau_c < |Ft|/A` (shear). The paper's eq. 7 writes F_t in the normal test:
 //! with it a bond in pure tension never breaks ([`BreakCriterion::PaperTypo`]
 //! exists only so a test can show that).
-//! No bond damping (EDEM documents none). Hertz-Mindlin acts in parallel
-//! whenever the spheres overlap (the contact list is independent).
+//! No bond damping by default (EDEM documents none). `damping_ratio` > 0 adds
+//! a dashpot in parallel with each spring (a documented deviation from EDEM):
+//! `c = 2 zeta sqrt(m K)` on each spring, with m the inertia the spring sees
+//! on its own coordinate (`bond_mode_inertias`). The dashpot
+//! force acts on the particles but not in the break test (the cement's stress
+//! is the elastic one), and it lowers the stability limit (see
+//! [`critical_step`]). Hertz-Mindlin acts in parallel whenever the
+//! spheres overlap (the contact list is independent).
 
 use crate::config::BondParams;
 use nalgebra::Vector2;
@@ -76,6 +82,8 @@ pub struct BondConstants {
     pub sigma_c: f64,
     /// tau_c, Pa.
     pub tau_c: f64,
+    /// Dashpot as a fraction of critical damping (0 = none, EDEM).
+    pub damping_ratio: f64,
 }
 
 impl BondConstants {
@@ -91,6 +99,7 @@ impl BondConstants {
             radius: p.bond_radius,
             sigma_c: p.normal_strength,
             tau_c: p.shear_strength,
+            damping_ratio: p.damping_ratio,
         }
     }
 
@@ -151,7 +160,7 @@ pub struct BondSet {
     pub moment: Vec<f64>,
     /// Bonds broken so far.
     pub broken: u64,
-    /// Per-step evaluation buffer (not state).
+    /// Per-step evaluation buffer of the parallel path (not state).
     pub scratch: Vec<BondOut>,
 }
 
@@ -164,74 +173,110 @@ impl PartialEq for BondOut {
 /// One bond's evaluation for this step.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BondOut {
-    /// Force on i, N.
+    /// Force on i (spring + dashpot), N.
     pub force: Vector2<f64>,
     /// Torque on i, N m.
     pub torque_a: f64,
     /// Torque on j, N m.
     pub torque_b: f64,
-    /// New normal force, N.
+    /// New elastic normal force, N.
     pub force_n: f64,
-    /// New shear force, N.
+    /// New elastic shear force, N.
     pub force_t: f64,
-    /// New moment, N m.
+    /// New elastic moment, N m.
     pub moment: f64,
-    /// Midpoint, m.
-    pub point: Vector2<f64>,
     /// The bond breaks this step.
     pub broke: Option<BreakMode>,
 }
 
 const BOND_CHUNK: usize = 512;
 
-/// Increment one bond (see the module doc for the law).
-#[allow(clippy::too_many_arguments)]
+/// What a bond update reads of the particles.
+#[derive(Clone, Copy)]
+pub struct BondInputs<'a> {
+    /// Positions, m.
+    pub pos: &'a [Vector2<f64>],
+    /// Velocities (at mid-step in velocity Verlet), m/s.
+    pub vel: &'a [Vector2<f64>],
+    /// Spins, rad/s.
+    pub omega: &'a [f64],
+    /// Radii, m.
+    pub radius: &'a [f64],
+    /// Masses, kg (used by the dashpot only).
+    pub mass: &'a [f64],
+    /// Moments of inertia, kg m^2 (used by the dashpot only).
+    pub inertia: &'a [f64],
+    /// Time step, s.
+    pub dt: f64,
+}
+
+/// The inertia each bond spring sees on its own coordinate: the reduced mass
+/// for the stretch, the slip coordinate's mass (1/m = 1/m_a + 1/m_b +
+/// r_a^2/I_a + r_b^2/I_b: the spins move the contact point too) and the
+/// reduced inertia for bending. A dashpot `2 zeta sqrt(m K)` on each gives
+/// every spring of a lone pair the damping ratio zeta.
 #[inline]
+fn bond_mode_inertias(ma: f64, mb: f64, ia: f64, ib: f64, ra: f64, rb: f64) -> (f64, f64, f64) {
+    let m_n = ma * mb / (ma + mb);
+    let m_t = 1.0 / (1.0 / ma + 1.0 / mb + ra * ra / ia + rb * rb / ib);
+    (m_n, m_t, ia * ib / (ia + ib))
+}
+
+/// Increment one bond (see the module doc for the law).
+#[inline(always)]
 fn evaluate(
     c: &BondConstants,
     criterion: BreakCriterion,
     a: usize,
     b: usize,
-    f_n: f64,
-    f_t: f64,
-    mom: f64,
-    pos: &[Vector2<f64>],
-    vel: &[Vector2<f64>],
-    omega: &[f64],
-    radius: &[f64],
-    dt: f64,
+    state: (f64, f64, f64),
+    p: &BondInputs,
 ) -> BondOut {
-    let d = pos[b] - pos[a];
+    let dt = p.dt;
+    let d = p.pos[b] - p.pos[a];
     let len = d.norm();
-    let n = d / len;
+    let n = d * (1.0 / len);
     let t = Vector2::new(-n.y, n.x);
     // Increments use the mid-step geometry, where the Verlet velocity lives
     // (x - v dt/2): then a rigid rotation gives no normal or slip velocity
     // to second order in dt.
-    let dm = d - 0.5 * dt * (vel[b] - vel[a]);
+    let dv = p.vel[a] - p.vel[b];
+    let dm = d + (0.5 * dt) * dv;
     let len_m = dm.norm();
-    let n_m = dm / len_m;
+    let n_m = dm * (1.0 / len_m);
     let t_m = Vector2::new(-n_m.y, n_m.x);
     // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
-    let (ra, rb) = (radius[a], radius[b]);
-    let arm_a = len * ra / (ra + rb);
+    let (ra, rb) = (p.radius[a], p.radius[b]);
+    let share_a = ra / (ra + rb);
+    let arm_a = len * share_a;
     let arm_b = len - arm_a;
-    let dv = vel[a] - vel[b];
+    let (wa, wb) = (p.omega[a], p.omega[b]);
     let v_n = dv.dot(&n_m);
-    let v_t = dv.dot(&t_m) + (omega[a] * ra + omega[b] * rb) * len_m / (ra + rb);
-    let force_n = f_n + v_n * c.k_n * dt;
-    let force_t = f_t - v_t * c.k_t * dt;
-    let moment = mom - (omega[a] - omega[b]) * c.k_b * dt;
-    let point = pos[a] + d * (ra / (ra + rb));
+    let v_t = dv.dot(&t_m) + (wa * ra + wb * rb) * (len_m / (ra + rb));
+    let w_rel = wa - wb;
+    let force_n = state.0 + v_n * c.k_n * dt;
+    let force_t = state.1 - v_t * c.k_t * dt;
+    let moment = state.2 - w_rel * c.k_b * dt;
     let broke = c.breaks(force_n, force_t, moment, criterion);
+    // The dashpot acts on the particles but is not part of the cement's
+    // stress: the break test sees the elastic state only.
+    let (mut fn_total, mut ft_total, mut m_total) = (force_n, force_t, moment);
+    if c.damping_ratio > 0.0 {
+        let (ma, mb) = (p.mass[a], p.mass[b]);
+        let (ia, ib) = (p.inertia[a], p.inertia[b]);
+        let (m_n, m_t, i_b) = bond_mode_inertias(ma, mb, ia, ib, ra, rb);
+        let two_zeta = 2.0 * c.damping_ratio;
+        fn_total += two_zeta * (m_n * c.k_n).sqrt() * v_n;
+        ft_total -= two_zeta * (m_t * c.k_t).sqrt() * v_t;
+        m_total -= two_zeta * (i_b * c.k_b).sqrt() * w_rel;
+    }
     BondOut {
-        force: -force_n * n + force_t * t,
-        torque_a: arm_a * force_t + moment,
-        torque_b: arm_b * force_t - moment,
+        force: -fn_total * n + ft_total * t,
+        torque_a: arm_a * ft_total + m_total,
+        torque_b: arm_b * ft_total - m_total,
         force_n,
         force_t,
         moment,
-        point,
         broke,
     }
 }
@@ -269,67 +314,29 @@ impl BondSet {
     }
 
     /// Update every bond by one step, add its forces and torques to the
-    /// particles, remove the bonds that break and report them. With a pool,
-    /// bonds are evaluated in parallel chunks into a buffer and then applied
-    /// in bond order on one thread: the bytes do not depend on the threads.
-    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+    /// particles, remove the bonds that break and report them. Serially each
+    /// bond is evaluated and applied in one pass; with a pool, bonds are
+    /// evaluated in parallel chunks into a buffer and then applied in bond
+    /// order on one thread. Both apply in bond order: the bytes do not depend
+    /// on the threads.
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         c: &BondConstants,
         criterion: BreakCriterion,
-        pos: &[Vector2<f64>],
-        vel: &[Vector2<f64>],
-        omega: &[f64],
-        radius: &[f64],
-        dt: f64,
+        p: &BondInputs,
         force: &mut [Vector2<f64>],
         torque: &mut [f64],
         breaks: &mut Vec<BondBreak>,
         pool: Option<&rayon::ThreadPool>,
     ) {
         let n = self.i.len();
-        let mut out = std::mem::take(&mut self.scratch);
-        out.resize(n, BondOut::default());
-        {
-            let (bi, bj, bf, bt, bm) =
-                (&self.i, &self.j, &self.force_n, &self.force_t, &self.moment);
-            let eval = |s: usize, o: &mut [BondOut]| {
-                for (q, slot) in o.iter_mut().enumerate() {
-                    let k = s + q;
-                    *slot = evaluate(
-                        c,
-                        criterion,
-                        bi[k] as usize,
-                        bj[k] as usize,
-                        bf[k],
-                        bt[k],
-                        bm[k],
-                        pos,
-                        vel,
-                        omega,
-                        radius,
-                        dt,
-                    );
-                }
-            };
-            match pool {
-                Some(p) if n > 2 * BOND_CHUNK => {
-                    use rayon::prelude::*;
-                    p.install(|| {
-                        out.par_chunks_mut(BOND_CHUNK)
-                            .enumerate()
-                            .for_each(|(ci, o)| eval(ci * BOND_CHUNK, o))
-                    });
-                }
-                _ => eval(0, &mut out),
-            }
-        }
-        let mut any_broken = false;
-        for k in 0..n {
-            let o = &out[k];
-            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
+        let first_break = breaks.len();
+        let mut apply = |k: usize, o: &BondOut, set: &mut BondSet| {
+            let (a, b) = (set.i[k] as usize, set.j[k] as usize);
             if let Some(mode) = o.broke {
                 let (sigma, tau) = c.stresses(o.force_n, o.force_t, o.moment);
+                let (ra, rb) = (p.radius[a], p.radius[b]);
                 breaks.push(BondBreak {
                     i: a as u32,
                     j: b as u32,
@@ -337,21 +344,78 @@ impl BondSet {
                     tensile_stress: sigma,
                     shear_stress: tau,
                     force_n: o.force_n,
-                    point: o.point,
+                    point: p.pos[a] + (p.pos[b] - p.pos[a]) * (ra / (ra + rb)),
                 });
-                any_broken = true;
-                continue;
+                return;
             }
-            self.force_n[k] = o.force_n;
-            self.force_t[k] = o.force_t;
-            self.moment[k] = o.moment;
+            set.force_n[k] = o.force_n;
+            set.force_t[k] = o.force_t;
+            set.moment[k] = o.moment;
             force[a] += o.force;
             force[b] -= o.force;
             torque[a] += o.torque_a;
             torque[b] += o.torque_b;
+        };
+        match pool {
+            Some(pool) if n > 2 * BOND_CHUNK => {
+                use rayon::prelude::*;
+                let mut out = std::mem::take(&mut self.scratch);
+                out.resize(n, BondOut::default());
+                let (bi, bj, bf, bt, bm) =
+                    (&self.i, &self.j, &self.force_n, &self.force_t, &self.moment);
+                pool.install(|| {
+                    out.par_chunks_mut(BOND_CHUNK)
+                        .enumerate()
+                        .for_each(|(ci, o)| {
+                            for (q, slot) in o.iter_mut().enumerate() {
+                                let k = ci * BOND_CHUNK + q;
+                                *slot = evaluate(
+                                    c,
+                                    criterion,
+                                    bi[k] as usize,
+                                    bj[k] as usize,
+                                    (bf[k], bt[k], bm[k]),
+                                    p,
+                                );
+                            }
+                        })
+                });
+                for (k, o) in out.iter().enumerate() {
+                    apply(k, o, self);
+                }
+                self.scratch = out;
+            }
+            _ => {
+                for k in 0..n {
+                    let o = evaluate(
+                        c,
+                        criterion,
+                        self.i[k] as usize,
+                        self.j[k] as usize,
+                        (self.force_n[k], self.force_t[k], self.moment[k]),
+                        p,
+                    );
+                    apply(k, &o, self);
+                }
+            }
         }
-        if any_broken {
-            let keep: Vec<bool> = out.iter().map(|o| o.broke.is_none()).collect();
+        if breaks.len() > first_break {
+            // Bonds are sorted by (i, j) and break events come in bond order.
+            let gone: Vec<(u32, u32)> = breaks[first_break..].iter().map(|b| (b.i, b.j)).collect();
+            let mut next = gone.iter().peekable();
+            let keep: Vec<bool> = self
+                .i
+                .iter()
+                .zip(&self.j)
+                .map(|(&a, &b)| {
+                    if next.peek() == Some(&&(a, b)) {
+                        next.next();
+                        false
+                    } else {
+                        true
+                    }
+                })
+                .collect();
             for col in [&mut self.force_n, &mut self.force_t, &mut self.moment] {
                 let mut it = keep.iter();
                 col.retain(|_| *it.next().unwrap_or(&true));
@@ -360,9 +424,8 @@ impl BondSet {
                 let mut it = keep.iter();
                 col.retain(|_| *it.next().unwrap_or(&true));
             }
-            self.broken += keep.iter().filter(|k| !**k).count() as u64;
+            self.broken += gone.len() as u64;
         }
-        self.scratch = out;
     }
 
     /// Total elastic energy of the bonds, J.
@@ -463,5 +526,22 @@ pub fn critical_step(
             .sum();
         std::mem::swap(&mut x, &mut y);
     }
-    2.0 / lambda.sqrt()
+    let omega_max = lambda.sqrt();
+    if c.damping_ratio == 0.0 {
+        return 2.0 / omega_max;
+    }
+    // A mode's damping ratio is zeta times a stiffness-weighted mean of
+    // omega / omega_e over the springs it strains (omega_e = sqrt(K/m) of each
+    // spring on its own coordinate): bound it by the slowest spring.
+    let omega_e_min = (0..bonds.len())
+        .map(|k| {
+            let (a, b) = (bonds.i[k] as usize, bonds.j[k] as usize);
+            let (m_n, m_t, i_b) = bond_mode_inertias(
+                mass[a], mass[b], inertia[a], inertia[b], radius[a], radius[b],
+            );
+            (c.k_n / m_n).min(c.k_t / m_t).min(c.k_b / i_b).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min);
+    let zeta_mode = c.damping_ratio * (omega_max / omega_e_min).max(1.0);
+    2.0 / omega_max * ((1.0 + zeta_mode * zeta_mode).sqrt() - zeta_mode)
 }

@@ -6,7 +6,7 @@
 //! indexed by contact, then summed into particles in contact order on one
 //! thread. The bytes are the same for any thread count.
 
-use super::bonds::{critical_step, BondBreak, BondConstants, BondSet, BreakCriterion};
+use super::bonds::{critical_step, BondBreak, BondConstants, BondInputs, BondSet, BreakCriterion};
 use super::contact::{contact_forces, ContactGeometry, ContactHistory};
 use super::geometry::{box_distance, segment_distance};
 use super::neighbors::CellGrid;
@@ -354,6 +354,52 @@ impl World {
         self.scene.raw.run.dt = None;
         self.scene.raw.run.dt_fraction = Some(fraction);
         self.scene.run.time_step = crate::config::TimeStep::Fraction(fraction);
+        Ok(())
+    }
+
+    /// Change Cundall's local damping coefficient (e.g. on a resumed log).
+    pub fn set_local_damping(&mut self, alpha: f64) -> Result<(), SimError> {
+        if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
+            return Err(SimError::Setup(format!(
+                "local damping {alpha} must be in [0, 1) (Cundall's alpha; PFC uses 0.7)"
+            )));
+        }
+        self.scene.run.local_damping = alpha;
+        self.scene.raw.run.local_damping = alpha;
+        Ok(())
+    }
+
+    /// Change the bond dashpot ratio (e.g. on a resumed log). The bond limit is
+    /// recomputed on the current bond graph and dt keeps its fraction of the
+    /// critical step; the same ratio as now changes nothing.
+    pub fn set_bond_damping(&mut self, zeta: f64) -> Result<(), SimError> {
+        if !(zeta.is_finite() && (0.0..1.0).contains(&zeta)) {
+            return Err(SimError::Setup(format!(
+                "bond damping ratio {zeta} must be in [0, 1) (fraction of critical damping)"
+            )));
+        }
+        let (Some(c), Some(raw)) = (self.bond_constants.as_mut(), self.scene.raw.bonds.as_mut())
+        else {
+            return Err(SimError::Setup(
+                "bond damping needs a bonded scene (this one has no [bonds])".into(),
+            ));
+        };
+        if c.damping_ratio == zeta {
+            return Ok(());
+        }
+        c.damping_ratio = zeta;
+        raw.damping_ratio = zeta;
+        if let Some(b) = self.scene.bonds.as_mut() {
+            b.damping_ratio = zeta;
+        }
+        if let Some(bonds) = &self.bonds {
+            let p = &self.p;
+            let l = &mut self.limits;
+            let fraction = l.fraction();
+            l.bond = critical_step(bonds, c, &p.pos, &p.radius, &p.mass, &p.inertia);
+            l.critical = l.rayleigh.min(l.spring).min(l.bond);
+            l.dt = fraction * l.critical;
+        }
         Ok(())
     }
 
@@ -819,14 +865,19 @@ impl World {
         self.bond_breaks.clear();
         if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
             let p = &self.p;
+            let inputs = BondInputs {
+                pos: &p.pos,
+                vel: &p.vel,
+                omega: &p.omega,
+                radius: &p.radius,
+                mass: &p.mass,
+                inertia: &p.inertia,
+                dt: self.limits.dt,
+            };
             bonds.update(
                 c,
                 self.opts.break_criterion,
-                &p.pos,
-                &p.vel,
-                &p.omega,
-                &p.radius,
-                self.limits.dt,
+                &inputs,
                 &mut force,
                 &mut torque,
                 &mut self.bond_breaks,
@@ -836,6 +887,10 @@ impl World {
         self.p.force = force;
         self.p.torque = torque;
         self.max_overlap_ratio = max_ratio;
+        if self.scene.run.local_damping > 0.0 {
+            let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+            local_damping(&mut self.p, g, self.scene.run.local_damping);
+        }
     }
 }
 
@@ -991,4 +1046,31 @@ fn wall_contact(
         point: cp,
         event: if made { 1 } else { 0 },
     };
+}
+
+/// Cundall's local damping (PFC; Potyondy & Cundall 2004 use alpha = 0.7):
+/// each degree of freedom's unbalanced force (gravity included) is reduced by
+/// `alpha |F|` against the direction of its mid-step velocity, so energy is
+/// removed where a particle accelerates, not where it moves steadily. It also
+/// slows free fall to (1 - alpha) g: meant for quasi-static loading.
+fn local_damping(p: &mut super::particles::Particles, g: Vector2<f64>, alpha: f64) {
+    for k in 0..p.len() {
+        let net = p.force[k] + p.mass[k] * g;
+        let v = p.vel[k];
+        p.force[k].x -= alpha * net.x.abs() * signum0(v.x);
+        p.force[k].y -= alpha * net.y.abs() * signum0(v.y);
+        p.torque[k] -= alpha * p.torque[k].abs() * signum0(p.omega[k]);
+    }
+}
+
+/// sign(v) with sign(0) = 0 (a particle at rest is not pushed).
+#[inline]
+fn signum0(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }

@@ -1,0 +1,189 @@
+//! The study's table (CSV, Markdown), Pareto figure and recommendation.
+
+use super::variant::Variant;
+use super::{AccuracyArgs, Row};
+use crate::plot::axes::{Axes, Rect};
+use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};
+use anyhow::Context;
+use std::path::Path;
+
+/// Acceptance of a setting: E's curve and the plate force within 5 % of the
+/// finest run (the scatter of the paper's Fig. 4 curves between positions is
+/// far larger), the bond-break count within 10 % (at least one break), and
+/// a run that completed.
+pub const MAX_CURVE_ERROR: f64 = 0.05;
+/// See [`MAX_CURVE_ERROR`].
+pub const MAX_BREAK_COUNT_ERROR: f64 = 0.10;
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map(|x| format!("{x:.digits$}"))
+        .unwrap_or_else(|| "–".into())
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.map(|x| format!("{:.2} %", x * 100.0))
+        .unwrap_or_else(|| "–".into())
+}
+
+fn acceptable(r: &Row, reference: &Row) -> bool {
+    let n_ref = reference.m.breaks.len() as f64;
+    let n = r.m.breaks.len() as f64;
+    r.m.outcome == "complete"
+        && r.err_monitor.is_some_and(|e| e <= MAX_CURVE_ERROR)
+        && r.err_plate.is_some_and(|e| e <= MAX_CURVE_ERROR)
+        && (n - n_ref).abs() <= (MAX_BREAK_COUNT_ERROR * n_ref).max(1.0)
+}
+
+/// The recommended default: the largest acceptable dt fraction and the
+/// fastest acceptable skin (None when no run of that knob is acceptable).
+pub fn recommend(rows: &[Row]) -> (Option<f64>, Option<f64>) {
+    let Some(reference) = rows.first() else {
+        return (None, None);
+    };
+    let dt = rows
+        .iter()
+        .filter(|r| acceptable(r, reference))
+        .filter_map(|r| match r.variant {
+            Variant::DtFraction(f) => Some(f),
+            _ => None,
+        })
+        .fold(None, |a: Option<f64>, f| Some(a.map_or(f, |a| a.max(f))));
+    let skin = rows
+        .iter()
+        .filter(|r| acceptable(r, reference))
+        .filter(|r| matches!(r.variant, Variant::Skin(_) | Variant::DtFraction(_)))
+        .filter(|r| !matches!(r.variant, Variant::DtFraction(f) if f != super::variant::Defaults::default().dt_fraction))
+        .min_by(|a, b| a.m.wall_s.total_cmp(&b.m.wall_s))
+        .map(|r| match r.variant {
+            Variant::Skin(s) => s,
+            _ => super::variant::Defaults::default().skin,
+        });
+    (dt, skin)
+}
+
+/// Write accuracy.csv, accuracy.md and pareto.svg into `out`.
+pub fn write(out: &Path, a: &AccuracyArgs, rows: &[Row]) -> anyhow::Result<()> {
+    let mut csv = String::from(
+        "variant,knob,value,outcome,wall_s,steps,monitor_vy_smoothed_rel_l2,monitor_vy_raw_rel_l2,plate_force_rel_l2,bond_breaks,break_time_shift_s,slip_deg,slip_error_deg,h1_bottleneck,last_frame_s\n",
+    );
+    for r in rows {
+        csv += &format!(
+            "{},{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{:.6}\n",
+            r.variant.name(),
+            r.variant.knob(),
+            r.variant.value(),
+            r.m.outcome.replace(',', ";").lines().next().unwrap_or(""),
+            r.m.wall_s,
+            r.m.steps,
+            opt(r.err_monitor, 6),
+            opt(r.err_monitor_raw, 6),
+            opt(r.err_plate, 6),
+            r.m.breaks.len(),
+            opt(r.break_shift_s, 6),
+            opt(r.m.slip_deg, 2),
+            opt(r.err_slip_deg, 2),
+            opt(Some(r.h1_bottleneck).filter(|b| b.is_finite()), 6),
+            r.m.last_frame_s
+        );
+    }
+    std::fs::write(out.join("accuracy.csv"), csv).context("cannot write accuracy.csv")?;
+
+    let (dt, skin) = recommend(rows);
+    let mut md = format!(
+        "Accuracy study: `slope-sim study accuracy --from {} --load-position {} --duration {} --finest {}`.\n\
+         Reference: the first row (finest dt). Errors are against it (relative L2; E's y-velocity smoothed over {} and raw); the integrator is velocity Verlet (the only one).\n\n\
+         | knob | value | wall (s) | E vy err (smoothed) | E vy err (raw) | plate F err | breaks | break shift (ms) | slip (°) | H1 bottleneck | outcome |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+        a.from.display(),
+        a.load_position,
+        a.duration,
+        a.finest,
+        a.smooth
+    );
+    for r in rows {
+        md += &format!(
+            "| {} | {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            r.variant.knob(),
+            r.variant.value(),
+            r.m.wall_s,
+            pct(r.err_monitor),
+            pct(r.err_monitor_raw),
+            pct(r.err_plate),
+            r.m.breaks.len(),
+            opt(r.break_shift_s.map(|s| s * 1e3), 3),
+            opt(r.m.slip_deg, 1),
+            opt(Some(r.h1_bottleneck).filter(|b| b.is_finite()), 3),
+            r.m.outcome.lines().next().unwrap_or("")
+        );
+    }
+    md += &format!(
+        "\nRecommended (errors ≤ {:.0} % on both curves, break count within {:.0} %, run complete): dt fraction {}, skin {}.\n",
+        MAX_CURVE_ERROR * 100.0,
+        MAX_BREAK_COUNT_ERROR * 100.0,
+        opt(dt, 2),
+        opt(skin, 2)
+    );
+    std::fs::write(out.join("accuracy.md"), &md).context("cannot write accuracy.md")?;
+    std::fs::write(out.join("pareto.svg"), pareto_svg(rows)).context("cannot write pareto.svg")?;
+    Ok(())
+}
+
+/// Error of E's curve (log10) against wall time, one labelled point a run.
+pub fn pareto_svg(rows: &[Row]) -> String {
+    let (w, h) = (760.0, 480.0);
+    let mut doc = Document::new(w, h);
+    let pts: Vec<(f64, f64, String)> = rows
+        .iter()
+        .skip(1)
+        .filter_map(|r| {
+            let e = r.err_monitor?;
+            Some((r.m.wall_s, e.max(1e-12).log10(), r.variant.name()))
+        })
+        .collect();
+    let (mut x1, mut y0, mut y1) = (1.0f64, -6.0f64, 0.0f64);
+    for p in &pts {
+        x1 = x1.max(p.0);
+        y0 = y0.min(p.1.floor());
+        y1 = y1.max(p.1.ceil());
+    }
+    let axes = Axes::new(
+        Rect {
+            x: 80.0,
+            y: 40.0,
+            w: w - 120.0,
+            h: h - 100.0,
+        },
+        (0.0, x1 * 1.1),
+        (y0, y1),
+    );
+    axes.frame(&mut doc);
+    axes.x_axis(&mut doc, "wall time of the run (s)");
+    axes.y_axis(
+        &mut doc,
+        "log10 relative L2 error of E's smoothed y-velocity",
+    );
+    doc.text(
+        w / 2.0,
+        24.0,
+        "Speed against accuracy (reference: finest dt; errors at 1e-12 are exact)",
+        &TextStyle {
+            size: 14.0,
+            anchor: TextAnchor::Middle,
+            ..TextStyle::default()
+        },
+    );
+    for (x, y, label) in &pts {
+        let (px, py) = (axes.px(*x), axes.py(*y));
+        doc.circle(px, py, 4.0, &Style::fill(Color(31, 119, 180)));
+        doc.text(
+            px + 6.0,
+            py - 6.0,
+            label,
+            &TextStyle {
+                size: 11.0,
+                ..TextStyle::default()
+            },
+        );
+    }
+    doc.finish()
+}
