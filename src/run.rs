@@ -351,7 +351,7 @@ fn record_inner(
                 next_ckpt = Some(nc + plan.checkpoint_every.unwrap_or(f64::INFINITY));
             }
         }
-        if w.step % 512 == 0 {
+        if w.step.is_multiple_of(512) {
             let el = last_report.0.elapsed().as_secs_f64();
             if el > 0.25 {
                 rate = (w.step - last_report.1) as f64 / el;

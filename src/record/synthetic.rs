@@ -245,7 +245,7 @@ impl Synthetic {
             ..Default::default()
         };
         for (p, &(i, j)) in self.pairs.iter().enumerate() {
-            if (p + k) % 23 == 0 {
+            if (p + k).is_multiple_of(23) {
                 continue;
             }
             let fnn = self.force(p, t);

@@ -536,7 +536,7 @@ impl World {
         if self.max_overlap_ratio > self.scene.run.overlap_limit {
             return Err(self.overlap_error());
         }
-        if self.step % 64 == 0 {
+        if self.step.is_multiple_of(64) {
             // Energy ledger: KE can grow only by the gravity work and the plate work.
             let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
             let mut grav_work = 0.0;
