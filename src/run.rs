@@ -178,7 +178,7 @@ pub fn write_frame(
     if sink.wants(Topic::Stats) {
         sink.stats(&w.stats_frame(rate))?;
     }
-    Ok(())
+    sink.end_frame()
 }
 
 fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::RecordError> {

@@ -53,4 +53,12 @@ pub enum RecordError {
         /// What was being written.
         topic: String,
     },
+    /// A message of a viewer topic (`/viz/*`, outside the slope contract) could not be built.
+    #[error("viewer topic {topic}: {reason}")]
+    Viewer {
+        /// The MCAP topic name.
+        topic: String,
+        /// What went wrong.
+        reason: String,
+    },
 }

@@ -102,6 +102,8 @@ pub struct McapSink {
     /// Uncompressed bytes in the open chunk (message records).
     chunk_bytes: u64,
     last_flush: Instant,
+    /// Channel id and next sequence of each foreign topic (see [`McapSink::write_foreign`]).
+    foreign: BTreeMap<String, (u16, u32)>,
 }
 
 impl McapSink {
@@ -147,6 +149,7 @@ impl McapSink {
             frames_in_chunk: 0,
             chunk_bytes: 0,
             last_flush: Instant::now(),
+            foreign: BTreeMap::new(),
         })
     }
 
@@ -168,6 +171,50 @@ impl McapSink {
         self.frames_in_chunk = 0;
         self.chunk_bytes = 0;
         self.last_flush = Instant::now();
+        Ok(())
+    }
+
+    /// Writes one message on a topic outside the slope contract (the viewer
+    /// topics `/viz/*` of [`crate::viz`]), with the schema `(name, encoding,
+    /// data)`, added with its channel on the topic's first message. `data` is
+    /// written as is: its producer checks its values. Foreign messages never
+    /// end a chunk, so they stay next to the frame they were made from.
+    pub fn write_foreign(
+        &mut self,
+        topic: &str,
+        schema: (&str, &str, &[u8]),
+        log_time: u64,
+        data: &[u8],
+    ) -> Result<(), RecordError> {
+        let mcap_err = |source| RecordError::Mcap {
+            topic: topic.into(),
+            source,
+        };
+        let w = self.writer.as_mut().ok_or_else(|| RecordError::Finished {
+            topic: topic.into(),
+        })?;
+        let (channel_id, sequence) = match self.foreign.get(topic) {
+            Some(&c) => c,
+            None => {
+                let id = w
+                    .add_schema(schema.0, schema.1, schema.2)
+                    .map_err(mcap_err)?;
+                let ch = w
+                    .add_channel(id, topic, schema.1, &BTreeMap::new())
+                    .map_err(mcap_err)?;
+                (ch, 0)
+            }
+        };
+        let header = MessageHeader {
+            channel_id,
+            sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        w.write_to_known_channel(&header, data).map_err(mcap_err)?;
+        self.foreign
+            .insert(topic.to_string(), (channel_id, sequence.wrapping_add(1)));
+        self.chunk_bytes += data.len() as u64 + 31;
         Ok(())
     }
 

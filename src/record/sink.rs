@@ -101,6 +101,12 @@ pub trait Sink {
     fn event(&mut self, e: &pb::Event) -> Result<(), RecordError>;
     /// A restartable checkpoint.
     fn checkpoint(&mut self, c: &pb::Checkpoint) -> Result<(), RecordError>;
+    /// Called after the frame topics of one step are written (a hook for
+    /// sinks that derive messages from a whole frame, such as the viewer
+    /// topics of [`crate::viz`]). Does nothing by default.
+    fn end_frame(&mut self) -> Result<(), RecordError> {
+        Ok(())
+    }
     /// Ends the log: writes the `slope.run` metadata and the summary. Later writes fail.
     fn finish(&mut self, status: &RunStatus) -> Result<(), RecordError>;
     /// Bytes written to the file so far (for the progress bar).
@@ -135,6 +141,9 @@ impl<S: Sink + ?Sized> Sink for &mut S {
     }
     fn checkpoint(&mut self, c: &pb::Checkpoint) -> Result<(), RecordError> {
         (**self).checkpoint(c)
+    }
+    fn end_frame(&mut self) -> Result<(), RecordError> {
+        (**self).end_frame()
     }
     fn finish(&mut self, status: &RunStatus) -> Result<(), RecordError> {
         (**self).finish(status)
