@@ -73,6 +73,9 @@ pub struct RecordArgs {
     /// Store floats plainly instead of byte-shuffled (bigger logs, readable by generic protobuf tools).
     #[arg(long)]
     pub plain_floats: bool,
+    /// Viewer topics: `--viz-every N`, `--live HOST:PORT`.
+    #[command(flatten)]
+    pub viz: crate::viz::cli::RecordVizArgs,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -225,6 +228,7 @@ pub fn start_world(
 
 /// `slope-sim record`.
 pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
+    args.viz.check()?;
     let topics: TopicSet = args
         .topics
         .parse()
@@ -307,7 +311,8 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("--checkpoint-every: {e}"))?,
         progress: !args.quiet,
     };
-    let report = run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop);
+    let mut viz = args.viz.sink(&mut sink)?;
+    let report = run::record(&mut w, &mut viz as &mut dyn Sink, &plan, &stop);
     match report {
         Ok(r) => {
             eprintln!(

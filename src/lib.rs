@@ -14,6 +14,7 @@
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
+//! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
 #![warn(missing_docs)]
 
 pub mod analysis;
@@ -31,3 +32,4 @@ pub mod sim;
 pub mod topo;
 pub mod units;
 pub mod verify;
+pub mod viz;

@@ -24,7 +24,7 @@ enum Cmd {
     /// Benchmark particle-steps per second on the 1637-sphere slope, 1 and 2 threads.
     Bench(slope::bench::BenchArgs),
     /// Run a scene and record every frame and event to an MCAP log.
-    Record(slope::cli_sim::RecordArgs),
+    Record(Box<slope::cli_sim::RecordArgs>),
     /// Prepare the paper's slope once (rain, settle, carve, settle, bond) and save it as a checkpoint log.
     Prepare(slope::cli_sim::PrepareArgs),
 }

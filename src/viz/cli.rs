@@ -1,0 +1,119 @@
+//! `slope-topo export-viz`: a copy of a log with the viewer topics added.
+
+use super::builder::VizOptions;
+use super::export::{export_viz, ExportOptions};
+use super::{LiveView, VizError, VizSink, DEFAULT_EVERY};
+use crate::analysis::network::ForceThreshold;
+use crate::analysis::run::WindowSpec;
+use crate::record::McapSink;
+use std::path::PathBuf;
+
+/// Arguments of `slope-topo export-viz`.
+#[derive(Debug, clap::Args)]
+pub struct ExportVizArgs {
+    /// The log to read (`slope-sim record` output).
+    pub input: PathBuf,
+    /// The copy to write, with `/viz/*` and `/tf` added.
+    pub output: PathBuf,
+    /// Draw every Nth recorded frame of the window.
+    #[arg(long, default_value_t = DEFAULT_EVERY)]
+    pub every: u64,
+    /// Frames to draw: one time (`0.6s`, the nearest frame) or a range (`0.2s..1s`, inclusive).
+    #[arg(long, default_value = "0s..1e9s")]
+    pub window: WindowSpec,
+    /// Force chains drawn: contacts with force ≥ the frame's mean (`mean`, the strong network), ≥ VALUE N, or all (`none`).
+    #[arg(long, default_value = "mean")]
+    pub force_threshold: ForceThreshold,
+    /// Speed at the top of the colour map, m/s (default: the plate's speed).
+    #[arg(long)]
+    pub speed_max: Option<f64>,
+}
+
+/// Runs `export-viz` and prints what it wrote.
+pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
+    if let Some(v) = a.speed_max.filter(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(VizError::Option(format!(
+            "--speed-max {v}: must be a speed > 0 in m/s, e.g. 0.05"
+        )));
+    }
+    let opts = ExportOptions {
+        every: a.every,
+        window: a.window,
+        viz: VizOptions {
+            threshold: a.force_threshold,
+            speed_max: a.speed_max,
+        },
+    };
+    let r = export_viz(&a.input, &a.output, &opts)?;
+    let added = r.output_bytes as f64 / r.input_bytes.max(1) as f64 - 1.0;
+    println!(
+        "{} frames drawn ({} viewer messages), {} messages copied{} → {} ({:.2} MB, {:+.1} % against {:.2} MB)",
+        r.frames,
+        r.viz_messages,
+        r.copied,
+        if r.replaced > 0 {
+            format!(", {} earlier viewer messages replaced", r.replaced)
+        } else {
+            String::new()
+        },
+        a.output.display(),
+        r.output_bytes as f64 / 1e6,
+        100.0 * added,
+        r.input_bytes as f64 / 1e6
+    );
+    Ok(())
+}
+
+/// The viewer flags of `slope-sim record`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RecordVizArgs {
+    /// Also write the viewer topics (/viz/*, /tf) every N recorded frames (README, Viewing a log).
+    #[arg(long)]
+    pub viz_every: Option<u64>,
+    /// Stream the viewer topics and /dem/stats on HOST:PORT, e.g. 127.0.0.1:8765 (cargo feature `live`).
+    #[arg(long)]
+    pub live: Option<String>,
+}
+
+impl RecordVizArgs {
+    /// Checks the flags before a run starts (and before the log is created).
+    pub fn check(&self) -> anyhow::Result<()> {
+        if self.viz_every == Some(0) {
+            anyhow::bail!(
+                "--viz-every 0: must be at least 1 (leave it out for no viewer topics in the log)"
+            );
+        }
+        if let Some(address) = &self.live {
+            super::live::parse_address(address).map_err(anyhow::Error::msg)?;
+            if !cfg!(feature = "live") {
+                anyhow::bail!("--live needs the WebSocket server, which this build does not have: build with `cargo build --release --features live`");
+            }
+        }
+        Ok(())
+    }
+
+    /// The sink of the run: viewer topics every N frames into `log` (none
+    /// without `--viz-every`), and every frame to a live viewer (announced
+    /// on stderr) while one is subscribed.
+    pub fn sink<'a>(&self, log: &'a mut McapSink) -> anyhow::Result<VizSink<&'a mut McapSink>> {
+        self.check()?;
+        let view = match &self.live {
+            Some(address) => {
+                let view = LiveView::start(address).map_err(anyhow::Error::msg)?;
+                let (host, _) = super::live::parse_address(address).map_err(anyhow::Error::msg)?;
+                eprintln!(
+                    "live view on ws://{host}:{} (in Foxglove: Open connection, Foxglove WebSocket)",
+                    view.port()
+                );
+                Some(view)
+            }
+            None => None,
+        };
+        Ok(VizSink::new(
+            log,
+            self.viz_every.unwrap_or(0),
+            view,
+            VizOptions::default(),
+        ))
+    }
+}

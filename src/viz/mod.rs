@@ -1,0 +1,51 @@
+//! Viewer topics: the log drawn for Foxglove-style viewers (Foxglove,
+//! Lichtblick) with Foxglove's own schemas from the `foxglove` crate.
+//!
+//! | topic | schema | content |
+//! | --- | --- | --- |
+//! | `/viz/particles` | `foxglove.SceneUpdate` | a sphere per particle (diameter 2r), coloured by speed |
+//! | `/viz/force_chains` | `foxglove.SceneUpdate` | LINE_LISTs above the spheres, one per force class (width and colour) |
+//! | `/viz/broken_bonds` | `foxglove.SceneUpdate` | a marker at every bond broken so far (magenta tension, cyan shear) |
+//! | `/viz/plate` | `foxglove.SceneUpdate` | the plate as a box |
+//! | `/tf` | `foxglove.FrameTransforms` | `world` → `slope`, identity |
+//!
+//! Everything is in frame `world`, in meters, with stable entity ids and
+//! entity timestamps equal to the log time. The messages are drawn from the
+//! recorded `/dem/*` frames only, so recording them (`slope-sim record
+//! --viz-every N`) and exporting them later (`slope-topo export-viz`) give the
+//! same bytes.
+//!
+//! One concept per module:
+//! - [`topic`]: the topics, their schemas, the frame id.
+//! - `primitives`: poses, colours, timestamps, the entity every topic publishes.
+//! - `entities`: the entities of one frame.
+//! - `finite`: the output guard (no NaN reaches a viewer topic).
+//! - [`builder`]: [`VizBuilder`], the encoded messages of a frame.
+//! - [`sink`]: [`VizSink`], viewer topics while recording.
+//! - [`live`]: [`LiveView`], the WebSocket server (feature `live`).
+//! - [`export`]: [`export_viz`], viewer topics added to a copy of a log.
+//! - [`cli`]: the `export-viz` subcommand.
+
+pub mod builder;
+pub mod cli;
+mod entities;
+mod error;
+pub mod export;
+mod finite;
+pub mod live;
+mod primitives;
+pub mod sink;
+pub mod topic;
+
+pub use builder::{VizBuilder, VizMessage, VizOptions};
+pub use error::VizError;
+pub use export::{export_viz, ExportOptions, ExportReport};
+pub use live::LiveView;
+pub use sink::{VizOut, VizSink};
+pub use topic::{VizTopic, FRAME_ID};
+
+/// Default decimation of `export-viz`: every N-th recorded frame. Every frame
+/// added 15 % to `recordings/paper-b-short` and every 2nd 7 % (README,
+/// "Viewing a log in Foxglove or Lichtblick"); 2 keeps a margin under the
+/// 25 % budget for frames with more motion than that early-loading log.
+pub const DEFAULT_EVERY: u64 = 2;
