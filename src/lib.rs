@@ -15,6 +15,7 @@
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`accuracy`]: the speed–accuracy study (`slope-sim study accuracy`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
+//! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
 #![warn(missing_docs)]
 
 pub mod accuracy;
@@ -33,3 +34,4 @@ pub mod sim;
 pub mod topo;
 pub mod units;
 pub mod verify;
+pub mod viz;

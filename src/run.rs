@@ -179,7 +179,7 @@ pub fn write_frame(
     if sink.wants(Topic::Stats) {
         sink.stats(&w.stats_frame(rate))?;
     }
-    Ok(())
+    sink.end_frame()
 }
 
 fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::RecordError> {
@@ -352,7 +352,7 @@ fn record_inner(
                 next_ckpt = Some(nc + plan.checkpoint_every.unwrap_or(f64::INFINITY));
             }
         }
-        if w.step % 512 == 0 {
+        if w.step.is_multiple_of(512) {
             let el = last_report.0.elapsed().as_secs_f64();
             if el > 0.25 {
                 rate = (w.step - last_report.1) as f64 / el;
