@@ -252,6 +252,18 @@ pub fn record(
     plan: &RecordPlan,
     stop: &AtomicBool,
 ) -> anyhow::Result<RunReport> {
+    record_with_progress(w, sink, plan, stop, &mut |_| {})
+}
+
+/// [`record`] that also calls `on_progress` with the world every 512 steps,
+/// for a caller that draws its own progress display (`slope-sim study`).
+pub fn record_with_progress(
+    w: &mut World,
+    sink: &mut dyn Sink,
+    plan: &RecordPlan,
+    stop: &AtomicBool,
+    on_progress: &mut dyn FnMut(&World),
+) -> anyhow::Result<RunReport> {
     let t0 = Instant::now();
     let start_step = w.step;
     let broken0 = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0);
@@ -264,7 +276,7 @@ pub fn record(
         bytes: 0,
         outcome: RunOutcome::Complete,
     };
-    let result = record_inner(w, sink, plan, stop, &mut report, t0);
+    let result = record_inner(w, sink, plan, stop, &mut report, t0, on_progress);
     report.steps = w.step - start_step;
     report.wall_s = t0.elapsed().as_secs_f64();
     report.bonds_broken = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0) - broken0;
@@ -302,6 +314,7 @@ fn record_inner(
     stop: &AtomicBool,
     report: &mut RunReport,
     t0: Instant,
+    on_progress: &mut dyn FnMut(&World),
 ) -> anyhow::Result<RunOutcome> {
     sink.scene(&scene_message(w, plan))?;
     let dt = w.dt();
@@ -352,6 +365,7 @@ fn record_inner(
             }
         }
         if w.step % 512 == 0 {
+            on_progress(w);
             let el = last_report.0.elapsed().as_secs_f64();
             if el > 0.25 {
                 rate = (w.step - last_report.1) as f64 / el;
