@@ -14,6 +14,7 @@
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
+//! - [`study`]: the paper's A–D study in one command, with an HTML report (`slope-sim study`).
 #![warn(missing_docs)]
 
 pub mod analysis;
@@ -28,6 +29,7 @@ pub mod record;
 pub mod replay;
 pub mod run;
 pub mod sim;
+pub mod study;
 pub mod topo;
 pub mod units;
 pub mod verify;

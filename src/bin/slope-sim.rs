@@ -27,6 +27,8 @@ enum Cmd {
     Record(slope::cli_sim::RecordArgs),
     /// Prepare the paper's slope once (rain, settle, carve, settle, bond) and save it as a checkpoint log.
     Prepare(slope::cli_sim::PrepareArgs),
+    /// The paper's study: record every load position (A-D) from one packed slope, analyse each, and write DIR/index.html.
+    Study(slope::study::cli::StudyArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +51,10 @@ fn main() -> ExitCode {
         Cmd::Bench(args) => slope::bench::run(&args),
         Cmd::Record(args) => slope::cli_sim::record(&args),
         Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
+        Cmd::Study(args) => {
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            slope::study::cli::run(&args, command).map(|_| ())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,127 @@
+//! `slope-sim study paper [--positions A,B,C,D] [--duration T] [--from LOG] --out DIR`.
+
+use super::run::{parse_positions, run_study, StudyOptions, StudyReport};
+use super::StudyError;
+use crate::units::parse_time;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Arguments of `slope-sim study`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StudyArgs {
+    /// The study: `paper` (Zhang et al., the plate at the load positions A–D).
+    pub study: String,
+    /// Load positions, comma separated, in the order to run them.
+    #[arg(long, default_value = "A,B,C,D")]
+    pub positions: String,
+    /// Simulated loading time per position, e.g. 1s (the paper's) or 20ms.
+    #[arg(long, default_value = "1s")]
+    pub duration: String,
+    /// Time between recorded frames.
+    #[arg(long, default_value = "1ms")]
+    pub frame_interval: String,
+    /// Start every position from this packed log (`slope-sim prepare`'s
+    /// output, e.g. recordings/paper-packed/packed.mcap) instead of preparing
+    /// the slope first (about 30 s).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Output directory: index.html, summary.csv, summary.md, study.json and
+    /// one folder per position (log, kinematics, analysis).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Threads of each recording (results are identical for any count; 1 is
+    /// the fastest on 2 cores, see the README's benchmarks).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Moving-average window of E's y-velocity for its peaks, e.g. 10ms (default: the raw frames).
+    #[arg(long)]
+    pub smooth: Option<String>,
+    /// Analyse every Nth recorded frame.
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
+    /// No progress bar and no table on standard output.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
+    parse_time(text).map_err(|reason| StudyError::BadOption {
+        option,
+        text: text.to_string(),
+        reason,
+    })
+}
+
+/// The options of a study from its arguments (checked).
+pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyError> {
+    if a.study != "paper" {
+        return Err(StudyError::UnknownStudy {
+            name: a.study.clone(),
+        });
+    }
+    let o = StudyOptions {
+        positions: parse_positions(&a.positions)?,
+        duration: time("--duration", &a.duration)?,
+        frame_interval: time("--frame-interval", &a.frame_interval)?,
+        from: a.from.clone(),
+        out: a.out.clone(),
+        threads: a.threads.max(1),
+        smooth: a
+            .smooth
+            .as_deref()
+            .map(|s| time("--smooth", s))
+            .transpose()?,
+        every: a.every.max(1),
+        progress: !a.quiet,
+        command,
+    };
+    o.validate()?;
+    Ok(o)
+}
+
+/// Runs `slope-sim study`: the study, then the table on stdout. Fails
+/// (after writing the report) when a position's recording or analysis failed.
+pub fn run(a: &StudyArgs, command: String) -> anyhow::Result<StudyReport> {
+    let opts = options(a, command)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let s = stop.clone();
+        // Installed once per process; a second call (tests) keeps the first.
+        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    }
+    let report = run_study(&opts, &stop)?;
+    if !a.quiet {
+        print!("{}", super::table::to_markdown(&report.rows));
+        println!(
+            "study of {} position(s) in {:.1} s; wrote {}",
+            report.rows.len(),
+            report.wall_s,
+            opts.out.join("index.html").display()
+        );
+    }
+    let failed = report.failures();
+    if !failed.is_empty() {
+        let what: Vec<String> = failed
+            .iter()
+            .map(|r| {
+                let mut n = r.notes();
+                n.retain(|x| !x.starts_with("no slip surface") && !x.starts_with("early warning"));
+                format!("{}: {}", r.position, n.join("; "))
+            })
+            .collect();
+        anyhow::bail!(
+            "the report is written ({}), but {} position(s) did not run through: {}",
+            opts.out.join("index.html").display(),
+            failed.len(),
+            what.join(" | ")
+        );
+    }
+    if report.interrupted {
+        anyhow::bail!(
+            "interrupted; the report of the positions run so far is in {}",
+            opts.out.join("index.html").display()
+        );
+    }
+    Ok(report)
+}

@@ -1,0 +1,71 @@
+//! Errors of `slope-sim study`; each names the value and the fix.
+
+/// A boxed error with its chain of causes (from the stages the study calls).
+pub type Cause = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// An error that stops a study before or while it writes its report.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// `slope-sim study NAME` with a name other than `paper`.
+    #[error("unknown study `{name}`; known: paper (Zhang et al., the load positions A-D)")]
+    UnknownStudy {
+        /// The requested name.
+        name: String,
+    },
+    /// A letter in `--positions` that is not a load position.
+    #[error("unknown load position `{text}` in --positions; valid: {valid}")]
+    UnknownPosition {
+        /// The offending item.
+        text: String,
+        /// The valid letters with their x.
+        valid: String,
+    },
+    /// The same position twice in `--positions`.
+    #[error("load position {letter} is given twice in --positions")]
+    DuplicatePosition {
+        /// The repeated letter.
+        letter: String,
+    },
+    /// An option value that cannot be used.
+    #[error("{option} `{text}`: {reason}")]
+    BadOption {
+        /// The option.
+        option: &'static str,
+        /// Its value.
+        text: String,
+        /// What is wrong and what to write instead.
+        reason: String,
+    },
+    /// The output directory cannot be created or written.
+    #[error("cannot write to the output directory {path}: {source}; pick a writable --out")]
+    OutputDir {
+        /// The directory.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A report file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The packed log given with `--from` cannot start the runs.
+    #[error("--from {path} cannot start the load positions")]
+    Source {
+        /// The log.
+        path: String,
+        /// Why.
+        #[source]
+        source: Cause,
+    },
+    /// The preparation (natural accumulation) failed.
+    #[error("preparing the paper's slope failed")]
+    Prepare {
+        /// Why.
+        #[source]
+        source: Cause,
+    },
+}
