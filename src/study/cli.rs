@@ -125,3 +125,45 @@ pub fn run(a: &StudyArgs, command: String) -> anyhow::Result<StudyReport> {
     }
     Ok(report)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        a: StudyArgs,
+    }
+
+    fn parse(study: &str, extra: &[&str]) -> Result<StudyOptions, StudyError> {
+        let mut v = vec!["slope-sim", study, "--out", "x"];
+        v.extend_from_slice(extra);
+        options(&Cli::parse_from(v).a, "c".into())
+    }
+
+    #[test]
+    fn defaults_are_the_papers_study() {
+        let o = parse("paper", &[]).unwrap();
+        let letters: Vec<&str> = o.positions.iter().map(|p| p.letter.as_str()).collect();
+        assert_eq!(letters, ["A", "B", "C", "D"]);
+        assert_eq!(o.duration, 1.0);
+        assert_eq!(o.frame_interval, 1e-3);
+        assert!(o.from.is_none());
+    }
+
+    #[test]
+    fn bad_values_name_the_option() {
+        let e = parse("lab", &[]).unwrap_err();
+        assert!(e.to_string().contains("unknown study `lab`"), "{e}");
+        let e = parse("paper", &["--duration", "0s"]).unwrap_err();
+        assert!(e.to_string().starts_with("--duration"), "{e}");
+        let e = parse("paper", &["--duration", "fast"]).unwrap_err();
+        assert!(e.to_string().starts_with("--duration `fast`"), "{e}");
+        let e = parse("paper", &["--duration", "10ms", "--frame-interval", "20ms"]).unwrap_err();
+        assert!(e.to_string().starts_with("--frame-interval"), "{e}");
+        let e = parse("paper", &["--positions", "B,X"]).unwrap_err();
+        assert!(e.to_string().contains("`X`"), "{e}");
+    }
+}
