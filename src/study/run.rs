@@ -536,19 +536,20 @@ fn run_position(
     pb.set_message(format!("{label}: kinematics"));
     let t = Instant::now();
     let kin_dir = dir.join("kinematics");
-    // The last frame can fall a step short of the end time: clamp to it, so
-    // the figure at 1.0 of the duration shows the last frame.
-    let last_frame = crate::replay::Log::open(&log)
+    // Figure times count from the first frame (a --from log may start its
+    // loading clock later than 0) and stop at the last one, which can fall a
+    // step short of the end time, so "1.0 of the duration" shows the last frame.
+    let (first_frame, last_frame) = crate::replay::Log::open(&log)
         .and_then(|l| l.frame_times(crate::record::Topic::Particles))
         .ok()
-        .and_then(|t| t.last().copied())
-        .map_or(opts.duration, crate::record::ns_to_time);
+        .and_then(|t| Some((*t.first()?, *t.last()?)))
+        .map_or((0.0, opts.duration), |(a, b)| {
+            (crate::record::ns_to_time(a), crate::record::ns_to_time(b))
+        });
+    let at = |f: &f64| (first_frame + f * opts.duration).min(last_frame);
     let kargs = KinematicsArgs {
         log: log.clone(),
-        times: FIGURE_FRACTIONS
-            .iter()
-            .map(|f| (f * opts.duration).min(last_frame))
-            .collect(),
+        times: FIGURE_FRACTIONS.iter().map(at).collect(),
         out: kin_dir.clone(),
         monitor: None,
         smooth: opts.smooth,
@@ -558,7 +559,10 @@ fn run_position(
     match crate::kinematics::cli::run(&kargs) {
         Ok(rep) => {
             row.fill_kinematics(&rep.json);
-            for f in &rep.files {
+            // Two requested times can land on frames with the same file name
+            // (names keep 3 decimals): list each file once.
+            let mut seen = std::collections::HashSet::new();
+            for f in rep.files.iter().filter(|f| seen.insert(f.as_str())) {
                 let path = relative(out, &kin_dir.join(f));
                 if f.ends_with(".svg") {
                     section.figures.push(Figure {
@@ -597,12 +601,7 @@ fn run_position(
         window: WindowSpec::Range(0.0, 1e9),
         every: opts.every.max(1),
         out: an_dir.clone(),
-        plot_times: Some(
-            BARCODE_FRACTIONS
-                .iter()
-                .map(|f| f * opts.duration)
-                .collect(),
-        ),
+        plot_times: Some(BARCODE_FRACTIONS.iter().map(at).collect()),
         progress: false,
         ..AnalyzeOptions::default()
     };
