@@ -16,6 +16,7 @@
 //! - [`accuracy`]: the speed–accuracy study (`slope-sim study accuracy`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 //! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
+//! - [`study`]: the paper's A–D study in one command, with an HTML report (`slope-sim study`).
 #![warn(missing_docs)]
 
 pub mod accuracy;
@@ -31,6 +32,7 @@ pub mod record;
 pub mod replay;
 pub mod run;
 pub mod sim;
+pub mod study;
 pub mod topo;
 pub mod units;
 pub mod verify;

@@ -253,6 +253,18 @@ pub fn record(
     plan: &RecordPlan,
     stop: &AtomicBool,
 ) -> anyhow::Result<RunReport> {
+    record_with_progress(w, sink, plan, stop, &mut |_| {})
+}
+
+/// [`record`] that also calls `on_progress` with the world every 512 steps,
+/// for a caller that draws its own progress display (`slope-sim study`).
+pub fn record_with_progress(
+    w: &mut World,
+    sink: &mut dyn Sink,
+    plan: &RecordPlan,
+    stop: &AtomicBool,
+    on_progress: &mut dyn FnMut(&World),
+) -> anyhow::Result<RunReport> {
     let t0 = Instant::now();
     let start_step = w.step;
     let broken0 = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0);
@@ -265,7 +277,7 @@ pub fn record(
         bytes: 0,
         outcome: RunOutcome::Complete,
     };
-    let result = record_inner(w, sink, plan, stop, &mut report, t0);
+    let result = record_inner(w, sink, plan, stop, &mut report, t0, on_progress);
     report.steps = w.step - start_step;
     report.wall_s = t0.elapsed().as_secs_f64();
     report.bonds_broken = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0) - broken0;
@@ -303,6 +315,7 @@ fn record_inner(
     stop: &AtomicBool,
     report: &mut RunReport,
     t0: Instant,
+    on_progress: &mut dyn FnMut(&World),
 ) -> anyhow::Result<RunOutcome> {
     sink.scene(&scene_message(w, plan))?;
     let dt = w.dt();
@@ -339,10 +352,12 @@ fn record_inner(
         }
         w.step()?;
         report.events += write_events(w, sink)?;
-        if frame_every == 0.0 || w.time >= next_frame - eps {
+        // A frame goes at the step nearest its time (within half a step), so
+        // a run whose dt does not divide the interval still ends on a frame.
+        if frame_every == 0.0 || w.time >= next_frame - 0.5 * dt {
             write_frame(w, sink, rate)?;
             report.frames += 1;
-            while next_frame <= w.time + eps {
+            while next_frame <= w.time + 0.5 * dt {
                 next_frame += frame_every.max(dt);
             }
         }
@@ -353,6 +368,7 @@ fn record_inner(
             }
         }
         if w.step.is_multiple_of(512) {
+            on_progress(w);
             let el = last_report.0.elapsed().as_secs_f64();
             if el > 0.25 {
                 rate = (w.step - last_report.1) as f64 / el;

@@ -27,13 +27,16 @@ enum Cmd {
     Record(Box<slope::cli_sim::RecordArgs>),
     /// Prepare the paper's slope once (rain, settle, carve, settle, bond) and save it as a checkpoint log.
     Prepare(slope::cli_sim::PrepareArgs),
-    /// Studies over many runs: `accuracy` (the speed–accuracy trade).
+    /// Studies over many runs: `paper` (the A–D load positions with an HTML report) and
+    /// `accuracy` (the speed–accuracy trade).
     #[command(subcommand)]
     Study(StudyCmd),
 }
 
 #[derive(Subcommand)]
 enum StudyCmd {
+    /// The paper's study: record every load position (A-D) from one packed slope, analyse each, and write DIR/index.html.
+    Paper(slope::study::cli::StudyArgs),
     /// Vary dt, normal law, skin, frame interval and threads one at a time on a load case and
     /// score each run's wall time and error against the finest (table + Pareto figure).
     Accuracy(slope::accuracy::AccuracyArgs),
@@ -65,6 +68,10 @@ fn main() -> ExitCode {
             }
             eprintln!("{} runs; wrote {}", rows.len(), args.out.display());
         }),
+        Cmd::Study(StudyCmd::Paper(args)) => {
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            slope::study::cli::run(&args, command).map(|_| ())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
