@@ -4,9 +4,15 @@
 //! Target (issue 6): ≤ 10 s on 2 cores.
 //!
 //! `cargo bench --bench analyze` (env `ANALYZE_FRAMES`, `ANALYZE_PARTICLES` to resize).
+use slope::analysis::distance::{bottleneck, wasserstein1};
+use slope::analysis::filtration::{self, FiltrationOptions};
+use slope::analysis::network::{self, ForceThreshold, Links, NetworkOptions};
+use slope::analysis::region::Region;
 use slope::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
 use slope::record::synthetic::{Synthetic, SyntheticRun};
 use slope::record::{McapOptions, McapSink};
+use slope::replay::Frame;
+use slope::topo::Barcode;
 use std::time::Instant;
 
 fn env(name: &str, default: usize) -> usize {
@@ -60,12 +66,58 @@ fn main() {
             rayon::current_num_threads()
         );
     };
-    let frame_dt = 500.0 * 2e-6;
-    // the whole window without the distances: the issue-6 target (<= 10 s)
+    distances_alone(&syn, env("ANALYZE_DIST_PAIRS", 40));
+    // the same window side by side: without and with the exact distances
+    // (the issue-6 target, <= 10 s, is for the run with distances)
     run(1e9, false);
-    // with the exact distances on the first ANALYZE_DIST_FRAMES frames
-    run(
-        env("ANALYZE_DIST_FRAMES", 50) as f64 * frame_dt - frame_dt / 2.0,
-        true,
-    );
+    run(1e9, true);
+}
+
+/// Each distance alone, per dimension, over consecutive frame pairs of the
+/// same synthetic run (single thread), so a slow one shows by name.
+fn distances_alone(syn: &Synthetic, pairs: usize) {
+    let radius = syn.scene().radius;
+    let opts = NetworkOptions {
+        region: Region::everything(),
+        links: Links::Contacts,
+        threshold: ForceThreshold::None,
+    };
+    let barcodes: Vec<Barcode> = (0..=pairs)
+        .map(|k| {
+            let f = Frame {
+                step: syn.step(k),
+                time: syn.time(syn.step(k)),
+                particles: syn.particles(k),
+                contacts: Some(syn.contacts(k)),
+                bonds: None,
+                plate: None,
+                stats: None,
+            };
+            let net = network::build(&f, &radius, &opts);
+            filtration::barcode(&net, &FiltrationOptions::default()).expect("barcode")
+        })
+        .collect();
+    if let Ok(path) = std::env::var("ANALYZE_DUMP") {
+        let j: Vec<serde_json::Value> = barcodes.iter().map(|b| b.to_json()).collect();
+        std::fs::write(path, serde_json::to_string(&j).unwrap()).unwrap();
+    }
+    for dim in 0..2 {
+        let mut line = format!("H{dim} ({} bars):", barcodes[0].dims[dim].len());
+        for (name, f) in [
+            ("bottleneck", bottleneck as fn(&[_], &[_]) -> f64),
+            ("W1", wasserstein1),
+        ] {
+            let t = Instant::now();
+            let mut sum = 0.0;
+            for w in barcodes.windows(2) {
+                sum += f(&w[0].dims[dim], &w[1].dims[dim]);
+            }
+            let ms = 1e3 * t.elapsed().as_secs_f64() / pairs.max(1) as f64;
+            line += &format!(
+                " {name} {ms:.2} ms/pair (mean {:.3e}),",
+                sum / pairs.max(1) as f64
+            );
+        }
+        println!("distances alone, {line}");
+    }
 }

@@ -1,0 +1,212 @@
+//! The exact W1 of `analysis::distance` (line sweep for a common birth,
+//! sparse min-cost flow otherwise) against the dense Hungarian oracle kept in
+//! the same module, on random diagrams shaped like the ones `analyze` sees:
+//! independent draws, perturbed copies (consecutive frames), shared points,
+//! and values on a coarse grid (many ties).
+use slope::analysis::distance::{bottleneck, wasserstein1, wasserstein1_hungarian};
+use slope::record::synthetic::Rng;
+use slope::topo::Bar;
+
+/// Births 0 (`common`) or in [1, 1.2]; lengths in [0.01, 1]; values rounded
+/// to multiples of `grid` when it is non-zero.
+fn diagram(rng: &mut Rng, n: usize, common: bool, grid: f64) -> Vec<Bar> {
+    let q = |v: f64| {
+        if grid > 0.0 {
+            (v / grid).round() * grid
+        } else {
+            v
+        }
+    };
+    (0..n)
+        .map(|_| {
+            let b = if common {
+                0.0
+            } else {
+                q(1.0 + 0.2 * rng.uniform())
+            };
+            let len = q(0.01 + rng.uniform()).max(grid).max(0.01);
+            Bar::new(b, b + len)
+        })
+        .collect()
+}
+
+/// A copy of `a` as the next frame would give it: most points moved by up to
+/// `jitter`, some kept exactly, some dropped, a few new ones.
+fn next_frame(rng: &mut Rng, a: &[Bar], common: bool, jitter: f64) -> Vec<Bar> {
+    let mut out = Vec::new();
+    for x in a {
+        match rng.next_u64() % 10 {
+            0 => {}                // dropped
+            1 | 2 => out.push(*x), // unchanged
+            _ => {
+                let b = if common {
+                    x.birth
+                } else {
+                    x.birth + jitter * rng.signed()
+                };
+                let d = (x.death + jitter * rng.signed()).max(b + 1e-3);
+                out.push(Bar::new(b, d));
+            }
+        }
+    }
+    let extra = (rng.next_u64() % 4) as usize;
+    out.extend(diagram(rng, extra, common, 0.0));
+    out
+}
+
+fn check(a: &[Bar], b: &[Bar]) {
+    let (fast, oracle) = (wasserstein1(a, b), wasserstein1_hungarian(a, b));
+    assert!(
+        (fast - oracle).abs() <= 1e-9 * oracle.max(1.0),
+        "W1 {fast} vs Hungarian {oracle}\nA = {a:?}\nB = {b:?}"
+    );
+    let swapped = wasserstein1(b, a);
+    assert!(
+        (swapped - fast).abs() <= 1e-9 * fast.max(1.0),
+        "W1 not symmetric: {fast} vs {swapped}"
+    );
+}
+
+#[test]
+fn w1_matches_the_hungarian_on_small_random_diagrams() {
+    let mut rng = Rng::new(2024);
+    for it in 0..3000 {
+        let common = it % 2 == 0;
+        let grid = [0.0, 0.05, 0.25][it % 3];
+        let na = (rng.next_u64() % 9) as usize;
+        let nb = (rng.next_u64() % 9) as usize;
+        let a = diagram(&mut rng, na, common, grid);
+        let b = if it % 4 < 2 {
+            diagram(&mut rng, nb, common, grid)
+        } else {
+            next_frame(&mut rng, &a, common, 0.05)
+        };
+        check(&a, &b);
+    }
+}
+
+#[test]
+fn w1_matches_the_hungarian_on_frame_sized_diagrams() {
+    let mut rng = Rng::new(77);
+    for it in 0..24 {
+        let common = it % 2 == 0;
+        let n = 50 + (rng.next_u64() % 250) as usize;
+        let a = diagram(&mut rng, n, common, if it % 3 == 0 { 0.01 } else { 0.0 });
+        let jitter = [0.002, 0.02, 0.2][it % 3];
+        let b = next_frame(&mut rng, &a, common, jitter);
+        check(&a, &b);
+        let c = diagram(&mut rng, n / 2, common, 0.0);
+        check(&a, &c);
+    }
+}
+
+#[test]
+fn w1_of_one_birth_with_the_other_births_moved_takes_the_flow_path() {
+    // the same diagrams with one birth moved off 0 leave the line sweep for
+    // the min-cost flow; both must agree with the oracle
+    let mut rng = Rng::new(5);
+    for _ in 0..200 {
+        let n = 1 + (rng.next_u64() % 10) as usize;
+        let a = diagram(&mut rng, n, true, 0.0);
+        let mut b = next_frame(&mut rng, &a, true, 0.1);
+        check(&a, &b);
+        if let Some(x) = b.first_mut() {
+            x.birth += 1e-3;
+        }
+        check(&a, &b);
+    }
+}
+
+#[test]
+fn w1_and_bottleneck_hand_values() {
+    // one pair 0.2 apart beats deleting both (0.5 + 0.6)
+    let a = [Bar::new(0.0, 1.0)];
+    let b = [Bar::new(0.0, 1.2)];
+    assert!((wasserstein1(&a, &b) - 0.2).abs() < 1e-15);
+    // far apart: both to the diagonal
+    let a = [Bar::new(0.0, 0.2)];
+    let b = [Bar::new(5.0, 5.4)];
+    assert!((wasserstein1(&a, &b) - 0.3).abs() < 1e-15);
+    assert!((bottleneck(&a, &b) - 0.2).abs() < 1e-15);
+    // identical diagrams, in another order, with duplicates: exactly 0
+    let a = [Bar::new(1.0, 1.5), Bar::new(1.0, 1.5), Bar::new(1.1, 2.0)];
+    let b = [a[2], a[0], a[1]];
+    assert_eq!(wasserstein1(&a, &b), 0.0);
+    // three points on a line against two: the middle one is deleted
+    let a = [Bar::new(0.0, 1.0), Bar::new(0.0, 1.1), Bar::new(0.0, 1.2)];
+    let b = [Bar::new(0.0, 1.0), Bar::new(0.0, 1.2)];
+    assert!((wasserstein1(&a, &b) - 0.55).abs() < 1e-12);
+}
+
+/// Bottleneck by the definition: the smallest candidate value (a pair
+/// distance or a half-persistence) at which the augmented diagrams (each
+/// side plus the other's diagonal projections) have a perfect matching,
+/// found by plain augmenting paths over the whole augmented graph.
+fn bottleneck_reference(a: &[Bar], b: &[Bar]) -> f64 {
+    let keep = |x: &&Bar| x.death.is_finite() && x.death - x.birth >= 1e-9;
+    let a: Vec<Bar> = a.iter().filter(keep).copied().collect();
+    let b: Vec<Bar> = b.iter().filter(keep).copied().collect();
+    let (n, m) = (a.len(), b.len());
+    let half = |x: &Bar| (x.death - x.birth) / 2.0;
+    let d = |x: &Bar, y: &Bar| (x.birth - y.birth).abs().max((x.death - y.death).abs());
+    // left: a_0..a_n, then diag(b_0..b_m); right: b_0..b_m, then diag(a_0..a_n)
+    let cost = |l: usize, r: usize| match (l < n, r < m) {
+        (true, true) => d(&a[l], &b[r]),
+        (true, false) if r - m == l => half(&a[l]),
+        (true, false) => f64::INFINITY,
+        (false, true) if l - n == r => half(&b[r]),
+        (false, true) => f64::INFINITY,
+        (false, false) => 0.0,
+    };
+    let k = n + m;
+    let perfect = |delta: f64| -> bool {
+        let mut owner = vec![usize::MAX; k];
+        fn try_kuhn(
+            l: usize,
+            k: usize,
+            ok: &dyn Fn(usize, usize) -> bool,
+            seen: &mut [bool],
+            owner: &mut [usize],
+        ) -> bool {
+            for r in 0..k {
+                if ok(l, r) && !seen[r] {
+                    seen[r] = true;
+                    if owner[r] == usize::MAX || try_kuhn(owner[r], k, ok, seen, owner) {
+                        owner[r] = l;
+                        return true;
+                    }
+                }
+            }
+            false
+        }
+        let ok = |l: usize, r: usize| cost(l, r) <= delta;
+        (0..k).all(|l| try_kuhn(l, k, &ok, &mut vec![false; k], &mut owner))
+    };
+    let mut cand: Vec<f64> = vec![0.0];
+    cand.extend(a.iter().chain(&b).map(half));
+    for x in &a {
+        cand.extend(b.iter().map(|y| d(x, y)));
+    }
+    cand.sort_by(f64::total_cmp);
+    cand.into_iter().find(|&c| perfect(c)).unwrap_or(0.0)
+}
+
+#[test]
+fn bottleneck_matches_the_definition_on_random_diagrams() {
+    let mut rng = Rng::new(99);
+    for it in 0..600 {
+        let common = it % 2 == 0;
+        let grid = [0.0, 0.05, 0.25][it % 3];
+        let na = (rng.next_u64() % 14) as usize;
+        let nb = (rng.next_u64() % 14) as usize;
+        let a = diagram(&mut rng, na, common, grid);
+        let b = if it % 4 < 2 {
+            diagram(&mut rng, nb, common, grid)
+        } else {
+            next_frame(&mut rng, &a, common, [0.001, 0.05][it % 2])
+        };
+        let (fast, reference) = (bottleneck(&a, &b), bottleneck_reference(&a, &b));
+        assert_eq!(fast, reference, "bottleneck\nA = {a:?}\nB = {b:?}");
+        assert_eq!(bottleneck(&b, &a), fast, "bottleneck not symmetric");
+    }
+}
