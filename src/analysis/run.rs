@@ -508,9 +508,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         ("nodes", |i| Some(i.nodes as f64)),
         ("H0 largest death", |i| i.dims.first().map(|d| d.max_death)),
         ("H0 sd of deaths", |i| i.dims.first().map(|d| d.sd_death)),
-        ("H0 total persistence", |i| {
-            i.dims.first().map(|d| d.total_persistence)
-        }),
+        ("H0 mean death", |i| i.dims.first().map(|d| d.mean_death)),
         ("H1 bars with death > 1.5", |i| {
             i.dims.get(1).map(|d| d.death_gt_cut as f64)
         }),
@@ -553,7 +551,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             "result": warn.trigger_time.map_or("no trigger".to_string(), |t| format!("trigger at {t} s")),
             "fired": warn.fired,
             "detail": warn,
-            "rule": "first frame after the baseline from which an indicator stays above median + k*1.4826*MAD of the baseline for `persist` frames; watched: h0_max_death, h0_sd_death, h0_tp, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs)",
+            "rule": "first frame after the baseline from which an indicator stays above its baseline median + k*s for `persist` frames, s = 1.4826*MAD of the baseline's frame-to-frame changes / sqrt(2), floored at 1 bar or 0.01 diameters; watched: h0_mean_death, h0_sd_death, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs)",
         },
         "distances": opts.distances,
         "plotted_times": plotted,

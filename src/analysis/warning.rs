@@ -1,29 +1,52 @@
-//! The early-warning rule (the paper's reading, seed §4): "H0 bars lengthen
-//! and spread" and "H1 bars with ε beyond 1.5 suddenly appear".
+//! The early-warning rule (the paper's reading, seed §4 and §5): "if the
+//! 0-dimensional Betti bars begin to lengthen significantly and become
+//! different in length, … the rock mass is about to be destroyed", and "if
+//! the ε of the 1-D bars exceeds 1.5 and suddenly becomes longer, … a slip
+//! surface has formed".
 //!
 //! Rule, fixed in advance (not tuned to a desired answer):
 //! 1. Baseline: the first `baseline` fraction of the analysed frames (at
 //!    least [`MIN_BASELINE`] frames). For each watched indicator, its median
-//!    `m` and robust standard deviation `s = 1.4826·MAD` over the baseline.
-//!    `s` is floored so a flat baseline does not fire on noise: at 1 for bar
-//!    counts (one bar), at `1e-3·|m|` (and 1e-12) for continuous values.
-//! 2. An indicator *fires* at the first frame after the baseline from which
+//!    `m` over the baseline, and its frame-to-frame noise
+//!    `s = 1.4826·MAD(Δx)/√2` (the robust standard deviation of the
+//!    first differences; unlike the MAD of the values themselves it is not
+//!    inflated when the baseline already drifts under the load).
+//! 2. `s` is floored ([`COUNT_FLOOR`], [`EPS_FLOOR`]) so a quiet baseline
+//!    does not fire on a change without physical meaning.
+//! 3. An indicator *fires* at the first frame after the baseline from which
 //!    it stays above `m + k·s` for `persist` consecutive analysed frames.
-//! 3. The warning is the earliest firing among the watched indicators:
-//!    - `h0_max_death`: the largest finite H0 death (H0 bars lengthen),
-//!    - `h0_sd_death`: the spread of the H0 deaths (H0 bars spread),
-//!    - `h0_tp`: the H0 total persistence,
-//!    - `h1_death_gt_1.5`: the count of H1 bars with death > 1.5,
-//!    - `h1_len_gt_1.5`: the count of H1 bars with length > 1.5.
+//! 4. The warning is the earliest firing among the watched indicators, all
+//!    independent of how many nodes the region holds (particles that lose
+//!    every load-bearing contact leave the network, so sums over bars would
+//!    fall as the slope loosens):
+//!    - `h0_mean_death`: the mean finite H0 death (H0 bars lengthen),
+//!    - `h0_sd_death`: the standard deviation of the H0 deaths (they spread),
+//!    - `h1_death_gt_1.5`: the count of H1 bars with death > 1.5 (pores
+//!      bounded by ≥ 5 grains or sheared 4-rings: they suddenly appear),
+//!    - `h1_len_gt_1.5`: the count of H1 bars longer than 1.5 (they
+//!      suddenly become longer).
 //!
 //! Frames with fewer than 2 nodes are left out. Defaults: `k = 3`,
-//! `persist = 3`, `baseline = 0.2`.
+//! `persist = 3`, `baseline = 0.2`. The 1.5 cut and the floors are in the
+//! units of the Rips filtration (mean particle diameters); with `--filtration
+//! force` the rule still runs on the same columns, but the paper's reading
+//! does not apply to them.
 
 use super::indicators::Indicators;
 use serde::Serialize;
 
 /// Fewest baseline frames.
 pub const MIN_BASELINE: usize = 5;
+
+/// Noise floor of a bar count: one bar. With `k = 3` a count fires when it
+/// stays at least 4 above its baseline median (e.g. 0 → 4 large pores).
+pub const COUNT_FLOOR: f64 = 1.0;
+
+/// Noise floor of an ε-valued indicator, in mean particle diameters. Elastic
+/// overlaps of stiff grains are a fraction of a percent of a diameter, so a
+/// mean gap that moves by less than 0.01 d is compression, not loosening;
+/// with `k = 3` the H0 deaths must lengthen (or spread) by 0.03 d.
+pub const EPS_FLOOR: f64 = 0.01;
 
 /// Parameters of the rule.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -53,7 +76,7 @@ pub struct Watch {
     pub indicator: String,
     /// Baseline median.
     pub median: f64,
-    /// Baseline robust standard deviation (after the floor).
+    /// Baseline frame-to-frame noise, a robust standard deviation (after the floor).
     pub sd: f64,
     /// Firing level `median + k·sd`.
     pub level: f64,
@@ -89,14 +112,11 @@ fn watched() -> Vec<(&'static str, bool, Getter)> {
         i.dims.get(k)
     }
     vec![
-        ("h0_max_death", false, |i| {
-            dim(i, 0).map_or(0.0, |d| d.max_death)
+        ("h0_mean_death", false, |i| {
+            dim(i, 0).map_or(0.0, |d| d.mean_death)
         }),
         ("h0_sd_death", false, |i| {
             dim(i, 0).map_or(0.0, |d| d.sd_death)
-        }),
-        ("h0_tp", false, |i| {
-            dim(i, 0).map_or(0.0, |d| d.total_persistence)
         }),
         ("h1_death_gt_1.5", true, |i| {
             dim(i, 1).map_or(0.0, |d| d.death_gt_cut as f64)
@@ -148,15 +168,14 @@ pub fn evaluate(series: &[Indicators], rule: &WarningRule) -> Warning {
     out.baseline_end = Some(series[nb - 1].time);
     for (name, count, get) in watched() {
         let vals: Vec<f64> = series.iter().map(get).collect();
-        let mut base = vals[..nb].to_vec();
-        let m = median(&mut base);
-        let mut dev: Vec<f64> = base.iter().map(|v| (v - m).abs()).collect();
-        let floor = if count {
-            1.0
-        } else {
-            (1e-3 * m.abs()).max(1e-12)
-        };
-        let s = (1.4826 * median(&mut dev)).max(floor);
+        let m = median(&mut vals[..nb].to_vec());
+        let mut steps: Vec<f64> = vals[..nb].windows(2).map(|w| w[1] - w[0]).collect();
+        let step_median = median(&mut steps.clone());
+        for x in &mut steps {
+            *x = (*x - step_median).abs();
+        }
+        let floor = if count { COUNT_FLOOR } else { EPS_FLOOR };
+        let s = (1.4826 * median(&mut steps) / std::f64::consts::SQRT_2).max(floor);
         let level = m + rule.k * s;
         let p = rule.persist.max(1);
         let hit = (nb..=vals.len() - p).find(|&t| vals[t..t + p].iter().all(|&v| v > level));
