@@ -11,6 +11,15 @@ the barcodes with GUDHI (Z/2, `persistence_dim_max=True`) and compares them
 with OUTDIR/barcodes.json using tools/compare_barcodes.py's rule (rtol 1e-6).
 Node and edge counts must agree exactly.
 
+Distances: for up to K consecutive pairs of analysed frames, the bottleneck
+and 1-Wasserstein distances (L-infinity ground metric) of the H0 and H1
+diagrams in barcodes.json are recomputed with GUDHI
+(`gudhi.bottleneck_distance(e=0)`, exact; `gudhi.wasserstein.
+wasserstein_distance(order=1, internal_p=inf)`, exact optimal transport by
+POT) and compared with the `*_bottleneck_prev` and `*_w1_prev` columns of
+indicators.csv (rtol as above, plus 1e-12 absolute). As in
+src/analysis/distance.rs, only finite bars with persistence >= 1e-9 count.
+
 Network rule: links are particle-particle contacts with force_n > 0 and/or
 intact bonds with |force_n| (`both`: one link per pair, the larger force);
 candidates have at least one end in the region; the force cut (`mean`: the
@@ -20,7 +29,7 @@ Rips: centres / mean node diameter, edges with distance <= threshold.
 Force: flag complex, edge value -f/<f> (<f> = mean edge force), vertex birth
 -f_max/<f> of its strongest kept link.
 
-Usage: analyze_check.py LOG OUTDIR [--frames K] [--rtol 1e-6]
+Usage: analyze_check.py LOG OUTDIR [--frames K] [--pairs K] [--rtol 1e-6]
 Exit: 0 all match, 1 mismatch, 2 unreadable input.
 """
 import argparse
@@ -160,11 +169,58 @@ def intervals(st, max_dim):
     return out
 
 
+def finite(bars):
+    return np.array([(b, d) for b, d in bars if d is not None and d - b >= 1e-9], dtype=float).reshape(-1, 2)
+
+
+def check_distances(frames, csv_path, pairs, rtol):
+    """GUDHI's bottleneck and W1 between consecutive frames against indicators.csv."""
+    import csv
+
+    import gudhi
+    import gudhi.wasserstein
+
+    with open(csv_path) as f:
+        rows = list(csv.DictReader(f))
+    if len(rows) != len(frames) or len(frames) < 2:
+        print(f"distances: {len(frames)} frames, {len(rows)} csv rows: nothing to compare")
+        return len(rows) == len(frames)
+    k = min(pairs, len(frames) - 1)
+    pick = sorted({1 + round(i * (len(frames) - 2) / max(k - 1, 1)) for i in range(k)})
+    ok, worst = True, 0.0
+    for i in pick:
+        for dim in (0, 1):
+            key = f"dim{dim}"
+            if key not in frames[i] or f"h{dim}_w1_prev" not in rows[i]:
+                continue
+            a, b = finite(frames[i - 1][key]), finite(frames[i][key])
+            ref = {
+                "bottleneck": gudhi.bottleneck_distance(a, b, 0),
+                "w1": gudhi.wasserstein.wasserstein_distance(a, b, order=1, internal_p=np.inf),
+            }
+            for name, r in ref.items():
+                got = rows[i][f"h{dim}_{name}_prev"]
+                if got == "":
+                    print(f"t={frames[i]['time']:.6f} s H{dim} {name}: missing in indicators.csv")
+                    ok = False
+                    continue
+                got = float(got)
+                err = abs(got - r)
+                worst = max(worst, err / max(abs(r), 1e-300))
+                if err > rtol * abs(r) + 1e-12:
+                    print(f"t={frames[i]['time']:.6f} s H{dim} {name}: slope-topo {got!r}, GUDHI {r!r}")
+                    ok = False
+    print(f"distances: {len(pick)} frame pairs x H0/H1 bottleneck and W1 against GUDHI: "
+          + ("MATCH" if ok else "MISMATCH") + f" (largest relative difference {worst:.2e})")
+    return ok
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("log")
     ap.add_argument("outdir")
     ap.add_argument("--frames", type=int, default=4)
+    ap.add_argument("--pairs", type=int, default=4)
     ap.add_argument("--rtol", type=float, default=1e-6)
     a = ap.parse_args()
     try:
@@ -205,6 +261,8 @@ def main():
         same, reps = compare_barcodes.compare(ref, cand, rtol=a.rtol)
         print(f"t={fr['time']:.6f} s ({len(ids)} nodes): {compare_barcodes.summary(same, reps)}")
         ok = ok and same
+    if sm.get("distances", True):
+        ok = check_distances(frames, os.path.join(a.outdir, "indicators.csv"), a.pairs, a.rtol) and ok
     print("analyze_check: " + ("MATCH" if ok else "MISMATCH") + f" on {len(chosen)} frames")
     return 0 if ok else 1
 

@@ -17,4 +17,4 @@ BIN=${SLOPE_TOPO:-target/release/slope-topo}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$BIN" analyze "$LOG" --out "$tmp" -q "$@"
-"$PY" tools/analyze_check.py "$LOG" "$tmp" --frames "${CHECK_FRAMES:-4}"
+"$PY" tools/analyze_check.py "$LOG" "$tmp" --frames "${CHECK_FRAMES:-4}" --pairs "${CHECK_PAIRS:-4}"

@@ -28,7 +28,8 @@ pub struct AnalyzeArgs {
     #[arg(long, default_value_t = 3.0)]
     pub threshold: f64,
     /// A scene region name (e.g. `slope-top`) or a box `x0:x1,y0:y1` in mm; default `slope-top` if the scene has it, else everything.
-    #[arg(long)]
+    /// A box may start with a minus sign (`--region -80:-40,0:50`).
+    #[arg(long, allow_hyphen_values = true)]
     pub region: Option<String>,
     /// Which links make the network.
     #[arg(long, value_enum, default_value_t = Links::Contacts)]
@@ -42,7 +43,7 @@ pub struct AnalyzeArgs {
     /// Frames that get barcode/network figures, e.g. `0.2s,0.6s,1s` (default: first, middle, last).
     #[arg(long, value_delimiter = ',', value_parser = crate::units::parse_time)]
     pub plot_times: Option<Vec<f64>>,
-    /// Early warning: robust standard deviations above the baseline median.
+    /// Early warning: multiples of the baseline's frame-to-frame noise (robust sd) above its median.
     #[arg(long, default_value_t = 3.0)]
     pub warn_k: f64,
     /// Early warning: consecutive frames above the level.
