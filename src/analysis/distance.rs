@@ -124,13 +124,13 @@ impl PlaneGrid {
         }
         let (wb, wd) = ((bb[1] - bb[0]).max(0.0), (bb[3] - bb[2]).max(0.0));
         let n = n.max(1) as f64;
-        let mut cell = (wb * wd / n).sqrt();
-        if !(cell > 0.0) {
-            cell = wb.max(wd) / n;
-        }
-        if !(cell > 0.0) {
-            cell = 1.0;
-        }
+        // about one point per cell; a degenerate box (one birth or one death)
+        // falls back to cells along its long side, an empty one to 1
+        let usable = |c: f64| c.is_finite() && c > 0.0;
+        let cell = [(wb * wd / n).sqrt(), wb.max(wd) / n, 1.0]
+            .into_iter()
+            .find(|&c| usable(c))
+            .unwrap_or(1.0);
         let (nb, nd) = ((wb / cell) as usize + 1, (wd / cell) as usize + 1);
         let mut g = PlaneGrid {
             b0: if bb[0].is_finite() { bb[0] } else { 0.0 },
