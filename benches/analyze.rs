@@ -97,9 +97,22 @@ fn distances_alone(syn: &Synthetic, pairs: usize) {
             filtration::barcode(&net, &FiltrationOptions::default()).expect("barcode")
         })
         .collect();
+    // ANALYZE_DUMP=FILE: the barcodes and each pair's four distances, for an
+    // outside check (e.g. GUDHI) of the dense synthetic diagrams
     if let Ok(path) = std::env::var("ANALYZE_DUMP") {
-        let j: Vec<serde_json::Value> = barcodes.iter().map(|b| b.to_json()).collect();
-        std::fs::write(path, serde_json::to_string(&j).unwrap()).unwrap();
+        let pairs: Vec<serde_json::Value> = barcodes
+            .windows(2)
+            .map(|w| {
+                let d = |k: usize| {
+                    let (a, b) = (&w[0].dims[k], &w[1].dims[k]);
+                    serde_json::json!({"bottleneck": bottleneck(a, b), "w1": wasserstein1(a, b)})
+                };
+                serde_json::json!([d(0), d(1)])
+            })
+            .collect();
+        let bars: Vec<serde_json::Value> = barcodes.iter().map(|b| b.to_json()).collect();
+        let j = serde_json::json!({"barcodes": bars, "distances": pairs});
+        std::fs::write(path, j.to_string()).expect("write ANALYZE_DUMP");
     }
     for dim in 0..2 {
         let mut line = format!("H{dim} ({} bars):", barcodes[0].dims[dim].len());
