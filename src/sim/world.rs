@@ -819,6 +819,13 @@ impl World {
         self.bond_breaks.clear();
         if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
             let p = &self.p;
+            // Bonds start stress-free where they form: no increment for the
+            // motion of the step that brought the particles there.
+            let dt = if self.bonds_created_now > 0 {
+                0.0
+            } else {
+                self.limits.dt
+            };
             bonds.update(
                 c,
                 self.opts.break_criterion,
@@ -826,7 +833,7 @@ impl World {
                 &p.vel,
                 &p.omega,
                 &p.radius,
-                self.limits.dt,
+                dt,
                 &mut force,
                 &mut torque,
                 &mut self.bond_breaks,
