@@ -5,11 +5,12 @@
 //! run that never stopped.
 
 use super::bonds::BondSet;
+use super::contact::kernels::hertz_energy;
 use super::contact::ContactHistory;
 use super::timestep::TimeStepLimits;
 use super::world::{World, WorldOptions, PLATE_BODY};
 use super::SimError;
-use crate::config::Scene;
+use crate::config::{NormalLaw, Scene};
 use crate::record::pb;
 use nalgebra::Vector2;
 
@@ -160,6 +161,42 @@ impl World {
                 0.0
             },
         }
+    }
+
+    /// Elastic energy of the normal springs of the touching contacts, J: what
+    /// particles placed overlapping start with (the energy ledger's `stored0`).
+    /// Hertz `8/15 E* sqrt(R*) d^2.5`, Hooke `k d^2 / 2`; walls and the plate
+    /// with R* = r.
+    pub fn contact_energy(&self) -> f64 {
+        let p = &self.p;
+        let energy = |a: usize, partner: u16, r_eff: f64, delta: f64| match self.scene.model.normal
+        {
+            NormalLaw::Hertz => hertz_energy(
+                self.scene.pairs.get(p.material[a], partner).e_star,
+                r_eff,
+                delta,
+            ),
+            NormalLaw::Hooke { stiffness } => 0.5 * stiffness * delta * delta,
+        };
+        let mut e = 0.0;
+        for (k, o) in self.pairs.out.iter().enumerate() {
+            let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            if o.overlap > 0.0 {
+                let r_eff = p.radius[a] * p.radius[b] / (p.radius[a] + p.radius[b]);
+                e += energy(a, p.material[b], r_eff, o.overlap);
+            }
+        }
+        for (k, o) in self.wall_pairs.out.iter().enumerate() {
+            let (a, body) = (self.wall_pairs.i[k] as usize, self.wall_pairs.body[k]);
+            if o.overlap > 0.0 {
+                let partner = match (body, &self.scene.plate) {
+                    (PLATE_BODY, Some(pl)) => pl.material,
+                    _ => self.scene.walls[body as usize].material,
+                };
+                e += energy(a, partner, p.radius[a], o.overlap);
+            }
+        }
+        e
     }
 
     /// The full restartable state.
@@ -371,6 +408,7 @@ impl World {
         w.ledger.plate_work = c.energy_in;
         w.kinetic_energy = w.p.kinetic_energy();
         w.ledger.kinetic0 = w.kinetic_energy;
+        w.ledger.stored0 = w.contact_energy() + w.bond_energy();
         w.reset_start_positions();
         Ok(w)
     }

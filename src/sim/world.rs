@@ -152,6 +152,10 @@ pub struct EnergyLedger {
     pub kinetic0: f64,
     /// Work done by the plate on the particles, J.
     pub plate_work: f64,
+    /// Elastic energy stored at the start (overlapping placement, a restored state), J.
+    pub stored0: f64,
+    /// The energy budget as last computed, J (0 = not yet).
+    pub budget: f64,
 }
 
 /// The state of a run.
@@ -288,6 +292,7 @@ impl World {
         w.events.clear();
         w.kinetic_energy = w.p.kinetic_energy();
         w.ledger.kinetic0 = w.kinetic_energy;
+        w.ledger.stored0 = w.contact_energy();
         Ok(w)
     }
 
@@ -381,6 +386,8 @@ impl World {
         self.ledger = EnergyLedger {
             kinetic0: self.kinetic_energy,
             plate_work: 0.0,
+            stored0: self.contact_energy() + self.bond_energy(),
+            budget: 0.0,
         };
         self.start_pos.clone_from(&self.p.pos);
     }
@@ -536,8 +543,11 @@ impl World {
         if self.max_overlap_ratio > self.scene.run.overlap_limit {
             return Err(self.overlap_error());
         }
-        if self.step % 64 == 0 {
-            // Energy ledger: KE can grow only by the gravity work and the plate work.
+        // The budget costs a pass over the particles: refresh it every 64
+        // steps, and at once when the kinetic energy passes the last one, so
+        // a runaway is stopped at the first step that exceeds the budget.
+        if self.step % 64 == 0 || self.kinetic_energy > 2.0 * self.ledger.budget {
+            // Energy ledger: KE can grow only by the stored energy, the gravity work and the plate work.
             let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
             let mut grav_work = 0.0;
             let mut mass = 0.0;
@@ -547,9 +557,11 @@ impl World {
             }
             // Floor: every particle at 1 cm/s, so settled scenes never trip on round-off.
             let budget = self.ledger.kinetic0
+                + self.ledger.stored0
                 + grav_work.max(0.0)
                 + self.ledger.plate_work.max(0.0)
                 + 0.5 * mass * 1e-4;
+            self.ledger.budget = budget;
             if self.kinetic_energy > 2.0 * budget {
                 return Err(SimError::EnergyRunaway {
                     step: self.step,
