@@ -724,6 +724,27 @@ fn resolve_pairs(
     Ok(PairTable { n, entries })
 }
 
+/// Most particles a scene may hold: 100 times the largest benchmark scene
+/// (100 000). A larger count in a scene file is a typo, and generating it
+/// would exhaust memory before any error could be shown.
+pub const MAX_PARTICLES: usize = 10_000_000;
+
+fn check_count(
+    key: String,
+    value: String,
+    n: Option<usize>,
+    before: usize,
+) -> Result<(), ConfigError> {
+    match n.and_then(|n| n.checked_add(before)) {
+        Some(total) if total <= MAX_PARTICLES => Ok(()),
+        _ => Err(ConfigError::invalid(
+            key,
+            value,
+            format!("a scene holds at most {MAX_PARTICLES} particles ({before} in the groups before this one)"),
+        )),
+    }
+}
+
 fn add_group(
     out: &mut ParticleSpec,
     group: &RawParticles,
@@ -818,6 +839,12 @@ fn add_group(
             rows,
         } => {
             let m = mat_id(&format!("{key}.material"), material)?;
+            check_count(
+                format!("{key}.columns x rows"),
+                format!("{columns} x {rows}"),
+                columns.checked_mul(*rows),
+                out.len(),
+            )?;
             check_pos(&format!("{key}.radius"), *radius, "m")?;
             check_pos(&format!("{key}.spacing"), *spacing, "m")?;
             check_finite2(&format!("{key}.origin"), *origin)?;
@@ -842,6 +869,12 @@ fn add_group(
             count,
         } => {
             let m = mat_id(&format!("{key}.material"), material)?;
+            check_count(
+                format!("{key}.count"),
+                count.to_string(),
+                Some(*count),
+                out.len(),
+            )?;
             check_pos(&format!("{key}.radius"), *radius, "m")?;
             let rmax = radius_max.unwrap_or(*radius);
             if !(rmax.is_finite() && rmax >= *radius) {
@@ -880,7 +913,13 @@ fn random_fill(
     rng: &mut Rng,
 ) -> Result<(), usize> {
     let [x0, y0, x1, y1] = region;
-    let cell = 2.0 * rmax;
+    // Cells of at least one diameter (the 3 x 3 scan needs that), and no more
+    // cells than ~4 per particle: a huge region would not fit in memory.
+    let mut cell = 2.0 * rmax;
+    let max_cells = (4 * count).max(16) as f64;
+    while ((x1 - x0) / cell).ceil() * ((y1 - y0) / cell).ceil() > max_cells {
+        cell *= 2.0;
+    }
     let nx = ((x1 - x0) / cell).ceil().max(1.0) as usize;
     let ny = ((y1 - y0) / cell).ceil().max(1.0) as usize;
     let mut grid: Vec<Vec<usize>> = vec![Vec::new(); nx * ny];
