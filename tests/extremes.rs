@@ -100,6 +100,15 @@ fn read_back(path: &Path) -> Vec<Record> {
     all
 }
 
+/// Record a run that must complete, and read its log back.
+fn record_ok(dir: &Path, name: &str, scene: &str, args: &[&str]) -> (Run, Vec<Record>) {
+    let run = record(dir, name, scene, args);
+    assert!(run.ok, "{name}: {}", run.stderr);
+    assert_eq!(status(&run.log), "complete");
+    let recs = read_back(&run.log);
+    (run, recs)
+}
+
 fn status(path: &Path) -> String {
     Log::open(path).unwrap().run_status().unwrap()["status"].clone()
 }
@@ -111,34 +120,29 @@ fn scene_of(records: &[Record]) -> &pb::Scene {
     }
 }
 
+/// The messages of one kind: `of!(records, Particles)`.
+macro_rules! of {
+    ($records:expr, $kind:ident) => {
+        $records
+            .iter()
+            .filter_map(|r| match r {
+                Record::$kind(m) => Some(m),
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+    };
+}
+
 fn particles(records: &[Record]) -> Vec<&pb::ParticleFrame> {
-    records
-        .iter()
-        .filter_map(|r| match r {
-            Record::Particles(f) => Some(f),
-            _ => None,
-        })
-        .collect()
+    of!(records, Particles)
 }
 
 fn contacts(records: &[Record]) -> Vec<&pb::ContactFrame> {
-    records
-        .iter()
-        .filter_map(|r| match r {
-            Record::Contacts(f) => Some(f),
-            _ => None,
-        })
-        .collect()
+    of!(records, Contacts)
 }
 
 fn stats(records: &[Record]) -> Vec<&pb::FrameStats> {
-    records
-        .iter()
-        .filter_map(|r| match r {
-            Record::Stats(f) => Some(f),
-            _ => None,
-        })
-        .collect()
+    of!(records, Stats)
 }
 
 fn checkpoint(records: &[Record]) -> &pb::Checkpoint {
@@ -248,14 +252,12 @@ t_bond = 0.0
 fn dt_below_the_bond_limit_is_stable_and_keeps_kinetic_energy_bounded() {
     let dir = tempfile::tempdir().unwrap();
     for fraction in [0.5, 0.9] {
-        let run = record(
+        let (run, recs) = record_ok(
             dir.path(),
             &format!("layer-{fraction}"),
             &bonded_layer(fraction),
             &["--duration", "3ms", "--frame-interval", "0.05ms"],
         );
-        assert!(run.ok, "dt = {fraction} of the limit: {}", run.stderr);
-        let recs = read_back(&run.log);
         let scene = scene_of(&recs);
         assert!(scene.dt_bond > 0.0 && scene.dt_bond < scene.dt_rayleigh);
         assert!((scene.dt / scene.dt_critical - fraction).abs() < 1e-12);
@@ -428,14 +430,12 @@ fn check_rest_overlap(name: &str, density: f64, shear: f64) -> f64 {
     // (the period scales like the Rayleigh step).
     let rayleigh = std::f64::consts::PI * R * (density / shear).sqrt() / (0.1631 * 0.35 + 0.8766);
     let duration = format!("{:e}", 4e4 * rayleigh);
-    let run = record(
+    let (run, recs) = record_ok(
         dir.path(),
         name,
         &sphere_on_floor(density, shear),
         &["--duration", &duration, "--frame-interval", &duration],
     );
-    assert!(run.ok, "{name}: {}", run.stderr);
-    let recs = read_back(&run.log);
     let scene = scene_of(&recs);
     assert!((scene.dt_rayleigh / rayleigh - 1.0).abs() < 1e-12);
     let c = contacts(&recs);
@@ -500,14 +500,12 @@ fn pile_with_stiffness_x1000_or_density_x1_1000_runs_with_a_finite_log() {
             assert!(t.contains(from));
             t.replace(from, to)
         });
-        let run = record(
+        let (run, recs) = record_ok(
             dir.path(),
             name,
             &scene,
             &["--duration", "1ms", "--frame-interval", "0.25ms"],
         );
-        assert!(run.ok, "{name}: {}", run.stderr);
-        let recs = read_back(&run.log);
         let s = scene_of(&recs);
         // 0.2 of a Rayleigh step 31.6x shorter than the base scene's.
         assert!((s.dt / s.dt_critical - 0.2).abs() < 1e-12);
@@ -550,13 +548,7 @@ fn plate_100x_faster_moves_kinematically_and_ends_with_a_result_or_a_clear_error
         assert_eq!(status(&run.log), "failed");
     }
     // The plate is kinematic: its bottom is at y0 - 2 m/s * t whatever the grains do.
-    let plates: Vec<&pb::PlateFrame> = recs
-        .iter()
-        .filter_map(|r| match r {
-            Record::Plate(p) => Some(p),
-            _ => None,
-        })
-        .collect();
+    let plates: Vec<&pb::PlateFrame> = of!(recs, Plate);
     assert!(plates.len() >= 2);
     for p in &plates {
         let want = 0.0268 - 2.0 * p.time;
@@ -596,14 +588,12 @@ fn zero_friction_gives_no_tangential_force_and_no_spin() {
                 r#"rolling = { model = "none" }"#,
             )
         });
-        let run = record(
+        let (run, recs) = record_ok(
             dir.path(),
             name,
             &scene,
             &["--duration", "20ms", "--frame-interval", "2ms"],
         );
-        assert!(run.ok, "{name}: {}", run.stderr);
-        let recs = read_back(&run.log);
         let c = contacts(&recs);
         assert!(
             c.last().unwrap().force_t.len() > 300,
@@ -629,9 +619,7 @@ fn zero_friction_gives_no_tangential_force_and_no_spin() {
             "positions = [[-5e-3, 1.5e-3]]\nvelocities = [[1.0, 0.0]]",
         );
     assert!(slider.contains("velocities"));
-    let run = record(dir.path(), "slider", &slider, &["--duration", "5ms"]);
-    assert!(run.ok, "{}", run.stderr);
-    let recs = read_back(&run.log);
+    let (run, recs) = record_ok(dir.path(), "slider", &slider, &["--duration", "5ms"]);
     let ck = checkpoint(&recs);
     assert_eq!(ck.vx[0], 1.0);
     assert_eq!(ck.omega[0], 0.0);
@@ -649,21 +637,18 @@ fn zero_particles_record_empty_frames() {
         "name = \"empty\"\n{}\n[[walls]]\nfrom = [0.0, 0.0]\nto = [1.0, 0.0]\nmaterial = \"rigid\"\n",
         materials(2000.0, 469e6)
     );
-    let run = record(
+    let (_, recs) = record_ok(
         dir.path(),
         "empty",
         &scene,
         &["--duration", "1ms", "--frame-interval", "0.1ms"],
     );
-    assert!(run.ok, "{}", run.stderr);
-    let recs = read_back(&run.log);
     let frames = particles(&recs);
     assert_eq!(frames.len(), 11);
     assert!(frames.iter().all(|f| f.x.is_empty()));
     assert!(stats(&recs)
         .iter()
         .all(|s| s.kinetic_energy == 0.0 && s.n_contacts == 0));
-    assert_eq!(status(&run.log), "complete");
 }
 
 #[test]
@@ -674,14 +659,12 @@ fn one_particle_falls_as_y0_minus_g_t2_over_2() {
         "name = \"one\"\n[run]\ndt = 1e-5\n{}\n[[particles]]\nkind = \"list\"\nmaterial = \"soil\"\nradius = 1.5e-3\npositions = [[0.0, {y0}]]\n",
         materials(2000.0, 469e6)
     );
-    let run = record(
+    let (_, recs) = record_ok(
         dir.path(),
         "one",
         &scene,
         &["--duration", "100ms", "--frame-interval", "10ms"],
     );
-    assert!(run.ok, "{}", run.stderr);
-    let recs = read_back(&run.log);
     let dt = scene_of(&recs).dt;
     assert_eq!(dt, 1e-5);
     // Velocity Verlet integrates a constant force exactly: after n steps
@@ -741,14 +724,12 @@ fn overlapping_particles_are_refused_or_pushed_apart_with_their_elastic_energy()
         ("one-percent", 0.01, ""),
         ("ten-percent", 0.1, "initial_overlap_limit = 0.2"),
     ] {
-        let run = record(
+        let (run, recs) = record_ok(
             dir.path(),
             name,
             &overlapping_pair(fraction, extra),
             &["--duration", "1ms", "--frame-interval", "0.1ms"],
         );
-        assert!(run.ok, "{name}: {}", run.stderr);
-        let recs = read_back(&run.log);
         let ck = checkpoint(&recs);
         let m = scene_of(&recs).mass[0];
         assert!(
