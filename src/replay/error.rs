@@ -118,6 +118,16 @@ pub enum ReplayError {
         /// The MCAP library's error.
         source: mcap::McapError,
     },
+    /// A record field claims more bytes than its record holds.
+    #[error(
+        "{path}: damaged MCAP structure ({what}); run `slope-topo verify {path}` for a full report"
+    )]
+    Damaged {
+        /// The log path.
+        path: String,
+        /// What is wrong.
+        what: String,
+    },
     /// Recovery refuses to overwrite its input.
     #[error("refusing to write the recovered log over its input {path}; give another output path")]
     SameFile {

@@ -100,6 +100,34 @@ struct ChunkMeta {
     uncompressed_size: u64,
 }
 
+/// Checks the length fields of the summary section's records before the
+/// MCAP reader parses them (see [`super::lengths`]).
+fn check_summary_lengths(
+    file: &mut File,
+    display: &str,
+    file_size: u64,
+) -> Result<(), ReplayError> {
+    let io = ReplayError::io(display);
+    let footer_at = file_size - 8 - 29;
+    let mut footer = [0u8; 29];
+    file.seek(SeekFrom::Start(footer_at)).map_err(io)?;
+    file.read_exact(&mut footer)
+        .map_err(ReplayError::io(display))?;
+    let start = u64::from_le_bytes(footer[9..17].try_into().unwrap_or_default());
+    if footer[0] != op::FOOTER || start < 8 || start >= footer_at {
+        return Ok(()); // no summary, or a bad footer the MCAP reader reports
+    }
+    let mut section = vec![0u8; (footer_at - start) as usize];
+    file.seek(SeekFrom::Start(start))
+        .map_err(ReplayError::io(display))?;
+    file.read_exact(&mut section)
+        .map_err(ReplayError::io(display))?;
+    super::lengths::check_section(&section).map_err(|what| ReplayError::Damaged {
+        path: display.to_string(),
+        what: format!("summary section: {what}"),
+    })
+}
+
 /// Reads the summary of an MCAP file (footer first, then the summary
 /// section), checking the magic at both ends. Returns it with the bytes read.
 pub(crate) fn read_summary(
@@ -129,6 +157,7 @@ pub(crate) fn read_summary(
             "no footer: the file does not end with the MCAP magic",
         ));
     }
+    check_summary_lengths(file, display, file_size)?;
     file.seek(SeekFrom::Start(0)).map_err(io)?;
     let mut reader = SummaryReader::new();
     let mut read = 0u64;
@@ -231,6 +260,12 @@ impl Log {
         for idx in &summary.metadata_indexes {
             let (bytes, body) = read_record(&mut file, &display, idx.offset, Some(idx.length))?;
             summary_bytes += bytes;
+            super::lengths::check_record(op::METADATA, &body).map_err(|what| {
+                ReplayError::Damaged {
+                    path: display.clone(),
+                    what,
+                }
+            })?;
             if let mcap::records::Record::Metadata(m) = mcap::parse_record(op::METADATA, &body)
                 .map_err(ReplayError::mcap(&display, "metadata record"))?
             {
@@ -454,6 +489,12 @@ impl Log {
                     continue;
                 };
                 let (_, body) = read_record(&mut file, &self.display, offset, None)?;
+                super::lengths::check_record(op::MESSAGE_INDEX, &body).map_err(|what| {
+                    ReplayError::Damaged {
+                        path: self.display.clone(),
+                        what,
+                    }
+                })?;
                 match mcap::parse_record(op::MESSAGE_INDEX, &body) {
                     Ok(mcap::records::Record::MessageIndex(MessageIndex { records, .. })) => {
                         times.extend(records.iter().map(|e| e.log_time))
@@ -519,7 +560,8 @@ fn read_record(
     file.read_exact(&mut head).map_err(io)?;
     let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or_default());
     let size = file.metadata().map_err(io)?.len();
-    if length.is_some_and(|l| l != len + 9) || offset + 9 + len > size {
+    let end = offset.checked_add(9).and_then(|o| o.checked_add(len));
+    if length.is_some_and(|l| Some(l) != len.checked_add(9)) || end.is_none_or(|e| e > size) {
         return Err(ReplayError::mcap(
             display,
             &format!("record at byte {offset}"),

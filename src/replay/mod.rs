@@ -7,6 +7,7 @@
 
 pub mod cli;
 mod error;
+mod lengths;
 mod log;
 pub mod recover;
 mod scan;

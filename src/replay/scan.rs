@@ -142,6 +142,14 @@ pub(crate) fn scan(
                     }
                     continue;
                 }
+                if let Err(what) = super::lengths::check_record(opcode, data) {
+                    end.stop = Some(Stop {
+                        offset: here,
+                        kind: StopKind::Corrupt,
+                        reason: format!("record at byte {here} does not parse: {what}"),
+                    });
+                    break;
+                }
                 let rec = match mcap::parse_record(opcode, data) {
                     Ok(r) => r,
                     Err(e) => {
@@ -187,6 +195,8 @@ fn chunk(
         kind: StopKind::Corrupt,
         reason,
     };
+    super::lengths::check_record(op::CHUNK, data)
+        .map_err(|what| corrupt(format!("chunk at byte {at} does not parse: {what}")))?;
     let (header, compressed) = match mcap::parse_record(op::CHUNK, data) {
         Ok(Record::Chunk { header, data }) => (header, data),
         Ok(_) => return Err(corrupt(format!("chunk at byte {at} is not a chunk"))),
@@ -252,6 +262,11 @@ fn chunk(
                 "chunk at byte {at}: record at {pos} is cut"
             )));
         };
+        if let Err(what) = super::lengths::check_record(head[0], body) {
+            return Err(corrupt(format!(
+                "chunk at byte {at}: record at {pos} does not parse: {what}"
+            )));
+        }
         match mcap::parse_record(head[0], body) {
             Ok(r) => parsed.push((pos as u64, r)),
             Err(e) => {
