@@ -430,7 +430,7 @@ fn check_rest_overlap(name: &str, density: f64, shear: f64) -> f64 {
     // (the period scales like the Rayleigh step).
     let rayleigh = std::f64::consts::PI * R * (density / shear).sqrt() / (0.1631 * 0.35 + 0.8766);
     let duration = format!("{:e}", 4e4 * rayleigh);
-    let (run, recs) = record_ok(
+    let (_, recs) = record_ok(
         dir.path(),
         name,
         &sphere_on_floor(density, shear),
@@ -588,7 +588,7 @@ fn zero_friction_gives_no_tangential_force_and_no_spin() {
                 r#"rolling = { model = "none" }"#,
             )
         });
-        let (run, recs) = record_ok(
+        let (_, recs) = record_ok(
             dir.path(),
             name,
             &scene,
@@ -619,7 +619,7 @@ fn zero_friction_gives_no_tangential_force_and_no_spin() {
             "positions = [[-5e-3, 1.5e-3]]\nvelocities = [[1.0, 0.0]]",
         );
     assert!(slider.contains("velocities"));
-    let (run, recs) = record_ok(dir.path(), "slider", &slider, &["--duration", "5ms"]);
+    let (_, recs) = record_ok(dir.path(), "slider", &slider, &["--duration", "5ms"]);
     let ck = checkpoint(&recs);
     assert_eq!(ck.vx[0], 1.0);
     assert_eq!(ck.omega[0], 0.0);
@@ -724,7 +724,7 @@ fn overlapping_particles_are_refused_or_pushed_apart_with_their_elastic_energy()
         ("one-percent", 0.01, ""),
         ("ten-percent", 0.1, "initial_overlap_limit = 0.2"),
     ] {
-        let (run, recs) = record_ok(
+        let (_, recs) = record_ok(
             dir.path(),
             name,
             &overlapping_pair(fraction, extra),
