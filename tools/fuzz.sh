@@ -22,7 +22,7 @@ for t in "${targets[@]}"; do
     # -rss_limit_mb: the default 2 GB; -timeout: an input slower than 10 s is a hang.
     if ! nice -n 10 cargo +nightly fuzz run -O "$t" "fuzz/corpus-run/$t" "fuzz/corpus/$t" -- \
         -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-        2>&1 | tee "fuzz/$t.log" | grep -E '^(#[0-9]+ +(DONE|INITED)|stat::|==[0-9]+==|SUMMARY|artifact_prefix|Test unit written)'; then
+        2>&1 | tee "fuzz/$t.log" | grep -E '^(#[0-9]+[[:space:]]+(DONE|INITED)|stat::|==[0-9]+==|SUMMARY|artifact_prefix|Test unit written)'; then
         :
     fi
     if grep -q -E 'Test unit written|SUMMARY: libFuzzer' "fuzz/$t.log"; then
