@@ -5,7 +5,9 @@
 //! before finding the record shorter, so opening, verifying or recovering
 //! such a file could abort on the allocation. The replay layer now checks
 //! every length-prefixed field against its record first and reports the
-//! damage ("… claims N bytes, but only M remain in the record").
+//! damage ("… claims N bytes, but only M remain in the record"). One more
+//! (`log-oom-8.bin`) had a chunk index claiming 2^56 bytes: reading the
+//! chunk allocated that much; the length is now checked against the file.
 use slope::record::Topic;
 use slope::replay::{recover, verify, Log, Window};
 use std::path::Path;
@@ -47,7 +49,7 @@ fn damaged_length_fields_are_reported_not_allocated() {
         assert!(
             errors
                 .iter()
-                .any(|e| e.contains("claims") && e.contains("remain in the record")),
+                .any(|e| e.contains("claims") && e.contains("remain in the")),
             "{}: the oversized length is not named: {errors:#?}",
             path.display()
         );

@@ -670,6 +670,16 @@ impl Messages {
             };
             match event {
                 IndexedReadEvent::ReadChunkRequest { offset, length } => {
+                    // The chunk index gives the length: check it against the
+                    // file before allocating it (a damaged index can claim any).
+                    let size = self.file.metadata().map(|m| m.len()).unwrap_or(0);
+                    let left = size.saturating_sub(offset);
+                    if length as u64 > left {
+                        return Some(Err(ReplayError::Damaged {
+                            path: self.path.clone(),
+                            what: format!("a chunk index claims {length} bytes at byte {offset}, but only {left} remain in the file"),
+                        }));
+                    }
                     self.buf.resize(length, 0);
                     let read = self
                         .file
