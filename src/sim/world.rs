@@ -152,6 +152,10 @@ pub struct EnergyLedger {
     pub kinetic0: f64,
     /// Work done by the plate on the particles, J.
     pub plate_work: f64,
+    /// Elastic energy stored at the start (overlapping placement, a restored state), J.
+    pub stored0: f64,
+    /// The energy budget as last computed, J (0 = not yet).
+    pub budget: f64,
 }
 
 /// The state of a run.
@@ -288,6 +292,7 @@ impl World {
         w.events.clear();
         w.kinetic_energy = w.p.kinetic_energy();
         w.ledger.kinetic0 = w.kinetic_energy;
+        w.ledger.stored0 = w.contact_energy();
         Ok(w)
     }
 
@@ -427,6 +432,8 @@ impl World {
         self.ledger = EnergyLedger {
             kinetic0: self.kinetic_energy,
             plate_work: 0.0,
+            stored0: self.contact_energy() + self.bond_energy(),
+            budget: 0.0,
         };
         self.start_pos.clone_from(&self.p.pos);
     }
@@ -582,8 +589,11 @@ impl World {
         if self.max_overlap_ratio > self.scene.run.overlap_limit {
             return Err(self.overlap_error());
         }
-        if self.step.is_multiple_of(64) {
-            // Energy ledger: KE can grow only by the gravity work and the plate work.
+        // The budget costs a pass over the particles: refresh it every 64
+        // steps, and at once when the kinetic energy passes the last one, so
+        // a runaway is stopped at the first step that exceeds the budget.
+        if self.step.is_multiple_of(64) || self.kinetic_energy > 2.0 * self.ledger.budget {
+            // Energy ledger: KE can grow only by the stored energy, the gravity work and the plate work.
             let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
             let mut grav_work = 0.0;
             let mut mass = 0.0;
@@ -593,9 +603,11 @@ impl World {
             }
             // Floor: every particle at 1 cm/s, so settled scenes never trip on round-off.
             let budget = self.ledger.kinetic0
+                + self.ledger.stored0
                 + grav_work.max(0.0)
                 + self.ledger.plate_work.max(0.0)
                 + 0.5 * mass * 1e-4;
+            self.ledger.budget = budget;
             if self.kinetic_energy > 2.0 * budget {
                 return Err(SimError::EnergyRunaway {
                     step: self.step,
@@ -865,6 +877,13 @@ impl World {
         self.bond_breaks.clear();
         if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
             let p = &self.p;
+            // Bonds start stress-free where they form: no increment for the
+            // motion of the step that brought the particles there.
+            let dt = if self.bonds_created_now > 0 {
+                0.0
+            } else {
+                self.limits.dt
+            };
             let inputs = BondInputs {
                 pos: &p.pos,
                 vel: &p.vel,
@@ -872,7 +891,7 @@ impl World {
                 radius: &p.radius,
                 mass: &p.mass,
                 inertia: &p.inertia,
-                dt: self.limits.dt,
+                dt,
             };
             bonds.update(
                 c,
