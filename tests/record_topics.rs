@@ -44,9 +44,10 @@ fn a_log_holds_only_the_topics_asked_for_plus_the_scene() {
     // No channel at all for the others, not only no messages.
     let names: Vec<&str> = log.topics().iter().map(|t| t.name.as_str()).collect();
     assert_eq!(names, ["/dem/scene", "/dem/particles", "/dem/stats"]);
-    // Frames at 0, 2, ..., 8 ms (the last step ends 0.6 us short of 10 ms).
-    assert_eq!(log.message_count(Topic::Particles), 5);
-    assert_eq!(log.message_count(Topic::Stats), 5);
+    // Frames at 0, 2, ..., 10 ms: the last step ends 0.6 us short of 10 ms,
+    // within half a step, so it carries the 10 ms frame.
+    assert_eq!(log.message_count(Topic::Particles), 6);
+    assert_eq!(log.message_count(Topic::Stats), 6);
     // Without a checkpoint the log cannot be resumed from, and says so.
     let o = Command::new(env!("CARGO_BIN_EXE_slope-sim"))
         .args(["record", "-q", "--from"])
