@@ -170,8 +170,8 @@ pub fn start_world(
     start_world_edited(src, load, duration, opts, progress, &|_| {})
 }
 
-/// [`start_world`] with a last edit of a resumed log's scene before it is
-/// resolved (the accuracy study varies the skin and the normal law this way).
+/// [`start_world`] with a last edit of the scene (from any source) before it
+/// is resolved (the accuracy study varies the skin and the normal law this way).
 pub fn start_world_edited(
     src: &SourceArgs,
     load: Option<&str>,
@@ -208,11 +208,12 @@ pub fn start_world_edited(
         return Ok(World::restore(scene, &ck, opts)?);
     }
     if let Some(path) = &src.scene {
-        let mut scene = config::load(path)?;
+        let mut raw = config::load(path)?.raw;
         if let Some(d) = duration {
-            scene.raw.run.duration = d;
-            scene = Scene::resolve(scene.raw)?;
+            raw.run.duration = d;
         }
+        edit(&mut raw);
+        let scene = Scene::resolve(raw)?;
         if load.is_some() {
             bail!("--load-position applies to the paper slope (--preset paper or --from a prepared log); put a [plate] in the scene file instead");
         }
@@ -236,6 +237,7 @@ pub fn start_world_edited(
             if let Some(d) = duration {
                 raw.run.duration = d;
             }
+            edit(&mut raw);
             w = World::restore(Scene::resolve(raw)?, &ck, opts)?;
             Ok(w)
         }
@@ -244,6 +246,7 @@ pub fn start_world_edited(
             if let Some(d) = duration {
                 raw.run.duration = d;
             }
+            edit(&mut raw);
             Ok(World::new(Scene::resolve(raw)?, opts)?)
         }
         other => bail!("unknown preset `{other}`; known: paper, liggghts-slope"),

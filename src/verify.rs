@@ -1269,7 +1269,7 @@ fn local_damping_free_fall(out: &mut Vec<CaseResult>) {
         "drop after 0.1 s (m)",
         expected,
         w.p.pos[0].y,
-        1e-3,
+        1e-9, // Verlet is exact for a constant acceleration: round-off only
     ));
 }
 

@@ -2,70 +2,20 @@
 //! steps, with bonds, a moving plate, contact history and rolling friction;
 //! also through a log file (McapSink → checkpoint → restore).
 use slope::cli_sim::read_checkpoint;
-use slope::config::raw::*;
 use slope::config::{parse_toml, Scene};
-use slope::presets;
 use slope::record::{McapOptions, McapSink, Sink};
 use slope::run::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
 use std::sync::atomic::AtomicBool;
 
+mod common;
+
 fn scene() -> Scene {
-    let mut raw = presets::paper_base();
-    raw.particles = vec![RawParticles::HexLattice {
-        material: "soil".into(),
-        radius: 1.5e-3,
-        spacing: 3.0e-3,
-        origin: [-0.03, 1.5e-3],
-        columns: 20,
-        rows: 8,
-    }];
-    raw.run.initial_overlap_limit = 1e-6;
-    let top = 1.5e-3 + 7.0 * 3.0e-3 * 0.866 + 1.5e-3;
-    raw.plate = Some(RawPlate {
-        material: "steel".into(),
-        width: 0.01,
-        height: 0.005,
-        bottom_center: [-0.002, top + 2e-5],
-        velocity: [0.0, -0.05],
-        t_start: 0.0,
-        t_stop: 1.0,
-    });
-    Scene::resolve(raw).unwrap()
+    Scene::resolve(common::pile_under_plate()).unwrap()
 }
 
 fn bits(w: &World) -> Vec<u64> {
-    let p = &w.p;
-    let mut v: Vec<u64> = Vec::new();
-    for k in 0..p.len() {
-        v.extend(
-            [
-                p.pos[k].x,
-                p.pos[k].y,
-                p.vel[k].x,
-                p.vel[k].y,
-                p.omega[k],
-                p.theta[k],
-                p.force[k].x,
-                p.force[k].y,
-                p.torque[k],
-            ]
-            .map(f64::to_bits),
-        );
-    }
-    if let Some(b) = &w.bonds {
-        v.extend(
-            b.force_n
-                .iter()
-                .chain(&b.force_t)
-                .chain(&b.moment)
-                .map(|x| x.to_bits()),
-        );
-        v.push(b.broken);
-    }
-    v.push(w.time.to_bits());
-    v.push(w.step);
-    v
+    common::state_bits(w)
 }
 
 #[test]

@@ -4,6 +4,8 @@ use slope::config::Scene;
 use slope::presets;
 use slope::sim::{World, WorldOptions};
 
+mod common;
+
 fn run(threads: usize, steps: u64) -> World {
     // 2000 particles give ~5000 pairs: several parallel chunks of 512.
     let mut raw = presets::lattice_pile(2000);
@@ -34,26 +36,8 @@ fn one_and_two_threads_give_identical_bytes() {
         a.pairs.i.len()
     );
     let bits = |w: &World| -> Vec<u64> {
-        let p = &w.p;
-        let mut v = Vec::new();
-        for k in 0..p.len() {
-            v.extend(
-                [
-                    p.pos[k].x,
-                    p.pos[k].y,
-                    p.vel[k].x,
-                    p.vel[k].y,
-                    p.omega[k],
-                    p.theta[k],
-                    p.force[k].x,
-                    p.torque[k],
-                ]
-                .map(f64::to_bits),
-            );
-        }
-        for h in &w.pairs.hist {
-            v.push(h.tangential.to_bits());
-        }
+        let mut v = common::state_bits(w);
+        v.extend(w.pairs.hist.iter().map(|h| h.tangential.to_bits()));
         v
     };
     // The pile has moved (it settles from the lattice), so the comparison is not vacuous.
@@ -99,21 +83,5 @@ fn bonded_slope_under_the_plate_is_identical_for_one_and_two_threads() {
         a.plate.as_ref().unwrap().force.norm() > 0.0,
         "the plate presses on the slope"
     );
-    let bits = |w: &World| -> Vec<u64> {
-        let mut v: Vec<u64> =
-            w.p.pos
-                .iter()
-                .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
-                .collect();
-        let b = w.bonds.as_ref().unwrap();
-        v.extend(
-            b.force_n
-                .iter()
-                .chain(&b.force_t)
-                .chain(&b.moment)
-                .map(|x| x.to_bits()),
-        );
-        v
-    };
-    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(common::state_bits(&a), common::state_bits(&b));
 }

@@ -7,13 +7,14 @@ use slope::kinematics::bonds::{BrokenBond, Mode};
 use slope::kinematics::cli::{run, KinematicsArgs};
 use slope::kinematics::slip::{detect, formation_time, Slip, SlipInput, SlipOptions};
 use slope::kinematics::KinematicsError;
-use slope::presets;
 use slope::record::synthetic::Rng;
 use slope::record::{McapOptions, McapSink, Sink, Topic, TopicSet};
 use slope::run::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+
+mod common;
 
 const R: f64 = 1.5e-3;
 
@@ -272,26 +273,8 @@ fn compression_under_a_plate_is_no_slip_surface() {
 // --- the subcommand on a recorded log ---
 
 fn scene(monitor: bool) -> Scene {
-    let mut raw = presets::paper_base();
-    raw.particles = vec![RawParticles::HexLattice {
-        material: "soil".into(),
-        radius: 1.5e-3,
-        spacing: 3.0e-3,
-        origin: [-0.03, 1.5e-3],
-        columns: 20,
-        rows: 8,
-    }];
-    raw.run.initial_overlap_limit = 1e-6;
-    let top = 1.5e-3 + 7.0 * 3.0e-3 * 0.866 + 1.5e-3;
-    raw.plate = Some(RawPlate {
-        material: "steel".into(),
-        width: 0.01,
-        height: 0.005,
-        bottom_center: [-0.002, top + 2e-5],
-        velocity: [0.0, -0.05],
-        t_start: 0.0,
-        t_stop: 1.0,
-    });
+    let mut raw = common::pile_under_plate();
+    let top = common::PILE_TOP;
     if monitor {
         raw.monitors = vec![RawMonitor {
             name: "E".into(),

@@ -48,16 +48,18 @@ pub fn recommend(rows: &[Row]) -> (Option<f64>, Option<f64>) {
             _ => None,
         })
         .fold(None, |a: Option<f64>, f| Some(a.map_or(f, |a| a.max(f))));
+    // The skins, and the default run standing for the default skin.
+    let d = super::variant::Defaults::default();
     let skin = rows
         .iter()
         .filter(|r| acceptable(r, reference))
-        .filter(|r| matches!(r.variant, Variant::Skin(_) | Variant::DtFraction(_)))
-        .filter(|r| !matches!(r.variant, Variant::DtFraction(f) if f != super::variant::Defaults::default().dt_fraction))
-        .min_by(|a, b| a.m.wall_s.total_cmp(&b.m.wall_s))
-        .map(|r| match r.variant {
-            Variant::Skin(s) => s,
-            _ => super::variant::Defaults::default().skin,
-        });
+        .filter_map(|r| match r.variant {
+            Variant::Skin(s) => Some((s, r.m.wall_s)),
+            Variant::DtFraction(f) if f == d.dt_fraction => Some((d.skin, r.m.wall_s)),
+            _ => None,
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(s, _)| s);
     (dt, skin)
 }
 

@@ -1,0 +1,70 @@
+//! Set-ups shared by several integration tests (each test binary uses a part).
+#![allow(dead_code)]
+
+use slope::config::raw::{RawParticles, RawPlate, RawScene};
+use slope::presets;
+use slope::sim::World;
+
+/// Top of the 20 x 8 hexagonal pile of [`pile_under_plate`], m.
+pub const PILE_TOP: f64 = 1.5e-3 + 7.0 * 3.0e-3 * 0.866 + 1.5e-3;
+
+/// The paper's materials and bonds on a 20 x 8 hexagonal pile of 3 mm
+/// grains, with the steel plate just above its top moving down at 5 cm/s.
+pub fn pile_under_plate() -> RawScene {
+    let mut raw = presets::paper_base();
+    raw.particles = vec![RawParticles::HexLattice {
+        material: "soil".into(),
+        radius: 1.5e-3,
+        spacing: 3.0e-3,
+        origin: [-0.03, 1.5e-3],
+        columns: 20,
+        rows: 8,
+    }];
+    raw.run.initial_overlap_limit = 1e-6;
+    raw.plate = Some(RawPlate {
+        material: "steel".into(),
+        width: 0.01,
+        height: 0.005,
+        bottom_center: [-0.002, PILE_TOP + 2e-5],
+        velocity: [0.0, -0.05],
+        t_start: 0.0,
+        t_stop: 1.0,
+    });
+    raw
+}
+
+/// Every bit of the dynamic state: particles (position, velocity, spin,
+/// rotation, force, torque), bonds (forces, moment, broken count), time, step.
+pub fn state_bits(w: &World) -> Vec<u64> {
+    let p = &w.p;
+    let mut v: Vec<u64> = Vec::new();
+    for k in 0..p.len() {
+        v.extend(
+            [
+                p.pos[k].x,
+                p.pos[k].y,
+                p.vel[k].x,
+                p.vel[k].y,
+                p.omega[k],
+                p.theta[k],
+                p.force[k].x,
+                p.force[k].y,
+                p.torque[k],
+            ]
+            .map(f64::to_bits),
+        );
+    }
+    if let Some(b) = &w.bonds {
+        v.extend(
+            b.force_n
+                .iter()
+                .chain(&b.force_t)
+                .chain(&b.moment)
+                .map(|x| x.to_bits()),
+        );
+        v.push(b.broken);
+    }
+    v.push(w.time.to_bits());
+    v.push(w.step);
+    v
+}
