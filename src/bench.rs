@@ -68,7 +68,7 @@ pub struct Segment {
 }
 
 fn contacts(w: &World) -> usize {
-    w.pairs.out.iter().filter(|o| o.overlap > 0.0).count()
+    w.touching_pairs()
 }
 
 /// Settle the peer slope and time segments A (gravity) and B (plate down at 0.02 m/s).
@@ -86,6 +86,8 @@ pub fn peer_slope(
             ..WorldOptions::default()
         },
     )?;
+    // As `record` runs: per-contact outputs only on frame steps (none here).
+    w.set_contact_outputs_every_step(false);
     w.run_steps(settle)?;
     let mut out = Vec::new();
     let mut timed = |w: &mut World, name: &'static str| -> anyhow::Result<()> {
@@ -123,6 +125,7 @@ pub fn scaling_point(n: usize, threads: usize, steps: u64) -> anyhow::Result<(us
             ..WorldOptions::default()
         },
     )?;
+    w.set_contact_outputs_every_step(false);
     w.run_steps(steps)?;
     let t = Instant::now();
     w.run_steps(steps)?;
@@ -248,6 +251,7 @@ pub fn slot_costs(n: usize, steps: u64, rounds: usize) -> anyhow::Result<Vec<Slo
             let mut raw = base.clone();
             edit(&mut raw);
             let mut w = World::restore(Scene::resolve(raw)?, &ck, WorldOptions::default())?;
+            w.set_contact_outputs_every_step(false);
             // One step first: bonds form at the first step and the lists settle.
             w.run_steps(1)?;
             let t = Instant::now();

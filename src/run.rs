@@ -278,6 +278,7 @@ pub fn record_with_progress(
         outcome: RunOutcome::Complete,
     };
     let result = record_inner(w, sink, plan, stop, &mut report, t0, on_progress);
+    w.set_contact_outputs_every_step(true);
     report.steps = w.step - start_step;
     report.wall_s = t0.elapsed().as_secs_f64();
     report.bonds_broken = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0) - broken0;
@@ -335,6 +336,7 @@ fn record_inner(
     };
     write_frame(w, sink, 0.0)?;
     report.frames += 1;
+    w.set_contact_outputs_every_step(false);
     let frame_every = plan.frame_interval;
     let mut next_frame = w.time + frame_every;
     let mut next_ckpt = plan.checkpoint_every.map(|c| w.time + c);
@@ -346,15 +348,27 @@ fn record_inner(
             if let Some(b) = &bar {
                 b.abandon_with_message("interrupted");
             }
+            if !w.contact_outputs_fresh() {
+                // The last step skipped the contact outputs: one more step
+                // with them, so the closing frame is complete.
+                w.request_contact_outputs();
+                w.step()?;
+                report.events += write_events(w, sink)?;
+            }
             write_frame(w, sink, rate)?;
             report.frames += 1;
             return Ok(RunOutcome::Interrupted);
         }
-        w.step()?;
-        report.events += write_events(w, sink)?;
         // A frame goes at the step nearest its time (within half a step), so
         // a run whose dt does not divide the interval still ends on a frame.
-        if frame_every == 0.0 || w.time >= next_frame - 0.5 * dt {
+        // Only frame steps write the per-contact outputs the frame records.
+        let frame_due = |t: f64, next: f64| frame_every == 0.0 || t >= next - 0.5 * dt;
+        if frame_due(w.time + dt, next_frame) {
+            w.request_contact_outputs();
+        }
+        w.step()?;
+        report.events += write_events(w, sink)?;
+        if frame_due(w.time, next_frame) {
             write_frame(w, sink, rate)?;
             report.frames += 1;
             while next_frame <= w.time + 0.5 * dt {

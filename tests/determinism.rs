@@ -53,7 +53,7 @@ fn bonded_slope_under_the_plate_is_identical_for_one_and_two_threads() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("recordings/paper-packed/packed.mcap");
     let ck = read_checkpoint(&path, None).unwrap();
-    let run = |threads: usize| {
+    let run = |threads: usize, every_step_outputs: bool| {
         let mut raw = parse_toml(&ck.scene_toml, "packed").unwrap();
         raw.plate = Some(slope::config::raw::RawPlate {
             material: "steel".into(),
@@ -73,15 +73,22 @@ fn bonded_slope_under_the_plate_is_identical_for_one_and_two_threads() {
             },
         )
         .unwrap();
+        w.set_contact_outputs_every_step(every_step_outputs);
         w.run_steps(3000).unwrap();
         w
     };
-    let (a, b) = (run(1), run(2));
+    let (a, b, c) = (run(1, true), run(2, true), run(3, false));
     let ba = a.bonds.as_ref().unwrap();
     assert!(ba.len() > 2 * 512, "enough bonds for parallel chunks");
+    assert!(
+        ba.broken > 0,
+        "bonds break, so the parallel break path is exercised"
+    );
     assert!(
         a.plate.as_ref().unwrap().force.norm() > 0.0,
         "the plate presses on the slope"
     );
     assert_eq!(common::state_bits(&a), common::state_bits(&b));
+    // Three threads (other chunk bounds), contact outputs skipped: same state.
+    assert_eq!(common::state_bits(&a), common::state_bits(&c));
 }

@@ -23,6 +23,7 @@
 //! [`critical_step`]). Hertz-Mindlin acts in parallel whenever the
 //! spheres overlap (the contact list is independent).
 
+use super::reduce::PairForce;
 use crate::config::BondParams;
 use nalgebra::Vector2;
 
@@ -161,12 +162,30 @@ pub struct BondSet {
     /// Bonds broken so far.
     pub broken: u64,
     /// Per-step evaluation buffer of the parallel path (not state).
-    pub scratch: Vec<BondOut>,
+    pub scratch: Scratch,
 }
 
-impl PartialEq for BondOut {
+/// What each bond did to its particles this step (parallel path only). Not
+/// state: it never takes part in a comparison.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch(Vec<PairForce>);
+
+impl PartialEq for Scratch {
     fn eq(&self, _: &Self) -> bool {
-        true // scratch: never part of a state comparison
+        true
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Vec<PairForce>;
+    fn deref(&self) -> &Vec<PairForce> {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Scratch {
+    fn deref_mut(&mut self) -> &mut Vec<PairForce> {
+        &mut self.0
     }
 }
 
@@ -188,8 +207,6 @@ pub struct BondOut {
     /// The bond breaks this step.
     pub broke: Option<BreakMode>,
 }
-
-const BOND_CHUNK: usize = 512;
 
 /// What a bond update reads of the particles.
 #[derive(Clone, Copy)]
@@ -281,6 +298,28 @@ fn evaluate(
     }
 }
 
+/// The event of a bond that breaks with evaluation `o`.
+fn break_event(
+    c: &BondConstants,
+    p: &BondInputs,
+    a: usize,
+    b: usize,
+    mode: BreakMode,
+    o: &BondOut,
+) -> BondBreak {
+    let (sigma, tau) = c.stresses(o.force_n, o.force_t, o.moment);
+    let (ra, rb) = (p.radius[a], p.radius[b]);
+    BondBreak {
+        i: a as u32,
+        j: b as u32,
+        mode,
+        tensile_stress: sigma,
+        shear_stress: tau,
+        force_n: o.force_n,
+        point: p.pos[a] + (p.pos[b] - p.pos[a]) * (ra / (ra + rb)),
+    }
+}
+
 impl BondSet {
     /// Number of intact bonds.
     pub fn len(&self) -> usize {
@@ -314,12 +353,9 @@ impl BondSet {
     }
 
     /// Update every bond by one step, add its forces and torques to the
-    /// particles, remove the bonds that break and report them. Serially each
-    /// bond is evaluated and applied in one pass; with a pool, bonds are
-    /// evaluated in parallel chunks into a buffer and then applied in bond
-    /// order on one thread. Both apply in bond order: the bytes do not depend
-    /// on the threads.
-    #[allow(clippy::too_many_arguments)]
+    /// particles (in bond order), remove the bonds that break and report
+    /// them. This is the serial pass: each bond is evaluated and applied at
+    /// once. [`BondSet::evaluate_parallel`] is the parallel one.
     pub fn update(
         &mut self,
         c: &BondConstants,
@@ -328,104 +364,137 @@ impl BondSet {
         force: &mut [Vector2<f64>],
         torque: &mut [f64],
         breaks: &mut Vec<BondBreak>,
-        pool: Option<&rayon::ThreadPool>,
     ) {
-        let n = self.i.len();
         let first_break = breaks.len();
-        let mut apply = |k: usize, o: &BondOut, set: &mut BondSet| {
-            let (a, b) = (set.i[k] as usize, set.j[k] as usize);
+        for k in 0..self.i.len() {
+            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
+            let o = evaluate(
+                c,
+                criterion,
+                a,
+                b,
+                (self.force_n[k], self.force_t[k], self.moment[k]),
+                p,
+            );
             if let Some(mode) = o.broke {
-                let (sigma, tau) = c.stresses(o.force_n, o.force_t, o.moment);
-                let (ra, rb) = (p.radius[a], p.radius[b]);
-                breaks.push(BondBreak {
-                    i: a as u32,
-                    j: b as u32,
-                    mode,
-                    tensile_stress: sigma,
-                    shear_stress: tau,
-                    force_n: o.force_n,
-                    point: p.pos[a] + (p.pos[b] - p.pos[a]) * (ra / (ra + rb)),
-                });
-                return;
+                breaks.push(break_event(c, p, a, b, mode, &o));
+                continue;
             }
-            set.force_n[k] = o.force_n;
-            set.force_t[k] = o.force_t;
-            set.moment[k] = o.moment;
+            self.force_n[k] = o.force_n;
+            self.force_t[k] = o.force_t;
+            self.moment[k] = o.moment;
             force[a] += o.force;
             force[b] -= o.force;
             torque[a] += o.torque_a;
             torque[b] += o.torque_b;
-        };
-        match pool {
-            Some(pool) if n > 2 * BOND_CHUNK => {
-                use rayon::prelude::*;
-                let mut out = std::mem::take(&mut self.scratch);
-                out.resize(n, BondOut::default());
-                let (bi, bj, bf, bt, bm) =
-                    (&self.i, &self.j, &self.force_n, &self.force_t, &self.moment);
-                pool.install(|| {
-                    out.par_chunks_mut(BOND_CHUNK)
-                        .enumerate()
-                        .for_each(|(ci, o)| {
-                            for (q, slot) in o.iter_mut().enumerate() {
-                                let k = ci * BOND_CHUNK + q;
-                                *slot = evaluate(
-                                    c,
-                                    criterion,
-                                    bi[k] as usize,
-                                    bj[k] as usize,
-                                    (bf[k], bt[k], bm[k]),
-                                    p,
-                                );
-                            }
-                        })
-                });
-                for (k, o) in out.iter().enumerate() {
-                    apply(k, o, self);
-                }
-                self.scratch = out;
-            }
-            _ => {
-                for k in 0..n {
-                    let o = evaluate(
-                        c,
-                        criterion,
-                        self.i[k] as usize,
-                        self.j[k] as usize,
-                        (self.force_n[k], self.force_t[k], self.moment[k]),
-                        p,
-                    );
-                    apply(k, &o, self);
-                }
-            }
         }
-        if breaks.len() > first_break {
-            // Bonds are sorted by (i, j) and break events come in bond order.
-            let gone: Vec<(u32, u32)> = breaks[first_break..].iter().map(|b| (b.i, b.j)).collect();
-            let mut next = gone.iter().peekable();
-            let keep: Vec<bool> = self
-                .i
-                .iter()
-                .zip(&self.j)
-                .map(|(&a, &b)| {
-                    if next.peek() == Some(&&(a, b)) {
-                        next.next();
-                        false
-                    } else {
-                        true
+        self.remove(breaks, first_break);
+    }
+
+    /// The parallel pass, first half: evaluate every bond in chunks on the
+    /// pool into `self.scratch` (what each bond does to its particles; zero
+    /// for a bond that breaks) and update the state of the bonds that hold.
+    /// Returns the bonds that break, in bond order, for [`BondSet::finish_parallel`].
+    pub fn evaluate_parallel(
+        &mut self,
+        c: &BondConstants,
+        criterion: BreakCriterion,
+        p: &BondInputs,
+        pool: &rayon::ThreadPool,
+        chunk: usize,
+    ) -> Vec<(usize, BondOut)> {
+        use rayon::prelude::*;
+        let n = self.i.len();
+        self.scratch.resize(n, PairForce::default());
+        let (bi, bj) = (&self.i, &self.j);
+        let chunks: Vec<Vec<(usize, BondOut)>> = pool.install(|| {
+            self.scratch
+                .par_chunks_mut(chunk)
+                .zip(self.force_n.par_chunks_mut(chunk))
+                .zip(self.force_t.par_chunks_mut(chunk))
+                .zip(self.moment.par_chunks_mut(chunk))
+                .enumerate()
+                .map(|(ci, (((out, f_n), f_t), m))| {
+                    let mut broke = Vec::new();
+                    for q in 0..out.len() {
+                        let k = ci * chunk + q;
+                        let o = evaluate(
+                            c,
+                            criterion,
+                            bi[k] as usize,
+                            bj[k] as usize,
+                            (f_n[q], f_t[q], m[q]),
+                            p,
+                        );
+                        if o.broke.is_some() {
+                            out[q] = PairForce::default();
+                            broke.push((k, o));
+                        } else {
+                            out[q] = PairForce {
+                                force: o.force,
+                                torque_i: o.torque_a,
+                                torque_j: o.torque_b,
+                            };
+                            f_n[q] = o.force_n;
+                            f_t[q] = o.force_t;
+                            m[q] = o.moment;
+                        }
                     }
+                    broke
                 })
-                .collect();
-            for col in [&mut self.force_n, &mut self.force_t, &mut self.moment] {
-                let mut it = keep.iter();
-                col.retain(|_| *it.next().unwrap_or(&true));
-            }
-            for col in [&mut self.i, &mut self.j] {
-                let mut it = keep.iter();
-                col.retain(|_| *it.next().unwrap_or(&true));
-            }
-            self.broken += gone.len() as u64;
+                .collect()
+        });
+        chunks.into_iter().flatten().collect()
+    }
+
+    /// The parallel pass, second half (after the particles have summed
+    /// `scratch`): report and remove the bonds that broke.
+    pub fn finish_parallel(
+        &mut self,
+        c: &BondConstants,
+        p: &BondInputs,
+        broke: &[(usize, BondOut)],
+        breaks: &mut Vec<BondBreak>,
+    ) {
+        let first_break = breaks.len();
+        for (k, o) in broke {
+            let (a, b) = (self.i[*k] as usize, self.j[*k] as usize);
+            let mode = o.broke.expect("only broken bonds are passed");
+            breaks.push(break_event(c, p, a, b, mode, o));
         }
+        self.remove(breaks, first_break);
+    }
+
+    /// Drop the bonds of `breaks[first..]` (in bond order) from the columns.
+    fn remove(&mut self, breaks: &[BondBreak], first: usize) {
+        if breaks.len() == first {
+            return;
+        }
+        // Bonds are sorted by (i, j) and break events come in bond order.
+        let gone: Vec<(u32, u32)> = breaks[first..].iter().map(|b| (b.i, b.j)).collect();
+        let mut next = gone.iter().peekable();
+        let keep: Vec<bool> = self
+            .i
+            .iter()
+            .zip(&self.j)
+            .map(|(&a, &b)| {
+                if next.peek() == Some(&&(a, b)) {
+                    next.next();
+                    false
+                } else {
+                    true
+                }
+            })
+            .collect();
+        for col in [&mut self.force_n, &mut self.force_t, &mut self.moment] {
+            let mut it = keep.iter();
+            col.retain(|_| *it.next().unwrap_or(&true));
+        }
+        for col in [&mut self.i, &mut self.j] {
+            let mut it = keep.iter();
+            col.retain(|_| *it.next().unwrap_or(&true));
+        }
+        self.broken += gone.len() as u64;
     }
 
     /// Total elastic energy of the bonds, J.

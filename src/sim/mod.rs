@@ -10,6 +10,7 @@ pub mod contact;
 pub mod geometry;
 pub mod neighbors;
 pub mod particles;
+pub mod reduce;
 pub mod rng;
 pub mod snapshot;
 pub mod timestep;

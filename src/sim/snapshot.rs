@@ -179,11 +179,12 @@ impl World {
             NormalLaw::Hooke { stiffness } => 0.5 * stiffness * delta * delta,
         };
         let mut e = 0.0;
-        for (k, o) in self.pairs.out.iter().enumerate() {
+        for k in 0..self.pairs.i.len() {
             let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
-            if o.overlap > 0.0 {
+            let overlap = self.pair_overlap(k);
+            if overlap > 0.0 {
                 let r_eff = p.radius[a] * p.radius[b] / (p.radius[a] + p.radius[b]);
-                e += energy(a, p.material[b], r_eff, o.overlap);
+                e += energy(a, p.material[b], r_eff, overlap);
             }
         }
         for (k, o) in self.wall_pairs.out.iter().enumerate() {
@@ -373,7 +374,7 @@ impl World {
                 force_t: c.bond_force_t.clone(),
                 moment: c.bond_moment.clone(),
                 broken: c.bonds_broken as u64,
-                scratch: Vec::new(),
+                scratch: Default::default(),
             });
         }
         w.step = c.step;

@@ -11,6 +11,7 @@ use super::contact::{contact_forces, ContactGeometry, ContactHistory};
 use super::geometry::{box_distance, segment_distance};
 use super::neighbors::CellGrid;
 use super::particles::Particles;
+use super::reduce::{add_pairs, Incidence, PairForce};
 use super::timestep::{self, TimeStepLimits};
 use super::SimError;
 use crate::config::{ContactModel, PairTable, RollingLaw, Scene};
@@ -205,6 +206,17 @@ pub struct World {
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     opts: WorldOptions,
     start_pos: Vec<Vector2<f64>>,
+    /// Parallel path: per-particle pair slots and the per-pair forces.
+    pair_inc: Incidence,
+    pair_force: Vec<PairForce>,
+    /// Parallel path: per-particle bond slots, for the bond set of this key.
+    bond_inc: Incidence,
+    bond_inc_key: Option<(usize, u64)>,
+    /// Write the contact outputs (`pairs.out`: what frames record) at every
+    /// step, or only when asked for the next one.
+    outputs_every_step: bool,
+    outputs_requested: bool,
+    outputs_fresh: bool,
 }
 
 /// Read-only data every contact evaluation needs.
@@ -214,8 +226,6 @@ struct ForceCtx<'a> {
     pairs: &'a PairTable,
     dt: f64,
 }
-
-const CHUNK: usize = 512;
 
 impl World {
     /// Build a world at t = 0 from a scene.
@@ -286,6 +296,13 @@ impl World {
             pool,
             opts,
             scene,
+            pair_inc: Incidence::default(),
+            pair_force: Vec::new(),
+            bond_inc: Incidence::default(),
+            bond_inc_key: None,
+            outputs_every_step: true,
+            outputs_requested: false,
+            outputs_fresh: false,
         };
         w.rebuild_neighbors();
         w.compute_forces();
@@ -625,7 +642,7 @@ impl World {
         let mut worst = (0.0, 0u32, String::new());
         for k in 0..self.pairs.i.len() {
             let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
-            let r = self.pairs.out[k].overlap / self.p.radius[a].min(self.p.radius[b]);
+            let r = self.pair_overlap(k) / self.p.radius[a].min(self.p.radius[b]);
             if r > worst.0 {
                 worst = (r, a as u32, format!("particle {b}"));
             }
@@ -662,6 +679,43 @@ impl World {
         }
     }
 
+    /// Write the per-contact outputs (`pairs.out`, `wall_pairs.out`: what
+    /// frames record) at every step (the default), or, with false, only at
+    /// the steps asked for by [`World::request_contact_outputs`]: a run that
+    /// records a frame every few hundred steps does not pay for the rest.
+    pub fn set_contact_outputs_every_step(&mut self, every: bool) {
+        self.outputs_every_step = every;
+    }
+
+    /// Write the per-contact outputs at the next step.
+    pub fn request_contact_outputs(&mut self) {
+        self.outputs_requested = true;
+    }
+
+    /// True when the per-pair outputs describe the current state (written at
+    /// the last force evaluation). Wall and plate outputs are always written.
+    pub fn contact_outputs_fresh(&self) -> bool {
+        self.outputs_fresh
+    }
+
+    /// Overlap of pair slot k at the current positions, m (0 = not touching):
+    /// the same arithmetic as the force pass.
+    pub fn pair_overlap(&self, k: usize) -> f64 {
+        let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+        let rs = self.p.radius[a] + self.p.radius[b];
+        let dist2 = (self.p.pos[b] - self.p.pos[a]).norm_squared();
+        if dist2 >= rs * rs {
+            0.0
+        } else {
+            rs - dist2.sqrt()
+        }
+    }
+
+    /// Particle pairs touching after the last step.
+    pub fn touching_pairs(&self) -> usize {
+        self.pairs.hist.iter().filter(|h| h.touching).count()
+    }
+
     /// Rebuild the Verlet lists, carrying contact history over by a merge.
     pub fn rebuild_neighbors(&mut self) {
         self.rebuilds += 1;
@@ -696,6 +750,7 @@ impl World {
         self.pairs
             .out
             .resize(self.pairs.i.len(), PairOut::default());
+        self.pair_inc = Incidence::default();
         self.scratch_i = Vec::new();
         self.scratch_j = Vec::new();
 
@@ -747,13 +802,21 @@ impl World {
     /// Evaluate every contact and sum forces and torques into the particles.
     ///
     /// Serial: each contact is added to its particles as soon as it is
-    /// evaluated. Parallel: contacts are evaluated in chunks into `out`, then
-    /// added in contact order. Both add in the same order, so the bytes agree.
+    /// evaluated (pairs, then walls and the plate, then bonds). Parallel:
+    /// pairs and bonds are evaluated in chunks into buffers, then each thread
+    /// sums its own particles through the incidence lists ([`super::reduce`]),
+    /// in the same order. Both give the same bytes.
     pub fn compute_forces(&mut self) {
+        let want_out = self.outputs_every_step || self.outputs_requested;
+        self.outputs_requested = false;
+        self.outputs_fresh = want_out;
+        let parallel = self.pool.is_some();
         let mut force = std::mem::take(&mut self.p.force);
         let mut torque = std::mem::take(&mut self.p.torque);
-        force.iter_mut().for_each(|f| *f = Vector2::zeros());
-        torque.iter_mut().for_each(|t| *t = 0.0);
+        if !parallel {
+            force.iter_mut().for_each(|f| *f = Vector2::zeros());
+            torque.iter_mut().for_each(|t| *t = 0.0);
+        }
         self.events.clear();
         let want_events = self.opts.contact_events;
         let ctx = ForceCtx {
@@ -769,53 +832,60 @@ impl World {
             match &self.pool {
                 Some(pool) => {
                     use rayon::prelude::*;
-                    pool.install(|| {
-                        hist.par_chunks_mut(CHUNK)
-                            .zip(out.par_chunks_mut(CHUNK))
-                            .enumerate()
-                            .for_each(|(c, (h, o))| {
-                                let s = c * CHUNK;
-                                pair_chunk(
-                                    &ctx,
-                                    &pi[s..s + h.len()],
-                                    &pj[s..s + h.len()],
-                                    h,
-                                    o,
-                                    None,
-                                );
-                            })
-                    });
-                    for k in 0..pi.len() {
-                        let o = &out[k];
-                        let (a, b) = (pi[k] as usize, pj[k] as usize);
-                        if o.overlap > 0.0 {
-                            add_pair(&mut force, &mut torque, a, b, o);
-                            max_ratio =
-                                max_ratio.max(o.overlap / ctx.p.radius[a].min(ctx.p.radius[b]));
+                    if self.pair_inc.particles() != ctx.p.len() {
+                        self.pair_inc = Incidence::build(ctx.p.len(), pi, pj);
+                    }
+                    self.pair_force.resize(pi.len(), PairForce::default());
+                    let chunk = chunk_len(pi.len(), pool.current_num_threads());
+                    let pf = &mut self.pair_force;
+                    let results: Vec<(f64, Vec<ContactEvent>)> = pool.install(|| {
+                        let run = |c: usize,
+                                   h: &mut [ContactHistory],
+                                   f: &mut [PairForce],
+                                   o: Option<&mut [PairOut]>| {
+                            let s = c * chunk;
+                            let mut ev = Vec::new();
+                            let r = pair_chunk(
+                                &ctx,
+                                &pi[s..s + h.len()],
+                                &pj[s..s + h.len()],
+                                h,
+                                PairSink::Buffer(f),
+                                o,
+                                want_events.then_some(&mut ev),
+                            );
+                            (r, ev)
+                        };
+                        if want_out {
+                            hist.par_chunks_mut(chunk)
+                                .zip(pf.par_chunks_mut(chunk))
+                                .zip(out.par_chunks_mut(chunk))
+                                .enumerate()
+                                .map(|(c, ((h, f), o))| run(c, h, f, Some(o)))
+                                .collect()
+                        } else {
+                            hist.par_chunks_mut(chunk)
+                                .zip(pf.par_chunks_mut(chunk))
+                                .enumerate()
+                                .map(|(c, (h, f))| run(c, h, f, None))
+                                .collect()
                         }
+                    });
+                    for (r, ev) in results {
+                        max_ratio = max_ratio.max(r);
+                        self.events.extend(ev);
                     }
                 }
                 None => {
-                    max_ratio =
-                        pair_chunk(&ctx, pi, pj, hist, out, Some((&mut force, &mut torque)));
-                }
-            }
-            if want_events {
-                for k in 0..pi.len() {
-                    let o = &out[k];
-                    if o.event != 0 {
-                        self.events.push(ContactEvent {
-                            kind: if o.event > 0 {
-                                ContactEventKind::Made
-                            } else {
-                                ContactEventKind::Lost
-                            },
-                            i: pi[k],
-                            j: pj[k],
-                            rigid: false,
-                            point: o.point,
-                        });
-                    }
+                    max_ratio = pair_chunk(
+                        &ctx,
+                        pi,
+                        pj,
+                        hist,
+                        PairSink::Particles(&mut force, &mut torque),
+                        want_out.then_some(&mut out[..]),
+                        want_events.then_some(&mut self.events),
+                    );
                 }
             }
         }
@@ -850,8 +920,10 @@ impl World {
             let o = &mut self.wall_pairs.out[k];
             wall_contact(&ctx, a, q, mat, vel, &mut self.wall_pairs.hist[k], o);
             if o.overlap > 0.0 {
-                force[a] += o.force;
-                torque[a] += o.torque_i;
+                if !parallel {
+                    force[a] += o.force;
+                    torque[a] += o.torque_i;
+                }
                 max_ratio = max_ratio.max(o.overlap / ctx.p.radius[a]);
                 if body == PLATE_BODY {
                     plate_force -= o.force;
@@ -875,62 +947,149 @@ impl World {
             st.force = plate_force;
         }
         self.bond_breaks.clear();
-        if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
-            let p = &self.p;
-            // Bonds start stress-free where they form: no increment for the
-            // motion of the step that brought the particles there.
-            let dt = if self.bonds_created_now > 0 {
+        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+        let alpha = self.scene.run.local_damping;
+        let p = &self.p;
+        // Bonds start stress-free where they form: no increment for the
+        // motion of the step that brought the particles there.
+        let inputs = BondInputs {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            dt: if self.bonds_created_now > 0 {
                 0.0
             } else {
                 self.limits.dt
-            };
-            let inputs = BondInputs {
-                pos: &p.pos,
-                vel: &p.vel,
-                omega: &p.omega,
-                radius: &p.radius,
-                mass: &p.mass,
-                inertia: &p.inertia,
-                dt,
-            };
-            bonds.update(
-                c,
-                self.opts.break_criterion,
-                &inputs,
-                &mut force,
-                &mut torque,
-                &mut self.bond_breaks,
-                self.pool.as_deref(),
-            );
+            },
+        };
+        let bonded = match (self.bonds.as_mut(), self.bond_constants.as_ref()) {
+            (Some(b), Some(c)) if !b.is_empty() => Some((b, c)),
+            _ => None,
+        };
+        match &self.pool {
+            None => {
+                if let Some((bonds, c)) = bonded {
+                    bonds.update(
+                        c,
+                        self.opts.break_criterion,
+                        &inputs,
+                        &mut force,
+                        &mut torque,
+                        &mut self.bond_breaks,
+                    );
+                }
+                if alpha > 0.0 {
+                    for k in 0..p.len() {
+                        local_damping(
+                            &mut force[k],
+                            &mut torque[k],
+                            p.mass[k] * g,
+                            p.vel[k],
+                            p.omega[k],
+                            alpha,
+                        );
+                    }
+                }
+            }
+            Some(pool) => {
+                use rayon::prelude::*;
+                let threads = pool.current_num_threads();
+                let mut broke = Vec::new();
+                let mut bond_forces: &[PairForce] = &[];
+                if let Some((bonds, c)) = bonded {
+                    let key = (bonds.len(), bonds.broken);
+                    if self.bond_inc_key != Some(key) || self.bond_inc.particles() != p.len() {
+                        self.bond_inc = Incidence::build(p.len(), &bonds.i, &bonds.j);
+                        self.bond_inc_key = Some(key);
+                    }
+                    let chunk = chunk_len(bonds.len(), threads);
+                    broke =
+                        bonds.evaluate_parallel(c, self.opts.break_criterion, &inputs, pool, chunk);
+                    bond_forces = &bonds.scratch;
+                }
+                let has_bonds = !bond_forces.is_empty();
+                let (pair_inc, pair_force) = (&self.pair_inc, &self.pair_force);
+                let (bond_inc, walls) = (&self.bond_inc, &self.wall_pairs);
+                let chunk = chunk_len(p.len(), threads);
+                pool.install(|| {
+                    force
+                        .par_chunks_mut(chunk)
+                        .zip(torque.par_chunks_mut(chunk))
+                        .enumerate()
+                        .for_each(|(c, (fc, tc))| {
+                            let mut w = walls.i.partition_point(|&x| (x as usize) < c * chunk);
+                            for q in 0..fc.len() {
+                                let a = c * chunk + q;
+                                let (mut f, mut t) = (Vector2::zeros(), 0.0);
+                                add_pairs(pair_inc, a, pair_force, &mut f, &mut t);
+                                while w < walls.i.len() && walls.i[w] as usize == a {
+                                    let o = &walls.out[w];
+                                    if o.overlap > 0.0 {
+                                        f += o.force;
+                                        t += o.torque_i;
+                                    }
+                                    w += 1;
+                                }
+                                if has_bonds {
+                                    add_pairs(bond_inc, a, bond_forces, &mut f, &mut t);
+                                }
+                                if alpha > 0.0 {
+                                    local_damping(
+                                        &mut f,
+                                        &mut t,
+                                        p.mass[a] * g,
+                                        p.vel[a],
+                                        p.omega[a],
+                                        alpha,
+                                    );
+                                }
+                                fc[q] = f;
+                                tc[q] = t;
+                            }
+                        })
+                });
+                if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref())
+                {
+                    if !broke.is_empty() {
+                        bonds.finish_parallel(c, &inputs, &broke, &mut self.bond_breaks);
+                    }
+                }
+            }
         }
         self.p.force = force;
         self.p.torque = torque;
         self.max_overlap_ratio = max_ratio;
-        if self.scene.run.local_damping > 0.0 {
-            let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
-            local_damping(&mut self.p, g, self.scene.run.local_damping);
-        }
     }
 }
 
-#[inline(always)]
-fn add_pair(force: &mut [Vector2<f64>], torque: &mut [f64], a: usize, b: usize, o: &PairOut) {
-    force[a] += o.force;
-    force[b] -= o.force;
-    torque[a] += o.torque_i;
-    torque[b] += o.torque_j;
+/// Chunk length for `n` items on `threads` threads: a few chunks per
+/// thread (load balance on a shared machine), none tiny.
+fn chunk_len(n: usize, threads: usize) -> usize {
+    n.div_ceil(4 * threads).max(256)
 }
 
-/// Evaluate a run of pairs; with `acc`, add each contact to the particles at once.
-/// Returns the largest overlap ratio (only tracked with `acc`).
+/// Where a pair evaluation goes: straight onto the particles (serial), or
+/// into the per-pair buffer the parallel gather reads.
+enum PairSink<'a> {
+    Particles(&'a mut [Vector2<f64>], &'a mut [f64]),
+    Buffer(&'a mut [PairForce]),
+}
+
+/// Evaluate a run of pairs into `sink`; with `out`, also write what frames
+/// record (every slot, touching or not); with `events`, push made/lost.
+/// Returns the largest overlap ratio.
 #[inline]
 fn pair_chunk(
     ctx: &ForceCtx,
     pi: &[u32],
     pj: &[u32],
     hist: &mut [ContactHistory],
-    out: &mut [PairOut],
-    mut acc: Option<(&mut [Vector2<f64>], &mut [f64])>,
+    mut sink: PairSink,
+    mut out: Option<&mut [PairOut]>,
+    mut events: Option<&mut Vec<ContactEvent>>,
 ) -> f64 {
     let p = ctx.p;
     let epsd = matches!(ctx.model.rolling, RollingLaw::Epsd { .. });
@@ -943,16 +1102,27 @@ fn pair_chunk(
         let rs = ra + rb;
         let h = &mut hist[k];
         if dist2 >= rs * rs {
-            let o = &mut out[k];
+            if let PairSink::Buffer(f) = &mut sink {
+                f[k] = PairForce::default();
+            }
             if h.touching {
                 *h = ContactHistory::default();
-                *o = PairOut {
-                    event: -1,
-                    point: p.pos[a] + d * (ra / rs),
-                    ..PairOut::default()
-                };
-            } else if o.overlap != 0.0 || o.event != 0 {
-                *o = PairOut::default();
+                let point = p.pos[a] + d * (ra / rs);
+                if let Some(ev) = events.as_mut() {
+                    ev.push(pair_event(ContactEventKind::Lost, a, b, point));
+                }
+                if let Some(out) = out.as_mut() {
+                    out[k] = PairOut {
+                        event: -1,
+                        point,
+                        ..PairOut::default()
+                    };
+                }
+            } else if let Some(out) = out.as_mut() {
+                let o = &mut out[k];
+                if o.overlap != 0.0 || o.event != 0 {
+                    *o = PairOut::default();
+                }
             }
             continue;
         }
@@ -982,23 +1152,53 @@ fn pair_chunk(
         let c = ctx.pairs.get(p.material[a], p.material[b]);
         let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
         h.touching = true;
-        let o = PairOut {
+        let pf = PairForce {
             force: -f.force_n * nrm + f.force_t * t,
             torque_i: f.torque_i,
             torque_j: f.torque_j,
-            force_n: f.force_n,
-            force_t: f.force_t,
-            overlap: geo.overlap,
-            point: p.pos[a] + nrm * (ra - 0.5 * geo.overlap),
-            event: if made { 1 } else { 0 },
         };
-        if let Some((force, torque)) = acc.as_mut() {
-            add_pair(force, torque, a, b, &o);
-            max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
+        match &mut sink {
+            PairSink::Particles(force, torque) => {
+                force[a] += pf.force;
+                force[b] -= pf.force;
+                torque[a] += pf.torque_i;
+                torque[b] += pf.torque_j;
+            }
+            PairSink::Buffer(buf) => buf[k] = pf,
         }
-        out[k] = o;
+        max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
+        if made || out.is_some() {
+            let point = p.pos[a] + nrm * (ra - 0.5 * geo.overlap);
+            if made {
+                if let Some(ev) = events.as_mut() {
+                    ev.push(pair_event(ContactEventKind::Made, a, b, point));
+                }
+            }
+            if let Some(out) = out.as_mut() {
+                out[k] = PairOut {
+                    force: pf.force,
+                    torque_i: pf.torque_i,
+                    torque_j: pf.torque_j,
+                    force_n: f.force_n,
+                    force_t: f.force_t,
+                    overlap: geo.overlap,
+                    point,
+                    event: if made { 1 } else { 0 },
+                };
+            }
+        }
     }
     max_ratio
+}
+
+fn pair_event(kind: ContactEventKind, a: usize, b: usize, point: Vector2<f64>) -> ContactEvent {
+    ContactEvent {
+        kind,
+        i: a as u32,
+        j: b as u32,
+        rigid: false,
+        point,
+    }
 }
 
 #[inline]
@@ -1072,14 +1272,19 @@ fn wall_contact(
 /// `alpha |F|` against the direction of its mid-step velocity, so energy is
 /// removed where a particle accelerates, not where it moves steadily. It also
 /// slows free fall to (1 - alpha) g: meant for quasi-static loading.
-fn local_damping(p: &mut super::particles::Particles, g: Vector2<f64>, alpha: f64) {
-    for k in 0..p.len() {
-        let net = p.force[k] + p.mass[k] * g;
-        let v = p.vel[k];
-        p.force[k].x -= alpha * net.x.abs() * signum0(v.x);
-        p.force[k].y -= alpha * net.y.abs() * signum0(v.y);
-        p.torque[k] -= alpha * p.torque[k].abs() * signum0(p.omega[k]);
-    }
+#[inline(always)]
+fn local_damping(
+    force: &mut Vector2<f64>,
+    torque: &mut f64,
+    weight: Vector2<f64>,
+    v: Vector2<f64>,
+    omega: f64,
+    alpha: f64,
+) {
+    let net = *force + weight;
+    force.x -= alpha * net.x.abs() * signum0(v.x);
+    force.y -= alpha * net.y.abs() * signum0(v.y);
+    *torque -= alpha * torque.abs() * signum0(omega);
 }
 
 /// sign(v) with sign(0) = 0 (a particle at rest is not pushed).
