@@ -205,7 +205,11 @@ pub fn start_world_edited(
         }
         edit(&mut raw);
         let scene = Scene::resolve(raw)?;
-        return Ok(World::restore(scene, &ck, opts)?);
+        let mut w = World::restore(scene, &ck, opts)?;
+        if load.is_some() {
+            w.set_dt_fraction(paper::LOADING_DT_FRACTION, opts.force_dt)?;
+        }
+        return Ok(w);
     }
     if let Some(path) = &src.scene {
         let mut raw = config::load(path)?.raw;
@@ -239,6 +243,7 @@ pub fn start_world_edited(
             }
             edit(&mut raw);
             w = World::restore(Scene::resolve(raw)?, &ck, opts)?;
+            w.set_dt_fraction(paper::LOADING_DT_FRACTION, opts.force_dt)?;
             Ok(w)
         }
         "liggghts-slope" => {
@@ -303,7 +308,7 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         damping += &format!(", bond damping ratio {}", b.damping_ratio);
     }
     eprintln!(
-        "scene `{}`: {} particles, {} bonds{damping}, dt = {:.4e} s ({:.3} of the critical step {:.4e} s; Rayleigh {:.4e} s, bond {:.4e} s), t = {:.4} → {:.4} s",
+        "scene `{}`: {} particles, {} bonds{damping}, dt = {:.4e} s ({:.3} of the critical step {:.4e} s; Rayleigh {:.4e} s, bond {:.4e} s{}), t = {:.4} → {:.4} s",
         w.scene.name,
         w.p.len(),
         w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),
@@ -312,6 +317,11 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         l.critical,
         l.rayleigh,
         l.bond,
+        if l.damping < 1.0 {
+            format!(", x {:.3} for local damping", l.damping)
+        } else {
+            String::new()
+        },
         w.time,
         end_time
     );

@@ -13,14 +13,15 @@ fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
         duration: "5ms".into(),
         finest: 0.1,
         out: out.clone(),
-        only: vec!["dt-0.4".into(), "threads-2".into()],
+        only: vec!["dt-0.7".into(), "threads-2".into()],
         smooth: "1ms".into(),
         reuse: false,
         quiet: true,
     };
     let rows = accuracy::run(&args).expect("study runs");
     let names: Vec<String> = rows.iter().map(|r| r.variant.name()).collect();
-    assert_eq!(names, ["dt-0.1", "dt-0.4", "threads-2"]);
+    // dt-0.7 is the default (paper::LOADING_DT_FRACTION), which the threads row runs at.
+    assert_eq!(names, ["dt-0.1", "dt-0.7", "threads-2"]);
     for r in &rows {
         assert_eq!(r.m.outcome, "complete", "{}", r.variant.name());
         assert!(r.m.monitor_vy.len() >= 2 && r.m.plate_force.len() >= 2);
@@ -28,9 +29,9 @@ fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
     // A coarser dt changes the plate curve a little, but not by nothing.
     let coarse = &rows[1];
     let e = coarse.err_plate.expect("plate error");
-    assert!(e > 0.0 && e < 0.05, "dt 0.4 plate error {e}");
+    assert!(e > 0.0 && e < 0.05, "dt 0.7 plate error {e}");
     // Two threads against one at the same dt: bit-identical, so zero error
-    // against the reference is the same as dt-0.4's, to the last bit.
+    // against the reference is the same as dt-0.7's, to the last bit.
     let two = &rows[2];
     assert_eq!(two.variant, Variant::Threads(2));
     assert_eq!(two.m.plate_force, coarse.m.plate_force);

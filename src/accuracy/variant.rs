@@ -34,7 +34,7 @@ pub struct Defaults {
 impl Default for Defaults {
     fn default() -> Self {
         Defaults {
-            dt_fraction: 0.4,
+            dt_fraction: crate::presets::paper::LOADING_DT_FRACTION,
             skin: 0.1,
             frame_interval: 1e-3,
             threads: 1,
@@ -124,7 +124,7 @@ pub fn matched_hooke(e_star: f64, r_eff: f64, force_n: f64) -> f64 {
 /// The default plan: dt fractions from `finest` to the stability limit,
 /// Hooke, three skins, two frame intervals and two threads.
 pub fn default_plan(finest: f64) -> Vec<Variant> {
-    let mut v: Vec<Variant> = [finest, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0]
+    let mut v: Vec<Variant> = [finest, 0.1, 0.2, 0.4, 0.6, 0.7, 0.8, 1.0]
         .iter()
         .copied()
         .filter(|f| *f >= finest)

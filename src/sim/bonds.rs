@@ -85,6 +85,10 @@ pub struct BondConstants {
     pub tau_c: f64,
     /// Dashpot as a fraction of critical damping (0 = none, EDEM).
     pub damping_ratio: f64,
+    /// 1/A, 1/m^2 (the break test runs every step: no divisions there).
+    pub inv_area: f64,
+    /// 2 R_B / J, 1/m^3: bending stress per unit moment.
+    pub bend_stress: f64,
 }
 
 impl BondConstants {
@@ -101,6 +105,8 @@ impl BondConstants {
             sigma_c: p.normal_strength,
             tau_c: p.shear_strength,
             damping_ratio: p.damping_ratio,
+            inv_area: 1.0 / a,
+            bend_stress: 2.0 * p.bond_radius / j,
         }
     }
 
@@ -108,8 +114,8 @@ impl BondConstants {
     #[inline]
     pub fn stresses(&self, force_n: f64, force_t: f64, moment: f64) -> (f64, f64) {
         (
-            -force_n / self.area + 2.0 * moment.abs() * self.radius / self.polar,
-            force_t.abs() / self.area,
+            -force_n * self.inv_area + moment.abs() * self.bend_stress,
+            force_t.abs() * self.inv_area,
         )
     }
 
@@ -227,6 +233,23 @@ pub struct BondInputs<'a> {
     pub dt: f64,
 }
 
+impl<'a> BondInputs<'a> {
+    /// The same inputs with every column cut to the particle count, so that
+    /// one check of a bond's two indices covers every column in the loop.
+    pub fn sliced(&self) -> BondInputs<'a> {
+        let n = self.pos.len();
+        BondInputs {
+            pos: &self.pos[..n],
+            vel: &self.vel[..n],
+            omega: &self.omega[..n],
+            radius: &self.radius[..n],
+            mass: &self.mass[..n],
+            inertia: &self.inertia[..n],
+            dt: self.dt,
+        }
+    }
+}
+
 /// The inertia each bond spring sees on its own coordinate: the reduced mass
 /// for the stretch, the slip coordinate's mass (1/m = 1/m_a + 1/m_b +
 /// r_a^2/I_a + r_b^2/I_b: the spins move the contact point too) and the
@@ -264,12 +287,12 @@ fn evaluate(
     let t_m = Vector2::new(-n_m.y, n_m.x);
     // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
     let (ra, rb) = (p.radius[a], p.radius[b]);
-    let share_a = ra / (ra + rb);
-    let arm_a = len * share_a;
+    let inv_rs = 1.0 / (ra + rb);
+    let arm_a = len * (ra * inv_rs);
     let arm_b = len - arm_a;
     let (wa, wb) = (p.omega[a], p.omega[b]);
     let v_n = dv.dot(&n_m);
-    let v_t = dv.dot(&t_m) + (wa * ra + wb * rb) * (len_m / (ra + rb));
+    let v_t = dv.dot(&t_m) + (wa * ra + wb * rb) * (len_m * inv_rs);
     let w_rel = wa - wb;
     let force_n = state.0 + v_n * c.k_n * dt;
     let force_t = state.1 - v_t * c.k_t * dt;
@@ -366,23 +389,27 @@ impl BondSet {
         breaks: &mut Vec<BondBreak>,
     ) {
         let first_break = breaks.len();
-        for k in 0..self.i.len() {
-            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
-            let o = evaluate(
-                c,
-                criterion,
-                a,
-                b,
-                (self.force_n[k], self.force_t[k], self.moment[k]),
-                p,
-            );
+        let p = &p.sliced();
+        let n = p.pos.len();
+        let (force, torque) = (&mut force[..n], &mut torque[..n]);
+        let m = self.i.len();
+        let (bi, bj) = (&self.i[..m], &self.j[..m]);
+        let (f_n, f_t, mom) = (
+            &mut self.force_n[..m],
+            &mut self.force_t[..m],
+            &mut self.moment[..m],
+        );
+        for k in 0..m {
+            let (a, b) = (bi[k] as usize, bj[k] as usize);
+            assert!(a < n && b < n, "bond {k} ({a}, {b}) beyond {n} particles");
+            let o = evaluate(c, criterion, a, b, (f_n[k], f_t[k], mom[k]), p);
             if let Some(mode) = o.broke {
                 breaks.push(break_event(c, p, a, b, mode, &o));
                 continue;
             }
-            self.force_n[k] = o.force_n;
-            self.force_t[k] = o.force_t;
-            self.moment[k] = o.moment;
+            f_n[k] = o.force_n;
+            f_t[k] = o.force_t;
+            mom[k] = o.moment;
             force[a] += o.force;
             force[b] -= o.force;
             torque[a] += o.torque_a;
@@ -404,9 +431,11 @@ impl BondSet {
         chunk: usize,
     ) -> Vec<(usize, BondOut)> {
         use rayon::prelude::*;
-        let n = self.i.len();
-        self.scratch.resize(n, PairForce::default());
-        let (bi, bj) = (&self.i, &self.j);
+        let m = self.i.len();
+        self.scratch.resize(m, PairForce::default());
+        let p = &p.sliced();
+        let n = p.pos.len();
+        let (bi, bj) = (&self.i[..m], &self.j[..m]);
         let chunks: Vec<Vec<(usize, BondOut)>> = pool.install(|| {
             self.scratch
                 .par_chunks_mut(chunk)
@@ -416,16 +445,13 @@ impl BondSet {
                 .enumerate()
                 .map(|(ci, (((out, f_n), f_t), m))| {
                     let mut broke = Vec::new();
-                    for q in 0..out.len() {
+                    let len = out.len();
+                    let (f_n, f_t, m) = (&mut f_n[..len], &mut f_t[..len], &mut m[..len]);
+                    for q in 0..len {
                         let k = ci * chunk + q;
-                        let o = evaluate(
-                            c,
-                            criterion,
-                            bi[k] as usize,
-                            bj[k] as usize,
-                            (f_n[q], f_t[q], m[q]),
-                            p,
-                        );
+                        let (a, b) = (bi[k] as usize, bj[k] as usize);
+                        assert!(a < n && b < n, "bond {k} ({a}, {b}) beyond {n} particles");
+                        let o = evaluate(c, criterion, a, b, (f_n[q], f_t[q], m[q]), p);
                         if o.broke.is_some() {
                             out[q] = PairForce::default();
                             broke.push((k, o));

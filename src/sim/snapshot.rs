@@ -385,13 +385,20 @@ impl World {
             } else {
                 f64::INFINITY
             };
+            // The limit is recomputed from its parts: the scene may run with
+            // other local damping than the run that wrote the checkpoint.
             w.limits = TimeStepLimits {
                 rayleigh: c.dt_rayleigh,
                 spring: w.limits.spring,
                 bond,
+                damping: w.limits.damping,
                 critical: c.dt_critical,
                 dt: c.dt,
             };
+            w.limits.update_critical();
+            if !opts.force_dt {
+                w.limits.check()?;
+            }
         }
         // The contact outputs (what the first frame records: forces, overlaps,
         // plate force) are not state: evaluate them once without touching the

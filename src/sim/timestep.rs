@@ -1,6 +1,7 @@
 //! The critical time step: the Rayleigh step of the smallest particle, the
 //! spring limit of a linear normal law, and (when bonds exist) the bond-graph
-//! limit. A dt above the critical step is refused unless forced.
+//! limit, lowered by Cundall local damping when it is on. A dt above the
+//! critical step is refused unless forced.
 
 use crate::config::{NormalLaw, Scene, TimeStep};
 
@@ -13,7 +14,9 @@ pub struct TimeStepLimits {
     pub spring: f64,
     /// Bond-graph limit (infinite without bonds).
     pub bond: f64,
-    /// min of the above.
+    /// Factor of local damping on the limits (1 without, see [`local_damping_factor`]).
+    pub damping: f64,
+    /// min of the above, times `damping`.
     pub critical: f64,
     /// The step used.
     pub dt: f64,
@@ -24,11 +27,56 @@ impl TimeStepLimits {
     pub fn fraction(&self) -> f64 {
         self.dt / self.critical
     }
+
+    /// The error for a dt above the limit.
+    pub fn check(&self) -> Result<(), UnstableTimeStep> {
+        if self.dt > self.critical * (1.0 + 1e-12) {
+            return Err(UnstableTimeStep {
+                dt: self.dt,
+                critical: self.critical,
+                ratio: self.fraction(),
+                rayleigh: self.rayleigh,
+                bond: self.bond,
+                damping: self.damping,
+            });
+        }
+        Ok(())
+    }
+
+    /// Recompute `critical` from the parts (after one of them changed).
+    pub fn update_critical(&mut self) {
+        self.critical = critical_of(self.rayleigh, self.spring, self.bond, self.damping);
+    }
+}
+
+/// Factor on the stability limit of Cundall local damping with coefficient
+/// alpha: `1 / sqrt(1 + alpha)`. The damping force `-alpha |F| sign(v)` adds
+/// to the restoring force over the half of each cycle where the force and
+/// the velocity point opposite ways, so a spring acts up to (1 + alpha) times
+/// stiffer there and 2/omega shrinks by sqrt(1 + alpha). Measured on the
+/// loaded paper slope (alpha = 0.7, factor 0.767 of the bond limit): 0.75
+/// runs, 0.78 stops within 20 steps.
+pub fn local_damping_factor(alpha: f64) -> f64 {
+    if alpha > 0.0 {
+        1.0 / (1.0 + alpha).sqrt()
+    } else {
+        1.0
+    }
+}
+
+fn critical_of(rayleigh: f64, spring: f64, bond: f64, damping: f64) -> f64 {
+    let c = rayleigh.min(spring).min(bond) * damping;
+    // No particles: nothing limits the step; use a nominal 10 us.
+    if c.is_finite() {
+        c
+    } else {
+        1e-5
+    }
 }
 
 /// Why a time step was refused.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error("time step {dt:.4e} s is {ratio:.2} x the stability limit {critical:.4e} s (Rayleigh {rayleigh:.4e} s, bond {bond:.4e} s); lower run.dt / run.dt_fraction to at most {critical:.4e} s / 1.0 (0.2 is usual), or pass --force to run anyway")]
+#[error("time step {dt:.4e} s is {ratio:.2} x the stability limit {critical:.4e} s (Rayleigh {rayleigh:.4e} s, bond {bond:.4e} s, x {damping:.3} for local damping); lower run.dt / run.dt_fraction to at most {critical:.4e} s / 1.0 (0.2 is usual), or pass --force to run anyway")]
 pub struct UnstableTimeStep {
     /// Requested dt.
     pub dt: f64,
@@ -40,6 +88,8 @@ pub struct UnstableTimeStep {
     pub rayleigh: f64,
     /// Bond limit.
     pub bond: f64,
+    /// Local damping factor.
+    pub damping: f64,
 }
 
 /// Rayleigh step of every particle, minimum (infinite for no particles).
@@ -82,9 +132,8 @@ pub fn choose(
 ) -> Result<TimeStepLimits, UnstableTimeStep> {
     let rayleigh = rayleigh_step(scene);
     let spring = spring_step(scene);
-    let critical = rayleigh.min(spring).min(bond_limit);
-    // No particles: nothing limits the step; use a nominal 10 us.
-    let critical = if critical.is_finite() { critical } else { 1e-5 };
+    let damping = local_damping_factor(scene.run.local_damping);
+    let critical = critical_of(rayleigh, spring, bond_limit, damping);
     let dt = match scene.run.time_step {
         TimeStep::Absolute(dt) => dt,
         TimeStep::Fraction(f) => f * critical,
@@ -93,6 +142,7 @@ pub fn choose(
         rayleigh,
         spring,
         bond: bond_limit,
+        damping,
         critical,
         dt,
     };
@@ -103,6 +153,7 @@ pub fn choose(
             ratio: dt / critical,
             rayleigh,
             bond: bond_limit,
+            damping,
         });
     }
     Ok(limits)

@@ -369,6 +369,7 @@ impl World {
                 ratio: fraction,
                 rayleigh: self.limits.rayleigh,
                 bond: self.limits.bond,
+                damping: self.limits.damping,
             }
             .into());
         }
@@ -386,8 +387,24 @@ impl World {
                 "local damping {alpha} must be in [0, 1) (Cundall's alpha; PFC uses 0.7)"
             )));
         }
+        if alpha == self.scene.run.local_damping {
+            return Ok(());
+        }
         self.scene.run.local_damping = alpha;
         self.scene.raw.run.local_damping = alpha;
+        // Damping lowers the stability limit: a dt given as a fraction keeps
+        // its fraction, an absolute one must still be below the limit.
+        let l = &mut self.limits;
+        l.damping = timestep::local_damping_factor(alpha);
+        l.update_critical();
+        match self.scene.run.time_step {
+            crate::config::TimeStep::Fraction(f) => l.dt = f * l.critical,
+            crate::config::TimeStep::Absolute(_) => {
+                if !self.opts.force_dt {
+                    l.check()?;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -419,7 +436,7 @@ impl World {
             let l = &mut self.limits;
             let fraction = l.fraction();
             l.bond = critical_step(bonds, c, &p.pos, &p.radius, &p.mass, &p.inertia);
-            l.critical = l.rayleigh.min(l.spring).min(l.bond);
+            l.update_critical();
             l.dt = fraction * l.critical;
         }
         Ok(())
@@ -1087,18 +1104,36 @@ fn pair_chunk(
     pi: &[u32],
     pj: &[u32],
     hist: &mut [ContactHistory],
-    mut sink: PairSink,
-    mut out: Option<&mut [PairOut]>,
+    sink: PairSink,
+    out: Option<&mut [PairOut]>,
     mut events: Option<&mut Vec<ContactEvent>>,
 ) -> f64 {
     let p = ctx.p;
     let epsd = matches!(ctx.model.rolling, RollingLaw::Epsd { .. });
     let mut max_ratio: f64 = 0.0;
-    for k in 0..pi.len() {
+    // Every column cut to its length once, so that one check of the two
+    // indices (and of k) covers every access in the loop.
+    let n = p.pos.len();
+    let (pos, vel, omega) = (&p.pos[..n], &p.vel[..n], &p.omega[..n]);
+    let (radius, mass, inertia, material) = (
+        &p.radius[..n],
+        &p.mass[..n],
+        &p.inertia[..n],
+        &p.material[..n],
+    );
+    let len = pi.len();
+    let (pj, hist) = (&pj[..len], &mut hist[..len]);
+    let mut out = out.map(|o| &mut o[..len]);
+    let mut sink = match sink {
+        PairSink::Particles(f, t) => PairSink::Particles(&mut f[..n], &mut t[..n]),
+        PairSink::Buffer(f) => PairSink::Buffer(&mut f[..len]),
+    };
+    for k in 0..len {
         let (a, b) = (pi[k] as usize, pj[k] as usize);
-        let d = p.pos[b] - p.pos[a];
+        assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
+        let d = pos[b] - pos[a];
         let dist2 = d.norm_squared();
-        let (ra, rb) = (p.radius[a], p.radius[b]);
+        let (ra, rb) = (radius[a], radius[b]);
         let rs = ra + rb;
         let h = &mut hist[k];
         if dist2 >= rs * rs {
@@ -1107,7 +1142,7 @@ fn pair_chunk(
             }
             if h.touching {
                 *h = ContactHistory::default();
-                let point = p.pos[a] + d * (ra / rs);
+                let point = pos[a] + d * (ra / rs);
                 if let Some(ev) = events.as_mut() {
                     ev.push(pair_event(ContactEventKind::Lost, a, b, point));
                 }
@@ -1129,27 +1164,27 @@ fn pair_chunk(
         let dist = dist2.sqrt();
         let nrm = d * (1.0 / dist);
         let t = Vector2::new(-nrm.y, nrm.x);
-        let dv = p.vel[a] - p.vel[b];
+        let dv = vel[a] - vel[b];
         let geo = ContactGeometry {
             overlap: rs - dist,
             v_n: dv.dot(&nrm),
-            v_t: dv.dot(&t) + p.omega[a] * ra + p.omega[b] * rb,
+            v_t: dv.dot(&t) + omega[a] * ra + omega[b] * rb,
             r_eff: ra * rb / rs,
-            m_eff: p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]),
-            omega_i: p.omega[a],
-            omega_j: p.omega[b],
+            m_eff: mass[a] * mass[b] / (mass[a] + mass[b]),
+            omega_i: omega[a],
+            omega_j: omega[b],
             arm_i: ra,
             arm_j: rb,
             rolling_inertia: if epsd {
-                let ia = p.inertia[a] + p.mass[a] * ra * ra;
-                let ib = p.inertia[b] + p.mass[b] * rb * rb;
+                let ia = inertia[a] + mass[a] * ra * ra;
+                let ib = inertia[b] + mass[b] * rb * rb;
                 ia * ib / (ia + ib)
             } else {
                 0.0
             },
         };
         let made = !h.touching;
-        let c = ctx.pairs.get(p.material[a], p.material[b]);
+        let c = ctx.pairs.get(material[a], material[b]);
         let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
         h.touching = true;
         let pf = PairForce {
@@ -1168,7 +1203,7 @@ fn pair_chunk(
         }
         max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
         if made || out.is_some() {
-            let point = p.pos[a] + nrm * (ra - 0.5 * geo.overlap);
+            let point = pos[a] + nrm * (ra - 0.5 * geo.overlap);
             if made {
                 if let Some(ev) = events.as_mut() {
                     ev.push(pair_event(ContactEventKind::Made, a, b, point));

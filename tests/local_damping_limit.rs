@@ -1,0 +1,58 @@
+//! Cundall local damping lowers the stability limit by sqrt(1 + alpha)
+//! (timestep::local_damping_factor): on the loaded paper slope with
+//! alpha = 0.7 a dt just under the lowered limit runs, and a dt that the
+//! undamped bond limit would accept (0.96 of it) blows up.
+
+use slope::cli_sim::read_checkpoint;
+use slope::config::{parse_toml, Scene};
+use slope::sim::{SimError, World, WorldOptions};
+
+fn loaded_slope(force_dt: bool) -> World {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("recordings/paper-packed/packed.mcap");
+    let ck = read_checkpoint(&path, None).unwrap();
+    let mut raw = parse_toml(&ck.scene_toml, "packed").unwrap();
+    raw.plate = Some(slope::config::raw::RawPlate {
+        material: "steel".into(),
+        width: 0.01,
+        height: 0.005,
+        bottom_center: [-0.0625, 0.0929],
+        velocity: [0.0, -0.05],
+        t_start: 0.0,
+        t_stop: 1.0,
+    });
+    let mut w = World::restore(
+        Scene::resolve(raw).unwrap(),
+        &ck,
+        WorldOptions {
+            force_dt,
+            ..WorldOptions::default()
+        },
+    )
+    .unwrap();
+    w.set_local_damping(0.7).unwrap();
+    w
+}
+
+#[test]
+fn the_limit_includes_local_damping_and_holds_on_both_sides() {
+    let mut w = loaded_slope(false);
+    let l = w.limits;
+    assert!((l.damping - 1.0 / 1.7f64.sqrt()).abs() < 1e-15);
+    assert!((l.critical - l.bond.min(l.rayleigh) * l.damping).abs() < 1e-20);
+    // Just under the lowered limit: stable.
+    w.set_dt_fraction(0.95, false).unwrap();
+    w.run_steps(1500).expect("0.95 of the damped limit runs");
+    assert!(w.kinetic_energy < 1e-4, "KE {}", w.kinetic_energy);
+    // 1.25 x the lowered limit = 0.96 x the undamped one: refused ...
+    let mut w = loaded_slope(false);
+    let e = w.set_dt_fraction(1.25, false).unwrap_err();
+    assert!(e.to_string().contains("for local damping"), "{e}");
+    // ... and, forced, it is indeed unstable: the watchdog stops it.
+    let mut w = loaded_slope(true);
+    w.set_dt_fraction(1.25, true).unwrap();
+    match w.run_steps(1500) {
+        Err(SimError::EnergyRunaway { .. }) | Err(SimError::Overlap { .. }) => {}
+        other => panic!("expected a blow-up, got {other:?}"),
+    }
+}
