@@ -114,8 +114,9 @@ pub fn peer_slope(
     Ok((out, w))
 }
 
-/// Cost per step of a settled lattice pile of n particles: (n, threads, us/step, ns per particle-step).
-pub fn scaling_point(n: usize, threads: usize, steps: u64) -> anyhow::Result<(usize, f64)> {
+/// Cost per step of a lattice pile of n particles: (particles, seconds per
+/// step, touching pairs per particle at the end).
+pub fn scaling_point(n: usize, threads: usize, steps: u64) -> anyhow::Result<(usize, f64, f64)> {
     let scene = Scene::resolve(presets::lattice_pile(n))?;
     let n_actual = scene.particles.len();
     let mut w = World::new(
@@ -129,7 +130,8 @@ pub fn scaling_point(n: usize, threads: usize, steps: u64) -> anyhow::Result<(us
     w.run_steps(steps)?;
     let t = Instant::now();
     w.run_steps(steps)?;
-    Ok((n_actual, t.elapsed().as_secs_f64() / steps as f64))
+    let s = t.elapsed().as_secs_f64() / steps as f64;
+    Ok((n_actual, s, w.touching_pairs() as f64 / n_actual as f64))
 }
 
 /// One row of the slot-cost table.
@@ -335,17 +337,20 @@ fn print_scaling(args: &BenchArgs) -> anyhow::Result<()> {
     }
     if !counts.is_empty() {
         println!();
-        println!("| particles | threads | us per step | ns per particle-step |");
-        println!("|---|---|---|---|");
+        println!(
+            "| particles | threads | us per step | ns per particle-step | contacts per particle |"
+        );
+        println!("|---|---|---|---|---|");
         for &n in &counts {
             for &th in &args.threads {
-                let (na, s) = scaling_point(n, th, args.scaling_steps)?;
+                let (na, s, c) = scaling_point(n, th, args.scaling_steps)?;
                 println!(
-                    "| {} | {} | {:.1} | {:.1} |",
+                    "| {} | {} | {:.1} | {:.1} | {:.2} |",
                     na,
                     th,
                     s * 1e6,
-                    s * 1e9 / na as f64
+                    s * 1e9 / na as f64,
+                    c
                 );
             }
         }

@@ -136,19 +136,21 @@ pub fn liggghts_slope() -> RawScene {
 }
 
 /// A dense pile of `n` spheres (3 mm, soil) on a hexagonal lattice resting on a floor,
-/// four times wider than high: the scaling benchmark.
+/// four times wider than high: the scaling benchmark. Neighbours start exactly
+/// touching and the bottom row on the floor, so every grain is in contact
+/// (about 3 contacts per grain) from the first step, with no stored energy.
 pub fn lattice_pile(n: usize) -> RawScene {
     let mut s = liggghts_slope();
     let cols = ((4.0 * n as f64 / 0.866).sqrt().ceil() as usize).max(1);
     let rows = n.div_ceil(cols);
-    let a = 3.03e-3;
+    let a = 3.0e-3;
     let width = (cols as f64 + 1.0) * a;
     s.name = format!("lattice-pile-{n}");
     s.particles = vec![RawParticles::HexLattice {
         material: "soil".into(),
         radius: 1.5e-3,
         spacing: a,
-        origin: [1.6e-3, 1.6e-3],
+        origin: [1.6e-3, 1.5e-3],
         columns: cols,
         rows,
     }];

@@ -262,6 +262,89 @@ fn bond_mode_inertias(ma: f64, mb: f64, ia: f64, ib: f64, ra: f64, rb: f64) -> (
     (m_n, m_t, ia * ib / (ia + ib))
 }
 
+/// Where a bond's two particles are: its end-of-step and mid-step axes.
+#[derive(Debug, Clone, Copy, Default)]
+struct BondGeometry {
+    len: f64,
+    n: Vector2<f64>,
+    len_m: f64,
+    n_m: Vector2<f64>,
+    dv: Vector2<f64>,
+}
+
+#[inline(always)]
+fn geometry(a: usize, b: usize, p: &BondInputs) -> BondGeometry {
+    let d = p.pos[b] - p.pos[a];
+    let len = d.norm();
+    // Increments use the mid-step geometry, where the Verlet velocity lives
+    // (x - v dt/2): then a rigid rotation gives no normal or slip velocity
+    // to second order in dt.
+    let dv = p.vel[a] - p.vel[b];
+    let dm = d + (0.5 * p.dt) * dv;
+    let len_m = dm.norm();
+    BondGeometry {
+        len,
+        n: d * (1.0 / len),
+        len_m,
+        n_m: dm * (1.0 / len_m),
+        dv,
+    }
+}
+
+/// Bonds per batch of [`for_each_bond`].
+const BATCH: usize = 32;
+
+/// Evaluate the bonds of the columns `pairs` in order, write the new state
+/// of each bond that holds, and call `f(q, a, b, out)` for each (q = index
+/// in the columns). In batches: the
+/// geometry of a batch first (two square roots and two divisions per bond,
+/// independent), then the law, so one bond's long chain does not stall the
+/// loop.
+#[inline(always)]
+fn for_each_bond(
+    c: &BondConstants,
+    criterion: BreakCriterion,
+    p: &BondInputs,
+    pairs: (&[u32], &[u32]),
+    state: (&mut [f64], &mut [f64], &mut [f64]),
+    mut f: impl FnMut(usize, usize, usize, BondOut),
+) {
+    let n = p.pos.len();
+    let (bi, bj) = pairs;
+    let m = bi.len();
+    let (bj, f_n, f_t, mom) = (
+        &bj[..m],
+        &mut state.0[..m],
+        &mut state.1[..m],
+        &mut state.2[..m],
+    );
+    let mut geo = [BondGeometry::default(); BATCH];
+    for base in (0..m).step_by(BATCH) {
+        let end = (base + BATCH).min(m);
+        for q in base..end {
+            let (a, b) = (bi[q] as usize, bj[q] as usize);
+            assert!(a < n && b < n, "bond ({a}, {b}) beyond {n} particles");
+            geo[q - base] = geometry(a, b, p);
+        }
+        for q in base..end {
+            let (a, b) = (bi[q] as usize, bj[q] as usize);
+            let o = evaluate(
+                c,
+                criterion,
+                a,
+                b,
+                (f_n[q], f_t[q], mom[q]),
+                p,
+                &geo[q - base],
+            );
+            if o.broke.is_none() {
+                (f_n[q], f_t[q], mom[q]) = (o.force_n, o.force_t, o.moment);
+            }
+            f(q, a, b, o);
+        }
+    }
+}
+
 /// Increment one bond (see the module doc for the law).
 #[inline(always)]
 fn evaluate(
@@ -271,19 +354,11 @@ fn evaluate(
     b: usize,
     state: (f64, f64, f64),
     p: &BondInputs,
+    g: &BondGeometry,
 ) -> BondOut {
     let dt = p.dt;
-    let d = p.pos[b] - p.pos[a];
-    let len = d.norm();
-    let n = d * (1.0 / len);
+    let (len, n, len_m, n_m, dv) = (g.len, g.n, g.len_m, g.n_m, g.dv);
     let t = Vector2::new(-n.y, n.x);
-    // Increments use the mid-step geometry, where the Verlet velocity lives
-    // (x - v dt/2): then a rigid rotation gives no normal or slip velocity
-    // to second order in dt.
-    let dv = p.vel[a] - p.vel[b];
-    let dm = d + (0.5 * dt) * dv;
-    let len_m = dm.norm();
-    let n_m = dm * (1.0 / len_m);
     let t_m = Vector2::new(-n_m.y, n_m.x);
     // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
     let (ra, rb) = (p.radius[a], p.radius[b]);
@@ -392,29 +467,23 @@ impl BondSet {
         let p = &p.sliced();
         let n = p.pos.len();
         let (force, torque) = (&mut force[..n], &mut torque[..n]);
-        let m = self.i.len();
-        let (bi, bj) = (&self.i[..m], &self.j[..m]);
-        let (f_n, f_t, mom) = (
-            &mut self.force_n[..m],
-            &mut self.force_t[..m],
-            &mut self.moment[..m],
+        for_each_bond(
+            c,
+            criterion,
+            p,
+            (&self.i, &self.j),
+            (&mut self.force_n, &mut self.force_t, &mut self.moment),
+            |_, a, b, o| {
+                if let Some(mode) = o.broke {
+                    breaks.push(break_event(c, p, a, b, mode, &o));
+                    return;
+                }
+                force[a] += o.force;
+                force[b] -= o.force;
+                torque[a] += o.torque_a;
+                torque[b] += o.torque_b;
+            },
         );
-        for k in 0..m {
-            let (a, b) = (bi[k] as usize, bj[k] as usize);
-            assert!(a < n && b < n, "bond {k} ({a}, {b}) beyond {n} particles");
-            let o = evaluate(c, criterion, a, b, (f_n[k], f_t[k], mom[k]), p);
-            if let Some(mode) = o.broke {
-                breaks.push(break_event(c, p, a, b, mode, &o));
-                continue;
-            }
-            f_n[k] = o.force_n;
-            f_t[k] = o.force_t;
-            mom[k] = o.moment;
-            force[a] += o.force;
-            force[b] -= o.force;
-            torque[a] += o.torque_a;
-            torque[b] += o.torque_b;
-        }
         self.remove(breaks, first_break);
     }
 
@@ -434,7 +503,6 @@ impl BondSet {
         let m = self.i.len();
         self.scratch.resize(m, PairForce::default());
         let p = &p.sliced();
-        let n = p.pos.len();
         let (bi, bj) = (&self.i[..m], &self.j[..m]);
         let chunks: Vec<Vec<(usize, BondOut)>> = pool.install(|| {
             self.scratch
@@ -443,29 +511,28 @@ impl BondSet {
                 .zip(self.force_t.par_chunks_mut(chunk))
                 .zip(self.moment.par_chunks_mut(chunk))
                 .enumerate()
-                .map(|(ci, (((out, f_n), f_t), m))| {
+                .map(|(ci, (((out, f_n), f_t), mom))| {
                     let mut broke = Vec::new();
-                    let len = out.len();
-                    let (f_n, f_t, m) = (&mut f_n[..len], &mut f_t[..len], &mut m[..len]);
-                    for q in 0..len {
-                        let k = ci * chunk + q;
-                        let (a, b) = (bi[k] as usize, bj[k] as usize);
-                        assert!(a < n && b < n, "bond {k} ({a}, {b}) beyond {n} particles");
-                        let o = evaluate(c, criterion, a, b, (f_n[q], f_t[q], m[q]), p);
-                        if o.broke.is_some() {
-                            out[q] = PairForce::default();
-                            broke.push((k, o));
-                        } else {
-                            out[q] = PairForce {
-                                force: o.force,
-                                torque_i: o.torque_a,
-                                torque_j: o.torque_b,
-                            };
-                            f_n[q] = o.force_n;
-                            f_t[q] = o.force_t;
-                            m[q] = o.moment;
-                        }
-                    }
+                    let (s, len) = (ci * chunk, out.len());
+                    for_each_bond(
+                        c,
+                        criterion,
+                        p,
+                        (&bi[s..s + len], &bj[s..s + len]),
+                        (f_n, f_t, mom),
+                        |q, _, _, o| {
+                            if o.broke.is_some() {
+                                out[q] = PairForce::default();
+                                broke.push((s + q, o));
+                            } else {
+                                out[q] = PairForce {
+                                    force: o.force,
+                                    torque_i: o.torque_a,
+                                    torque_j: o.torque_b,
+                                };
+                            }
+                        },
+                    );
                     broke
                 })
                 .collect()

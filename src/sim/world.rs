@@ -1088,6 +1088,40 @@ fn chunk_len(n: usize, threads: usize) -> usize {
     n.div_ceil(4 * threads).max(256)
 }
 
+/// Pairs per batch of [`pair_chunk`].
+const BATCH: usize = 32;
+
+/// The touching pairs of one batch and their geometry (on the stack).
+struct Batch {
+    n: usize,
+    slot: [usize; BATCH],
+    d: [Vector2<f64>; BATCH],
+    dist2: [f64; BATCH],
+    nrm: [Vector2<f64>; BATCH],
+    overlap: [f64; BATCH],
+    r_eff: [f64; BATCH],
+    root: [f64; BATCH],
+    lost: usize,
+    lost_events: [(usize, Vector2<f64>); BATCH],
+}
+
+impl Default for Batch {
+    fn default() -> Self {
+        Batch {
+            n: 0,
+            slot: [0; BATCH],
+            d: [Vector2::zeros(); BATCH],
+            dist2: [0.0; BATCH],
+            nrm: [Vector2::zeros(); BATCH],
+            overlap: [0.0; BATCH],
+            r_eff: [0.0; BATCH],
+            root: [0.0; BATCH],
+            lost: 0,
+            lost_events: [(0, Vector2::zeros()); BATCH],
+        }
+    }
+}
+
 /// Where a pair evaluation goes: straight onto the particles (serial), or
 /// into the per-pair buffer the parallel gather reads.
 enum PairSink<'a> {
@@ -1128,23 +1162,40 @@ fn pair_chunk(
         PairSink::Particles(f, t) => PairSink::Particles(&mut f[..n], &mut t[..n]),
         PairSink::Buffer(f) => PairSink::Buffer(&mut f[..len]),
     };
-    for k in 0..len {
-        let (a, b) = (pi[k] as usize, pj[k] as usize);
-        assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
-        let d = pos[b] - pos[a];
-        let dist2 = d.norm_squared();
-        let (ra, rb) = (radius[a], radius[b]);
-        let rs = ra + rb;
-        let h = &mut hist[k];
-        if dist2 >= rs * rs {
+    // Batches of pairs in three passes: classify, geometry, law. Each pass
+    // has short independent iterations, so the long chain of one contact
+    // (sqrt of the distance, then of R* delta, then of the damping) overlaps
+    // with the next ones instead of stalling the loop. Contacts are still
+    // applied in slot order, events too.
+    let mut bt = Batch::default();
+    for base in (0..len).step_by(BATCH) {
+        let end = (base + BATCH).min(len);
+        bt.n = 0;
+        bt.lost = 0;
+        for k in base..end {
+            let (a, b) = (pi[k] as usize, pj[k] as usize);
+            assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
+            let d = pos[b] - pos[a];
+            let dist2 = d.norm_squared();
+            let rs = radius[a] + radius[b];
+            if dist2 < rs * rs {
+                let t = bt.n;
+                bt.slot[t] = k;
+                bt.d[t] = d;
+                bt.dist2[t] = dist2;
+                bt.n += 1;
+                continue;
+            }
             if let PairSink::Buffer(f) = &mut sink {
                 f[k] = PairForce::default();
             }
+            let h = &mut hist[k];
             if h.touching {
                 *h = ContactHistory::default();
-                let point = pos[a] + d * (ra / rs);
-                if let Some(ev) = events.as_mut() {
-                    ev.push(pair_event(ContactEventKind::Lost, a, b, point));
+                let point = pos[a] + d * (radius[a] / rs);
+                if events.is_some() {
+                    bt.lost_events[bt.lost] = (k, point);
+                    bt.lost += 1;
                 }
                 if let Some(out) = out.as_mut() {
                     out[k] = PairOut {
@@ -1159,67 +1210,107 @@ fn pair_chunk(
                     *o = PairOut::default();
                 }
             }
-            continue;
         }
-        let dist = dist2.sqrt();
-        let nrm = d * (1.0 / dist);
-        let t = Vector2::new(-nrm.y, nrm.x);
-        let dv = vel[a] - vel[b];
-        let geo = ContactGeometry {
-            overlap: rs - dist,
-            v_n: dv.dot(&nrm),
-            v_t: dv.dot(&t) + omega[a] * ra + omega[b] * rb,
-            r_eff: ra * rb / rs,
-            m_eff: mass[a] * mass[b] / (mass[a] + mass[b]),
-            omega_i: omega[a],
-            omega_j: omega[b],
-            arm_i: ra,
-            arm_j: rb,
-            rolling_inertia: if epsd {
-                let ia = inertia[a] + mass[a] * ra * ra;
-                let ib = inertia[b] + mass[b] * rb * rb;
-                ia * ib / (ia + ib)
-            } else {
-                0.0
-            },
-        };
-        let made = !h.touching;
-        let c = ctx.pairs.get(material[a], material[b]);
-        let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
-        h.touching = true;
-        let pf = PairForce {
-            force: -f.force_n * nrm + f.force_t * t,
-            torque_i: f.torque_i,
-            torque_j: f.torque_j,
-        };
-        match &mut sink {
-            PairSink::Particles(force, torque) => {
-                force[a] += pf.force;
-                force[b] -= pf.force;
-                torque[a] += pf.torque_i;
-                torque[b] += pf.torque_j;
+        for t in 0..bt.n {
+            let k = bt.slot[t];
+            let (a, b) = (pi[k] as usize, pj[k] as usize);
+            let (ra, rb) = (radius[a], radius[b]);
+            let rs = ra + rb;
+            let dist = bt.dist2[t].sqrt();
+            let overlap = rs - dist;
+            let r_eff = ra * rb / rs;
+            bt.nrm[t] = bt.d[t] * (1.0 / dist);
+            bt.overlap[t] = overlap;
+            bt.r_eff[t] = r_eff;
+            bt.root[t] = (r_eff * overlap).sqrt();
+        }
+        let mut next_lost = 0;
+        for t in 0..bt.n {
+            let k = bt.slot[t];
+            let (a, b) = (pi[k] as usize, pj[k] as usize);
+            let (ra, rb) = (radius[a], radius[b]);
+            let nrm = bt.nrm[t];
+            let tan = Vector2::new(-nrm.y, nrm.x);
+            let dv = vel[a] - vel[b];
+            let geo = ContactGeometry {
+                overlap: bt.overlap[t],
+                sqrt_r_delta: bt.root[t],
+                v_n: dv.dot(&nrm),
+                v_t: dv.dot(&tan) + omega[a] * ra + omega[b] * rb,
+                r_eff: bt.r_eff[t],
+                m_eff: mass[a] * mass[b] / (mass[a] + mass[b]),
+                omega_i: omega[a],
+                omega_j: omega[b],
+                arm_i: ra,
+                arm_j: rb,
+                rolling_inertia: if epsd {
+                    let ia = inertia[a] + mass[a] * ra * ra;
+                    let ib = inertia[b] + mass[b] * rb * rb;
+                    ia * ib / (ia + ib)
+                } else {
+                    0.0
+                },
+            };
+            let h = &mut hist[k];
+            let made = !h.touching;
+            let c = ctx.pairs.get(material[a], material[b]);
+            let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
+            h.touching = true;
+            let pf = PairForce {
+                force: -f.force_n * nrm + f.force_t * tan,
+                torque_i: f.torque_i,
+                torque_j: f.torque_j,
+            };
+            match &mut sink {
+                PairSink::Particles(force, torque) => {
+                    force[a] += pf.force;
+                    force[b] -= pf.force;
+                    torque[a] += pf.torque_i;
+                    torque[b] += pf.torque_j;
+                }
+                PairSink::Buffer(buf) => buf[k] = pf,
             }
-            PairSink::Buffer(buf) => buf[k] = pf,
-        }
-        max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
-        if made || out.is_some() {
-            let point = pos[a] + nrm * (ra - 0.5 * geo.overlap);
-            if made {
-                if let Some(ev) = events.as_mut() {
-                    ev.push(pair_event(ContactEventKind::Made, a, b, point));
+            max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
+            if made || out.is_some() {
+                let point = pos[a] + nrm * (ra - 0.5 * geo.overlap);
+                if made {
+                    if let Some(ev) = events.as_mut() {
+                        // Events in slot order: the lost ones of earlier slots first.
+                        while next_lost < bt.lost && bt.lost_events[next_lost].0 < k {
+                            let (kl, pl) = bt.lost_events[next_lost];
+                            ev.push(pair_event(
+                                ContactEventKind::Lost,
+                                pi[kl] as usize,
+                                pj[kl] as usize,
+                                pl,
+                            ));
+                            next_lost += 1;
+                        }
+                        ev.push(pair_event(ContactEventKind::Made, a, b, point));
+                    }
+                }
+                if let Some(out) = out.as_mut() {
+                    out[k] = PairOut {
+                        force: pf.force,
+                        torque_i: pf.torque_i,
+                        torque_j: pf.torque_j,
+                        force_n: f.force_n,
+                        force_t: f.force_t,
+                        overlap: geo.overlap,
+                        point,
+                        event: if made { 1 } else { 0 },
+                    };
                 }
             }
-            if let Some(out) = out.as_mut() {
-                out[k] = PairOut {
-                    force: pf.force,
-                    torque_i: pf.torque_i,
-                    torque_j: pf.torque_j,
-                    force_n: f.force_n,
-                    force_t: f.force_t,
-                    overlap: geo.overlap,
-                    point,
-                    event: if made { 1 } else { 0 },
-                };
+        }
+        if let Some(ev) = events.as_mut() {
+            for &(kl, pl) in &bt.lost_events[next_lost..bt.lost] {
+                ev.push(pair_event(
+                    ContactEventKind::Lost,
+                    pi[kl] as usize,
+                    pj[kl] as usize,
+                    pl,
+                ));
             }
         }
     }
@@ -1276,6 +1367,7 @@ fn wall_contact(
     let dv = p.vel[a] - body_vel;
     let geo = ContactGeometry {
         overlap: ra - signed,
+        sqrt_r_delta: (ra * (ra - signed)).sqrt(),
         v_n: dv.dot(&nrm),
         v_t: dv.dot(&t) + p.omega[a] * ra,
         r_eff: ra,

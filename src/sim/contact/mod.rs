@@ -25,6 +25,8 @@ pub struct ContactHistory {
 pub struct ContactGeometry {
     /// Overlap delta > 0, m.
     pub overlap: f64,
+    /// sqrt(R* delta), m (Hertz and Mindlin both scale with it).
+    pub sqrt_r_delta: f64,
     /// Approach speed d(delta)/dt, m/s.
     pub v_n: f64,
     /// Slip velocity of i relative to the partner at the contact point, along t, m/s.
@@ -73,7 +75,7 @@ pub fn contact_forces(
     // Normal slot.
     let (force_elastic, k_n_tangent, k_n_secant, linear) = match model.normal {
         NormalLaw::Hertz => {
-            let s = (g.r_eff * delta).sqrt();
+            let s = g.sqrt_r_delta;
             let f = 4.0 / 3.0 * c.e_star * s * delta;
             (f, 2.0 * c.e_star * s, 4.0 / 3.0 * c.e_star * s, false)
         }
@@ -94,7 +96,7 @@ pub fn contact_forces(
     // Tangential slot.
     let mut force_t = 0.0;
     if model.tangential {
-        let k_t = mindlin_tangential_stiffness(c.g_star, g.r_eff, delta);
+        let k_t = 8.0 * c.g_star * g.sqrt_r_delta; // Mindlin, kernels::mindlin_tangential_stiffness
         let gamma_t = if model.damping {
             tsuji_damping_coefficient(c.beta, k_t, g.m_eff)
         } else {
