@@ -56,10 +56,11 @@ fn main() {
         b as f64 / 1e3,
         (p + c + b) as f64 / 1e3
     );
-    for (level, shuffle) in [(0, false), (0, true), (9, true)] {
+    // 6 is the default level (McapOptions).
+    for (level, shuffle) in [(6, false), (6, true), (3, true), (9, true)] {
         let label = format!(
             "zstd {}{}",
-            if level == 0 { 3 } else { level },
+            level,
             if shuffle {
                 ", shuffled"
             } else {
@@ -87,7 +88,8 @@ fn main() {
 }
 
 /// One frame (particles + contacts + bonds + plate + stats) encoded and
-/// written to an MCAP file on disk, zstd level 3, one thread.
+/// written to an MCAP file on disk with the default options (zstd level 6,
+/// one thread, 4 MiB chunks).
 #[divan::bench(sample_count = 30, sample_size = 20)]
 fn write_frame(bencher: Bencher) {
     let run = run();

@@ -81,6 +81,10 @@ pub struct RecordArgs {
     /// Store floats plainly instead of byte-shuffled (bigger logs, readable by generic protobuf tools).
     #[arg(long)]
     pub plain_floats: bool,
+    /// Also record particle rotation angles (theta) and contact overlaps,
+    /// which no reader of the log needs (~12 kB/frame more on the paper slope).
+    #[arg(long)]
+    pub full_frames: bool,
     /// Viewer topics: `--viz-every N`, `--live HOST:PORT`.
     #[command(flatten)]
     pub viz: crate::viz::cli::RecordVizArgs,
@@ -322,6 +326,7 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
     if args.plain_floats {
         mopts.shuffle_floats = false;
     }
+    mopts.full_frames = args.full_frames;
     let mut sink = McapSink::create(&args.out, mopts)?;
     let frames = if frame_interval > 0.0 {
         ((end_time - w.time) / frame_interval) as u64 + 1

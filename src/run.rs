@@ -135,7 +135,9 @@ pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
     }
 }
 
-/// Rough size of a log with `frames` frames (zstd keeps about 3/4 of f32 data).
+/// Rough size of a log with `frames` frames of the default layout (5 floats
+/// a particle, 2 floats and the pair a contact, 3 floats a bond; zstd keeps
+/// about 3/4 of f32 data).
 pub fn estimate_bytes(w: &World, frames: u64, sink: &dyn Sink) -> u64 {
     let n = w.p.len() as u64;
     let contacts = w.pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64
@@ -143,13 +145,13 @@ pub fn estimate_bytes(w: &World, frames: u64, sink: &dyn Sink) -> u64 {
     let bonds = w.bonds.as_ref().map(|b| b.len() as u64).unwrap_or(0);
     let mut per = 100;
     if sink.wants(Topic::Particles) {
-        per += n * 24;
+        per += n * 20;
     }
     if sink.wants(Topic::Contacts) {
-        per += contacts * 19;
+        per += contacts * 10;
     }
     if sink.wants(Topic::Bonds) {
-        per += bonds * 18;
+        per += bonds * 13;
     }
     per * 3 / 4 * frames
 }

@@ -434,7 +434,14 @@ fn check_rest_overlap(name: &str, density: f64, shear: f64) -> f64 {
         dir.path(),
         name,
         &sphere_on_floor(density, shear),
-        &["--duration", &duration, "--frame-interval", &duration],
+        // --full-frames: the contact overlap is recorded only on request.
+        &[
+            "--duration",
+            &duration,
+            "--frame-interval",
+            &duration,
+            "--full-frames",
+        ],
     );
     let scene = scene_of(&recs);
     assert!((scene.dt_rayleigh / rayleigh - 1.0).abs() < 1e-12);

@@ -2,14 +2,19 @@
 //! `replay::Log` exactly as written, message by message, and by window.
 
 use slope::record::synthetic::{Synthetic, SyntheticRun};
-use slope::record::{time_to_ns, McapOptions, McapSink, MemorySink, Record, Topic, TopicSet};
+use slope::record::{
+    pb, time_to_ns, McapOptions, McapSink, MemorySink, Record, RecordError, RunStatus, Sink, Topic,
+    TopicSet,
+};
 use slope::replay::{Log, ReplayError, Window};
 
 fn write(path: &std::path::Path, run: &Synthetic, opts: McapOptions) -> MemorySink {
     let mut mem = MemorySink::new(opts.topics);
     run.record(&mut mem).unwrap();
-    let mut sink = McapSink::create(path, opts).unwrap();
+    let mut sink = McapSink::create(path, opts.clone()).unwrap();
     run.record(&mut sink).unwrap();
+    // What the log keeps of each message (no theta and overlap by default).
+    mem.records = mem.records.iter().map(|r| opts.as_recorded(r)).collect();
     mem
 }
 
@@ -48,7 +53,7 @@ fn everything_written_reads_back_in_log_time_order() {
     assert_eq!(log.message_count(Topic::Particles), 300);
     assert_eq!(log.message_count(Topic::Events), 900);
     assert_eq!(log.run_status().unwrap()["status"], "complete");
-    assert_eq!(log.run_status().unwrap()["schema_version"], "1");
+    assert_eq!(log.run_status().unwrap()["schema_version"], "2");
 
     let mut it = log.messages(Window::ALL, &Topic::ALL).unwrap();
     let mut got = vec![];
@@ -83,7 +88,13 @@ fn a_window_returns_exactly_its_messages_and_reads_little() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
     let syn = run(300);
-    let mem = write(&path, &syn, McapOptions::default());
+    // 1 MiB chunks (the default is 4 MiB): about 14 frames each, so a
+    // 30-frame window is a few chunks of the 300 frames.
+    let opts = McapOptions {
+        chunk_size: 1 << 20,
+        ..Default::default()
+    };
+    let mem = write(&path, &syn, opts);
     let log = Log::open(&path).unwrap();
     let (a, b) = log.time_range();
     assert_eq!(a, 0);
@@ -92,7 +103,13 @@ fn a_window_returns_exactly_its_messages_and_reads_little() {
         start_ns: a + (b - a) * 45 / 100 + 1,
         end_ns: a + (b - a) * 55 / 100 + 7,
     };
-    let topics = [Topic::Particles, Topic::Contacts, Topic::Events];
+    // Bonds: the window starts after the key frame, which the reader looks up.
+    let topics = [
+        Topic::Particles,
+        Topic::Contacts,
+        Topic::Bonds,
+        Topic::Events,
+    ];
     let mut it = log.messages(w, &topics).unwrap();
     let mut got = vec![];
     while let Some(m) = it.next_stamped() {
@@ -138,7 +155,10 @@ fn a_window_returns_exactly_its_messages_and_reads_little() {
         .unwrap()
         .collect::<Result<_, _>>()
         .unwrap();
-    assert_eq!(frames, vec![Record::Particles(syn.particles(10))]);
+    assert_eq!(
+        frames,
+        vec![McapOptions::default().as_recorded(&Record::Particles(syn.particles(10)))]
+    );
 
     // Windows outside the log name its range.
     let e = log
@@ -175,8 +195,16 @@ fn joined_frames_frame_times_and_nearest_frame() {
         chunk_size: 1 << 18,
         ..Default::default()
     };
-    write(&path, &syn, opts);
+    write(&path, &syn, opts.clone());
     let log = Log::open(&path).unwrap();
+    let particles = |k| match opts.as_recorded(&Record::Particles(syn.particles(k))) {
+        Record::Particles(p) => p,
+        _ => unreachable!(),
+    };
+    let contacts = |k| match opts.as_recorded(&Record::Contacts(syn.contacts(k))) {
+        Record::Contacts(c) => c,
+        _ => unreachable!(),
+    };
 
     let frames: Vec<_> = log
         .frames(Window::seconds(0.010, 0.020))
@@ -186,8 +214,8 @@ fn joined_frames_frame_times_and_nearest_frame() {
     assert_eq!(frames.len(), 10);
     for f in &frames {
         let k = (f.step / syn.run.steps_per_frame) as usize;
-        assert_eq!(f.particles, syn.particles(k));
-        assert_eq!(f.contacts.as_ref(), Some(&syn.contacts(k)));
+        assert_eq!(f.particles, particles(k));
+        assert_eq!(f.contacts.as_ref(), Some(&contacts(k)));
         assert_eq!(f.stats.as_ref(), Some(&syn.stats(k)));
         assert_eq!(
             (f.bonds.as_ref(), f.plate.as_ref()),
@@ -207,7 +235,7 @@ fn joined_frames_frame_times_and_nearest_frame() {
         .nearest_frame(Topic::Particles, 0.0204)
         .unwrap()
         .unwrap();
-    assert_eq!(near, Record::Particles(syn.particles(20)));
+    assert_eq!(near, Record::Particles(particles(20)));
     let near = log.nearest_frame(Topic::Particles, 1e3).unwrap().unwrap();
     assert_eq!(near.step(), syn.step(59));
     assert!(log.nearest_frame(Topic::Bonds, 0.01).unwrap().is_none());
@@ -276,19 +304,25 @@ fn the_independent_python_reader_decodes_every_topic() {
 }
 
 #[test]
-fn plain_floats_and_stored_bond_ratios_round_trip_too() {
+fn plain_floats_stored_bond_ratios_and_full_frames_round_trip_too() {
     let dir = tempfile::tempdir().unwrap();
     let syn = run(12);
-    for (shuffle_floats, bond_ratios) in [(false, false), (false, true), (true, true)] {
-        let path = dir
-            .path()
-            .join(format!("run-{shuffle_floats}-{bond_ratios}.mcap"));
+    for (shuffle_floats, bond_ratios, full_frames) in [
+        (false, false, false),
+        (false, true, true),
+        (true, true, false),
+        (true, false, true),
+    ] {
+        let path = dir.path().join(format!(
+            "run-{shuffle_floats}-{bond_ratios}-{full_frames}.mcap"
+        ));
         let mem = write(
             &path,
             &syn,
             McapOptions {
                 shuffle_floats,
                 bond_ratios,
+                full_frames,
                 ..Default::default()
             },
         );
@@ -300,7 +334,205 @@ fn plain_floats_and_stored_bond_ratios_round_trip_too() {
             .unwrap();
         assert!(
             got == mem.records,
-            "shuffle_floats {shuffle_floats}, bond_ratios {bond_ratios}"
+            "shuffle_floats {shuffle_floats}, bond_ratios {bond_ratios}, full_frames {full_frames}"
+        );
+        if full_frames {
+            // Nothing dropped: the log gives back the simulation's frames.
+            assert!(mem
+                .records
+                .iter()
+                .any(|r| matches!(r, Record::Particles(p) if !p.theta.is_empty())));
+        }
+    }
+}
+
+/// Sends every message to all its sinks.
+struct Tee<'a>(Vec<&'a mut dyn Sink>);
+
+impl Sink for Tee<'_> {
+    fn wants(&self, topic: Topic) -> bool {
+        self.0.iter().any(|s| s.wants(topic))
+    }
+    fn scene(&mut self, s: &pb::Scene) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.scene(s))
+    }
+    fn particles(&mut self, f: &pb::ParticleFrame) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.particles(f))
+    }
+    fn contacts(&mut self, f: &pb::ContactFrame) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.contacts(f))
+    }
+    fn bonds(&mut self, f: &pb::BondFrame) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.bonds(f))
+    }
+    fn plate(&mut self, f: &pb::PlateFrame) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.plate(f))
+    }
+    fn stats(&mut self, f: &pb::FrameStats) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.stats(f))
+    }
+    fn event(&mut self, e: &pb::Event) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.event(e))
+    }
+    fn checkpoint(&mut self, c: &pb::Checkpoint) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.checkpoint(c))
+    }
+    fn end_frame(&mut self) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.end_frame())
+    }
+    fn finish(&mut self, status: &RunStatus) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|k| k.finish(status))
+    }
+    fn bytes_written(&self) -> u64 {
+        self.0.iter().map(|s| s.bytes_written()).max().unwrap_or(0)
+    }
+}
+
+/// The committed paper slope loaded at B for 12 ms (bonds break from about
+/// 11 ms on), recorded at once into memory, a default log and a
+/// `--full-frames` log: every message read back from either log, frame by
+/// frame, equals what the simulation handed the sink, bit for bit (the
+/// default log without theta and overlap), events at their exact step, and
+/// bond frames after the breaks carry the pairs of the intact bonds.
+#[test]
+fn a_real_bonded_run_reads_back_frame_by_frame() {
+    use slope::cli_sim::{start_world, SourceArgs};
+    use slope::run::{record, RecordPlan};
+    use slope::sim::WorldOptions;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let src = SourceArgs {
+        scene: None,
+        preset: None,
+        from: Some(root.join("recordings/paper-packed/packed.mcap")),
+        at: None,
+    };
+    let mut w = start_world(&src, Some("B"), Some(0.012), WorldOptions::default(), false).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (lean_path, full_path) = (dir.path().join("lean.mcap"), dir.path().join("full.mcap"));
+    let lean_opts = McapOptions::default();
+    let full_opts = McapOptions {
+        full_frames: true,
+        ..Default::default()
+    };
+    let mut mem = MemorySink::new(TopicSet::all());
+    let mut lean = McapSink::create(&lean_path, lean_opts.clone()).unwrap();
+    let mut full = McapSink::create(&full_path, full_opts.clone()).unwrap();
+    let plan = RecordPlan {
+        end_time: w.time + 0.012,
+        frame_interval: 0.5e-3,
+        checkpoint_every: None,
+        progress: false,
+    };
+    let report = record(
+        &mut w,
+        &mut Tee(vec![&mut mem, &mut lean, &mut full]),
+        &plan,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap();
+    assert!(report.bonds_broken > 0, "no bond broke: {report:?}");
+    for (path, opts) in [(&lean_path, &lean_opts), (&full_path, &full_opts)] {
+        let log = Log::open(path).unwrap();
+        assert_eq!(log.scene().schema_version, slope::record::SCHEMA_VERSION);
+        let mut it = log.messages(Window::ALL, &Topic::ALL).unwrap();
+        let mut n = 0;
+        while let Some(m) = it.next_stamped() {
+            let (t, got) = m.unwrap();
+            let mut want = opts.as_recorded(&mem.records[n]);
+            // The simulation leaves the bond ratios to the replay, which
+            // derives them from the forces (record::bond_ratios).
+            if let (Record::Bonds(b), Some(model)) = (&mut want, &log.scene().bonds) {
+                slope::record::bond_ratios::fill_bond_ratios(model, b);
+            }
+            assert_eq!(t, time_to_ns(want.time()).unwrap(), "message {n}");
+            assert!(
+                got == want,
+                "{}: message {n} ({}, step {}) differs",
+                path.display(),
+                want.topic(),
+                want.step()
+            );
+            n += 1;
+        }
+        assert_eq!(n, mem.records.len());
+    }
+    // Events sit at their exact (non-frame) steps, and the bonds they break
+    // are gone from the next bond frame.
+    let broken: Vec<(u64, u32, u32)> = mem
+        .events()
+        .filter(|e| e.kind == pb::EventKind::BondBroken as i32)
+        .map(|e| (e.step, e.i, e.j))
+        .collect();
+    assert_eq!(broken.len() as u64, report.bonds_broken);
+    let bonds: Vec<&pb::BondFrame> = mem
+        .records
+        .iter()
+        .filter_map(|r| match r {
+            Record::Bonds(b) => Some(b),
+            _ => None,
+        })
+        .collect();
+    for (step, i, j) in &broken {
+        let next = bonds.iter().find(|b| b.step > *step).unwrap();
+        let prev = bonds.iter().rev().find(|b| b.step < *step).unwrap();
+        let has = |b: &pb::BondFrame| b.i.iter().zip(&b.j).any(|p| p == (i, j));
+        assert!(
+            has(prev) && !has(next),
+            "bond ({i}, {j}) broken at step {step}"
         );
     }
+    // Only the first bond frame of each log carries the pairs.
+    let raw_keys = |path: &std::path::Path| {
+        let bytes = std::fs::read(path).unwrap();
+        let mut keys = 0;
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            if m.channel.topic == "/dem/bonds" {
+                let f = <pb::BondFrame as prost::Message>::decode(&m.data[..]).unwrap();
+                keys += usize::from(!f.i.is_empty());
+            }
+        }
+        keys
+    };
+    assert_eq!((raw_keys(&lean_path), raw_keys(&full_path)), (1, 1));
+}
+
+/// Logs of schema v1 (every bond frame with its pairs, shuffled blocks of a
+/// fixed layout, theta and overlap always recorded) stay readable; the
+/// committed prepared slope is one. Its frame is the f32 of its checkpoint.
+#[test]
+fn a_schema_v1_log_still_reads() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("recordings/paper-packed/packed.mcap");
+    let log = Log::open(&path).unwrap();
+    assert_eq!(log.scene().schema_version, 1);
+    let f = log.frames(Window::ALL).unwrap().next().unwrap().unwrap();
+    let ck = slope::cli_sim::read_checkpoint(&path, None).unwrap();
+    let f32s = |v: &[f64]| v.iter().map(|x| *x as f32).collect::<Vec<_>>();
+    let p = &f.particles;
+    assert_eq!(p.x.len(), 1637);
+    assert_eq!(
+        (&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega),
+        (
+            &f32s(&ck.x),
+            &f32s(&ck.y),
+            &f32s(&ck.vx),
+            &f32s(&ck.vy),
+            &f32s(&ck.theta),
+            &f32s(&ck.omega)
+        )
+    );
+    let b = f.bonds.as_ref().unwrap();
+    assert_eq!((&b.i, &b.j), (&ck.bond_i, &ck.bond_j));
+    assert_eq!(
+        (&b.force_n, &b.force_t, &b.moment),
+        (
+            &f32s(&ck.bond_force_n),
+            &f32s(&ck.bond_force_t),
+            &f32s(&ck.bond_moment)
+        )
+    );
+    assert_eq!(b.tensile_ratio.len(), b.i.len(), "derived by the replay");
+    let c = f.contacts.as_ref().unwrap();
+    assert!(!c.i.is_empty() && c.overlap.len() == c.i.len() && c.force_t.len() == c.i.len());
 }

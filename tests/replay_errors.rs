@@ -131,7 +131,7 @@ fn a_newer_schema_version_is_refused() {
             e,
             ReplayError::NewerSchema {
                 found: 99,
-                supported: 1,
+                supported: 2,
                 ..
             }
         ),
@@ -139,7 +139,7 @@ fn a_newer_schema_version_is_refused() {
     );
     let msg = e.to_string();
     assert!(
-        msg.contains("99") && msg.contains("up to 1") && msg.contains("upgrade slope"),
+        msg.contains("99") && msg.contains("up to 2") && msg.contains("upgrade slope"),
         "{msg}"
     );
 }
@@ -271,7 +271,12 @@ fn an_unfinished_log_from_a_crash_is_recovered() {
         .take(3)
         .collect::<Result<_, _>>()
         .unwrap();
-    assert_eq!(first[2].particles, syn.particles(2));
+    // Written without theta (McapOptions::full_frames off).
+    let want = slope::record::pb::ParticleFrame {
+        theta: vec![],
+        ..syn.particles(2)
+    };
+    assert!(first[2].particles == want, "frame 2 differs");
     assert_eq!(log.run_status().unwrap()["status"], "recovered");
 }
 

@@ -4,8 +4,11 @@
 Reads the log with the upstream Python `mcap` + `mcap-protobuf-support`
 packages, decoding with ONLY the schemas embedded in the log (none of our Rust
 code), un-shuffles `shuffled_f32` blocks (src/record/shuffle.rs: all first
-bytes, then all second bytes, ... of the little-endian f32s, fields in message
-order) when the repeated float fields are empty, rebuilds the force-chain
+bytes, then all second bytes, ... of the little-endian f32s; the fields are
+those numbered in `shuffled_fields`, named through the embedded descriptor, or
+in schema v1 the fixed message order) when the repeated float fields are
+empty, fills in the pairs of schema-v2 bond frames from their key frame
+(`intact` bitmap over the key frame's bonds), rebuilds the force-chain
 network of several frames with the rule of src/analysis/network.rs, computes
 the barcodes with GUDHI (Z/2, `persistence_dim_max=True`) and compares them
 with OUTDIR/barcodes.json using tools/compare_barcodes.py's rule (rtol 1e-6).
@@ -51,38 +54,77 @@ def unshuffle(block, fields, n):
     return a.reshape(4, -1).T.copy().view("<f4").reshape(fields, -1)
 
 
-def floats(msg, names, n):
-    """The repeated float fields `names` (n values each), un-shuffled when needed."""
-    first = getattr(msg, names[0])
-    if len(first) == n or n == 0:
-        return [np.asarray(getattr(msg, f), dtype=np.float32) for f in names]
+# Schema v1 layouts of shuffled_f32 (no `shuffled_fields`).
+V1_FIELDS = {
+    "ParticleFrame": ["x", "y", "vx", "vy", "theta", "omega"],
+    "ContactFrame": ["force_n", "force_t", "overlap"],
+    "BondFrame": ["force_n", "force_t", "moment", "tensile_ratio", "shear_ratio"],
+}
+
+
+def floats(msg, names):
+    """The repeated float fields `names` of msg as arrays, un-shuffled when
+    needed; a field the frame does not hold is None."""
     blk = bytes(msg.shuffled_f32)
-    fields = len(blk) // (4 * n)
-    arr = unshuffle(blk, fields, n)
-    return [arr[k] for k in range(len(names))]
+    if not blk:
+        return [np.asarray(getattr(msg, f), dtype=np.float32) for f in names]
+    by_number = msg.DESCRIPTOR.fields_by_number
+    held = [by_number[k].name for k in getattr(msg, "shuffled_fields", [])]  # none in schema v1
+    if held:
+        n = len(blk) // (4 * len(held))
+    else:  # schema v1
+        kind = msg.DESCRIPTOR.name
+        if kind == "ParticleFrame":
+            n = len(blk) // 24
+        else:
+            n = len(msg.i)
+        held = V1_FIELDS[kind][: len(blk) // (4 * n) if n else 0]
+    arr = unshuffle(blk, len(held), n)
+    return [arr[held.index(f)] if f in held else None for f in names]
+
+
+def bond_pairs(b, key):
+    """(i, j) of the intact bonds of bond frame b; key = (step, i, j) of the
+    last key frame read (schema v2: frames without pairs refer to it)."""
+    if len(b.i) or (not len(bytes(b.shuffled_f32)) and not len(b.force_n) and not len(bytes(getattr(b, "intact", b"")))):
+        return np.asarray(b.i, np.int64), np.asarray(b.j, np.int64)
+    if key is None or key[0] != b.bond_set_step:
+        raise ValueError(f"bond frame at step {b.step} refers to key frame {b.bond_set_step}, not read")
+    ki, kj = key[1], key[2]
+    bits = bytes(b.intact)
+    if not bits:
+        return ki, kj
+    mask = np.unpackbits(np.frombuffer(bits, "u1"), bitorder="little")[: len(ki)].astype(bool)
+    return ki[mask], kj[mask]
 
 
 def read(log, want_ns):
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory
 
-    scene, frames = None, {t: {} for t in want_ns}
+    scene, frames, key = None, {t: {} for t in want_ns}, None
     with open(log, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, ch, msg, obj in reader.iter_decoded_messages(
                 topics=["/dem/scene", "/dem/particles", "/dem/contacts", "/dem/bonds"]):
             if ch.topic == "/dem/scene":
                 scene = obj
-            elif msg.log_time in frames:
+                continue
+            if ch.topic == "/dem/bonds":
+                if len(obj.i) and getattr(obj, "bond_set_step", None) == obj.step and obj.bond_set_time == obj.time:
+                    key = (obj.step, np.asarray(obj.i, np.int64), np.asarray(obj.j, np.int64))
+                if msg.log_time in frames:
+                    frames[msg.log_time]["bond_pairs"] = bond_pairs(obj, key)
+            if msg.log_time in frames:
                 frames[msg.log_time][ch.topic] = obj
     return scene, frames
 
 
 def network(fr, radius, region, links, cut_spec):
     p = fr["/dem/particles"]
-    n = len(p.x) if len(p.x) else len(bytes(p.shuffled_f32)) // 24
-    x, y = floats(p, ["x", "y", "vx", "vy", "theta", "omega"], n)[:2]
+    x, y = floats(p, ["x", "y"])
     x, y = x.astype(np.float64), y.astype(np.float64)
+    n = len(x)
     (x0, x1), (y0, y1) = region
     inside = np.ones(n, bool)
     if x0 is not None:
@@ -100,7 +142,7 @@ def network(fr, radius, region, links, cut_spec):
         if c is None:
             raise ValueError("frame without /dem/contacts")
         m = len(c.i)
-        fn = floats(c, ["force_n", "force_t", "overlap"], m)[0].astype(np.float64)
+        fn = floats(c, ["force_n"])[0].astype(np.float64)
         kind = list(c.kind) if len(c.kind) else [0] * m
         for k in range(m):
             if kind[k] == 0 and fn[k] > 0:
@@ -108,10 +150,12 @@ def network(fr, radius, region, links, cut_spec):
     if links in ("bonds", "both"):
         b = fr.get("/dem/bonds")
         if b is not None:
-            m = len(b.i)
-            fn = floats(b, ["force_n", "force_t", "moment"], m)[0].astype(np.float64)
-            for k in range(m):
-                put(int(b.i[k]), int(b.j[k]), abs(float(fn[k])))
+            bi, bj = fr["bond_pairs"]
+            fn = floats(b, ["force_n"])[0].astype(np.float64)
+            if len(fn) != len(bi):
+                raise ValueError(f"bond frame at step {b.step}: {len(fn)} forces for {len(bi)} pairs")
+            for k in range(len(bi)):
+                put(int(bi[k]), int(bj[k]), abs(float(fn[k])))
     cand = [(i, j, f) for (i, j), f in link.items() if i < n and j < n and (inside[i] or inside[j])]
     if cut_spec == "none":
         cut = 0.0

@@ -13,7 +13,12 @@ Checks
   * every ChunkIndex points at a Chunk with matching times/sizes, every MessageIndex
     entry points at a Message record (decompressed) with the same channel and log_time
   * optional: decode messages with ONLY the schemas embedded in the file
-    (mcap-protobuf-support), optionally within a log-time window [start, end)
+    (mcap-protobuf-support), optionally within a log-time window [start, end);
+    without a window, also the frame layout of schema v2 (src/record/shuffle.rs,
+    src/record/bond_set.rs): every `shuffled_fields` names float fields of its
+    message and `shuffled_f32` holds a whole number of floats for them, and
+    every bond frame without pairs refers to a key frame read before it whose
+    bond count fits its `intact` bitmap and its number of values
 
 Install: python3 -m venv .venv && .venv/bin/pip install -r tools/requirements-mcap.txt
 Usage:   check_mcap.py FILE [--decode] [--window START_NS END_NS] [--topic T ...]
@@ -149,10 +154,52 @@ def structural(path: str, problems: list) -> dict:
     return out
 
 
+def frame_layout(topic, obj, keys, problems):
+    """Schema-v2 layout checks of one /dem frame (see the module doc)."""
+    if not hasattr(obj, "shuffled_f32"):
+        return
+    # Schema v1 logs embed schemas without the v2 fields.
+    blk, nums = bytes(obj.shuffled_f32), list(getattr(obj, "shuffled_fields", []))
+    where = f"{topic} step {obj.step}"
+    by_number = obj.DESCRIPTOR.fields_by_number
+    for k in nums:
+        fd = by_number.get(k)
+        if fd is None or fd.type != fd.TYPE_FLOAT:
+            problems.append(f"{where}: shuffled_fields names {k}, not a float field")
+            return
+    if nums and len(blk) % (4 * len(nums)):
+        problems.append(f"{where}: shuffled_f32 of {len(blk)} bytes for {len(nums)} fields")
+        return
+    if topic != "/dem/bonds":
+        return
+    if nums:
+        values = len(blk) // (4 * len(nums))
+    elif blk:  # schema v1: 3 or 5 fields of len(i) floats
+        values = len(obj.i) if len(blk) in (12 * len(obj.i), 20 * len(obj.i)) else -1
+    else:
+        values = len(obj.force_n)
+    if len(obj.i):
+        if getattr(obj, "bond_set_step", None) == obj.step and obj.bond_set_time == obj.time:
+            keys[obj.step] = len(obj.i)
+        if values != len(obj.i):
+            problems.append(f"{where}: {values} values for {len(obj.i)} pairs")
+        return
+    bits = bytes(getattr(obj, "intact", b""))
+    if not values and not bits:
+        return
+    if obj.bond_set_step not in keys:
+        problems.append(f"{where}: refers to key frame {obj.bond_set_step}, not read before it")
+        return
+    n = keys[obj.bond_set_step]
+    intact = sum(bin(b).count("1") for b in bits) if bits else n
+    if (bits and len(bits) != (n + 7) // 8) or intact != values:
+        problems.append(f"{where}: {len(bits)}-byte bitmap, {intact} intact of {n}, {values} values")
+
+
 def decode(path, topics, window, problems) -> dict:
     from mcap_protobuf.decoder import DecoderFactory
 
-    first, n = {}, 0
+    first, n, keys = {}, 0, {}
     kw = {}
     if window:
         kw = dict(starting_at=window[0], ending_before=window[1])
@@ -163,6 +210,8 @@ def decode(path, topics, window, problems) -> dict:
                 n += 1
                 if window and not (window[0] <= msg.log_time < window[1]):
                     problems.append(f"message at {msg.log_time} outside window")
+                if not window and channel.topic.startswith("/dem/"):
+                    frame_layout(channel.topic, obj, keys, problems)
                 if channel.topic not in first:
                     fields = {fd.name: v for fd, v in obj.ListFields()}
                     short = {

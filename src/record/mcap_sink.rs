@@ -5,8 +5,11 @@
 //! at a frame boundary, so a killed process leaves a file whose complete
 //! chunks hold whole frames; `slope-topo recover` rebuilds it.
 
+use super::bond_set::BondKeys;
+use super::shuffle::fields;
 use super::{
-    finite, pb, shuffle, time_to_ns, RecordError, RunOutcome, RunStatus, Sink, Topic, TopicSet,
+    finite, pb, shuffle, time_to_ns, Record, RecordError, RunOutcome, RunStatus, Sink, Topic,
+    TopicSet,
 };
 use super::{CODE_VERSION, RUN_METADATA, SCHEMA_VERSION, SLOPE_FDS};
 use mcap::records::{MessageHeader, Metadata};
@@ -31,7 +34,7 @@ pub struct McapOptions {
     pub flush_every_frames: u64,
     /// End the chunk after this much wall time at most (bounds the loss on a crash).
     pub flush_interval: Duration,
-    /// zstd level (0 = zstd default, 3).
+    /// zstd level (0 = zstd default, 3; the default here is 6).
     pub compression_level: u32,
     /// Write `BondFrame.tensile_ratio`/`shear_ratio`. Off by default: they
     /// follow from the forces and `Scene.bonds` (see [`super::bond_ratios`]),
@@ -41,19 +44,48 @@ pub struct McapOptions {
     /// byte-plane shuffled block (`shuffled_f32`, see [`super::shuffle`]):
     /// lossless, ~40% smaller. On by default; readers of this crate unshuffle.
     pub shuffle_floats: bool,
+    /// Also write `ParticleFrame.theta` and `ContactFrame.overlap`. Off by
+    /// default: no reader of the log uses them, they are 12 kB of a 93 kB
+    /// frame of the paper slope (the 80 kB/frame budget of issue 3), the
+    /// overlap follows from the positions and radii up to the f32 rounding of
+    /// the positions, and the checkpoint keeps theta (f64).
+    pub full_frames: bool,
 }
 
 impl Default for McapOptions {
     fn default() -> Self {
         Self {
             topics: TopicSet::all(),
-            chunk_size: 1 << 20,
+            // 4 MiB: ~35 frames of the paper slope. Values that repeat from
+            // frame to frame (pairs, kinds, exponent bytes) cost once per chunk:
+            // 1 MiB chunks made frames 2.5 kB bigger (README, Recording).
+            chunk_size: 4 << 20,
             flush_every_frames: 100,
-            flush_interval: Duration::from_secs(5),
-            compression_level: 0,
+            flush_interval: Duration::from_secs(10),
+            // 6 rather than zstd's default 3: 0.9 kB (1 %) smaller frames of
+            // the paper slope for 0.4 ms more per frame (README, Recording).
+            compression_level: 6,
             bond_ratios: false,
             shuffle_floats: true,
+            full_frames: false,
         }
+    }
+}
+
+impl McapOptions {
+    /// What a reader of this crate gets back for `r` written with these
+    /// options: `r` itself, without `theta` and `overlap` unless
+    /// `full_frames`. (Omitted bond ratios are derived again by the replay.)
+    pub fn as_recorded(&self, r: &Record) -> Record {
+        let mut r = r.clone();
+        if !self.full_frames {
+            match &mut r {
+                Record::Particles(f) => f.theta.clear(),
+                Record::Contacts(f) => f.overlap.clear(),
+                _ => {}
+            }
+        }
+        r
     }
 }
 
@@ -104,6 +136,8 @@ pub struct McapSink {
     last_flush: Instant,
     /// Channel id and next sequence of each foreign topic (see [`McapSink::write_foreign`]).
     foreign: BTreeMap<String, (u16, u32)>,
+    /// The last bond key frame (see [`super::bond_set`]).
+    bond_keys: BondKeys,
 }
 
 impl McapSink {
@@ -150,6 +184,7 @@ impl McapSink {
             chunk_bytes: 0,
             last_flush: Instant::now(),
             foreign: BTreeMap::new(),
+            bond_keys: BondKeys::default(),
         })
     }
 
@@ -318,50 +353,78 @@ impl Sink for McapSink {
     }
     fn particles(&mut self, f: &pb::ParticleFrame) -> Result<(), RecordError> {
         finite::particles(f)?;
-        if self.options.shuffle_floats && self.wants(Topic::Particles) {
+        if !self.wants(Topic::Particles) {
+            return Ok(());
+        }
+        let keep: &[u32] = if self.options.full_frames {
+            &fields::PARTICLES
+        } else {
+            &fields::PARTICLES_LEAN
+        };
+        if self.options.shuffle_floats {
             return self.write(
                 Topic::Particles,
-                &shuffle::pack_particles(f),
+                &shuffle::pack_particles(f, keep),
                 f.step,
                 f.time,
             );
+        }
+        if !self.options.full_frames {
+            let lean = pb::ParticleFrame {
+                theta: Vec::new(),
+                ..f.clone()
+            };
+            return self.write(Topic::Particles, &lean, f.step, f.time);
         }
         self.write(Topic::Particles, f, f.step, f.time)
     }
     fn contacts(&mut self, f: &pb::ContactFrame) -> Result<(), RecordError> {
         finite::contacts(f)?;
-        if self.options.shuffle_floats && self.wants(Topic::Contacts) {
-            return self.write(Topic::Contacts, &shuffle::pack_contacts(f), f.step, f.time);
+        if !self.wants(Topic::Contacts) {
+            return Ok(());
+        }
+        let keep: &[u32] = if self.options.full_frames {
+            &fields::CONTACTS
+        } else {
+            &fields::CONTACTS_LEAN
+        };
+        if self.options.shuffle_floats {
+            return self.write(
+                Topic::Contacts,
+                &shuffle::pack_contacts(f, keep),
+                f.step,
+                f.time,
+            );
+        }
+        if !self.options.full_frames {
+            let lean = pb::ContactFrame {
+                overlap: Vec::new(),
+                ..f.clone()
+            };
+            return self.write(Topic::Contacts, &lean, f.step, f.time);
         }
         self.write(Topic::Contacts, f, f.step, f.time)
     }
     fn bonds(&mut self, f: &pb::BondFrame) -> Result<(), RecordError> {
         finite::bonds(f)?;
-        if self.options.shuffle_floats && self.wants(Topic::Bonds) {
-            let ratios = self.options.bond_ratios && !f.tensile_ratio.is_empty();
+        if !self.wants(Topic::Bonds) {
+            return Ok(());
+        }
+        let mut f = self.bond_keys.encode(f);
+        let ratios = self.options.bond_ratios && !f.tensile_ratio.is_empty();
+        if self.options.shuffle_floats {
             return self.write(
                 Topic::Bonds,
-                &shuffle::pack_bonds(f, ratios),
+                &shuffle::pack_bonds(&f, ratios),
                 f.step,
                 f.time,
             );
         }
-        if !self.options.bond_ratios && !f.tensile_ratio.is_empty() {
-            let lean = pb::BondFrame {
-                step: f.step,
-                time: f.time,
-                i: f.i.clone(),
-                j: f.j.clone(),
-                force_n: f.force_n.clone(),
-                force_t: f.force_t.clone(),
-                moment: f.moment.clone(),
-                tensile_ratio: Vec::new(),
-                shear_ratio: Vec::new(),
-                shuffled_f32: Vec::new(),
-            };
-            return self.write(Topic::Bonds, &lean, f.step, f.time);
+        if !ratios {
+            f.tensile_ratio.clear();
+            f.shear_ratio.clear();
         }
-        self.write(Topic::Bonds, f, f.step, f.time)
+        self.write(Topic::Bonds, &f, f.step, f.time)
     }
     fn plate(&mut self, f: &pb::PlateFrame) -> Result<(), RecordError> {
         finite::plate(f)?;

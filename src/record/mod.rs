@@ -7,6 +7,7 @@
 //! - [`finite`]: the last guard against NaN/inf reaching the log.
 
 pub mod bond_ratios;
+pub mod bond_set;
 mod error;
 pub mod finite;
 mod mcap_sink;
@@ -36,7 +37,12 @@ pub const SLOPE_FDS: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/slope_des
 /// Version of the log contract written in `Scene.schema_version`. Readers refuse
 /// logs with a newer version. Bump it when a change would mislead old readers
 /// (a field changes meaning), not for added fields.
-pub const SCHEMA_VERSION: u32 = 1;
+///
+/// - 1: every bond frame lists its pairs; shuffled blocks have a fixed layout.
+/// - 2: bond frames carry the pairs only in key frames ([`bond_set`]);
+///   shuffled blocks name their fields (`shuffled_fields`); `theta` and
+///   `overlap` are recorded only with `full_frames`. This build reads both.
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Name of the MCAP metadata record holding the run status.
 pub const RUN_METADATA: &str = "slope.run";

@@ -5,22 +5,51 @@
 //! `repeated float` fields (see benches/record.rs).
 //!
 //! In a message, the block is the `shuffled_f32` field and the repeated
-//! float fields it replaces are empty. `Record::decode` unshuffles, so every
-//! Rust reader sees plain fields. In Python (numpy):
-//! `np.frombuffer(b, "u1").reshape(4, -1).T.copy().view("<f4").reshape(FIELDS, -1)`.
+//! float fields it replaces are empty; `shuffled_fields` lists their field
+//! numbers in block order (schema v2; schema v1 logs have a fixed layout per
+//! message, see [`fields`]). `Record::decode` unshuffles, so every Rust
+//! reader sees plain fields. In Python (numpy):
+//! `np.frombuffer(b, "u1").reshape(4, -1).T.copy().view("<f4").reshape(len(shuffled_fields), -1)`.
 
 use super::pb;
 
-/// A shuffled block whose length does not fit its message.
+/// A shuffled block that does not fit its message.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("shuffled_f32 of {len} bytes does not hold {fields} fields of {n} floats")]
-pub struct ShuffleError {
-    /// Bytes in the block.
-    pub len: usize,
-    /// Fields expected.
-    pub fields: usize,
-    /// Floats per field.
-    pub n: usize,
+pub enum ShuffleError {
+    /// The block length is not a whole number of floats per field.
+    #[error("shuffled_f32 of {len} bytes does not hold {fields} fields of {n} floats")]
+    Length {
+        /// Bytes in the block.
+        len: usize,
+        /// Fields expected.
+        fields: usize,
+        /// Floats per field.
+        n: usize,
+    },
+    /// `shuffled_fields` names a field that is not a float field of the message.
+    #[error("shuffled_fields names field {field}, which is not a float field of {message}")]
+    UnknownField {
+        /// The field number.
+        field: u32,
+        /// The message.
+        message: &'static str,
+    },
+}
+
+/// Field numbers of the float fields (schemas/slope/v1/frame.proto).
+pub mod fields {
+    /// `ParticleFrame`: x, y, vx, vy, theta, omega.
+    pub const PARTICLES: [u32; 6] = [3, 4, 5, 6, 7, 8];
+    /// `ParticleFrame` without theta (the default frame, see `McapOptions::full_frames`).
+    pub const PARTICLES_LEAN: [u32; 5] = [3, 4, 5, 6, 8];
+    /// `ContactFrame`: force_n, force_t, overlap.
+    pub const CONTACTS: [u32; 3] = [5, 6, 7];
+    /// `ContactFrame` without overlap.
+    pub const CONTACTS_LEAN: [u32; 2] = [5, 6];
+    /// `BondFrame`: force_n, force_t, moment.
+    pub const BONDS: [u32; 3] = [5, 6, 7];
+    /// `BondFrame` with tensile_ratio, shear_ratio.
+    pub const BONDS_RATIOS: [u32; 5] = [5, 6, 7, 8, 9];
 }
 
 /// Shuffles `fields` (all of the same length) into one block.
@@ -44,7 +73,7 @@ pub fn shuffle(fields: &[&[f32]]) -> Vec<u8> {
 pub fn unshuffle(block: &[u8], fields: usize, n: usize) -> Result<Vec<Vec<f32>>, ShuffleError> {
     let total = fields * n;
     if block.len() != 4 * total {
-        return Err(ShuffleError {
+        return Err(ShuffleError::Length {
             len: block.len(),
             fields,
             n,
@@ -63,31 +92,98 @@ pub fn unshuffle(block: &[u8], fields: usize, n: usize) -> Result<Vec<Vec<f32>>,
         .collect())
 }
 
-/// The particle frame with x, y, vx, vy, theta, omega shuffled.
-pub fn pack_particles(f: &pb::ParticleFrame) -> pb::ParticleFrame {
+/// Floats per field of a block of `len` bytes holding `fields` fields.
+fn per_field(len: usize, fields: usize) -> Result<usize, ShuffleError> {
+    if fields == 0 || !len.is_multiple_of(4 * fields) {
+        return Err(ShuffleError::Length {
+            len,
+            fields,
+            n: len / 4 / fields.max(1),
+        });
+    }
+    Ok(len / 4 / fields)
+}
+
+/// The float field of a particle frame with field number `k`.
+fn particle_field(f: &mut pb::ParticleFrame, k: u32) -> Option<&mut Vec<f32>> {
+    Some(match k {
+        3 => &mut f.x,
+        4 => &mut f.y,
+        5 => &mut f.vx,
+        6 => &mut f.vy,
+        7 => &mut f.theta,
+        8 => &mut f.omega,
+        _ => return None,
+    })
+}
+
+/// The float field of a contact frame with field number `k`.
+fn contact_field(f: &mut pb::ContactFrame, k: u32) -> Option<&mut Vec<f32>> {
+    Some(match k {
+        5 => &mut f.force_n,
+        6 => &mut f.force_t,
+        7 => &mut f.overlap,
+        _ => return None,
+    })
+}
+
+/// The float field of a bond frame with field number `k`.
+fn bond_field(f: &mut pb::BondFrame, k: u32) -> Option<&mut Vec<f32>> {
+    Some(match k {
+        5 => &mut f.force_n,
+        6 => &mut f.force_t,
+        7 => &mut f.moment,
+        8 => &mut f.tensile_ratio,
+        9 => &mut f.shear_ratio,
+        _ => return None,
+    })
+}
+
+/// The particle frame with the fields `keep` (field numbers, e.g.
+/// [`fields::PARTICLES_LEAN`]) shuffled; the others are dropped.
+pub fn pack_particles(f: &pb::ParticleFrame, keep: &[u32]) -> pb::ParticleFrame {
+    let all = [&f.x, &f.y, &f.vx, &f.vy, &f.theta, &f.omega];
+    let cols = columns(&fields::PARTICLES, &all, keep);
     pb::ParticleFrame {
         step: f.step,
         time: f.time,
-        shuffled_f32: shuffle(&[&f.x, &f.y, &f.vx, &f.vy, &f.theta, &f.omega]),
+        shuffled_f32: shuffle(&cols),
+        shuffled_fields: keep.to_vec(),
         ..Default::default()
     }
 }
 
-/// The contact frame with force_n, force_t, overlap shuffled.
-pub fn pack_contacts(f: &pb::ContactFrame) -> pb::ContactFrame {
+/// The contact frame with the fields `keep` shuffled; the other float fields are dropped.
+pub fn pack_contacts(f: &pb::ContactFrame, keep: &[u32]) -> pb::ContactFrame {
+    let all = [&f.force_n, &f.force_t, &f.overlap];
+    let cols = columns(&fields::CONTACTS, &all, keep);
     pb::ContactFrame {
         step: f.step,
         time: f.time,
         i: f.i.clone(),
         j: f.j.clone(),
         kind: f.kind.clone(),
-        shuffled_f32: shuffle(&[&f.force_n, &f.force_t, &f.overlap]),
+        shuffled_f32: shuffle(&cols),
+        shuffled_fields: keep.to_vec(),
         ..Default::default()
     }
 }
 
+/// The columns of `keep` among the fields `all` numbered `numbers` (an
+/// unknown number gives an empty column, which unpacking refuses).
+fn columns<'a>(numbers: &[u32], all: &[&'a Vec<f32>], keep: &[u32]) -> Vec<&'a [f32]> {
+    keep.iter()
+        .map(|k| {
+            numbers
+                .iter()
+                .position(|n| n == k)
+                .map_or(&[][..], |at| all[at].as_slice())
+        })
+        .collect()
+}
+
 /// The bond frame with force_n, force_t, moment (and the ratios, when
-/// `ratios`) shuffled.
+/// `ratios`) shuffled; pairs and the bond-set fields are kept.
 pub fn pack_bonds(f: &pb::BondFrame, ratios: bool) -> pb::BondFrame {
     let mut fields: Vec<&[f32]> = vec![&f.force_n, &f.force_t, &f.moment];
     if ratios {
@@ -99,8 +195,32 @@ pub fn pack_bonds(f: &pb::BondFrame, ratios: bool) -> pb::BondFrame {
         i: f.i.clone(),
         j: f.j.clone(),
         shuffled_f32: shuffle(&fields),
+        shuffled_fields: if ratios {
+            fields::BONDS_RATIOS.to_vec()
+        } else {
+            fields::BONDS.to_vec()
+        },
+        intact: f.intact.clone(),
+        bond_set_step: f.bond_set_step,
+        bond_set_time: f.bond_set_time,
         ..Default::default()
     }
+}
+
+/// Moves the columns of `block` into the fields named by `numbers`.
+fn restore<M>(
+    msg: &mut M,
+    block: &[u8],
+    numbers: &[u32],
+    n: usize,
+    message: &'static str,
+    field: fn(&mut M, u32) -> Option<&mut Vec<f32>>,
+) -> Result<(), ShuffleError> {
+    let cols = unshuffle(block, numbers.len(), n)?;
+    for (&k, col) in numbers.iter().zip(cols) {
+        *field(msg, k).ok_or(ShuffleError::UnknownField { field: k, message })? = col;
+    }
+    Ok(())
 }
 
 /// Restores the float fields of a packed particle frame (no-op if not packed).
@@ -108,19 +228,13 @@ pub fn unpack_particles(f: &mut pb::ParticleFrame) -> Result<(), ShuffleError> {
     if f.shuffled_f32.is_empty() {
         return Ok(());
     }
-    let n = f.shuffled_f32.len() / 24;
-    let mut v = unshuffle(&std::mem::take(&mut f.shuffled_f32), 6, n)?.into_iter();
-    for field in [
-        &mut f.x,
-        &mut f.y,
-        &mut f.vx,
-        &mut f.vy,
-        &mut f.theta,
-        &mut f.omega,
-    ] {
-        *field = v.next().unwrap_or_default();
-    }
-    Ok(())
+    let block = std::mem::take(&mut f.shuffled_f32);
+    let numbers = match std::mem::take(&mut f.shuffled_fields) {
+        v if v.is_empty() => fields::PARTICLES.to_vec(),
+        v => v,
+    };
+    let n = per_field(block.len(), numbers.len())?;
+    restore(f, &block, &numbers, n, "ParticleFrame", particle_field)
 }
 
 /// Restores the float fields of a packed contact frame (no-op if not packed).
@@ -128,11 +242,13 @@ pub fn unpack_contacts(f: &mut pb::ContactFrame) -> Result<(), ShuffleError> {
     if f.shuffled_f32.is_empty() {
         return Ok(());
     }
-    let mut v = unshuffle(&std::mem::take(&mut f.shuffled_f32), 3, f.i.len())?.into_iter();
-    for field in [&mut f.force_n, &mut f.force_t, &mut f.overlap] {
-        *field = v.next().unwrap_or_default();
-    }
-    Ok(())
+    let block = std::mem::take(&mut f.shuffled_f32);
+    let numbers = match std::mem::take(&mut f.shuffled_fields) {
+        v if v.is_empty() => fields::CONTACTS.to_vec(),
+        v => v,
+    };
+    let n = f.i.len();
+    restore(f, &block, &numbers, n, "ContactFrame", contact_field)
 }
 
 /// Restores the float fields of a packed bond frame (no-op if not packed).
@@ -140,23 +256,23 @@ pub fn unpack_bonds(f: &mut pb::BondFrame) -> Result<(), ShuffleError> {
     if f.shuffled_f32.is_empty() {
         return Ok(());
     }
-    let n = f.i.len();
-    let fields = if n > 0 && f.shuffled_f32.len() == 20 * n {
-        5
+    let block = std::mem::take(&mut f.shuffled_f32);
+    let numbers = std::mem::take(&mut f.shuffled_fields);
+    let (numbers, n) = if numbers.is_empty() {
+        // Schema v1: 3 or 5 fields of len(i) floats, told apart by length.
+        let n = f.i.len();
+        let five = n > 0 && block.len() == 20 * n;
+        let numbers = if five {
+            fields::BONDS_RATIOS.to_vec()
+        } else {
+            fields::BONDS.to_vec()
+        };
+        (numbers, n)
     } else {
-        3
+        let n = per_field(block.len(), numbers.len())?;
+        (numbers, n)
     };
-    let mut v = unshuffle(&std::mem::take(&mut f.shuffled_f32), fields, n)?.into_iter();
-    for field in [
-        &mut f.force_n,
-        &mut f.force_t,
-        &mut f.moment,
-        &mut f.tensile_ratio,
-        &mut f.shear_ratio,
-    ] {
-        *field = v.next().unwrap_or_default();
-    }
-    Ok(())
+    restore(f, &block, &numbers, n, "BondFrame", bond_field)
 }
 
 #[cfg(test)]
@@ -176,7 +292,7 @@ mod tests {
             omega: vec![-1.0; 3],
             ..Default::default()
         };
-        let mut p = pack_particles(&f);
+        let mut p = pack_particles(&f, &fields::PARTICLES);
         assert!(p.x.is_empty() && p.shuffled_f32.len() == 72);
         unpack_particles(&mut p).unwrap();
         assert_eq!(p, f);
@@ -189,7 +305,7 @@ mod tests {
             kind: vec![0, 1],
             ..Default::default()
         };
-        let mut q = pack_contacts(&c);
+        let mut q = pack_contacts(&c, &fields::CONTACTS);
         unpack_contacts(&mut q).unwrap();
         assert_eq!(q, c);
         let b = pb::BondFrame {
@@ -216,6 +332,35 @@ mod tests {
             };
             assert_eq!(r, want);
         }
+        // The default frames leave out theta and overlap and say so.
+        let mut lean = pack_particles(&f, &fields::PARTICLES_LEAN);
+        assert_eq!(lean.shuffled_fields, fields::PARTICLES_LEAN);
+        unpack_particles(&mut lean).unwrap();
+        assert_eq!(
+            lean,
+            pb::ParticleFrame {
+                theta: vec![],
+                ..f.clone()
+            }
+        );
+        let mut lean = pack_contacts(&c, &fields::CONTACTS_LEAN);
+        unpack_contacts(&mut lean).unwrap();
+        assert_eq!(
+            lean,
+            pb::ContactFrame {
+                overlap: vec![],
+                ..c.clone()
+            }
+        );
+        let mut unknown = pb::ParticleFrame {
+            shuffled_f32: shuffle(&[&f.x, &f.y]),
+            shuffled_fields: vec![3, 99],
+            ..Default::default()
+        };
+        assert!(matches!(
+            unpack_particles(&mut unknown),
+            Err(ShuffleError::UnknownField { field: 99, .. })
+        ));
         let mut bad = pb::ContactFrame {
             i: vec![1],
             shuffled_f32: vec![0; 5],

@@ -6,7 +6,7 @@
 //! left of its record, and a chunk may not claim to decompress to more
 //! than [`MAX_CHUNK_BYTES`].
 
-/// Largest uncompressed chunk accepted, bytes (slope writes 1 MiB chunks).
+/// Largest uncompressed chunk accepted, bytes (slope writes 4 MiB chunks).
 pub(crate) const MAX_CHUNK_BYTES: u64 = 1 << 30;
 
 struct Cursor<'a> {

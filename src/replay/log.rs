@@ -83,7 +83,7 @@ pub struct Log {
     path: PathBuf,
     display: String,
     file_size: u64,
-    summary: Summary,
+    summary: Arc<Summary>,
     summary_bytes: u64,
     scene: pb::Scene,
     topics: Vec<TopicInfo>,
@@ -290,7 +290,7 @@ impl Log {
             path,
             display,
             file_size,
-            summary,
+            summary: Arc::new(summary),
             summary_bytes,
             scene: pb::Scene::default(),
             topics,
@@ -431,6 +431,9 @@ impl Log {
         Ok(Messages {
             file,
             path: self.display.clone(),
+            summary: self.summary.clone(),
+            bond_key: None,
+            expand_bonds: true,
             reader,
             channel_topics: self.channel_topics.clone(),
             bond_model: self.scene.bonds,
@@ -576,6 +579,11 @@ fn read_record(
 pub struct Messages {
     file: File,
     path: String,
+    summary: Arc<Summary>,
+    /// The last bond key frame seen or looked up: step, pairs.
+    bond_key: Option<(u64, Vec<u32>, Vec<u32>)>,
+    /// Fill in the pairs of bond frames from their key frame (off only for the key lookup).
+    expand_bonds: bool,
     reader: IndexedReader,
     channel_topics: HashMap<u16, Topic>,
     /// To derive the bond ratios the writer omitted.
@@ -711,6 +719,11 @@ impl Messages {
                         continue;
                     };
                     let mut decoded = Record::decode(topic, data);
+                    if let (Ok(Record::Bonds(f)), true) = (&mut decoded, self.expand_bonds) {
+                        if let Err(e) = self.expand_bond_frame(f) {
+                            return Some(Err(e));
+                        }
+                    }
                     if let (Ok(Record::Bonds(f)), Some(model)) = (&mut decoded, &self.bond_model) {
                         if crate::record::bond_ratios::ratios_omitted(f) {
                             crate::record::bond_ratios::fill_bond_ratios(model, f);
@@ -728,6 +741,80 @@ impl Messages {
                 }
             }
         }
+    }
+}
+
+impl Messages {
+    /// Fills in the pairs of a schema-v2 bond frame from its key frame (read
+    /// from the log when this iterator has not passed it, e.g. in a window)
+    /// and clears its bond-set fields.
+    fn expand_bond_frame(&mut self, f: &mut pb::BondFrame) -> Result<(), ReplayError> {
+        use crate::record::bond_set;
+        if bond_set::is_key(f) {
+            self.bond_key = Some((f.step, f.i.clone(), f.j.clone()));
+        }
+        if bond_set::needs_key(f) && self.bond_key.as_ref().map(|k| k.0) != Some(f.bond_set_step) {
+            self.bond_key = Some(self.look_up_bond_key(f)?);
+        }
+        let (ki, kj) = match &self.bond_key {
+            Some((_, i, j)) if bond_set::needs_key(f) => (i.as_slice(), j.as_slice()),
+            _ => (&[][..], &[][..]),
+        };
+        bond_set::expand(f, ki, kj).map_err(|e| ReplayError::Damaged {
+            path: self.path.clone(),
+            what: e.to_string(),
+        })
+    }
+
+    /// The key frame `f` refers to: the bond frame at its log time with its step.
+    fn look_up_bond_key(
+        &mut self,
+        f: &pb::BondFrame,
+    ) -> Result<(u64, Vec<u32>, Vec<u32>), ReplayError> {
+        use crate::record::bond_set::BondSetError;
+        let missing = || ReplayError::Damaged {
+            path: self.path.clone(),
+            what: BondSetError::MissingKey {
+                step: f.step,
+                key_step: f.bond_set_step,
+            }
+            .to_string(),
+        };
+        let at = crate::record::time_to_ns(f.bond_set_time).ok_or_else(missing)?;
+        let opts = IndexedReaderOptions::new()
+            .starting_at(at)
+            .ending_before(at.saturating_add(1))
+            .include_topics([Topic::Bonds.name()]);
+        let reader = IndexedReader::new_with_options(&self.summary, opts)
+            .map_err(ReplayError::mcap(&self.path, "chunk index"))?;
+        let mut keys = Messages {
+            file: self.file.try_clone().map_err(ReplayError::io(&self.path))?,
+            path: self.path.clone(),
+            summary: self.summary.clone(),
+            bond_key: None,
+            expand_bonds: false,
+            reader,
+            channel_topics: self.channel_topics.clone(),
+            bond_model: None,
+            check_crcs: self.check_crcs,
+            chunks: self.chunks.clone(),
+            buf: Vec::new(),
+            bytes_read: 0,
+            chunks_read: 0,
+            done: false,
+        };
+        let mut found = None;
+        for r in keys.by_ref() {
+            if let Record::Bonds(k) = r? {
+                if k.step == f.bond_set_step && crate::record::bond_set::is_key(&k) {
+                    found = Some((k.step, k.i, k.j));
+                    break;
+                }
+            }
+        }
+        self.bytes_read += keys.bytes_read;
+        self.chunks_read += keys.chunks_read;
+        found.ok_or_else(missing)
     }
 }
 

@@ -27,7 +27,7 @@ impl World {
             vy: p.vel.iter().map(|v| v.y as f32).collect(),
             theta: p.theta.iter().map(|v| *v as f32).collect(),
             omega: p.omega.iter().map(|v| *v as f32).collect(),
-            shuffled_f32: vec![],
+            ..Default::default()
         }
     }
 
@@ -79,9 +79,7 @@ impl World {
             force_n: b.force_n.iter().map(|v| *v as f32).collect(),
             force_t: b.force_t.iter().map(|v| *v as f32).collect(),
             moment: b.moment.iter().map(|v| *v as f32).collect(),
-            tensile_ratio: vec![],
-            shear_ratio: vec![],
-            shuffled_f32: vec![],
+            ..Default::default()
         })
     }
 

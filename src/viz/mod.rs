@@ -45,7 +45,7 @@ pub use sink::{VizOut, VizSink};
 pub use topic::{VizTopic, FRAME_ID};
 
 /// Default decimation of `export-viz`: every N-th recorded frame. Every frame
-/// added 15 % to `recordings/paper-b-short` and every 2nd 7 % (README,
+/// added 16 % to `recordings/paper-b-short` and every 2nd 9 % (README,
 /// "Viewing a log in Foxglove or Lichtblick"); 2 keeps a margin under the
 /// 25 % budget for frames with more motion than that early-loading log.
 pub const DEFAULT_EVERY: u64 = 2;
