@@ -335,3 +335,102 @@ fn the_cli_reports_and_exits_non_zero_on_problems() {
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("saved"));
 }
+
+/// A schema-v2 bond frame without pairs whose key frame is not in the log
+/// (e.g. a log cut by a generic tool), or whose bitmap does not fit it, is
+/// reported as damage by the replay and by `verify`, not read as other bonds.
+#[test]
+fn a_bond_frame_without_its_key_frame_is_damage() {
+    use slope::record::pb;
+    let dir = tempfile::tempdir().unwrap();
+    let syn = synthetic(3);
+    let key = pb::BondFrame {
+        step: 500,
+        time: 0.001,
+        i: vec![1, 2, 3],
+        j: vec![2, 3, 4],
+        force_n: vec![1.0, 2.0, 3.0],
+        force_t: vec![0.0; 3],
+        moment: vec![0.0; 3],
+        bond_set_step: 500,
+        bond_set_time: 0.001,
+        ..Default::default()
+    };
+    let later = |bits: u8| pb::BondFrame {
+        step: 1000,
+        time: 0.002,
+        i: vec![],
+        j: vec![],
+        force_n: vec![1.0, 3.0],
+        force_t: vec![0.0; 2],
+        moment: vec![0.0; 2],
+        intact: vec![bits],
+        bond_set_step: 500,
+        bond_set_time: 0.001,
+        ..Default::default()
+    };
+    let cases: [(&str, Vec<pb::BondFrame>, &str); 3] = [
+        ("good", vec![key.clone(), later(0b101)], ""),
+        ("no-key", vec![later(0b101)], "key frame at step 500"),
+        ("bad-bitmap", vec![key.clone(), later(0b111)], "bitmap"),
+    ];
+    for (name, frames, problem) in cases {
+        let path = dir.path().join(format!("{name}.mcap"));
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .create(std::io::BufWriter::new(
+                std::fs::File::create(&path).unwrap(),
+            ))
+            .unwrap();
+        let mut put = |topic: Topic, time: f64, bytes: Vec<u8>| {
+            let s = w
+                .add_schema(topic.schema_name(), "protobuf", slope::record::SLOPE_FDS)
+                .unwrap();
+            let c = w
+                .add_channel(s, topic.name(), "protobuf", &BTreeMap::new())
+                .unwrap();
+            let t = slope::record::time_to_ns(time).unwrap();
+            let header = mcap::records::MessageHeader {
+                channel_id: c,
+                sequence: 0,
+                log_time: t,
+                publish_time: t,
+            };
+            w.write_to_known_channel(&header, &bytes).unwrap();
+        };
+        let scene = pb::Scene {
+            schema_version: 2,
+            ..syn.scene()
+        };
+        put(Topic::Scene, 0.0, prost::Message::encode_to_vec(&scene));
+        for f in &frames {
+            put(Topic::Bonds, f.time, prost::Message::encode_to_vec(f));
+        }
+        w.finish().unwrap();
+        drop(w);
+        let read: Result<Vec<Record>, ReplayError> = Log::open(&path)
+            .unwrap()
+            .messages(Window::ALL, &[Topic::Bonds])
+            .unwrap()
+            .collect();
+        let report = verify(&path).unwrap();
+        if problem.is_empty() {
+            let read = read.unwrap();
+            assert!(
+                matches!(&read[1], Record::Bonds(b) if b.i == [1, 3] && b.j == [2, 4]),
+                "{read:?}"
+            );
+            assert!(report.ok(), "{report}");
+        } else {
+            let e = read.err().unwrap();
+            assert!(
+                matches!(e, ReplayError::Damaged { .. }) && e.to_string().contains(problem),
+                "{name}: {e}"
+            );
+            assert!(
+                !report.ok() && report.to_string().contains(problem),
+                "{name}: {report}"
+            );
+        }
+    }
+}

@@ -58,10 +58,13 @@ impl Default for McapOptions {
             topics: TopicSet::all(),
             // 4 MiB: ~35 frames of the paper slope. Values that repeat from
             // frame to frame (pairs, kinds, exponent bytes) cost once per chunk:
-            // 1 MiB chunks made frames 2.5 kB bigger (README, Recording).
+            // 1 MiB chunks made frames 1.7-3.4 kB bigger (README, Recording).
             chunk_size: 4 << 20,
             flush_every_frames: 100,
-            flush_interval: Duration::from_secs(10),
+            // 30 s: on a loaded machine (0.7 s per 1 kHz frame) 10 s cut the
+            // chunks to 14 frames and cost 2 kB/frame; a crash loses at most
+            // the frames of the last 30 s (slope-topo recover keeps the rest).
+            flush_interval: Duration::from_secs(30),
             // 6 rather than zstd's default 3: 0.9 kB (1 %) smaller frames of
             // the paper slope for 0.4 ms more per frame (README, Recording).
             compression_level: 6,

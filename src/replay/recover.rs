@@ -184,7 +184,9 @@ pub fn recover(
     let out = WriteOptions::new()
         .compression(Some(Compression::Zstd))
         .compression_threads(0)
-        .chunk_size(Some(1 << 20))
+        // The chunking and zstd level of the recorder (McapSink).
+        .chunk_size(Some(crate::record::McapOptions::default().chunk_size))
+        .compression_level(crate::record::McapOptions::default().compression_level)
         .profile("")
         .create(BufWriter::new(file))
         .map_err(write_err)?;

@@ -82,9 +82,32 @@ struct Collect {
     bounds: Option<(u64, u64)>,
     decode_problems: Vec<String>,
     decode_problem_count: usize,
+    /// Pairs of the bond key frames read so far, by step (schema v2).
+    bond_keys: HashMap<u64, (Vec<u32>, Vec<u32>)>,
 }
 
 impl Collect {
+    /// A bond frame without pairs must fit the key frame it refers to,
+    /// read before it (schema v2, see `record::bond_set`).
+    fn bond_frame(&mut self, f: &mut crate::record::pb::BondFrame, t: u64) {
+        use crate::record::bond_set;
+        if bond_set::is_key(f) {
+            self.bond_keys.insert(f.step, (f.i.clone(), f.j.clone()));
+        }
+        if !bond_set::needs_key(f) {
+            return;
+        }
+        let Some((ki, kj)) = self.bond_keys.get(&f.bond_set_step) else {
+            return self.problem(format!(
+                "/dem/bonds message at log time {t} refers to a key frame at step {} that is not before it in the file",
+                f.bond_set_step
+            ));
+        };
+        if let Err(e) = bond_set::expand(f, ki, kj) {
+            self.problem(format!("/dem/bonds message at log time {t}: {e}"));
+        }
+    }
+
     fn problem(&mut self, p: String) {
         self.decode_problem_count += 1;
         if self.decode_problems.len() < MAX_LISTED {
@@ -123,9 +146,12 @@ impl Collect {
             Err(e) => self.problem(format!(
                 "{topic_name} message at log time {t} does not decode as {schema}: {e}"
             )),
-            Ok(r) => {
+            Ok(mut r) => {
                 if let Err(e) = r.check_finite() {
                     self.problem(format!("log time {t}: {e}"));
+                }
+                if let Record::Bonds(f) = &mut r {
+                    self.bond_frame(f, t);
                 }
                 if crate::record::time_to_ns(r.time()) != Some(t) {
                     self.problem(format!(
