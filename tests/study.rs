@@ -21,6 +21,7 @@ fn options(out: &Path, positions: &str) -> StudyOptions {
         from: Some(packed()),
         out: out.to_path_buf(),
         threads: 1,
+        jobs: 2,
         smooth: None,
         every: 1,
         progress: false,

@@ -32,6 +32,9 @@ pub struct StudyArgs {
     /// the fastest on 2 cores, see the README's benchmarks).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Positions recorded at once (default: the cores divided by --threads).
+    #[arg(long)]
+    pub jobs: Option<usize>,
     /// Moving-average window of E's y-velocity for its peaks, e.g. 10ms (default: the raw frames).
     #[arg(long)]
     pub smooth: Option<String>,
@@ -60,6 +63,12 @@ pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyErro
         from: a.from.clone(),
         out: a.out.clone(),
         threads: a.threads.max(1),
+        jobs: a.jobs.unwrap_or_else(|| {
+            let cores = std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1);
+            (cores / a.threads.max(1)).max(1)
+        }),
         smooth: a
             .smooth
             .as_deref()

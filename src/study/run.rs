@@ -23,7 +23,7 @@ use crate::sim::WorldOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Times of the velocity and speed figures, as fractions of the duration
@@ -95,6 +95,8 @@ pub struct StudyOptions {
     pub out: PathBuf,
     /// Threads of each recording's force loops.
     pub threads: usize,
+    /// Positions recorded at once (each on `threads` threads).
+    pub jobs: usize,
     /// Moving-average window of E's y-velocity, s (`None`: raw frames).
     pub smooth: Option<f64>,
     /// Analyse every Nth frame.
@@ -328,39 +330,60 @@ pub fn run_study(opts: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, 
         .collect();
     let mut outputs: Vec<PositionOutput> = Vec::new();
     let mut interrupted = false;
-    for (k, pos) in opts.positions.iter().enumerate() {
-        if stop.load(Ordering::SeqCst) {
+    // Positions run `jobs` at a time, each taking the next one in order; a
+    // log does not depend on what runs beside it. Results are kept in order.
+    let progress = Progress {
+        pb: &pb,
+        done_us: (0..n).map(|_| AtomicU64::new(0)).collect(),
+    };
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<std::sync::Mutex<Option<PositionResult>>> =
+        (0..n).map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..opts.jobs.max(1).min(n as usize) {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                if k >= n as usize || stop.load(Ordering::SeqCst) {
+                    break;
+                }
+                let pos = &opts.positions[k];
+                let label = format!("{} ({}/{})", pos.letter, k + 1, n);
+                let mut row = Row::new(&pos.letter, pos.x_m);
+                let o = run_position(opts, &packed, pos, &mut row, &progress, k, &label, stop);
+                if let Ok(o) = &o {
+                    say(
+                        opts.progress,
+                        &pb,
+                        format!(
+                        "{}: {} | slip {} | warning {} | record {:.1} s, kinematics {:.1} s, analyze {:.1} s",
+                        pos.letter,
+                        row.run_status,
+                        row.cells()[1],
+                        row.cells()[4],
+                        o.stage_s[0],
+                        o.stage_s[1],
+                        o.stage_s[2]
+                    ),
+                    );
+                }
+                if let Ok(mut slot) = results[k].lock() {
+                    *slot = Some((row, o));
+                }
+            });
+        }
+    });
+    for (k, slot) in results.into_iter().enumerate() {
+        let Some((row, o)) = slot.into_inner().ok().flatten() else {
+            // Not run: Ctrl-C came first.
             interrupted = true;
             break;
-        }
-        let label = format!("{} ({}/{})", pos.letter, k + 1, n);
-        let o = run_position(
-            opts,
-            &packed,
-            pos,
-            &mut rows[k],
-            &pb,
-            &label,
-            k as u64 * per_us,
-            stop,
-        )?;
+        };
+        let o = o?;
+        let pos = &opts.positions[k];
         for (name, s) in ["record", "kinematics", "analyze"].iter().zip(o.stage_s) {
             stages.push((format!("{} {name}", pos.letter), s));
         }
-        say(
-            opts.progress,
-            &pb,
-            format!(
-            "{}: {} | slip {} | warning {} | record {:.1} s, kinematics {:.1} s, analyze {:.1} s",
-            pos.letter,
-            rows[k].run_status,
-            rows[k].cells()[1],
-            rows[k].cells()[4],
-            o.stage_s[0],
-            o.stage_s[1],
-            o.stage_s[2]
-        ),
-        );
+        rows[k] = row;
         outputs.push(o);
         if rows[k].run_status.starts_with("interrupted") {
             interrupted = true;
@@ -397,6 +420,7 @@ pub fn run_study(opts: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, 
         "duration_s": opts.duration,
         "frame_interval_s": opts.frame_interval,
         "threads": opts.threads,
+        "jobs": opts.jobs,
         "code_version": CODE_VERSION,
         "wall_s": wall_s,
         "stages_s": stages.iter().map(|(l, s)| json!({"stage": l, "wall_s": s})).collect::<Vec<_>>(),
@@ -418,12 +442,13 @@ pub fn run_study(opts: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, 
         (
             "loading".into(),
             format!(
-                "{} s per position, plate at {:.3} m/s down until {} s, frames every {} ms, {} thread(s) per recording",
+                "{} s per position, plate at {:.3} m/s down until {} s, frames every {} ms, {} thread(s) per recording, {} position(s) at once",
                 opts.duration,
                 paper::PLATE_SPEED,
                 paper::PLATE_STOP,
                 opts.frame_interval * 1e3,
-                opts.threads
+                opts.threads,
+                opts.jobs
             ),
         ),
         ("code version".into(), CODE_VERSION.to_string()),
@@ -473,6 +498,24 @@ pub fn run_study(opts: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, 
     })
 }
 
+/// A position's row and what it produced (or why it stopped the study).
+type PositionResult = (Row, Result<PositionOutput, StudyError>);
+
+/// The study's progress bar over positions that may run side by side: each
+/// position reports its own simulated microseconds, the bar shows the sum.
+struct Progress<'a> {
+    pb: &'a ProgressBar,
+    done_us: Vec<AtomicU64>,
+}
+
+impl Progress<'_> {
+    fn set(&self, k: usize, us: u64) {
+        self.done_us[k].store(us, Ordering::Relaxed);
+        self.pb
+            .set_position(self.done_us.iter().map(|d| d.load(Ordering::Relaxed)).sum());
+    }
+}
+
 /// Records, then analyses, one position into `out/<letter>/`.
 #[allow(clippy::too_many_arguments)]
 fn run_position(
@@ -480,11 +523,12 @@ fn run_position(
     packed: &Path,
     pos: &Position,
     row: &mut Row,
-    pb: &ProgressBar,
+    progress: &Progress,
+    k: usize,
     label: &str,
-    done_us: u64,
     stop: &AtomicBool,
 ) -> Result<PositionOutput, StudyError> {
+    let pb = progress.pb;
     let out = opts.out.as_path();
     let dir = out.join(&pos.letter);
     std::fs::create_dir_all(&dir).map_err(io_dir(&dir))?;
@@ -503,9 +547,9 @@ fn run_position(
     // Record.
     pb.set_message(format!("{label}: recording"));
     let t = Instant::now();
-    let recorded = record_position(opts, packed, pos, &log, pb, label, done_us, stop);
+    let recorded = record_position(opts, packed, pos, &log, progress, k, label, stop);
     stage_s[0] = t.elapsed().as_secs_f64();
-    pb.set_position(done_us + (opts.duration * 1e6).round() as u64);
+    progress.set(k, (opts.duration * 1e6).round() as u64);
     match recorded {
         Ok(RunOutcome::Complete) => row.run_status = "complete".into(),
         Ok(RunOutcome::Interrupted) => {
@@ -660,11 +704,12 @@ fn record_position(
     packed: &Path,
     pos: &Position,
     log: &Path,
-    pb: &ProgressBar,
+    progress: &Progress,
+    k: usize,
     label: &str,
-    done_us: u64,
     stop: &AtomicBool,
 ) -> anyhow::Result<RunOutcome> {
+    let pb = progress.pb;
     let src = SourceArgs {
         scene: None,
         preset: None,
@@ -689,7 +734,7 @@ fn record_position(
     let mut on_progress = |w: &crate::sim::World| {
         if last.elapsed() > Duration::from_millis(100) {
             last = Instant::now();
-            pb.set_position(done_us + ((w.time - t0) * 1e6).round().max(0.0) as u64);
+            progress.set(k, ((w.time - t0) * 1e6).round().max(0.0) as u64);
             pb.set_message(format!(
                 "{label}: recording t = {:.4} / {:.4} s",
                 w.time, end_time
