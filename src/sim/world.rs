@@ -678,10 +678,13 @@ impl World {
             }
         }
         let fraction = self.limits.fraction();
-        let cause = if fraction > 0.5 {
+        // Above 0.9 of the limit the step is the first suspect; below it a
+        // plate that presses grains into each other is (the limit already
+        // includes local damping and the bond graph).
+        let cause = if fraction > 0.9 {
             format!("the time step is {fraction:.2} of the critical step; lower run.dt_fraction (0.2 is usual)")
-        } else if worst.2 == "the plate" {
-            "the plate pushes faster or harder than the particles can carry; lower plate.velocity or stiffen the material".to_string()
+        } else if worst.2 == "the plate" || self.plate.is_some() {
+            format!("the plate presses grains into each other harder than the packing can carry (plate force {:.0} N): lower plate.velocity or plate.t_stop, stiffen the material, or weaken the bonds so the soil fails instead; or lower run.dt_fraction ({fraction:.2} now)", self.plate.as_ref().map(|p| p.force.norm()).unwrap_or(0.0))
         } else {
             "the particles are too soft for the load, or collide too fast; raise the Young's modulus or lower the speeds".to_string()
         };
