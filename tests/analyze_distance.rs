@@ -1,22 +1,27 @@
 //! The exact W1 of `analysis::distance` (line sweep for a common birth,
-//! sparse min-cost flow otherwise) against the dense Hungarian oracle kept in
-//! the same module, on random diagrams shaped like the ones `analyze` sees:
-//! independent draws, perturbed copies (consecutive frames), shared points,
-//! and values on a coarse grid (many ties).
+//! network simplex otherwise) against the dense Hungarian oracle kept in the
+//! same module, and the bottleneck against its definition, on random
+//! diagrams shaped like the ones `analyze` sees: independent draws, perturbed
+//! copies (consecutive frames), shared points, values on a coarse grid (many
+//! ties), dense lattice-like clouds near the diagonal, and the edge cases
+//! (empty sides, duplicates, infinite bars).
 use slope::analysis::distance::{bottleneck, wasserstein1, wasserstein1_hungarian};
 use slope::record::synthetic::Rng;
 use slope::topo::Bar;
 
+/// `v` rounded to a multiple of `grid` (unchanged when `grid` is 0).
+fn on_grid(v: f64, grid: f64) -> f64 {
+    if grid > 0.0 {
+        (v / grid).round() * grid
+    } else {
+        v
+    }
+}
+
 /// Births 0 (`common`) or in [1, 1.2]; lengths in [0.01, 1]; values rounded
 /// to multiples of `grid` when it is non-zero.
 fn diagram(rng: &mut Rng, n: usize, common: bool, grid: f64) -> Vec<Bar> {
-    let q = |v: f64| {
-        if grid > 0.0 {
-            (v / grid).round() * grid
-        } else {
-            v
-        }
-    };
+    let q = |v: f64| on_grid(v, grid);
     (0..n)
         .map(|_| {
             let b = if common {
@@ -209,4 +214,94 @@ fn bottleneck_matches_the_definition_on_random_diagrams() {
         assert_eq!(fast, reference, "bottleneck\nA = {a:?}\nB = {b:?}");
         assert_eq!(bottleneck(&b, &a), fast, "bottleneck not symmetric");
     }
+}
+
+/// Diagrams shaped like the H1 of a dense lattice (the `analyze` bench):
+/// every point within `box_` of (1, 1), just above the diagonal, so nearly
+/// every pair is profitable and the flow is far from a nearest-neighbour one.
+fn lattice_like(rng: &mut Rng, n: usize, box_: f64, grid: f64) -> Vec<Bar> {
+    let q = |v: f64| on_grid(v, grid);
+    (0..n)
+        .map(|_| {
+            let b = 1.0 + q(box_ * rng.signed());
+            let len = q(box_ * rng.uniform()).max(1e-6);
+            Bar::new(b, b + len)
+        })
+        .collect()
+}
+
+#[test]
+fn w1_matches_the_hungarian_on_lattice_like_diagrams() {
+    let mut rng = Rng::new(31);
+    for it in 0..40 {
+        let n = 20 + (rng.next_u64() % 180) as usize;
+        let grid = [0.0, 1e-3, 0.0, 4e-3][it % 4];
+        let a = lattice_like(&mut rng, n, 0.02, grid);
+        let m = n + (rng.next_u64() % 11) as usize - 5;
+        let b = lattice_like(&mut rng, m, 0.02, grid);
+        check(&a, &b);
+        let c = next_frame(&mut rng, &a, false, 1e-3);
+        check(&a, &c);
+    }
+}
+
+#[test]
+fn bottleneck_matches_the_definition_on_lattice_like_diagrams() {
+    let mut rng = Rng::new(32);
+    for it in 0..150 {
+        let n = 1 + (rng.next_u64() % 16) as usize;
+        let grid = [0.0, 2e-3][it % 2];
+        let a = lattice_like(&mut rng, n, 0.02, grid);
+        let b = if it % 3 == 0 {
+            next_frame(&mut rng, &a, false, 1e-3)
+        } else {
+            let m = n + (rng.next_u64() % 3) as usize;
+            lattice_like(&mut rng, m, 0.02, grid)
+        };
+        let (fast, reference) = (bottleneck(&a, &b), bottleneck_reference(&a, &b));
+        assert_eq!(fast, reference, "bottleneck\nA = {a:?}\nB = {b:?}");
+        assert_eq!(bottleneck(&b, &a), fast, "bottleneck not symmetric");
+    }
+}
+
+#[test]
+fn distances_of_empty_one_sided_duplicate_and_infinite_diagrams() {
+    let none: [Bar; 0] = [];
+    assert_eq!(wasserstein1(&none, &none), 0.0);
+    assert_eq!(bottleneck(&none, &none), 0.0);
+    // one side empty: everything goes to the diagonal
+    let a = [Bar::new(1.0, 1.5), Bar::new(1.2, 2.0), Bar::new(0.0, 0.4)];
+    assert!((wasserstein1(&a, &none) - (0.25 + 0.4 + 0.2)).abs() < 1e-15);
+    assert!((wasserstein1(&none, &a) - (0.25 + 0.4 + 0.2)).abs() < 1e-15);
+    assert_eq!(bottleneck(&a, &none), 0.4);
+    assert_eq!(bottleneck(&none, &a), 0.4);
+    // infinite bars and bars shorter than MIN_PERSISTENCE are left out
+    let inf = [Bar::new(0.0, f64::INFINITY), Bar::new(1.0, 1.0 + 1e-12)];
+    let with_inf: Vec<Bar> = a.iter().chain(&inf).copied().collect();
+    assert_eq!(wasserstein1(&with_inf, &a), 0.0);
+    assert_eq!(bottleneck(&with_inf, &a), 0.0);
+    assert_eq!(wasserstein1(&inf, &none), 0.0);
+    assert_eq!(bottleneck(&inf, &none), 0.0);
+    // duplicated points on both sides, unequal multiplicities: the extra
+    // copies go to the diagonal or to the nearby point
+    let b = [
+        Bar::new(1.0, 1.5),
+        Bar::new(1.0, 1.5),
+        Bar::new(1.0, 1.5),
+        Bar::new(1.21, 2.0),
+    ];
+    let c = [Bar::new(1.0, 1.5), Bar::new(1.2, 2.0), Bar::new(1.2, 2.0)];
+    check(&b, &c);
+    check(&c, &b);
+    // every point of a dense lattice-like diagram duplicated
+    let mut rng = Rng::new(8);
+    let d = lattice_like(&mut rng, 60, 0.02, 0.0);
+    let dd: Vec<Bar> = d.iter().chain(&d).copied().collect();
+    let e = lattice_like(&mut rng, 90, 0.02, 0.0);
+    check(&dd, &e);
+    assert_eq!(
+        bottleneck(&dd, &e),
+        bottleneck_reference(&dd, &e),
+        "bottleneck with duplicates"
+    );
 }

@@ -6,26 +6,41 @@
 //!
 //! - Bottleneck: binary search for the smallest δ at which the diagrams can be
 //!   matched (every point to a point within δ or to the diagonal within δ).
-//!   The search runs over the ordered doubles between 0 and the all-to-diagonal
-//!   bound, so the n·m candidate values need not be listed: feasibility only
-//!   changes at a candidate, so the smallest feasible double *is* the candidate
-//!   (computed with the same expressions). Feasibility: the points with
-//!   `(d − b)/2 > δ` on each side must be matched to the other side; by the
-//!   Mendelsohn–Dulmage theorem it suffices to saturate each side's forced set
-//!   separately (Kuhn's augmenting paths on the δ-neighbour graph, whose
-//!   neighbours come from a uniform grid over the plane; on a line, when all
-//!   births agree, a greedy sweep is exact and O(n)).
+//!   The answer is a candidate value (a half-persistence or a pair distance,
+//!   computed with the feasibility test's own expressions). It is bracketed
+//!   from below: `max_p min(pers_p/2, distance to p's nearest partner)` is a
+//!   lower bound and itself a candidate; doubling from it finds an upper
+//!   bracket (tests below the answer are cheap: they fail at the first forced
+//!   point without a partner). The candidates inside the bracket are then
+//!   listed, with every pair within the bracket sorted by distance per point,
+//!   so each test of the binary search takes prefixes of those lists; when
+//!   there are too many, the search runs over the ordered doubles of the
+//!   bracket instead (feasibility only changes at a candidate, so the
+//!   smallest feasible double *is* the candidate). Feasibility: the points
+//!   with `(d − b)/2 > δ` on each side must be matched to the other side; by
+//!   the Mendelsohn–Dulmage theorem it suffices to saturate each side's
+//!   forced set separately (Kuhn's augmenting paths on the δ-neighbour graph,
+//!   whose neighbours come from a uniform grid over the plane; on a line,
+//!   when all births agree, a greedy sweep is exact and O(n)).
 //! - W1 ([`wasserstein1`]): points present in both diagrams are paired off
 //!   first. When every remaining point has the same birth (H0 of Rips: all
 //!   born at 0), the problem lives on a line and a convex sweep ("slope
-//!   trick") solves it exactly in O(n log n). Otherwise it is a min-cost flow
-//!   (each point of A to a point of B or to the diagonal) on the sparse
-//!   graph of *profitable* pairs, `d∞(a, b) < (pers_a + pers_b)/2`, solved
-//!   exactly by successive shortest paths (Dijkstra with potentials). The
-//!   earlier dense Hungarian per connected component stays as
-//!   [`wasserstein1_hungarian`], the test oracle; GUDHI's optimal-transport
-//!   W1 and hera's are the external checks (`tools/analyze_check.py`).
+//!   trick") solves it exactly in O(n log n). Otherwise it is an
+//!   uncapacitated min-cost flow (each point of A to a point of B or to the
+//!   diagonal) solved exactly by the network simplex
+//!   ([`super::network_simplex`]) on a growing set of arcs: each point's
+//!   nearest partners first, from a greedy matching as the starting tree;
+//!   then the potentials are checked on *all* n·m pairs at once, in
+//!   O(n log n), since the L∞ metric is the L1 metric in the rotated
+//!   coordinates `((b + d)/2, (d − b)/2)` and the most negative reduced cost
+//!   around a point is a dominance maximum per quadrant (four sweeps with a
+//!   Fenwick tree). Violating pairs enter and the simplex continues from its
+//!   tree until none is left. The dense Hungarian per connected component
+//!   stays as [`wasserstein1_hungarian`], the test oracle; GUDHI's
+//!   optimal-transport W1 and hera's are the external checks
+//!   (`tools/analyze_check.py`).
 
+use super::network_simplex::{NetworkSimplex, TreeArc};
 use crate::topo::Bar;
 
 /// Bars shorter than this are cut before any distance.
@@ -181,6 +196,26 @@ impl PlaneGrid {
             }
         }
     }
+    /// The (up to) `k` points of `pts` (the grid's points) nearest to `p` in
+    /// L∞, as `(distance, index)` into `out`, nearest first.
+    fn nearest(&self, pts: &[Pt], p: &Pt, k: usize, out: &mut Vec<(f64, u32)>) {
+        let span = self.cell * (self.nb.max(self.nd) + 2) as f64;
+        let mut r = self.cell;
+        loop {
+            out.clear();
+            self.within(pts, p, r, |j| out.push((p.dist(&pts[j]), j as u32)));
+            if out.len() >= k || r > span {
+                break;
+            }
+            r *= 2.0;
+        }
+        let by = |x: &(f64, u32), y: &(f64, u32)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1));
+        if out.len() > k {
+            out.select_nth_unstable_by(k - 1, by);
+            out.truncate(k);
+        }
+        out.sort_by(by);
+    }
 }
 
 /// Reused buffers of the bottleneck feasibility tests.
@@ -198,15 +233,28 @@ struct Scratch {
 /// a distinct point of `to` within δ (Kuhn's augmenting paths on the
 /// δ-neighbour graph, found through `grid`, the grid of `to`).
 fn saturates(from: &[Pt], to: &[Pt], grid: &PlaneGrid, delta: f64, s: &mut Scratch) -> bool {
+    saturates_with(from, to.len(), delta, s, |_, p, adj| {
+        grid.within(to, p, delta, |j| adj.push(j as u32))
+    })
+}
+
+/// [`saturates`] with the δ-neighbours of `from[i]` listed by `neighbours(i, p, adj)`.
+fn saturates_with(
+    from: &[Pt],
+    to_len: usize,
+    delta: f64,
+    s: &mut Scratch,
+    mut neighbours: impl FnMut(usize, &Pt, &mut Vec<u32>),
+) -> bool {
     s.first.clear();
     s.adj.clear();
     s.first.push(0);
-    for p in from.iter().filter(|p| p.half() > delta) {
-        if s.first.len() > to.len() {
+    for (i, p) in from.iter().enumerate().filter(|(_, p)| p.half() > delta) {
+        if s.first.len() > to_len {
             return false; // more forced points than partners
         }
         let before = s.adj.len();
-        grid.within(to, p, delta, |j| s.adj.push(j as u32));
+        neighbours(i, p, &mut s.adj);
         if s.adj.len() == before {
             return false;
         }
@@ -214,9 +262,9 @@ fn saturates(from: &[Pt], to: &[Pt], grid: &PlaneGrid, delta: f64, s: &mut Scrat
     }
     let forced = s.first.len() - 1;
     s.owner.clear();
-    s.owner.resize(to.len(), UNSET);
+    s.owner.resize(to_len, UNSET);
     s.seen.clear();
-    s.seen.resize(to.len(), 0);
+    s.seen.resize(to_len, 0);
     let mut stamp = 0u32;
     for k in 0..forced {
         if let Some(&j) = s.adj[s.first[k]..s.first[k + 1]]
@@ -311,16 +359,45 @@ pub fn bottleneck(a: &[Bar], b: &[Bar]) -> f64 {
     });
     let mut buf = Scratch::default();
     let mut test = |delta: f64| feasible(&pa, &pb, delta, grids.as_ref(), &mut buf);
-    // bracket the answer by halving from the all-to-diagonal bound: (lo, hi]
     let mut lo = hi / 2.0;
     let mut bracketed = false;
-    for _ in 0..40 {
-        if !test(lo) {
-            bracketed = true;
-            break;
+    if let Some(g) = &grids {
+        // every point goes to the diagonal or to a point of the other side,
+        // so the answer is at least max_p min(pers_p/2, nearest partner of p)
+        // (a candidate value itself); bracket it by doubling from there, as
+        // tests below the answer are cheap (they fail at the first forced
+        // point without a partner)
+        let mut near = Vec::new();
+        let mut lb: f64 = 0.0;
+        for (from, to, grid) in [(&pa, &pb, &g.b), (&pb, &pa, &g.a)] {
+            for p in from.iter() {
+                if p.half() > lb {
+                    grid.nearest(to, p, 1, &mut near);
+                    lb = lb.max(near.first().map_or(p.half(), |x| x.0.min(p.half())));
+                }
+            }
         }
-        hi = lo;
-        lo /= 2.0;
+        if test(lb) {
+            return lb;
+        }
+        lo = lb;
+        let all = hi;
+        hi = (2.0 * lb).max(all * 2f64.powi(-20)).min(all);
+        while !test(hi) {
+            lo = hi;
+            hi = (2.0 * hi).min(all);
+        }
+        bracketed = true;
+    } else {
+        // bracket the answer by halving from the all-to-diagonal bound: (lo, hi]
+        for _ in 0..40 {
+            if !test(lo) {
+                bracketed = true;
+                break;
+            }
+            hi = lo;
+            lo /= 2.0;
+        }
     }
     if bracketed {
         if let Some(g) = &grids {
@@ -334,21 +411,26 @@ pub fn bottleneck(a: &[Bar], b: &[Bar]) -> f64 {
                 .filter(|&h| lo < h && h <= hi)
                 .collect();
             let cap = 16 * (pa.len() + pb.len());
-            for p in &pa {
-                g.b.within(&pb, p, hi, |j| {
-                    let d = p.dist(&pb[j]);
-                    if lo < d && cand.len() <= cap {
-                        cand.push(d);
-                    }
-                });
-            }
-            if cand.len() <= cap {
-                cand.push(hi);
-                cand.sort_by(f64::total_cmp);
-                cand.dedup();
-                // the first feasible candidate (the last one, hi, is feasible)
-                let last = cand.len() as u64 - 1;
-                return cand[first_true(0, last, |i| test(cand[i as usize])) as usize];
+            // every pair within hi, listed once per side by distance: the
+            // tests below then take prefixes instead of range queries
+            if let Some(near) = Neighbours::within(&pa, &pb, &g.b, hi, 2 * cap) {
+                cand.extend(near.of_a.adj.iter().map(|x| x.0).filter(|&d| lo < d));
+                if cand.len() <= cap {
+                    cand.push(hi);
+                    cand.sort_by(f64::total_cmp);
+                    cand.dedup();
+                    // the first feasible candidate (the last one, hi, is feasible)
+                    let last = cand.len() as u64 - 1;
+                    let found = first_true(0, last, |i| {
+                        let delta = cand[i as usize];
+                        saturates_with(&pa, pb.len(), delta, &mut buf, |i, _, adj| {
+                            near.of_a.prefix(i, delta, adj)
+                        }) && saturates_with(&pb, pa.len(), delta, &mut buf, |j, _, adj| {
+                            near.of_b.prefix(j, delta, adj)
+                        })
+                    });
+                    return cand[found as usize];
+                }
             }
         }
     }
@@ -359,6 +441,72 @@ pub fn bottleneck(a: &[Bar], b: &[Bar]) -> f64 {
     f64::from_bits(first_true(from, hi.to_bits(), |bits| {
         test(f64::from_bits(bits))
     }))
+}
+
+/// Neighbour lists, CSR: `adj[first[i]..first[i + 1]]` holds `(d∞, j)` by increasing distance.
+struct Listed {
+    first: Vec<usize>,
+    adj: Vec<(f64, u32)>,
+}
+
+impl Listed {
+    /// Appends the neighbours of `i` within `delta`.
+    fn prefix(&self, i: usize, delta: f64, adj: &mut Vec<u32>) {
+        let list = &self.adj[self.first[i]..self.first[i + 1]];
+        adj.extend(list.iter().take_while(|x| x.0 <= delta).map(|x| x.1));
+    }
+}
+
+/// Every pair of A and B points within some δ, listed from both sides.
+struct Neighbours {
+    of_a: Listed,
+    of_b: Listed,
+}
+
+impl Neighbours {
+    /// The pairs within `delta` (found through `grid_b`, the grid of `pb`);
+    /// `None` when there are more than `cap`.
+    fn within(pa: &[Pt], pb: &[Pt], grid_b: &PlaneGrid, delta: f64, cap: usize) -> Option<Self> {
+        let by = |x: &(f64, u32), y: &(f64, u32)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1));
+        let mut first = Vec::with_capacity(pa.len() + 1);
+        let mut adj: Vec<(f64, u32)> = Vec::new();
+        first.push(0);
+        for p in pa {
+            let before = adj.len();
+            grid_b.within(pb, p, delta, |j| adj.push((p.dist(&pb[j]), j as u32)));
+            if adj.len() > cap {
+                return None;
+            }
+            adj[before..].sort_unstable_by(by);
+            first.push(adj.len());
+        }
+        // the transpose, by counting sort on j
+        let mut first_b = vec![0usize; pb.len() + 1];
+        for x in &adj {
+            first_b[x.1 as usize + 1] += 1;
+        }
+        for j in 0..pb.len() {
+            first_b[j + 1] += first_b[j];
+        }
+        let mut fill = first_b.clone();
+        let mut adj_b = vec![(0.0, 0u32); adj.len()];
+        for i in 0..pa.len() {
+            for &(d, j) in &adj[first[i]..first[i + 1]] {
+                adj_b[fill[j as usize]] = (d, i as u32);
+                fill[j as usize] += 1;
+            }
+        }
+        for j in 0..pb.len() {
+            adj_b[first_b[j]..first_b[j + 1]].sort_unstable_by(by);
+        }
+        Some(Neighbours {
+            of_a: Listed { first, adj },
+            of_b: Listed {
+                first: first_b,
+                adj: adj_b,
+            },
+        })
+    }
 }
 
 /// The smallest `x` in `[l, r]` with `f(x)`, for `f` monotone and `f(r)` true.
@@ -391,7 +539,7 @@ pub fn wasserstein1(a: &[Bar], b: &[Bar]) -> f64 {
     if pa.iter().chain(&pb).all(|p| p.b == b0) {
         return w1_on_a_line(&pa, &pb, b0);
     }
-    w1_min_cost_flow(&pa, &pb)
+    w1_network_simplex(&pa, &pb)
 }
 
 /// Drops the points that occur in both diagrams (as multisets), keeping the
@@ -507,235 +655,294 @@ fn w1_on_a_line(pa: &[Pt], pb: &[Pt], b0: f64) -> f64 {
     f0.max(0.0)
 }
 
-const UNSET: u32 = u32::MAX;
-const TO_DIAGONAL: u32 = u32::MAX - 1;
-
-/// Calls `f(j, d∞)` for each profitable partner `j` of `a` in `pb` (sorted by birth).
-fn for_each_profitable(a: &Pt, pb: &[Pt], max_half_b: f64, mut f: impl FnMut(usize, f64)) {
-    for j in birth_range(pb, a.k, a.half() + max_half_b) {
-        let d = a.dist(&pb[j]);
-        if d < a.half() + pb[j].half() {
-            f(j, d);
-        }
-    }
-}
-
-/// Candidate arcs kept per point (each A point's nearest B points, and each B
-/// point's nearest A points) before the optimality check adds what is missing.
-const NEAREST: usize = 8;
-
-/// W1 of two general diagrams as a min-cost flow, by successive shortest
-/// paths with Dijkstra and potentials.
+/// W1 of two general diagrams as an uncapacitated min-cost flow solved by
+/// the network simplex ([`NetworkSimplex`]), exact over *all* pairs.
 ///
 /// Network: a unit of supply at each A point, a unit of demand at each B
-/// point, and one diagonal node Δ of unlimited capacity; arcs `a → b` at
-/// `d∞(a, b)`, `a → Δ` at `pers_a/2`, `Δ → b` at `pers_b/2`. Only profitable
-/// pairs, `d∞(a, b) < (pers_a + pers_b)/2`, can matter: an optimal matching
-/// that uses another pair costs no less after sending both ends to the
-/// diagonal instead. Long bars make even that graph dense, so the flow is
-/// first solved on a few nearest candidates per point ([`NEAREST`]); its
-/// potentials then certify optimality on *every* profitable pair (LP
-/// duality: a feasible flow whose residual arcs all have non-negative
-/// reduced cost is optimal). Pairs that fail the check are added and the
-/// flow is solved again, until none fails: the result is that of the full
-/// graph. The distance is summed from the final matching itself.
-fn w1_min_cost_flow(pa: &[Pt], pb: &[Pt]) -> f64 {
+/// point, and the diagonal Δ as the root; spokes `a → Δ` at `pers_a/2` and
+/// `Δ → b` at `pers_b/2` (all to the diagonal: the starting basis), and arcs
+/// `a → b` at `d∞(a, b)`, added as needed. After each solve the potentials
+/// are checked on every pair at once by [`most_violating`] (the L∞ metric
+/// is the L1 metric in rotated coordinates, so the largest `π_b − d(a, b)`
+/// over each quadrant around `a` is a dominance maximum, found by a sweep);
+/// a pair whose reduced cost `d + π_a − π_b` is negative enters the network
+/// and the simplex continues from its last tree. When no pair is left, the
+/// flow is optimal for the complete bipartite network (LP duality: a
+/// feasible flow whose residual arcs all have non-negative reduced cost),
+/// whose optimum is W1. The distance is summed from the final flow itself.
+fn w1_network_simplex(pa: &[Pt], pb: &[Pt]) -> f64 {
     let (na, nb) = (pa.len(), pb.len());
-    let max_half_b = pb.iter().map(Pt::half).fold(0.0, f64::max);
-    let mut cand: Vec<Vec<(u32, f64)>> = vec![Vec::new(); na];
-    let mut near_b: Vec<[(f64, u32); NEAREST]> = vec![[(f64::INFINITY, UNSET); NEAREST]; nb];
-    let by_dist = |x: &(u32, f64), y: &(u32, f64)| x.1.total_cmp(&y.1);
-    for (i, a) in pa.iter().enumerate() {
-        let c = &mut cand[i];
-        for_each_profitable(a, pb, max_half_b, |j, d| {
-            c.push((j as u32, d));
-            let slot = &mut near_b[j];
-            if d < slot[NEAREST - 1].0 {
-                slot[NEAREST - 1] = (d, i as u32);
-                slot.sort_by(|x, y| x.0.total_cmp(&y.0));
-            }
-        });
-        if c.len() > NEAREST {
-            c.select_nth_unstable_by(NEAREST - 1, by_dist);
-            c.truncate(NEAREST);
-        }
-    }
-    for (j, slot) in near_b.iter().enumerate() {
-        for &(d, i) in slot.iter().filter(|x| x.1 != UNSET) {
-            let c = &mut cand[i as usize];
-            if !c.iter().any(|e| e.0 == j as u32) {
-                c.push((j as u32, d));
-            }
-        }
-    }
+    let root = na + nb;
     let scale = pa.iter().chain(pb).map(|p| p.d.abs()).fold(1.0, f64::max);
-    let tol = 1e-12 * scale;
-    loop {
-        let mut first = Vec::with_capacity(na + 1);
-        let mut arcs: Vec<(u32, f64)> = Vec::new();
-        first.push(0);
-        for c in &cand {
-            arcs.extend_from_slice(c);
-            first.push(arcs.len());
+    let eps = 1e-12 * scale;
+    // the starting arcs: each point's nearest profitable partners;
+    // `partners[i]`: the B points joined to A point i so far
+    let mut partners: Vec<Vec<u32>> = vec![Vec::new(); na];
+    let mut start: Vec<(f64, u32, u32, f64)> = Vec::new();
+    let (ga, gb) = (PlaneGrid::new(pa, &[pa, pb]), PlaneGrid::new(pb, &[pa, pb]));
+    let mut near = Vec::new();
+    let mut join = |i: u32, j: u32, d: f64, partners: &mut Vec<Vec<u32>>| {
+        let saving = pa[i as usize].half() + pb[j as usize].half() - d;
+        let known = &mut partners[i as usize];
+        if saving > 0.0 && !known.contains(&j) {
+            known.push(j);
+            start.push((saving, i, j, d));
         }
-        let flow = successive_shortest_paths(pa, pb, &first, &arcs);
-        let pot = &flow.pot;
-        let mut added = 0;
-        for (i, a) in pa.iter().enumerate() {
-            let c = &mut cand[i];
-            for_each_profitable(a, pb, max_half_b, |j, d| {
-                if d + pot[i] - pot[na + j] < -tol && !c.iter().any(|e| e.0 == j as u32) {
-                    c.push((j as u32, d));
-                    added += 1;
-                }
-            });
-        }
-        if added == 0 {
-            let mut total = 0.0;
-            for (i, &m) in flow.mate_a.iter().enumerate() {
-                total += match m {
-                    TO_DIAGONAL => pa[i].half(),
-                    j => pa[i].dist(&pb[j as usize]),
-                };
-            }
-            for (j, &m) in flow.mate_b.iter().enumerate() {
-                if m == UNSET {
-                    total += pb[j].half();
-                }
-            }
-            return total;
+    };
+    for (i, a) in pa.iter().enumerate() {
+        gb.nearest(pb, a, NEAREST_START, &mut near);
+        for &(d, j) in &near {
+            join(i as u32, j, d, &mut partners);
         }
     }
-}
-
-/// An optimal flow on the candidate arcs and its potentials (reduced costs
-/// `c(u, v) + pot[u] − pot[v] ≥ 0` on every residual arc).
-struct Flow {
-    mate_a: Vec<u32>,
-    mate_b: Vec<u32>,
-    pot: Vec<f64>,
-}
-
-/// The successive-shortest-path solve of [`w1_min_cost_flow`] on the arcs
-/// `arcs[first[i]..first[i + 1]]` of each A point `i`.
-///
-/// Start with every B point fed by Δ (the only feasible flow without A
-/// points), then add the A points one at a time, each by a shortest path to Δ
-/// in the residual network (Dijkstra, stopped when Δ's label is final). A
-/// shortest path ending at Δ never leaves Δ, and the new point has no
-/// incoming arc, so each step keeps the flow optimal (Ahuja, Magnanti &
-/// Orlin, *Network Flows*, §9.7). The arcs out of Δ are never searched; they
-/// keep non-negative reduced costs anyway, since Δ's potential grows at
-/// least as fast as any other node's.
-fn successive_shortest_paths(pa: &[Pt], pb: &[Pt], first: &[usize], arcs: &[(u32, f64)]) -> Flow {
-    use std::cmp::Reverse;
-    use std::collections::BinaryHeap;
-    let (na, nb) = (pa.len(), pb.len());
-    let delta = na + nb;
-    // node v: a = 0..na, b = na..na+nb, Δ = na+nb. Potential π(v) = pot[v] + lift
-    // (`lift` adds the same amount to every node at once).
-    let mut pot = vec![0.0; delta + 1];
-    for (j, p) in pb.iter().enumerate() {
-        pot[na + j] = p.half(); // b → Δ (the reverse of Δ feeding b) at −pers_b/2: reduced 0
+    for (j, b) in pb.iter().enumerate() {
+        ga.nearest(pa, b, NEAREST_START, &mut near);
+        for &(d, i) in &near {
+            join(i, j as u32, d, &mut partners);
+        }
     }
-    let mut lift = 0.0;
+    // a greedy matching on them, by the largest saving over the diagonal,
+    // is the starting tree: a matched a hangs below its b, whose spoke
+    // from Δ then carries no flow (pointing away from the root: strongly
+    // feasible)
+    start.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
     let mut mate_a = vec![UNSET; na];
-    let mut mate_b = vec![UNSET; nb]; // UNSET: fed by Δ
-    let mut dist = vec![f64::INFINITY; delta + 1];
-    let mut pred = vec![UNSET; delta + 1];
-    let mut done = vec![false; delta + 1];
-    let mut touched: Vec<usize> = Vec::new();
-    let mut heap: BinaryHeap<Reverse<(Total, u32)>> = BinaryHeap::new();
-    let mut settled: Vec<usize> = Vec::new();
-    // long bars first: a short bar that took a long bar's twin would only be
-    // displaced again
-    let mut order: Vec<usize> = (0..na).collect();
-    order.sort_by(|&x, &y| pa[y].half().total_cmp(&pa[x].half()));
-    for s in order {
-        // the new source's potential: its arcs get reduced cost ≥ 0
-        let mut p = pot[delta] + lift - pa[s].half();
-        for &(j, d) in &arcs[first[s]..first[s + 1]] {
-            p = p.max(pot[na + j as usize] + lift - d);
-        }
-        pot[s] = p - lift;
-        for &v in &touched {
-            dist[v] = f64::INFINITY;
-            pred[v] = UNSET;
-            done[v] = false;
-        }
-        touched.clear();
-        heap.clear();
-        settled.clear();
-        dist[s] = 0.0;
-        touched.push(s);
-        heap.push(Reverse((Total(0.0), s as u32)));
-        while let Some(Reverse((Total(du), u))) = heap.pop() {
-            let u = u as usize;
-            // Δ's label is final once nothing cheaper is left (this also
-            // settles ties in Δ's favour: consecutive frames give many)
-            if du >= dist[delta] {
-                break;
-            }
-            if done[u] {
-                continue;
-            }
-            done[u] = true;
-            settled.push(u);
-            let pu = pot[u];
-            let mut relax = |v: usize, cost: f64, heap: &mut BinaryHeap<_>| {
-                let nd = du + (cost + pu - pot[v]).max(0.0);
-                if nd < dist[v] {
-                    if dist[v].is_infinite() {
-                        touched.push(v);
-                    }
-                    dist[v] = nd;
-                    pred[v] = u as u32;
-                    heap.push(Reverse((Total(nd), v as u32)));
-                }
-            };
-            if u < na {
-                for &(j, d) in &arcs[first[u]..first[u + 1]] {
-                    if mate_a[u] != j {
-                        relax(na + j as usize, d, &mut heap);
-                    }
-                }
-                relax(delta, pa[u].half(), &mut heap);
-            } else {
-                let j = u - na;
-                match mate_b[j] {
-                    UNSET => relax(delta, -pb[j].half(), &mut heap),
-                    k => relax(k as usize, -pa[k as usize].dist(&pb[j]), &mut heap),
-                }
-            }
-        }
-        let reach = dist[delta];
-        debug_assert!(reach.is_finite(), "Δ is always reachable from a source");
-        // new potentials: π += min(dist, reach)
-        lift += reach;
-        for &v in &settled {
-            pot[v] += dist[v] - reach;
-        }
-        // augment: the arcs a → b on the path become matches
-        let last = pred[delta] as usize;
-        if last < na {
-            mate_a[last] = TO_DIAGONAL;
-        }
-        let mut v = last;
-        while v != s {
-            let u = pred[v] as usize;
-            if v >= na {
-                mate_b[v - na] = u as u32;
-                mate_a[u] = (v - na) as u32;
-            }
-            v = u;
+    let mut mate_b = vec![UNSET; nb];
+    for &(_, i, j, _) in &start {
+        if mate_a[i as usize] == UNSET && mate_b[j as usize] == UNSET {
+            mate_a[i as usize] = j;
+            mate_b[j as usize] = i;
         }
     }
-    Flow {
-        mate_a,
-        mate_b,
-        pot,
+    let tree: Vec<TreeArc> = (0..na)
+        .map(|i| match mate_a[i] {
+            UNSET => TreeArc {
+                parent: root,
+                toward_parent: true,
+                cost: pa[i].half(),
+                flow: 1,
+            },
+            j => TreeArc {
+                parent: na + j as usize,
+                toward_parent: true,
+                cost: pa[i].dist(&pb[j as usize]),
+                flow: 1,
+            },
+        })
+        .chain((0..nb).map(|j| TreeArc {
+            parent: root,
+            toward_parent: false,
+            cost: pb[j].half(),
+            flow: (mate_b[j] == UNSET) as i64,
+        }))
+        .collect();
+    let mut ns = NetworkSimplex::from_tree(&tree);
+    for (i, &j) in mate_a.iter().enumerate() {
+        if j != UNSET {
+            ns.add_arc(i, root, pa[i].half());
+        }
+    }
+    for &(_, i, j, d) in &start {
+        if mate_a[i as usize] != j {
+            ns.add_arc(i as usize, na + j as usize, d);
+        }
+    }
+    ns.solve(eps);
+    let sweep = QuadrantSweep::new(pa, pb);
+    let (mut found, mut entering) = (Vec::new(), Vec::new());
+    loop {
+        let pi = ns.potentials();
+        sweep.most_violating(&pi[..na], &pi[na..na + nb], &mut found);
+        entering.clear();
+        for &(i, j) in &found {
+            let (iu, ju) = (i as usize, j as usize);
+            let d = pa[iu].dist(&pb[ju]);
+            // −eps/2: an arc already in the network is within −eps
+            if d + pi[iu] - pi[na + ju] < -0.5 * eps && !partners[iu].contains(&j) {
+                partners[iu].push(j);
+                entering.push((iu, na + ju, d));
+            }
+        }
+        for &(s, t, d) in &entering {
+            ns.add_arc(s, t, d);
+        }
+        if entering.is_empty() {
+            break;
+        }
+        ns.solve(eps);
+    }
+    (0..ns.arcs())
+        .map(|e| {
+            let (s, t) = ns.ends(e);
+            match ns.flow(e) {
+                0 => 0.0,
+                f if s < na && t < na + nb => f as f64 * pa[s].dist(&pb[t - na]),
+                f if s < na => f as f64 * pa[s].half(),
+                f => f as f64 * pb[t - na].half(),
+            }
+        })
+        .sum()
+}
+
+/// The four quadrant sweeps of [`w1_network_simplex`]'s optimality check, in
+/// the rotated coordinates `u = (b + d)/2`, `w = (d − b)/2`, where
+/// `d∞(a, b) = |Δu| + |Δw|`.
+struct QuadrantSweep {
+    /// (u, w) of the A points, then of the B points.
+    a: Vec<(f64, f64)>,
+    b: Vec<(f64, f64)>,
+    /// Ranks of w over A ∪ B (equal values share a rank).
+    rank_a: Vec<u32>,
+    rank_b: Vec<u32>,
+    ranks: usize,
+    /// All points by increasing u, the B points of a tie first: `(is_a, index)`.
+    order: Vec<(bool, u32)>,
+}
+
+impl QuadrantSweep {
+    fn new(pa: &[Pt], pb: &[Pt]) -> Self {
+        let rot = |p: &Pt| ((p.b + p.d) / 2.0, (p.d - p.b) / 2.0);
+        let a: Vec<(f64, f64)> = pa.iter().map(rot).collect();
+        let b: Vec<(f64, f64)> = pb.iter().map(rot).collect();
+        let mut ws: Vec<f64> = a.iter().chain(&b).map(|x| x.1).collect();
+        ws.sort_by(f64::total_cmp);
+        ws.dedup();
+        let rank = |w: f64| ws.partition_point(|&x| x < w) as u32;
+        let rank_a = a.iter().map(|x| rank(x.1)).collect();
+        let rank_b = b.iter().map(|x| rank(x.1)).collect();
+        let mut order: Vec<(bool, u32)> = (0..a.len() as u32)
+            .map(|i| (true, i))
+            .chain((0..b.len() as u32).map(|j| (false, j)))
+            .collect();
+        let u_of = |&(is_a, k): &(bool, u32)| {
+            if is_a {
+                a[k as usize].0
+            } else {
+                b[k as usize].0
+            }
+        };
+        order.sort_by(|x, y| u_of(x).total_cmp(&u_of(y)).then(x.0.cmp(&y.0)));
+        QuadrantSweep {
+            a,
+            b,
+            rank_a,
+            rank_b,
+            ranks: ws.len(),
+            order,
+        }
+    }
+
+    /// For each A point `i`, the B point `j` with the largest `π_b[j] − d(a_i, b_j)`
+    /// in each quadrant around `a_i` (boundaries belong to both sides), when it
+    /// beats `π_a[i]`, i.e. its reduced cost is negative (up to round-off; the
+    /// caller checks with the exact distance): `(i, j)` into `out`.
+    fn most_violating(&self, pi_a: &[f64], pi_b: &[f64], out: &mut Vec<(u32, u32)>) {
+        out.clear();
+        let mut low = MaxFenwick::new(self.ranks);
+        let mut high = MaxFenwick::new(self.ranks);
+        let top = self.ranks as u32 - 1;
+        // forward: b with u_b ≤ u_a; backward: u_b ≥ u_a (ties: B before A
+        // in the forward order, so the backward pass visits A before B at a tie
+        // and must insert the B points of a tie first: done by grouping)
+        for forward in [true, false] {
+            low.clear();
+            high.clear();
+            let su = if forward { 1.0 } else { -1.0 };
+            let mut k = 0;
+            let n = self.order.len();
+            while k < n {
+                // the group of equal u
+                let idx = |k: usize| if forward { k } else { n - 1 - k };
+                let u0 = self.u(self.order[idx(k)]);
+                let mut e = k;
+                while e < n && self.u(self.order[idx(e)]) == u0 {
+                    e += 1;
+                }
+                for t in k..e {
+                    if let (false, j) = self.order[idx(t)] {
+                        let (u, w) = self.b[j as usize];
+                        let r = self.rank_b[j as usize];
+                        let base = pi_b[j as usize] + su * u;
+                        low.insert(r, base + w, j);
+                        high.insert(top - r, base - w, j);
+                    }
+                }
+                for t in k..e {
+                    if let (true, i) = self.order[idx(t)] {
+                        let (u, w) = self.a[i as usize];
+                        let r = self.rank_a[i as usize];
+                        let lim = pi_a[i as usize] + su * u;
+                        if let Some((v, j)) = low.max_upto(r) {
+                            if v - w > lim {
+                                out.push((i, j));
+                            }
+                        }
+                        if let Some((v, j)) = high.max_upto(top - r) {
+                            if v + w > lim {
+                                out.push((i, j));
+                            }
+                        }
+                    }
+                }
+                k = e;
+            }
+        }
+    }
+
+    fn u(&self, (is_a, k): (bool, u32)) -> f64 {
+        if is_a {
+            self.a[k as usize].0
+        } else {
+            self.b[k as usize].0
+        }
     }
 }
+
+/// A Fenwick tree of prefix maxima with the index of the maximum.
+struct MaxFenwick {
+    t: Vec<(f64, u32)>,
+}
+
+impl MaxFenwick {
+    fn new(n: usize) -> Self {
+        MaxFenwick {
+            t: vec![(f64::NEG_INFINITY, UNSET); n + 1],
+        }
+    }
+
+    fn clear(&mut self) {
+        self.t.fill((f64::NEG_INFINITY, UNSET));
+    }
+
+    fn insert(&mut self, rank: u32, v: f64, id: u32) {
+        let mut k = rank as usize + 1;
+        while k < self.t.len() {
+            if v > self.t[k].0 {
+                self.t[k] = (v, id);
+            }
+            k += k & k.wrapping_neg();
+        }
+    }
+
+    /// The maximum over ranks `0..=rank`, if any was inserted.
+    fn max_upto(&self, rank: u32) -> Option<(f64, u32)> {
+        let mut k = rank as usize + 1;
+        let mut best = (f64::NEG_INFINITY, UNSET);
+        while k > 0 {
+            if self.t[k].0 > best.0 {
+                best = self.t[k];
+            }
+            k -= k & k.wrapping_neg();
+        }
+        (best.1 != UNSET).then_some(best)
+    }
+}
+
+/// Nearest partners per point (both ways) among the starting arcs of
+/// [`w1_network_simplex`]; the optimality check adds what is missing.
+const NEAREST_START: usize = 4;
+
+const UNSET: u32 = u32::MAX;
 
 /// The 1-Wasserstein distance by the dense Hungarian algorithm on each
 /// connected component of the profitable pairs: O(n³), slow on large

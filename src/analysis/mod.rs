@@ -20,6 +20,7 @@ pub mod figures;
 pub mod filtration;
 pub mod indicators;
 pub mod network;
+mod network_simplex;
 pub mod region;
 pub mod run;
 pub mod warning;
