@@ -471,6 +471,11 @@ impl Engine<'_> {
                         .rev()
                         .find(|&(&j, &dv)| dv <= d && mark[j as usize] <= d);
                     hit.is_some_and(|(&j, &dv)| {
+                        // both other edges shorter: uv is the triangle's only
+                        // facet of value d, hence its zero-pivot facet
+                        if dv < d && mark[j as usize] < d && map.is_none() {
+                            return true;
+                        }
                         let c = Cofacet {
                             value: d,
                             index: 0,
