@@ -219,6 +219,8 @@ pub fn grid_for(o: &FiltrationOptions) -> Grid {
 struct Done {
     time: f64,
     step: u64,
+    /// The frame's entry of `barcodes.json`.
+    json: String,
     net: Network,
     barcode: Barcode,
     plot: bool,
@@ -361,103 +363,134 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         start_ns: selected[0],
         end_ns: selected[selected.len() - 1] + 1,
     };
-    let mut frames = log.frames(window)?;
+    let frames = log.frames(window)?;
     let mut series: Vec<Indicators> = Vec::with_capacity(selected.len());
     let mut plots: Vec<Done> = Vec::new();
     let mut prev: Option<Barcode> = None;
     let mut first_frame = true;
     let batch = opts.batch.max(1);
-    loop {
-        let mut chunk: Vec<Frame> = Vec::with_capacity(batch);
-        for f in frames.by_ref() {
-            let f = f?;
-            if wanted.contains(&time_to_ns(f.time).unwrap_or(u64::MAX)) {
-                chunk.push(f);
-                if chunk.len() == batch {
-                    break;
+    // A reader thread decodes the next batch while this one is analysed
+    // (one batch ahead), so the log's serial decoding overlaps the parallel work.
+    std::thread::scope(|scope| -> Result<(), AnalysisError> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Vec<Frame>, AnalysisError>>(1);
+        let wanted = &wanted;
+        scope.spawn(move || {
+            let mut frames = frames;
+            loop {
+                let mut chunk: Vec<Frame> = Vec::with_capacity(batch);
+                for f in frames.by_ref() {
+                    match f {
+                        Ok(f) => {
+                            if wanted.contains(&time_to_ns(f.time).unwrap_or(u64::MAX)) {
+                                chunk.push(f);
+                                if chunk.len() == batch {
+                                    break;
+                                }
+                            }
+                        }
+                        Err(e) => {
+                            let _ = tx.send(Err(e.into()));
+                            return;
+                        }
+                    }
+                }
+                // an empty chunk ends the stream; a closed channel means the
+                // consumer stopped early (an error downstream)
+                let last = chunk.is_empty();
+                if tx.send(Ok(chunk)).is_err() || last {
+                    return;
                 }
             }
-        }
-        if chunk.is_empty() {
-            break;
-        }
-        let done: Vec<Result<Done, AnalysisError>> = chunk
-            .par_iter()
-            .map(|f| {
-                let net = network::build(f, radius, &net_opts);
-                let barcode =
-                    filtration::barcode(&net, &fo).map_err(|source| AnalysisError::Topo {
-                        time: f.time,
-                        source,
-                    })?;
-                let plot = plot_ns.contains(&time_to_ns(f.time).unwrap_or(0));
-                let particles = if plot {
-                    let p = &f.particles;
-                    (0..p.x.len().min(p.y.len()))
-                        .filter(|&i| region.contains(p.x[i] as f64, p.y[i] as f64))
-                        .map(|i| {
-                            (
-                                [p.x[i] as f64, p.y[i] as f64],
-                                radius.get(i).copied().unwrap_or(0.0),
-                            )
-                        })
-                        .collect()
-                } else {
-                    vec![]
-                };
-                Ok(Done {
-                    time: f.time,
-                    step: f.step,
-                    net,
-                    barcode,
-                    plot,
-                    particles,
-                })
-            })
-            .collect();
-        drop(chunk);
-        let done: Vec<Done> = done.into_iter().collect::<Result<_, _>>()?;
-        let inds: Vec<Indicators> = (0..done.len())
-            .into_par_iter()
-            .map(|i| {
-                let d = &done[i];
-                let p = if !opts.distances {
-                    None
-                } else if i == 0 {
-                    prev.as_ref()
-                } else {
-                    Some(&done[i - 1].barcode)
-                };
-                indicators::compute(
-                    d.time,
-                    d.step,
-                    d.net.len(),
-                    d.net.edges.len(),
-                    d.net.mean_force(),
-                    &d.barcode,
-                    p,
-                    &grid,
-                )
-            })
-            .collect();
-        for (d, ind) in done.iter().zip(&inds) {
-            let mut obj = json!({"time": d.time, "step": d.step, "nodes": d.net.len(), "edges": d.net.edges.len(),
-                "mean_diameter_mm": d.net.mean_diameter() * 1e3});
-            if let (Value::Object(m), Value::Object(b)) = (&mut obj, d.barcode.to_json()) {
-                m.extend(b);
+        });
+        for chunk in rx {
+            let chunk = chunk?;
+            if chunk.is_empty() {
+                break;
             }
-            bj.put(if first_frame { "  " } else { ",\n  " })?;
-            first_frame = false;
-            bj.put(&obj.to_string())?;
-            csv.put(&indicators::csv_row(ind))?;
-            csv.put("\n")?;
+            let done: Vec<Result<Done, AnalysisError>> = chunk
+                .par_iter()
+                .map(|f| {
+                    let net = network::build(f, radius, &net_opts);
+                    let barcode = filtration::barcode(&net, &fo).map_err(|source| {
+                        AnalysisError::Topo {
+                            time: f.time,
+                            source,
+                        }
+                    })?;
+                    let plot = plot_ns.contains(&time_to_ns(f.time).unwrap_or(0));
+                    let particles = if plot {
+                        let p = &f.particles;
+                        (0..p.x.len().min(p.y.len()))
+                            .filter(|&i| region.contains(p.x[i] as f64, p.y[i] as f64))
+                            .map(|i| {
+                                (
+                                    [p.x[i] as f64, p.y[i] as f64],
+                                    radius.get(i).copied().unwrap_or(0.0),
+                                )
+                            })
+                            .collect()
+                    } else {
+                        vec![]
+                    };
+                    // the frame's barcodes.json entry, built here in parallel
+                    let mut obj = json!({"time": f.time, "step": f.step, "nodes": net.len(), "edges": net.edges.len(),
+                        "mean_diameter_mm": net.mean_diameter() * 1e3});
+                    if let (Value::Object(m), Value::Object(b)) = (&mut obj, barcode.to_json()) {
+                        m.extend(b);
+                    }
+                    Ok(Done {
+                        time: f.time,
+                        step: f.step,
+                        json: obj.to_string(),
+                        net,
+                        barcode,
+                        plot,
+                        particles,
+                    })
+                })
+                .collect();
+            drop(chunk);
+            let done: Vec<Done> = done.into_iter().collect::<Result<_, _>>()?;
+            let inds: Vec<(Indicators, String)> = (0..done.len())
+                .into_par_iter()
+                .map(|i| {
+                    let d = &done[i];
+                    let p = if !opts.distances {
+                        None
+                    } else if i == 0 {
+                        prev.as_ref()
+                    } else {
+                        Some(&done[i - 1].barcode)
+                    };
+                    let ind = indicators::compute(
+                        d.time,
+                        d.step,
+                        d.net.len(),
+                        d.net.edges.len(),
+                        d.net.mean_force(),
+                        &d.barcode,
+                        p,
+                        &grid,
+                    );
+                    let row = indicators::csv_row(&ind);
+                    (ind, row)
+                })
+                .collect();
+            for (d, (_, row)) in done.iter().zip(&inds) {
+                bj.put(if first_frame { "  " } else { ",\n  " })?;
+                first_frame = false;
+                bj.put(&d.json)?;
+                csv.put(row)?;
+                csv.put("\n")?;
+            }
+            bar.inc(done.len() as u64);
+            series.extend(inds.into_iter().map(|(ind, _)| ind));
+            let mut done = done;
+            prev = done.last().map(|d| d.barcode.clone());
+            plots.extend(done.drain(..).filter(|d| d.plot));
         }
-        bar.inc(done.len() as u64);
-        series.extend(inds);
-        let mut done = done;
-        prev = done.last().map(|d| d.barcode.clone());
-        plots.extend(done.drain(..).filter(|d| d.plot));
-    }
+        Ok(())
+    })?;
     bar.finish_and_clear();
     bj.put("\n]}\n")?;
     let mut files = vec![bj.finish()?, csv.finish()?];
