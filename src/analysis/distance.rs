@@ -11,11 +11,12 @@
 //!   from below: `max_p min(pers_p/2, distance to p's nearest partner)` is a
 //!   lower bound and itself a candidate; doubling from it finds an upper
 //!   bracket (tests below the answer are cheap: they fail at the first forced
-//!   point without a partner). The candidates inside the bracket are then
-//!   listed, with every pair within the bracket sorted by distance per point,
-//!   so each test of the binary search takes prefixes of those lists; when
-//!   there are too many, the search runs over the ordered doubles of the
-//!   bracket instead (feasibility only changes at a candidate, so the
+//!   point without a partner). Off a line, the candidates inside the
+//!   bracket are then listed, with every pair within the bracket sorted by
+//!   distance per point, so each test of the binary search takes prefixes of
+//!   those lists; on a line (cheap tests, crowded deaths) or when there are
+//!   too many, the search runs over the ordered doubles of the bracket
+//!   instead (feasibility only changes at a candidate, so the
 //!   smallest feasible double *is* the candidate). Feasibility: the points
 //!   with `(d − b)/2 > δ` on each side must be matched to the other side; by
 //!   the Mendelsohn–Dulmage theorem it suffices to saturate each side's
@@ -358,89 +359,94 @@ pub fn bottleneck(a: &[Bar], b: &[Bar]) -> f64 {
         b: PlaneGrid::new(&pb, &[&pa, &pb]),
     });
     let mut buf = Scratch::default();
-    let mut test = |delta: f64| feasible(&pa, &pb, delta, grids.as_ref(), &mut buf);
-    let mut lo = hi / 2.0;
-    let mut bracketed = false;
-    if let Some(g) = &grids {
-        // every point goes to the diagonal or to a point of the other side,
-        // so the answer is at least max_p min(pers_p/2, nearest partner of p)
-        // (a candidate value itself); bracket it by doubling from there, as
-        // tests below the answer are cheap (they fail at the first forced
-        // point without a partner)
-        let mut near = Vec::new();
-        let mut lb: f64 = 0.0;
-        for (from, to, grid) in [(&pa, &pb, &g.b), (&pb, &pa, &g.a)] {
-            for p in from.iter() {
-                if p.half() > lb {
+    // every point goes to the diagonal or to a point of the other side, so
+    // the answer is at least max_p min(pers_p/2, nearest partner of p), a
+    // candidate value itself
+    let mut near = Vec::new();
+    let mut lb: f64 = 0.0;
+    for (from, to, grid) in [
+        (&pa, &pb, grids.as_ref().map(|g| &g.b)),
+        (&pb, &pa, grids.as_ref().map(|g| &g.a)),
+    ] {
+        for p in from.iter() {
+            if p.half() <= lb {
+                continue;
+            }
+            let nearest = match grid {
+                Some(grid) => {
                     grid.nearest(to, p, 1, &mut near);
-                    lb = lb.max(near.first().map_or(p.half(), |x| x.0.min(p.half())));
+                    near.first().map(|x| x.0)
                 }
-            }
-        }
-        if test(lb) {
-            return lb;
-        }
-        lo = lb;
-        let all = hi;
-        hi = (2.0 * lb).max(all * 2f64.powi(-20)).min(all);
-        while !test(hi) {
-            lo = hi;
-            hi = (2.0 * hi).min(all);
-        }
-        bracketed = true;
-    } else {
-        // bracket the answer by halving from the all-to-diagonal bound: (lo, hi]
-        for _ in 0..40 {
-            if !test(lo) {
-                bracketed = true;
-                break;
-            }
-            hi = lo;
-            lo /= 2.0;
+                None => nearest_on_a_line(to, p),
+            };
+            lb = lb.max(nearest.map_or(p.half(), |d| d.min(p.half())));
         }
     }
-    if bracketed {
-        if let Some(g) = &grids {
-            // the answer is one of the candidate values (a half-persistence or
-            // a pair distance, computed with the feasibility test's own
-            // expressions) in (lo, hi]: binary search over them when few
-            let mut cand: Vec<f64> = pa
-                .iter()
-                .chain(&pb)
-                .map(Pt::half)
-                .filter(|&h| lo < h && h <= hi)
-                .collect();
-            let cap = 16 * (pa.len() + pb.len());
-            // every pair within hi, listed once per side by distance: the
-            // tests below then take prefixes instead of range queries
-            if let Some(near) = Neighbours::within(&pa, &pb, &g.b, hi, 2 * cap) {
-                cand.extend(near.of_a.adj.iter().map(|x| x.0).filter(|&d| lo < d));
-                if cand.len() <= cap {
-                    cand.push(hi);
-                    cand.sort_by(f64::total_cmp);
-                    cand.dedup();
-                    // the first feasible candidate (the last one, hi, is feasible)
-                    let last = cand.len() as u64 - 1;
-                    let found = first_true(0, last, |i| {
-                        let delta = cand[i as usize];
-                        saturates_with(&pa, pb.len(), delta, &mut buf, |i, _, adj| {
-                            near.of_a.prefix(i, delta, adj)
-                        }) && saturates_with(&pb, pa.len(), delta, &mut buf, |j, _, adj| {
-                            near.of_b.prefix(j, delta, adj)
-                        })
-                    });
-                    return cand[found as usize];
-                }
+    if feasible(&pa, &pb, lb, grids.as_ref(), &mut buf) {
+        return lb;
+    }
+    // bracket (lo, hi] by doubling from the bound: tests below the answer
+    // are cheap (they fail at the first forced point without a partner)
+    let all = hi;
+    let mut lo = lb;
+    hi = (2.0 * lb).max(all * 2f64.powi(-20)).min(all);
+    while !feasible(&pa, &pb, hi, grids.as_ref(), &mut buf) {
+        lo = hi;
+        hi = (2.0 * hi).min(all);
+    }
+    // the answer is one of the candidate values in (lo, hi]: binary search
+    // over them when few (on a line a test is a linear sweep, cheaper than
+    // listing the many pair distances of the bracket: deaths crowd)
+    if let Some(g) = &grids {
+        let mut cand: Vec<f64> = pa
+            .iter()
+            .chain(&pb)
+            .map(Pt::half)
+            .filter(|&h| lo < h && h <= hi)
+            .collect();
+        let cap = 16 * (pa.len() + pb.len());
+        // every pair within hi, listed once per side by distance: the tests
+        // then take prefixes instead of range queries
+        if let Some(near) = Neighbours::within(&pa, &pb, &g.b, hi, 2 * cap) {
+            cand.extend(near.of_a.adj.iter().map(|x| x.0).filter(|&d| lo < d));
+            if cand.len() <= cap {
+                return first_candidate(cand, hi, |delta| {
+                    saturates_with(&pa, pb.len(), delta, &mut buf, |i, _, adj| {
+                        near.of_a.prefix(i, delta, adj)
+                    }) && saturates_with(&pb, pa.len(), delta, &mut buf, |j, _, adj| {
+                        near.of_b.prefix(j, delta, adj)
+                    })
+                });
             }
         }
     }
-    // the doubles in (lo, hi], or in [0, hi] when the answer is below 2^-40 of
-    // the bound (or 0: the diagrams agree); non-negative doubles order like
-    // their bit patterns
-    let from = if bracketed { lo.to_bits() + 1 } else { 0 };
-    f64::from_bits(first_true(from, hi.to_bits(), |bits| {
-        test(f64::from_bits(bits))
+    // on a line, or too many candidates: the doubles in (lo, hi]
+    // (non-negative doubles order like their bit patterns)
+    f64::from_bits(first_true(lo.to_bits() + 1, hi.to_bits(), |bits| {
+        feasible(&pa, &pb, f64::from_bits(bits), grids.as_ref(), &mut buf)
     }))
+}
+
+/// The smallest of `cand` and `hi` at which the monotone `test` holds,
+/// given that it holds at `hi`.
+fn first_candidate(mut cand: Vec<f64>, hi: f64, mut test: impl FnMut(f64) -> bool) -> f64 {
+    cand.push(hi);
+    cand.sort_by(f64::total_cmp);
+    cand.dedup();
+    let last = cand.len() as u64 - 1;
+    cand[first_true(0, last, |i| test(cand[i as usize])) as usize]
+}
+
+/// The distance from `p` to its nearest point of `to` (sorted by key, all
+/// with `p`'s birth), if any.
+fn nearest_on_a_line(to: &[Pt], p: &Pt) -> Option<f64> {
+    let i = to.partition_point(|q| q.k < p.k);
+    let after = to.get(i).map(|q| p.dist(q));
+    let before = i.checked_sub(1).map(|k| p.dist(&to[k]));
+    match (after, before) {
+        (Some(x), Some(y)) => Some(x.min(y)),
+        (x, y) => x.or(y),
+    }
 }
 
 /// Neighbour lists, CSR: `adj[first[i]..first[i + 1]]` holds `(d∞, j)` by increasing distance.
