@@ -29,7 +29,7 @@
 //!   trick") solves it exactly in O(n log n). Otherwise it is an
 //!   uncapacitated min-cost flow (each point of A to a point of B or to the
 //!   diagonal) solved exactly by the network simplex
-//!   ([`super::network_simplex`]) on a growing set of arcs: each point's
+//!   (`analysis::network_simplex`) on a growing set of arcs: each point's
 //!   nearest partners first, from a greedy matching as the starting tree;
 //!   then the potentials are checked on *all* n·m pairs at once, in
 //!   O(n log n), since the L∞ metric is the L1 metric in the rotated

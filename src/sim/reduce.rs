@@ -21,7 +21,7 @@ pub struct Incidence {
 }
 
 impl Incidence {
-    /// Build for `n` particles from the pair columns (slot k = (i[k], j[k])).
+    /// Build for `n` particles from the pair columns (slot k is the pair `(i[k], j[k])`).
     pub fn build(n: usize, i: &[u32], j: &[u32]) -> Self {
         let mut start = vec![0u32; n + 1];
         for (&a, &b) in i.iter().zip(j) {
