@@ -7,7 +7,7 @@ use slope::sim::{World, WorldOptions};
 mod common;
 
 fn run(threads: usize, steps: u64) -> World {
-    // 2000 particles give ~5000 pairs: several parallel chunks of 512.
+    // 2000 particles give ~5000 pairs: several parallel chunks per thread.
     let mut raw = presets::lattice_pile(2000);
     raw.run.dt = None;
     raw.run.dt_fraction = Some(0.2);
@@ -48,31 +48,14 @@ fn one_and_two_threads_give_identical_bytes() {
 
 #[test]
 fn bonded_slope_under_the_plate_is_identical_for_one_and_two_threads() {
-    use slope::cli_sim::read_checkpoint;
-    use slope::config::parse_toml;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("recordings/paper-packed/packed.mcap");
-    let ck = read_checkpoint(&path, None).unwrap();
     let run = |threads: usize, every_step_outputs: bool| {
-        let mut raw = parse_toml(&ck.scene_toml, "packed").unwrap();
-        raw.plate = Some(slope::config::raw::RawPlate {
-            material: "steel".into(),
-            width: 0.01,
-            height: 0.005,
-            bottom_center: [-0.0625, 0.0929],
-            velocity: [0.0, -0.5],
-            t_start: 0.0,
-            t_stop: 1.0,
-        });
-        let mut w = World::restore(
-            Scene::resolve(raw).unwrap(),
-            &ck,
+        let mut w = common::packed_slope_under_plate(
+            0.5,
             WorldOptions {
                 threads,
                 ..WorldOptions::default()
             },
-        )
-        .unwrap();
+        );
         w.set_contact_outputs_every_step(every_step_outputs);
         w.run_steps(3000).unwrap();
         w

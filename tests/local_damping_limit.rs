@@ -3,33 +3,18 @@
 //! alpha = 0.7 a dt just under the lowered limit runs, and a dt that the
 //! undamped bond limit would accept (0.96 of it) blows up.
 
-use slope::cli_sim::read_checkpoint;
-use slope::config::{parse_toml, Scene};
+mod common;
+
 use slope::sim::{SimError, World, WorldOptions};
 
 fn loaded_slope(force_dt: bool) -> World {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("recordings/paper-packed/packed.mcap");
-    let ck = read_checkpoint(&path, None).unwrap();
-    let mut raw = parse_toml(&ck.scene_toml, "packed").unwrap();
-    raw.plate = Some(slope::config::raw::RawPlate {
-        material: "steel".into(),
-        width: 0.01,
-        height: 0.005,
-        bottom_center: [-0.0625, 0.0929],
-        velocity: [0.0, -0.05],
-        t_start: 0.0,
-        t_stop: 1.0,
-    });
-    let mut w = World::restore(
-        Scene::resolve(raw).unwrap(),
-        &ck,
+    let mut w = common::packed_slope_under_plate(
+        0.05,
         WorldOptions {
             force_dt,
             ..WorldOptions::default()
         },
-    )
-    .unwrap();
+    );
     w.set_local_damping(0.7).unwrap();
     w
 }

@@ -22,6 +22,18 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// Writer options of a log made by copying messages (`slope-topo recover`,
+/// `export-viz`): the recorder's zstd level and chunk size, one thread.
+pub fn copy_write_options() -> WriteOptions {
+    let o = McapOptions::default();
+    WriteOptions::new()
+        .compression(Some(Compression::Zstd))
+        .compression_threads(0)
+        .chunk_size(Some(o.chunk_size))
+        .compression_level(o.compression_level)
+        .profile("")
+}
+
 /// Options of [`McapSink`].
 #[derive(Debug, Clone)]
 pub struct McapOptions {

@@ -19,7 +19,7 @@ pub mod synthetic;
 mod topic;
 
 pub use error::RecordError;
-pub use mcap_sink::{McapOptions, McapSink};
+pub use mcap_sink::{copy_write_options, McapOptions, McapSink};
 pub use memory::MemorySink;
 pub use message::{DecodeError, Record};
 pub use sink::{RunOutcome, RunStatus, Sink};

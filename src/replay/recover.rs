@@ -5,7 +5,6 @@ use super::scan::{scan, Place, StopKind, Visitor};
 use super::ReplayError;
 use crate::record::{RunOutcome, RunStatus, RUN_METADATA};
 use mcap::records::{MessageHeader, Metadata, Record as McapRecord};
-use mcap::{Compression, WriteOptions};
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;
@@ -181,13 +180,7 @@ pub fn recover(
         source,
     };
     let file = File::create(output).map_err(ReplayError::io(&out_display))?;
-    let out = WriteOptions::new()
-        .compression(Some(Compression::Zstd))
-        .compression_threads(0)
-        // The chunking and zstd level of the recorder (McapSink).
-        .chunk_size(Some(crate::record::McapOptions::default().chunk_size))
-        .compression_level(crate::record::McapOptions::default().compression_level)
-        .profile("")
+    let out = crate::record::copy_write_options()
         .create(BufWriter::new(file))
         .map_err(write_err)?;
     let mut copy = Copy {

@@ -146,15 +146,8 @@ pub fn choose(
         critical,
         dt,
     };
-    if dt > critical * (1.0 + 1e-12) && !force {
-        return Err(UnstableTimeStep {
-            dt,
-            critical,
-            ratio: dt / critical,
-            rayleigh,
-            bond: bond_limit,
-            damping,
-        });
+    if !force {
+        limits.check()?;
     }
     Ok(limits)
 }

@@ -361,19 +361,14 @@ impl World {
                 "dt fraction {fraction} must be a number > 0"
             )));
         }
-        let dt = fraction * self.limits.critical;
-        if dt > self.limits.critical * (1.0 + 1e-12) && !force {
-            return Err(timestep::UnstableTimeStep {
-                dt,
-                critical: self.limits.critical,
-                ratio: fraction,
-                rayleigh: self.limits.rayleigh,
-                bond: self.limits.bond,
-                damping: self.limits.damping,
-            }
-            .into());
+        let limits = TimeStepLimits {
+            dt: fraction * self.limits.critical,
+            ..self.limits
+        };
+        if !force {
+            limits.check()?;
         }
-        self.limits.dt = dt;
+        self.limits = limits;
         self.scene.raw.run.dt = None;
         self.scene.raw.run.dt_fraction = Some(fraction);
         self.scene.run.time_step = crate::config::TimeStep::Fraction(fraction);

@@ -12,7 +12,7 @@ use crate::record::{finite, pb, Record, Topic, CODE_VERSION};
 use crate::replay::{Frames, Log, Window};
 use mcap::records::{op, Metadata, Record as McapRecord};
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
-use mcap::{Attachment, Compression, WriteOptions};
+use mcap::Attachment;
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::fs::File;
 use std::io::{BufWriter, Read};
@@ -263,13 +263,7 @@ pub fn export_viz(
         source,
     };
     let file = File::create(output).map_err(io_out)?;
-    let out = WriteOptions::new()
-        .compression(Some(Compression::Zstd))
-        .compression_threads(0)
-        // The chunking and zstd level of the recorder (McapSink).
-        .chunk_size(Some(crate::record::McapOptions::default().chunk_size))
-        .compression_level(crate::record::McapOptions::default().compression_level)
-        .profile("")
+    let out = crate::record::copy_write_options()
         .library(format!(
             "slope {CODE_VERSION} export-viz (mcap {})",
             mcap::VERSION

@@ -68,3 +68,24 @@ pub fn state_bits(w: &World) -> Vec<u64> {
     v.push(w.step);
     v
 }
+
+/// The committed packed paper slope with a 10 mm steel plate just above the
+/// crest at B, moving down at `speed_m_s` (m/s), restored with `opts`.
+pub fn packed_slope_under_plate(speed_m_s: f64, opts: slope::sim::WorldOptions) -> World {
+    use slope::cli_sim::read_checkpoint;
+    use slope::config::{parse_toml, Scene};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("recordings/paper-packed/packed.mcap");
+    let ck = read_checkpoint(&path, None).unwrap();
+    let mut raw = parse_toml(&ck.scene_toml, "packed").unwrap();
+    raw.plate = Some(RawPlate {
+        material: "steel".into(),
+        width: 0.01,
+        height: 0.005,
+        bottom_center: [-0.0625, 0.0929],
+        velocity: [0.0, -speed_m_s],
+        t_start: 0.0,
+        t_stop: 1.0,
+    });
+    World::restore(Scene::resolve(raw).unwrap(), &ck, opts).unwrap()
+}
