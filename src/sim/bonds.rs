@@ -167,32 +167,6 @@ pub struct BondSet {
     pub moment: Vec<f64>,
     /// Bonds broken so far.
     pub broken: u64,
-    /// Per-step evaluation buffer of the parallel path (not state).
-    pub scratch: Scratch,
-}
-
-/// What each bond did to its particles this step (parallel path only). Not
-/// state: it never takes part in a comparison.
-#[derive(Debug, Clone, Default)]
-pub struct Scratch(Vec<PairForce>);
-
-impl PartialEq for Scratch {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::ops::Deref for Scratch {
-    type Target = Vec<PairForce>;
-    fn deref(&self) -> &Vec<PairForce> {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for Scratch {
-    fn deref_mut(&mut self) -> &mut Vec<PairForce> {
-        &mut self.0
-    }
 }
 
 /// One bond's evaluation for this step.
@@ -487,61 +461,49 @@ impl BondSet {
         self.remove(breaks, first_break);
     }
 
-    /// The parallel pass, first half: evaluate every bond in chunks on the
-    /// pool into `self.scratch` (what each bond does to its particles; zero
-    /// for a bond that breaks) and update the state of the bonds that hold.
-    /// Returns the bonds that break, in bond order, for [`BondSet::finish_parallel`].
-    pub fn evaluate_parallel(
-        &mut self,
+    /// The parallel pass, first half, for one part of the bonds (slots
+    /// `offset..offset + out.len()`, with their state columns): evaluate each
+    /// into `out` (what it does to its particles; zero for a bond that
+    /// breaks) and update the state of the bonds that hold. Returns the bonds
+    /// that break, in bond order, for [`BondSet::finish_parallel`]; parts
+    /// concatenated in order give the serial pass's sequence.
+    #[allow(clippy::too_many_arguments)] // one part of each column
+    pub fn evaluate_part(
         c: &BondConstants,
         criterion: BreakCriterion,
         p: &BondInputs,
-        pool: &rayon::ThreadPool,
-        chunk: usize,
+        (bi, bj): (&[u32], &[u32]),
+        offset: usize,
+        out: &mut [PairForce],
+        (f_n, f_t, mom): (&mut [f64], &mut [f64], &mut [f64]),
     ) -> Vec<(usize, BondOut)> {
-        use rayon::prelude::*;
-        let m = self.i.len();
-        self.scratch.resize(m, PairForce::default());
         let p = &p.sliced();
-        let (bi, bj) = (&self.i[..m], &self.j[..m]);
-        let chunks: Vec<Vec<(usize, BondOut)>> = pool.install(|| {
-            self.scratch
-                .par_chunks_mut(chunk)
-                .zip(self.force_n.par_chunks_mut(chunk))
-                .zip(self.force_t.par_chunks_mut(chunk))
-                .zip(self.moment.par_chunks_mut(chunk))
-                .enumerate()
-                .map(|(ci, (((out, f_n), f_t), mom))| {
-                    let mut broke = Vec::new();
-                    let (s, len) = (ci * chunk, out.len());
-                    for_each_bond(
-                        c,
-                        criterion,
-                        p,
-                        (&bi[s..s + len], &bj[s..s + len]),
-                        (f_n, f_t, mom),
-                        |q, _, _, o| {
-                            if o.broke.is_some() {
-                                out[q] = PairForce::default();
-                                broke.push((s + q, o));
-                            } else {
-                                out[q] = PairForce {
-                                    force: o.force,
-                                    torque_i: o.torque_a,
-                                    torque_j: o.torque_b,
-                                };
-                            }
-                        },
-                    );
-                    broke
-                })
-                .collect()
-        });
-        chunks.into_iter().flatten().collect()
+        let len = out.len();
+        let mut broke = Vec::new();
+        for_each_bond(
+            c,
+            criterion,
+            p,
+            (&bi[offset..offset + len], &bj[offset..offset + len]),
+            (f_n, f_t, mom),
+            |q, _, _, o| {
+                if o.broke.is_some() {
+                    out[q] = PairForce::default();
+                    broke.push((offset + q, o));
+                } else {
+                    out[q] = PairForce {
+                        force: o.force,
+                        torque_i: o.torque_a,
+                        torque_j: o.torque_b,
+                    };
+                }
+            },
+        );
+        broke
     }
 
     /// The parallel pass, second half (after the particles have summed
-    /// `scratch`): report and remove the bonds that broke.
+    /// the parts' buffers): report and remove the bonds that broke.
     pub fn finish_parallel(
         &mut self,
         c: &BondConstants,

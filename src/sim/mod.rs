@@ -13,6 +13,7 @@ pub mod particles;
 pub mod reduce;
 pub mod rng;
 pub mod snapshot;
+pub mod team;
 pub mod timestep;
 pub mod world;
 

@@ -74,9 +74,13 @@ impl Particles {
     /// Translational + rotational kinetic energy, J.
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;
-        for k in 0..self.len() {
-            e += 0.5 * self.mass[k] * self.vel[k].norm_squared()
-                + 0.5 * self.inertia[k] * self.omega[k] * self.omega[k];
+        for start in (0..self.len()).step_by(KE_BLOCK) {
+            let mut block = 0.0;
+            for k in start..(start + KE_BLOCK).min(self.len()) {
+                block +=
+                    particle_kinetic(self.mass[k], self.vel[k], self.inertia[k], self.omega[k]);
+            }
+            e += block;
         }
         e
     }
@@ -89,4 +93,15 @@ impl Particles {
         }
         m
     }
+}
+
+/// Particles per block of a kinetic-energy sum: each block is summed in
+/// particle order and the blocks in block order, so the total has the same
+/// bits however threads split the particles (at block boundaries).
+pub const KE_BLOCK: usize = 64;
+
+/// Kinetic energy of one particle (translation and spin), J.
+#[inline(always)]
+pub fn particle_kinetic(mass: f64, vel: Vector2<f64>, inertia: f64, omega: f64) -> f64 {
+    0.5 * mass * vel.norm_squared() + 0.5 * inertia * omega * omega
 }

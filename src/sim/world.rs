@@ -10,8 +10,9 @@ use super::bonds::{critical_step, BondBreak, BondConstants, BondInputs, BondSet,
 use super::contact::{contact_forces, ContactGeometry, ContactHistory};
 use super::geometry::{box_distance, segment_distance};
 use super::neighbors::CellGrid;
-use super::particles::Particles;
+use super::particles::{particle_kinetic, Particles, KE_BLOCK};
 use super::reduce::{add_pairs, Incidence, PairForce};
+use super::team::{part, Split, Team};
 use super::timestep::{self, TimeStepLimits};
 use super::SimError;
 use crate::config::{ContactModel, PairTable, RollingLaw, Scene};
@@ -203,12 +204,14 @@ pub struct World {
     grid: CellGrid,
     scratch_i: Vec<u32>,
     scratch_j: Vec<u32>,
-    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    team: Option<std::sync::Arc<Team>>,
     opts: WorldOptions,
     start_pos: Vec<Vector2<f64>>,
     /// Parallel path: per-particle pair slots and the per-pair forces.
     pair_inc: Incidence,
     pair_force: Vec<PairForce>,
+    /// Parallel path: the per-bond forces of this step.
+    bond_force: Vec<PairForce>,
     /// Parallel path: per-particle bond slots, for the bond set of this key.
     bond_inc: Incidence,
     bond_inc_key: Option<(usize, u64)>,
@@ -258,13 +261,10 @@ impl World {
         } else {
             opts.threads
         };
-        let pool = if threads > 1 {
-            Some(std::sync::Arc::new(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map_err(|e| SimError::Setup(format!("cannot start {threads} threads: {e}")))?,
-            ))
+        let team = if threads > 1 {
+            Some(std::sync::Arc::new(Team::new(threads).map_err(|e| {
+                SimError::Setup(format!("cannot start {threads} threads: {e}"))
+            })?))
         } else {
             None
         };
@@ -293,11 +293,12 @@ impl World {
             grid: CellGrid::default(),
             scratch_i: Vec::new(),
             scratch_j: Vec::new(),
-            pool,
+            team,
             opts,
             scene,
             pair_inc: Incidence::default(),
             pair_force: Vec::new(),
+            bond_force: Vec::new(),
             bond_inc: Incidence::default(),
             bond_inc_key: None,
             outputs_every_step: true,
@@ -474,10 +475,7 @@ impl World {
 
     /// Number of threads used by the force loops.
     pub fn threads(&self) -> usize {
-        self.pool
-            .as_ref()
-            .map(|p| p.current_num_threads())
-            .unwrap_or(1)
+        self.team.as_ref().map(|t| t.size()).unwrap_or(1)
     }
 
     /// Box of the plate at its current position: (x0, x1, y0, y1).
@@ -497,33 +495,16 @@ impl World {
         let dt = self.limits.dt;
         let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
         // Half kick + drift; track the largest displacement since the last rebuild.
-        let mut max_disp2: f64 = 0.0;
-        {
-            let p = &mut self.p;
-            let h = 0.5 * dt;
-            for ((((v, x), f), im), r) in p
-                .vel
-                .iter_mut()
-                .zip(p.pos.iter_mut())
-                .zip(&p.force)
-                .zip(&p.inv_mass)
-                .zip(&self.neighbor_ref)
-            {
-                *v += h * (f * *im + g);
-                *x += dt * *v;
-                max_disp2 = max_disp2.max((*x - r).norm_squared());
-            }
-            for (((w, th), t), ii) in p
-                .omega
-                .iter_mut()
-                .zip(p.theta.iter_mut())
-                .zip(&p.torque)
-                .zip(&p.inv_inertia)
-            {
-                *w += h * t * ii;
-                *th += dt * *w;
-            }
-        }
+        let max_disp2 = match self.team.clone() {
+            Some(team) => self.kick_drift_team(&team, dt, g),
+            None => kick_drift(
+                &mut self.p,
+                0..self.neighbor_ref.len(),
+                &self.neighbor_ref,
+                dt,
+                g,
+            ),
+        };
         // Plate: prescribed velocity over this step.
         let mut plate_moved = 0.0;
         if let (Some(pl), Some(st)) = (self.scene.plate.as_ref(), self.plate.as_mut()) {
@@ -544,55 +525,74 @@ impl World {
                 }
             }
         }
-        self.compute_forces();
-        // Second half kick.
-        let mut ke = 0.0;
-        {
-            let p = &mut self.p;
-            let h = 0.5 * dt;
-            for (((v, f), im), m) in p.vel.iter_mut().zip(&p.force).zip(&p.inv_mass).zip(&p.mass) {
-                *v += h * (f * *im + g);
-                ke += 0.5 * m * v.norm_squared();
+        // Forces, then the second half kick (fused into the gather on a team).
+        self.kinetic_energy = match self.team.clone() {
+            Some(team) => self.compute_forces_team(&team, Some((0.5 * dt, g))),
+            None => {
+                self.compute_forces();
+                let p = &mut self.p;
+                let mut ke = 0.0;
+                for start in (0..p.len()).step_by(KE_BLOCK) {
+                    let mut block = 0.0;
+                    for k in start..(start + KE_BLOCK).min(p.len()) {
+                        block += half_kick(p, k, 0.5 * dt, g);
+                    }
+                    ke += block;
+                }
+                ke
             }
-            for (((w, t), ii), i) in p
-                .omega
-                .iter_mut()
-                .zip(&p.torque)
-                .zip(&p.inv_inertia)
-                .zip(&p.inertia)
-            {
-                *w += h * t * ii;
-                ke += 0.5 * i * *w * *w;
-            }
-        }
+        };
         if let Some(st) = &self.plate {
             // Work of the plate on the particles: -F_on_plate . v dt.
             self.ledger.plate_work -= st.force.dot(&st.velocity) * dt;
         }
-        self.kinetic_energy = ke;
         self.step += 1;
         self.time += dt;
         self.watchdog()
     }
 
-    /// Run `steps` steps.
-    pub fn run_steps(&mut self, steps: u64) -> Result<(), SimError> {
-        self.in_pool(|w| {
-            for _ in 0..steps {
-                w.step()?;
+    /// The first half kick and drift on the team: each member moves its part.
+    fn kick_drift_team(&mut self, team: &Team, dt: f64, g: Vector2<f64>) -> f64 {
+        let size = team.size();
+        let n = self.p.len();
+        let p = &mut self.p;
+        let (force, inv_mass, torque, inv_inertia) =
+            (&p.force, &p.inv_mass, &p.torque, &p.inv_inertia);
+        let cut = |len: usize| (0..size).map(move |m| part(len, size, m));
+        let vel = Split::new(&mut p.vel, cut(n));
+        let pos = Split::new(&mut p.pos, cut(n));
+        let omega = Split::new(&mut p.omega, cut(n));
+        let theta = Split::new(&mut p.theta, cut(n));
+        let reference = &self.neighbor_ref;
+        let disp: Vec<std::sync::Mutex<f64>> = (0..size).map(|_| Default::default()).collect();
+        team.run(&|m| {
+            let (s, v) = vel.take(m);
+            let (_, x) = pos.take(m);
+            let (_, w) = omega.take(m);
+            let (_, th) = theta.take(m);
+            let mut d2: f64 = 0.0;
+            let h = 0.5 * dt;
+            for q in 0..v.len() {
+                let k = s + q;
+                v[q] += h * (force[k] * inv_mass[k] + g);
+                x[q] += dt * v[q];
+                d2 = d2.max((x[q] - reference[k]).norm_squared());
+                w[q] += h * torque[k] * inv_inertia[k];
+                th[q] += dt * w[q];
             }
-            Ok(())
-        })
+            *disp[m].lock().unwrap_or_else(|e| e.into_inner()) = d2;
+        });
+        disp.into_iter()
+            .map(|d| d.into_inner().unwrap_or_else(|e| e.into_inner()))
+            .fold(0.0, f64::max)
     }
 
-    /// Run `f` on a worker of the force pool (directly without one). The serial
-    /// phases of each step then run on a pool thread, so an idle worker waits
-    /// on the other core instead of competing with the calling thread.
-    pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut World) -> R + Send) -> R {
-        match self.pool.clone() {
-            Some(pool) => pool.install(|| f(self)),
-            None => f(self),
+    /// Run `steps` steps.
+    pub fn run_steps(&mut self, steps: u64) -> Result<(), SimError> {
+        for _ in 0..steps {
+            self.step()?;
         }
+        Ok(())
     }
 
     fn watchdog(&mut self) -> Result<(), SimError> {
@@ -817,22 +817,35 @@ impl World {
     /// Evaluate every contact and sum forces and torques into the particles.
     ///
     /// Serial: each contact is added to its particles as soon as it is
-    /// evaluated (pairs, then walls and the plate, then bonds). Parallel:
-    /// pairs and bonds are evaluated in chunks into buffers, then each thread
+    /// evaluated (pairs, then walls and the plate, then bonds). On a team:
+    /// pairs and bonds are evaluated in parts into buffers, then each member
     /// sums its own particles through the incidence lists ([`super::reduce`]),
     /// in the same order. Both give the same bytes.
     pub fn compute_forces(&mut self) {
+        match self.team.clone() {
+            Some(team) => {
+                self.compute_forces_team(&team, None);
+            }
+            None => self.compute_forces_serial(),
+        }
+    }
+
+    /// Which outputs this force pass writes; resets the one-off request.
+    fn begin_force_pass(&mut self) -> bool {
         let want_out = self.outputs_every_step || self.outputs_requested;
         self.outputs_requested = false;
         self.outputs_fresh = want_out;
-        let parallel = self.pool.is_some();
+        self.events.clear();
+        self.bond_breaks.clear();
+        want_out
+    }
+
+    fn compute_forces_serial(&mut self) {
+        let want_out = self.begin_force_pass();
         let mut force = std::mem::take(&mut self.p.force);
         let mut torque = std::mem::take(&mut self.p.torque);
-        if !parallel {
-            force.iter_mut().for_each(|f| *f = Vector2::zeros());
-            torque.iter_mut().for_each(|t| *t = 0.0);
-        }
-        self.events.clear();
+        force.iter_mut().for_each(|f| *f = Vector2::zeros());
+        torque.iter_mut().for_each(|t| *t = 0.0);
         let want_events = self.opts.contact_events;
         let ctx = ForceCtx {
             p: &self.p,
@@ -840,112 +853,334 @@ impl World {
             pairs: &self.scene.pairs,
             dt: self.limits.dt,
         };
-        let mut max_ratio: f64 = 0.0;
-        {
-            let (pi, pj) = (&self.pairs.i, &self.pairs.j);
-            let (hist, out) = (&mut self.pairs.hist, &mut self.pairs.out);
-            match &self.pool {
-                Some(pool) => {
-                    use rayon::prelude::*;
-                    if self.pair_inc.particles() != ctx.p.len() {
-                        self.pair_inc = Incidence::build(ctx.p.len(), pi, pj);
-                    }
-                    self.pair_force.resize(pi.len(), PairForce::default());
-                    let chunk = chunk_len(pi.len(), pool.current_num_threads());
-                    let pf = &mut self.pair_force;
-                    let results: Vec<(f64, Vec<ContactEvent>)> = pool.install(|| {
-                        let run = |c: usize,
-                                   h: &mut [ContactHistory],
-                                   f: &mut [PairForce],
-                                   o: Option<&mut [PairOut]>| {
-                            let s = c * chunk;
-                            let mut ev = Vec::new();
-                            let r = pair_chunk(
-                                &ctx,
-                                &pi[s..s + h.len()],
-                                &pj[s..s + h.len()],
-                                h,
-                                PairSink::Buffer(f),
-                                o,
-                                want_events.then_some(&mut ev),
-                            );
-                            (r, ev)
-                        };
-                        if want_out {
-                            hist.par_chunks_mut(chunk)
-                                .zip(pf.par_chunks_mut(chunk))
-                                .zip(out.par_chunks_mut(chunk))
-                                .enumerate()
-                                .map(|(c, ((h, f), o))| run(c, h, f, Some(o)))
-                                .collect()
-                        } else {
-                            hist.par_chunks_mut(chunk)
-                                .zip(pf.par_chunks_mut(chunk))
-                                .enumerate()
-                                .map(|(c, (h, f))| run(c, h, f, None))
-                                .collect()
-                        }
-                    });
-                    for (r, ev) in results {
-                        max_ratio = max_ratio.max(r);
-                        self.events.extend(ev);
-                    }
-                }
-                None => {
-                    max_ratio = pair_chunk(
-                        &ctx,
-                        pi,
-                        pj,
-                        hist,
-                        PairSink::Particles(&mut force, &mut torque),
-                        want_out.then_some(&mut out[..]),
-                        want_events.then_some(&mut self.events),
-                    );
-                }
+        let mut max_ratio = pair_chunk(
+            &ctx,
+            &self.pairs.i,
+            &self.pairs.j,
+            &mut self.pairs.hist,
+            PairSink::Particles(&mut force, &mut torque),
+            want_out.then_some(&mut self.pairs.out[..]),
+            want_events.then_some(&mut self.events),
+        );
+        let walls = wall_pass(
+            &ctx,
+            &self.scene,
+            self.plate.as_ref(),
+            self.plate_box(),
+            &mut self.wall_pairs,
+            want_events.then_some(&mut self.events),
+        );
+        for k in 0..self.wall_pairs.i.len() {
+            let o = &self.wall_pairs.out[k];
+            if o.overlap > 0.0 {
+                let a = self.wall_pairs.i[k] as usize;
+                force[a] += o.force;
+                torque[a] += o.torque_i;
             }
         }
-        // Walls and plate: few contacts, serial, after all pairs.
-        let plate_box = self.plate_box();
-        let plate_vel = self
-            .plate
-            .as_ref()
-            .map(|s| s.velocity)
-            .unwrap_or_else(Vector2::zeros);
-        let plate_mat = self.scene.plate.as_ref().map(|p| p.material).unwrap_or(0);
-        let mut plate_force = Vector2::zeros();
-        for k in 0..self.wall_pairs.i.len() {
-            let body = self.wall_pairs.body[k];
-            let a = self.wall_pairs.i[k] as usize;
-            let pos = ctx.p.pos[a];
-            let (q, mat, vel) = if body == PLATE_BODY {
-                let (x0, x1, y0, y1) = plate_box.expect("plate contact without a plate");
-                (
-                    box_distance([pos.x, pos.y], x0, x1, y0, y1),
-                    plate_mat,
-                    plate_vel,
-                )
-            } else {
-                let w = &self.scene.walls[body as usize];
-                (
-                    segment_distance([pos.x, pos.y], w.from, w.to),
-                    w.material,
-                    Vector2::zeros(),
-                )
-            };
-            let o = &mut self.wall_pairs.out[k];
-            wall_contact(&ctx, a, q, mat, vel, &mut self.wall_pairs.hist[k], o);
-            if o.overlap > 0.0 {
-                if !parallel {
-                    force[a] += o.force;
-                    torque[a] += o.torque_i;
-                }
-                max_ratio = max_ratio.max(o.overlap / ctx.p.radius[a]);
-                if body == PLATE_BODY {
-                    plate_force -= o.force;
-                }
+        max_ratio = max_ratio.max(walls.max_ratio);
+        if let Some(st) = &mut self.plate {
+            st.force = walls.plate_force;
+        }
+        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+        let alpha = self.scene.run.local_damping;
+        let p = &self.p;
+        let inputs = bond_inputs(&self.p, self.bond_dt());
+        if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
+            if !bonds.is_empty() {
+                bonds.update(
+                    c,
+                    self.opts.break_criterion,
+                    &inputs,
+                    &mut force,
+                    &mut torque,
+                    &mut self.bond_breaks,
+                );
             }
-            if want_events && o.event != 0 {
-                self.events.push(ContactEvent {
+        }
+        if alpha > 0.0 {
+            for k in 0..p.len() {
+                local_damping(
+                    &mut force[k],
+                    &mut torque[k],
+                    p.mass[k] * g,
+                    p.vel[k],
+                    p.omega[k],
+                    alpha,
+                );
+            }
+        }
+        self.p.force = force;
+        self.p.torque = torque;
+        self.max_overlap_ratio = max_ratio;
+    }
+
+    /// The step the bonds integrate over: 0 at the step they form, so they
+    /// start stress-free where they form (no increment for the motion of the
+    /// step that brought the particles there).
+    fn bond_dt(&self) -> f64 {
+        if self.bonds_created_now > 0 {
+            0.0
+        } else {
+            self.limits.dt
+        }
+    }
+
+    /// The force pass on a team, in two phases: (1) each member evaluates its
+    /// part of the pairs and of the bonds into the buffers (member 0 also the
+    /// walls and the plate); (2) each member sums the forces of its part of
+    /// the particles, applies local damping and, with `kick = (h, g)`, the
+    /// second half kick. Returns the kinetic energy after the kick (0 without).
+    fn compute_forces_team(&mut self, team: &Team, kick: Option<(f64, Vector2<f64>)>) -> f64 {
+        let want_out = self.begin_force_pass();
+        let want_events = self.opts.contact_events;
+        let size = team.size();
+        let n = self.p.len();
+        let np = self.pairs.i.len();
+        if self.pair_inc.particles() != n {
+            self.pair_inc = Incidence::build(n, &self.pairs.i, &self.pairs.j);
+        }
+        self.pair_force.resize(np, PairForce::default());
+        let nb = match &self.bonds {
+            Some(b) if self.bond_constants.is_some() => b.len(),
+            _ => 0,
+        };
+        if let Some(bonds) = self.bonds.as_ref().filter(|_| nb > 0) {
+            let key = (bonds.len(), bonds.broken);
+            if self.bond_inc_key != Some(key) || self.bond_inc.particles() != n {
+                self.bond_inc = Incidence::build(n, &bonds.i, &bonds.j);
+                self.bond_inc_key = Some(key);
+            }
+        }
+        self.bond_force.resize(nb, PairForce::default());
+        let cut = |len: usize| (0..size).map(move |m| part(len, size, m));
+
+        // Phase 1: contacts and bonds into the buffers.
+        let plate_box = self.plate_box();
+        let inputs = bond_inputs(&self.p, self.bond_dt());
+        let ctx = ForceCtx {
+            p: &self.p,
+            model: &self.scene.model,
+            pairs: &self.scene.pairs,
+            dt: self.limits.dt,
+        };
+        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
+        let hist = Split::new(&mut self.pairs.hist, cut(np));
+        let pair_force = Split::new(&mut self.pair_force, cut(np));
+        let out = want_out.then(|| Split::new(&mut self.pairs.out, cut(np)));
+        let bond_force = Split::new(&mut self.bond_force, cut(nb));
+        let (bond_cols, bond_state) = match self.bonds.as_mut().filter(|_| nb > 0) {
+            Some(b) => (
+                Some((&b.i[..], &b.j[..])),
+                Some((
+                    Split::new(&mut b.force_n, cut(nb)),
+                    Split::new(&mut b.force_t, cut(nb)),
+                    Split::new(&mut b.moment, cut(nb)),
+                )),
+            ),
+            None => (None, None),
+        };
+        let (criterion, constants) = (self.opts.break_criterion, self.bond_constants.as_ref());
+        let walls = std::sync::Mutex::new(Some(&mut self.wall_pairs));
+        let (scene, plate) = (&self.scene, self.plate.as_ref());
+        let results: Vec<std::sync::Mutex<PartResult>> =
+            (0..size).map(|_| Default::default()).collect();
+        team.run(&|m| {
+            let mut r = PartResult::default();
+            let (s, h) = hist.take(m);
+            let (_, f) = pair_force.take(m);
+            let o = out.as_ref().map(|o| o.take(m).1);
+            let e = h.len();
+            r.max_ratio = pair_chunk(
+                &ctx,
+                &pi[s..s + e],
+                &pj[s..s + e],
+                h,
+                PairSink::Buffer(f),
+                o,
+                want_events.then_some(&mut r.events),
+            );
+            if let (Some(cols), Some((f_n, f_t, mom)), Some(c)) =
+                (bond_cols, &bond_state, constants)
+            {
+                let (offset, buf) = bond_force.take(m);
+                let state = (f_n.take(m).1, f_t.take(m).1, mom.take(m).1);
+                r.broke = BondSet::evaluate_part(c, criterion, &inputs, cols, offset, buf, state);
+            }
+            if m == 0 {
+                let mut guard = walls.lock().unwrap_or_else(|e| e.into_inner());
+                let w = guard.take().expect("member 0 runs the walls once");
+                r.walls = Some(wall_pass(
+                    &ctx,
+                    scene,
+                    plate,
+                    plate_box,
+                    w,
+                    want_events.then_some(&mut r.wall_events),
+                ));
+            }
+            *results[m].lock().unwrap_or_else(|e| e.into_inner()) = r;
+        });
+        drop((hist, pair_force, out, bond_force, bond_state));
+        // Merge in member order: pair events in slot order, then the walls'.
+        let mut max_ratio: f64 = 0.0;
+        let mut broke = Vec::new();
+        let mut wall_events = Vec::new();
+        let mut plate_force = Vector2::zeros();
+        for r in results {
+            let r = r.into_inner().unwrap_or_else(|e| e.into_inner());
+            max_ratio = max_ratio.max(r.max_ratio);
+            self.events.extend(r.events);
+            broke.extend(r.broke);
+            if let Some(w) = r.walls {
+                max_ratio = max_ratio.max(w.max_ratio);
+                plate_force = w.plate_force;
+                wall_events = r.wall_events;
+            }
+        }
+        self.events.extend(wall_events);
+        if let Some(st) = &mut self.plate {
+            st.force = plate_force;
+        }
+        self.max_overlap_ratio = max_ratio;
+
+        // Phase 2: each member sums, damps and kicks its particles.
+        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+        let alpha = self.scene.run.local_damping;
+        let blocks = n.div_ceil(KE_BLOCK);
+        let mut block_ke = vec![0.0; blocks];
+        {
+            let p = &mut self.p;
+            let (mass, inv_mass, inertia, inv_inertia) =
+                (&p.mass, &p.inv_mass, &p.inertia, &p.inv_inertia);
+            let force = Split::new(&mut p.force, particle_parts(n, size));
+            let torque = Split::new(&mut p.torque, particle_parts(n, size));
+            let vel = Split::new(&mut p.vel, particle_parts(n, size));
+            let omega = Split::new(&mut p.omega, particle_parts(n, size));
+            let ke = Split::new(&mut block_ke, cut(blocks));
+            let (pair_inc, pair_force) = (&self.pair_inc, &self.pair_force);
+            let (bond_inc, bond_force) = (&self.bond_inc, &self.bond_force);
+            let walls = &self.wall_pairs;
+            team.run(&|m| {
+                let (s, fc) = force.take(m);
+                let (_, tc) = torque.take(m);
+                let (_, vc) = vel.take(m);
+                let (_, wc) = omega.take(m);
+                let (_, kc) = ke.take(m);
+                let mut w = walls.i.partition_point(|&x| (x as usize) < s);
+                for q in 0..fc.len() {
+                    let a = s + q;
+                    let (mut f, mut t) = (Vector2::zeros(), 0.0);
+                    add_pairs(pair_inc, a, pair_force, &mut f, &mut t);
+                    while w < walls.i.len() && walls.i[w] as usize == a {
+                        let o = &walls.out[w];
+                        if o.overlap > 0.0 {
+                            f += o.force;
+                            t += o.torque_i;
+                        }
+                        w += 1;
+                    }
+                    if nb > 0 {
+                        add_pairs(bond_inc, a, bond_force, &mut f, &mut t);
+                    }
+                    if alpha > 0.0 {
+                        local_damping(&mut f, &mut t, mass[a] * g, vc[q], wc[q], alpha);
+                    }
+                    fc[q] = f;
+                    tc[q] = t;
+                    if let Some((h, g)) = kick {
+                        vc[q] += h * (f * inv_mass[a] + g);
+                        wc[q] += h * t * inv_inertia[a];
+                        kc[(a / KE_BLOCK) - s / KE_BLOCK] +=
+                            particle_kinetic(mass[a], vc[q], inertia[a], wc[q]);
+                    }
+                }
+            });
+        }
+        if !broke.is_empty() {
+            let inputs = bond_inputs(&self.p, self.bond_dt());
+            if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
+                bonds.finish_parallel(c, &inputs, &broke, &mut self.bond_breaks);
+            }
+        }
+        block_ke.iter().sum()
+    }
+}
+
+/// What the bonds read this step.
+fn bond_inputs(p: &Particles, dt: f64) -> BondInputs<'_> {
+    BondInputs {
+        pos: &p.pos,
+        vel: &p.vel,
+        omega: &p.omega,
+        radius: &p.radius,
+        mass: &p.mass,
+        inertia: &p.inertia,
+        dt,
+    }
+}
+
+/// What one member's part of the contact phase found.
+#[derive(Default)]
+struct PartResult {
+    max_ratio: f64,
+    events: Vec<ContactEvent>,
+    broke: Vec<(usize, super::bonds::BondOut)>,
+    walls: Option<WallPass>,
+    wall_events: Vec<ContactEvent>,
+}
+
+/// What the wall and plate contacts did this step.
+struct WallPass {
+    max_ratio: f64,
+    /// Force of the particles on the plate, N.
+    plate_force: Vector2<f64>,
+}
+
+/// Evaluate every wall and plate contact (few: serial, after all pairs)
+/// into `walls.out`; push made/lost events.
+fn wall_pass(
+    ctx: &ForceCtx,
+    scene: &Scene,
+    plate: Option<&PlateState>,
+    plate_box: Option<(f64, f64, f64, f64)>,
+    walls: &mut WallPairList,
+    mut events: Option<&mut Vec<ContactEvent>>,
+) -> WallPass {
+    let plate_vel = plate.map(|s| s.velocity).unwrap_or_else(Vector2::zeros);
+    let plate_mat = scene.plate.as_ref().map(|p| p.material).unwrap_or(0);
+    let mut plate_force = Vector2::zeros();
+    let mut max_ratio: f64 = 0.0;
+    for k in 0..walls.i.len() {
+        let body = walls.body[k];
+        let a = walls.i[k] as usize;
+        let pos = ctx.p.pos[a];
+        let (q, mat, vel) = if body == PLATE_BODY {
+            let (x0, x1, y0, y1) = plate_box.expect("plate contact without a plate");
+            (
+                box_distance([pos.x, pos.y], x0, x1, y0, y1),
+                plate_mat,
+                plate_vel,
+            )
+        } else {
+            let w = &scene.walls[body as usize];
+            (
+                segment_distance([pos.x, pos.y], w.from, w.to),
+                w.material,
+                Vector2::zeros(),
+            )
+        };
+        let o = &mut walls.out[k];
+        wall_contact(ctx, a, q, mat, vel, &mut walls.hist[k], o);
+        if o.overlap > 0.0 {
+            max_ratio = max_ratio.max(o.overlap / ctx.p.radius[a]);
+            if body == PLATE_BODY {
+                plate_force -= o.force;
+            }
+        }
+        if o.event != 0 {
+            if let Some(ev) = events.as_mut() {
+                ev.push(ContactEvent {
                     kind: if o.event > 0 {
                         ContactEventKind::Made
                     } else {
@@ -958,132 +1193,49 @@ impl World {
                 });
             }
         }
-        if let Some(st) = &mut self.plate {
-            st.force = plate_force;
-        }
-        self.bond_breaks.clear();
-        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
-        let alpha = self.scene.run.local_damping;
-        let p = &self.p;
-        // Bonds start stress-free where they form: no increment for the
-        // motion of the step that brought the particles there.
-        let inputs = BondInputs {
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            radius: &p.radius,
-            mass: &p.mass,
-            inertia: &p.inertia,
-            dt: if self.bonds_created_now > 0 {
-                0.0
-            } else {
-                self.limits.dt
-            },
-        };
-        let bonded = match (self.bonds.as_mut(), self.bond_constants.as_ref()) {
-            (Some(b), Some(c)) if !b.is_empty() => Some((b, c)),
-            _ => None,
-        };
-        match &self.pool {
-            None => {
-                if let Some((bonds, c)) = bonded {
-                    bonds.update(
-                        c,
-                        self.opts.break_criterion,
-                        &inputs,
-                        &mut force,
-                        &mut torque,
-                        &mut self.bond_breaks,
-                    );
-                }
-                if alpha > 0.0 {
-                    for k in 0..p.len() {
-                        local_damping(
-                            &mut force[k],
-                            &mut torque[k],
-                            p.mass[k] * g,
-                            p.vel[k],
-                            p.omega[k],
-                            alpha,
-                        );
-                    }
-                }
-            }
-            Some(pool) => {
-                use rayon::prelude::*;
-                let threads = pool.current_num_threads();
-                let mut broke = Vec::new();
-                let mut bond_forces: &[PairForce] = &[];
-                if let Some((bonds, c)) = bonded {
-                    let key = (bonds.len(), bonds.broken);
-                    if self.bond_inc_key != Some(key) || self.bond_inc.particles() != p.len() {
-                        self.bond_inc = Incidence::build(p.len(), &bonds.i, &bonds.j);
-                        self.bond_inc_key = Some(key);
-                    }
-                    let chunk = chunk_len(bonds.len(), threads);
-                    broke =
-                        bonds.evaluate_parallel(c, self.opts.break_criterion, &inputs, pool, chunk);
-                    bond_forces = &bonds.scratch;
-                }
-                let has_bonds = !bond_forces.is_empty();
-                let (pair_inc, pair_force) = (&self.pair_inc, &self.pair_force);
-                let (bond_inc, walls) = (&self.bond_inc, &self.wall_pairs);
-                let chunk = chunk_len(p.len(), threads);
-                pool.install(|| {
-                    force
-                        .par_chunks_mut(chunk)
-                        .zip(torque.par_chunks_mut(chunk))
-                        .enumerate()
-                        .for_each(|(c, (fc, tc))| {
-                            let mut w = walls.i.partition_point(|&x| (x as usize) < c * chunk);
-                            for q in 0..fc.len() {
-                                let a = c * chunk + q;
-                                let (mut f, mut t) = (Vector2::zeros(), 0.0);
-                                add_pairs(pair_inc, a, pair_force, &mut f, &mut t);
-                                while w < walls.i.len() && walls.i[w] as usize == a {
-                                    let o = &walls.out[w];
-                                    if o.overlap > 0.0 {
-                                        f += o.force;
-                                        t += o.torque_i;
-                                    }
-                                    w += 1;
-                                }
-                                if has_bonds {
-                                    add_pairs(bond_inc, a, bond_forces, &mut f, &mut t);
-                                }
-                                if alpha > 0.0 {
-                                    local_damping(
-                                        &mut f,
-                                        &mut t,
-                                        p.mass[a] * g,
-                                        p.vel[a],
-                                        p.omega[a],
-                                        alpha,
-                                    );
-                                }
-                                fc[q] = f;
-                                tc[q] = t;
-                            }
-                        })
-                });
-                if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref())
-                {
-                    if !broke.is_empty() {
-                        bonds.finish_parallel(c, &inputs, &broke, &mut self.bond_breaks);
-                    }
-                }
-            }
-        }
-        self.p.force = force;
-        self.p.torque = torque;
-        self.max_overlap_ratio = max_ratio;
+    }
+    WallPass {
+        max_ratio,
+        plate_force,
     }
 }
 
-/// Chunk length for `n` items on `threads` threads: a few chunks per
-/// thread (load balance on a shared machine), none tiny.
-fn chunk_len(n: usize, threads: usize) -> usize {
-    n.div_ceil(4 * threads).max(256)
+/// The first half kick and the drift of particles `range`; returns the
+/// largest squared displacement from `reference`, m^2.
+fn kick_drift(
+    p: &mut Particles,
+    range: std::ops::Range<usize>,
+    reference: &[Vector2<f64>],
+    dt: f64,
+    g: Vector2<f64>,
+) -> f64 {
+    let h = 0.5 * dt;
+    let mut d2: f64 = 0.0;
+    for k in range {
+        p.vel[k] += h * (p.force[k] * p.inv_mass[k] + g);
+        p.pos[k] += dt * p.vel[k];
+        d2 = d2.max((p.pos[k] - reference[k]).norm_squared());
+        p.omega[k] += h * p.torque[k] * p.inv_inertia[k];
+        p.theta[k] += dt * p.omega[k];
+    }
+    d2
+}
+
+/// The second half kick of particle `k`; returns its kinetic energy, J.
+#[inline(always)]
+fn half_kick(p: &mut Particles, k: usize, h: f64, g: Vector2<f64>) -> f64 {
+    p.vel[k] += h * (p.force[k] * p.inv_mass[k] + g);
+    p.omega[k] += h * p.torque[k] * p.inv_inertia[k];
+    particle_kinetic(p.mass[k], p.vel[k], p.inertia[k], p.omega[k])
+}
+
+/// Particle parts of a team, cut at kinetic-energy block boundaries.
+fn particle_parts(n: usize, size: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let blocks = n.div_ceil(KE_BLOCK);
+    (0..size).map(move |m| {
+        let b = part(blocks, size, m);
+        (b.start * KE_BLOCK).min(n)..(b.end * KE_BLOCK).min(n)
+    })
 }
 
 /// Pairs per batch of [`pair_chunk`].
