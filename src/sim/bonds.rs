@@ -23,7 +23,7 @@
 //! [`critical_step`]). Hertz-Mindlin acts in parallel whenever the
 //! spheres overlap (the contact list is independent).
 
-use super::reduce::PairForce;
+use super::reduce::Scatter;
 use crate::config::BondParams;
 use nalgebra::Vector2;
 
@@ -426,8 +426,7 @@ impl BondSet {
 
     /// Update every bond by one step, add its forces and torques to the
     /// particles (in bond order), remove the bonds that break and report
-    /// them. This is the serial pass: each bond is evaluated and applied at
-    /// once. [`BondSet::evaluate_parallel`] is the parallel one.
+    /// them: [`BondSet::scatter_part`] over all bonds, then [`BondSet::finish`].
     pub fn update(
         &mut self,
         c: &BondConstants,
@@ -437,74 +436,52 @@ impl BondSet {
         torque: &mut [f64],
         breaks: &mut Vec<BondBreak>,
     ) {
-        let first_break = breaks.len();
-        let p = &p.sliced();
-        let n = p.pos.len();
-        let (force, torque) = (&mut force[..n], &mut torque[..n]);
-        for_each_bond(
+        let mut broke = Vec::new();
+        let mut sink = Scatter::new(force, torque, 0);
+        BondSet::scatter_part(
             c,
             criterion,
             p,
             (&self.i, &self.j),
             (&mut self.force_n, &mut self.force_t, &mut self.moment),
-            |_, a, b, o| {
-                if let Some(mode) = o.broke {
-                    breaks.push(break_event(c, p, a, b, mode, &o));
-                    return;
-                }
-                force[a] += o.force;
-                force[b] -= o.force;
-                torque[a] += o.torque_a;
-                torque[b] += o.torque_b;
-            },
+            &mut sink,
+            0,
+            Some(&mut broke),
         );
-        self.remove(breaks, first_break);
+        self.finish(c, p, &broke, breaks);
     }
 
-    /// The parallel pass, first half, for one part of the bonds (slots
-    /// `offset..offset + out.len()`, with their state columns): evaluate each
-    /// into `out` (what it does to its particles; zero for a bond that
-    /// breaks) and update the state of the bonds that hold. Returns the bonds
-    /// that break, in bond order, for [`BondSet::finish_parallel`]; parts
-    /// concatenated in order give the serial pass's sequence.
+    /// Evaluate the bonds `(bi, bj)` (slots `offset..`) with their state
+    /// columns, which they update, and add each intact bond's forces and
+    /// torques to the particles of `sink` (in bond order). With `broke`,
+    /// collect the bonds that break (slot, evaluation), in bond order, for
+    /// [`BondSet::finish`]; a member evaluating another's bond on a copy of
+    /// its state passes None.
     #[allow(clippy::too_many_arguments)] // one part of each column
-    pub fn evaluate_part(
+    pub fn scatter_part(
         c: &BondConstants,
         criterion: BreakCriterion,
         p: &BondInputs,
         (bi, bj): (&[u32], &[u32]),
+        state: (&mut [f64], &mut [f64], &mut [f64]),
+        sink: &mut Scatter,
         offset: usize,
-        out: &mut [PairForce],
-        (f_n, f_t, mom): (&mut [f64], &mut [f64], &mut [f64]),
-    ) -> Vec<(usize, BondOut)> {
+        mut broke: Option<&mut Vec<(usize, BondOut)>>,
+    ) {
         let p = &p.sliced();
-        let len = out.len();
-        let mut broke = Vec::new();
-        for_each_bond(
-            c,
-            criterion,
-            p,
-            (&bi[offset..offset + len], &bj[offset..offset + len]),
-            (f_n, f_t, mom),
-            |q, _, _, o| {
-                if o.broke.is_some() {
-                    out[q] = PairForce::default();
-                    broke.push((offset + q, o));
-                } else {
-                    out[q] = PairForce {
-                        force: o.force,
-                        torque_i: o.torque_a,
-                        torque_j: o.torque_b,
-                    };
+        for_each_bond(c, criterion, p, (bi, bj), state, |q, a, b, o| {
+            if o.broke.is_some() {
+                if let Some(list) = broke.as_mut() {
+                    list.push((offset + q, o));
                 }
-            },
-        );
-        broke
+                return;
+            }
+            sink.add_pair(a, b, o.force, o.torque_a, o.torque_b);
+        });
     }
 
-    /// The parallel pass, second half (after the particles have summed
-    /// the parts' buffers): report and remove the bonds that broke.
-    pub fn finish_parallel(
+    /// Report and remove the bonds that broke (from [`BondSet::scatter_part`], in bond order).
+    pub fn finish(
         &mut self,
         c: &BondConstants,
         p: &BondInputs,

@@ -1,85 +1,76 @@
-//! Deterministic per-particle sums for the parallel force pass.
+//! Deterministic per-particle sums on any number of threads.
 //!
 //! The serial pass adds each contact to its two particles as soon as it is
 //! evaluated, so every particle receives its contributions in ascending
-//! contact order. The parallel pass evaluates contacts into a buffer and then
-//! lets each thread sum its own particles, reading the buffer through an
-//! [`Incidence`]: per particle, the slots of its contacts in ascending order.
-//! Same terms, same order, same bits, for any number of threads, with no
-//! serial reduction left between the two parallel phases.
+//! contact order (pairs sorted by (i, j), then walls, then bonds). On a team
+//! each member owns a contiguous range of particles and the contacts whose
+//! first particle it owns (their "rows"). A contact whose second particle
+//! belongs to a later member is evaluated by both members from the same
+//! inputs (the later one on a copy of its history), and each adds it only
+//! to its own particle. Every contact of a member's particles with an
+//! earlier member's particle has a lower slot than all of the member's own
+//! rows, so a member that first evaluates those "cross" contacts and then
+//! its rows adds every term in the serial order: same terms, same order,
+//! same bits, for any number of threads, with no buffer and no gather. The
+//! price is the second evaluation of the cross contacts, which is small
+//! when particle indices follow space (scenes are sorted by height).
 
 use nalgebra::Vector2;
 
-/// Role bit of an incidence entry: the particle is the second of the pair.
-pub const SECOND: u32 = 1;
-
-/// Per-particle lists of contact slots (`slot << 1 | role`), ascending by slot.
-#[derive(Debug, Clone, Default)]
-pub struct Incidence {
-    start: Vec<u32>,
-    entry: Vec<u32>,
+/// The force and torque columns of one member's particles `lo..lo + len`:
+/// what a contact does to any other particle is dropped (its owner adds it).
+pub struct Scatter<'a> {
+    force: &'a mut [Vector2<f64>],
+    torque: &'a mut [f64],
+    lo: usize,
 }
 
-impl Incidence {
-    /// Build for `n` particles from the pair columns (slot k is the pair `(i[k], j[k])`).
-    pub fn build(n: usize, i: &[u32], j: &[u32]) -> Self {
-        let mut start = vec![0u32; n + 1];
-        for (&a, &b) in i.iter().zip(j) {
-            start[a as usize + 1] += 1;
-            start[b as usize + 1] += 1;
-        }
-        for a in 0..n {
-            start[a + 1] += start[a];
-        }
-        let mut fill: Vec<u32> = start[..n].to_vec();
-        let mut entry = vec![0u32; 2 * i.len()];
-        // Slots in ascending order, so each particle's list comes out sorted.
-        for (k, (&a, &b)) in i.iter().zip(j).enumerate() {
-            let k = (k as u32) << 1;
-            entry[fill[a as usize] as usize] = k;
-            fill[a as usize] += 1;
-            entry[fill[b as usize] as usize] = k | SECOND;
-            fill[b as usize] += 1;
-        }
-        Incidence { start, entry }
+impl<'a> Scatter<'a> {
+    /// The columns of particles `lo..lo + force.len()`.
+    pub fn new(force: &'a mut [Vector2<f64>], torque: &'a mut [f64], lo: usize) -> Self {
+        assert_eq!(force.len(), torque.len(), "force and torque columns differ");
+        Scatter { force, torque, lo }
     }
 
-    /// Number of particles it was built for.
-    pub fn particles(&self) -> usize {
-        self.start.len().saturating_sub(1)
-    }
-
-    /// The entries of particle `a`.
+    /// Index of particle `a` in the columns, if this member owns it.
     #[inline(always)]
-    pub fn of(&self, a: usize) -> &[u32] {
-        &self.entry[self.start[a] as usize..self.start[a + 1] as usize]
+    fn slot(&self, a: usize) -> Option<usize> {
+        let q = a.wrapping_sub(self.lo);
+        (q < self.force.len()).then_some(q)
     }
-}
 
-/// What a pair contact does to its two particles (the hot part of a contact
-/// evaluation, kept apart from what frames record).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PairForce {
-    /// Force on the first particle, N (the second gets the opposite).
-    pub force: Vector2<f64>,
-    /// Torque on the first particle, N m.
-    pub torque_i: f64,
-    /// Torque on the second particle, N m.
-    pub torque_j: f64,
-}
-
-/// Sum the pair contributions of particle `a` (ascending slot order) onto `f`, `t`.
-#[inline(always)]
-pub fn add_pairs(inc: &Incidence, a: usize, out: &[PairForce], f: &mut Vector2<f64>, t: &mut f64) {
-    for &e in inc.of(a) {
-        let o = &out[(e >> 1) as usize];
-        if e & SECOND == 0 {
-            *f += o.force;
-            *t += o.torque_i;
-        } else {
-            *f -= o.force;
-            *t += o.torque_j;
+    /// A pair contact: `force` on `a` (the opposite on `b`), torques on each.
+    #[inline(always)]
+    pub fn add_pair(
+        &mut self,
+        a: usize,
+        b: usize,
+        force: Vector2<f64>,
+        torque_a: f64,
+        torque_b: f64,
+    ) {
+        if let Some(q) = self.slot(a) {
+            self.force[q] += force;
+            self.torque[q] += torque_a;
         }
+        if let Some(q) = self.slot(b) {
+            self.force[q] -= force;
+            self.torque[q] += torque_b;
+        }
+    }
+
+    /// A contact of particle `a` with a wall or the plate.
+    #[inline(always)]
+    pub fn add_one(&mut self, a: usize, force: Vector2<f64>, torque: f64) {
+        if let Some(q) = self.slot(a) {
+            self.force[q] += force;
+            self.torque[q] += torque;
+        }
+    }
+
+    /// The member's columns, to finish them (local damping).
+    pub fn columns(&mut self) -> (&mut [Vector2<f64>], &mut [f64]) {
+        (&mut *self.force, &mut *self.torque)
     }
 }
 
@@ -88,46 +79,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn lists_are_ascending_and_complete() {
-        let i = [0u32, 0, 1, 2, 2];
-        let j = [1u32, 3, 3, 3, 4];
-        let inc = Incidence::build(5, &i, &j);
-        assert_eq!(inc.of(0), &[0, 2]);
-        assert_eq!(inc.of(1), &[1, 4]);
-        assert_eq!(inc.of(2), &[6, 8]);
-        assert_eq!(inc.of(3), &[3, 5, 7]);
-        assert_eq!(inc.of(4), &[9]);
-        assert_eq!(inc.particles(), 5);
-    }
-
-    #[test]
-    fn gather_equals_scatter_bit_for_bit() {
-        // Scatter in slot order (the serial pass) against the gather.
-        let i = [0u32, 0, 1, 1, 2];
-        let j = [1u32, 2, 2, 3, 3];
-        let out: Vec<PairForce> = (0..5)
-            .map(|k| PairForce {
-                force: Vector2::new(0.1 * (k as f64 + 1.0).sqrt(), -1.0 / (k as f64 + 3.0)),
-                torque_i: 1e-3 * (k as f64).sin(),
-                torque_j: 1e-3 * (k as f64).cos(),
-            })
-            .collect();
-        let mut fs = [Vector2::zeros(); 4];
-        let mut ts = [0.0; 4];
-        for k in 0..5 {
-            let (a, b) = (i[k] as usize, j[k] as usize);
-            fs[a] += out[k].force;
-            fs[b] -= out[k].force;
-            ts[a] += out[k].torque_i;
-            ts[b] += out[k].torque_j;
-        }
-        let inc = Incidence::build(4, &i, &j);
-        for a in 0..4 {
-            let (mut f, mut t) = (Vector2::zeros(), 0.0);
-            add_pairs(&inc, a, &out, &mut f, &mut t);
-            assert_eq!(f.x.to_bits(), fs[a].x.to_bits());
-            assert_eq!(f.y.to_bits(), fs[a].y.to_bits());
-            assert_eq!(t.to_bits(), ts[a].to_bits());
-        }
+    fn only_owned_particles_receive() {
+        let mut f = [Vector2::zeros(); 2];
+        let mut t = [0.0; 2];
+        let mut s = Scatter::new(&mut f, &mut t, 3);
+        s.add_pair(2, 3, Vector2::new(1.0, 2.0), 0.5, 0.25);
+        s.add_pair(4, 7, Vector2::new(-1.0, 1.0), 0.1, 0.2);
+        s.add_one(0, Vector2::new(9.0, 9.0), 9.0);
+        s.add_one(4, Vector2::new(0.5, 0.0), 1.0);
+        assert_eq!(f, [Vector2::new(-1.0, -2.0), Vector2::new(-0.5, 1.0)]);
+        assert_eq!(t, [0.25, 1.1]);
     }
 }

@@ -11,7 +11,7 @@ use super::contact::{contact_forces, ContactGeometry, ContactHistory};
 use super::geometry::{box_distance, segment_distance};
 use super::neighbors::CellGrid;
 use super::particles::{particle_kinetic, Particles, KE_BLOCK};
-use super::reduce::{add_pairs, Incidence, PairForce};
+use super::reduce::Scatter;
 use super::team::{part, Split, Team};
 use super::timestep::{self, TimeStepLimits};
 use super::SimError;
@@ -207,14 +207,18 @@ pub struct World {
     team: Option<std::sync::Arc<Team>>,
     opts: WorldOptions,
     start_pos: Vec<Vector2<f64>>,
-    /// Parallel path: per-particle pair slots and the per-pair forces.
-    pair_inc: Incidence,
-    pair_force: Vec<PairForce>,
-    /// Parallel path: the per-bond forces of this step.
-    bond_force: Vec<PairForce>,
-    /// Parallel path: per-particle bond slots, for the bond set of this key.
-    bond_inc: Incidence,
-    bond_inc_key: Option<(usize, u64)>,
+    /// How the force pass is split among the team, and each member's cross
+    /// contacts and bonds.
+    partition: Partition,
+    cross: Vec<Cross>,
+    /// Each member's share of the force-pass weight, learnt from how long
+    /// its part took (the results do not depend on it).
+    balance: Vec<f64>,
+    /// The team's copy of the velocities after the first half kick (what
+    /// the force pass reads), and whether it is current.
+    velocity_copy: Vec<Vector2<f64>>,
+    spin_copy: Vec<f64>,
+    velocity_copy_fresh: bool,
     /// Write the contact outputs (`pairs.out`: what frames record) at every
     /// step, or only when asked for the next one.
     outputs_every_step: bool,
@@ -222,9 +226,23 @@ pub struct World {
     outputs_fresh: bool,
 }
 
+/// The particle columns a force evaluation reads. On a team the velocities
+/// are a copy taken after the first half kick, so that members can give
+/// their own particles the second half kick while others still read them.
+#[derive(Clone, Copy)]
+struct ParticleView<'a> {
+    pos: &'a [Vector2<f64>],
+    vel: &'a [Vector2<f64>],
+    omega: &'a [f64],
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    material: &'a [u16],
+}
+
 /// Read-only data every contact evaluation needs.
 struct ForceCtx<'a> {
-    p: &'a Particles,
+    p: ParticleView<'a>,
     model: &'a ContactModel,
     pairs: &'a PairTable,
     dt: f64,
@@ -296,11 +314,12 @@ impl World {
             team,
             opts,
             scene,
-            pair_inc: Incidence::default(),
-            pair_force: Vec::new(),
-            bond_force: Vec::new(),
-            bond_inc: Incidence::default(),
-            bond_inc_key: None,
+            partition: Partition::default(),
+            cross: Vec::new(),
+            balance: Vec::new(),
+            velocity_copy: Vec::new(),
+            spin_copy: Vec::new(),
+            velocity_copy_fresh: false,
             outputs_every_step: true,
             outputs_requested: false,
             outputs_fresh: false,
@@ -521,27 +540,15 @@ impl World {
         if self.bonds.is_none() {
             if let Some(b) = self.scene.bonds {
                 if self.time + 0.5 * dt >= b.t_bond {
-                    self.create_bonds()?;
+                    if let Err(e) = self.create_bonds() {
+                        self.velocity_copy_fresh = false;
+                        return Err(e);
+                    }
                 }
             }
         }
-        // Forces, then the second half kick (fused into the gather on a team).
-        self.kinetic_energy = match self.team.clone() {
-            Some(team) => self.compute_forces_team(&team, Some((0.5 * dt, g))),
-            None => {
-                self.compute_forces();
-                let p = &mut self.p;
-                let mut ke = 0.0;
-                for start in (0..p.len()).step_by(KE_BLOCK) {
-                    let mut block = 0.0;
-                    for k in start..(start + KE_BLOCK).min(p.len()) {
-                        block += half_kick(p, k, 0.5 * dt, g);
-                    }
-                    ke += block;
-                }
-                ke
-            }
-        };
+        // Forces, then the second half kick.
+        self.kinetic_energy = self.force_pass(Some((0.5 * dt, g)));
         if let Some(st) = &self.plate {
             // Work of the plate on the particles: -F_on_plate . v dt.
             self.ledger.plate_work -= st.force.dot(&st.velocity) * dt;
@@ -563,6 +570,11 @@ impl World {
         let pos = Split::new(&mut p.pos, cut(n));
         let omega = Split::new(&mut p.omega, cut(n));
         let theta = Split::new(&mut p.theta, cut(n));
+        // The copy the force pass reads (see ParticleView).
+        self.velocity_copy.resize(n, Vector2::zeros());
+        self.spin_copy.resize(n, 0.0);
+        let vel_copy = Split::new(&mut self.velocity_copy, cut(n));
+        let spin_copy = Split::new(&mut self.spin_copy, cut(n));
         let reference = &self.neighbor_ref;
         let disp: Vec<std::sync::Mutex<f64>> = (0..size).map(|_| Default::default()).collect();
         team.run(&|m| {
@@ -570,6 +582,8 @@ impl World {
             let (_, x) = pos.take(m);
             let (_, w) = omega.take(m);
             let (_, th) = theta.take(m);
+            let (_, vc) = vel_copy.take(m);
+            let (_, wc) = spin_copy.take(m);
             let mut d2: f64 = 0.0;
             let h = 0.5 * dt;
             for q in 0..v.len() {
@@ -579,9 +593,12 @@ impl World {
                 d2 = d2.max((x[q] - reference[k]).norm_squared());
                 w[q] += h * torque[k] * inv_inertia[k];
                 th[q] += dt * w[q];
+                vc[q] = v[q];
+                wc[q] = w[q];
             }
             *disp[m].lock().unwrap_or_else(|e| e.into_inner()) = d2;
         });
+        self.velocity_copy_fresh = true;
         disp.into_iter()
             .map(|d| d.into_inner().unwrap_or_else(|e| e.into_inner()))
             .fold(0.0, f64::max)
@@ -765,7 +782,6 @@ impl World {
         self.pairs
             .out
             .resize(self.pairs.i.len(), PairOut::default());
-        self.pair_inc = Incidence::default();
         self.scratch_i = Vec::new();
         self.scratch_j = Vec::new();
 
@@ -817,102 +833,285 @@ impl World {
     /// Evaluate every contact and sum forces and torques into the particles.
     ///
     /// Serial: each contact is added to its particles as soon as it is
-    /// evaluated (pairs, then walls and the plate, then bonds). On a team:
-    /// pairs and bonds are evaluated in parts into buffers, then each member
-    /// sums its own particles through the incidence lists ([`super::reduce`]),
-    /// in the same order. Both give the same bytes.
+    /// evaluated (pairs, then walls and the plate, then bonds). On a team
+    /// each member sums its own particles in the same order ([`super::reduce`]).
+    /// Both give the same bytes.
     pub fn compute_forces(&mut self) {
-        match self.team.clone() {
-            Some(team) => {
-                self.compute_forces_team(&team, None);
-            }
-            None => self.compute_forces_serial(),
-        }
+        self.force_pass(None);
     }
 
-    /// Which outputs this force pass writes; resets the one-off request.
-    fn begin_force_pass(&mut self) -> bool {
+    /// The force pass: (1) every member evaluates the contacts and bonds of
+    /// its particles (cross ones first, see [`super::reduce`]), sums them
+    /// into its particles and applies local damping; (2) with
+    /// `kick = (h, g)`, every member gives its particles the second half
+    /// kick. Returns the kinetic energy after the kick (0 without).
+    fn force_pass(&mut self, kick: Option<(f64, Vector2<f64>)>) -> f64 {
         let want_out = self.outputs_every_step || self.outputs_requested;
         self.outputs_requested = false;
         self.outputs_fresh = want_out;
         self.events.clear();
         self.bond_breaks.clear();
-        want_out
-    }
+        let want_events = self.opts.contact_events;
+        let team = self.team.clone();
+        let size = team.as_ref().map(|t| t.size()).unwrap_or(1);
+        let run = |job: &(dyn Fn(usize) + Sync)| match &team {
+            Some(t) => t.run(job),
+            None => job(0),
+        };
+        self.update_partition(size);
+        let n = self.p.len();
+        let nb = self.bonds.as_ref().map(|b| b.len()).unwrap_or(0);
+        let bonded = nb > 0 && self.bond_constants.is_some();
 
-    fn compute_forces_serial(&mut self) {
-        let want_out = self.begin_force_pass();
+        // Phase 1: contacts, walls, bonds and damping, per member; on a team
+        // also the second half kick (members read the velocity copy).
+        if size > 1 && !self.velocity_copy_fresh {
+            self.velocity_copy.clone_from(&self.p.vel);
+            self.spin_copy.clone_from(&self.p.omega);
+        }
+        self.velocity_copy_fresh = false;
+        let fused = size > 1 && kick.is_some();
         let mut force = std::mem::take(&mut self.p.force);
         let mut torque = std::mem::take(&mut self.p.torque);
-        force.iter_mut().for_each(|f| *f = Vector2::zeros());
-        torque.iter_mut().for_each(|t| *t = 0.0);
-        let want_events = self.opts.contact_events;
-        let ctx = ForceCtx {
-            p: &self.p,
-            model: &self.scene.model,
-            pairs: &self.scene.pairs,
-            dt: self.limits.dt,
+        let (mut vel_live, mut omega_live) = if fused {
+            (
+                std::mem::take(&mut self.p.vel),
+                std::mem::take(&mut self.p.omega),
+            )
+        } else {
+            (Vec::new(), Vec::new())
         };
-        let mut max_ratio = pair_chunk(
-            &ctx,
-            &self.pairs.i,
-            &self.pairs.j,
-            &mut self.pairs.hist,
-            PairSink::Particles(&mut force, &mut torque),
-            want_out.then_some(&mut self.pairs.out[..]),
-            want_events.then_some(&mut self.events),
-        );
-        let walls = wall_pass(
-            &ctx,
-            &self.scene,
-            self.plate.as_ref(),
-            self.plate_box(),
-            &mut self.wall_pairs,
-            want_events.then_some(&mut self.events),
-        );
-        for k in 0..self.wall_pairs.i.len() {
-            let o = &self.wall_pairs.out[k];
-            if o.overlap > 0.0 {
-                let a = self.wall_pairs.i[k] as usize;
-                force[a] += o.force;
-                torque[a] += o.torque_i;
-            }
-        }
-        max_ratio = max_ratio.max(walls.max_ratio);
-        if let Some(st) = &mut self.plate {
-            st.force = walls.plate_force;
-        }
-        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
-        let alpha = self.scene.run.local_damping;
-        let p = &self.p;
-        let inputs = bond_inputs(&self.p, self.bond_dt());
-        if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
-            if !bonds.is_empty() {
-                bonds.update(
-                    c,
-                    self.opts.break_criterion,
-                    &inputs,
-                    &mut force,
-                    &mut torque,
-                    &mut self.bond_breaks,
-                );
-            }
-        }
-        if alpha > 0.0 {
-            for k in 0..p.len() {
-                local_damping(
-                    &mut force[k],
-                    &mut torque[k],
-                    p.mass[k] * g,
-                    p.vel[k],
-                    p.omega[k],
-                    alpha,
-                );
-            }
+        let blocks = n.div_ceil(KE_BLOCK);
+        let mut block_ke = vec![0.0; blocks];
+        let results: Vec<std::sync::Mutex<PartResult>> =
+            (0..size).map(|_| Default::default()).collect();
+        {
+            let part = &self.partition;
+            let p = &self.p;
+            let (vel, omega) = if size > 1 {
+                (&self.velocity_copy[..], &self.spin_copy[..])
+            } else {
+                (&p.vel[..], &p.omega[..])
+            };
+            let view = ParticleView {
+                pos: &p.pos,
+                vel,
+                omega,
+                radius: &p.radius,
+                mass: &p.mass,
+                inertia: &p.inertia,
+                material: &p.material,
+            };
+            let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
+            let inputs = bond_inputs(view, self.bond_dt());
+            let ctx = ForceCtx {
+                p: view,
+                model: &self.scene.model,
+                pairs: &self.scene.pairs,
+                dt: self.limits.dt,
+            };
+            let ranges = || part.particles.iter().cloned();
+            let kick_cols = fused.then(|| {
+                (
+                    Split::new(&mut vel_live, ranges()),
+                    Split::new(&mut omega_live, ranges()),
+                    Split::new(
+                        &mut block_ke,
+                        ranges().map(|r| r.start / KE_BLOCK..r.end.div_ceil(KE_BLOCK)),
+                    ),
+                )
+            });
+            let plate_box = self.plate_box();
+            let (scene, plate) = (&self.scene, self.plate.as_ref());
+            let g = Vector2::new(scene.gravity[0], scene.gravity[1]);
+            let alpha = scene.run.local_damping;
+            let force = Split::new(&mut force, part.particles.iter().cloned());
+            let torque = Split::new(&mut torque, part.particles.iter().cloned());
+            let cross = Split::new(&mut self.cross, (0..size).map(|m| m..m + 1));
+            let (pi, pj) = (&self.pairs.i, &self.pairs.j);
+            let hist = Split::new(&mut self.pairs.hist, part.rows.iter().cloned());
+            let out = want_out.then(|| Split::new(&mut self.pairs.out, part.rows.iter().cloned()));
+            let wp = &mut self.wall_pairs;
+            let (wi, wb) = (&wp.i, &wp.body);
+            let wall_hist = Split::new(&mut wp.hist, part.walls.iter().cloned());
+            let wall_out = Split::new(&mut wp.out, part.walls.iter().cloned());
+            let (criterion, constants) = (self.opts.break_criterion, self.bond_constants.as_ref());
+            let (bond_cols, bond_state) = match self.bonds.as_mut().filter(|_| bonded) {
+                Some(b) => (
+                    Some((&b.i[..], &b.j[..])),
+                    Some((
+                        Split::new(&mut b.force_n, part.bond_rows.iter().cloned()),
+                        Split::new(&mut b.force_t, part.bond_rows.iter().cloned()),
+                        Split::new(&mut b.moment, part.bond_rows.iter().cloned()),
+                    )),
+                ),
+                None => (None, None),
+            };
+            run(&|m| {
+                let started = std::time::Instant::now();
+                let mut r = PartResult::default();
+                let (s, fc) = force.take(m);
+                let (_, tc) = torque.take(m);
+                fc.iter_mut().for_each(|f| *f = Vector2::zeros());
+                tc.iter_mut().for_each(|t| *t = 0.0);
+                let mut sink = Scatter::new(fc, tc, s);
+                let x = &mut cross.take(m).1[0];
+                // Contacts with earlier members' particles, on copies of their history.
+                pair_chunk(&ctx, &x.i, &x.j, &mut x.hist, &mut sink, None, None);
+                let rows = part.rows[m].clone();
+                let (_, h) = hist.take(m);
+                let o = out.as_ref().map(|o| o.take(m).1);
+                let ev = want_events.then_some(&mut r.events);
+                r.max_ratio = pair_chunk(&ctx, &pi[rows.clone()], &pj[rows], h, &mut sink, o, ev);
+                let walls = part.walls[m].clone();
+                let (_, wh) = wall_hist.take(m);
+                let (_, wo) = wall_out.take(m);
+                let ev = want_events.then_some(&mut r.wall_events);
+                let (wi, wb) = (&wi[walls.clone()], &wb[walls]);
+                let ratio = wall_pass(&ctx, scene, plate, plate_box, (wi, wb), wh, wo, ev);
+                r.max_ratio = r.max_ratio.max(ratio);
+                for (k, o) in wo.iter().enumerate() {
+                    if o.overlap > 0.0 {
+                        sink.add_one(wi[k] as usize, o.force, o.torque_i);
+                    }
+                }
+                if let (Some(cols), Some((f_n, f_t, mom)), Some(c)) =
+                    (bond_cols, &bond_state, constants)
+                {
+                    let state = (&mut x.f_n[..], &mut x.f_t[..], &mut x.moment[..]);
+                    BondSet::scatter_part(
+                        c,
+                        criterion,
+                        &inputs,
+                        (&x.bi, &x.bj),
+                        state,
+                        &mut sink,
+                        0,
+                        None,
+                    );
+                    let br = part.bond_rows[m].clone();
+                    let state = (f_n.take(m).1, f_t.take(m).1, mom.take(m).1);
+                    let cols = (&cols.0[br.clone()], &cols.1[br.clone()]);
+                    BondSet::scatter_part(
+                        c,
+                        criterion,
+                        &inputs,
+                        cols,
+                        state,
+                        &mut sink,
+                        br.start,
+                        Some(&mut r.broke),
+                    );
+                }
+                let (fc, tc) = sink.columns();
+                if alpha > 0.0 {
+                    for q in 0..fc.len() {
+                        let a = s + q;
+                        let p = ctx.p;
+                        local_damping(
+                            &mut fc[q],
+                            &mut tc[q],
+                            p.mass[a] * g,
+                            p.vel[a],
+                            p.omega[a],
+                            alpha,
+                        );
+                    }
+                }
+                if let (Some((h, g)), Some((vel, omega, ke))) = (kick, &kick_cols) {
+                    let (_, vc) = vel.take(m);
+                    let (_, wc) = omega.take(m);
+                    let (b0, kc) = ke.take(m);
+                    let p = ctx.p;
+                    for q in 0..vc.len() {
+                        let a = s + q;
+                        vc[q] += h * (fc[q] * inv_mass[a] + g);
+                        wc[q] += h * tc[q] * inv_inertia[a];
+                        kc[a / KE_BLOCK - b0] +=
+                            particle_kinetic(p.mass[a], vc[q], p.inertia[a], wc[q]);
+                    }
+                }
+                r.seconds = started.elapsed().as_secs_f64();
+                *results[m].lock().unwrap_or_else(|e| e.into_inner()) = r;
+            });
         }
         self.p.force = force;
         self.p.torque = torque;
+        if fused {
+            self.p.vel = vel_live;
+            self.p.omega = omega_live;
+        }
+        // Merge in member order: the pairs' events in slot order, then the walls'.
+        let mut max_ratio: f64 = 0.0;
+        let mut broke = Vec::new();
+        let mut wall_events = Vec::new();
+        let mut seconds = Vec::with_capacity(size);
+        for r in results {
+            let r = r.into_inner().unwrap_or_else(|e| e.into_inner());
+            seconds.push(r.seconds);
+            max_ratio = max_ratio.max(r.max_ratio);
+            self.events.extend(r.events);
+            wall_events.extend(r.wall_events);
+            broke.extend(r.broke);
+        }
+        self.events.extend(wall_events);
         self.max_overlap_ratio = max_ratio;
+        self.learn_balance(&seconds);
+        if let Some(st) = &mut self.plate {
+            // Force of the particles on the plate, summed in contact order.
+            let wp = &self.wall_pairs;
+            let mut f = Vector2::zeros();
+            for k in 0..wp.i.len() {
+                if wp.body[k] == PLATE_BODY && wp.out[k].overlap > 0.0 {
+                    f -= wp.out[k].force;
+                }
+            }
+            st.force = f;
+        }
+        if !broke.is_empty() {
+            // Break events read only positions and radii.
+            let inputs = bond_inputs(ParticleView::of(&self.p), self.bond_dt());
+            if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
+                bonds.finish(c, &inputs, &broke, &mut self.bond_breaks);
+            }
+        }
+        let Some((h, g)) = kick else {
+            return 0.0;
+        };
+
+        if fused {
+            return block_ke.iter().sum();
+        }
+        // One member: the second half kick after the pass.
+        let p = &mut self.p;
+        for a in 0..n {
+            p.vel[a] += h * (p.force[a] * p.inv_mass[a] + g);
+            p.omega[a] += h * p.torque[a] * p.inv_inertia[a];
+            block_ke[a / KE_BLOCK] +=
+                particle_kinetic(p.mass[a], p.vel[a], p.inertia[a], p.omega[a]);
+        }
+        block_ke.iter().sum()
+    }
+
+    /// Move each member's share of the weight towards what would have made
+    /// this pass's parts take equally long (slowly: one slow pass of a
+    /// shared machine should not swing it).
+    fn learn_balance(&mut self, seconds: &[f64]) {
+        let size = seconds.len();
+        if size < 2 || self.partition.weight.len() != size {
+            return;
+        }
+        // Seconds per unit of weight of each member, and the shares that equalise them.
+        let speed: Vec<f64> = (0..size)
+            .map(|m| self.partition.weight[m].max(1) as f64 / seconds[m].max(1e-9))
+            .collect();
+        let total: f64 = speed.iter().sum();
+        for (b, v) in self.balance.iter_mut().zip(&speed) {
+            let ideal = (v / total).clamp(0.25 / size as f64, 1.75 / size as f64);
+            *b = 0.9 * *b + 0.1 * ideal;
+        }
+        let sum: f64 = self.balance.iter().sum();
+        self.balance.iter_mut().for_each(|b| *b /= sum);
     }
 
     /// The step the bonds integrate over: 0 at the step they form, so they
@@ -926,189 +1125,223 @@ impl World {
         }
     }
 
-    /// The force pass on a team, in two phases: (1) each member evaluates its
-    /// part of the pairs and of the bonds into the buffers (member 0 also the
-    /// walls and the plate); (2) each member sums the forces of its part of
-    /// the particles, applies local damping and, with `kick = (h, g)`, the
-    /// second half kick. Returns the kinetic energy after the kick (0 without).
-    fn compute_forces_team(&mut self, team: &Team, kick: Option<(f64, Vector2<f64>)>) -> f64 {
-        let want_out = self.begin_force_pass();
-        let want_events = self.opts.contact_events;
-        let size = team.size();
+    /// Split the particles, contacts and bonds among `size` members (again
+    /// when the lists or the team changed), and copy the state of the cross
+    /// contacts and bonds for the members that evaluate them a second time.
+    fn update_partition(&mut self, size: usize) {
         let n = self.p.len();
-        let np = self.pairs.i.len();
-        if self.pair_inc.particles() != n {
-            self.pair_inc = Incidence::build(n, &self.pairs.i, &self.pairs.j);
+        let bonds = self
+            .bonds
+            .as_ref()
+            .filter(|_| self.bond_constants.is_some());
+        let key = (
+            self.rebuilds,
+            bonds.map(|b| (b.len(), b.broken)).unwrap_or((0, 0)),
+            n,
+            size,
+        );
+        if self.balance.len() != size {
+            self.balance = vec![1.0 / size as f64; size];
         }
-        self.pair_force.resize(np, PairForce::default());
-        let nb = match &self.bonds {
-            Some(b) if self.bond_constants.is_some() => b.len(),
-            _ => 0,
-        };
-        if let Some(bonds) = self.bonds.as_ref().filter(|_| nb > 0) {
-            let key = (bonds.len(), bonds.broken);
-            if self.bond_inc_key != Some(key) || self.bond_inc.particles() != n {
-                self.bond_inc = Incidence::build(n, &bonds.i, &bonds.j);
-                self.bond_inc_key = Some(key);
-            }
-        }
-        self.bond_force.resize(nb, PairForce::default());
-        let cut = |len: usize| (0..size).map(move |m| part(len, size, m));
-
-        // Phase 1: contacts and bonds into the buffers.
-        let plate_box = self.plate_box();
-        let inputs = bond_inputs(&self.p, self.bond_dt());
-        let ctx = ForceCtx {
-            p: &self.p,
-            model: &self.scene.model,
-            pairs: &self.scene.pairs,
-            dt: self.limits.dt,
-        };
-        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
-        let hist = Split::new(&mut self.pairs.hist, cut(np));
-        let pair_force = Split::new(&mut self.pair_force, cut(np));
-        let out = want_out.then(|| Split::new(&mut self.pairs.out, cut(np)));
-        let bond_force = Split::new(&mut self.bond_force, cut(nb));
-        let (bond_cols, bond_state) = match self.bonds.as_mut().filter(|_| nb > 0) {
-            Some(b) => (
-                Some((&b.i[..], &b.j[..])),
-                Some((
-                    Split::new(&mut b.force_n, cut(nb)),
-                    Split::new(&mut b.force_t, cut(nb)),
-                    Split::new(&mut b.moment, cut(nb)),
-                )),
-            ),
-            None => (None, None),
-        };
-        let (criterion, constants) = (self.opts.break_criterion, self.bond_constants.as_ref());
-        let walls = std::sync::Mutex::new(Some(&mut self.wall_pairs));
-        let (scene, plate) = (&self.scene, self.plate.as_ref());
-        let results: Vec<std::sync::Mutex<PartResult>> =
-            (0..size).map(|_| Default::default()).collect();
-        team.run(&|m| {
-            let mut r = PartResult::default();
-            let (s, h) = hist.take(m);
-            let (_, f) = pair_force.take(m);
-            let o = out.as_ref().map(|o| o.take(m).1);
-            let e = h.len();
-            r.max_ratio = pair_chunk(
-                &ctx,
-                &pi[s..s + e],
-                &pj[s..s + e],
-                h,
-                PairSink::Buffer(f),
-                o,
-                want_events.then_some(&mut r.events),
+        self.partition.age += 1;
+        let drifted = self.partition.age >= 64
+            && self
+                .balance
+                .iter()
+                .zip(&self.partition.shares)
+                .any(|(a, b)| (a - b).abs() > 0.01);
+        if self.partition.key != Some(key) || drifted {
+            self.partition = Partition::build(
+                n,
+                &self.balance,
+                (&self.pairs.i, &self.pairs.hist),
+                &self.wall_pairs.i,
+                bonds.map(|b| (&b.i[..], &b.j[..])),
             );
-            if let (Some(cols), Some((f_n, f_t, mom)), Some(c)) =
-                (bond_cols, &bond_state, constants)
-            {
-                let (offset, buf) = bond_force.take(m);
-                let state = (f_n.take(m).1, f_t.take(m).1, mom.take(m).1);
-                r.broke = BondSet::evaluate_part(c, criterion, &inputs, cols, offset, buf, state);
+            self.partition.key = Some(key);
+            self.cross = self
+                .partition
+                .cross_lists(&self.pairs.i, &self.pairs.j, bonds);
+        }
+        for x in &mut self.cross {
+            for (q, &k) in x.slots.iter().enumerate() {
+                x.hist[q] = self.pairs.hist[k];
             }
-            if m == 0 {
-                let mut guard = walls.lock().unwrap_or_else(|e| e.into_inner());
-                let w = guard.take().expect("member 0 runs the walls once");
-                r.walls = Some(wall_pass(
-                    &ctx,
-                    scene,
-                    plate,
-                    plate_box,
-                    w,
-                    want_events.then_some(&mut r.wall_events),
-                ));
-            }
-            *results[m].lock().unwrap_or_else(|e| e.into_inner()) = r;
-        });
-        drop((hist, pair_force, out, bond_force, bond_state));
-        // Merge in member order: pair events in slot order, then the walls'.
-        let mut max_ratio: f64 = 0.0;
-        let mut broke = Vec::new();
-        let mut wall_events = Vec::new();
-        let mut plate_force = Vector2::zeros();
-        for r in results {
-            let r = r.into_inner().unwrap_or_else(|e| e.into_inner());
-            max_ratio = max_ratio.max(r.max_ratio);
-            self.events.extend(r.events);
-            broke.extend(r.broke);
-            if let Some(w) = r.walls {
-                max_ratio = max_ratio.max(w.max_ratio);
-                plate_force = w.plate_force;
-                wall_events = r.wall_events;
+            if let Some(b) = bonds {
+                for (q, &k) in x.bond_slots.iter().enumerate() {
+                    x.f_n[q] = b.force_n[k];
+                    x.f_t[q] = b.force_t[k];
+                    x.moment[q] = b.moment[k];
+                }
             }
         }
-        self.events.extend(wall_events);
-        if let Some(st) = &mut self.plate {
-            st.force = plate_force;
-        }
-        self.max_overlap_ratio = max_ratio;
+    }
+}
 
-        // Phase 2: each member sums, damps and kicks its particles.
-        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
-        let alpha = self.scene.run.local_damping;
+/// How a team splits the force pass: each member's particles (whole blocks
+/// of [`KE_BLOCK`], balanced by the contacts and bonds of their rows) and
+/// the contact, wall and bond rows of those particles.
+#[derive(Debug, Default)]
+struct Partition {
+    /// (neighbour rebuilds, (bonds, broken), particles, members) it was built for.
+    key: Option<(u64, (usize, u64), usize, usize)>,
+    /// The shares it was cut to, the weight each member got, force passes since.
+    shares: Vec<f64>,
+    weight: Vec<u64>,
+    age: u32,
+    particles: Vec<std::ops::Range<usize>>,
+    rows: Vec<std::ops::Range<usize>>,
+    walls: Vec<std::ops::Range<usize>>,
+    bond_rows: Vec<std::ops::Range<usize>>,
+}
+
+/// The contacts and bonds a member evaluates a second time (their first
+/// particle belongs to an earlier member), with copies of their state.
+#[derive(Debug, Default)]
+struct Cross {
+    slots: Vec<usize>,
+    i: Vec<u32>,
+    j: Vec<u32>,
+    hist: Vec<ContactHistory>,
+    bond_slots: Vec<usize>,
+    bi: Vec<u32>,
+    bj: Vec<u32>,
+    f_n: Vec<f64>,
+    f_t: Vec<f64>,
+    moment: Vec<f64>,
+}
+
+impl Partition {
+    fn build(
+        n: usize,
+        shares: &[f64],
+        (pi, hist): (&[u32], &[ContactHistory]),
+        walls: &[u32],
+        bonds: Option<(&[u32], &[u32])>,
+    ) -> Partition {
         let blocks = n.div_ceil(KE_BLOCK);
-        let mut block_ke = vec![0.0; blocks];
-        {
-            let p = &mut self.p;
-            let (mass, inv_mass, inertia, inv_inertia) =
-                (&p.mass, &p.inv_mass, &p.inertia, &p.inv_inertia);
-            let force = Split::new(&mut p.force, particle_parts(n, size));
-            let torque = Split::new(&mut p.torque, particle_parts(n, size));
-            let vel = Split::new(&mut p.vel, particle_parts(n, size));
-            let omega = Split::new(&mut p.omega, particle_parts(n, size));
-            let ke = Split::new(&mut block_ke, cut(blocks));
-            let (pair_inc, pair_force) = (&self.pair_inc, &self.pair_force);
-            let (bond_inc, bond_force) = (&self.bond_inc, &self.bond_force);
-            let walls = &self.wall_pairs;
-            team.run(&|m| {
-                let (s, fc) = force.take(m);
-                let (_, tc) = torque.take(m);
-                let (_, vc) = vel.take(m);
-                let (_, wc) = omega.take(m);
-                let (_, kc) = ke.take(m);
-                let mut w = walls.i.partition_point(|&x| (x as usize) < s);
-                for q in 0..fc.len() {
-                    let a = s + q;
-                    let (mut f, mut t) = (Vector2::zeros(), 0.0);
-                    add_pairs(pair_inc, a, pair_force, &mut f, &mut t);
-                    while w < walls.i.len() && walls.i[w] as usize == a {
-                        let o = &walls.out[w];
-                        if o.overlap > 0.0 {
-                            f += o.force;
-                            t += o.torque_i;
-                        }
-                        w += 1;
-                    }
-                    if nb > 0 {
-                        add_pairs(bond_inc, a, bond_force, &mut f, &mut t);
-                    }
-                    if alpha > 0.0 {
-                        local_damping(&mut f, &mut t, mass[a] * g, vc[q], wc[q], alpha);
-                    }
-                    fc[q] = f;
-                    tc[q] = t;
-                    if let Some((h, g)) = kick {
-                        vc[q] += h * (f * inv_mass[a] + g);
-                        wc[q] += h * t * inv_inertia[a];
-                        kc[(a / KE_BLOCK) - s / KE_BLOCK] +=
-                            particle_kinetic(mass[a], vc[q], inertia[a], wc[q]);
+        // Cost weights: a particle, a candidate pair, a touching one, a wall contact, a bond.
+        let mut weight = vec![0u64; blocks];
+        for b in 0..blocks {
+            weight[b] = ((b + 1) * KE_BLOCK).min(n).saturating_sub(b * KE_BLOCK) as u64 * 2;
+        }
+        for (k, &a) in pi.iter().enumerate() {
+            weight[a as usize / KE_BLOCK] += if hist[k].touching { 6 } else { 1 };
+        }
+        for &a in walls {
+            weight[a as usize / KE_BLOCK] += 4;
+        }
+        if let Some((bi, _)) = bonds {
+            for &a in bi {
+                weight[a as usize / KE_BLOCK] += 6;
+            }
+        }
+        let size = shares.len();
+        let total: u64 = weight.iter().sum();
+        let mut cuts = vec![0usize; size + 1];
+        let mut member_weight = vec![0u64; size];
+        let (mut acc, mut b, mut goal) = (0u64, 0usize, 0.0);
+        for m in 0..size {
+            goal += shares[m] * total as f64;
+            let start = acc;
+            while b < blocks && (m == size - 1 || (acc + weight[b] / 2) as f64 <= goal) {
+                acc += weight[b];
+                b += 1;
+            }
+            cuts[m + 1] = b;
+            member_weight[m] = acc - start;
+        }
+        let particles: Vec<_> = (0..size)
+            .map(|m| (cuts[m] * KE_BLOCK).min(n)..(cuts[m + 1] * KE_BLOCK).min(n))
+            .collect();
+        let rows_of = |col: &[u32]| -> Vec<std::ops::Range<usize>> {
+            particles
+                .iter()
+                .map(|r| {
+                    col.partition_point(|&a| (a as usize) < r.start)
+                        ..col.partition_point(|&a| (a as usize) < r.end)
+                })
+                .collect()
+        };
+        Partition {
+            key: None,
+            shares: shares.to_vec(),
+            weight: member_weight,
+            age: 0,
+            rows: rows_of(pi),
+            walls: rows_of(walls),
+            bond_rows: bonds
+                .map(|(bi, _)| rows_of(bi))
+                .unwrap_or_else(|| vec![0..0; size]),
+            particles,
+        }
+    }
+
+    /// The member owning particle `a`.
+    fn owner(&self, a: u32) -> usize {
+        self.particles
+            .iter()
+            .position(|r| r.contains(&(a as usize)))
+            .unwrap_or(0)
+    }
+
+    /// Each member's cross contacts and bonds (state copied per pass).
+    fn cross_lists(&self, pi: &[u32], pj: &[u32], bonds: Option<&BondSet>) -> Vec<Cross> {
+        let size = self.particles.len();
+        let mut cross: Vec<Cross> = (0..size).map(|_| Cross::default()).collect();
+        if size == 1 {
+            return cross;
+        }
+        for (m, rows) in self.rows.iter().enumerate() {
+            for k in rows.clone() {
+                let o = self.owner(pj[k]);
+                if o != m {
+                    let x = &mut cross[o];
+                    x.slots.push(k);
+                    x.i.push(pi[k]);
+                    x.j.push(pj[k]);
+                }
+            }
+        }
+        if let Some(b) = bonds {
+            for (m, rows) in self.bond_rows.iter().enumerate() {
+                for k in rows.clone() {
+                    let o = self.owner(b.j[k]);
+                    if o != m {
+                        let x = &mut cross[o];
+                        x.bond_slots.push(k);
+                        x.bi.push(b.i[k]);
+                        x.bj.push(b.j[k]);
                     }
                 }
-            });
-        }
-        if !broke.is_empty() {
-            let inputs = bond_inputs(&self.p, self.bond_dt());
-            if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
-                bonds.finish_parallel(c, &inputs, &broke, &mut self.bond_breaks);
             }
         }
-        block_ke.iter().sum()
+        for x in &mut cross {
+            x.hist = vec![ContactHistory::default(); x.slots.len()];
+            x.f_n = vec![0.0; x.bond_slots.len()];
+            x.f_t = vec![0.0; x.bond_slots.len()];
+            x.moment = vec![0.0; x.bond_slots.len()];
+        }
+        cross
+    }
+}
+
+impl<'a> ParticleView<'a> {
+    fn of(p: &'a Particles) -> Self {
+        ParticleView {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            material: &p.material,
+        }
     }
 }
 
 /// What the bonds read this step.
-fn bond_inputs(p: &Particles, dt: f64) -> BondInputs<'_> {
+fn bond_inputs(p: ParticleView<'_>, dt: f64) -> BondInputs<'_> {
     BondInputs {
         pos: &p.pos,
         vel: &p.vel,
@@ -1120,40 +1353,35 @@ fn bond_inputs(p: &Particles, dt: f64) -> BondInputs<'_> {
     }
 }
 
-/// What one member's part of the contact phase found.
+/// What one member's part of the force pass found.
 #[derive(Default)]
 struct PartResult {
+    seconds: f64,
     max_ratio: f64,
     events: Vec<ContactEvent>,
-    broke: Vec<(usize, super::bonds::BondOut)>,
-    walls: Option<WallPass>,
     wall_events: Vec<ContactEvent>,
+    broke: Vec<(usize, super::bonds::BondOut)>,
 }
 
-/// What the wall and plate contacts did this step.
-struct WallPass {
-    max_ratio: f64,
-    /// Force of the particles on the plate, N.
-    plate_force: Vector2<f64>,
-}
-
-/// Evaluate every wall and plate contact (few: serial, after all pairs)
-/// into `walls.out`; push made/lost events.
+/// Evaluate the wall and plate contacts `(particle, body)` into `hist` and
+/// `out`; push made/lost events. Returns the largest overlap ratio.
+#[allow(clippy::too_many_arguments)] // one part of each wall column
 fn wall_pass(
     ctx: &ForceCtx,
     scene: &Scene,
     plate: Option<&PlateState>,
     plate_box: Option<(f64, f64, f64, f64)>,
-    walls: &mut WallPairList,
+    (wi, wb): (&[u32], &[u32]),
+    hist: &mut [ContactHistory],
+    out: &mut [PairOut],
     mut events: Option<&mut Vec<ContactEvent>>,
-) -> WallPass {
+) -> f64 {
     let plate_vel = plate.map(|s| s.velocity).unwrap_or_else(Vector2::zeros);
     let plate_mat = scene.plate.as_ref().map(|p| p.material).unwrap_or(0);
-    let mut plate_force = Vector2::zeros();
     let mut max_ratio: f64 = 0.0;
-    for k in 0..walls.i.len() {
-        let body = walls.body[k];
-        let a = walls.i[k] as usize;
+    for k in 0..wi.len() {
+        let body = wb[k];
+        let a = wi[k] as usize;
         let pos = ctx.p.pos[a];
         let (q, mat, vel) = if body == PLATE_BODY {
             let (x0, x1, y0, y1) = plate_box.expect("plate contact without a plate");
@@ -1170,13 +1398,10 @@ fn wall_pass(
                 Vector2::zeros(),
             )
         };
-        let o = &mut walls.out[k];
-        wall_contact(ctx, a, q, mat, vel, &mut walls.hist[k], o);
+        let o = &mut out[k];
+        wall_contact(ctx, a, q, mat, vel, &mut hist[k], o);
         if o.overlap > 0.0 {
             max_ratio = max_ratio.max(o.overlap / ctx.p.radius[a]);
-            if body == PLATE_BODY {
-                plate_force -= o.force;
-            }
         }
         if o.event != 0 {
             if let Some(ev) = events.as_mut() {
@@ -1194,10 +1419,7 @@ fn wall_pass(
             }
         }
     }
-    WallPass {
-        max_ratio,
-        plate_force,
-    }
+    max_ratio
 }
 
 /// The first half kick and the drift of particles `range`; returns the
@@ -1219,23 +1441,6 @@ fn kick_drift(
         p.theta[k] += dt * p.omega[k];
     }
     d2
-}
-
-/// The second half kick of particle `k`; returns its kinetic energy, J.
-#[inline(always)]
-fn half_kick(p: &mut Particles, k: usize, h: f64, g: Vector2<f64>) -> f64 {
-    p.vel[k] += h * (p.force[k] * p.inv_mass[k] + g);
-    p.omega[k] += h * p.torque[k] * p.inv_inertia[k];
-    particle_kinetic(p.mass[k], p.vel[k], p.inertia[k], p.omega[k])
-}
-
-/// Particle parts of a team, cut at kinetic-energy block boundaries.
-fn particle_parts(n: usize, size: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
-    let blocks = n.div_ceil(KE_BLOCK);
-    (0..size).map(move |m| {
-        let b = part(blocks, size, m);
-        (b.start * KE_BLOCK).min(n)..(b.end * KE_BLOCK).min(n)
-    })
 }
 
 /// Pairs per batch of [`pair_chunk`].
@@ -1272,13 +1477,6 @@ impl Default for Batch {
     }
 }
 
-/// Where a pair evaluation goes: straight onto the particles (serial), or
-/// into the per-pair buffer the parallel gather reads.
-enum PairSink<'a> {
-    Particles(&'a mut [Vector2<f64>], &'a mut [f64]),
-    Buffer(&'a mut [PairForce]),
-}
-
 /// Evaluate a run of pairs into `sink`; with `out`, also write what frames
 /// record (every slot, touching or not); with `events`, push made/lost.
 /// Returns the largest overlap ratio.
@@ -1288,7 +1486,7 @@ fn pair_chunk(
     pi: &[u32],
     pj: &[u32],
     hist: &mut [ContactHistory],
-    sink: PairSink,
+    sink: &mut Scatter,
     out: Option<&mut [PairOut]>,
     mut events: Option<&mut Vec<ContactEvent>>,
 ) -> f64 {
@@ -1308,10 +1506,6 @@ fn pair_chunk(
     let len = pi.len();
     let (pj, hist) = (&pj[..len], &mut hist[..len]);
     let mut out = out.map(|o| &mut o[..len]);
-    let mut sink = match sink {
-        PairSink::Particles(f, t) => PairSink::Particles(&mut f[..n], &mut t[..n]),
-        PairSink::Buffer(f) => PairSink::Buffer(&mut f[..len]),
-    };
     // Batches of pairs in three passes: classify, geometry, law. Each pass
     // has short independent iterations, so the long chain of one contact
     // (sqrt of the distance, then of R* delta, then of the damping) overlaps
@@ -1335,9 +1529,6 @@ fn pair_chunk(
                 bt.dist2[t] = dist2;
                 bt.n += 1;
                 continue;
-            }
-            if let PairSink::Buffer(f) = &mut sink {
-                f[k] = PairForce::default();
             }
             let h = &mut hist[k];
             if h.touching {
@@ -1406,20 +1597,8 @@ fn pair_chunk(
             let c = ctx.pairs.get(material[a], material[b]);
             let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
             h.touching = true;
-            let pf = PairForce {
-                force: -f.force_n * nrm + f.force_t * tan,
-                torque_i: f.torque_i,
-                torque_j: f.torque_j,
-            };
-            match &mut sink {
-                PairSink::Particles(force, torque) => {
-                    force[a] += pf.force;
-                    force[b] -= pf.force;
-                    torque[a] += pf.torque_i;
-                    torque[b] += pf.torque_j;
-                }
-                PairSink::Buffer(buf) => buf[k] = pf,
-            }
+            let pf_force = -f.force_n * nrm + f.force_t * tan;
+            sink.add_pair(a, b, pf_force, f.torque_i, f.torque_j);
             max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
             if made || out.is_some() {
                 let point = pos[a] + nrm * (ra - 0.5 * geo.overlap);
@@ -1441,9 +1620,9 @@ fn pair_chunk(
                 }
                 if let Some(out) = out.as_mut() {
                     out[k] = PairOut {
-                        force: pf.force,
-                        torque_i: pf.torque_i,
-                        torque_j: pf.torque_j,
+                        force: pf_force,
+                        torque_i: f.torque_i,
+                        torque_j: f.torque_j,
                         force_n: f.force_n,
                         force_t: f.force_t,
                         overlap: geo.overlap,
