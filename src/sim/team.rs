@@ -147,7 +147,7 @@ impl Drop for WaitOnDrop<'_> {
         let mut spins = 0u32;
         while s.pending.load(Ordering::Acquire) != 0 {
             spins = spins.wrapping_add(1);
-            if spins % 64 == 0 && start.elapsed() > SPIN {
+            if spins.is_multiple_of(64) && start.elapsed() > SPIN {
                 std::thread::yield_now();
             } else {
                 std::hint::spin_loop();
@@ -186,7 +186,7 @@ fn worker(s: &Shared, member: usize) {
                 return;
             }
             spins = spins.wrapping_add(1);
-            if spins % 64 != 0 {
+            if !spins.is_multiple_of(64) {
                 std::hint::spin_loop();
                 continue;
             }
@@ -228,8 +228,11 @@ pub fn part(n: usize, size: usize, member: usize) -> std::ops::Range<usize> {
 /// A mutable slice cut into one piece per member, each taken once by its
 /// member: the safe way to give a phase disjoint writes.
 pub struct Split<'a, T> {
-    pieces: Vec<Mutex<Option<(usize, &'a mut [T])>>>,
+    pieces: Vec<Piece<'a, T>>,
 }
+
+/// One member's piece (offset, items) until it takes it.
+type Piece<'a, T> = Mutex<Option<(usize, &'a mut [T])>>;
 
 impl<'a, T: Send> Split<'a, T> {
     /// Cut `s` into the consecutive `ranges` (from 0, covering `s`), one per member.

@@ -1222,8 +1222,8 @@ impl Partition {
         let blocks = n.div_ceil(KE_BLOCK);
         // Cost weights: a particle, a candidate pair, a touching one, a wall contact, a bond.
         let mut weight = vec![0u64; blocks];
-        for b in 0..blocks {
-            weight[b] = ((b + 1) * KE_BLOCK).min(n).saturating_sub(b * KE_BLOCK) as u64 * 2;
+        for (b, w) in weight.iter_mut().enumerate() {
+            *w = ((b + 1) * KE_BLOCK).min(n).saturating_sub(b * KE_BLOCK) as u64 * 2;
         }
         for (k, &a) in pi.iter().enumerate() {
             weight[a as usize / KE_BLOCK] += if hist[k].touching { 6 } else { 1 };
@@ -1343,12 +1343,12 @@ impl<'a> ParticleView<'a> {
 /// What the bonds read this step.
 fn bond_inputs(p: ParticleView<'_>, dt: f64) -> BondInputs<'_> {
     BondInputs {
-        pos: &p.pos,
-        vel: &p.vel,
-        omega: &p.omega,
-        radius: &p.radius,
-        mass: &p.mass,
-        inertia: &p.inertia,
+        pos: p.pos,
+        vel: p.vel,
+        omega: p.omega,
+        radius: p.radius,
+        mass: p.mass,
+        inertia: p.inertia,
         dt,
     }
 }
