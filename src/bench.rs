@@ -23,8 +23,8 @@ pub struct BenchArgs {
     /// Thread counts to measure.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
-    /// Particle counts for the scaling table (empty = skip).
-    #[arg(long, value_delimiter = ',', default_value = "1000,4000,16000,64000")]
+    /// Particle counts for the scaling table (`--scaling` with no value: skip it).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_value = "1000,4000,16000,64000")]
     pub scaling: Vec<usize>,
     /// Steps per scaling point.
     #[arg(long, default_value_t = 2_000)]

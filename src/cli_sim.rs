@@ -47,10 +47,9 @@ pub struct RecordArgs {
     /// Time between recorded frames (1ms, ...) or `step` for every step.
     #[arg(long, default_value = "1ms")]
     pub frame_interval: String,
-    /// Threads for the force loops (results are identical for any count). 1 by
-    /// default: on 2 cores the per-step fork-join cost more than it saved for the
-    /// 1637-particle slope (README, Benchmarks).
-    #[arg(long, default_value_t = 1)]
+    /// Threads for the force loops; 0 = one per core (the default). Results
+    /// are identical for any count (README, Determinism).
+    #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Output log.
     #[arg(long, short, default_value = "run.mcap")]
@@ -230,7 +229,7 @@ pub fn start_world_edited(
     match src.preset.as_deref().unwrap_or("paper") {
         "paper" => {
             let prep = prepare::prepare_paper(&PrepareOptions {
-                threads: opts.threads.max(1),
+                threads: opts.threads,
                 progress,
                 ..PrepareOptions::default()
             })?;
