@@ -41,6 +41,27 @@ fn resume_gives_the_same_bytes_as_an_uninterrupted_run() {
     assert_eq!(bits(&a), bits(&c));
 }
 
+/// A restore on a team (whose split of the work is keyed on the neighbour
+/// lists) continues bit for bit like one thread straight through.
+#[test]
+fn resume_on_two_threads_gives_the_bytes_of_one_thread() {
+    let n = 3000;
+    let two = WorldOptions {
+        threads: 2,
+        ..WorldOptions::default()
+    };
+    let mut a = World::new(scene(), WorldOptions::default()).unwrap();
+    a.run_steps(2 * n).unwrap();
+    let mut b = World::new(scene(), two).unwrap();
+    b.run_steps(n).unwrap();
+    let ck = b.checkpoint();
+    let raw = parse_toml(&ck.scene_toml, "checkpoint").unwrap();
+    let mut c = World::restore(Scene::resolve(raw).unwrap(), &ck, two).unwrap();
+    assert_eq!(c.threads(), 2);
+    c.run_steps(n).unwrap();
+    assert_eq!(bits(&a), bits(&c));
+}
+
 #[test]
 fn resume_through_a_log_file() {
     let dir = tempfile::tempdir().unwrap();

@@ -167,6 +167,22 @@ pub struct BondSet {
     pub moment: Vec<f64>,
     /// Bonds broken so far.
     pub broken: u64,
+    /// Each bond's dashpot coefficients (normal, shear, bending), derived
+    /// from its particles' masses: see [`BondSet::ensure_dashpots`].
+    pub dashpot: Dashpots,
+}
+
+/// Per-bond dashpot coefficients `2 zeta sqrt(m K)` of the normal, shear and
+/// bending springs. Derived from the masses and radii, which never change,
+/// so computed once instead of every step (three square roots and seven
+/// divisions per bond). Not state: it never takes part in a comparison.
+#[derive(Debug, Clone, Default)]
+pub struct Dashpots(pub Vec<[f64; 3]>);
+
+impl PartialEq for Dashpots {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// One bond's evaluation for this step.
@@ -236,6 +252,22 @@ fn bond_mode_inertias(ma: f64, mb: f64, ia: f64, ib: f64, ra: f64, rb: f64) -> (
     (m_n, m_t, ia * ib / (ia + ib))
 }
 
+/// The dashpot coefficients `2 zeta sqrt(m K)` of a bond between particles
+/// of masses, inertias and radii (a, b).
+pub fn dashpot_coefficients(
+    c: &BondConstants,
+    (ma, ia, ra): (f64, f64, f64),
+    (mb, ib, rb): (f64, f64, f64),
+) -> [f64; 3] {
+    let (m_n, m_t, i_b) = bond_mode_inertias(ma, mb, ia, ib, ra, rb);
+    let two_zeta = 2.0 * c.damping_ratio;
+    [
+        two_zeta * (m_n * c.k_n).sqrt(),
+        two_zeta * (m_t * c.k_t).sqrt(),
+        two_zeta * (i_b * c.k_b).sqrt(),
+    ]
+}
+
 /// Where a bond's two particles are: its end-of-step and mid-step axes.
 #[derive(Debug, Clone, Copy, Default)]
 struct BondGeometry {
@@ -275,19 +307,22 @@ const BATCH: usize = 32;
 /// independent), then the law, so one bond's long chain does not stall the
 /// loop.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)] // one part of each column
 fn for_each_bond(
     c: &BondConstants,
     criterion: BreakCriterion,
     p: &BondInputs,
     pairs: (&[u32], &[u32]),
+    dash: &[[f64; 3]],
     state: (&mut [f64], &mut [f64], &mut [f64]),
     mut f: impl FnMut(usize, usize, usize, BondOut),
 ) {
     let n = p.pos.len();
     let (bi, bj) = pairs;
     let m = bi.len();
-    let (bj, f_n, f_t, mom) = (
+    let (bj, dash, f_n, f_t, mom) = (
         &bj[..m],
+        &dash[..m],
         &mut state.0[..m],
         &mut state.1[..m],
         &mut state.2[..m],
@@ -305,11 +340,10 @@ fn for_each_bond(
             let o = evaluate(
                 c,
                 criterion,
-                a,
-                b,
                 (f_n[q], f_t[q], mom[q]),
+                dash[q],
                 p,
-                &geo[q - base],
+                (a, b, &geo[q - base]),
             );
             if o.broke.is_none() {
                 (f_n[q], f_t[q], mom[q]) = (o.force_n, o.force_t, o.moment);
@@ -324,11 +358,10 @@ fn for_each_bond(
 fn evaluate(
     c: &BondConstants,
     criterion: BreakCriterion,
-    a: usize,
-    b: usize,
     state: (f64, f64, f64),
+    dash: [f64; 3],
     p: &BondInputs,
-    g: &BondGeometry,
+    (a, b, g): (usize, usize, &BondGeometry),
 ) -> BondOut {
     let dt = p.dt;
     let (len, n, len_m, n_m, dv) = (g.len, g.n, g.len_m, g.n_m, g.dv);
@@ -351,13 +384,9 @@ fn evaluate(
     // stress: the break test sees the elastic state only.
     let (mut fn_total, mut ft_total, mut m_total) = (force_n, force_t, moment);
     if c.damping_ratio > 0.0 {
-        let (ma, mb) = (p.mass[a], p.mass[b]);
-        let (ia, ib) = (p.inertia[a], p.inertia[b]);
-        let (m_n, m_t, i_b) = bond_mode_inertias(ma, mb, ia, ib, ra, rb);
-        let two_zeta = 2.0 * c.damping_ratio;
-        fn_total += two_zeta * (m_n * c.k_n).sqrt() * v_n;
-        ft_total -= two_zeta * (m_t * c.k_t).sqrt() * v_t;
-        m_total -= two_zeta * (i_b * c.k_b).sqrt() * w_rel;
+        fn_total += dash[0] * v_n;
+        ft_total -= dash[1] * v_t;
+        m_total -= dash[2] * w_rel;
     }
     BondOut {
         force: -fn_total * n + ft_total * t,
@@ -438,11 +467,13 @@ impl BondSet {
     ) {
         let mut broke = Vec::new();
         let mut sink = Scatter::new(force, torque, 0);
+        self.ensure_dashpots(c, p);
         BondSet::scatter_part(
             c,
             criterion,
             p,
             (&self.i, &self.j),
+            &self.dashpot.0,
             (&mut self.force_n, &mut self.force_t, &mut self.moment),
             &mut sink,
             0,
@@ -463,13 +494,14 @@ impl BondSet {
         criterion: BreakCriterion,
         p: &BondInputs,
         (bi, bj): (&[u32], &[u32]),
+        dash: &[[f64; 3]],
         state: (&mut [f64], &mut [f64], &mut [f64]),
         sink: &mut Scatter,
         offset: usize,
         mut broke: Option<&mut Vec<(usize, BondOut)>>,
     ) {
         let p = &p.sliced();
-        for_each_bond(c, criterion, p, (bi, bj), state, |q, a, b, o| {
+        for_each_bond(c, criterion, p, (bi, bj), dash, state, |q, a, b, o| {
             if o.broke.is_some() {
                 if let Some(list) = broke.as_mut() {
                     list.push((offset + q, o));
@@ -495,6 +527,27 @@ impl BondSet {
             breaks.push(break_event(c, p, a, b, mode, o));
         }
         self.remove(breaks, first_break);
+    }
+
+    /// Compute the dashpot coefficients of every bond, unless the column
+    /// already matches the bonds (it is kept in step by `remove`).
+    pub fn ensure_dashpots(&mut self, c: &BondConstants, p: &BondInputs) {
+        if self.dashpot.0.len() == self.i.len() {
+            return;
+        }
+        self.dashpot.0 = self
+            .i
+            .iter()
+            .zip(&self.j)
+            .map(|(&a, &b)| {
+                let (a, b) = (a as usize, b as usize);
+                dashpot_coefficients(
+                    c,
+                    (p.mass[a], p.inertia[a], p.radius[a]),
+                    (p.mass[b], p.inertia[b], p.radius[b]),
+                )
+            })
+            .collect();
     }
 
     /// Drop the bonds of `breaks[first..]` (in bond order) from the columns.
@@ -525,6 +578,12 @@ impl BondSet {
         for col in [&mut self.i, &mut self.j] {
             let mut it = keep.iter();
             col.retain(|_| *it.next().unwrap_or(&true));
+        }
+        if self.dashpot.0.len() == keep.len() {
+            let mut it = keep.iter();
+            self.dashpot.0.retain(|_| *it.next().unwrap_or(&true));
+        } else {
+            self.dashpot.0.clear();
         }
         self.broken += gone.len() as u64;
     }

@@ -372,6 +372,7 @@ impl World {
                 force_t: c.bond_force_t.clone(),
                 moment: c.bond_moment.clone(),
                 broken: c.bonds_broken as u64,
+                dashpot: Default::default(),
             });
         }
         w.step = c.step;

@@ -214,6 +214,9 @@ pub struct World {
     /// Each member's share of the force-pass weight, learnt from how long
     /// its part took (the results do not depend on it).
     balance: Vec<f64>,
+    /// Incremented at every neighbour-list rebuild (unlike `rebuilds`, never
+    /// reset by a restore): what the partition is keyed on.
+    list_generation: u64,
     /// The team's copy of the velocities after the first half kick (what
     /// the force pass reads), and whether it is current.
     velocity_copy: Vec<Vector2<f64>>,
@@ -317,6 +320,7 @@ impl World {
             partition: Partition::default(),
             cross: Vec::new(),
             balance: Vec::new(),
+            list_generation: 0,
             velocity_copy: Vec::new(),
             spin_copy: Vec::new(),
             velocity_copy_fresh: false,
@@ -751,6 +755,7 @@ impl World {
     /// Rebuild the Verlet lists, carrying contact history over by a merge.
     pub fn rebuild_neighbors(&mut self) {
         self.rebuilds += 1;
+        self.list_generation += 1;
         let margin = self.skin;
         self.grid.pairs_within(
             &self.p.pos,
@@ -858,6 +863,9 @@ impl World {
             Some(t) => t.run(job),
             None => job(0),
         };
+        if let (Some(b), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
+            b.ensure_dashpots(c, &bond_inputs(ParticleView::of(&self.p), 0.0));
+        }
         self.update_partition(size);
         let n = self.p.len();
         let nb = self.bonds.as_ref().map(|b| b.len()).unwrap_or(0);
@@ -938,7 +946,7 @@ impl World {
             let (criterion, constants) = (self.opts.break_criterion, self.bond_constants.as_ref());
             let (bond_cols, bond_state) = match self.bonds.as_mut().filter(|_| bonded) {
                 Some(b) => (
-                    Some((&b.i[..], &b.j[..])),
+                    Some((&b.i[..], &b.j[..], &b.dashpot.0[..])),
                     Some((
                         Split::new(&mut b.force_n, part.bond_rows.iter().cloned()),
                         Split::new(&mut b.force_t, part.bond_rows.iter().cloned()),
@@ -984,6 +992,7 @@ impl World {
                         criterion,
                         &inputs,
                         (&x.bi, &x.bj),
+                        &x.dashpot,
                         state,
                         &mut sink,
                         0,
@@ -991,12 +1000,14 @@ impl World {
                     );
                     let br = part.bond_rows[m].clone();
                     let state = (f_n.take(m).1, f_t.take(m).1, mom.take(m).1);
+                    let dash = &cols.2[br.clone()];
                     let cols = (&cols.0[br.clone()], &cols.1[br.clone()]);
                     BondSet::scatter_part(
                         c,
                         criterion,
                         &inputs,
                         cols,
+                        dash,
                         state,
                         &mut sink,
                         br.start,
@@ -1082,13 +1093,21 @@ impl World {
         if fused {
             return block_ke.iter().sum();
         }
-        // One member: the second half kick after the pass.
+        // One member: the second half kick after the pass (columns cut to
+        // n, so the loop carries no bounds checks).
         let p = &mut self.p;
-        for a in 0..n {
-            p.vel[a] += h * (p.force[a] * p.inv_mass[a] + g);
-            p.omega[a] += h * p.torque[a] * p.inv_inertia[a];
-            block_ke[a / KE_BLOCK] +=
-                particle_kinetic(p.mass[a], p.vel[a], p.inertia[a], p.omega[a]);
+        let (vel, omega) = (&mut p.vel[..n], &mut p.omega[..n]);
+        let (force, torque) = (&p.force[..n], &p.torque[..n]);
+        let (mass, inv_mass) = (&p.mass[..n], &p.inv_mass[..n]);
+        let (inertia, inv_inertia) = (&p.inertia[..n], &p.inv_inertia[..n]);
+        for (b, ke) in block_ke.iter_mut().enumerate() {
+            let mut e = 0.0;
+            for a in b * KE_BLOCK..((b + 1) * KE_BLOCK).min(n) {
+                vel[a] += h * (force[a] * inv_mass[a] + g);
+                omega[a] += h * torque[a] * inv_inertia[a];
+                e += particle_kinetic(mass[a], vel[a], inertia[a], omega[a]);
+            }
+            *ke = e;
         }
         block_ke.iter().sum()
     }
@@ -1135,7 +1154,7 @@ impl World {
             .as_ref()
             .filter(|_| self.bond_constants.is_some());
         let key = (
-            self.rebuilds,
+            self.list_generation,
             bonds.map(|b| (b.len(), b.broken)).unwrap_or((0, 0)),
             n,
             size,
@@ -1183,7 +1202,7 @@ impl World {
 /// the contact, wall and bond rows of those particles.
 #[derive(Debug, Default)]
 struct Partition {
-    /// (neighbour rebuilds, (bonds, broken), particles, members) it was built for.
+    /// (neighbour-list generation, (bonds, broken), particles, members) it was built for.
     key: Option<(u64, (usize, u64), usize, usize)>,
     /// The shares it was cut to, the weight each member got, force passes since.
     shares: Vec<f64>,
@@ -1206,6 +1225,7 @@ struct Cross {
     bond_slots: Vec<usize>,
     bi: Vec<u32>,
     bj: Vec<u32>,
+    dashpot: Vec<[f64; 3]>,
     f_n: Vec<f64>,
     f_t: Vec<f64>,
     moment: Vec<f64>,
@@ -1312,6 +1332,7 @@ impl Partition {
                         x.bond_slots.push(k);
                         x.bi.push(b.i[k]);
                         x.bj.push(b.j[k]);
+                        x.dashpot.push(b.dashpot.0[k]);
                     }
                 }
             }
@@ -1433,12 +1454,26 @@ fn kick_drift(
 ) -> f64 {
     let h = 0.5 * dt;
     let mut d2: f64 = 0.0;
-    for k in range {
-        p.vel[k] += h * (p.force[k] * p.inv_mass[k] + g);
-        p.pos[k] += dt * p.vel[k];
-        d2 = d2.max((p.pos[k] - reference[k]).norm_squared());
-        p.omega[k] += h * p.torque[k] * p.inv_inertia[k];
-        p.theta[k] += dt * p.omega[k];
+    let r = range;
+    let (vel, pos, omega, theta) = (
+        &mut p.vel[r.clone()],
+        &mut p.pos[r.clone()],
+        &mut p.omega[r.clone()],
+        &mut p.theta[r.clone()],
+    );
+    let (force, inv_mass, torque, inv_inertia) = (
+        &p.force[r.clone()],
+        &p.inv_mass[r.clone()],
+        &p.torque[r.clone()],
+        &p.inv_inertia[r.clone()],
+    );
+    let reference = &reference[r];
+    for q in 0..vel.len() {
+        vel[q] += h * (force[q] * inv_mass[q] + g);
+        pos[q] += dt * vel[q];
+        d2 = d2.max((pos[q] - reference[q]).norm_squared());
+        omega[q] += h * torque[q] * inv_inertia[q];
+        theta[q] += dt * omega[q];
     }
     d2
 }
