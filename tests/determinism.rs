@@ -1,5 +1,5 @@
-//! The state after N steps is bit-identical for 1 and 2 threads (forces are
-//! evaluated in parallel into a buffer and summed in contact order).
+//! The state after N steps is bit-identical for 1, 2 and 3 threads (each
+//! thread sums its own particles' contacts in contact order, see `sim::reduce`).
 use slope::config::Scene;
 use slope::presets;
 use slope::sim::{World, WorldOptions};
@@ -7,8 +7,11 @@ use slope::sim::{World, WorldOptions};
 mod common;
 
 fn run(threads: usize, steps: u64) -> World {
-    // 2000 particles give ~5000 pairs: several parallel chunks per thread.
-    let mut raw = presets::lattice_pile(2000);
+    run_pile(2000, threads, steps)
+}
+
+fn run_pile(n: usize, threads: usize, steps: u64) -> World {
+    let mut raw = presets::lattice_pile(n);
     raw.run.dt = None;
     raw.run.dt_fraction = Some(0.2);
     let scene = Scene::resolve(raw).unwrap();
@@ -74,4 +77,27 @@ fn bonded_slope_under_the_plate_is_identical_for_one_and_two_threads() {
     assert_eq!(common::state_bits(&a), common::state_bits(&b));
     // Three threads (other chunk bounds), contact outputs skipped: same state.
     assert_eq!(common::state_bits(&a), common::state_bits(&c));
+}
+
+/// Fewer particles than threads, or than a block of the energy sum: some
+/// members own nothing, one owns a partial block. Same bytes, same energy.
+#[test]
+fn tiny_scenes_on_more_threads_than_blocks() {
+    for n in [1, 2, 63, 65, 130] {
+        let a = run_pile(n, 1, 300);
+        for threads in [2, 3] {
+            let b = run_pile(n, threads, 300);
+            assert_eq!(b.threads(), threads);
+            assert_eq!(
+                common::state_bits(&a),
+                common::state_bits(&b),
+                "{n} particles, {threads} threads"
+            );
+            assert_eq!(
+                a.kinetic_energy.to_bits(),
+                b.kinetic_energy.to_bits(),
+                "{n} particles"
+            );
+        }
+    }
 }

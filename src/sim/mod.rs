@@ -3,7 +3,9 @@
 //!
 //! Modules: [`particles`] (state columns), [`neighbors`] (cell grid + Verlet
 //! criterion), [`contact`] (force laws), [`geometry`] (walls, plate box),
-//! [`timestep`] (critical step), [`world`] (the step), [`rng`].
+//! [`timestep`] (critical step), [`world`] (the step), [`bonds`] (the
+//! bonded-particle model), [`team`] (the threads of a step), [`reduce`]
+//! (deterministic per-particle sums on a team), [`snapshot`], [`rng`].
 
 pub mod bonds;
 pub mod contact;

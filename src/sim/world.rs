@@ -925,7 +925,7 @@ impl World {
                     Split::new(&mut omega_live, ranges()),
                     Split::new(
                         &mut block_ke,
-                        ranges().map(|r| r.start / KE_BLOCK..r.end.div_ceil(KE_BLOCK)),
+                        ranges().map(|r| r.start.div_ceil(KE_BLOCK)..r.end.div_ceil(KE_BLOCK)),
                     ),
                 )
             });
