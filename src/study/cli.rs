@@ -32,7 +32,11 @@ pub struct StudyArgs {
     /// the fastest on 2 cores, see the README's benchmarks).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
-    /// Positions recorded at once (default: the cores divided by --threads).
+    /// Positions recorded at once. Default with 1 thread: all of them, and
+    /// the cores are shared among them, so the study takes its total CPU
+    /// time over the cores however long each run turns out to be (a run the
+    /// watchdog stops early frees its share at once). With more threads:
+    /// the cores divided by --threads (a thread team must not share a core).
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Moving-average window of E's y-velocity for its peaks, e.g. 10ms (default: the raw frames).
@@ -46,6 +50,18 @@ pub struct StudyArgs {
     pub quiet: bool,
 }
 
+/// Positions at once by default: all of them on one thread each (the cores
+/// are shared), else one team per group of `threads` cores.
+fn default_jobs(threads: usize, positions: usize) -> usize {
+    if threads == 1 {
+        return positions.max(1);
+    }
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    (cores / threads).max(1)
+}
+
 fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
     parse_time(text).map_err(|reason| StudyError::BadOption {
         option,
@@ -56,19 +72,17 @@ fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
 
 /// The options of a study from its arguments (checked).
 pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyError> {
+    let positions = parse_positions(&a.positions)?;
     let o = StudyOptions {
-        positions: parse_positions(&a.positions)?,
+        jobs: a
+            .jobs
+            .unwrap_or_else(|| default_jobs(a.threads.max(1), positions.len())),
+        positions,
         duration: time("--duration", &a.duration)?,
         frame_interval: time("--frame-interval", &a.frame_interval)?,
         from: a.from.clone(),
         out: a.out.clone(),
         threads: a.threads.max(1),
-        jobs: a.jobs.unwrap_or_else(|| {
-            let cores = std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1);
-            (cores / a.threads.max(1)).max(1)
-        }),
         smooth: a
             .smooth
             .as_deref()
@@ -153,6 +167,14 @@ mod tests {
         assert_eq!(o.duration, 1.0);
         assert_eq!(o.frame_interval, 1e-3);
         assert!(o.from.is_none());
+        // One thread each: every position at once, the cores shared.
+        assert_eq!((o.threads, o.jobs), (1, 4));
+        assert_eq!(parse(&["--positions", "B,D"]).unwrap().jobs, 2);
+        assert_eq!(parse(&["--jobs", "1"]).unwrap().jobs, 1);
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        assert_eq!(parse(&["--threads", "2"]).unwrap().jobs, (cores / 2).max(1));
     }
 
     #[test]
