@@ -520,13 +520,16 @@ impl World {
         // Half kick + drift; track the largest displacement since the last rebuild.
         let max_disp2 = match self.team.clone() {
             Some(team) => self.kick_drift_team(&team, dt, g),
-            None => kick_drift(
-                &mut self.p,
-                0..self.neighbor_ref.len(),
-                &self.neighbor_ref,
-                dt,
-                g,
-            ),
+            None => {
+                let p = &mut self.p;
+                kick_drift(
+                    (&mut p.vel, &mut p.pos, &mut p.omega, &mut p.theta),
+                    (&p.force, &p.torque),
+                    (&p.inv_mass, &p.inv_inertia),
+                    &self.neighbor_ref,
+                    (dt, g),
+                )
+            }
         };
         // Plate: prescribed velocity over this step.
         let mut plate_moved = 0.0;
@@ -586,20 +589,16 @@ impl World {
             let (_, x) = pos.take(m);
             let (_, w) = omega.take(m);
             let (_, th) = theta.take(m);
-            let (_, vc) = vel_copy.take(m);
-            let (_, wc) = spin_copy.take(m);
-            let mut d2: f64 = 0.0;
-            let h = 0.5 * dt;
-            for q in 0..v.len() {
-                let k = s + q;
-                v[q] += h * (force[k] * inv_mass[k] + g);
-                x[q] += dt * v[q];
-                d2 = d2.max((x[q] - reference[k]).norm_squared());
-                w[q] += h * torque[k] * inv_inertia[k];
-                th[q] += dt * w[q];
-                vc[q] = v[q];
-                wc[q] = w[q];
-            }
+            let r = s..s + v.len();
+            let d2 = kick_drift(
+                (&mut *v, x, &mut *w, th),
+                (&force[r.clone()], &torque[r.clone()]),
+                (&inv_mass[r.clone()], &inv_inertia[r.clone()]),
+                &reference[r],
+                (dt, g),
+            );
+            vel_copy.take(m).1.copy_from_slice(v);
+            spin_copy.take(m).1.copy_from_slice(w);
             *disp[m].lock().unwrap_or_else(|e| e.into_inner()) = d2;
         });
         self.velocity_copy_fresh = true;
@@ -902,13 +901,9 @@ impl World {
                 (&p.vel[..], &p.omega[..])
             };
             let view = ParticleView {
-                pos: &p.pos,
                 vel,
                 omega,
-                radius: &p.radius,
-                mass: &p.mass,
-                inertia: &p.inertia,
-                material: &p.material,
+                ..ParticleView::of(p)
             };
             let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
             let inputs = bond_inputs(view, self.bond_dt());
@@ -1029,18 +1024,22 @@ impl World {
                         );
                     }
                 }
-                if let (Some((h, g)), Some((vel, omega, ke))) = (kick, &kick_cols) {
+                if let (Some(kick), Some((vel, omega, ke))) = (kick, &kick_cols) {
                     let (_, vc) = vel.take(m);
                     let (_, wc) = omega.take(m);
-                    let (b0, kc) = ke.take(m);
-                    let p = ctx.p;
-                    for q in 0..vc.len() {
-                        let a = s + q;
-                        vc[q] += h * (fc[q] * inv_mass[a] + g);
-                        wc[q] += h * tc[q] * inv_inertia[a];
-                        kc[a / KE_BLOCK - b0] +=
-                            particle_kinetic(p.mass[a], vc[q], p.inertia[a], wc[q]);
-                    }
+                    let r = s..s + vc.len();
+                    second_half_kick(
+                        (vc, wc),
+                        (fc, tc),
+                        (
+                            &p.mass[r.clone()],
+                            &inv_mass[r.clone()],
+                            &p.inertia[r.clone()],
+                            &inv_inertia[r],
+                        ),
+                        kick,
+                        ke.take(m).1,
+                    );
                 }
                 r.seconds = started.elapsed().as_secs_f64();
                 *results[m].lock().unwrap_or_else(|e| e.into_inner()) = r;
@@ -1093,22 +1092,15 @@ impl World {
         if fused {
             return block_ke.iter().sum();
         }
-        // One member: the second half kick after the pass (columns cut to
-        // n, so the loop carries no bounds checks).
+        // One member: the second half kick after the pass.
         let p = &mut self.p;
-        let (vel, omega) = (&mut p.vel[..n], &mut p.omega[..n]);
-        let (force, torque) = (&p.force[..n], &p.torque[..n]);
-        let (mass, inv_mass) = (&p.mass[..n], &p.inv_mass[..n]);
-        let (inertia, inv_inertia) = (&p.inertia[..n], &p.inv_inertia[..n]);
-        for (b, ke) in block_ke.iter_mut().enumerate() {
-            let mut e = 0.0;
-            for a in b * KE_BLOCK..((b + 1) * KE_BLOCK).min(n) {
-                vel[a] += h * (force[a] * inv_mass[a] + g);
-                omega[a] += h * torque[a] * inv_inertia[a];
-                e += particle_kinetic(mass[a], vel[a], inertia[a], omega[a]);
-            }
-            *ke = e;
-        }
+        second_half_kick(
+            (&mut p.vel, &mut p.omega),
+            (&p.force, &p.torque),
+            (&p.mass, &p.inv_mass, &p.inertia, &p.inv_inertia),
+            (h, g),
+            &mut block_ke,
+        );
         block_ke.iter().sum()
     }
 
@@ -1443,32 +1435,33 @@ fn wall_pass(
     max_ratio
 }
 
-/// The first half kick and the drift of particles `range`; returns the
-/// largest squared displacement from `reference`, m^2.
+/// What the integrator writes for a run of particles: velocity, position,
+/// spin, rotation.
+type Motion<'a> = (
+    &'a mut [Vector2<f64>],
+    &'a mut [Vector2<f64>],
+    &'a mut [f64],
+    &'a mut [f64],
+);
+
+/// The first half kick and the drift of a run of particles (every column
+/// starts at the same particle); returns the largest squared displacement
+/// from `reference`, m^2. The one place of this arithmetic, for one thread
+/// and for a team.
 fn kick_drift(
-    p: &mut Particles,
-    range: std::ops::Range<usize>,
+    (vel, pos, omega, theta): Motion,
+    (force, torque): (&[Vector2<f64>], &[f64]),
+    (inv_mass, inv_inertia): (&[f64], &[f64]),
     reference: &[Vector2<f64>],
-    dt: f64,
-    g: Vector2<f64>,
+    (dt, g): (f64, Vector2<f64>),
 ) -> f64 {
     let h = 0.5 * dt;
+    let n = vel.len();
+    let (pos, omega, theta) = (&mut pos[..n], &mut omega[..n], &mut theta[..n]);
+    let (force, torque, reference) = (&force[..n], &torque[..n], &reference[..n]);
+    let (inv_mass, inv_inertia) = (&inv_mass[..n], &inv_inertia[..n]);
     let mut d2: f64 = 0.0;
-    let r = range;
-    let (vel, pos, omega, theta) = (
-        &mut p.vel[r.clone()],
-        &mut p.pos[r.clone()],
-        &mut p.omega[r.clone()],
-        &mut p.theta[r.clone()],
-    );
-    let (force, inv_mass, torque, inv_inertia) = (
-        &p.force[r.clone()],
-        &p.inv_mass[r.clone()],
-        &p.torque[r.clone()],
-        &p.inv_inertia[r.clone()],
-    );
-    let reference = &reference[r];
-    for q in 0..vel.len() {
+    for q in 0..n {
         vel[q] += h * (force[q] * inv_mass[q] + g);
         pos[q] += dt * vel[q];
         d2 = d2.max((pos[q] - reference[q]).norm_squared());
@@ -1476,6 +1469,27 @@ fn kick_drift(
         theta[q] += dt * omega[q];
     }
     d2
+}
+
+/// The second half kick of a run of particles that starts at a block of
+/// [`KE_BLOCK`] (every column starts there), adding each particle's kinetic
+/// energy to its block's entry of `ke`. The one place of this arithmetic.
+fn second_half_kick(
+    (vel, omega): (&mut [Vector2<f64>], &mut [f64]),
+    (force, torque): (&[Vector2<f64>], &[f64]),
+    (mass, inv_mass, inertia, inv_inertia): (&[f64], &[f64], &[f64], &[f64]),
+    (h, g): (f64, Vector2<f64>),
+    ke: &mut [f64],
+) {
+    let n = vel.len();
+    let (omega, force, torque) = (&mut omega[..n], &force[..n], &torque[..n]);
+    let (mass, inv_mass) = (&mass[..n], &inv_mass[..n]);
+    let (inertia, inv_inertia) = (&inertia[..n], &inv_inertia[..n]);
+    for q in 0..n {
+        vel[q] += h * (force[q] * inv_mass[q] + g);
+        omega[q] += h * torque[q] * inv_inertia[q];
+        ke[q / KE_BLOCK] += particle_kinetic(mass[q], vel[q], inertia[q], omega[q]);
+    }
 }
 
 /// Pairs per batch of [`pair_chunk`].
