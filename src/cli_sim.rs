@@ -39,7 +39,7 @@ pub struct RecordArgs {
     #[command(flatten)]
     pub source: SourceArgs,
     /// Plate position for the paper slope: A, B, C, D or an x such as -62.5mm.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub load_position: Option<String>,
     /// Simulated time to run, e.g. 1s or 200ms (default: the scene's run.duration).
     #[arg(long)]
@@ -107,6 +107,10 @@ pub struct PrepareArgs {
     /// Seed of the rain.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Crest edge in the paper's x (the load positions A-D are fixed x), e.g.
+    /// -45mm, the default (README, The paper's slope); the box moves with it.
+    #[arg(long, allow_hyphen_values = true)]
+    pub crest_x: Option<String>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -393,9 +397,14 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
         bail!("unknown preset `{}` for prepare; known: paper", args.preset);
     }
     let t0 = std::time::Instant::now();
+    let crest_x = match &args.crest_x {
+        Some(t) => parse_length(t).map_err(|e| anyhow::anyhow!("--crest-x: {e}"))?,
+        None => crate::presets::paper::CREST_X,
+    };
     let prep = prepare::prepare_paper(&PrepareOptions {
         threads: args.threads,
         seed: args.seed,
+        crest_x,
         progress: !args.quiet,
         ..PrepareOptions::default()
     })?;
@@ -423,4 +432,29 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
         r.bytes as f64 / 1e6
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Record {
+        #[command(flatten)]
+        args: RecordArgs,
+    }
+
+    #[test]
+    fn load_position_takes_a_negative_length_as_the_help_says() {
+        let r = Record::try_parse_from(["record", "--load-position", "-62.5mm"]).unwrap();
+        assert_eq!(r.args.load_position.as_deref(), Some("-62.5mm"));
+        assert!((load_x("-62.5mm").unwrap() + 0.0625).abs() < 1e-15);
+        assert_eq!(load_x("b").unwrap(), -0.0625);
+        let err = load_x("E").unwrap_err().to_string();
+        assert!(
+            err.contains("--load-position") && err.contains("A, B, C, D"),
+            "{err}"
+        );
+    }
 }

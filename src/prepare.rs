@@ -21,6 +21,9 @@ pub struct PrepareOptions {
     pub threads: usize,
     /// Seed of the rain.
     pub seed: u64,
+    /// Crest edge, m (the whole box moves with it; default
+    /// [`paper::CREST_X`]).
+    pub crest_x: f64,
     /// Progress bars.
     pub progress: bool,
 }
@@ -33,6 +36,7 @@ impl Default for PrepareOptions {
             settle_time: 0.002,
             threads: 2,
             seed: 1,
+            crest_x: paper::CREST_X,
             progress: false,
         }
     }
@@ -52,10 +56,20 @@ pub struct Prepared {
     pub steps: u64,
 }
 
-/// Face profile: is the centre (x, y) inside the slope of crest height h?
-fn inside(x: f64, y: f64, h: f64) -> bool {
+/// Face profile: is the centre (x, y) inside the slope of crest height h
+/// with its crest edge at `crest_x`?
+fn inside(x: f64, y: f64, h: f64, crest_x: f64) -> bool {
     let tan = paper::FACE_ANGLE_DEG.to_radians().tan();
+    let x = x - crest_x;
     y <= h && (x <= 0.0 || y <= h - x * tan)
+}
+
+/// Move every wall by `dx` (the box follows the crest).
+fn shift_walls(s: &mut RawScene, dx: f64) {
+    for w in &mut s.walls {
+        w.from[0] += dx;
+        w.to[0] += dx;
+    }
 }
 
 fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::Result<()> {
@@ -85,9 +99,11 @@ fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::
     Ok(())
 }
 
-/// The paper's slope with its named region and monitor for crest height h.
-pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64) -> RawScene {
+/// The paper's slope with its named region and monitor for crest height h,
+/// the box shifted so that the crest edge is at `crest_x`.
+pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64, crest_x: f64) -> RawScene {
     let mut s = presets::paper_base();
+    shift_walls(&mut s, crest_x - paper::CREST_X);
     s.particles = vec![RawParticles::List {
         material: "soil".into(),
         radius: Some(paper::RADIUS),
@@ -99,13 +115,13 @@ pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64) -> RawScene {
     // Fig. 5 frame: the crest and the upper face, around the load positions.
     s.regions = vec![RawRegion {
         name: "slope-top".into(),
-        x: [-0.095, 0.030],
+        x: [-0.095, crest_x + 0.030],
         y: [crest_height - 0.045, crest_height + 0.010],
     }];
     // Monitoring point E on the crest, near its edge (paper §3.3); particles within 6 mm.
     s.monitors = vec![RawMonitor {
         name: "E".into(),
-        position: [-0.005, crest_height - 0.004],
+        position: [crest_x - 0.005, crest_height - 0.004],
         radius: 0.006,
     }];
     s.run.initial_overlap_limit = 0.05;
@@ -115,8 +131,10 @@ pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64) -> RawScene {
 /// Run the accumulation.
 pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     // Phase 1: rain into the box, the right wall at the future toe.
-    let toe = 0.080;
+    let shift = opts.crest_x - paper::CREST_X;
+    let toe = opts.crest_x + 0.080;
     let mut rain = presets::paper_base();
+    shift_walls(&mut rain, shift);
     rain.name = "paper-rain".into();
     rain.bonds = None;
     rain.run.dt_fraction = Some(0.3); // impacts at ~2 m/s: 10 steps per collision
@@ -132,7 +150,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         material: "soil".into(),
         radius: paper::RADIUS,
         radius_max: None,
-        region: [paper::X_LEFT, 0.0, toe, 0.30],
+        region: [paper::X_LEFT + shift, 0.0, toe, 0.30],
         count: opts.rain_count,
     }];
     let scene = Scene::resolve(rain)?;
@@ -150,7 +168,11 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     // Phase 2: carve. The smallest crest height that keeps at least COUNT centres,
     // then drop the extra particles nearest the cut surface.
     let pos: Vec<Vector2<f64>> = w.p.pos.clone();
-    let count = |h: f64| pos.iter().filter(|p| inside(p.x, p.y, h)).count();
+    let count = |h: f64| {
+        pos.iter()
+            .filter(|p| inside(p.x, p.y, h, opts.crest_x))
+            .count()
+    };
     let (mut lo, mut hi) = (0.0, 0.4);
     if count(hi) < paper::COUNT {
         anyhow::bail!(
@@ -170,9 +192,10 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let tan = paper::FACE_ANGLE_DEG.to_radians().tan();
     let mut kept: Vec<(f64, [f64; 2])> = pos
         .iter()
-        .filter(|p| inside(p.x, p.y, h))
+        .filter(|p| inside(p.x, p.y, h, opts.crest_x))
         .map(|p| {
-            let surface = if p.x <= 0.0 { h } else { h - p.x * tan };
+            let x = p.x - opts.crest_x;
+            let surface = if x <= 0.0 { h } else { h - x * tan };
             (surface - p.y, [p.x, p.y])
         })
         .collect();
@@ -187,7 +210,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let crest = positions.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + paper::RADIUS;
 
     // Phase 3: settle the carved slope (unbonded), then bond at t_BOND.
-    let mut raw = paper_scene(positions, crest);
+    let mut raw = paper_scene(positions, crest, opts.crest_x);
     if let Some(b) = raw.bonds.as_mut() {
         b.t_bond = opts.settle_time;
     }

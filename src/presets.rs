@@ -179,13 +179,24 @@ pub fn lattice_pile(n: usize) -> RawScene {
 }
 
 /// Geometry of the paper's slope (Zhang et al., Fig. 1), in the paper's
-/// coordinates: x = 0 at the crest edge, the plateau to the left (the load
-/// positions A-D are at negative x), y = 0 on the floor.
+/// coordinates: the load positions A-D at negative x, the plateau to the
+/// left of the crest edge at [`CREST_X`](paper::CREST_X), y = 0 on the floor.
 pub mod paper {
-    /// Left wall, m (far enough left that a 10 mm plate at D = -82.5 mm sits on the plateau).
-    pub const X_LEFT: f64 = -0.120;
+    /// Crest edge, m. The paper gives A-D's x but not its origin. Its text
+    /// places them by the free face: at B "the soil on the right side moves
+    /// downward and to the right ... due to its proximity to the free end",
+    /// and A's surface (63°) is "slightly larger than the angle of the slope",
+    /// i.e. runs along the face, which only a plate at the crest edge makes.
+    /// So A's right edge is 2.5 mm (under a grain) from the crest edge. This
+    /// reads A's reported angle, so A's agreement is not an independent check;
+    /// one placement was tried, not fitted. Sessions 1-4 had the crest at x = 0
+    /// (A 47.5 mm in), where every position punched down to the floor (README).
+    pub const CREST_X: f64 = -0.045;
+    /// Left wall, m: a 120 mm plateau, so a 10 mm plate at D = -82.5 mm sits
+    /// well inside it.
+    pub const X_LEFT: f64 = CREST_X - 0.120;
     /// Right wall, m (room for debris to run out).
-    pub const X_RIGHT: f64 = 0.250;
+    pub const X_RIGHT: f64 = CREST_X + 0.250;
     /// Face angle from the horizontal: the paper's A case (63°) is "slightly larger than
     /// the angle of the slope", and 55° leaves that ordering.
     pub const FACE_ANGLE_DEG: f64 = 55.0;

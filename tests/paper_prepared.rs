@@ -27,6 +27,19 @@ fn prepared_slope_is_complete_settled_and_bonded() {
             ck.y[k]
         );
     }
+    // The crest edge is where the preset puts it (the load positions are read
+    // against it): the rightmost grain of the top layer (2 r deep, so it may reach
+    // 2 r / tan 55° = 1.4 r past the edge) ends within 3 r of it.
+    let top = (0..ck.x.len()).map(|k| ck.y[k]).fold(f64::MIN, f64::max);
+    let crest_edge = (0..ck.x.len())
+        .filter(|&k| ck.y[k] > top - 2.0 * r)
+        .map(|k| ck.x[k] + r)
+        .fold(f64::MIN, f64::max);
+    assert!(
+        (crest_edge - paper::CREST_X).abs() < 3.0 * r,
+        "crest edge at x = {crest_edge} m, the preset's CREST_X = {} m",
+        paper::CREST_X
+    );
     let w = World::restore(scene, &ck, WorldOptions::default()).unwrap();
     // Settled: below 1e-5 J in all (a 3 mm grain at 2.7 cm/s; the whole slope ~ 6e-4 J at 1 cm/s each).
     assert!(

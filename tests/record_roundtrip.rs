@@ -406,7 +406,8 @@ fn a_real_bonded_run_reads_back_frame_by_frame() {
         from: Some(root.join("recordings/paper-packed/packed.mcap")),
         at: None,
     };
-    let mut w = start_world(&src, Some("B"), Some(0.012), WorldOptions::default(), false).unwrap();
+    // The committed packing's first bond breaks at B at 12.7 ms.
+    let mut w = start_world(&src, Some("B"), Some(0.016), WorldOptions::default(), false).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let (lean_path, full_path) = (dir.path().join("lean.mcap"), dir.path().join("full.mcap"));
     let lean_opts = McapOptions::default();
@@ -418,7 +419,7 @@ fn a_real_bonded_run_reads_back_frame_by_frame() {
     let mut lean = McapSink::create(&lean_path, lean_opts.clone()).unwrap();
     let mut full = McapSink::create(&full_path, full_opts.clone()).unwrap();
     let plan = RecordPlan {
-        end_time: w.time + 0.012,
+        end_time: w.time + 0.016,
         frame_interval: 0.5e-3,
         checkpoint_every: None,
         progress: false,
@@ -498,12 +499,13 @@ fn a_real_bonded_run_reads_back_frame_by_frame() {
 }
 
 /// Logs of schema v1 (every bond frame with its pairs, shuffled blocks of a
-/// fixed layout, theta and overlap always recorded) stay readable; the
-/// committed prepared slope is one. Its frame is the f32 of its checkpoint.
+/// fixed layout, theta and overlap always recorded) stay readable;
+/// `tests/data/schema_v1_packed.mcap` is one (the prepared slope committed
+/// in session 2, with the crest at x = 0). Its frame is the f32 of its checkpoint.
 #[test]
 fn a_schema_v1_log_still_reads() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("recordings/paper-packed/packed.mcap");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/schema_v1_packed.mcap");
     let log = Log::open(&path).unwrap();
     assert_eq!(log.scene().schema_version, 1);
     let f = log.frames(Window::ALL).unwrap().next().unwrap().unwrap();

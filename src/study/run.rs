@@ -308,6 +308,7 @@ pub fn run_study(opts: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, 
                 out: packed.clone(),
                 threads: 2,
                 seed: 1,
+                crest_x: None,
                 quiet: true,
             };
             pb.suspend(|| cli_sim::prepare(&args))
@@ -359,7 +360,7 @@ pub fn run_study(opts: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, 
                         pos.letter,
                         row.run_status,
                         row.cells()[1],
-                        row.cells()[4],
+                        row.cells()[5],
                         o.stage_s[0],
                         o.stage_s[1],
                         o.stage_s[2]
