@@ -5,7 +5,7 @@ use slope::config::raw::*;
 use slope::config::Scene;
 use slope::kinematics::bonds::{BrokenBond, Mode};
 use slope::kinematics::cli::{run, KinematicsArgs};
-use slope::kinematics::slip::{detect, formation_time, Slip, SlipInput, SlipOptions};
+use slope::kinematics::slip::{detect, formation_time, onset, Slip, SlipInput, SlipOptions};
 use slope::kinematics::KinematicsError;
 use slope::record::synthetic::Rng;
 use slope::record::{McapOptions, McapSink, Sink, Topic, TopicSet};
@@ -202,6 +202,96 @@ fn formation_time_is_when_the_surface_is_supported() {
     let t = formation_time(&sf, &inp, &fr, &o).unwrap();
     // jump ≥ 0.5 d = 1.5 mm needs half of the 3 mm slide: t = 0.75 s → the 0.8 s frame
     assert!((t - 0.8).abs() < 1e-9, "{t}");
+}
+
+/// A steep surface fails first and a flatter, longer one later takes over:
+/// the onset reports the first (angle and time), the last frame the second.
+#[test]
+fn onset_is_the_first_surface_and_the_last_frame_the_later_one() {
+    let reference = lattice(-0.06, 40, 26);
+    let n = reference.len();
+    // (angle, point on the plane, slide, sliding from t0 to t1, bonds break in [t0, t0 + 0.1])
+    let stages = [
+        (60.0f64, [0.0, 0.045], 2e-3, 0.1, 0.3),
+        (25.0f64, [0.0, 0.030], 4e-3, 0.5, 0.9),
+    ];
+    let above = |st: &(f64, [f64; 2], f64, f64, f64), p: &[f64; 2]| {
+        let (s, c) = st.0.to_radians().sin_cos();
+        p[1] - st.1[1] > -(s / c) * (p[0] - st.1[0])
+    };
+    let mut rng = Rng::new(11);
+    let mut bonds = Vec::new();
+    for st in &stages {
+        for i in 0..n {
+            for j in i + 1..n {
+                let d =
+                    (reference[i][0] - reference[j][0]).hypot(reference[i][1] - reference[j][1]);
+                if d < 2.1 * R && above(st, &reference[i]) != above(st, &reference[j]) {
+                    let t = st.3 + 0.1 * rng.uniform();
+                    bonds.push(bond(i, j, &reference, t, Mode::Shear));
+                }
+            }
+        }
+    }
+    bonds.sort_by(|a, b| a.time.total_cmp(&b.time));
+    let noise: Vec<[f64; 2]> = (0..n)
+        .map(|_| [1e-4 * rng.signed(), 1e-4 * rng.signed()])
+        .collect();
+    let frames: Vec<(f64, Vec<[f64; 2]>)> = (0..=100)
+        .map(|k| {
+            let t = k as f64 * 0.01;
+            let pos = reference
+                .iter()
+                .zip(&noise)
+                .map(|(p, e)| {
+                    let mut q = [p[0] + e[0], p[1] + e[1]];
+                    for st in &stages {
+                        if above(st, p) {
+                            let f = ((t - st.3) / (st.4 - st.3)).clamp(0.0, 1.0);
+                            let (s, c) = st.0.to_radians().sin_cos();
+                            q[0] += f * st.2 * c;
+                            q[1] -= f * st.2 * s;
+                        }
+                    }
+                    q
+                })
+                .collect();
+            (t, pos)
+        })
+        .collect();
+    let fr: Vec<(f64, &[[f64; 2]])> = frames.iter().map(|(t, p)| (*t, p.as_slice())).collect();
+    let radius = vec![R; n];
+    let inp = SlipInput {
+        reference: &frames[0].1,
+        current: &frames[100].1,
+        radius: &radius,
+        bonds: &bonds,
+        footprint: None,
+    };
+    let o = SlipOptions::default();
+    let Slip::Surface(last) = detect(&inp, &o) else {
+        panic!("no surface at the last frame")
+    };
+    assert!(
+        (last.angle_deg - 25.0).abs() < TOL_DEG,
+        "last frame: {}",
+        last.angle_deg
+    );
+    for stride in [1, 10, 30] {
+        let first = onset(&inp, &fr, stride, &o).expect("an onset");
+        assert!(
+            (first.angle_deg - 60.0).abs() < TOL_DEG,
+            "onset: {}",
+            first.angle_deg
+        );
+        // the 2 mm slide reaches 0.5 d = 1.5 mm at 3/4 of 0.1..0.3 s: the 0.25 s frame
+        let t = first.formed_at_s.unwrap();
+        assert!((t - 0.25).abs() < 0.015, "stride {stride}: onset at {t}");
+    }
+    // nothing moves: no onset
+    let still: Vec<(f64, &[[f64; 2]])> = fr.iter().map(|(t, _)| (*t, fr[0].1)).collect();
+    let no_bonds = SlipInput { bonds: &[], ..inp };
+    assert!(onset(&no_bonds, &still, 10, &o).is_none());
 }
 
 #[test]

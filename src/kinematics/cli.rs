@@ -4,7 +4,7 @@
 use super::figures;
 use super::plate::{peak_force, PlateSample};
 use super::series::{collect, Series};
-use super::slip::{detect, formation_time, Slip, SlipInput, SlipOptions};
+use super::slip::{detect, formation_time, onset, Slip, SlipInput, SlipOptions};
 use super::velocity::{peaks, smooth};
 use super::KinematicsError;
 use crate::record::{pb, Topic};
@@ -196,6 +196,12 @@ pub fn run(a: &KinematicsArgs) -> Result<Report, KinematicsError> {
         .plate
         .as_ref()
         .map(|p| (p.x_center0 - p.width / 2.0, p.x_center0 + p.width / 2.0));
+    let fr: Vec<(f64, &[[f64; 2]])> = s
+        .times
+        .iter()
+        .zip(&s.positions)
+        .map(|(t, p)| (*t, p.as_slice()))
+        .collect();
     let slip = match (s.positions.first(), s.positions.last()) {
         (Some(first), Some(last)) => {
             let inp = SlipInput {
@@ -207,12 +213,6 @@ pub fn run(a: &KinematicsArgs) -> Result<Report, KinematicsError> {
             };
             let mut slip = detect(&inp, &opts);
             if let Slip::Surface(sf) = &mut slip {
-                let fr: Vec<(f64, &[[f64; 2]])> = s
-                    .times
-                    .iter()
-                    .zip(&s.positions)
-                    .map(|(t, p)| (*t, p.as_slice()))
-                    .collect();
                 sf.formed_at_s = formation_time(sf, &inp, &fr, &opts);
             }
             slip
@@ -221,6 +221,20 @@ pub fn run(a: &KinematicsArgs) -> Result<Report, KinematicsError> {
             reason: "the log has no particle frames".into(),
         },
     };
+    // The surface at the onset of failure: the first frame with one (about 100
+    // frames scanned, then frame by frame).
+    let onset = s.positions.first().and_then(|first| {
+        let mut bonds = s.bonds.clone();
+        bonds.sort_by(|x, y| x.time.total_cmp(&y.time));
+        let inp = SlipInput {
+            reference: first,
+            current: first,
+            radius: &scene.radius,
+            bonds: &bonds,
+            footprint,
+        };
+        onset(&inp, &fr, fr.len().div_ceil(100), &opts)
+    });
 
     let e = {
         let first: Vec<&[[f64; 2]]> = s.positions.first().map(Vec::as_slice).into_iter().collect();
@@ -381,7 +395,7 @@ pub fn run(a: &KinematicsArgs) -> Result<Report, KinematicsError> {
         write(
             dir,
             "bonds_broken_map.svg",
-            &figures::bond_map_svg(last, &s.bonds, &slip, scene, (t0, t1), e),
+            &figures::bond_map_svg(last, &s.bonds, &slip, onset.as_ref(), scene, (t0, t1), e),
             &mut files,
         )?;
     }
@@ -405,6 +419,10 @@ pub fn run(a: &KinematicsArgs) -> Result<Report, KinematicsError> {
         "bonds": bonds_json,
         "slip": slip_json,
         "slip_evaluated_at_s": t1,
+        "slip_onset": onset.as_ref().map_or_else(
+            || json!({"no_slip_surface": true, "reason": "no frame of the log has a slip surface"}),
+            |sf| serde_json::to_value(sf).unwrap_or(Value::Null),
+        ),
     });
     let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
     write(dir, "kinematics.json", &text, &mut files)?;
@@ -438,15 +456,31 @@ fn print_summary(j: &Value, s: &Series, dir: &Path) {
         "broken bonds: {} (tension {}, shear {})",
         b["broken"], b["tension"], b["shear"]
     );
+    // "41.2° ± 1.5° to the horizontal" and "at 0.123 s" of a slip entry.
+    let angle = |sl: &Value| {
+        format!(
+            "{:.1}° ± {:.1}° to the horizontal",
+            sl["angle_deg"].as_f64().unwrap_or(f64::NAN),
+            sl["angle_uncertainty_deg"].as_f64().unwrap_or(f64::NAN)
+        )
+    };
+    let when = |sl: &Value| {
+        sl["formed_at_s"]
+            .as_f64()
+            .map_or("an unknown time".to_string(), |t| format!("{t:.3} s"))
+    };
+    let on = &j["slip_onset"];
+    if on["no_slip_surface"].as_bool() != Some(true) {
+        println!("slip surface at onset: {} at {}", angle(on), when(on));
+    }
     let sl = &j["slip"];
     if sl["no_slip_surface"].as_bool() == Some(true) {
         println!("no slip surface: {}", sl["reason"].as_str().unwrap_or(""));
     } else {
         println!(
-            "slip surface: {:.1}° ± {:.1}° to the horizontal, formed at {} s, {} broken bonds + {} pairs",
-            sl["angle_deg"].as_f64().unwrap_or(f64::NAN),
-            sl["angle_uncertainty_deg"].as_f64().unwrap_or(f64::NAN),
-            sl["formed_at_s"],
+            "slip surface at the last frame: {}, formed at {}, {} broken bonds + {} pairs",
+            angle(sl),
+            when(sl),
             sl["n_broken_bonds_used"],
             sl["n_pairs_used"]
         );

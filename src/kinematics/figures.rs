@@ -5,7 +5,7 @@
 
 use super::bonds::{cumulative, BrokenBond, Mode};
 use super::plate::PlateSample;
-use super::slip::Slip;
+use super::slip::{Slip, SlipSurface};
 use super::velocity::{Field, MonitorSample, Peaks};
 use crate::plot::charts::{arrow, clip_segment, colorbar, line_plot, Mark, Series};
 use crate::plot::{viridis, Axes, Color, Document, Rect, Style, TextAnchor, TextStyle};
@@ -336,14 +336,21 @@ pub fn bond_map_svg(
     f: &Field,
     bonds: &[BrokenBond],
     slip: &Slip,
+    onset: Option<&SlipSurface>,
     scene: &pb::Scene,
     t_range: (f64, f64),
     e: Extent,
 ) -> String {
     let title = match slip {
         Slip::Surface(s) => format!(
-            "Broken bonds and slip surface: {:.1}° ± {:.1}° (particles at t = {:.3} s)",
-            s.angle_deg, s.angle_uncertainty_deg, f.time
+            "Broken bonds and slip surface: {:.1}° ± {:.1}°{} (particles at t = {:.3} s)",
+            s.angle_deg,
+            s.angle_uncertainty_deg,
+            onset.map_or(String::new(), |o| format!(
+                "; at onset {:.1}° ± {:.1}°",
+                o.angle_deg, o.angle_uncertainty_deg
+            )),
+            f.time
         ),
         Slip::None { .. } => format!(
             "Broken bonds: no slip surface (particles at t = {:.3} s)",
@@ -390,11 +397,24 @@ pub fn bond_map_svg(
             ),
         }
     }
-    if let Slip::Surface(s) = slip {
+    // The surface at onset (blue) under the one at the last frame (red).
+    let lines = [
+        (onset, Color(31, 119, 180), "2 3"),
+        (
+            match slip {
+                Slip::Surface(s) => Some(s),
+                Slip::None { .. } => None,
+            },
+            Color::RED,
+            "6 3",
+        ),
+    ];
+    for (s, color, dash) in lines {
+        let Some(s) = s else { continue };
         let [p, q] = s.ends;
         let st = Style {
-            dash: Some("6 3".into()),
-            ..Style::stroke(Color::RED, 2.2)
+            dash: Some(dash.into()),
+            ..Style::stroke(color, 2.2)
         };
         doc.line(
             a.px(p[0] * 1e3),
@@ -436,6 +456,17 @@ pub fn bond_map_svg(
             ..Style::stroke(Color::RED, 2.2)
         },
     );
-    doc.text(LEFT + 160.0, y, "fitted slip surface", &ts);
+    doc.text(LEFT + 160.0, y, "slip surface at the last frame", &ts);
+    doc.line(
+        LEFT + 330.0,
+        y - 4.0,
+        LEFT + 355.0,
+        y - 4.0,
+        &Style {
+            dash: Some("2 3".into()),
+            ..Style::stroke(Color(31, 119, 180), 2.2)
+        },
+    );
+    doc.text(LEFT + 360.0, y, "at onset", &ts);
     finish(doc, &a)
 }

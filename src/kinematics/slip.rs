@@ -601,6 +601,58 @@ pub fn formation_time(
     None
 }
 
+/// The slip surface at the onset of failure (the paper's "angle of the slip
+/// cracking surface when the slope is unstable"): the surface [`detect`]
+/// finds at the first of `frames` (time, centres) at which it finds one,
+/// from the bonds broken by then and the centres then. `inp.current` and
+/// `inp.bonds` are ignored in favour of each frame's; `inp.bonds` must be in
+/// time order (the log's event order). Later failures, such as a plate
+/// punching on after the slope has slid, do not change it; the surface at
+/// the last frame ([`detect`] on it) is the one to read for those.
+///
+/// Frames are scanned every `stride` (≥ 1) and the first passing frame is
+/// then searched frame by frame back to the previous scanned one, so a
+/// surface that passes and fails again within one stride may be missed.
+/// Returns the surface with `formed_at_s` set to that frame's time.
+pub fn onset(
+    inp: &SlipInput,
+    frames: &[(f64, &[[f64; 2]])],
+    stride: usize,
+    o: &SlipOptions,
+) -> Option<SlipSurface> {
+    let stride = stride.max(1);
+    let at = |k: usize| -> Option<SlipSurface> {
+        let (t, pos) = frames[k];
+        let n = inp.bonds.partition_point(|b| b.time <= t);
+        let frame = SlipInput {
+            current: pos,
+            bonds: &inp.bonds[..n],
+            ..*inp
+        };
+        match detect(&frame, o) {
+            Slip::Surface(mut sf) => {
+                sf.formed_at_s = Some(t);
+                Some(sf)
+            }
+            Slip::None { .. } => None,
+        }
+    };
+    let mut last_miss = 0;
+    let mut k = 0;
+    while k < frames.len() {
+        if let Some(found) = at(k) {
+            return (last_miss + 1..k).find_map(at).or(Some(found));
+        }
+        last_miss = k;
+        k = if k + 1 == frames.len() {
+            frames.len()
+        } else {
+            (k + stride).min(frames.len() - 1)
+        };
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

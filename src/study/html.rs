@@ -109,7 +109,8 @@ pub fn index_html(p: &Page) -> String {
     }
     s.push_str("</tbody>\n</table>\n");
     s.push_str(
-        "<p>Every value in the table is measured from this study's logs: the slip angle and the time the \
+        "<p>Every value in the table is measured from this study's logs: the slip angle (of the surface at \
+         the last frame, and of the first surface found, at the onset of failure) and the time the \
          surface forms by the slip detection of <code>slope-topo kinematics</code>, the early warning by \
          <code>slope-topo analyze</code> (lead = formation time − trigger time; positive means the warning came \
          first), E's peaks from the mean y-velocity of the particles near E. Only the paper's angle column is \

@@ -48,6 +48,40 @@ pub enum SlipCell {
     Unknown,
 }
 
+impl SlipCell {
+    /// The cell of a slip entry of `kinematics.json` (`slip` or `slip_onset`).
+    fn of(sl: &Value) -> SlipCell {
+        if sl["no_slip_surface"].as_bool() == Some(true) {
+            return SlipCell::None {
+                reason: sl["reason"].as_str().unwrap_or("").to_string(),
+            };
+        }
+        match (
+            sl["angle_deg"].as_f64(),
+            sl["angle_uncertainty_deg"].as_f64(),
+        ) {
+            (Some(a), Some(u)) => SlipCell::Surface {
+                angle_deg: a,
+                uncertainty_deg: u,
+                formed_at_s: sl["formed_at_s"].as_f64(),
+            },
+            _ => SlipCell::Unknown,
+        }
+    }
+
+    /// Angle, uncertainty and time, when a surface.
+    fn surface(&self) -> Option<(f64, f64, Option<f64>)> {
+        match self {
+            SlipCell::Surface {
+                angle_deg,
+                uncertainty_deg,
+                formed_at_s,
+            } => Some((*angle_deg, *uncertainty_deg, *formed_at_s)),
+            _ => None,
+        }
+    }
+}
+
 /// A peak of E's mean y-velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Peak {
@@ -79,8 +113,10 @@ pub struct Row {
     pub x_m: f64,
     /// The paper's angle (`None`: the paper reports no slip surface).
     pub paper_angle_deg: Option<f64>,
-    /// Slip surface.
+    /// Slip surface at the last frame.
     pub slip: SlipCell,
+    /// Slip surface at the onset of failure (the first frame with one).
+    pub slip_onset: SlipCell,
     /// Early warning.
     pub warning: WarningCell,
     /// E's upward peak.
@@ -103,6 +139,7 @@ impl Row {
             x_m,
             paper_angle_deg: paper_angle(letter),
             slip: SlipCell::Unknown,
+            slip_onset: SlipCell::Unknown,
             warning: WarningCell::default(),
             e_up: None,
             e_down: None,
@@ -115,24 +152,8 @@ impl Row {
     /// Fills the slip, E and bond cells from `kinematics.json` (the value
     /// [`crate::kinematics::cli::run`] returns).
     pub fn fill_kinematics(&mut self, j: &Value) {
-        let sl = &j["slip"];
-        self.slip = if sl["no_slip_surface"].as_bool() == Some(true) {
-            SlipCell::None {
-                reason: sl["reason"].as_str().unwrap_or("").to_string(),
-            }
-        } else {
-            match (
-                sl["angle_deg"].as_f64(),
-                sl["angle_uncertainty_deg"].as_f64(),
-            ) {
-                (Some(a), Some(u)) => SlipCell::Surface {
-                    angle_deg: a,
-                    uncertainty_deg: u,
-                    formed_at_s: sl["formed_at_s"].as_f64(),
-                },
-                _ => SlipCell::Unknown,
-            }
-        };
+        self.slip = SlipCell::of(&j["slip"]);
+        self.slip_onset = SlipCell::of(&j["slip_onset"]);
         let peak = |k: &str| {
             let p = &j["monitor"][k];
             Some(Peak {
@@ -170,13 +191,25 @@ impl Row {
     }
 
     /// The cells of the human-readable table, in [`HEADERS`] order.
-    pub fn cells(&self) -> [String; 8] {
+    pub fn cells(&self) -> [String; 9] {
         let slip = match &self.slip {
             SlipCell::Surface {
                 angle_deg,
                 uncertainty_deg,
                 ..
             } => format!("{angle_deg:.1}° ± {uncertainty_deg:.1}°"),
+            SlipCell::None { .. } => "none".into(),
+            SlipCell::Unknown => "n/a".into(),
+        };
+        let onset = match &self.slip_onset {
+            SlipCell::Surface {
+                angle_deg,
+                uncertainty_deg,
+                formed_at_s,
+            } => format!(
+                "{angle_deg:.1}° ± {uncertainty_deg:.1}° at {}",
+                formed_at_s.map_or("–".into(), secs)
+            ),
             SlipCell::None { .. } => "none".into(),
             SlipCell::Unknown => "n/a".into(),
         };
@@ -194,6 +227,7 @@ impl Row {
         [
             format!("{} ({:.1} mm)", self.position, self.x_m * 1e3),
             slip,
+            onset,
             self.paper_angle_deg
                 .map_or("none".into(), |a| format!("{a:.0}°")),
             self.slip_formed_s().map_or("–".into(), secs),
@@ -223,9 +257,10 @@ impl Row {
 }
 
 /// Column headers of the human-readable table.
-pub const HEADERS: [&str; 8] = [
+pub const HEADERS: [&str; 9] = [
     "position",
     "slip angle ± uncertainty",
+    "at onset",
     "paper's angle",
     "slip surface forms",
     "early warning (indicator)",
@@ -251,7 +286,7 @@ fn num(v: Option<f64>) -> String {
 }
 
 /// The CSV header of [`to_csv`].
-pub const CSV_HEADER: &str = "position,x_m,slip_surface,slip_angle_deg,slip_angle_uncertainty_deg,paper_slip_surface,paper_angle_deg,slip_formed_s,warning_trigger_s,warning_indicators,warning_lead_s,e_up_peak_s,e_up_peak_vy_m_s,e_down_peak_s,e_down_peak_vy_m_s,bonds_broken,run_status,notes";
+pub const CSV_HEADER: &str = "position,x_m,slip_surface,slip_angle_deg,slip_angle_uncertainty_deg,paper_slip_surface,paper_angle_deg,slip_formed_s,warning_trigger_s,warning_indicators,warning_lead_s,e_up_peak_s,e_up_peak_vy_m_s,e_down_peak_s,e_down_peak_vy_m_s,bonds_broken,onset_angle_deg,onset_angle_uncertainty_deg,onset_s,run_status,notes";
 
 /// The table as CSV: SI units, empty cells for "none" / not known.
 pub fn to_csv(rows: &[Row]) -> String {
@@ -284,6 +319,9 @@ pub fn to_csv(rows: &[Row]) -> String {
             num(r.e_down.map(|p| p.time_s)),
             num(r.e_down.map(|p| p.vy_m_s)),
             r.bonds_broken.map_or(String::new(), |b| b.to_string()),
+            num(r.slip_onset.surface().map(|s| s.0)),
+            num(r.slip_onset.surface().map(|s| s.1)),
+            num(r.slip_onset.surface().and_then(|s| s.2)),
             r.run_status.clone(),
             r.notes().join("; "),
         ];
@@ -340,6 +378,7 @@ mod tests {
         let mut r = Row::new("B", -0.0625);
         r.fill_kinematics(&json!({
             "slip": {"angle_deg": 41.25, "angle_uncertainty_deg": 1.5, "formed_at_s": 0.4},
+            "slip_onset": {"angle_deg": 52.5, "angle_uncertainty_deg": 2.0, "formed_at_s": 0.3},
             "monitor": {"upward_peak": {"time_s": 0.1, "vy_m_s": 0.012},
                         "downward_peak": {"time_s": 0.6, "vy_m_s": -0.03}},
             "bonds": {"broken": 17}
@@ -357,15 +396,17 @@ mod tests {
         assert!((r.lead_s().unwrap() - 0.05).abs() < 1e-12);
         let c = r.cells();
         assert_eq!(c[1], "41.2° ± 1.5°");
-        assert_eq!(c[2], "40°");
-        assert_eq!(c[4], "0.3500 s (h0_max_death)");
-        assert_eq!(c[6], "0.1000 s, +12.00 mm/s");
+        assert_eq!(c[2], "52.5° ± 2.0° at 0.3000 s");
+        assert_eq!(c[3], "40°");
+        assert_eq!(c[5], "0.3500 s (h0_max_death)");
+        assert_eq!(c[7], "0.1000 s, +12.00 mm/s");
         let csv = to_csv(&[r]);
         let line = csv.lines().nth(1).unwrap();
         assert!(
             line.starts_with("B,-0.0625,true,41.25,1.5,true,40,0.4,0.35,h0_max_death,"),
             "{line}"
         );
+        assert!(line.ends_with(",17,52.5,2,0.3,complete,"), "{line}");
         assert_eq!(
             line.split(',').count(),
             CSV_HEADER.split(',').count(),
@@ -381,7 +422,8 @@ mod tests {
         );
         r.run_status = "complete".into();
         assert_eq!(r.cells()[1], "none");
-        assert_eq!(r.cells()[2], "none");
+        assert_eq!(r.cells()[2], "n/a");
+        assert_eq!(r.cells()[3], "none");
         assert_eq!(r.lead_s(), None);
         let csv = to_csv(&[r.clone()]);
         let line = csv.lines().nth(1).unwrap();
