@@ -230,10 +230,10 @@ pub mod paper {
 
     /// Time step of the loading phase as a fraction of its stability limit,
     /// which local damping lowers to 0.767 of the bond-graph limit (0.7 here
-    /// is 0.537 of the bond limit, 0.905 us). The accuracy study brackets it:
-    /// at 0.4 and 0.6 of the bond limit the plate force is within 0.09 % and
-    /// 0.13 % of the dt = 0.05 reference and the bond breaks shift by 0.05
-    /// and 0.08 ms (README, Speed against accuracy).
+    /// is 0.537 of the bond limit, 0.905 us). In the accuracy study the plate
+    /// force before the first bond break is within 1e-5 of the dt = 0.05
+    /// reference; after it the failure sequence branches with the last bits
+    /// at any dt (README, Speed against accuracy).
     pub const LOADING_DT_FRACTION: f64 = 0.7;
 
     /// Load position by name.

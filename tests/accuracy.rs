@@ -30,6 +30,10 @@ fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
     let coarse = &rows[1];
     let e = coarse.err_plate.expect("plate error");
     assert!(e > 0.0 && e < 0.05, "dt 0.7 plate error {e}");
+    // No bond breaks in these 5 ms (the first at B is at 12.7 ms), so the
+    // error before the first break is the error over the whole run.
+    assert!(rows[0].m.breaks.is_empty());
+    assert_eq!(coarse.err_plate_pre_break, coarse.err_plate);
     // Two threads against one at the same dt: bit-identical, so zero error
     // against the reference is the same as dt-0.7's, to the last bit.
     let two = &rows[2];

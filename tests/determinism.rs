@@ -52,8 +52,9 @@ fn one_and_two_threads_give_identical_bytes() {
 #[test]
 fn bonded_slope_under_the_plate_is_identical_for_one_and_two_threads() {
     let run = |threads: usize, every_step_outputs: bool| {
+        // 1 m/s: deep enough in 3000 steps to break bonds on the committed packing.
         let mut w = common::packed_slope_under_plate(
-            0.5,
+            1.0,
             WorldOptions {
                 threads,
                 ..WorldOptions::default()

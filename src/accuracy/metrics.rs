@@ -17,7 +17,8 @@ pub fn interpolate(c: &[(f64, f64)], t: f64) -> Option<f64> {
         return Some(last.1);
     }
     let (a, b) = (c[k - 1], c[k]);
-    if b.0 == a.0 {
+    // At a sample, its value exactly (the blend below rounds).
+    if b.0 == a.0 || b.0 == t {
         return Some(b.1);
     }
     Some(a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0))
@@ -36,6 +37,14 @@ pub fn relative_l2(run: &[(f64, f64)], reference: &[(f64, f64)]) -> Option<f64> 
         }
     }
     (n > 0 && den > 0.0).then(|| (num / den).sqrt())
+}
+
+/// The samples of `c` before `t` (all of them when `t` is None).
+pub fn before(c: &[(f64, f64)], t: Option<f64>) -> Curve {
+    c.iter()
+        .copied()
+        .filter(|p| t.is_none_or(|t| p.0 < t))
+        .collect()
 }
 
 /// Mean |t_k - t_ref,k| over the first min(n, n_ref) break times (both
@@ -73,6 +82,27 @@ mod tests {
         let coarse: Curve = vec![(0.0, 0.0), (1.0, 1.0)];
         // a straight line is reproduced exactly by linear interpolation
         assert!(relative_l2(&coarse, &fine).unwrap() < 1e-15);
+    }
+
+    #[test]
+    fn a_curve_against_itself_is_exactly_zero() {
+        let c: Curve = (0..50)
+            .map(|k| (k as f64 * 1e-3, (k as f64 * 0.37).sin()))
+            .collect();
+        assert!(c.iter().all(|p| interpolate(&c, p.0) == Some(p.1)));
+        assert_eq!(relative_l2(&c, &c), Some(0.0));
+    }
+
+    #[test]
+    fn before_keeps_the_samples_ahead_of_a_time() {
+        let c = vec![(0.0, 1.0), (1.0, 2.0), (2.0, 3.0)];
+        assert_eq!(before(&c, Some(1.5)), vec![(0.0, 1.0), (1.0, 2.0)]);
+        assert_eq!(before(&c, Some(1.0)), vec![(0.0, 1.0)]);
+        assert_eq!(before(&c, None), c);
+        // A run that diverges only after the reference's first break scores 0 before it.
+        let run = vec![(0.0, 1.0), (1.0, 2.0), (2.0, 30.0)];
+        assert_eq!(relative_l2(&run, &before(&c, Some(1.5))), Some(0.0));
+        assert!(relative_l2(&run, &c).unwrap() > 1.0);
     }
 
     #[test]

@@ -107,6 +107,10 @@ pub struct Row {
     pub err_monitor_raw: Option<f64>,
     /// Relative L2 error of the plate force.
     pub err_plate: Option<f64>,
+    /// The same, over the reference's frames before its first bond break:
+    /// the elastic loading, before the failure sequence (sensitive to the
+    /// last bit, README) can branch.
+    pub err_plate_pre_break: Option<f64>,
     /// Mean shift of the break times, s.
     pub break_shift_s: Option<f64>,
     /// |slip angle - reference|, degrees.
@@ -375,6 +379,7 @@ fn score(variant: Variant, m: Measured, r: Option<&Measured>) -> Row {
             err_monitor: None,
             err_monitor_raw: None,
             err_plate: None,
+            err_plate_pre_break: None,
             break_shift_s: None,
             err_slip_deg: None,
             h1_bottleneck: f64::NAN,
@@ -394,6 +399,10 @@ fn score(variant: Variant, m: Measured, r: Option<&Measured>) -> Row {
         err_monitor: metrics::relative_l2(&m.monitor_vy_smooth, &r.monitor_vy_smooth),
         err_monitor_raw: metrics::relative_l2(&m.monitor_vy, &r.monitor_vy),
         err_plate: metrics::relative_l2(&m.plate_force, &r.plate_force),
+        err_plate_pre_break: metrics::relative_l2(
+            &m.plate_force,
+            &metrics::before(&r.plate_force, r.breaks.first().copied()),
+        ),
         break_shift_s: metrics::break_time_shift(&m.breaks, &r.breaks),
         err_slip_deg: match (m.slip_deg, r.slip_deg) {
             (Some(a), Some(b)) => Some((a - b).abs()),

@@ -20,9 +20,18 @@ fn opt(v: Option<f64>, digits: usize) -> String {
         .unwrap_or_else(|| "–".into())
 }
 
+/// A relative error as a percentage; below 0.01 % in two significant digits
+/// ("1.0e-3 %"), so that converging errors do not all read 0.00 %.
 fn pct(v: Option<f64>) -> String {
-    v.map(|x| format!("{:.2} %", x * 100.0))
-        .unwrap_or_else(|| "–".into())
+    v.map(|x| {
+        let p = x * 100.0;
+        if p != 0.0 && p.abs() < 0.01 {
+            format!("{p:.1e} %")
+        } else {
+            format!("{p:.2} %")
+        }
+    })
+    .unwrap_or_else(|| "–".into())
 }
 
 fn acceptable(r: &Row, reference: &Row) -> bool {
@@ -66,11 +75,11 @@ pub fn recommend(rows: &[Row]) -> (Option<f64>, Option<f64>) {
 /// Write accuracy.csv, accuracy.md and pareto.svg into `out`.
 pub fn write(out: &Path, a: &AccuracyArgs, rows: &[Row]) -> anyhow::Result<()> {
     let mut csv = String::from(
-        "variant,knob,value,outcome,wall_s,steps,monitor_vy_smoothed_rel_l2,monitor_vy_raw_rel_l2,plate_force_rel_l2,bond_breaks,break_time_shift_s,slip_deg,slip_error_deg,h1_bottleneck,last_frame_s\n",
+        "variant,knob,value,outcome,wall_s,steps,monitor_vy_smoothed_rel_l2,monitor_vy_raw_rel_l2,plate_force_rel_l2,plate_force_pre_break_rel_l2,bond_breaks,break_time_shift_s,slip_deg,slip_error_deg,h1_bottleneck,last_frame_s\n",
     );
     for r in rows {
         csv += &format!(
-            "{},{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{:.6}\n",
+            "{},{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{:.6}\n",
             r.variant.name(),
             r.variant.knob(),
             r.variant.value(),
@@ -80,6 +89,7 @@ pub fn write(out: &Path, a: &AccuracyArgs, rows: &[Row]) -> anyhow::Result<()> {
             opt(r.err_monitor, 6),
             opt(r.err_monitor_raw, 6),
             opt(r.err_plate, 6),
+            opt(r.err_plate_pre_break, 6),
             r.m.breaks.len(),
             opt(r.break_shift_s, 6),
             opt(r.m.slip_deg, 2),
@@ -94,8 +104,8 @@ pub fn write(out: &Path, a: &AccuracyArgs, rows: &[Row]) -> anyhow::Result<()> {
     let mut md = format!(
         "Accuracy study: `slope-sim study accuracy --from {} --load-position {} --duration {} --finest {}`.\n\
          Reference: the first row (finest dt). Errors are against it (relative L2; E's y-velocity smoothed over {} and raw); the integrator is velocity Verlet (the only one).\n\n\
-         | knob | value | wall (s) | E vy err (smoothed) | E vy err (raw) | plate F err | breaks | break shift (ms) | slip (°) | H1 bottleneck | outcome |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+         | knob | value | wall (s) | E vy err (smoothed) | E vy err (raw) | plate F err | plate F err before 1st break | breaks | break shift (ms) | slip (°) | H1 bottleneck | outcome |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
         a.from.display(),
         a.load_position,
         a.duration,
@@ -104,13 +114,14 @@ pub fn write(out: &Path, a: &AccuracyArgs, rows: &[Row]) -> anyhow::Result<()> {
     );
     for r in rows {
         md += &format!(
-            "| {} | {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.variant.knob(),
             r.variant.value(),
             r.m.wall_s,
             pct(r.err_monitor),
             pct(r.err_monitor_raw),
             pct(r.err_plate),
+            pct(r.err_plate_pre_break),
             r.m.breaks.len(),
             opt(r.break_shift_s.map(|s| s * 1e3), 3),
             opt(r.m.slip_deg, 1),
@@ -188,4 +199,17 @@ pub fn pareto_svg(rows: &[Row]) -> String {
         );
     }
     doc.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pct;
+
+    #[test]
+    fn small_errors_keep_their_digits() {
+        assert_eq!(pct(Some(0.1772)), "17.72 %");
+        assert_eq!(pct(Some(1e-5)), "1.0e-3 %");
+        assert_eq!(pct(Some(0.0)), "0.00 %");
+        assert_eq!(pct(None), "–");
+    }
 }

@@ -78,11 +78,13 @@ pub fn packed_slope_under_plate(speed_m_s: f64, opts: slope::sim::WorldOptions) 
         .join("recordings/paper-packed/packed.mcap");
     let ck = read_checkpoint(&path, None).unwrap();
     let mut raw = parse_toml(&ck.scene_toml, "packed").unwrap();
+    // The plate's bottom on the crest (the highest grain's top), at B.
+    let crest = ck.y.iter().fold(f64::MIN, |m, &y| m.max(y)) + slope::presets::paper::RADIUS;
     raw.plate = Some(RawPlate {
         material: "steel".into(),
         width: 0.01,
         height: 0.005,
-        bottom_center: [-0.0625, 0.0929],
+        bottom_center: [-0.0625, crest],
         velocity: [0.0, -speed_m_s],
         t_start: 0.0,
         t_stop: 1.0,
