@@ -118,11 +118,14 @@ pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64, crest_x: f64) ->
         x: [-0.095, crest_x + 0.030],
         y: [crest_height - 0.045, crest_height + 0.010],
     }];
-    // Monitoring point E on the crest, near its edge (paper §3.3); particles within 6 mm.
+    // Monitoring point E at the slope top (paper §3.3): the crest corner, just
+    // inside the face, beside the plate and outside every load position's
+    // footprint (A's right edge is 2.5 mm from the crest edge); particles
+    // within 5 mm.
     s.monitors = vec![RawMonitor {
         name: "E".into(),
-        position: [crest_x - 0.005, crest_height - 0.004],
-        radius: 0.006,
+        position: [crest_x + 0.003, crest_height - 0.006],
+        radius: 0.005,
     }];
     s.run.initial_overlap_limit = 0.05;
     s

@@ -40,6 +40,14 @@ fn prepared_slope_is_complete_settled_and_bonded() {
         "crest edge at x = {crest_edge} m, the preset's CREST_X = {} m",
         paper::CREST_X
     );
+    // E watches the slope top beside the plate, never the grains under it.
+    let e = scene.monitors.iter().find(|m| m.name == "E").expect("E");
+    for (name, x) in paper::LOAD_POSITIONS {
+        assert!(
+            e.position[0] - e.radius > x + paper::PLATE_WIDTH / 2.0,
+            "E's disc reaches under the plate at {name}"
+        );
+    }
     let w = World::restore(scene, &ck, WorldOptions::default()).unwrap();
     // Settled: below 1e-5 J in all (a 3 mm grain at 2.7 cm/s; the whole slope ~ 6e-4 J at 1 cm/s each).
     assert!(
