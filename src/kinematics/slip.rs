@@ -413,13 +413,18 @@ fn wrap180(a: f64) -> f64 {
 
 /// Detects the slip surface at the time of `inp.current` (see the module doc).
 pub fn detect(inp: &SlipInput, o: &SlipOptions) -> Slip {
+    detect_with_pairs(inp, &touching_pairs(inp.reference, inp.radius), o)
+}
+
+/// [`detect`] with the reference frame's touching pairs given (they are the
+/// same for every evaluation time).
+fn detect_with_pairs(inp: &SlipInput, pairs: &[(usize, usize)], o: &SlipOptions) -> Slip {
     let none = |reason: String| Slip::None { reason };
     let d = mean_diameter(inp.radius);
     if d <= 0.0 || inp.reference.is_empty() {
         return none("the log has no particles to measure".into());
     }
-    let pairs = touching_pairs(inp.reference, inp.radius);
-    let cands = candidates(inp, &pairs, d, o);
+    let cands = candidates(inp, pairs, d, o);
     let (n_bonds, n_pairs) = (inp.bonds.len(), cands.len() - inp.bonds.len());
     if cands.len() < o.min_support.max(2) {
         return none(format!(
@@ -621,6 +626,7 @@ pub fn onset(
     o: &SlipOptions,
 ) -> Option<SlipSurface> {
     let stride = stride.max(1);
+    let pairs = touching_pairs(inp.reference, inp.radius);
     let at = |k: usize| -> Option<SlipSurface> {
         let (t, pos) = frames[k];
         let n = inp.bonds.partition_point(|b| b.time <= t);
@@ -629,7 +635,7 @@ pub fn onset(
             bonds: &inp.bonds[..n],
             ..*inp
         };
-        match detect(&frame, o) {
+        match detect_with_pairs(&frame, &pairs, o) {
             Slip::Surface(mut sf) => {
                 sf.formed_at_s = Some(t);
                 Some(sf)
