@@ -102,3 +102,57 @@ fn tiny_scenes_on_more_threads_than_blocks() {
         }
     }
 }
+
+/// The lane kernels run on AVX2 where the CPU has it and on the baseline
+/// instruction set otherwise (`SLOPE_SIMD=base` forces the latter): a log
+/// must not depend on which, so that it does not depend on the machine.
+#[test]
+fn the_baseline_and_the_avx2_kernels_record_the_same_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let packed = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("recordings/paper-packed/packed.mcap");
+    let record = |simd: Option<&str>, name: &str| {
+        let out = dir.path().join(name);
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_slope-sim"));
+        cmd.arg("record")
+            .arg("--from")
+            .arg(&packed)
+            .args(["--load-position", "B", "--duration", "14ms"])
+            .args(["--frame-interval", "2ms", "--threads", "1", "-q", "--out"])
+            .arg(&out);
+        match simd {
+            Some(v) => cmd.env("SLOPE_SIMD", v),
+            None => cmd.env_remove("SLOPE_SIMD"),
+        };
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let bytes = std::fs::read(&out).unwrap();
+        let mut topics: std::collections::BTreeMap<String, Vec<Vec<u8>>> = Default::default();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            topics
+                .entry(m.channel.topic.clone())
+                .or_default()
+                .push(m.data.into_owned());
+        }
+        topics
+    };
+    let base = record(Some("base"), "base.mcap");
+    let wide = record(None, "wide.mcap");
+    for topic in [
+        "/dem/particles",
+        "/dem/contacts",
+        "/dem/bonds",
+        "/dem/events",
+        "/dem/plate",
+        "/dem/checkpoint",
+    ] {
+        assert!(!base[topic].is_empty(), "{topic} recorded");
+        assert!(
+            base[topic] == wide[topic],
+            "{topic} differs between the kernels"
+        );
+    }
+    // The run broke bonds, so the break path is compared too.
+    assert!(!base["/dem/events"].is_empty());
+}

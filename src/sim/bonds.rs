@@ -23,6 +23,7 @@
 //! [`critical_step`]). Hertz-Mindlin acts in parallel whenever the
 //! spheres overlap (the contact list is independent).
 
+use super::lanes::{self, Lane, LANES};
 use super::reduce::Scatter;
 use crate::config::BondParams;
 use nalgebra::Vector2;
@@ -221,6 +222,9 @@ pub struct BondInputs<'a> {
     pub inertia: &'a [f64],
     /// Time step, s.
     pub dt: f64,
+    /// Set when every particle has this radius, m (the bond kernel then
+    /// takes the lever arms' fractions once instead of per bond).
+    pub same_radius: Option<f64>,
 }
 
 impl<'a> BondInputs<'a> {
@@ -236,6 +240,7 @@ impl<'a> BondInputs<'a> {
             mass: &self.mass[..n],
             inertia: &self.inertia[..n],
             dt: self.dt,
+            same_radius: self.same_radius,
         }
     }
 }
@@ -268,44 +273,172 @@ pub fn dashpot_coefficients(
     ]
 }
 
-/// Where a bond's two particles are: its end-of-step and mid-step axes.
-#[derive(Debug, Clone, Copy, Default)]
-struct BondGeometry {
-    len: f64,
-    n: Vector2<f64>,
-    len_m: f64,
-    n_m: Vector2<f64>,
-    dv: Vector2<f64>,
+/// One batch of bonds, one array per quantity (see [`super::lanes`]): what
+/// the law reads of the particles and of each bond's state, and what it
+/// gives back.
+#[derive(Clone)]
+struct BondBatch {
+    n: usize,
+    // Inputs: centre offset b - a, velocity difference a - b, radii, spins,
+    // elastic state, dashpot coefficients.
+    dx: Lane,
+    dy: Lane,
+    dvx: Lane,
+    dvy: Lane,
+    ra: Lane,
+    rb: Lane,
+    wa: Lane,
+    wb: Lane,
+    f_n: Lane,
+    f_t: Lane,
+    mom: Lane,
+    dash_n: Lane,
+    dash_t: Lane,
+    dash_b: Lane,
+    // Outputs: force on a, torques on a and b, new elastic state, break mode
+    // (0 holds, 1 tension, 2 shear).
+    fx: Lane,
+    fy: Lane,
+    ta: Lane,
+    tb: Lane,
+    fn_new: Lane,
+    ft_new: Lane,
+    mom_new: Lane,
+    mode: [u64; LANES],
+    /// Every particle's radius, when they are all alike.
+    same_radius: Option<f64>,
 }
 
-#[inline(always)]
-fn geometry(a: usize, b: usize, p: &BondInputs) -> BondGeometry {
-    let d = p.pos[b] - p.pos[a];
-    let len = d.norm();
-    // Increments use the mid-step geometry, where the Verlet velocity lives
-    // (x - v dt/2): then a rigid rotation gives no normal or slip velocity
-    // to second order in dt.
-    let dv = p.vel[a] - p.vel[b];
-    let dm = d + (0.5 * p.dt) * dv;
-    let len_m = dm.norm();
-    BondGeometry {
-        len,
-        n: d * (1.0 / len),
-        len_m,
-        n_m: dm * (1.0 / len_m),
-        dv,
+impl Default for BondBatch {
+    fn default() -> Self {
+        // Lanes past `n` run on these values and are never read.
+        let one = [1.0; LANES];
+        let zero = [0.0; LANES];
+        BondBatch {
+            n: 0,
+            dx: one,
+            dy: zero,
+            dvx: zero,
+            dvy: zero,
+            ra: one,
+            rb: one,
+            wa: zero,
+            wb: zero,
+            f_n: zero,
+            f_t: zero,
+            mom: zero,
+            dash_n: zero,
+            dash_t: zero,
+            dash_b: zero,
+            fx: zero,
+            fy: zero,
+            ta: zero,
+            tb: zero,
+            fn_new: zero,
+            ft_new: zero,
+            mom_new: zero,
+            mode: [0; LANES],
+            same_radius: None,
+        }
     }
 }
 
-/// Bonds per batch of [`for_each_bond`].
-const BATCH: usize = 32;
+const HOLDS: u64 = 0;
+const TENSION: u64 = 1;
+const SHEAR: u64 = 2;
+
+lanes::dispatch! {
+    /// The bond law on every lane of a batch (see the module doc).
+    fn bond_law => bond_law_lanes(c: &BondConstants, criterion: BreakCriterion, dt: f64, b: &mut BondBatch)
+}
+
+#[inline(always)]
+fn bond_law_lanes(c: &BondConstants, criterion: BreakCriterion, dt: f64, b: &mut BondBatch) {
+    match b.same_radius {
+        Some(r) => bond_law_of::<true>(c, criterion, dt, b, r),
+        None => bond_law_of::<false>(c, criterion, dt, b, 0.0),
+    }
+}
+
+/// The bond law; with `SAME` every particle has radius `radius`, and
+/// 1/(ra + rb) and ra/(ra + rb) are taken once (the same expressions, so the
+/// same bits).
+#[inline(always)]
+fn bond_law_of<const SAME: bool>(
+    c: &BondConstants,
+    criterion: BreakCriterion,
+    dt: f64,
+    b: &mut BondBatch,
+    radius: f64,
+) {
+    let same_inv_rs = 1.0 / (radius + radius);
+    let same_share = radius * same_inv_rs;
+    let h = 0.5 * dt;
+    for q in 0..LANES {
+        let (dx, dy, dvx, dvy) = (b.dx[q], b.dy[q], b.dvx[q], b.dvy[q]);
+        // End-of-step axis n, for the direction of the forces and the arms.
+        let len = (dx * dx + dy * dy).sqrt();
+        let inv = 1.0 / len;
+        let (nx, ny) = (dx * inv, dy * inv);
+        // Increments use the mid-step axis, where the Verlet velocity lives
+        // (x - v dt/2): then a rigid rotation gives no normal or slip
+        // velocity to second order in dt.
+        let (mx, my) = (dx + h * dvx, dy + h * dvy);
+        let len_m = (mx * mx + my * my).sqrt();
+        let inv_m = 1.0 / len_m;
+        let (nmx, nmy) = (mx * inv_m, my * inv_m);
+        // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
+        let (ra, rb) = (b.ra[q], b.rb[q]);
+        let (inv_rs, share) = if SAME {
+            (same_inv_rs, same_share)
+        } else {
+            let inv_rs = 1.0 / (ra + rb);
+            (inv_rs, ra * inv_rs)
+        };
+        let arm_a = len * share;
+        let arm_b = len - arm_a;
+        let (wa, wb) = (b.wa[q], b.wb[q]);
+        let v_n = dvx * nmx + dvy * nmy;
+        let v_t = (dvx * -nmy + dvy * nmx) + (wa * ra + wb * rb) * (len_m * inv_rs);
+        let w_rel = wa - wb;
+        let force_n = b.f_n[q] + v_n * c.k_n * dt;
+        let force_t = b.f_t[q] - v_t * c.k_t * dt;
+        let moment = b.mom[q] - w_rel * c.k_b * dt;
+        let (sigma, tau) = match criterion {
+            BreakCriterion::Edem => c.stresses(force_n, force_t, moment),
+            BreakCriterion::PaperTypo => (
+                -force_t / c.area + 2.0 * moment * c.radius / c.polar,
+                -force_t / c.area + moment * c.radius / c.polar,
+            ),
+        };
+        b.mode[q] = if c.sigma_c < sigma {
+            TENSION
+        } else if c.tau_c < tau {
+            SHEAR
+        } else {
+            HOLDS
+        };
+        // The dashpot acts on the particles but is not part of the cement's
+        // stress: the break test sees the elastic state only.
+        let (mut fn_total, mut ft_total, mut m_total) = (force_n, force_t, moment);
+        if c.damping_ratio > 0.0 {
+            fn_total += b.dash_n[q] * v_n;
+            ft_total -= b.dash_t[q] * v_t;
+            m_total -= b.dash_b[q] * w_rel;
+        }
+        b.fx[q] = -fn_total * nx + ft_total * -ny;
+        b.fy[q] = -fn_total * ny + ft_total * nx;
+        b.ta[q] = arm_a * ft_total + m_total;
+        b.tb[q] = arm_b * ft_total - m_total;
+        (b.fn_new[q], b.ft_new[q], b.mom_new[q]) = (force_n, force_t, moment);
+    }
+}
 
 /// Evaluate the bonds of the columns `pairs` in order, write the new state
 /// of each bond that holds, and call `f(q, a, b, out)` for each (q = index
-/// in the columns). In batches: the
-/// geometry of a batch first (two square roots and two divisions per bond,
-/// independent), then the law, so one bond's long chain does not stall the
-/// loop.
+/// in the columns). In batches: gather a batch's inputs, run the law on
+/// all its lanes at once ([`bond_law`]), then hand out the results in bond
+/// order.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // one part of each column
 fn for_each_bond(
@@ -320,82 +453,57 @@ fn for_each_bond(
     let n = p.pos.len();
     let (bi, bj) = pairs;
     let m = bi.len();
-    let (bj, dash, f_n, f_t, mom) = (
+    let damped = c.damping_ratio > 0.0;
+    let (bj, f_n, f_t, mom) = (
         &bj[..m],
-        &dash[..m],
         &mut state.0[..m],
         &mut state.1[..m],
         &mut state.2[..m],
     );
-    let mut geo = [BondGeometry::default(); BATCH];
-    for base in (0..m).step_by(BATCH) {
-        let end = (base + BATCH).min(m);
+    let dash = if damped { &dash[..m] } else { &[][..] };
+    let (pos, vel, omega, radius) = (p.pos, p.vel, p.omega, p.radius);
+    let mut bt = BondBatch {
+        same_radius: p.same_radius,
+        ..BondBatch::default()
+    };
+    for base in (0..m).step_by(LANES) {
+        let end = (base + LANES).min(m);
+        bt.n = end - base;
         for q in base..end {
             let (a, b) = (bi[q] as usize, bj[q] as usize);
             assert!(a < n && b < n, "bond ({a}, {b}) beyond {n} particles");
-            geo[q - base] = geometry(a, b, p);
+            let l = q - base;
+            let d = pos[b] - pos[a];
+            let dv = vel[a] - vel[b];
+            (bt.dx[l], bt.dy[l], bt.dvx[l], bt.dvy[l]) = (d.x, d.y, dv.x, dv.y);
+            (bt.ra[l], bt.rb[l], bt.wa[l], bt.wb[l]) = (radius[a], radius[b], omega[a], omega[b]);
+            (bt.f_n[l], bt.f_t[l], bt.mom[l]) = (f_n[q], f_t[q], mom[q]);
+            if damped {
+                [bt.dash_n[l], bt.dash_t[l], bt.dash_b[l]] = dash[q];
+            }
         }
+        bond_law(c, criterion, p.dt, &mut bt);
         for q in base..end {
-            let (a, b) = (bi[q] as usize, bj[q] as usize);
-            let o = evaluate(
-                c,
-                criterion,
-                (f_n[q], f_t[q], mom[q]),
-                dash[q],
-                p,
-                (a, b, &geo[q - base]),
-            );
-            if o.broke.is_none() {
+            let l = q - base;
+            let broke = match bt.mode[l] {
+                HOLDS => None,
+                TENSION => Some(BreakMode::Tension),
+                _ => Some(BreakMode::Shear),
+            };
+            let o = BondOut {
+                force: Vector2::new(bt.fx[l], bt.fy[l]),
+                torque_a: bt.ta[l],
+                torque_b: bt.tb[l],
+                force_n: bt.fn_new[l],
+                force_t: bt.ft_new[l],
+                moment: bt.mom_new[l],
+                broke,
+            };
+            if broke.is_none() {
                 (f_n[q], f_t[q], mom[q]) = (o.force_n, o.force_t, o.moment);
             }
-            f(q, a, b, o);
+            f(q, bi[q] as usize, bj[q] as usize, o);
         }
-    }
-}
-
-/// Increment one bond (see the module doc for the law).
-#[inline(always)]
-fn evaluate(
-    c: &BondConstants,
-    criterion: BreakCriterion,
-    state: (f64, f64, f64),
-    dash: [f64; 3],
-    p: &BondInputs,
-    (a, b, g): (usize, usize, &BondGeometry),
-) -> BondOut {
-    let dt = p.dt;
-    let (len, n, len_m, n_m, dv) = (g.len, g.n, g.len_m, g.n_m, g.dv);
-    let t = Vector2::new(-n.y, n.x);
-    let t_m = Vector2::new(-n_m.y, n_m.x);
-    // Lever arms summing to the centre distance, so a rigid rotation gives no slip.
-    let (ra, rb) = (p.radius[a], p.radius[b]);
-    let inv_rs = 1.0 / (ra + rb);
-    let arm_a = len * (ra * inv_rs);
-    let arm_b = len - arm_a;
-    let (wa, wb) = (p.omega[a], p.omega[b]);
-    let v_n = dv.dot(&n_m);
-    let v_t = dv.dot(&t_m) + (wa * ra + wb * rb) * (len_m * inv_rs);
-    let w_rel = wa - wb;
-    let force_n = state.0 + v_n * c.k_n * dt;
-    let force_t = state.1 - v_t * c.k_t * dt;
-    let moment = state.2 - w_rel * c.k_b * dt;
-    let broke = c.breaks(force_n, force_t, moment, criterion);
-    // The dashpot acts on the particles but is not part of the cement's
-    // stress: the break test sees the elastic state only.
-    let (mut fn_total, mut ft_total, mut m_total) = (force_n, force_t, moment);
-    if c.damping_ratio > 0.0 {
-        fn_total += dash[0] * v_n;
-        ft_total -= dash[1] * v_t;
-        m_total -= dash[2] * w_rel;
-    }
-    BondOut {
-        force: -fn_total * n + ft_total * t,
-        torque_a: arm_a * ft_total + m_total,
-        torque_b: arm_b * ft_total - m_total,
-        force_n,
-        force_t,
-        moment,
-        broke,
     }
 }
 
@@ -704,4 +812,119 @@ pub fn critical_step(
         .fold(f64::INFINITY, f64::min);
     let zeta_mode = c.damping_ratio * (omega_max / omega_e_min).max(1.0);
     2.0 / omega_max * ((1.0 + zeta_mode * zeta_mode).sqrt() - zeta_mode)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::rng::Rng;
+
+    /// Bonds of plausible magnitudes (the bit comparisons need no more).
+    fn params(bond_radius: f64) -> BondParams {
+        BondParams {
+            normal_stiffness: 3.2e11,
+            shear_stiffness: 1.6e11,
+            normal_strength: 4.0e6,
+            shear_strength: 2.67e6,
+            bond_radius,
+            contact_radius_ratio: 1.05,
+            t_bond: 0.0,
+            damping_ratio: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_dispatched_bond_law_gives_the_bits_of_the_baseline_copy() {
+        let p = params(1.2e-3);
+        let mut rng = Rng::new(11);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let mut modes = [0usize; 3];
+        for (criterion, zeta) in [
+            (BreakCriterion::Edem, 0.0),
+            (BreakCriterion::Edem, 0.2),
+            (BreakCriterion::PaperTypo, 0.0),
+        ] {
+            let c = BondConstants::new(&BondParams {
+                damping_ratio: zeta,
+                ..p
+            });
+            for _ in 0..64 {
+                let mut b = BondBatch {
+                    n: LANES,
+                    ..BondBatch::default()
+                };
+                for q in 0..LANES {
+                    let angle = u(0.0, std::f64::consts::TAU);
+                    let len = u(2.9e-3, 3.1e-3);
+                    (b.dx[q], b.dy[q]) = (len * angle.cos(), len * angle.sin());
+                    (b.dvx[q], b.dvy[q]) = (u(-0.5, 0.5), u(-0.5, 0.5));
+                    (b.ra[q], b.rb[q]) = (1.5e-3, u(1.4e-3, 1.6e-3));
+                    (b.wa[q], b.wb[q]) = (u(-80.0, 80.0), u(-80.0, 80.0));
+                    // Stored forces near the strengths, so that every mode occurs.
+                    b.f_n[q] = u(-1.2, 1.0) * c.sigma_c * c.area;
+                    b.f_t[q] = u(-1.1, 1.1) * c.tau_c * c.area;
+                    b.mom[q] = u(-0.3, 0.3) * c.sigma_c * c.polar / (2.0 * c.radius);
+                    (b.dash_n[q], b.dash_t[q], b.dash_b[q]) =
+                        (u(0.0, 1.0), u(0.0, 1.0), u(0.0, 1e-6));
+                }
+                let mut baseline = b.clone();
+                bond_law(&c, criterion, 1e-6, &mut b);
+                bond_law_lanes(&c, criterion, 1e-6, &mut baseline);
+                for q in 0..LANES {
+                    let pick = |x: &BondBatch| {
+                        [
+                            x.fx[q],
+                            x.fy[q],
+                            x.ta[q],
+                            x.tb[q],
+                            x.fn_new[q],
+                            x.ft_new[q],
+                            x.mom_new[q],
+                        ]
+                        .map(f64::to_bits)
+                    };
+                    assert_eq!(
+                        pick(&b),
+                        pick(&baseline),
+                        "lane {q}, {criterion:?}, zeta {zeta}"
+                    );
+                    assert_eq!(b.mode[q], baseline.mode[q]);
+                    modes[b.mode[q] as usize] += 1;
+                }
+            }
+        }
+        assert!(
+            modes.iter().all(|&m| m > 100),
+            "holds / tension / shear: {modes:?}"
+        );
+    }
+
+    #[test]
+    fn the_same_radius_path_gives_the_bits_of_the_general_one() {
+        let c = BondConstants::new(&params(1.0e-3));
+        let mut rng = Rng::new(3);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let r = 1.5e-3;
+        let mut general = BondBatch {
+            n: LANES,
+            ..BondBatch::default()
+        };
+        for q in 0..LANES {
+            (general.dx[q], general.dy[q]) = (u(-3e-3, 3e-3), u(-3e-3, 3e-3));
+            (general.dvx[q], general.dvy[q]) = (u(-0.5, 0.5), u(-0.5, 0.5));
+            (general.ra[q], general.rb[q]) = (r, r);
+            (general.wa[q], general.wb[q]) = (u(-80.0, 80.0), u(-80.0, 80.0));
+            (general.f_n[q], general.f_t[q], general.mom[q]) =
+                (u(-5.0, 5.0), u(-5.0, 5.0), u(-1e-3, 1e-3));
+        }
+        let mut same = general.clone();
+        same.same_radius = Some(r);
+        bond_law(&c, BreakCriterion::Edem, 1e-6, &mut general);
+        bond_law(&c, BreakCriterion::Edem, 1e-6, &mut same);
+        for q in 0..LANES {
+            let pick =
+                |x: &BondBatch| [x.fx[q], x.fy[q], x.ta[q], x.tb[q], x.ft_new[q]].map(f64::to_bits);
+            assert_eq!(pick(&general), pick(&same), "lane {q}");
+        }
+    }
 }

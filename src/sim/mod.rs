@@ -10,6 +10,7 @@
 pub mod bonds;
 pub mod contact;
 pub mod geometry;
+pub mod lanes;
 pub mod neighbors;
 pub mod particles;
 pub mod reduce;

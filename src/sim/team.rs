@@ -226,10 +226,15 @@ pub fn part(n: usize, size: usize, member: usize) -> std::ops::Range<usize> {
 }
 
 /// A mutable slice cut into one piece per member, each taken once by its
-/// member: the safe way to give a phase disjoint writes.
+/// member: the safe way to give a phase disjoint writes. A step cuts a
+/// dozen of these, so up to [`INLINE`] pieces live inline (no allocation).
 pub struct Split<'a, T> {
-    pieces: Vec<Piece<'a, T>>,
+    inline: [Piece<'a, T>; INLINE],
+    more: Vec<Piece<'a, T>>,
 }
+
+/// Pieces a [`Split`] holds without allocating.
+pub const INLINE: usize = 4;
 
 /// One member's piece (offset, items) until it takes it.
 type Piece<'a, T> = Mutex<Option<(usize, &'a mut [T])>>;
@@ -237,24 +242,34 @@ type Piece<'a, T> = Mutex<Option<(usize, &'a mut [T])>>;
 impl<'a, T: Send> Split<'a, T> {
     /// Cut `s` into the consecutive `ranges` (from 0, covering `s`), one per member.
     pub fn new(s: &'a mut [T], ranges: impl IntoIterator<Item = std::ops::Range<usize>>) -> Self {
-        let mut pieces = Vec::new();
+        let mut split = Split {
+            inline: std::array::from_fn(|_| Mutex::new(None)),
+            more: Vec::new(),
+        };
         let mut rest = s;
         let mut next = 0;
-        for r in ranges {
+        for (m, r) in ranges.into_iter().enumerate() {
             assert_eq!(r.start, next, "split ranges must be consecutive");
             let (head, tail) = std::mem::take(&mut rest).split_at_mut(r.len());
-            pieces.push(Mutex::new(Some((r.start, head))));
+            let piece = Some((r.start, head));
+            match split.inline.get_mut(m) {
+                Some(slot) => *slot.get_mut().unwrap_or_else(|e| e.into_inner()) = piece,
+                None => split.more.push(Mutex::new(piece)),
+            }
             rest = tail;
             next = r.end;
         }
         assert!(rest.is_empty(), "split ranges must cover the slice");
-        Split { pieces }
+        split
     }
 
     /// Member `m`'s piece and its offset in the whole slice (once).
     pub fn take(&self, m: usize) -> (usize, &'a mut [T]) {
-        self.pieces[m]
-            .lock()
+        let slot = match self.inline.get(m) {
+            Some(slot) => slot,
+            None => &self.more[m - INLINE],
+        };
+        slot.lock()
             .unwrap_or_else(|e| e.into_inner())
             .take()
             .expect("each member takes its piece once")
@@ -298,6 +313,20 @@ mod tests {
                 assert_eq!(x, k * round + m);
             }
         }
+    }
+
+    #[test]
+    fn a_split_into_more_pieces_than_inline_hands_each_out_once() {
+        let mut v: Vec<usize> = (0..20).collect();
+        let size = INLINE + 3;
+        let split = Split::new(&mut v, (0..size).map(|m| part(20, size, m)));
+        for m in (0..size).rev() {
+            let (off, piece) = split.take(m);
+            assert_eq!(off, part(20, size, m).start);
+            assert_eq!(piece.first().copied(), Some(off));
+        }
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| split.take(INLINE + 1)));
+        assert!(r.is_err(), "a piece is handed out once");
     }
 
     #[test]

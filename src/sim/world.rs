@@ -7,15 +7,18 @@
 //! thread. The bytes are the same for any thread count.
 
 use super::bonds::{critical_step, BondBreak, BondConstants, BondInputs, BondSet, BreakCriterion};
-use super::contact::{contact_forces, ContactGeometry, ContactHistory};
+use super::contact::{
+    contact_forces, contact_law_lanes, ContactGeometry, ContactHistory, ContactLanes,
+};
 use super::geometry::{box_distance, segment_distance};
+use super::lanes::{self, Lane, LANES};
 use super::neighbors::CellGrid;
 use super::particles::{particle_kinetic, Particles, KE_BLOCK};
 use super::reduce::Scatter;
 use super::team::{part, Split, Team};
 use super::timestep::{self, TimeStepLimits};
 use super::SimError;
-use crate::config::{ContactModel, PairTable, RollingLaw, Scene};
+use crate::config::{ContactModel, PairCoefficients, PairTable, RollingLaw, Scene};
 use nalgebra::Vector2;
 
 /// Body index of the plate in wall-contact lists.
@@ -227,6 +230,38 @@ pub struct World {
     outputs_every_step: bool,
     outputs_requested: bool,
     outputs_fresh: bool,
+    /// (particle count it was found for, what all pairs share if the
+    /// particles are alike): particles never change size or mass.
+    alike: Option<(usize, Option<Alike>)>,
+}
+
+/// What every particle pair shares when all particles have one radius, mass
+/// and inertia (monodisperse scenes, such as the paper's): computed once
+/// from the same expressions as per pair, so the pair kernel gives the same
+/// bits with fewer divisions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Alike {
+    radius: f64,
+    r_eff: f64,
+    m_eff: f64,
+    rolling_inertia: f64,
+}
+
+impl Alike {
+    fn of(radius: &[f64], mass: &[f64], inertia: &[f64]) -> Option<Alike> {
+        let (&r, &m, &i) = (radius.first()?, mass.first()?, inertia.first()?);
+        let same = |col: &[f64], x: f64| col.iter().all(|&y| y.to_bits() == x.to_bits());
+        if !(same(radius, r) && same(mass, m) && same(inertia, i)) {
+            return None;
+        }
+        let i_roll = i + m * r * r;
+        Some(Alike {
+            radius: r,
+            r_eff: r * r / (r + r),
+            m_eff: m * m / (m + m),
+            rolling_inertia: i_roll * i_roll / (i_roll + i_roll),
+        })
+    }
 }
 
 /// The particle columns a force evaluation reads. On a team the velocities
@@ -248,6 +283,11 @@ struct ForceCtx<'a> {
     p: ParticleView<'a>,
     model: &'a ContactModel,
     pairs: &'a PairTable,
+    /// The coefficients of every particle pair when all particles share one
+    /// material (then a batch's coefficient lanes are filled once).
+    uniform: Option<&'a PairCoefficients>,
+    /// What every pair shares when the particles are alike.
+    alike: Option<Alike>,
     dt: f64,
 }
 
@@ -327,6 +367,7 @@ impl World {
             outputs_every_step: true,
             outputs_requested: false,
             outputs_fresh: false,
+            alike: None,
         };
         w.rebuild_neighbors();
         w.compute_forces();
@@ -863,10 +904,19 @@ impl World {
             None => job(0),
         };
         if let (Some(b), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
-            b.ensure_dashpots(c, &bond_inputs(ParticleView::of(&self.p), 0.0));
+            b.ensure_dashpots(c, &bond_inputs(ParticleView::of(&self.p), 0.0, None));
         }
         self.update_partition(size);
         let n = self.p.len();
+        let alike = match self.alike {
+            Some((count, a)) if count == n => a,
+            _ => {
+                let p = &self.p;
+                let a = Alike::of(&p.radius, &p.mass, &p.inertia);
+                self.alike = Some((n, a));
+                a
+            }
+        };
         let nb = self.bonds.as_ref().map(|b| b.len()).unwrap_or(0);
         let bonded = nb > 0 && self.bond_constants.is_some();
 
@@ -906,11 +956,18 @@ impl World {
                 ..ParticleView::of(p)
             };
             let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
-            let inputs = bond_inputs(view, self.bond_dt());
+            let inputs = bond_inputs(view, self.bond_dt(), alike.map(|a| a.radius));
+            let material = &p.material;
+            let uniform = match material.first() {
+                Some(&m) if material.iter().all(|&x| x == m) => Some(self.scene.pairs.get(m, m)),
+                _ => None,
+            };
             let ctx = ForceCtx {
                 p: view,
                 model: &self.scene.model,
                 pairs: &self.scene.pairs,
+                uniform,
+                alike,
                 dt: self.limits.dt,
             };
             let ranges = || part.particles.iter().cloned();
@@ -1080,7 +1137,7 @@ impl World {
         }
         if !broke.is_empty() {
             // Break events read only positions and radii.
-            let inputs = bond_inputs(ParticleView::of(&self.p), self.bond_dt());
+            let inputs = bond_inputs(ParticleView::of(&self.p), self.bond_dt(), None);
             if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
                 bonds.finish(c, &inputs, &broke, &mut self.bond_breaks);
             }
@@ -1354,7 +1411,7 @@ impl<'a> ParticleView<'a> {
 }
 
 /// What the bonds read this step.
-fn bond_inputs(p: ParticleView<'_>, dt: f64) -> BondInputs<'_> {
+fn bond_inputs(p: ParticleView<'_>, dt: f64, same_radius: Option<f64>) -> BondInputs<'_> {
     BondInputs {
         pos: p.pos,
         vel: p.vel,
@@ -1363,6 +1420,7 @@ fn bond_inputs(p: ParticleView<'_>, dt: f64) -> BondInputs<'_> {
         mass: p.mass,
         inertia: p.inertia,
         dt,
+        same_radius,
     }
 }
 
@@ -1492,37 +1550,147 @@ fn second_half_kick(
     }
 }
 
-/// Pairs per batch of [`pair_chunk`].
-const BATCH: usize = 32;
-
-/// The touching pairs of one batch and their geometry (on the stack).
+#[derive(Clone)]
+/// The touching pairs of one batch (on the stack): their slots and what the
+/// pair geometry reads, then the law's lanes.
 struct Batch {
     n: usize,
-    slot: [usize; BATCH],
-    d: [Vector2<f64>; BATCH],
-    dist2: [f64; BATCH],
-    nrm: [Vector2<f64>; BATCH],
-    overlap: [f64; BATCH],
-    r_eff: [f64; BATCH],
-    root: [f64; BATCH],
-    lost: usize,
-    lost_events: [(usize, Vector2<f64>); BATCH],
+    slot: [usize; LANES],
+    made: [bool; LANES],
+    /// Centre offset b - a, its square, velocity difference a - b.
+    dx: Lane,
+    dy: Lane,
+    dist2: Lane,
+    dvx: Lane,
+    dvy: Lane,
+    ra: Lane,
+    rb: Lane,
+    ma: Lane,
+    mb: Lane,
+    /// Rolling inertias about the contact point (EPSD only).
+    ia: Lane,
+    ib: Lane,
+    /// Unit normal a -> b.
+    nx: Lane,
+    ny: Lane,
+    /// Force on a.
+    fx: Lane,
+    fy: Lane,
+    /// Overlap / min(ra, rb) of each touching lane, then (in lane 0) the largest.
+    ratio: Lane,
+    /// Set when all particles are alike (then r_eff, m_eff and the rolling
+    /// inertia lanes hold its values throughout).
+    alike: Option<Alike>,
+    law: ContactLanes,
 }
 
 impl Default for Batch {
     fn default() -> Self {
+        // Lanes past `n` run on these values and are never read.
+        let one = [1.0; LANES];
         Batch {
             n: 0,
-            slot: [0; BATCH],
-            d: [Vector2::zeros(); BATCH],
-            dist2: [0.0; BATCH],
-            nrm: [Vector2::zeros(); BATCH],
-            overlap: [0.0; BATCH],
-            r_eff: [0.0; BATCH],
-            root: [0.0; BATCH],
-            lost: 0,
-            lost_events: [(0, Vector2::zeros()); BATCH],
+            slot: [0; LANES],
+            made: [false; LANES],
+            dx: one,
+            dy: [0.0; LANES],
+            dist2: one,
+            dvx: [0.0; LANES],
+            dvy: [0.0; LANES],
+            ra: one,
+            rb: one,
+            ma: one,
+            mb: one,
+            ia: one,
+            ib: one,
+            nx: one,
+            ny: [0.0; LANES],
+            fx: [0.0; LANES],
+            fy: [0.0; LANES],
+            ratio: [0.0; LANES],
+            alike: None,
+            law: ContactLanes::default(),
         }
+    }
+}
+
+lanes::dispatch! {
+    /// Pair geometry, the contact law and the force on a, on every lane.
+    fn pair_lanes => pair_lanes_body(model: &ContactModel, dt: f64, bt: &mut Batch)
+}
+
+#[inline(always)]
+fn pair_lanes_body(model: &ContactModel, dt: f64, bt: &mut Batch) {
+    match bt.alike {
+        Some(a) => pair_lanes_of::<true>(model, dt, bt, a.radius),
+        None => pair_lanes_of::<false>(model, dt, bt, 0.0),
+    }
+}
+
+/// The pair kernel; with `ALIKE` (all particles alike, of `radius`) the
+/// lanes of R*, m* and the rolling inertia already hold the shared values.
+#[inline(always)]
+fn pair_lanes_of<const ALIKE: bool>(model: &ContactModel, dt: f64, bt: &mut Batch, radius: f64) {
+    let epsd = matches!(model.rolling, RollingLaw::Epsd { .. });
+    let l = &mut bt.law;
+    for q in 0..LANES {
+        let (ra, rb) = (bt.ra[q], bt.rb[q]);
+        let rs = ra + rb;
+        let dist = bt.dist2[q].sqrt();
+        let overlap = rs - dist;
+        if !ALIKE {
+            l.r_eff[q] = ra * rb / rs;
+        }
+        let inv = 1.0 / dist;
+        let (nx, ny) = (bt.dx[q] * inv, bt.dy[q] * inv);
+        let (dvx, dvy) = (bt.dvx[q], bt.dvy[q]);
+        (bt.nx[q], bt.ny[q]) = (nx, ny);
+        l.overlap[q] = overlap;
+        l.sqrt_r_delta[q] = (l.r_eff[q] * overlap).sqrt();
+        l.v_n[q] = dvx * nx + dvy * ny;
+        l.v_t[q] = (dvx * -ny + dvy * nx) + l.omega_i[q] * ra + l.omega_j[q] * rb;
+        (l.arm_i[q], l.arm_j[q]) = (ra, rb);
+        if !ALIKE {
+            let (ma, mb) = (bt.ma[q], bt.mb[q]);
+            l.m_eff[q] = ma * mb / (ma + mb);
+            if epsd {
+                let ia = bt.ia[q] + ma * ra * ra;
+                let ib = bt.ib[q] + mb * rb * rb;
+                l.rolling_inertia[q] = ia * ib / (ia + ib);
+            }
+        }
+    }
+    contact_law_lanes(model, dt, l);
+    for q in 0..LANES {
+        let (f_n, f_t) = (l.force_n[q], l.force_t[q]);
+        let (nx, ny) = (bt.nx[q], bt.ny[q]);
+        bt.fx[q] = -f_n * nx + f_t * -ny;
+        bt.fy[q] = -f_n * ny + f_t * nx;
+        // Alike: the overlaps (dividing by one radius keeps their order, so
+        // the largest quotient is the quotient of the largest overlap).
+        let ratio = if ALIKE {
+            l.overlap[q]
+        } else {
+            l.overlap[q] / bt.ra[q].min(bt.rb[q])
+        };
+        bt.ratio[q] = if q < bt.n { ratio } else { 0.0 };
+    }
+    // The largest ratio by halving (the maximum is the same in any order);
+    // a running maximum over the contacts would be one long dependency chain.
+    let r = &mut bt.ratio;
+    let mut width = LANES / 2;
+    while width > 0 {
+        for q in 0..width {
+            r[q] = if r[q + width] > r[q] {
+                r[q + width]
+            } else {
+                r[q]
+            };
+        }
+        width /= 2;
+    }
+    if ALIKE {
+        r[0] /= radius;
     }
 }
 
@@ -1555,107 +1723,117 @@ fn pair_chunk(
     let len = pi.len();
     let (pj, hist) = (&pj[..len], &mut hist[..len]);
     let mut out = out.map(|o| &mut o[..len]);
-    // Batches of pairs in three passes: classify, geometry, law. Each pass
-    // has short independent iterations, so the long chain of one contact
-    // (sqrt of the distance, then of R* delta, then of the damping) overlaps
-    // with the next ones instead of stalling the loop. Contacts are still
-    // applied in slot order, events too.
+    let recording = out.is_some();
+    // Batches of LANES touching pairs in three passes: classify pairs and
+    // gather the touching ones into lanes until the batch is full, run the
+    // law on all lanes at once (vector code, see `lanes`), then apply the
+    // contacts in slot order, events too. The pairs that do not touch in
+    // between add nothing to any particle, so the sums keep slot order.
     let mut bt = Batch::default();
-    for base in (0..len).step_by(BATCH) {
-        let end = (base + BATCH).min(len);
-        bt.n = 0;
-        bt.lost = 0;
-        for k in base..end {
+    if let Some(c) = ctx.uniform {
+        for t in 0..LANES {
+            bt.law.set_coefficients(t, c);
+        }
+    }
+    if let Some(a) = ctx.alike {
+        bt.alike = Some(a);
+        bt.law.r_eff = [a.r_eff; LANES];
+        bt.law.m_eff = [a.m_eff; LANES];
+        bt.law.rolling_inertia = [a.rolling_inertia; LANES];
+    }
+    let mut lost_events: Vec<(usize, Vector2<f64>)> = Vec::new();
+    let mut k = 0;
+    while k < len {
+        lost_events.clear();
+        let mut nt = 0;
+        while k < len && nt < LANES {
             let (a, b) = (pi[k] as usize, pj[k] as usize);
             assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
             let d = pos[b] - pos[a];
             let dist2 = d.norm_squared();
-            let rs = radius[a] + radius[b];
-            if dist2 < rs * rs {
-                let t = bt.n;
-                bt.slot[t] = k;
-                bt.d[t] = d;
-                bt.dist2[t] = dist2;
-                bt.n += 1;
-                continue;
-            }
-            let h = &mut hist[k];
-            if h.touching {
-                *h = ContactHistory::default();
-                let point = pos[a] + d * (radius[a] / rs);
-                if events.is_some() {
-                    bt.lost_events[bt.lost] = (k, point);
-                    bt.lost += 1;
-                }
-                if let Some(out) = out.as_mut() {
-                    out[k] = PairOut {
-                        event: -1,
-                        point,
-                        ..PairOut::default()
-                    };
-                }
-            } else if let Some(out) = out.as_mut() {
-                let o = &mut out[k];
-                if o.overlap != 0.0 || o.event != 0 {
-                    *o = PairOut::default();
-                }
-            }
-        }
-        for t in 0..bt.n {
-            let k = bt.slot[t];
-            let (a, b) = (pi[k] as usize, pj[k] as usize);
             let (ra, rb) = (radius[a], radius[b]);
             let rs = ra + rb;
-            let dist = bt.dist2[t].sqrt();
-            let overlap = rs - dist;
-            let r_eff = ra * rb / rs;
-            bt.nrm[t] = bt.d[t] * (1.0 / dist);
-            bt.overlap[t] = overlap;
-            bt.r_eff[t] = r_eff;
-            bt.root[t] = (r_eff * overlap).sqrt();
+            let h = &mut hist[k];
+            // Only the pair's slot is written, and the count moves on if it
+            // touches: touching and not are about equally common and mixed,
+            // so branching on it would be mispredicted half the time.
+            let touches = dist2 < rs * rs;
+            bt.slot[nt] = k;
+            nt += usize::from(touches);
+            // A pair that stops touching, or any pair apart on a recorded
+            // step, has more to do (`&`, `|`: one rarely taken branch).
+            if !touches & (h.touching | recording) {
+                if h.touching {
+                    *h = ContactHistory::default();
+                    let point = pos[a] + d * (ra / rs);
+                    if events.is_some() {
+                        lost_events.push((k, point));
+                    }
+                    if let Some(out) = out.as_mut() {
+                        out[k] = PairOut {
+                            event: -1,
+                            point,
+                            ..PairOut::default()
+                        };
+                    }
+                } else if let Some(out) = out.as_mut() {
+                    let o = &mut out[k];
+                    if o.overlap != 0.0 || o.event != 0 {
+                        *o = PairOut::default();
+                    }
+                }
+            }
+            k += 1;
+        }
+        // Gather the touching pairs into the lanes.
+        bt.n = nt;
+        for t in 0..nt {
+            let k = bt.slot[t];
+            let (a, b) = (pi[k] as usize, pj[k] as usize);
+            assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
+            let h = &hist[k];
+            bt.made[t] = !h.touching;
+            let d = pos[b] - pos[a];
+            let dv = vel[a] - vel[b];
+            (bt.dx[t], bt.dy[t], bt.dist2[t]) = (d.x, d.y, d.norm_squared());
+            (bt.dvx[t], bt.dvy[t]) = (dv.x, dv.y);
+            (bt.ra[t], bt.rb[t]) = (radius[a], radius[b]);
+            if ctx.alike.is_none() {
+                (bt.ma[t], bt.mb[t]) = (mass[a], mass[b]);
+                if epsd {
+                    (bt.ia[t], bt.ib[t]) = (inertia[a], inertia[b]);
+                }
+            }
+            let l = &mut bt.law;
+            (l.omega_i[t], l.omega_j[t]) = (omega[a], omega[b]);
+            if ctx.uniform.is_none() {
+                l.set_coefficients(t, ctx.pairs.get(material[a], material[b]));
+            }
+            l.set_history(t, h);
+        }
+        if bt.n > 0 {
+            pair_lanes(ctx.model, ctx.dt, &mut bt);
+            max_ratio = max_ratio.max(bt.ratio[0]);
         }
         let mut next_lost = 0;
         for t in 0..bt.n {
             let k = bt.slot[t];
             let (a, b) = (pi[k] as usize, pj[k] as usize);
-            let (ra, rb) = (radius[a], radius[b]);
-            let nrm = bt.nrm[t];
-            let tan = Vector2::new(-nrm.y, nrm.x);
-            let dv = vel[a] - vel[b];
-            let geo = ContactGeometry {
-                overlap: bt.overlap[t],
-                sqrt_r_delta: bt.root[t],
-                v_n: dv.dot(&nrm),
-                v_t: dv.dot(&tan) + omega[a] * ra + omega[b] * rb,
-                r_eff: bt.r_eff[t],
-                m_eff: mass[a] * mass[b] / (mass[a] + mass[b]),
-                omega_i: omega[a],
-                omega_j: omega[b],
-                arm_i: ra,
-                arm_j: rb,
-                rolling_inertia: if epsd {
-                    let ia = inertia[a] + mass[a] * ra * ra;
-                    let ib = inertia[b] + mass[b] * rb * rb;
-                    ia * ib / (ia + ib)
-                } else {
-                    0.0
-                },
-            };
-            let h = &mut hist[k];
-            let made = !h.touching;
-            let c = ctx.pairs.get(material[a], material[b]);
-            let f = contact_forces(ctx.model, c, &geo, h, ctx.dt);
-            h.touching = true;
-            let pf_force = -f.force_n * nrm + f.force_t * tan;
+            let l = &bt.law;
+            hist[k] = l.history(t);
+            let f = l.forces(t);
+            let pf_force = Vector2::new(bt.fx[t], bt.fy[t]);
             sink.add_pair(a, b, pf_force, f.torque_i, f.torque_j);
-            max_ratio = max_ratio.max(geo.overlap / ra.min(rb));
+            let (ra, overlap) = (bt.ra[t], l.overlap[t]);
+            let made = bt.made[t];
             if made || out.is_some() {
-                let point = pos[a] + nrm * (ra - 0.5 * geo.overlap);
+                let nrm = Vector2::new(bt.nx[t], bt.ny[t]);
+                let point = pos[a] + nrm * (ra - 0.5 * overlap);
                 if made {
                     if let Some(ev) = events.as_mut() {
                         // Events in slot order: the lost ones of earlier slots first.
-                        while next_lost < bt.lost && bt.lost_events[next_lost].0 < k {
-                            let (kl, pl) = bt.lost_events[next_lost];
+                        while next_lost < lost_events.len() && lost_events[next_lost].0 < k {
+                            let (kl, pl) = lost_events[next_lost];
                             ev.push(pair_event(
                                 ContactEventKind::Lost,
                                 pi[kl] as usize,
@@ -1674,7 +1852,7 @@ fn pair_chunk(
                         torque_j: f.torque_j,
                         force_n: f.force_n,
                         force_t: f.force_t,
-                        overlap: geo.overlap,
+                        overlap,
                         point,
                         event: if made { 1 } else { 0 },
                     };
@@ -1682,7 +1860,7 @@ fn pair_chunk(
             }
         }
         if let Some(ev) = events.as_mut() {
-            for &(kl, pl) in &bt.lost_events[next_lost..bt.lost] {
+            for &(kl, pl) in &lost_events[next_lost..] {
                 ev.push(pair_event(
                     ContactEventKind::Lost,
                     pi[kl] as usize,
@@ -1792,14 +1970,144 @@ fn local_damping(
     *torque -= alpha * torque.abs() * signum0(omega);
 }
 
-/// sign(v) with sign(0) = 0 (a particle at rest is not pushed).
+/// sign(v) with sign(0) = 0 (a particle at rest is not pushed). Without
+/// branches: velocity signs are random, a branch would miss half the time.
 #[inline]
 fn signum0(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
+    f64::from(u8::from(v > 0.0)) - f64::from(u8::from(v < 0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::raw::CoulombBasis;
+    use crate::config::NormalLaw;
+    use crate::sim::rng::Rng;
+
+    fn model(rolling: RollingLaw) -> ContactModel {
+        ContactModel {
+            normal: NormalLaw::Hertz,
+            damping: true,
+            tangential: true,
+            coulomb: CoulombBasis::Elastic,
+            rolling,
+        }
+    }
+
+    /// A batch of `n` touching pairs with random geometry and spins; `pick`
+    /// gives each lane's (ra, rb, ma, mb, ia, ib).
+    fn random_batch(rng: &mut Rng, n: usize, mut pick: impl FnMut(&mut Rng) -> [f64; 6]) -> Batch {
+        let u = |rng: &mut Rng, lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let mut bt = Batch {
+            n,
+            ..Batch::default()
+        };
+        for t in 0..LANES {
+            let [ra, rb, ma, mb, ia, ib] = pick(rng);
+            let angle = u(rng, 0.0, std::f64::consts::TAU);
+            let dist = (ra + rb) * u(rng, 0.99, 1.0);
+            (bt.dx[t], bt.dy[t]) = (dist * angle.cos(), dist * angle.sin());
+            bt.dist2[t] = bt.dx[t] * bt.dx[t] + bt.dy[t] * bt.dy[t];
+            (bt.dvx[t], bt.dvy[t]) = (u(rng, -0.3, 0.3), u(rng, -0.3, 0.3));
+            (bt.ra[t], bt.rb[t], bt.ma[t], bt.mb[t]) = (ra, rb, ma, mb);
+            (bt.ia[t], bt.ib[t]) = (ia, ib);
+            let l = &mut bt.law;
+            (l.omega_i[t], l.omega_j[t]) = (u(rng, -30.0, 30.0), u(rng, -30.0, 30.0));
+            let c = PairCoefficients {
+                e_star: 1e8,
+                g_star: 4e7,
+                restitution: 0.5,
+                beta: -0.2,
+                friction: 0.5,
+                rolling_friction: 0.1,
+            };
+            l.set_coefficients(t, &c);
+            let h = ContactHistory {
+                tangential: u(rng, -1e-6, 1e-6),
+                rolling: u(rng, -1e-6, 1e-6),
+                touching: true,
+            };
+            l.set_history(t, &h);
+        }
+        bt
+    }
+
+    /// The bits of what lane `t` gives the particles.
+    fn lane_bits(b: &Batch, t: usize) -> [u64; 8] {
+        let f = b.law.forces(t);
+        let h = b.law.history(t);
+        [
+            b.fx[t],
+            b.fy[t],
+            f.torque_i,
+            f.torque_j,
+            f.force_n,
+            f.force_t,
+            h.tangential,
+            h.rolling,
+        ]
+        .map(f64::to_bits)
+    }
+
+    #[test]
+    fn the_dispatched_pair_kernel_gives_the_bits_of_the_baseline_copy() {
+        let mut rng = Rng::new(5);
+        for rolling in [RollingLaw::Cdt, RollingLaw::Epsd { damping: 0.3 }] {
+            for n in [1, 7, LANES] {
+                let mut bt = random_batch(&mut rng, n, |rng| {
+                    let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+                    [
+                        1.5e-3,
+                        u(1.4e-3, 1.6e-3),
+                        u(3e-5, 4e-5),
+                        u(3e-5, 4e-5),
+                        u(2e-11, 3e-11),
+                        u(2e-11, 3e-11),
+                    ]
+                });
+                let mut baseline = bt.clone();
+                pair_lanes(&model(rolling), 1e-6, &mut bt);
+                pair_lanes_body(&model(rolling), 1e-6, &mut baseline);
+                for t in 0..n {
+                    assert_eq!(
+                        lane_bits(&bt, t),
+                        lane_bits(&baseline, t),
+                        "lane {t} of {n}, {rolling:?}"
+                    );
+                }
+                // The batch's largest overlap ratio is that of its touching lanes only.
+                let want = (0..n)
+                    .map(|t| bt.law.overlap[t] / bt.ra[t].min(bt.rb[t]))
+                    .fold(0.0, f64::max);
+                assert_eq!(bt.ratio[0], want);
+                assert_eq!(baseline.ratio[0], want);
+            }
+        }
+    }
+
+    #[test]
+    fn the_alike_path_gives_the_bits_of_the_general_one() {
+        let (r, m, i) = (1.5e-3, 3.5e-5, 3.15e-11);
+        let alike = Alike::of(&[r; 3], &[m; 3], &[i; 3]).expect("alike");
+        assert_eq!(Alike::of(&[r, r * 1.01], &[m, m], &[i, i]), None);
+        let mut rng = Rng::new(9);
+        for rolling in [RollingLaw::Cdt, RollingLaw::Epsd { damping: 0.3 }] {
+            let mut general = random_batch(&mut rng, 13, |_| [r, r, m, m, i, i]);
+            let mut same = general.clone();
+            same.alike = Some(alike);
+            same.law.r_eff = [alike.r_eff; LANES];
+            same.law.m_eff = [alike.m_eff; LANES];
+            same.law.rolling_inertia = [alike.rolling_inertia; LANES];
+            pair_lanes(&model(rolling), 1e-6, &mut general);
+            pair_lanes(&model(rolling), 1e-6, &mut same);
+            for t in 0..general.n {
+                assert_eq!(
+                    lane_bits(&general, t),
+                    lane_bits(&same, t),
+                    "lane {t}, {rolling:?}"
+                );
+            }
+            assert_eq!(general.ratio[0].to_bits(), same.ratio[0].to_bits());
+        }
     }
 }
