@@ -466,6 +466,9 @@ fn for_each_bond(
         same_radius: p.same_radius,
         ..BondBatch::default()
     };
+    if let Some(r) = p.same_radius {
+        (bt.ra, bt.rb) = ([r; LANES], [r; LANES]);
+    }
     for base in (0..m).step_by(LANES) {
         let end = (base + LANES).min(m);
         bt.n = end - base;
@@ -476,7 +479,10 @@ fn for_each_bond(
             let d = pos[b] - pos[a];
             let dv = vel[a] - vel[b];
             (bt.dx[l], bt.dy[l], bt.dvx[l], bt.dvy[l]) = (d.x, d.y, dv.x, dv.y);
-            (bt.ra[l], bt.rb[l], bt.wa[l], bt.wb[l]) = (radius[a], radius[b], omega[a], omega[b]);
+            if p.same_radius.is_none() {
+                (bt.ra[l], bt.rb[l]) = (radius[a], radius[b]);
+            }
+            (bt.wa[l], bt.wb[l]) = (omega[a], omega[b]);
             (bt.f_n[l], bt.f_t[l], bt.mom[l]) = (f_n[q], f_t[q], mom[q]);
             if damped {
                 [bt.dash_n[l], bt.dash_t[l], bt.dash_b[l]] = dash[q];

@@ -1068,18 +1068,10 @@ impl World {
                 }
                 let (fc, tc) = sink.columns();
                 if alpha > 0.0 {
-                    for q in 0..fc.len() {
-                        let a = s + q;
-                        let p = ctx.p;
-                        local_damping(
-                            &mut fc[q],
-                            &mut tc[q],
-                            p.mass[a] * g,
-                            p.vel[a],
-                            p.omega[a],
-                            alpha,
-                        );
-                    }
+                    let r = s..s + fc.len();
+                    let p = ctx.p;
+                    let state = (&p.mass[r.clone()], &p.vel[r.clone()], &p.omega[r]);
+                    local_damping_part((fc, tc), state, g, alpha);
                 }
                 if let (Some(kick), Some((vel, omega, ke))) = (kick, &kick_cols) {
                     let (_, vc) = vel.take(m);
@@ -1502,11 +1494,22 @@ type Motion<'a> = (
     &'a mut [f64],
 );
 
-/// The first half kick and the drift of a run of particles (every column
-/// starts at the same particle); returns the largest squared displacement
-/// from `reference`, m^2. The one place of this arithmetic, for one thread
-/// and for a team.
-fn kick_drift(
+lanes::dispatch! {
+    /// The first half kick and the drift of a run of particles (every column
+    /// starts at the same particle); returns the largest squared displacement
+    /// from `reference`, m^2. The one place of this arithmetic, for one thread
+    /// and for a team.
+    fn kick_drift => kick_drift_body(
+        motion: Motion,
+        loads: (&[Vector2<f64>], &[f64]),
+        inverse: (&[f64], &[f64]),
+        reference: &[Vector2<f64>],
+        step: (f64, Vector2<f64>),
+    ) -> f64
+}
+
+#[inline(always)]
+fn kick_drift_body(
     (vel, pos, omega, theta): Motion,
     (force, torque): (&[Vector2<f64>], &[f64]),
     (inv_mass, inv_inertia): (&[f64], &[f64]),
@@ -1518,21 +1521,44 @@ fn kick_drift(
     let (pos, omega, theta) = (&mut pos[..n], &mut omega[..n], &mut theta[..n]);
     let (force, torque, reference) = (&force[..n], &torque[..n], &reference[..n]);
     let (inv_mass, inv_inertia) = (&inv_mass[..n], &inv_inertia[..n]);
-    let mut d2: f64 = 0.0;
     for q in 0..n {
         vel[q] += h * (force[q] * inv_mass[q] + g);
         pos[q] += dt * vel[q];
-        d2 = d2.max((pos[q] - reference[q]).norm_squared());
         omega[q] += h * torque[q] * inv_inertia[q];
         theta[q] += dt * omega[q];
     }
-    d2
+    // The largest displacement over four running maxima (the maximum does
+    // not depend on the order; one running maximum would be a chain).
+    let mut d2 = [0.0f64; 4];
+    let (whole, rest) = (n / 4 * 4, n % 4);
+    for c in (0..whole).step_by(4) {
+        for j in 0..4 {
+            let d = (pos[c + j] - reference[c + j]).norm_squared();
+            d2[j] = if d > d2[j] { d } else { d2[j] };
+        }
+    }
+    for j in 0..rest {
+        let d = (pos[whole + j] - reference[whole + j]).norm_squared();
+        d2[j] = if d > d2[j] { d } else { d2[j] };
+    }
+    d2.into_iter().fold(0.0, f64::max)
 }
 
-/// The second half kick of a run of particles that starts at a block of
-/// [`KE_BLOCK`] (every column starts there), adding each particle's kinetic
-/// energy to its block's entry of `ke`. The one place of this arithmetic.
-fn second_half_kick(
+lanes::dispatch! {
+    /// The second half kick of a run of particles that starts at a block of
+    /// [`KE_BLOCK`] (every column starts there), adding each particle's kinetic
+    /// energy to its block's entry of `ke`. The one place of this arithmetic.
+    fn second_half_kick => second_half_kick_body(
+        motion: (&mut [Vector2<f64>], &mut [f64]),
+        loads: (&[Vector2<f64>], &[f64]),
+        inertia: (&[f64], &[f64], &[f64], &[f64]),
+        kick: (f64, Vector2<f64>),
+        ke: &mut [f64],
+    )
+}
+
+#[inline(always)]
+fn second_half_kick_body(
     (vel, omega): (&mut [Vector2<f64>], &mut [f64]),
     (force, torque): (&[Vector2<f64>], &[f64]),
     (mass, inv_mass, inertia, inv_inertia): (&[f64], &[f64], &[f64], &[f64]),
@@ -1546,7 +1572,19 @@ fn second_half_kick(
     for q in 0..n {
         vel[q] += h * (force[q] * inv_mass[q] + g);
         omega[q] += h * torque[q] * inv_inertia[q];
-        ke[q / KE_BLOCK] += particle_kinetic(mass[q], vel[q], inertia[q], omega[q]);
+    }
+    // Each block sums its particles in order, but the blocks advance side by
+    // side, so the additions of different blocks overlap instead of forming
+    // one chain.
+    let blocks = n.div_ceil(KE_BLOCK);
+    let ke = &mut ke[..blocks];
+    for j in 0..KE_BLOCK {
+        for (b, e) in ke.iter_mut().enumerate() {
+            let q = b * KE_BLOCK + j;
+            if q < n {
+                *e += particle_kinetic(mass[q], vel[q], inertia[q], omega[q]);
+            }
+        }
     }
 }
 
@@ -1737,6 +1775,7 @@ fn pair_chunk(
     }
     if let Some(a) = ctx.alike {
         bt.alike = Some(a);
+        (bt.ra, bt.rb) = ([a.radius; LANES], [a.radius; LANES]);
         bt.law.r_eff = [a.r_eff; LANES];
         bt.law.m_eff = [a.m_eff; LANES];
         bt.law.rolling_inertia = [a.rolling_inertia; LANES];
@@ -1751,8 +1790,10 @@ fn pair_chunk(
             assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
             let d = pos[b] - pos[a];
             let dist2 = d.norm_squared();
-            let (ra, rb) = (radius[a], radius[b]);
-            let rs = ra + rb;
+            let rs = match ctx.alike {
+                Some(alike) => alike.radius + alike.radius,
+                None => radius[a] + radius[b],
+            };
             let h = &mut hist[k];
             // Only the pair's slot is written, and the count moves on if it
             // touches: touching and not are about equally common and mixed,
@@ -1765,7 +1806,7 @@ fn pair_chunk(
             if !touches & (h.touching | recording) {
                 if h.touching {
                     *h = ContactHistory::default();
-                    let point = pos[a] + d * (ra / rs);
+                    let point = pos[a] + d * (radius[a] / rs);
                     if events.is_some() {
                         lost_events.push((k, point));
                     }
@@ -1797,8 +1838,8 @@ fn pair_chunk(
             let dv = vel[a] - vel[b];
             (bt.dx[t], bt.dy[t], bt.dist2[t]) = (d.x, d.y, d.norm_squared());
             (bt.dvx[t], bt.dvy[t]) = (dv.x, dv.y);
-            (bt.ra[t], bt.rb[t]) = (radius[a], radius[b]);
             if ctx.alike.is_none() {
+                (bt.ra[t], bt.rb[t]) = (radius[a], radius[b]);
                 (bt.ma[t], bt.mb[t]) = (mass[a], mass[b]);
                 if epsd {
                     (bt.ia[t], bt.ib[t]) = (inertia[a], inertia[b]);
@@ -1948,6 +1989,38 @@ fn wall_contact(
         point: cp,
         event: if made { 1 } else { 0 },
     };
+}
+
+lanes::dispatch! {
+    /// [`local_damping`] on a run of particles (force, torque) with their
+    /// (mass, mid-step velocity, spin).
+    fn local_damping_part => local_damping_part_body(
+        columns: (&mut [Vector2<f64>], &mut [f64]),
+        state: (&[f64], &[Vector2<f64>], &[f64]),
+        g: Vector2<f64>,
+        alpha: f64,
+    )
+}
+
+#[inline(always)]
+fn local_damping_part_body(
+    (force, torque): (&mut [Vector2<f64>], &mut [f64]),
+    (mass, vel, omega): (&[f64], &[Vector2<f64>], &[f64]),
+    g: Vector2<f64>,
+    alpha: f64,
+) {
+    let n = force.len();
+    let (torque, mass, vel, omega) = (&mut torque[..n], &mass[..n], &vel[..n], &omega[..n]);
+    for q in 0..n {
+        local_damping(
+            &mut force[q],
+            &mut torque[q],
+            mass[q] * g,
+            vel[q],
+            omega[q],
+            alpha,
+        );
+    }
 }
 
 /// Cundall's local damping (PFC; Potyondy & Cundall 2004 use alpha = 0.7):
