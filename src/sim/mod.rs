@@ -5,7 +5,8 @@
 //! criterion), [`contact`] (force laws), [`geometry`] (walls, plate box),
 //! [`timestep`] (critical step), [`world`] (the step), [`bonds`] (the
 //! bonded-particle model), [`team`] (the threads of a step), [`reduce`]
-//! (deterministic per-particle sums on a team), [`snapshot`], [`rng`].
+//! (deterministic per-particle sums on a team), [`lanes`] (batches laid out
+//! for vector code, and the vector unit they run on), [`snapshot`], [`rng`].
 
 pub mod bonds;
 pub mod contact;

@@ -1017,12 +1017,13 @@ impl World {
                 let mut sink = Scatter::new(fc, tc, s);
                 let x = &mut cross.take(m).1[0];
                 // Contacts with earlier members' particles, on copies of their history.
-                pair_chunk(&ctx, &x.i, &x.j, &mut x.hist, &mut sink, None, None);
+                pair_chunk(&ctx, (&x.i, &x.j), &mut x.hist, &mut sink, None, None);
                 let rows = part.rows[m].clone();
                 let (_, h) = hist.take(m);
                 let o = out.as_ref().map(|o| o.take(m).1);
                 let ev = want_events.then_some(&mut r.events);
-                r.max_ratio = pair_chunk(&ctx, &pi[rows.clone()], &pj[rows], h, &mut sink, o, ev);
+                let list = (&pi[rows.clone()], &pj[rows]);
+                r.max_ratio = pair_chunk(&ctx, list, h, &mut sink, o, ev);
                 let walls = part.walls[m].clone();
                 let (_, wh) = wall_hist.take(m);
                 let (_, wo) = wall_out.take(m);
@@ -1573,18 +1574,24 @@ fn second_half_kick_body(
         vel[q] += h * (force[q] * inv_mass[q] + g);
         omega[q] += h * torque[q] * inv_inertia[q];
     }
-    // Each block sums its particles in order, but the blocks advance side by
-    // side, so the additions of different blocks overlap instead of forming
-    // one chain.
+    // Each block sums its particles in order, four blocks side by side in
+    // registers: their additions overlap instead of forming one chain, and
+    // each entry of `ke` is written once (the entries next to another
+    // member's share its cache line).
     let blocks = n.div_ceil(KE_BLOCK);
-    let ke = &mut ke[..blocks];
-    for j in 0..KE_BLOCK {
-        for (b, e) in ke.iter_mut().enumerate() {
-            let q = b * KE_BLOCK + j;
-            if q < n {
-                *e += particle_kinetic(mass[q], vel[q], inertia[q], omega[q]);
+    for first in (0..blocks).step_by(4) {
+        let group = (blocks - first).min(4);
+        let mut e = [0.0f64; 4];
+        e[..group].copy_from_slice(&ke[first..first + group]);
+        for j in 0..KE_BLOCK {
+            for (i, e) in e.iter_mut().enumerate().take(group) {
+                let q = (first + i) * KE_BLOCK + j;
+                if q < n {
+                    *e += particle_kinetic(mass[q], vel[q], inertia[q], omega[q]);
+                }
             }
         }
+        ke[first..first + group].copy_from_slice(&e[..group]);
     }
 }
 
@@ -1732,24 +1739,85 @@ fn pair_lanes_of<const ALIKE: bool>(model: &ContactModel, dt: f64, bt: &mut Batc
     }
 }
 
-/// Evaluate a run of pairs into `sink`; with `out`, also write what frames
-/// record (every slot, touching or not); with `events`, push made/lost.
-/// Returns the largest overlap ratio.
-#[inline]
-fn pair_chunk(
+/// Classify the pairs from `k` on until [`LANES`] of them touch or the run
+/// ends, writing the slots of the touching ones; returns (the next pair,
+/// how many touch). A pair that stops touching gets its history reset, its
+/// lost event and its output; on a recorded step a pair apart gets a blank
+/// output. Separate from the rest of `pair_chunk` so that its few values
+/// stay in registers.
+#[inline(never)]
+fn classify(
     ctx: &ForceCtx,
-    pi: &[u32],
-    pj: &[u32],
+    (pi, pj): (&[u32], &[u32]),
     hist: &mut [ContactHistory],
-    sink: &mut Scatter,
-    out: Option<&mut [PairOut]>,
-    mut events: Option<&mut Vec<ContactEvent>>,
-) -> f64 {
+    mut out: Option<&mut [PairOut]>,
+    mut k: usize,
+    slot: &mut [usize; LANES],
+    mut lost: Option<&mut Vec<(usize, Vector2<f64>)>>,
+) -> (usize, usize) {
+    let p = ctx.p;
+    let n = p.pos.len();
+    let (pos, radius) = (&p.pos[..n], &p.radius[..n]);
+    let len = pi.len();
+    let (pj, hist) = (&pj[..len], &mut hist[..len]);
+    let recording = out.is_some();
+    let same_rs = ctx.alike.map(|a| a.radius + a.radius);
+    let mut nt = 0;
+    while k < len && nt < LANES {
+        let (a, b) = (pi[k] as usize, pj[k] as usize);
+        assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
+        let d = pos[b] - pos[a];
+        let dist2 = d.norm_squared();
+        let rs = match same_rs {
+            Some(rs) => rs,
+            None => radius[a] + radius[b],
+        };
+        let h = &mut hist[k];
+        // Only the pair's slot is written, and the count moves on if it
+        // touches: touching and not are about equally common and mixed,
+        // so branching on it would be mispredicted half the time.
+        let touches = dist2 < rs * rs;
+        slot[nt] = k;
+        nt += usize::from(touches);
+        // A pair that stops touching, or any pair apart on a recorded
+        // step, has more to do (`&`, `|`: one rarely taken branch).
+        if !touches & (h.touching | recording) {
+            if h.touching {
+                *h = ContactHistory::default();
+                let point = pos[a] + d * (radius[a] / rs);
+                if let Some(lost) = lost.as_mut() {
+                    lost.push((k, point));
+                }
+                if let Some(out) = out.as_mut() {
+                    out[k] = PairOut {
+                        event: -1,
+                        point,
+                        ..PairOut::default()
+                    };
+                }
+            } else if let Some(out) = out.as_mut() {
+                let o = &mut out[k];
+                if o.overlap != 0.0 || o.event != 0 {
+                    *o = PairOut::default();
+                }
+            }
+        }
+        k += 1;
+    }
+    (k, nt)
+}
+
+/// Gather the first `nt` slots of `bt` into its lanes.
+#[inline(never)]
+fn gather(
+    ctx: &ForceCtx,
+    (pi, pj): (&[u32], &[u32]),
+    hist: &[ContactHistory],
+    nt: usize,
+    bt: &mut Batch,
+) {
     let p = ctx.p;
     let epsd = matches!(ctx.model.rolling, RollingLaw::Epsd { .. });
-    let mut max_ratio: f64 = 0.0;
-    // Every column cut to its length once, so that one check of the two
-    // indices (and of k) covers every access in the loop.
     let n = p.pos.len();
     let (pos, vel, omega) = (&p.pos[..n], &p.vel[..n], &p.omega[..n]);
     let (radius, mass, inertia, material) = (
@@ -1758,10 +1826,51 @@ fn pair_chunk(
         &p.inertia[..n],
         &p.material[..n],
     );
+    bt.n = nt;
+    for t in 0..nt {
+        let k = bt.slot[t];
+        let (a, b) = (pi[k] as usize, pj[k] as usize);
+        assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
+        let h = &hist[k];
+        bt.made[t] = !h.touching;
+        let d = pos[b] - pos[a];
+        let dv = vel[a] - vel[b];
+        (bt.dx[t], bt.dy[t], bt.dist2[t]) = (d.x, d.y, d.norm_squared());
+        (bt.dvx[t], bt.dvy[t]) = (dv.x, dv.y);
+        if ctx.alike.is_none() {
+            (bt.ra[t], bt.rb[t]) = (radius[a], radius[b]);
+            (bt.ma[t], bt.mb[t]) = (mass[a], mass[b]);
+            if epsd {
+                (bt.ia[t], bt.ib[t]) = (inertia[a], inertia[b]);
+            }
+        }
+        let l = &mut bt.law;
+        (l.omega_i[t], l.omega_j[t]) = (omega[a], omega[b]);
+        if ctx.uniform.is_none() {
+            l.set_coefficients(t, ctx.pairs.get(material[a], material[b]));
+        }
+        l.set_history(t, h);
+    }
+}
+
+/// Evaluate a run of pairs into `sink`; with `out`, also write what frames
+/// record (every slot, touching or not); with `events`, push made/lost.
+/// Returns the largest overlap ratio.
+#[inline]
+fn pair_chunk(
+    ctx: &ForceCtx,
+    (pi, pj): (&[u32], &[u32]),
+    hist: &mut [ContactHistory],
+    sink: &mut Scatter,
+    out: Option<&mut [PairOut]>,
+    mut events: Option<&mut Vec<ContactEvent>>,
+) -> f64 {
+    let mut max_ratio: f64 = 0.0;
+    let pos = ctx.p.pos;
+    // Columns cut to the list's length once, so that one check of k covers them.
     let len = pi.len();
     let (pj, hist) = (&pj[..len], &mut hist[..len]);
     let mut out = out.map(|o| &mut o[..len]);
-    let recording = out.is_some();
     // Batches of LANES touching pairs in three passes: classify pairs and
     // gather the touching ones into lanes until the batch is full, run the
     // law on all lanes at once (vector code, see `lanes`), then apply the
@@ -1781,77 +1890,21 @@ fn pair_chunk(
         bt.law.rolling_inertia = [a.rolling_inertia; LANES];
     }
     let mut lost_events: Vec<(usize, Vector2<f64>)> = Vec::new();
+    let want_lost = events.is_some();
     let mut k = 0;
     while k < len {
         lost_events.clear();
-        let mut nt = 0;
-        while k < len && nt < LANES {
-            let (a, b) = (pi[k] as usize, pj[k] as usize);
-            assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
-            let d = pos[b] - pos[a];
-            let dist2 = d.norm_squared();
-            let rs = match ctx.alike {
-                Some(alike) => alike.radius + alike.radius,
-                None => radius[a] + radius[b],
-            };
-            let h = &mut hist[k];
-            // Only the pair's slot is written, and the count moves on if it
-            // touches: touching and not are about equally common and mixed,
-            // so branching on it would be mispredicted half the time.
-            let touches = dist2 < rs * rs;
-            bt.slot[nt] = k;
-            nt += usize::from(touches);
-            // A pair that stops touching, or any pair apart on a recorded
-            // step, has more to do (`&`, `|`: one rarely taken branch).
-            if !touches & (h.touching | recording) {
-                if h.touching {
-                    *h = ContactHistory::default();
-                    let point = pos[a] + d * (radius[a] / rs);
-                    if events.is_some() {
-                        lost_events.push((k, point));
-                    }
-                    if let Some(out) = out.as_mut() {
-                        out[k] = PairOut {
-                            event: -1,
-                            point,
-                            ..PairOut::default()
-                        };
-                    }
-                } else if let Some(out) = out.as_mut() {
-                    let o = &mut out[k];
-                    if o.overlap != 0.0 || o.event != 0 {
-                        *o = PairOut::default();
-                    }
-                }
-            }
-            k += 1;
-        }
-        // Gather the touching pairs into the lanes.
-        bt.n = nt;
-        for t in 0..nt {
-            let k = bt.slot[t];
-            let (a, b) = (pi[k] as usize, pj[k] as usize);
-            assert!(a < n && b < n, "pair {k} ({a}, {b}) beyond {n} particles");
-            let h = &hist[k];
-            bt.made[t] = !h.touching;
-            let d = pos[b] - pos[a];
-            let dv = vel[a] - vel[b];
-            (bt.dx[t], bt.dy[t], bt.dist2[t]) = (d.x, d.y, d.norm_squared());
-            (bt.dvx[t], bt.dvy[t]) = (dv.x, dv.y);
-            if ctx.alike.is_none() {
-                (bt.ra[t], bt.rb[t]) = (radius[a], radius[b]);
-                (bt.ma[t], bt.mb[t]) = (mass[a], mass[b]);
-                if epsd {
-                    (bt.ia[t], bt.ib[t]) = (inertia[a], inertia[b]);
-                }
-            }
-            let l = &mut bt.law;
-            (l.omega_i[t], l.omega_j[t]) = (omega[a], omega[b]);
-            if ctx.uniform.is_none() {
-                l.set_coefficients(t, ctx.pairs.get(material[a], material[b]));
-            }
-            l.set_history(t, h);
-        }
+        let (next, nt) = classify(
+            ctx,
+            (pi, pj),
+            hist,
+            out.as_deref_mut(),
+            k,
+            &mut bt.slot,
+            want_lost.then_some(&mut lost_events),
+        );
+        k = next;
+        gather(ctx, (pi, pj), hist, nt, &mut bt);
         if bt.n > 0 {
             pair_lanes(ctx.model, ctx.dt, &mut bt);
             max_ratio = max_ratio.max(bt.ratio[0]);
