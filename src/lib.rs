@@ -24,6 +24,7 @@ pub mod analysis;
 pub mod bench;
 pub mod cli_sim;
 pub mod config;
+pub mod error_chain;
 pub mod kinematics;
 pub mod plot;
 pub mod prepare;

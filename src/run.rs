@@ -286,7 +286,7 @@ pub fn record_with_progress(
     report.bonds_broken = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0) - broken0;
     let outcome = match &result {
         Ok(o) => o.clone(),
-        Err(e) => RunOutcome::Failed(format!("{e:#}")),
+        Err(e) => RunOutcome::Failed(crate::error_chain::describe(e)),
     };
     let mut status = RunStatus::new(outcome.clone());
     status.wall_time_s = report.wall_s;

@@ -260,7 +260,10 @@ fn run_one(
     let (steps, outcome) = match run::record(&mut w, &mut sink, &plan, &stop) {
         Ok(r) => (r.steps, "complete".to_string()),
         // The log is finished up to the failure; score what it holds.
-        Err(e) => (w.step, format!("stopped: {e:#}")),
+        Err(e) => (
+            w.step,
+            format!("stopped: {}", crate::error_chain::describe(&e)),
+        ),
     };
     let wall_s = t0.elapsed().as_secs_f64();
     let mut m = read_back(&log_path, &kin_dir, smooth)?;

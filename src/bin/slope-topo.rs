@@ -49,7 +49,7 @@ fn main() -> ExitCode {
             .map_err(Into::into),
     };
     result.unwrap_or_else(|e| {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", slope::error_chain::describe(&e));
         ExitCode::from(2)
     })
 }

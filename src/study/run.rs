@@ -562,7 +562,7 @@ fn run_position(
             });
         }
         Ok(other) => row.run_status = other.as_str().to_string(),
-        Err(e) => row.run_status = format!("failed: {e:#}"),
+        Err(e) => row.run_status = format!("failed: {}", crate::error_chain::describe(&e)),
     }
     if !log.exists() {
         row.problems.push("no log was written".into());
