@@ -85,7 +85,13 @@ fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::
         b.set_message(label.to_string());
         b
     });
+    // Only the last step's contact outputs are read (the frame that closes
+    // the prepared log): the others would write every contact's for nothing.
+    w.set_contact_outputs_every_step(false);
     for k in 0..steps {
+        if k + 1 == steps {
+            w.request_contact_outputs();
+        }
         w.step()?;
         if k % 2000 == 0 {
             if let Some(b) = &bar {
@@ -232,6 +238,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         opts.progress,
     )?;
     while w.bonds.is_none() {
+        w.request_contact_outputs();
         w.step()?;
     }
     steps += w.step;
