@@ -300,6 +300,11 @@ fn print_slots(args: &BenchArgs) -> anyhow::Result<()> {
 
 /// Run the benchmark and print the tables.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    // Which copy of the lane kernels runs (the figures depend on it, the results do not).
+    println!(
+        "# vector unit of the force kernels: {}",
+        crate::sim::lanes::unit()
+    );
     if args.slots {
         return print_slots(args);
     }

@@ -371,8 +371,12 @@ fn bond_law_of<const SAME: bool>(
     b: &mut BondBatch,
     radius: f64,
 ) {
-    let same_inv_rs = 1.0 / (radius + radius);
-    let same_share = radius * same_inv_rs;
+    let (same_inv_rs, same_share) = if SAME {
+        let inv_rs = 1.0 / (radius + radius);
+        (inv_rs, radius * inv_rs)
+    } else {
+        (0.0, 0.0)
+    };
     let h = 0.5 * dt;
     for q in 0..LANES {
         let (dx, dy, dvx, dvy) = (b.dx[q], b.dy[q], b.dvx[q], b.dvy[q]);
@@ -404,19 +408,10 @@ fn bond_law_of<const SAME: bool>(
         let force_n = b.f_n[q] + v_n * c.k_n * dt;
         let force_t = b.f_t[q] - v_t * c.k_t * dt;
         let moment = b.mom[q] - w_rel * c.k_b * dt;
-        let (sigma, tau) = match criterion {
-            BreakCriterion::Edem => c.stresses(force_n, force_t, moment),
-            BreakCriterion::PaperTypo => (
-                -force_t / c.area + 2.0 * moment * c.radius / c.polar,
-                -force_t / c.area + moment * c.radius / c.polar,
-            ),
-        };
-        b.mode[q] = if c.sigma_c < sigma {
-            TENSION
-        } else if c.tau_c < tau {
-            SHEAR
-        } else {
-            HOLDS
+        b.mode[q] = match c.breaks(force_n, force_t, moment, criterion) {
+            None => HOLDS,
+            Some(BreakMode::Tension) => TENSION,
+            Some(BreakMode::Shear) => SHEAR,
         };
         // The dashpot acts on the particles but is not part of the cement's
         // stress: the break test sees the elastic state only.

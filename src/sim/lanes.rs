@@ -39,7 +39,7 @@ pub fn wide() -> bool {
     }
 }
 
-/// Name of the vector unit the lane kernels use (for run banners and benches).
+/// Name of the vector unit the lane kernels use (printed by `slope-sim bench`).
 pub fn unit() -> &'static str {
     if wide() {
         "avx2"

@@ -230,9 +230,17 @@ pub struct World {
     outputs_every_step: bool,
     outputs_requested: bool,
     outputs_fresh: bool,
-    /// (particle count it was found for, what all pairs share if the
-    /// particles are alike): particles never change size or mass.
-    alike: Option<(usize, Option<Alike>)>,
+    /// (particle count it was found for, what all particles share):
+    /// particles never change size, mass or material, so this is found once.
+    shared: Option<(usize, Shared)>,
+}
+
+/// What all particles share, if anything: the pair kernel's fast paths.
+#[derive(Debug, Clone, Copy)]
+struct Shared {
+    alike: Option<Alike>,
+    /// The one material of every particle.
+    material: Option<u16>,
 }
 
 /// What every particle pair shares when all particles have one radius, mass
@@ -367,7 +375,7 @@ impl World {
             outputs_every_step: true,
             outputs_requested: false,
             outputs_fresh: false,
-            alike: None,
+            shared: None,
         };
         w.rebuild_neighbors();
         w.compute_forces();
@@ -908,15 +916,20 @@ impl World {
         }
         self.update_partition(size);
         let n = self.p.len();
-        let alike = match self.alike {
-            Some((count, a)) if count == n => a,
+        let shared = match self.shared {
+            Some((count, s)) if count == n => s,
             _ => {
                 let p = &self.p;
-                let a = Alike::of(&p.radius, &p.mass, &p.inertia);
-                self.alike = Some((n, a));
-                a
+                let material = p.material.first().copied();
+                let s = Shared {
+                    alike: Alike::of(&p.radius, &p.mass, &p.inertia),
+                    material: material.filter(|&m| p.material.iter().all(|&x| x == m)),
+                };
+                self.shared = Some((n, s));
+                s
             }
         };
+        let alike = shared.alike;
         let nb = self.bonds.as_ref().map(|b| b.len()).unwrap_or(0);
         let bonded = nb > 0 && self.bond_constants.is_some();
 
@@ -957,11 +970,7 @@ impl World {
             };
             let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
             let inputs = bond_inputs(view, self.bond_dt(), alike.map(|a| a.radius));
-            let material = &p.material;
-            let uniform = match material.first() {
-                Some(&m) if material.iter().all(|&x| x == m) => Some(self.scene.pairs.get(m, m)),
-                _ => None,
-            };
+            let uniform = shared.material.map(|m| self.scene.pairs.get(m, m));
             let ctx = ForceCtx {
                 p: view,
                 model: &self.scene.model,
