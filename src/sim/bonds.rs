@@ -430,10 +430,10 @@ fn bond_law_of<const SAME: bool>(
 }
 
 /// Evaluate the bonds of the columns `pairs` in order, write the new state
-/// of each bond that holds, and call `f(q, a, b, out)` for each (q = index
-/// in the columns). In batches: gather a batch's inputs, run the law on
-/// all its lanes at once ([`bond_law`]), then hand out the results in bond
-/// order.
+/// of each bond that holds and add its forces to `sink`, and call
+/// `on_break(q, out)` for each bond that breaks (q = index in the columns).
+/// In batches: gather a batch's inputs, run the law on all its lanes at
+/// once ([`bond_law`]), then apply the results in bond order.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // one part of each column
 fn for_each_bond(
@@ -443,7 +443,8 @@ fn for_each_bond(
     pairs: (&[u32], &[u32]),
     dash: &[[f64; 3]],
     state: (&mut [f64], &mut [f64], &mut [f64]),
-    mut f: impl FnMut(usize, usize, usize, BondOut),
+    sink: &mut Scatter,
+    mut on_break: impl FnMut(usize, BondOut),
 ) {
     let n = p.pos.len();
     let (bi, bj) = pairs;
@@ -484,6 +485,19 @@ fn for_each_bond(
             }
         }
         bond_law(c, criterion, p.dt, &mut bt);
+        let k = end - base;
+        if bt.mode[..k].iter().all(|&m| m == HOLDS) {
+            // The usual batch, where every bond holds: no per-bond choice.
+            f_n[base..end].copy_from_slice(&bt.fn_new[..k]);
+            f_t[base..end].copy_from_slice(&bt.ft_new[..k]);
+            mom[base..end].copy_from_slice(&bt.mom_new[..k]);
+            for l in 0..k {
+                let (a, b) = (bi[base + l] as usize, bj[base + l] as usize);
+                let force = Vector2::new(bt.fx[l], bt.fy[l]);
+                sink.add_pair(a, b, force, bt.ta[l], bt.tb[l]);
+            }
+            continue;
+        }
         for q in base..end {
             let l = q - base;
             let broke = match bt.mode[l] {
@@ -502,8 +516,11 @@ fn for_each_bond(
             };
             if broke.is_none() {
                 (f_n[q], f_t[q], mom[q]) = (o.force_n, o.force_t, o.moment);
+                let (a, b) = (bi[q] as usize, bj[q] as usize);
+                sink.add_pair(a, b, o.force, o.torque_a, o.torque_b);
+            } else {
+                on_break(q, o);
             }
-            f(q, bi[q] as usize, bj[q] as usize, o);
         }
     }
 }
@@ -610,14 +627,10 @@ impl BondSet {
         mut broke: Option<&mut Vec<(usize, BondOut)>>,
     ) {
         let p = &p.sliced();
-        for_each_bond(c, criterion, p, (bi, bj), dash, state, |q, a, b, o| {
-            if o.broke.is_some() {
-                if let Some(list) = broke.as_mut() {
-                    list.push((offset + q, o));
-                }
-                return;
+        for_each_bond(c, criterion, p, (bi, bj), dash, state, sink, |q, o| {
+            if let Some(list) = broke.as_mut() {
+                list.push((offset + q, o));
             }
-            sink.add_pair(a, b, o.force, o.torque_a, o.torque_b);
         });
     }
 
