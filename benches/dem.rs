@@ -9,7 +9,7 @@ fn main() {
     println!("| threads | segment | steps | seconds | particle-steps/s |");
     println!("|---|---|---|---|---|");
     for threads in [1, 2] {
-        match slope::bench::peer_slope(threads, settle, steps) {
+        match slope::bench::peer_slope(threads, settle, steps, false) {
             Ok((segments, _)) => {
                 for s in segments {
                     println!(

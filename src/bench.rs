@@ -48,6 +48,11 @@ pub struct BenchArgs {
     /// Rounds over all slot variants (the fastest round of each is reported).
     #[arg(long, default_value_t = 5)]
     pub slot_rounds: usize,
+    /// Also print where each segment's step time goes: the first half kick,
+    /// neighbour rebuilds, the force phase (slowest member and each
+    /// member) and the serial rest (reads the clock six times per step).
+    #[arg(long)]
+    pub phases: bool,
 }
 
 /// One timed segment.
@@ -65,17 +70,21 @@ pub struct Segment {
     pub rate: f64,
     /// Contacts at the end.
     pub contacts: usize,
+    /// Where the time went (with `phases`).
+    pub phases: Option<crate::sim::PhaseTimes>,
 }
 
 fn contacts(w: &World) -> usize {
     w.touching_pairs()
 }
 
-/// Settle the peer slope and time segments A (gravity) and B (plate down at 0.02 m/s).
+/// Settle the peer slope and time segments A (gravity) and B (plate down at
+/// 0.02 m/s); with `phases`, also time the parts of their steps.
 pub fn peer_slope(
     threads: usize,
     settle: u64,
     steps: u64,
+    phases: bool,
 ) -> anyhow::Result<(Vec<Segment>, World)> {
     let scene = Scene::resolve(presets::liggghts_slope())?;
     let n = scene.particles.len() as f64;
@@ -91,6 +100,7 @@ pub fn peer_slope(
     w.run_steps(settle)?;
     let mut out = Vec::new();
     let mut timed = |w: &mut World, name: &'static str| -> anyhow::Result<()> {
+        w.set_phase_timing(phases);
         let t = Instant::now();
         w.run_steps(steps)?;
         let seconds = t.elapsed().as_secs_f64();
@@ -101,7 +111,9 @@ pub fn peer_slope(
             seconds,
             rate: n * steps as f64 / seconds,
             contacts: contacts(w),
+            phases: w.phase_times().cloned(),
         });
+        w.set_phase_timing(false);
         Ok(())
     };
     timed(&mut w, "A gravity (settled)")?;
@@ -318,8 +330,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     );
     println!("| threads | segment | steps | seconds | particle-steps/s | contacts |");
     println!("|---|---|---|---|---|---|");
+    let mut timed = Vec::new();
     for &th in &args.threads {
-        let (segs, _) = peer_slope(th, args.settle, args.steps)?;
+        let (segs, _) = peer_slope(th, args.settle, args.steps, args.phases)?;
         for s in segs {
             println!(
                 "| {} | {} | {} | {:.2} | {:.2} M | {} |",
@@ -330,9 +343,43 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 s.rate / 1e6,
                 s.contacts
             );
+            timed.push(s);
         }
     }
+    if args.phases {
+        print_phases(&timed);
+    }
     print_scaling(args)
+}
+
+/// The `--phases` table: µs per step of each part of the segments' steps.
+fn print_phases(segments: &[Segment]) {
+    println!();
+    println!("# where the step time goes, us per step (force phase: its slowest member, then each member's part; serial: the force pass outside its phase, and the rest of the step)");
+    println!("| threads | segment | step | first half kick | rebuilds | force phase | members | serial in force pass | rest |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for s in segments {
+        let Some(p) = &s.phases else { continue };
+        let us = |x: f64| p.per_step_us(x);
+        let members: Vec<String> = p
+            .force_member_s
+            .iter()
+            .map(|&m| format!("{:.1}", us(m)))
+            .collect();
+        let rest = p.step_s - p.kick_s - p.rebuild_s - p.force_pass_s;
+        println!(
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.1} | {:.1} |",
+            s.threads,
+            s.name,
+            us(p.step_s),
+            us(p.kick_s),
+            us(p.rebuild_s),
+            us(p.force_slowest_s),
+            members.join(" / "),
+            us(p.force_pass_s - p.force_slowest_s),
+            us(rest)
+        );
+    }
 }
 
 fn print_scaling(args: &BenchArgs) -> anyhow::Result<()> {

@@ -156,3 +156,41 @@ fn the_baseline_and_the_avx2_kernels_record_the_same_log() {
     // The run broke bonds, so the break path is compared too.
     assert!(!base["/dem/events"].is_empty());
 }
+
+/// `slope-sim bench --phases` times the parts of each step: that changes no
+/// result, and the parts it reports fit inside the steps they belong to.
+#[test]
+fn timing_the_phases_changes_no_bits_and_the_parts_fit_the_steps() {
+    let plain = run_pile(500, 2, 400);
+    let mut raw = presets::lattice_pile(500);
+    raw.run.dt = None;
+    raw.run.dt_fraction = Some(0.2);
+    let mut timed = World::new(
+        Scene::resolve(raw).unwrap(),
+        WorldOptions {
+            threads: 2,
+            contact_events: true,
+            ..WorldOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(timed.phase_times().is_none(), "off by default");
+    timed.run_steps(100).unwrap();
+    timed.set_phase_timing(true);
+    timed.run_steps(300).unwrap();
+    assert_eq!(common::state_bits(&plain), common::state_bits(&timed));
+    let t = timed.phase_times().expect("timing is on").clone();
+    assert_eq!(t.steps, 300, "only the steps after switching it on");
+    assert_eq!(t.force_member_s.len(), 2, "one entry per member");
+    let parts = t.kick_s + t.rebuild_s + t.force_pass_s;
+    assert!(t.kick_s > 0.0 && t.force_pass_s > 0.0);
+    assert!(
+        parts <= t.step_s,
+        "parts {parts} s exceed the steps' {} s",
+        t.step_s
+    );
+    let slowest = t.force_member_s.iter().copied().fold(0.0, f64::max);
+    assert!(t.force_slowest_s >= slowest && t.force_slowest_s <= t.force_pass_s);
+    timed.set_phase_timing(false);
+    assert!(timed.phase_times().is_none());
+}

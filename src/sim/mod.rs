@@ -6,7 +6,8 @@
 //! [`timestep`] (critical step), [`world`] (the step), [`bonds`] (the
 //! bonded-particle model), [`team`] (the threads of a step), [`reduce`]
 //! (deterministic per-particle sums on a team), [`lanes`] (batches laid out
-//! for vector code, and the vector unit they run on), [`snapshot`], [`rng`].
+//! for vector code, and the vector unit they run on), [`phase_times`] (where
+//! a step's time goes, for the benchmark), [`snapshot`], [`rng`].
 
 pub mod bonds;
 pub mod contact;
@@ -14,6 +15,7 @@ pub mod geometry;
 pub mod lanes;
 pub mod neighbors;
 pub mod particles;
+pub mod phase_times;
 pub mod reduce;
 pub mod rng;
 pub mod snapshot;
@@ -21,6 +23,7 @@ pub mod team;
 pub mod timestep;
 pub mod world;
 
+pub use phase_times::PhaseTimes;
 pub use timestep::{TimeStepLimits, UnstableTimeStep};
 pub use world::{World, WorldOptions};
 

@@ -225,6 +225,8 @@ pub struct World {
     velocity_copy: Vec<Vector2<f64>>,
     spin_copy: Vec<f64>,
     velocity_copy_fresh: bool,
+    /// Where the steps' time goes, when asked for (`set_phase_timing`).
+    timing: Option<super::PhaseTimes>,
     /// Write the contact outputs (`pairs.out`: what frames record) at every
     /// step, or only when asked for the next one.
     outputs_every_step: bool,
@@ -372,6 +374,7 @@ impl World {
             velocity_copy: Vec::new(),
             spin_copy: Vec::new(),
             velocity_copy_fresh: false,
+            timing: None,
             outputs_every_step: true,
             outputs_requested: false,
             outputs_fresh: false,
@@ -566,6 +569,8 @@ impl World {
     pub fn step(&mut self) -> Result<(), SimError> {
         let dt = self.limits.dt;
         let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+        let clock = || std::time::Instant::now();
+        let t_start = self.timing.is_some().then(clock);
         // Half kick + drift; track the largest displacement since the last rebuild.
         let max_disp2 = match self.team.clone() {
             Some(team) => self.kick_drift_team(&team, dt, g),
@@ -589,9 +594,11 @@ impl World {
             st.displacement += dt * st.velocity.norm();
             plate_moved = (st.bottom_center - self.plate_ref).norm();
         }
+        let t_kick = t_start.map(|_| clock());
         if max_disp2.sqrt() + plate_moved > 0.5 * self.skin {
             self.rebuild_neighbors();
         }
+        let t_rebuild = t_start.map(|_| clock());
         self.bonds_created_now = 0;
         if self.bonds.is_none() {
             if let Some(b) = self.scene.bonds {
@@ -605,13 +612,31 @@ impl World {
         }
         // Forces, then the second half kick.
         self.kinetic_energy = self.force_pass(Some((0.5 * dt, g)));
+        let t_force = t_start.map(|_| clock());
         if let Some(st) = &self.plate {
             // Work of the plate on the particles: -F_on_plate . v dt.
             self.ledger.plate_work -= st.force.dot(&st.velocity) * dt;
         }
         self.step += 1;
         self.time += dt;
-        self.watchdog()
+        let verdict = self.watchdog();
+        if let (Some(t), Some(t0), Some(t1), Some(t2), Some(t3)) =
+            (self.timing.as_mut(), t_start, t_kick, t_rebuild, t_force)
+        {
+            t.add_step([t0, t1, t2, t3, clock()]);
+        }
+        verdict
+    }
+
+    /// Time the parts of each step from now on (`on`, starting from zero),
+    /// or stop. Results do not depend on it.
+    pub fn set_phase_timing(&mut self, on: bool) {
+        self.timing = on.then(super::PhaseTimes::default);
+    }
+
+    /// Where the steps' time went since [`World::set_phase_timing`].
+    pub fn phase_times(&self) -> Option<&super::PhaseTimes> {
+        self.timing.as_ref()
     }
 
     /// The first half kick and drift on the team: each member moves its part.
@@ -1126,6 +1151,9 @@ impl World {
         self.events.extend(wall_events);
         self.max_overlap_ratio = max_ratio;
         self.learn_balance(&seconds);
+        if let Some(t) = self.timing.as_mut() {
+            t.add_members(&seconds);
+        }
         if let Some(st) = &mut self.plate {
             // Force of the particles on the plate, summed in contact order.
             let wp = &self.wall_pairs;
