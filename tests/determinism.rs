@@ -194,3 +194,49 @@ fn timing_the_phases_changes_no_bits_and_the_parts_fit_the_steps() {
     timed.set_phase_timing(false);
     assert!(timed.phase_times().is_none());
 }
+
+/// With the look-ahead on (the next step's first half kick made in the
+/// force pass, as `run_steps` and the recorder do), the state read between
+/// steps is still the full step's, bit for bit; turning it off drops what
+/// was made ahead, so a change to the particles after that takes effect.
+#[test]
+fn the_look_ahead_keeps_every_full_step_and_is_dropped_when_turned_off() {
+    let make = || {
+        let mut raw = presets::lattice_pile(500);
+        raw.run.dt = None;
+        raw.run.dt_fraction = Some(0.2);
+        World::new(
+            Scene::resolve(raw).unwrap(),
+            WorldOptions {
+                threads: 2,
+                ..WorldOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let (mut plain, mut ahead) = (make(), make());
+    ahead.set_lookahead(true);
+    for step in 0..300 {
+        plain.step().unwrap();
+        ahead.step().unwrap();
+        assert_eq!(
+            common::state_bits(&plain),
+            common::state_bits(&ahead),
+            "step {step}"
+        );
+        assert_eq!(
+            plain.kinetic_energy.to_bits(),
+            ahead.kinetic_energy.to_bits()
+        );
+    }
+    assert!(plain.p.vel.iter().any(|v| v.norm() > 0.0), "the pile moves");
+    // A change between steps, after turning it off, is seen by the next step.
+    ahead.set_lookahead(false);
+    for w in [&mut plain, &mut ahead] {
+        for v in w.p.vel.iter_mut() {
+            v.x += 1e-3;
+        }
+        w.run_steps(50).unwrap();
+    }
+    assert_eq!(common::state_bits(&plain), common::state_bits(&ahead));
+}
