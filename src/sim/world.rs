@@ -727,15 +727,14 @@ impl World {
             let (_, w) = omega.take(m);
             let (_, th) = theta.take(m);
             let r = s..s + v.len();
-            let d2 = kick_drift(
-                (&mut *v, x, &mut *w, th),
+            let d2 = member_kick_drift(
+                (v, x, w, th),
                 (&force[r.clone()], &torque[r.clone()]),
                 (&inv_mass[r.clone()], &inv_inertia[r.clone()]),
                 &reference[r],
                 (dt, g),
+                (vel_copy.take(m).1, spin_copy.take(m).1),
             );
-            vel_copy.take(m).1.copy_from_slice(v);
-            spin_copy.take(m).1.copy_from_slice(w);
             *disp[m].lock().unwrap_or_else(|e| e.into_inner()) = d2;
         });
         self.velocity_copy_fresh = true;
@@ -1231,15 +1230,14 @@ impl World {
                         w.copy_from_slice(wc);
                         x.copy_from_slice(&p.pos[own.clone()]);
                         th.copy_from_slice(&p.theta[own.clone()]);
-                        ahead_disp2 = kick_drift(
-                            (&mut *v, x, &mut *w, th),
+                        ahead_disp2 = member_kick_drift(
+                            (v, x, w, th),
                             (fc, tc),
                             (&inv_mass[own.clone()], &inv_inertia[own.clone()]),
                             &reference[own],
                             (dt, g),
+                            (vel_copy.take(m).1, spin_copy.take(m).1),
                         );
-                        vel_copy.take(m).1.copy_from_slice(v);
-                        spin_copy.take(m).1.copy_from_slice(w);
                     }
                 }
                 r.ahead_disp2 = ahead_disp2;
@@ -1647,6 +1645,28 @@ fn wall_pass(
         }
     }
     max_ratio
+}
+
+/// A team member's [`kick_drift`] of its particles, then the copy of their
+/// velocities and spins that the force pass reads (see `ParticleView`).
+fn member_kick_drift(
+    (vel, pos, omega, theta): Motion,
+    loads: (&[Vector2<f64>], &[f64]),
+    inverse: (&[f64], &[f64]),
+    reference: &[Vector2<f64>],
+    step: (f64, Vector2<f64>),
+    (vel_copy, spin_copy): (&mut [Vector2<f64>], &mut [f64]),
+) -> f64 {
+    let d2 = kick_drift(
+        (&mut *vel, pos, &mut *omega, theta),
+        loads,
+        inverse,
+        reference,
+        step,
+    );
+    vel_copy.copy_from_slice(vel);
+    spin_copy.copy_from_slice(omega);
+    d2
 }
 
 /// What the integrator writes for a run of particles: velocity, position,
