@@ -279,12 +279,7 @@ pub fn record_with_progress(
         bytes: 0,
         outcome: RunOutcome::Complete,
     };
-    // The loop only reads the world between steps (frames, events,
-    // checkpoints, progress), so a team may make each next step's first
-    // half kick in the force pass (`World::set_lookahead`).
-    w.set_lookahead(true);
     let result = record_inner(w, sink, plan, stop, &mut report, t0, on_progress);
-    w.set_lookahead(false);
     w.set_contact_outputs_every_step(true);
     report.steps = w.step - start_step;
     report.wall_s = t0.elapsed().as_secs_f64();

@@ -225,10 +225,6 @@ pub struct World {
     velocity_copy: Vec<Vector2<f64>>,
     spin_copy: Vec<f64>,
     velocity_copy_fresh: bool,
-    /// On a team with `lookahead` on, the force pass also makes the next
-    /// step's first half kick and drift (see [`Ahead`]).
-    lookahead: bool,
-    ahead: Ahead,
     /// Where the steps' time goes, when asked for (`set_phase_timing`).
     timing: Option<super::PhaseTimes>,
     /// Write the contact outputs (`pairs.out`: what frames record) at every
@@ -239,28 +235,6 @@ pub struct World {
     /// (particle count it was found for, what all particles share):
     /// particles never change size, mass or material, so this is found once.
     shared: Option<(usize, Shared)>,
-}
-
-/// The next step's first half kick and drift, made by each member right
-/// after its second half kick, in the same phase: a member's kick needs
-/// only its own particles' forces, so the team meets once per step instead
-/// of twice. It goes into buffers of its own, so that the state stays the
-/// full step's for whoever reads it between steps; the next step swaps them
-/// in. It is the same function on the same inputs as the first half kick it
-/// replaces, so the results keep their bits.
-#[derive(Debug, Default)]
-struct Ahead {
-    /// The step it leads into (`World::step` when it is swapped in), and
-    /// the dt and gravity it used.
-    for_step: Option<(u64, f64, [f64; 2])>,
-    /// The largest displacement squared from the neighbour reference.
-    max_disp2: f64,
-    pos: Vec<Vector2<f64>>,
-    vel: Vec<Vector2<f64>>,
-    omega: Vec<f64>,
-    theta: Vec<f64>,
-    vel_copy: Vec<Vector2<f64>>,
-    spin_copy: Vec<f64>,
 }
 
 /// What all particles share, if anything: the pair kernel's fast paths.
@@ -400,8 +374,6 @@ impl World {
             velocity_copy: Vec::new(),
             spin_copy: Vec::new(),
             velocity_copy_fresh: false,
-            lookahead: false,
-            ahead: Ahead::default(),
             timing: None,
             outputs_every_step: true,
             outputs_requested: false,
@@ -601,7 +573,6 @@ impl World {
         let t_start = self.timing.is_some().then(clock);
         // Half kick + drift; track the largest displacement since the last rebuild.
         let max_disp2 = match self.team.clone() {
-            _ if self.ahead_is_ready(dt) => self.take_ahead(),
             Some(team) => self.kick_drift_team(&team, dt, g),
             None => {
                 let p = &mut self.p;
@@ -657,40 +628,6 @@ impl World {
         verdict
     }
 
-    /// Let steps on a team make the next step's first half kick and drift
-    /// in the force pass (one meeting of the team per step instead of two).
-    /// While it is on, the caller must not change the particles between
-    /// steps (`run_steps` and the recorder only read them); turning it off
-    /// drops what was made ahead. Results are the same either way.
-    pub fn set_lookahead(&mut self, on: bool) {
-        self.lookahead = on;
-        if !on {
-            self.ahead.for_step = None;
-        }
-    }
-
-    fn ahead_is_ready(&self, dt: f64) -> bool {
-        let n = self.p.len();
-        self.lookahead
-            && self.ahead.for_step == Some((self.step, dt, self.scene.gravity))
-            && self.ahead.pos.len() == n
-            && self.neighbor_ref.len() == n
-    }
-
-    /// Swap in what the last force pass made ahead; returns its largest displacement squared.
-    fn take_ahead(&mut self) -> f64 {
-        let a = &mut self.ahead;
-        std::mem::swap(&mut self.p.pos, &mut a.pos);
-        std::mem::swap(&mut self.p.vel, &mut a.vel);
-        std::mem::swap(&mut self.p.omega, &mut a.omega);
-        std::mem::swap(&mut self.p.theta, &mut a.theta);
-        std::mem::swap(&mut self.velocity_copy, &mut a.vel_copy);
-        std::mem::swap(&mut self.spin_copy, &mut a.spin_copy);
-        a.for_step = None;
-        self.velocity_copy_fresh = true;
-        a.max_disp2
-    }
-
     /// Time the parts of each step from now on (`on`, starting from zero),
     /// or stop. Results do not depend on it.
     pub fn set_phase_timing(&mut self, on: bool) {
@@ -727,14 +664,15 @@ impl World {
             let (_, w) = omega.take(m);
             let (_, th) = theta.take(m);
             let r = s..s + v.len();
-            let d2 = member_kick_drift(
-                (v, x, w, th),
+            let d2 = kick_drift(
+                (&mut *v, x, &mut *w, th),
                 (&force[r.clone()], &torque[r.clone()]),
                 (&inv_mass[r.clone()], &inv_inertia[r.clone()]),
                 &reference[r],
                 (dt, g),
-                (vel_copy.take(m).1, spin_copy.take(m).1),
             );
+            vel_copy.take(m).1.copy_from_slice(v);
+            spin_copy.take(m).1.copy_from_slice(w);
             *disp[m].lock().unwrap_or_else(|e| e.into_inner()) = d2;
         });
         self.velocity_copy_fresh = true;
@@ -745,17 +683,10 @@ impl World {
 
     /// Run `steps` steps.
     pub fn run_steps(&mut self, steps: u64) -> Result<(), SimError> {
-        let was = self.lookahead;
-        self.lookahead = true;
-        let mut result = Ok(());
         for _ in 0..steps {
-            result = self.step();
-            if result.is_err() {
-                break;
-            }
+            self.step()?;
         }
-        self.set_lookahead(was);
-        result
+        Ok(())
     }
 
     fn watchdog(&mut self) -> Result<(), SimError> {
@@ -1035,18 +966,6 @@ impl World {
         }
         self.velocity_copy_fresh = false;
         let fused = size > 1 && kick.is_some();
-        // The next step's first half kick too (see `Ahead`).
-        let ahead = fused && self.lookahead;
-        self.ahead.for_step = None;
-        if ahead {
-            let a = &mut self.ahead;
-            a.pos.resize(n, Vector2::zeros());
-            a.vel.resize(n, Vector2::zeros());
-            a.omega.resize(n, 0.0);
-            a.theta.resize(n, 0.0);
-            a.vel_copy.resize(n, Vector2::zeros());
-            a.spin_copy.resize(n, 0.0);
-        }
         let mut force = std::mem::take(&mut self.p.force);
         let mut torque = std::mem::take(&mut self.p.torque);
         let (mut vel_live, mut omega_live) = if fused {
@@ -1096,23 +1015,7 @@ impl World {
                     ),
                 )
             });
-            let (dt, reference) = (self.limits.dt, &self.neighbor_ref);
             let plate_box = self.plate_box();
-            let a = &mut self.ahead;
-            let ahead_cols = ahead.then(|| {
-                (
-                    (
-                        Split::new(&mut a.pos, ranges()),
-                        Split::new(&mut a.vel, ranges()),
-                        Split::new(&mut a.omega, ranges()),
-                        Split::new(&mut a.theta, ranges()),
-                    ),
-                    (
-                        Split::new(&mut a.vel_copy, ranges()),
-                        Split::new(&mut a.spin_copy, ranges()),
-                    ),
-                )
-            });
             let (scene, plate) = (&self.scene, self.plate.as_ref());
             let g = Vector2::new(scene.gravity[0], scene.gravity[1]);
             let alpha = scene.run.local_damping;
@@ -1205,7 +1108,6 @@ impl World {
                     let state = (&p.mass[r.clone()], &p.vel[r.clone()], &p.omega[r]);
                     local_damping_part((fc, tc), state, g, alpha);
                 }
-                let mut ahead_disp2 = 0.0;
                 if let (Some(kick), Some((vel, omega, ke))) = (kick, &kick_cols) {
                     let (_, vc) = vel.take(m);
                     let (_, wc) = omega.take(m);
@@ -1222,25 +1124,7 @@ impl World {
                         kick,
                         ke.take(m).1,
                     );
-                    if let Some(((pos, vel, omega, theta), (vel_copy, spin_copy))) = &ahead_cols {
-                        let own = s..s + vc.len();
-                        let (v, w) = (vel.take(m).1, omega.take(m).1);
-                        let (x, th) = (pos.take(m).1, theta.take(m).1);
-                        v.copy_from_slice(vc);
-                        w.copy_from_slice(wc);
-                        x.copy_from_slice(&p.pos[own.clone()]);
-                        th.copy_from_slice(&p.theta[own.clone()]);
-                        ahead_disp2 = member_kick_drift(
-                            (v, x, w, th),
-                            (fc, tc),
-                            (&inv_mass[own.clone()], &inv_inertia[own.clone()]),
-                            &reference[own],
-                            (dt, g),
-                            (vel_copy.take(m).1, spin_copy.take(m).1),
-                        );
-                    }
                 }
-                r.ahead_disp2 = ahead_disp2;
                 r.seconds = started.elapsed().as_secs_f64();
                 *results[m].lock().unwrap_or_else(|e| e.into_inner()) = r;
             });
@@ -1256,11 +1140,9 @@ impl World {
         let mut broke = Vec::new();
         let mut wall_events = Vec::new();
         let mut seconds = Vec::with_capacity(size);
-        let mut ahead_disp2: f64 = 0.0;
         for r in results {
             let r = r.into_inner().unwrap_or_else(|e| e.into_inner());
             seconds.push(r.seconds);
-            ahead_disp2 = ahead_disp2.max(r.ahead_disp2);
             max_ratio = max_ratio.max(r.max_ratio);
             self.events.extend(r.events);
             wall_events.extend(r.wall_events);
@@ -1268,10 +1150,6 @@ impl World {
         }
         self.events.extend(wall_events);
         self.max_overlap_ratio = max_ratio;
-        if ahead {
-            self.ahead.max_disp2 = ahead_disp2;
-            self.ahead.for_step = Some((self.step + 1, self.limits.dt, self.scene.gravity));
-        }
         self.learn_balance(&seconds);
         if let Some(t) = self.timing.as_mut() {
             t.add_members(&seconds);
@@ -1580,8 +1458,6 @@ fn bond_inputs(p: ParticleView<'_>, dt: f64, same_radius: Option<f64>) -> BondIn
 #[derive(Default)]
 struct PartResult {
     seconds: f64,
-    /// The largest displacement squared of the step made ahead.
-    ahead_disp2: f64,
     max_ratio: f64,
     events: Vec<ContactEvent>,
     wall_events: Vec<ContactEvent>,
@@ -1645,28 +1521,6 @@ fn wall_pass(
         }
     }
     max_ratio
-}
-
-/// A team member's [`kick_drift`] of its particles, then the copy of their
-/// velocities and spins that the force pass reads (see `ParticleView`).
-fn member_kick_drift(
-    (vel, pos, omega, theta): Motion,
-    loads: (&[Vector2<f64>], &[f64]),
-    inverse: (&[f64], &[f64]),
-    reference: &[Vector2<f64>],
-    step: (f64, Vector2<f64>),
-    (vel_copy, spin_copy): (&mut [Vector2<f64>], &mut [f64]),
-) -> f64 {
-    let d2 = kick_drift(
-        (&mut *vel, pos, &mut *omega, theta),
-        loads,
-        inverse,
-        reference,
-        step,
-    );
-    vel_copy.copy_from_slice(vel);
-    spin_copy.copy_from_slice(omega);
-    d2
 }
 
 /// What the integrator writes for a run of particles: velocity, position,
