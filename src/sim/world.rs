@@ -646,7 +646,23 @@ impl World {
         let p = &mut self.p;
         let (force, inv_mass, torque, inv_inertia) =
             (&p.force, &p.inv_mass, &p.torque, &p.inv_inertia);
-        let cut = |len: usize| (0..size).map(move |m| part(len, size, m));
+        // Each member kicks the particles whose forces it computed (and
+        // will compute next, unless the partition changes), so that their
+        // columns stay in its core's cache: a column that changes cores costs
+        // about 10 ns per cache line here (a team with all the work on one
+        // member spent 74-88 us on a 58 us force phase while the other
+        // member kicked half the particles, 65-77 us when it kicked none).
+        let owned = &self.partition.particles;
+        let follows = owned.len() == size && owned.last().map(|r| r.end) == Some(n);
+        let cut = |len: usize| {
+            (0..size).map(move |m| {
+                if follows {
+                    owned[m].clone()
+                } else {
+                    part(len, size, m)
+                }
+            })
+        };
         let vel = Split::new(&mut p.vel, cut(n));
         let pos = Split::new(&mut p.pos, cut(n));
         let omega = Split::new(&mut p.omega, cut(n));
