@@ -50,7 +50,7 @@ pub struct BenchArgs {
     pub slot_rounds: usize,
     /// Also print where each segment's step time goes: the first half kick,
     /// neighbour rebuilds, the force phase (slowest member and each
-    /// member) and the serial rest (reads the clock six times per step).
+    /// member) and the serial rest (five more clock reads per step).
     #[arg(long)]
     pub phases: bool,
 }

@@ -1,6 +1,7 @@
 //! Where a step's wall time goes, for `slope-sim bench --phases`: the
 //! parts of the step and each team member's share of the force phase.
-//! Off by default; on, it reads the clock six times per step.
+//! Off by default; on, a step reads the clock five more times (the
+//! members' own times are always measured, for the balance).
 
 use std::time::Instant;
 

@@ -569,7 +569,7 @@ impl World {
     pub fn step(&mut self) -> Result<(), SimError> {
         let dt = self.limits.dt;
         let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
-        let clock = || std::time::Instant::now();
+        let clock = std::time::Instant::now;
         let t_start = self.timing.is_some().then(clock);
         // Half kick + drift; track the largest displacement since the last rebuild.
         let max_disp2 = match self.team.clone() {
@@ -654,24 +654,24 @@ impl World {
         // member kicked half the particles, 65-77 us when it kicked none).
         let owned = &self.partition.particles;
         let follows = owned.len() == size && owned.last().map(|r| r.end) == Some(n);
-        let cut = |len: usize| {
+        let ranges = || {
             (0..size).map(move |m| {
                 if follows {
                     owned[m].clone()
                 } else {
-                    part(len, size, m)
+                    part(n, size, m)
                 }
             })
         };
-        let vel = Split::new(&mut p.vel, cut(n));
-        let pos = Split::new(&mut p.pos, cut(n));
-        let omega = Split::new(&mut p.omega, cut(n));
-        let theta = Split::new(&mut p.theta, cut(n));
+        let vel = Split::new(&mut p.vel, ranges());
+        let pos = Split::new(&mut p.pos, ranges());
+        let omega = Split::new(&mut p.omega, ranges());
+        let theta = Split::new(&mut p.theta, ranges());
         // The copy the force pass reads (see ParticleView).
         self.velocity_copy.resize(n, Vector2::zeros());
         self.spin_copy.resize(n, 0.0);
-        let vel_copy = Split::new(&mut self.velocity_copy, cut(n));
-        let spin_copy = Split::new(&mut self.spin_copy, cut(n));
+        let vel_copy = Split::new(&mut self.velocity_copy, ranges());
+        let spin_copy = Split::new(&mut self.spin_copy, ranges());
         let reference = &self.neighbor_ref;
         let disp: Vec<std::sync::Mutex<f64>> = (0..size).map(|_| Default::default()).collect();
         team.run(&|m| {
@@ -1167,7 +1167,9 @@ impl World {
         self.events.extend(wall_events);
         self.max_overlap_ratio = max_ratio;
         self.learn_balance(&seconds);
-        if let Some(t) = self.timing.as_mut() {
+        // Only the passes of steps (not `compute_forces`), so the parts
+        // stay per step.
+        if let (Some(t), true) = (self.timing.as_mut(), kick.is_some()) {
             t.add_members(&seconds);
         }
         if let Some(st) = &mut self.plate {
