@@ -1835,8 +1835,13 @@ fn classify(
         slot[nt] = k;
         nt += usize::from(touches);
         // A pair that stops touching, or any pair apart on a recorded
-        // step, has more to do (`&`, `|`: one rarely taken branch).
-        if !touches & (h.touching | recording) {
+        // step, has more to do. Compared as integers (it was touching or
+        // this step records, and it touches no more) this is one rarely
+        // taken branch; written `!touches & (h.touching | recording)` it
+        // was compiled into a branch on `h.touching` alone, as mixed as
+        // `touches`, and classifying took twice as long.
+        let was = u8::from(h.touching) | u8::from(recording);
+        if was > u8::from(touches) {
             if h.touching {
                 *h = ContactHistory::default();
                 let point = pos[a] + d * (radius[a] / rs);
