@@ -354,31 +354,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
 
 /// The `--phases` table: µs per step of each part of the segments' steps.
 fn print_phases(segments: &[Segment]) {
+    use crate::sim::phase_times::TABLE_COLUMNS;
     println!();
     println!("# where the step time goes, us per step (force phase: its slowest member, then each member's part; serial: the force pass outside its phase, and the rest of the step)");
-    println!("| threads | segment | step | first half kick | rebuilds | force phase | members | serial in force pass | rest |");
+    println!("| threads | segment | {TABLE_COLUMNS} |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for s in segments {
         let Some(p) = &s.phases else { continue };
-        let us = |x: f64| p.per_step_us(x);
-        let members: Vec<String> = p
-            .force_member_s
-            .iter()
-            .map(|&m| format!("{:.1}", us(m)))
-            .collect();
-        let rest = p.step_s - p.kick_s - p.rebuild_s - p.force_pass_s;
-        println!(
-            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.1} | {:.1} |",
-            s.threads,
-            s.name,
-            us(p.step_s),
-            us(p.kick_s),
-            us(p.rebuild_s),
-            us(p.force_slowest_s),
-            members.join(" / "),
-            us(p.force_pass_s - p.force_slowest_s),
-            us(rest)
-        );
+        println!("| {} | {} | {} |", s.threads, s.name, p.table_cells());
     }
 }
 

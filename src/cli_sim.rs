@@ -87,6 +87,11 @@ pub struct RecordArgs {
     /// Viewer topics: `--viz-every N`, `--live HOST:PORT`.
     #[command(flatten)]
     pub viz: crate::viz::cli::RecordVizArgs,
+    /// At the end, print where the run's time went (as `slope-sim bench --phases`,
+    /// plus the time outside the steps: frames, events, progress). Five more clock
+    /// reads per step; the log is the same.
+    #[arg(long)]
+    pub phases: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -370,7 +375,11 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         progress: !args.quiet,
     };
     let mut viz = args.viz.sink(&mut sink)?;
+    w.set_phase_timing(args.phases);
     let report = run::record(&mut w, &mut viz as &mut dyn Sink, &plan, &stop);
+    if let (Some(p), Ok(r)) = (w.phase_times(), &report) {
+        print_run_phases(p, w.threads(), r.wall_s);
+    }
     match report {
         Ok(r) => {
             eprintln!(
@@ -389,6 +398,22 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         }
         Err(e) => Err(e.context(format!("the run stopped; {} holds everything recorded up to the failure (status `failed` in its metadata)", args.out.display()))),
     }
+}
+
+/// The `--phases` table of a recorded run: µs per step of each part of
+/// the steps, and of the time outside them (frames, events, progress).
+fn print_run_phases(p: &crate::sim::PhaseTimes, threads: usize, wall_s: f64) {
+    use crate::sim::phase_times::TABLE_COLUMNS;
+    println!("# where the run's time goes, us per step (force phase: its slowest member, then each member's part; serial: the force pass outside its phase, and the rest of the step; outside: frames, events and progress between the steps)");
+    println!("| threads | steps | {TABLE_COLUMNS} | outside the steps |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "| {} | {} | {} | {:.1} |",
+        threads,
+        p.steps,
+        p.table_cells(),
+        p.per_step_us((wall_s - p.step_s).max(0.0))
+    );
 }
 
 /// `slope-sim prepare`.

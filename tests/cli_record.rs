@@ -176,3 +176,61 @@ fn failed_run_keeps_what_was_recorded_and_the_error() {
     }
     assert!(n > 1, "frames before the failure are kept ({n})");
 }
+
+#[test]
+fn record_phases_prints_one_row_whose_parts_add_up_to_the_step() {
+    for threads in ["1", "2"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("pile.mcap");
+        let o = Command::new(env!("CARGO_BIN_EXE_slope-sim"))
+            .args(["record", "--scene"])
+            .arg(scene_file())
+            .args(["--duration", "10ms", "--threads", threads, "--phases", "-q"])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{text}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let rows: Vec<&str> = text
+            .lines()
+            .skip_while(|l| !l.starts_with("| threads | steps | step |"))
+            .skip(2)
+            .take_while(|l| l.starts_with('|'))
+            .collect();
+        assert_eq!(rows.len(), 1, "one row for the run:\n{text}");
+        let cells: Vec<&str> = rows[0]
+            .trim_matches('|')
+            .split('|')
+            .map(str::trim)
+            .collect();
+        assert_eq!(cells[0], threads, "{}", rows[0]);
+        let steps: u64 = cells[1].parse().unwrap();
+        let log = Log::open(&out).unwrap();
+        let recorded: u64 = log.run_status().unwrap()["steps"].parse().unwrap();
+        assert_eq!(
+            recorded, steps,
+            "the row counts the run's steps: {}",
+            rows[0]
+        );
+        assert_eq!(
+            cells[6].split(" / ").count(),
+            threads.parse::<usize>().unwrap(),
+            "one force-phase part per thread: {}",
+            rows[0]
+        );
+        let step: f64 = cells[2].parse().unwrap();
+        let parts: f64 = [3, 4, 5, 7, 8]
+            .iter()
+            .map(|&c| cells[c].parse::<f64>().unwrap())
+            .sum();
+        // Each cell is rounded to 0.1 us.
+        assert!(step > 0.0 && (parts - step).abs() <= 0.3, "{}", rows[0]);
+        let outside: f64 = cells[9].parse().unwrap();
+        assert!(outside >= 0.0, "{}", rows[0]);
+    }
+}

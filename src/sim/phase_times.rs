@@ -1,5 +1,6 @@
-//! Where a step's wall time goes, for `slope-sim bench --phases`: the
-//! parts of the step and each team member's share of the force phase.
+//! Where a step's wall time goes, for `slope-sim bench --phases` and
+//! `slope-sim record --phases`: the parts of the step and each team
+//! member's share of the force phase.
 //! Off by default; on, a step reads the clock five more times (the
 //! members' own times are always measured, for the balance).
 
@@ -58,7 +59,35 @@ impl PhaseTimes {
             seconds * 1e6 / self.steps as f64
         }
     }
+
+    /// The cells of one row of the `--phases` tables, µs per step, in the
+    /// order of [`TABLE_COLUMNS`]: the step, its first half kick, the
+    /// rebuilds, the force phase's slowest member, every member's part, the
+    /// force pass outside its phase, and the rest of the step.
+    pub fn table_cells(&self) -> String {
+        let us = |x: f64| self.per_step_us(x);
+        let members: Vec<String> = self
+            .force_member_s
+            .iter()
+            .map(|&m| format!("{:.1}", us(m)))
+            .collect();
+        let rest = self.step_s - self.kick_s - self.rebuild_s - self.force_pass_s;
+        format!(
+            "{:.1} | {:.1} | {:.1} | {:.1} | {} | {:.1} | {:.1}",
+            us(self.step_s),
+            us(self.kick_s),
+            us(self.rebuild_s),
+            us(self.force_slowest_s),
+            members.join(" / "),
+            us(self.force_pass_s - self.force_slowest_s),
+            us(rest)
+        )
+    }
 }
+
+/// The columns of [`PhaseTimes::table_cells`].
+pub const TABLE_COLUMNS: &str =
+    "step | first half kick | rebuilds | force phase | members | serial in force pass | rest";
 
 #[cfg(test)]
 mod tests {
@@ -83,5 +112,14 @@ mod tests {
         assert!((p.per_step_us(p.force_member_s[0]) - 33.0).abs() < 1e-9);
         assert!((p.per_step_us(p.force_member_s[1]) - 33.5).abs() < 1e-9);
         assert_eq!(PhaseTimes::default().per_step_us(1.0), 0.0);
+        // Rest: (50 + 50) - (4 + 0.5 + 40) * 2 = 11 us over 2 steps.
+        assert_eq!(
+            p.table_cells(),
+            "50.0 | 4.0 | 0.5 | 35.5 | 33.0 / 33.5 | 4.5 | 5.5"
+        );
+        assert_eq!(
+            p.table_cells().split(" | ").count(),
+            TABLE_COLUMNS.split(" | ").count()
+        );
     }
 }
