@@ -62,7 +62,36 @@ def main():
         print(f"| {p} | {PAPER[p]} | {spread(on)} | {len(on)} of {len(rs)} | {spread(la)} | "
               f"{statistics.mean(bb):.0f} | {', '.join(stopped) or 'none'} |"
               if rs else f"| {p} | {PAPER[p]} | – | 0 of 0 | – | – | – |")
+    print()
+    paired_trends(rows)
     print(f"wrote {out / 'ensemble.csv'}")
+
+
+def paired_trends(rows):
+    """The paper's trend is a decrease of the angle from A to C. The same
+    packing loaded at two positions differs only in the position, so the
+    per-seed difference removes the packing's share of the spread; its mean
+    over the seeds, with the standard error, says whether the ensemble
+    resolves the trend (|mean| > 2 se: resolved)."""
+    by = {(r["seed"], r["position"]): r for r in rows}
+    seeds = sorted({r["seed"] for r in rows}, key=lambda s: (len(s), s))
+    print("| difference (same packing) | paper | mean ± se (sd, seeds) at onset | resolved (> 2 se) | at the last frame | resolved (> 2 se) |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    paper = {"A": 63.0, "B": 40.0, "C": 31.0}
+    for a, b in (("A", "B"), ("B", "C"), ("A", "C")):
+        cells = []
+        for key in ("onset_deg", "last_deg"):
+            d = [by[(s, a)][key] - by[(s, b)][key] for s in seeds
+                 if (s, a) in by and (s, b) in by
+                 and by[(s, a)][key] != "" and by[(s, b)][key] != ""]
+            if len(d) < 2:
+                cells += ["–", "–"]
+                continue
+            m, sd = statistics.mean(d), statistics.stdev(d)
+            se = sd / len(d) ** 0.5
+            cells += [f"{m:+.1f}° ± {se:.1f}° ({sd:.1f}°, {len(d)})",
+                      "yes" if abs(m) > 2 * se else "no"]
+        print(f"| {a} − {b} | {paper[a] - paper[b]:+.0f}° | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
