@@ -1,6 +1,9 @@
 //! Sensitivity experiment, not a default: the paper slope loaded at one
 //! position with the bond strengths (sigma_c, tau_c) scaled by a factor.
-//! Usage: cargo run --release --example bond_strength_scale -- POS SCALE DURATION_S OUT
+//! Usage: cargo run --release --example bond_strength_scale -- POS SCALE DURATION_S OUT [PACKED_LOG]
+//! (PACKED_LOG: a `slope-sim prepare` output, default the committed packing).
+//! One thread, the topics of `tools/slip_ensemble.sh`, so that two runs share
+//! the two cores and `slope-topo kinematics` reads the log as the ensemble's.
 use slope::cli_sim::{start_world_edited, SourceArgs};
 use slope::record::{McapOptions, McapSink};
 use slope::run::{record, RecordPlan};
@@ -9,10 +12,12 @@ use std::sync::atomic::AtomicBool;
 
 fn main() -> anyhow::Result<()> {
     let a: Vec<String> = std::env::args().skip(1).collect();
-    let [pos, scale, dur, out] = a.as_slice() else {
-        anyhow::bail!(
-            "usage: bond_strength_scale POS SCALE DURATION_S OUT (e.g. B 0.01 0.2 /tmp/b.mcap)"
-        );
+    let (pos, scale, dur, out, packed) = match a.as_slice() {
+        [pos, scale, dur, out] => (pos, scale, dur, out, "recordings/paper-packed/packed.mcap"),
+        [pos, scale, dur, out, packed] => (pos, scale, dur, out, packed.as_str()),
+        _ => anyhow::bail!(
+            "usage: bond_strength_scale POS SCALE DURATION_S OUT [PACKED_LOG] (e.g. B 0.01 0.2 /tmp/b.mcap)"
+        ),
     };
     let (pos, out) = (pos.clone(), out.clone());
     let scale: f64 = scale.parse()?;
@@ -20,7 +25,7 @@ fn main() -> anyhow::Result<()> {
     let src = SourceArgs {
         scene: None,
         preset: None,
-        from: Some("recordings/paper-packed/packed.mcap".into()),
+        from: Some(packed.into()),
         at: None,
     };
     let edit = move |raw: &mut slope::config::raw::RawScene| {
@@ -33,11 +38,18 @@ fn main() -> anyhow::Result<()> {
         &src,
         Some(&pos),
         Some(dur),
-        WorldOptions::default(),
+        WorldOptions {
+            threads: 1,
+            ..WorldOptions::default()
+        },
         false,
         &edit,
     )?;
-    let mut sink = McapSink::create(std::path::Path::new(&out), McapOptions::default())?;
+    let options = McapOptions {
+        topics: "particles,bonds,plate,stats,events".parse()?,
+        ..McapOptions::default()
+    };
+    let mut sink = McapSink::create(std::path::Path::new(&out), options)?;
     let plan = RecordPlan {
         end_time: dur,
         frame_interval: 1e-3,
