@@ -55,13 +55,14 @@ def main():
     full = max((r["end_s"] for r in rows), default=0.0)
     for p in "ABCD":
         rs = [r for r in rows if r["position"] == p]
+        if not rs:
+            continue  # a position this ensemble did not run
         on = [r["onset_deg"] for r in rs if r["onset_deg"] != ""]
         la = [r["last_deg"] for r in rs if r["last_deg"] != ""]
         bb = [r["bonds_broken"] for r in rs]
         stopped = [f"seed {r['seed']} at {r['end_s']:.3f} s" for r in rs if r["end_s"] < full - 1e-6]
         print(f"| {p} | {PAPER[p]} | {spread(on)} | {len(on)} of {len(rs)} | {spread(la)} | "
-              f"{statistics.mean(bb):.0f} | {', '.join(stopped) or 'none'} |"
-              if rs else f"| {p} | {PAPER[p]} | – | 0 of 0 | – | – | – |")
+              f"{statistics.mean(bb):.0f} | {', '.join(stopped) or 'none'} |")
     print()
     paired_trends(rows)
     print(f"wrote {out / 'ensemble.csv'}")
@@ -75,8 +76,7 @@ def paired_trends(rows):
     resolves the trend (|mean| > 2 se: resolved)."""
     by = {(r["seed"], r["position"]): r for r in rows}
     seeds = sorted({r["seed"] for r in rows}, key=lambda s: (len(s), s))
-    print("| difference (same packing) | paper | mean ± se (sd, seeds) at onset | resolved (> 2 se) | at the last frame | resolved (> 2 se) |")
-    print("| --- | --- | --- | --- | --- | --- |")
+    lines = []
     paper = {"A": 63.0, "B": 40.0, "C": 31.0}
     for a, b in (("A", "B"), ("B", "C"), ("A", "C")):
         cells = []
@@ -91,7 +91,12 @@ def paired_trends(rows):
             se = sd / len(d) ** 0.5
             cells += [f"{m:+.1f}° ± {se:.1f}° ({sd:.1f}°, {len(d)})",
                       "yes" if abs(m) > 2 * se else "no"]
-        print(f"| {a} − {b} | {paper[a] - paper[b]:+.0f}° | " + " | ".join(cells) + " |")
+        if any(c != "–" for c in cells):
+            lines.append(f"| {a} − {b} | {paper[a] - paper[b]:+.0f}° | " + " | ".join(cells) + " |")
+    if lines:
+        print("| difference (same packing) | paper | mean ± se (sd, seeds) at onset | resolved (> 2 se) | at the last frame | resolved (> 2 se) |")
+        print("| --- | --- | --- | --- | --- | --- |")
+        print("\n".join(lines))
 
 
 if __name__ == "__main__":
