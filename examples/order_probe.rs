@@ -6,10 +6,9 @@
 //! settled 150 000 steps and loaded 5 000, then timed in interleaved rounds
 //! of 20 000 steps. Results are README, Benchmarks (session 9).
 //! Usage: cargo run --release --example order_probe
-use nalgebra::Vector2;
+use slope::bench::{lower_peer_plate, peer_world};
 use slope::config::raw::RawParticles;
-use slope::config::Scene;
-use slope::sim::{World, WorldOptions};
+use slope::sim::World;
 use std::time::Instant;
 
 fn world(by_x: bool, threads: usize) -> anyhow::Result<World> {
@@ -23,20 +22,9 @@ fn world(by_x: bool, threads: usize) -> anyhow::Result<World> {
             });
         }
     }
-    let scene = Scene::resolve(raw)?;
-    let mut w = World::new(
-        scene,
-        WorldOptions {
-            threads,
-            ..WorldOptions::default()
-        },
-    )?;
-    w.set_contact_outputs_every_step(false);
+    let mut w = peer_world(raw, threads)?;
     w.run_steps(150_000)?;
-    let top = (0..w.p.len())
-        .map(|k| w.p.pos[k].y + w.p.radius[k])
-        .fold(f64::MIN, f64::max);
-    w.place_plate(Vector2::new(0.035, top + 50e-6), w.time, f64::INFINITY);
+    lower_peer_plate(&mut w);
     w.run_steps(5_000)?;
     Ok(w)
 }

@@ -86,17 +86,8 @@ pub fn peer_slope(
     steps: u64,
     phases: bool,
 ) -> anyhow::Result<(Vec<Segment>, World)> {
-    let scene = Scene::resolve(presets::liggghts_slope())?;
-    let n = scene.particles.len() as f64;
-    let mut w = World::new(
-        scene,
-        WorldOptions {
-            threads,
-            ..WorldOptions::default()
-        },
-    )?;
-    // As `record` runs: per-contact outputs only on frame steps (none here).
-    w.set_contact_outputs_every_step(false);
+    let mut w = peer_world(presets::liggghts_slope(), threads)?;
+    let n = w.p.len() as f64;
     w.run_steps(settle)?;
     let mut out = Vec::new();
     let mut timed = |w: &mut World, name: &'static str| -> anyhow::Result<()> {
@@ -117,13 +108,33 @@ pub fn peer_slope(
         Ok(())
     };
     timed(&mut w, "A gravity (settled)")?;
-    // Plate 50 um above the highest sphere, moving down from now on (as the peer input).
+    lower_peer_plate(&mut w);
+    timed(&mut w, "B plate")?;
+    Ok((out, w))
+}
+
+/// A world of the peer scene `raw` (the preset, or a variant of it) on
+/// `threads`, with per-contact outputs only on frame steps (none here), as
+/// `record` runs.
+pub fn peer_world(raw: RawScene, threads: usize) -> anyhow::Result<World> {
+    let mut w = World::new(
+        Scene::resolve(raw)?,
+        WorldOptions {
+            threads,
+            ..WorldOptions::default()
+        },
+    )?;
+    w.set_contact_outputs_every_step(false);
+    Ok(w)
+}
+
+/// Segment B's plate: 50 um above the highest sphere, moving down from now
+/// on (as the peer input).
+pub fn lower_peer_plate(w: &mut World) {
     let top = (0..w.p.len())
         .map(|k| w.p.pos[k].y + w.p.radius[k])
         .fold(f64::MIN, f64::max);
     w.place_plate(Vector2::new(0.035, top + 50e-6), w.time, f64::INFINITY);
-    timed(&mut w, "B plate")?;
-    Ok((out, w))
 }
 
 /// Cost per step of a lattice pile of n particles: (particles, seconds per
@@ -354,11 +365,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
 
 /// The `--phases` table: µs per step of each part of the segments' steps.
 fn print_phases(segments: &[Segment]) {
-    use crate::sim::phase_times::TABLE_COLUMNS;
+    use crate::sim::phase_times::{table_rule, TABLE_COLUMNS};
     println!();
     println!("# where the step time goes, us per step (force phase: its slowest member, then each member's part; serial: the force pass outside its phase, and the rest of the step)");
     println!("| threads | segment | {TABLE_COLUMNS} |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("{}", table_rule(2, 0));
     for s in segments {
         let Some(p) = &s.phases else { continue };
         println!("| {} | {} | {} |", s.threads, s.name, p.table_cells());

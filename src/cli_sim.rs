@@ -403,10 +403,10 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
 /// The `--phases` table of a recorded run: µs per step of each part of
 /// the steps, and of the time outside them (frames, events, progress).
 fn print_run_phases(p: &crate::sim::PhaseTimes, threads: usize, wall_s: f64) {
-    use crate::sim::phase_times::TABLE_COLUMNS;
+    use crate::sim::phase_times::{table_rule, TABLE_COLUMNS};
     println!("# where the run's time goes, us per step (force phase: its slowest member, then each member's part; serial: the force pass outside its phase, and the rest of the step; outside: frames, events and progress between the steps)");
     println!("| threads | steps | {TABLE_COLUMNS} | outside the steps |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("{}", table_rule(2, 1));
     println!(
         "| {} | {} | {} | {:.1} |",
         threads,

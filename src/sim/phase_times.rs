@@ -89,6 +89,13 @@ impl PhaseTimes {
 pub const TABLE_COLUMNS: &str =
     "step | first half kick | rebuilds | force phase | members | serial in force pass | rest";
 
+/// The Markdown rule under a header of `leading` columns, then
+/// [`TABLE_COLUMNS`], then `trailing` columns.
+pub fn table_rule(leading: usize, trailing: usize) -> String {
+    let n = leading + TABLE_COLUMNS.split(" | ").count() + trailing;
+    format!("|{}", "---|".repeat(n))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,6 +127,10 @@ mod tests {
         assert_eq!(
             p.table_cells().split(" | ").count(),
             TABLE_COLUMNS.split(" | ").count()
+        );
+        assert_eq!(
+            table_rule(2, 1),
+            "|---|---|---|---|---|---|---|---|---|---|"
         );
     }
 }
