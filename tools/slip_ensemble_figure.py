@@ -11,7 +11,7 @@ import statistics
 import sys
 from html import escape
 
-PAPER = {"A": 63.0, "B": 40.0, "C": 31.0}
+from slip_ensemble_summary import PAPER_DEG as PAPER  # tools/ is the script's directory
 COLOURS = ["#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"]
 W, H = 980, 420
 LEFT = (70, 40, 560, 340)     # x0, y0, x1, y1 of the angle panel

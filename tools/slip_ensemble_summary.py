@@ -9,7 +9,9 @@ import statistics
 import sys
 from pathlib import Path
 
-PAPER = {"A": "63°", "B": "40°", "C": "31°", "D": "none"}
+# Zhang et al. §3.3: the slip angle at A-C; D has no slip surface.
+PAPER_DEG = {"A": 63.0, "B": 40.0, "C": 31.0}
+PAPER = {**{p: f"{v:.0f}°" for p, v in PAPER_DEG.items()}, "D": "none"}
 
 
 def surface(j):
@@ -77,7 +79,7 @@ def paired_trends(rows):
     by = {(r["seed"], r["position"]): r for r in rows}
     seeds = sorted({r["seed"] for r in rows}, key=lambda s: (len(s), s))
     lines = []
-    paper = {"A": 63.0, "B": 40.0, "C": 31.0}
+    paper = PAPER_DEG
     for a, b in (("A", "B"), ("B", "C"), ("A", "C")):
         cells = []
         for key in ("onset_deg", "last_deg"):
