@@ -74,7 +74,9 @@ if lig.exists():
             l1, l2, o1, o2 = peer[(1, seg)], peer[(2, seg)], ours[(1, seg)], ours[(2, seg)]
         except KeyError:
             sys.exit("could not read both codes' segment " + seg + " from bench_vs_liggghts.sh")
-        print(f"- {seg}: 1 thread {o1 / l1:.2f}x, 2 threads {o2 / l2:.2f}x LIGGGHTS; "
+        print(f"- {seg}: LIGGGHTS {l1 / 1e6:.2f} / {l2 / 1e6:.2f} M particle-steps/s on 1 / 2 ranks, "
+              f"slope-sim {o1 / 1e6:.2f} / {o2 / 1e6:.2f} M on 1 / 2 threads")
+        print(f"  1 thread {o1 / l1:.2f}x, 2 threads {o2 / l2:.2f}x LIGGGHTS; "
               f"ours gain {o2 / o1:.2f}x from the second thread, LIGGGHTS {l2 / l1:.2f}x; "
               f"3x needs {3 * l2 / o1:.2f}x")
 EOF
