@@ -1,6 +1,8 @@
 //! `slope-sim record` end to end, and logs that stay valid when a run is
 //! interrupted or fails: the file is finished with what was recorded and the
 //! reason in its `slope.run` metadata.
+mod common;
+
 use slope::config::{load, Scene};
 use slope::record::{McapOptions, McapSink, Sink, Topic};
 use slope::replay::{Log, Window};
@@ -196,41 +198,16 @@ fn record_phases_prints_one_row_whose_parts_add_up_to_the_step() {
             "{text}\n{}",
             String::from_utf8_lossy(&o.stderr)
         );
-        let rows: Vec<&str> = text
-            .lines()
-            .skip_while(|l| !l.starts_with("| threads | steps | step |"))
-            .skip(2)
-            .take_while(|l| l.starts_with('|'))
-            .collect();
+        let rows = common::table_rows(&text, "| threads | steps | step |");
         assert_eq!(rows.len(), 1, "one row for the run:\n{text}");
-        let cells: Vec<&str> = rows[0]
-            .trim_matches('|')
-            .split('|')
-            .map(str::trim)
-            .collect();
-        assert_eq!(cells[0], threads, "{}", rows[0]);
+        let cells = &rows[0];
+        assert_eq!(cells[0], threads, "{cells:?}");
         let steps: u64 = cells[1].parse().unwrap();
         let log = Log::open(&out).unwrap();
         let recorded: u64 = log.run_status().unwrap()["steps"].parse().unwrap();
-        assert_eq!(
-            recorded, steps,
-            "the row counts the run's steps: {}",
-            rows[0]
-        );
-        assert_eq!(
-            cells[6].split(" / ").count(),
-            threads.parse::<usize>().unwrap(),
-            "one force-phase part per thread: {}",
-            rows[0]
-        );
-        let step: f64 = cells[2].parse().unwrap();
-        let parts: f64 = [3, 4, 5, 7, 8]
-            .iter()
-            .map(|&c| cells[c].parse::<f64>().unwrap())
-            .sum();
-        // Each cell is rounded to 0.1 us.
-        assert!(step > 0.0 && (parts - step).abs() <= 0.3, "{}", rows[0]);
+        assert_eq!(recorded, steps, "the row counts the run's steps: {cells:?}");
+        common::check_phases_cells(cells, threads.parse().unwrap());
         let outside: f64 = cells[9].parse().unwrap();
-        assert!(outside >= 0.0, "{}", rows[0]);
+        assert!(outside >= 0.0, "{cells:?}");
     }
 }

@@ -91,3 +91,36 @@ pub fn packed_slope_under_plate(speed_m_s: f64, opts: slope::sim::WorldOptions) 
     });
     World::restore(Scene::resolve(raw).unwrap(), &ck, opts).unwrap()
 }
+
+/// The rows of the Markdown table in `text` whose header line starts with
+/// `header`, each as its trimmed cells.
+pub fn table_rows<'a>(text: &'a str, header: &str) -> Vec<Vec<&'a str>> {
+    text.lines()
+        .skip_while(|l| !l.starts_with(header))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|row| row.trim_matches('|').split('|').map(str::trim).collect())
+        .collect()
+}
+
+/// Check one row of a `--phases` table (`bench` or `record`): two cells of
+/// its own, then `sim::phase_times::TABLE_COLUMNS`. One force-phase part per
+/// thread, and the parts (kick, rebuilds, force phase, serial, rest) add up
+/// to the step within the rounding of each cell to 0.1 us.
+pub fn check_phases_cells(cells: &[&str], threads: usize) {
+    let row = cells.join(" | ");
+    assert_eq!(
+        cells[6].split(" / ").count(),
+        threads,
+        "one force-phase part per thread: {row}"
+    );
+    let step: f64 = cells[2].parse().unwrap();
+    let parts: f64 = [3, 4, 5, 7, 8]
+        .iter()
+        .map(|&c| cells[c].parse::<f64>().unwrap())
+        .sum();
+    assert!(
+        step > 0.0 && (parts - step).abs() <= 0.3,
+        "the parts add up to the step: {row}"
+    );
+}
