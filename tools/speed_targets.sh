@@ -27,9 +27,9 @@ done
 if [ "$LIG" = 1 ]; then
     tools/bench_vs_liggghts.sh 1 >"$OUT/lig.txt" 2>&1 || { tail -20 "$OUT/lig.txt" >&2; exit 1; }
 fi
-python3 - "$OUT" "$TARGET" "$DUR" <<'EOF'
+python3 - "$OUT" "$TARGET" <<'EOF'
 import re, sys, pathlib
-out, target, dur = pathlib.Path(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+out, target = pathlib.Path(sys.argv[1]), float(sys.argv[2])
 
 def phases(t):
     # | threads | steps | step | kick | rebuilds | force | members | serial | rest | outside |
@@ -39,11 +39,12 @@ def phases(t):
             return int(cells[1]), float(cells[2]), float(cells[9])
     sys.exit(f"no --phases row in the {t}-thread run:\n" + (out / f"b{t}.txt").read_text())
 
-(steps, step1, out1), (_, step2, out2) = phases(1), phases(2)
-scale = {"ms": 1e-3, "s": 1.0}
-m = re.fullmatch(r"([0-9.]+)(ms|s)", dur)
-seconds = float(m.group(1)) * scale[m.group(2)] if m else 1.0
-steps_1s = steps / seconds
+(_, step1, out1), (_, step2, out2) = phases(1), phases(2)
+# Steps per simulated second from the run's own time step (its scene line).
+m = re.search(r"dt = ([0-9.eE+-]+) s", (out / "b1.txt").read_text())
+if not m:
+    sys.exit("no `dt = ... s` in the 1-thread run's output:\n" + (out / "b1.txt").read_text())
+steps_1s = 1.0 / float(m.group(1))
 need = target / steps_1s * 1e6  # µs per step, frames included
 print(f"## {target:g} s for 1 s of loading at B ({steps_1s:,.0f} steps)")
 print(f"- needs {need:.1f} µs per step, frames included")
