@@ -6,8 +6,13 @@
 //!   upward and downward peaks (Fig. 2, 3, 4).
 //! - [`plate`]: the plate's force against its displacement.
 //! - [`bonds`]: broken bonds over time, by mode, and where they broke.
-//! - [`slip`]: the slip surface, its angle and the time it forms, or "no slip
-//!   surface" (the paper's 63°/40°/31°/none at A/B/C/D).
+//! - [`mechanism`]: the failure mechanism from the displacement field (the
+//!   paper's reading of its velocity contours): face slip, plateau side,
+//!   punching or none, and the slip surface's angle (63°/40°/31°/none at A–D).
+//! - [`profile`]: the slope's free surface, plateau, face side and crest.
+//! - [`synthetic_field`]: fields with a known mechanism, to validate the reading.
+//! - [`slip`]: the second, separately labelled reading: a line through the
+//!   broken bonds and separated pairs.
 //! - [`series`]: one pass over a log collecting all of the above.
 //! - [`figures`]: the SVG figures; [`cli`]: the subcommand.
 
@@ -15,9 +20,12 @@ pub mod bonds;
 pub mod cli;
 mod error;
 pub mod figures;
+pub mod mechanism;
 pub mod plate;
+pub mod profile;
 pub mod series;
 pub mod slip;
+pub mod synthetic_field;
 pub mod velocity;
 
 pub use error::KinematicsError;

@@ -210,12 +210,17 @@ pub fn mean_diameter(radius: &[f64]) -> f64 {
 
 /// Pairs of particles touching in `pos` (centre distance ≤ 1.1 (rᵢ + rⱼ)), i < j.
 pub fn touching_pairs(pos: &[[f64; 2]], radius: &[f64]) -> Vec<(usize, usize)> {
+    neighbour_pairs(pos, radius, 1.1)
+}
+
+/// Pairs of particles with centre distance ≤ `factor` (rᵢ + rⱼ), i < j.
+pub fn neighbour_pairs(pos: &[[f64; 2]], radius: &[f64], factor: f64) -> Vec<(usize, usize)> {
     let n = pos.len().min(radius.len());
     let rmax = radius[..n].iter().copied().fold(0.0, f64::max);
     if n == 0 || rmax <= 0.0 {
         return vec![];
     }
-    let cell = 2.2 * rmax;
+    let cell = factor.max(1.0) * 2.0 * rmax;
     let key = |p: [f64; 2]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64);
     let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
     for (k, p) in pos[..n].iter().enumerate() {
@@ -231,7 +236,7 @@ pub fn touching_pairs(pos: &[[f64; 2]], radius: &[f64]) -> Vec<(usize, usize)> {
                         continue;
                     }
                     let d = (pos[i][0] - pos[j][0]).hypot(pos[i][1] - pos[j][1]);
-                    if d <= 1.1 * (radius[i] + radius[j]) {
+                    if d <= factor * (radius[i] + radius[j]) {
                         out.push((i, j));
                     }
                 }
