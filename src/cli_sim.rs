@@ -426,35 +426,27 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
         Some(t) => parse_length(t).map_err(|e| anyhow::anyhow!("--crest-x: {e}"))?,
         None => crate::presets::paper::CREST_X,
     };
-    let prep = prepare::prepare_paper(&PrepareOptions {
-        threads: args.threads,
-        seed: args.seed,
-        crest_x,
-        progress: !args.quiet,
-        ..PrepareOptions::default()
-    })?;
-    let w = prep.world;
-    let mut sink = McapSink::create(&args.out, McapOptions::default())?;
-    let plan = RecordPlan {
-        end_time: 0.0,
-        frame_interval: 0.0,
-        checkpoint_every: None,
-        progress: false,
-    };
-    let stop = AtomicBool::new(false);
-    let mut w = w;
-    let r = run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop)?;
+    let p = prepare::write_packed(
+        &PrepareOptions {
+            threads: args.threads,
+            seed: args.seed,
+            crest_x,
+            progress: !args.quiet,
+            ..PrepareOptions::default()
+        },
+        &args.out,
+    )?;
     eprintln!(
         "prepared `paper`: {} particles, {} bonds ({:.2} per particle), crest {:.1} mm, kinetic energy {:.2e} J, {} steps in {:.1} s → {} ({:.1} MB)",
-        w.p.len(),
-        w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),
-        2.0 * w.bonds.as_ref().map(|b| b.len()).unwrap_or(0) as f64 / w.p.len() as f64,
-        prep.crest_height * 1e3,
-        prep.kinetic_energy,
-        prep.steps,
+        p.particles,
+        p.bonds,
+        2.0 * p.bonds as f64 / p.particles.max(1) as f64,
+        p.crest_height * 1e3,
+        p.kinetic_energy,
+        p.steps,
         t0.elapsed().as_secs_f64(),
         args.out.display(),
-        r.bytes as f64 / 1e6
+        p.bytes as f64 / 1e6
     );
     Ok(())
 }

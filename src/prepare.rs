@@ -15,7 +15,12 @@ pub struct PrepareOptions {
     pub rain_count: usize,
     /// Simulated time of the rain + settle phase, s.
     pub rain_time: f64,
-    /// Simulated time of the second settle (after carving), s.
+    /// Simulated time between carving and bonding, s. 0 (the default) bonds
+    /// the carved slope at once, while every grain is still at rest from the
+    /// rain: bonds form between grains at rest and start with no force. Any
+    /// wait lets the grains the carve freed fall (at g, 2 cm/s after 2 ms),
+    /// and bonds formed between moving grains take stress from their first
+    /// step: a bond 1000 times weaker than Tab. 2's breaks at once.
     pub settle_time: f64,
     /// Threads.
     pub threads: usize,
@@ -33,7 +38,7 @@ impl Default for PrepareOptions {
         PrepareOptions {
             rain_count: 2400,
             rain_time: 0.5,
-            settle_time: 0.002,
+            settle_time: 0.0,
             threads: 2,
             seed: 1,
             crest_x: paper::CREST_X,
@@ -260,5 +265,47 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         crest_height: crest,
         kinetic_energy: ke,
         steps,
+    })
+}
+
+/// What [`write_packed`] wrote.
+#[derive(Debug, Clone)]
+pub struct Packed {
+    /// Particles.
+    pub particles: usize,
+    /// Bonds formed.
+    pub bonds: usize,
+    /// Crest height, m.
+    pub crest_height: f64,
+    /// Kinetic energy at bonding, J.
+    pub kinetic_energy: f64,
+    /// Steps of all phases.
+    pub steps: u64,
+    /// Bytes of the log.
+    pub bytes: u64,
+}
+
+/// Prepares the paper's slope and writes it to `out` as a packed log: the
+/// scene, one frame and the checkpoint every load position starts from.
+pub fn write_packed(opts: &PrepareOptions, out: &std::path::Path) -> anyhow::Result<Packed> {
+    use crate::record::{McapOptions, McapSink, Sink};
+    let prep = prepare_paper(opts)?;
+    let mut w = prep.world;
+    let mut sink = McapSink::create(out, McapOptions::default())?;
+    let plan = crate::run::RecordPlan {
+        end_time: 0.0,
+        frame_interval: 0.0,
+        checkpoint_every: None,
+        progress: false,
+    };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let r = crate::run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop)?;
+    Ok(Packed {
+        particles: w.p.len(),
+        bonds: w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),
+        crest_height: prep.crest_height,
+        kinetic_energy: prep.kinetic_energy,
+        steps: prep.steps,
+        bytes: r.bytes,
     })
 }

@@ -40,6 +40,9 @@ enum StudyCmd {
     /// Vary dt, normal law, skin, frame interval and threads one at a time on a load case and
     /// score each run's wall time and error against the finest (table + Pareto figure).
     Accuracy(slope::accuracy::AccuracyArgs),
+    /// The `soil` condition's calibration: the unloaded slope of calibration packings at each
+    /// bond-strength factor of the rule's grid (docs/paper-study.md, Conditions).
+    SoilRule(slope::study::cli::SoilRuleArgs),
 }
 
 fn main() -> ExitCode {
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
             }
             eprintln!("{} runs; wrote {}", rows.len(), args.out.display());
         }),
+        Cmd::Study(StudyCmd::SoilRule(args)) => slope::study::cli::run_soil_rule(&args),
         Cmd::Study(StudyCmd::Paper(args)) => {
             let command = std::env::args().collect::<Vec<_>>().join(" ");
             slope::study::cli::run(&args, command).map(|_| ())

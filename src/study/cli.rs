@@ -50,6 +50,88 @@ pub struct StudyArgs {
     pub quiet: bool,
 }
 
+/// Parses `--seeds`: a range `a..b` (inclusive) or a comma list, e.g.
+/// `101..105` or `1,3,7`.
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+    let t = text.trim();
+    let num = |v: &str| {
+        v.trim().parse::<u64>().map_err(|_| {
+            format!("`{v}` is not a seed (a whole number ≥ 0); write e.g. 1..15 or 1,2,5")
+        })
+    };
+    let seeds: Vec<u64> = match t.split_once("..") {
+        Some((a, b)) => {
+            let (a, b) = (num(a)?, num(b)?);
+            if b < a {
+                return Err(format!(
+                    "`{t}`: the range ends before it starts; write e.g. 1..15"
+                ));
+            }
+            (a..=b).collect()
+        }
+        None => t.split(',').map(num).collect::<Result<_, _>>()?,
+    };
+    let mut sorted = seeds.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    if sorted.len() != seeds.len() {
+        return Err(format!("`{t}` names a seed twice"));
+    }
+    if seeds.len() > 10_000 {
+        return Err(format!("`{t}` is {} seeds; at most 10000", seeds.len()));
+    }
+    Ok(seeds)
+}
+
+/// Arguments of `slope-sim study soil-rule`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SoilRuleArgs {
+    /// Rain seeds of the calibration packings (never the study's).
+    #[arg(long, default_value = "101..105")]
+    pub seeds: String,
+    /// Bond-strength factors, comma separated (default: the rule's grid).
+    #[arg(long, value_delimiter = ',')]
+    pub scales: Vec<f64>,
+    /// Simulated time unloaded.
+    #[arg(long, default_value = "0.5s")]
+    pub duration: String,
+    /// Runs at once, one thread each.
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+    /// Output directory (packings, logs, rows.csv, summary.md, summary.json).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// No line per finished run.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Runs `slope-sim study soil-rule` and prints its summary.
+pub fn run_soil_rule(a: &SoilRuleArgs) -> anyhow::Result<()> {
+    use super::soil_rule::{self, SoilRuleOptions};
+    let seeds = parse_seeds(&a.seeds).map_err(|e| anyhow::anyhow!("--seeds: {e}"))?;
+    let scales = if a.scales.is_empty() {
+        soil_rule::GRID.to_vec()
+    } else {
+        a.scales.clone()
+    };
+    if let Some(bad) = scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+        anyhow::bail!("--scales: {bad} is not a factor > 0; write e.g. 1e-3,3e-4");
+    }
+    let o = SoilRuleOptions {
+        seeds,
+        scales,
+        duration: time("--duration", &a.duration)?,
+        out: a.out.clone(),
+        jobs: a.jobs.max(1),
+        progress: !a.quiet,
+        ..SoilRuleOptions::default()
+    };
+    let (rows, v) = soil_rule::run(&o)?;
+    print!("{}", soil_rule::summary_markdown(&rows, &o, &v));
+    Ok(())
+}
+
 /// Positions at once by default: all of them on one thread each (the cores
 /// are shared), else one team per group of `threads` cores.
 fn default_jobs(threads: usize, positions: usize) -> usize {

@@ -9,6 +9,7 @@
 //! - [`html`]: `index.html` with the table and every figure, linked relative
 //!   to the study directory.
 //! - [`figures`]: E's y-velocity at every position on one plot (Fig. 4).
+//! - [`soil_rule`]: the `soil` condition's calibration (unloaded standing runs).
 //! - [`cli`]: the subcommand's arguments.
 
 pub mod cli;
@@ -16,6 +17,7 @@ mod error;
 pub mod figures;
 pub mod html;
 pub mod run;
+pub mod soil_rule;
 pub mod table;
 
 pub use error::{Cause, StudyError};

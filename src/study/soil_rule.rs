@@ -1,0 +1,532 @@
+//! The `soil` condition's calibration (docs/paper-study.md, Conditions): the
+//! prepared slope, unloaded, in the `soil` condition with both bond strengths
+//! scaled by each factor of a grid, on calibration packings never used in the
+//! study. The weakest factor at which every packing stands (and every
+//! stronger one too) is s*; the condition uses the smallest grid value at or
+//! above 3·s*.
+//!
+//! A slope *stands* at a factor when, after the run: no grain is more than
+//! 1 d from where it started, at most 0.5 % of the bonds have broken, and
+//! every grain within 1.5 d of the crest corner has moved less than 0.1 d.
+//! A run stops as soon as it fails a criterion that cannot recover (too many
+//! bonds broken, a grain more than 1 d away).
+
+use crate::config::{raw::RawScene, Scene};
+use crate::kinematics::profile::SlopeProfile;
+use crate::presets::paper;
+use crate::record::{McapOptions, McapSink, RunOutcome, Sink};
+use crate::run::{self, RecordPlan};
+use crate::sim::{World, WorldOptions};
+use anyhow::Context;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// The grid of the rule, strongest first.
+pub const GRID: [f64; 7] = [1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5];
+
+/// The rule's factor of safety on s*.
+pub const SAFETY: f64 = 3.0;
+
+/// "No grain left the slope": no grain farther than this from its start, d.
+pub const LEFT_SLOPE_D: f64 = 1.0;
+/// Bonds that may break, fraction of those formed.
+pub const MAX_BROKEN_FRACTION: f64 = 0.005;
+/// Grains within this distance of the crest corner are the crest's, d.
+pub const CREST_RADIUS_D: f64 = 1.5;
+/// How far the crest may move, d.
+pub const CREST_MOVE_D: f64 = 0.1;
+
+/// What the calibration runs.
+#[derive(Debug, Clone)]
+pub struct SoilRuleOptions {
+    /// Rain seeds of the calibration packings.
+    pub seeds: Vec<u64>,
+    /// The bond-strength factors.
+    pub scales: Vec<f64>,
+    /// Simulated time unloaded, s.
+    pub duration: f64,
+    /// Time step as a fraction of the condition's stability limit.
+    pub dt_fraction: f64,
+    /// Output directory: packings, logs, rows, summary.
+    pub out: PathBuf,
+    /// Runs at once, one thread each.
+    pub jobs: usize,
+    /// Print a line per finished run on stderr.
+    pub progress: bool,
+}
+
+impl Default for SoilRuleOptions {
+    fn default() -> Self {
+        SoilRuleOptions {
+            seeds: (101..=105).collect(),
+            scales: GRID.to_vec(),
+            duration: 0.5,
+            dt_fraction: paper::LOADING_DT_FRACTION,
+            out: PathBuf::from("soil-rule"),
+            jobs: 2,
+            progress: true,
+        }
+    }
+}
+
+/// One standing run.
+#[derive(Debug, Clone, Serialize)]
+pub struct StandingRow {
+    /// Rain seed of the packing.
+    pub seed: u64,
+    /// Bond-strength factor.
+    pub scale: f64,
+    /// All three criteria hold.
+    pub stands: bool,
+    /// The largest distance a grain moved, d.
+    pub max_move_d: f64,
+    /// Grains farther than 1 d from their start.
+    pub grains_left: usize,
+    /// Bonds formed at the start.
+    pub bonds: usize,
+    /// Bonds broken during the run.
+    pub bonds_broken: u64,
+    /// Grains within 1.5 d of the crest corner.
+    pub crest_grains: usize,
+    /// The largest distance a crest grain moved, d.
+    pub crest_move_d: f64,
+    /// Kinetic energy at the end, J.
+    pub kinetic_energy_j: f64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// How the run ended (`complete`, or why not).
+    pub status: String,
+    /// Wall time, s.
+    pub wall_s: f64,
+}
+
+/// The rule's outcome.
+#[derive(Debug, Clone, Serialize)]
+pub struct SoilRuleVerdict {
+    /// The weakest factor at which every packing stands, with every stronger one.
+    pub s_star: Option<f64>,
+    /// The weakest factor of the grid stands: s* may lie lower.
+    pub s_star_is_upper_bound: bool,
+    /// The factor the `soil` condition uses: the smallest grid value ≥ 3·s*.
+    pub s_soil: Option<f64>,
+    /// Whether the slope stands at the "kPa reading" of Tab. 2 (factor 1e-3) in every packing.
+    pub kpa_reading_stands: Option<bool>,
+}
+
+fn packing_path(out: &Path, seed: u64) -> PathBuf {
+    out.join("packings").join(format!("seed-{seed}.mcap"))
+}
+
+/// Prepares the packing of `seed` into `path` (one thread), unless a
+/// readable packing is already there.
+pub fn ensure_packing(path: &Path, seed: u64) -> anyhow::Result<()> {
+    if path.exists() && crate::cli_sim::read_checkpoint(path, None).is_ok() {
+        return Ok(());
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    crate::prepare::write_packed(
+        &crate::prepare::PrepareOptions {
+            threads: 1,
+            seed,
+            ..crate::prepare::PrepareOptions::default()
+        },
+        path,
+    )?;
+    Ok(())
+}
+
+/// The unloaded world of a packing with both bond strengths × `scale`, no
+/// local damping, dt at `dt_fraction` of its own limit.
+pub fn unloaded_world(packed: &Path, scale: f64, dt_fraction: f64) -> anyhow::Result<World> {
+    let ck = crate::cli_sim::read_checkpoint(packed, None)?;
+    let mut raw: RawScene = crate::config::parse_toml(
+        &ck.scene_toml,
+        &format!("{} (checkpoint scene)", packed.display()),
+    )?;
+    let b = raw.bonds.as_mut().with_context(|| {
+        format!(
+            "{} is not bonded; give a packing from `slope-sim prepare`",
+            packed.display()
+        )
+    })?;
+    b.normal_strength *= scale;
+    b.shear_strength *= scale;
+    raw.run.local_damping = 0.0;
+    raw.plate = None;
+    let scene = Scene::resolve(raw)?;
+    let mut w = World::restore(
+        scene,
+        &ck,
+        WorldOptions {
+            threads: 1,
+            ..WorldOptions::default()
+        },
+    )?;
+    w.set_dt_fraction(dt_fraction, false)?;
+    Ok(w)
+}
+
+/// Runs one packing at one factor into `log` and measures the criteria.
+pub fn standing_run(
+    packed: &Path,
+    seed: u64,
+    scale: f64,
+    o: &SoilRuleOptions,
+    log: &Path,
+) -> anyhow::Result<StandingRow> {
+    let started = std::time::Instant::now();
+    let mut w = unloaded_world(packed, scale, o.dt_fraction)?;
+    let start: Vec<[f64; 2]> = w.p.pos.iter().map(|p| [p.x, p.y]).collect();
+    let radius = w.p.radius.clone();
+    let bonds = w.bonds.as_ref().map_or(0, |b| b.len());
+    let profile = SlopeProfile::new(&start, &radius).context("the packing has no particles")?;
+    let d = profile.d;
+    let crest: Vec<usize> = (0..start.len())
+        .filter(|&k| {
+            (start[k][0] - profile.crest[0]).hypot(start[k][1] - profile.crest[1])
+                <= CREST_RADIUS_D * d
+        })
+        .collect();
+    if let Some(dir) = log.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let mut sink = McapSink::create(
+        log,
+        McapOptions {
+            topics: "particles,stats,events,checkpoint"
+                .parse()
+                .map_err(anyhow::Error::msg)?,
+            ..McapOptions::default()
+        },
+    )?;
+    let plan = RecordPlan {
+        end_time: w.time + o.duration,
+        frame_interval: 0.01,
+        checkpoint_every: None,
+        progress: false,
+    };
+    // A run that has already failed a criterion that cannot recover (more
+    // bonds broken than allowed, a grain more than 1 d away) stops there.
+    let stop = AtomicBool::new(false);
+    let broken0 = w.bonds.as_ref().map_or(0, |b| b.broken);
+    let mut failed_at: Option<f64> = None;
+    let mut check = |w: &World| {
+        let broken = w.bonds.as_ref().map_or(0, |b| b.broken) - broken0;
+        let left =
+            w.p.pos
+                .iter()
+                .zip(&start)
+                .any(|(p, s)| (p.x - s[0]).hypot(p.y - s[1]) > LEFT_SLOPE_D * d);
+        if failed_at.is_none() && ((broken as f64) > MAX_BROKEN_FRACTION * bonds as f64 || left) {
+            failed_at = Some(w.time);
+            stop.store(true, Ordering::SeqCst);
+        }
+    };
+    let report =
+        run::record_with_progress(&mut w, &mut sink as &mut dyn Sink, &plan, &stop, &mut check);
+    let status = match (&report, failed_at) {
+        (Ok(_), Some(t)) => format!("stopped at {t:.4} s: failed"),
+        (Ok(r), None) if r.outcome == RunOutcome::Complete => "complete".to_string(),
+        (Ok(r), None) => r.outcome.as_str().to_string(),
+        (Err(e), _) => format!("failed: {}", crate::error_chain::describe(e)),
+    };
+    let moved = |k: usize| (w.p.pos[k].x - start[k][0]).hypot(w.p.pos[k].y - start[k][1]) / d;
+    let max_move_d = (0..start.len()).map(moved).fold(0.0, f64::max);
+    let grains_left = (0..start.len())
+        .filter(|&k| moved(k) > LEFT_SLOPE_D)
+        .count();
+    let crest_move_d = crest.iter().map(|&k| moved(k)).fold(0.0, f64::max);
+    let bonds_broken = report.as_ref().map_or(0, |r| r.bonds_broken);
+    let stands = status == "complete"
+        && grains_left == 0
+        && (bonds_broken as f64) <= MAX_BROKEN_FRACTION * bonds as f64
+        && crest_move_d < CREST_MOVE_D;
+    Ok(StandingRow {
+        seed,
+        scale,
+        stands,
+        max_move_d,
+        grains_left,
+        bonds,
+        bonds_broken,
+        crest_grains: crest.len(),
+        crest_move_d,
+        kinetic_energy_j: w.kinetic_energy,
+        dt_s: w.dt(),
+        status,
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The rule applied to the rows (see the module doc).
+pub fn verdict(rows: &[StandingRow], scales: &[f64]) -> SoilRuleVerdict {
+    let mut grid: Vec<f64> = scales.to_vec();
+    grid.sort_by(|a, b| b.total_cmp(a));
+    let all_stand = |s: f64| {
+        let at: Vec<&StandingRow> = rows.iter().filter(|r| r.scale == s).collect();
+        !at.is_empty() && at.iter().all(|r| r.stands)
+    };
+    // walk down from the strongest while every packing stands
+    let mut s_star = None;
+    for &s in &grid {
+        if all_stand(s) {
+            s_star = Some(s);
+        } else {
+            break;
+        }
+    }
+    let weakest = grid.last().copied();
+    let s_star_is_upper_bound = s_star.is_some() && s_star == weakest;
+    let s_soil = s_star.map(|s| {
+        let target = SAFETY * s * (1.0 - 1e-9);
+        let mut up: Vec<f64> = GRID.iter().copied().filter(|g| *g >= target).collect();
+        up.sort_by(f64::total_cmp);
+        up.first().copied().unwrap_or(SAFETY * s)
+    });
+    let kpa = rows
+        .iter()
+        .any(|r| r.scale == 1e-3)
+        .then(|| all_stand(1e-3));
+    SoilRuleVerdict {
+        s_star,
+        s_star_is_upper_bound,
+        s_soil,
+        kpa_reading_stands: kpa,
+    }
+}
+
+/// The rows as CSV.
+pub fn rows_csv(rows: &[StandingRow]) -> String {
+    let mut s = String::from(
+        "seed,scale,stands,max_move_d,grains_left,bonds,bonds_broken,crest_grains,crest_move_d,kinetic_energy_j,dt_s,status,wall_s\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{:e},{},{:.6},{},{},{},{},{:.6},{:e},{:e},{},{:.1}",
+            r.seed,
+            r.scale,
+            r.stands,
+            r.max_move_d,
+            r.grains_left,
+            r.bonds,
+            r.bonds_broken,
+            r.crest_grains,
+            r.crest_move_d,
+            r.kinetic_energy_j,
+            r.dt_s,
+            r.status,
+            r.wall_s
+        );
+    }
+    s
+}
+
+/// A Markdown table: one row per factor, a column per packing.
+pub fn summary_markdown(rows: &[StandingRow], o: &SoilRuleOptions, v: &SoilRuleVerdict) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| factor | σc, τc (MPa) | {} |",
+        o.seeds
+            .iter()
+            .map(|x| format!("seed {x}"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    let _ = writeln!(s, "|---|---|{}", "---|".repeat(o.seeds.len()));
+    let mut scales = o.scales.clone();
+    scales.sort_by(|a, b| b.total_cmp(a));
+    for sc in scales {
+        let cells: Vec<String> = o
+            .seeds
+            .iter()
+            .map(
+                |&seed| match rows.iter().find(|r| r.seed == seed && r.scale == sc) {
+                    Some(r) => format!(
+                        "{} (max {:.2} d, {} left, {}/{} broken, crest {:.3} d)",
+                        if r.stands { "stands" } else { "**fails**" },
+                        r.max_move_d,
+                        r.grains_left,
+                        r.bonds_broken,
+                        r.bonds,
+                        r.crest_move_d
+                    ),
+                    None => "not run".into(),
+                },
+            )
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {sc:e} | {:.3}, {:.3} | {} |",
+            36.0 * sc,
+            24.0 * sc,
+            cells.join(" | ")
+        );
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "s* = {}{}; s_soil = {}; the kPa reading (1e-3) {}.",
+        v.s_star
+            .map_or("none (the strongest factor fails)".into(), |x| format!(
+                "{x:e}"
+            )),
+        if v.s_star_is_upper_bound {
+            " (the weakest factor of the grid: s* may lie lower)"
+        } else {
+            ""
+        },
+        v.s_soil.map_or("none".into(), |x| format!("{x:e}")),
+        match v.kpa_reading_stands {
+            Some(true) => "stands in every packing",
+            Some(false) => "fails in at least one packing",
+            None => "was not run",
+        }
+    );
+    s
+}
+
+/// Runs the calibration (packings first, then every seed × factor) and
+/// writes `rows.csv`, `summary.md` and `summary.json` into `o.out`.
+pub fn run(o: &SoilRuleOptions) -> anyhow::Result<(Vec<StandingRow>, SoilRuleVerdict)> {
+    std::fs::create_dir_all(&o.out)
+        .with_context(|| format!("cannot create {}", o.out.display()))?;
+    let jobs = o.jobs.max(1);
+    let pool = |n: usize, f: &(dyn Fn(usize) + Sync)| {
+        let next = AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..jobs.min(n) {
+                s.spawn(|| loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= n {
+                        break;
+                    }
+                    f(k);
+                });
+            }
+        });
+    };
+    let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    pool(o.seeds.len(), &|k| {
+        let seed = o.seeds[k];
+        if let Err(e) = ensure_packing(&packing_path(&o.out, seed), seed) {
+            errors
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(format!("seed {seed}: {e:#}"));
+        } else if o.progress {
+            eprintln!("packing of seed {seed} ready");
+        }
+    });
+    if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
+        anyhow::bail!("a calibration packing could not be prepared: {e}");
+    }
+    let cases: Vec<(u64, f64)> = o
+        .seeds
+        .iter()
+        .flat_map(|&s| o.scales.iter().map(move |&f| (s, f)))
+        .collect();
+    let rows: Mutex<Vec<StandingRow>> = Mutex::new(Vec::new());
+    pool(cases.len(), &|k| {
+        let (seed, scale) = cases[k];
+        let log = o
+            .out
+            .join("runs")
+            .join(format!("seed-{seed}"))
+            .join(format!("scale-{scale:e}.mcap"));
+        match standing_run(&packing_path(&o.out, seed), seed, scale, o, &log) {
+            Ok(r) => {
+                if o.progress {
+                    eprintln!(
+                        "seed {seed} × {scale:e}: {} (max {:.3} d, {} broken, crest {:.4} d) in {:.0} s",
+                        if r.stands { "stands" } else { "fails" },
+                        r.max_move_d,
+                        r.bonds_broken,
+                        r.crest_move_d,
+                        r.wall_s
+                    );
+                }
+                rows.lock().unwrap_or_else(|e| e.into_inner()).push(r);
+            }
+            Err(e) => errors
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(format!("seed {seed} × {scale:e}: {e:#}")),
+        }
+    });
+    if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
+        anyhow::bail!("a standing run could not start: {e}");
+    }
+    let mut rows = rows.into_inner().unwrap_or_else(|e| e.into_inner());
+    rows.sort_by(|a, b| a.seed.cmp(&b.seed).then(b.scale.total_cmp(&a.scale)));
+    let v = verdict(&rows, &o.scales);
+    std::fs::write(o.out.join("rows.csv"), rows_csv(&rows))?;
+    std::fs::write(o.out.join("summary.md"), summary_markdown(&rows, o, &v))?;
+    let json = serde_json::json!({
+        "rule": "docs/paper-study.md, Conditions",
+        "seeds": o.seeds, "scales": o.scales, "duration_s": o.duration, "dt_fraction": o.dt_fraction,
+        "verdict": v, "rows": rows,
+    });
+    std::fs::write(
+        o.out.join("summary.json"),
+        serde_json::to_string_pretty(&json)? + "\n",
+    )?;
+    Ok((rows, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(seed: u64, scale: f64, stands: bool) -> StandingRow {
+        StandingRow {
+            seed,
+            scale,
+            stands,
+            max_move_d: 0.0,
+            grains_left: 0,
+            bonds: 100,
+            bonds_broken: 0,
+            crest_grains: 3,
+            crest_move_d: 0.0,
+            kinetic_energy_j: 0.0,
+            dt_s: 1e-6,
+            status: "complete".into(),
+            wall_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_rule_takes_the_weakest_standing_factor_and_a_safety_of_three() {
+        // every packing stands down to 1e-4; one fails at 3e-5
+        let mut rows = Vec::new();
+        for seed in [1, 2] {
+            for s in GRID {
+                rows.push(row(seed, s, s >= 1e-4 || (seed == 1 && s == 3e-5)));
+            }
+        }
+        let v = verdict(&rows, &GRID);
+        assert_eq!(v.s_star, Some(1e-4));
+        assert_eq!(v.s_soil, Some(3e-4), "3 x 1e-4 is on the grid");
+        assert_eq!(v.kpa_reading_stands, Some(true));
+        // 3 x 3e-5 = 9e-5 rounds up to the grid's 1e-4
+        let rows: Vec<StandingRow> = GRID.iter().map(|&s| row(1, s, s >= 3e-5)).collect();
+        assert_eq!(verdict(&rows, &GRID).s_soil, Some(1e-4));
+        // a failure above a standing factor stops the walk there
+        let rows: Vec<StandingRow> = GRID.iter().map(|&s| row(1, s, s != 1e-3)).collect();
+        assert_eq!(verdict(&rows, &GRID).s_star, Some(3e-3));
+        // the whole grid stands: s* is only an upper bound
+        let rows: Vec<StandingRow> = GRID.iter().map(|&s| row(1, s, true)).collect();
+        let v = verdict(&rows, &GRID);
+        assert!(v.s_star_is_upper_bound && v.s_soil == Some(3e-5));
+        // nothing stands
+        let rows: Vec<StandingRow> = GRID.iter().map(|&s| row(1, s, false)).collect();
+        assert_eq!(verdict(&rows, &GRID).s_soil, None);
+    }
+}
