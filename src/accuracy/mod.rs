@@ -14,7 +14,7 @@ pub mod report;
 pub mod variant;
 
 use crate::analysis::filtration::{self, FiltrationOptions};
-use crate::analysis::network::{self, ForceThreshold, Links, NetworkOptions};
+use crate::analysis::network::{self, ForceThreshold, Links, NetworkOptions, NodeRule};
 use crate::analysis::region::Region;
 use crate::cli_sim::{start_world_edited, SourceArgs};
 use crate::kinematics::cli::KinematicsArgs;
@@ -343,6 +343,8 @@ fn read_back(log_path: &Path, kin_dir: &Path, smooth: f64) -> anyhow::Result<Mea
             region,
             links: Links::Contacts,
             threshold: ForceThreshold::None,
+            nodes: NodeRule::Loaded,
+            members: None,
         },
     );
     let bars = filtration::barcode(&net, &FiltrationOptions::default())?;

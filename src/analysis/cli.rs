@@ -1,7 +1,8 @@
 //! `slope-topo analyze`: force-chain topology of a recorded window.
 
+use super::baseline::BaselineRule;
 use super::filtration::{Filtration, FiltrationOptions};
-use super::network::{ForceThreshold, Links};
+use super::network::{ForceThreshold, Links, NodeRule, RegionFrame};
 use super::run::{analyze, AnalyzeOptions, WindowSpec};
 use super::warning::WarningRule;
 use super::AnalysisError;
@@ -49,9 +50,18 @@ pub struct AnalyzeArgs {
     /// Early warning: consecutive frames above the level.
     #[arg(long, default_value_t = 3)]
     pub warn_persist: usize,
-    /// Early warning: fraction of the analysed frames used as baseline.
-    #[arg(long, default_value_t = 0.2)]
-    pub warn_baseline: f64,
+    /// Early warning: the baseline ends at the first bond break farther than this from the plate, in mean diameters.
+    #[arg(long, default_value_t = 2.0)]
+    pub warn_break_away: f64,
+    /// Early warning: the baseline ends when the plate force first reaches this fraction of its peak.
+    #[arg(long, default_value_t = 0.5)]
+    pub warn_force_fraction: f64,
+    /// Which region particles are nodes: `loaded` (they carry a kept link) or `all`.
+    #[arg(long, value_enum, default_value_t = NodeRule::Loaded)]
+    pub nodes: NodeRule,
+    /// `material`: the particles in the region at the log's first frame, followed; `space`: those in the box at each frame.
+    #[arg(long, value_enum, default_value_t = RegionFrame::Material)]
+    pub region_frame: RegionFrame,
     /// Frames per parallel batch (memory is a few batches).
     #[arg(long, default_value_t = 32)]
     pub batch: usize,
@@ -79,11 +89,18 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
             reason: "use 0, 1 or 2".into(),
         });
     }
-    if !(0.0 < a.warn_baseline && a.warn_baseline < 1.0) {
+    if !(a.warn_break_away.is_finite() && a.warn_break_away >= 0.0) {
         return Err(AnalysisError::BadOption {
-            option: "--warn-baseline",
-            text: a.warn_baseline.to_string(),
-            reason: "must lie strictly between 0 and 1, e.g. 0.2".into(),
+            option: "--warn-break-away",
+            text: a.warn_break_away.to_string(),
+            reason: "must be a distance ≥ 0 in mean diameters, e.g. 2".into(),
+        });
+    }
+    if !(0.0 < a.warn_force_fraction && a.warn_force_fraction <= 1.0) {
+        return Err(AnalysisError::BadOption {
+            option: "--warn-force-fraction",
+            text: a.warn_force_fraction.to_string(),
+            reason: "must lie in (0, 1], e.g. 0.5".into(),
         });
     }
     let opts = AnalyzeOptions {
@@ -102,8 +119,13 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
         warning: WarningRule {
             k: a.warn_k,
             persist: a.warn_persist,
-            baseline: a.warn_baseline,
+            baseline: BaselineRule {
+                away_d: a.warn_break_away,
+                force_fraction: a.warn_force_fraction,
+            },
         },
+        nodes: a.nodes,
+        region_frame: a.region_frame,
         batch: a.batch,
         progress: !a.quiet,
         distances: !a.no_distances,

@@ -8,11 +8,13 @@
 //! - [`distance`]: exact bottleneck and 1-Wasserstein distances between diagrams.
 //! - [`indicators`]: per-frame summaries (counts, total persistence, entropy,
 //!   Betti curves, distance to the previous frame).
+//! - [`baseline`]: when the slope starts to fail, which ends the warning's baseline.
 //! - [`warning`]: the early-warning rule over the indicator time series.
 //! - [`figures`]: SVG figures (barcodes, Betti heat map, network, time series).
 //! - [`run`]: streaming, parallel analysis of a window into an output directory.
 //! - [`cli`]: the `analyze` subcommand.
 
+pub mod baseline;
 pub mod cli;
 pub mod distance;
 mod error;

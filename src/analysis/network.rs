@@ -10,9 +10,20 @@
 //!    The force threshold applies to them: `--force-threshold VALUE` keeps
 //!    `f ≥ VALUE` (N); `mean` keeps `f ≥` the mean over the candidates (the
 //!    strong network). Wall and plate contacts are never links.
-//! 3. *Nodes* are the particles in the region that carry at least one kept
-//!    link (its partner may lie outside the region).
+//! 3. *Nodes* (`--nodes loaded`, the default) are the particles in the
+//!    region that carry at least one kept link (its partner may lie outside
+//!    the region); with `--nodes all`, every particle of the region, with or
+//!    without a link, so that grains whose chains have vanished stay in the
+//!    picture (the paper's H0 "middle layer": "ε slightly greater than 1,
+//!    indicating that the particles are separated ... the force chain
+//!    disappears").
 //! 4. *Edges* are the kept links with both ends in the region.
+//!
+//! The region is *material* by default: its particles are those whose
+//! centres lay in it in the log's first frame (the start of loading),
+//! followed wherever they go, so a block that slides out of a fixed box is
+//! not read as a change of topology. `--region-frame space` takes, in every
+//! frame, the particles whose centres lie in the box then.
 
 use super::region::Region;
 use crate::record::pb;
@@ -62,6 +73,26 @@ impl std::str::FromStr for ForceThreshold {
     }
 }
 
+/// Which region particles are nodes (module doc, rule 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum NodeRule {
+    /// Particles that carry at least one kept link.
+    #[default]
+    Loaded,
+    /// Every particle of the region.
+    All,
+}
+
+/// Whether the region follows its particles or stays in place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum RegionFrame {
+    /// The particles in the region at the log's first frame, followed.
+    #[default]
+    Material,
+    /// The particles in the region's box at each frame.
+    Space,
+}
+
 /// Options of [`build`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct NetworkOptions {
@@ -71,6 +102,31 @@ pub struct NetworkOptions {
     pub links: Links,
     /// The force cut.
     pub threshold: ForceThreshold,
+    /// Which region particles are nodes.
+    pub nodes: NodeRule,
+    /// The region's particles when it is material (by particle index);
+    /// `None`: those in the box at each frame.
+    pub members: Option<Vec<bool>>,
+}
+
+impl NetworkOptions {
+    /// A spatial region with the default links, no cut, loaded nodes.
+    pub fn space(region: Region) -> Self {
+        NetworkOptions {
+            region,
+            links: Links::default(),
+            threshold: ForceThreshold::None,
+            nodes: NodeRule::Loaded,
+            members: None,
+        }
+    }
+}
+
+/// The particles of `p` whose centres lie in `region`.
+pub fn members_of(p: &pb::ParticleFrame, region: &Region) -> Vec<bool> {
+    (0..p.x.len().min(p.y.len()))
+        .map(|i| region.contains(p.x[i] as f64, p.y[i] as f64))
+        .collect()
 }
 
 /// The network of one frame. Node `k` is particle `ids[k]`.
@@ -88,6 +144,8 @@ pub struct Network {
     pub edges: Vec<(u32, u32, f64)>,
     /// The force cut actually used, N (0 without a cut).
     pub cut: f64,
+    /// Particles in the region (nodes or not).
+    pub region_particles: usize,
 }
 
 impl Network {
@@ -163,9 +221,10 @@ pub fn links(
 pub fn build(frame: &Frame, radius: &[f64], opts: &NetworkOptions) -> Network {
     let p = &frame.particles;
     let n = p.x.len().min(p.y.len());
-    let inside: Vec<bool> = (0..n)
-        .map(|i| opts.region.contains(p.x[i] as f64, p.y[i] as f64))
-        .collect();
+    let inside: Vec<bool> = match &opts.members {
+        Some(m) => (0..n).map(|i| m.get(i).copied().unwrap_or(false)).collect(),
+        None => members_of(p, &opts.region),
+    };
     let is_in = |i: u32| inside.get(i as usize).copied().unwrap_or(false);
     let all = links(frame.contacts.as_ref(), frame.bonds.as_ref(), opts.links);
     let candidates: Vec<_> = all
@@ -197,9 +256,13 @@ pub fn build(frame: &Frame, radius: &[f64], opts: &NetworkOptions) -> Network {
     let mut index = vec![u32::MAX; n];
     let mut net = Network {
         cut,
+        region_particles: inside.iter().filter(|&&b| b).count(),
         ..Default::default()
     };
     for i in 0..n {
+        if opts.nodes == NodeRule::All && inside[i] && strongest[i] == f64::NEG_INFINITY {
+            strongest[i] = 0.0;
+        }
         if strongest[i] > f64::NEG_INFINITY {
             index[i] = net.ids.len() as u32;
             net.ids.push(i as u32);

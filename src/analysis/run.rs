@@ -3,9 +3,10 @@
 //! memory is bounded by a few batches, not by the window length. Figures and
 //! `summary.json` are written at the end from the small per-frame indicators.
 
+use super::baseline;
 use super::filtration::{self, FiltrationOptions};
 use super::indicators::{self, Grid, Indicators};
-use super::network::{self, ForceThreshold, Links, Network, NetworkOptions};
+use super::network::{self, ForceThreshold, Links, Network, NetworkOptions, NodeRule, RegionFrame};
 use super::region::Region;
 use super::warning::{self, Warning, WarningRule};
 use super::{figures, AnalysisError};
@@ -85,6 +86,10 @@ pub struct AnalyzeOptions {
     /// Compute the bottleneck and W1 distances to the previous frame (exact;
     /// the W1 Hungarian step dominates the run time on large dense diagrams).
     pub distances: bool,
+    /// Which region particles are nodes.
+    pub nodes: NodeRule,
+    /// Whether the region follows its particles.
+    pub region_frame: RegionFrame,
 }
 
 impl Default for AnalyzeOptions {
@@ -102,6 +107,8 @@ impl Default for AnalyzeOptions {
             batch: 32,
             progress: false,
             distances: true,
+            nodes: NodeRule::Loaded,
+            region_frame: RegionFrame::Material,
         }
     }
 }
@@ -323,10 +330,21 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         path: opts.out.display().to_string(),
         source,
     })?;
+    // A material region: the particles in it at the log's first frame.
+    let members = match opts.region_frame {
+        RegionFrame::Space => None,
+        RegionFrame::Material => log
+            .frames(Window::ALL)?
+            .next()
+            .transpose()?
+            .map(|f| network::members_of(&f.particles, &region)),
+    };
     let net_opts = NetworkOptions {
         region: region.clone(),
         links: opts.links,
         threshold: opts.force_threshold,
+        nodes: opts.nodes,
+        members,
     };
     let grid = grid_for(&opts.filtration);
     let fo = opts.filtration;
@@ -420,8 +438,12 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
                     let plot = plot_ns.contains(&time_to_ns(f.time).unwrap_or(0));
                     let particles = if plot {
                         let p = &f.particles;
+                        let inside = |i: usize| match &net_opts.members {
+                            Some(m) => m.get(i).copied().unwrap_or(false),
+                            None => region.contains(p.x[i] as f64, p.y[i] as f64),
+                        };
                         (0..p.x.len().min(p.y.len()))
-                            .filter(|&i| region.contains(p.x[i] as f64, p.y[i] as f64))
+                            .filter(|&i| inside(i))
                             .map(|i| {
                                 (
                                     [p.x[i] as f64, p.y[i] as f64],
@@ -433,7 +455,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
                         vec![]
                     };
                     // the frame's barcodes.json entry, built here in parallel
-                    let mut obj = json!({"time": f.time, "step": f.step, "nodes": net.len(), "edges": net.edges.len(),
+                    let mut obj = json!({"time": f.time, "step": f.step, "nodes": net.len(), "region_particles": net.region_particles, "edges": net.edges.len(),
                         "mean_diameter_mm": net.mean_diameter() * 1e3});
                     if let (Value::Object(m), Value::Object(b)) = (&mut obj, barcode.to_json()) {
                         m.extend(b);
@@ -495,7 +517,8 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
     bj.put("\n]}\n")?;
     let mut files = vec![bj.finish()?, csv.finish()?];
 
-    let warn = warning::evaluate(&series, &opts.warning);
+    let onset = baseline::onset_of(&log, &opts.warning.baseline)?;
+    let warn = warning::evaluate(&series, &opts.warning, &onset);
     let eps_label = match fo.kind {
         filtration::Filtration::Rips => "ε (diameters)",
         filtration::Filtration::Force => "−f/⟨f⟩",
@@ -573,6 +596,8 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         "max_dim": fo.max_dim,
         "threshold": fo.threshold,
         "region": region_json(&region),
+        "region_frame": format!("{:?}", opts.region_frame).to_lowercase(),
+        "nodes": format!("{:?}", opts.nodes).to_lowercase(),
         "links": format!("{:?}", opts.links).to_lowercase(),
         "force_threshold": match opts.force_threshold {
             ForceThreshold::None => json!("none"),
@@ -584,7 +609,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             "result": warn.trigger_time.map_or("no trigger".to_string(), |t| format!("trigger at {t} s")),
             "fired": warn.fired,
             "detail": warn,
-            "rule": "first frame after the baseline from which an indicator stays above its baseline median + k*s for `persist` frames, s = 1.4826*MAD of the baseline's frame-to-frame changes / sqrt(2), floored at 1 bar or 0.01 diameters; watched: h0_mean_death, h0_sd_death, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs)",
+            "rule": "baseline: the frames before the slope starts to fail (the first bond break more than `away_d` diameters from the plate, or the plate force at `force_fraction` of its peak, whichever first; fewer than 5 frames: no baseline); the warning: the first frame after the baseline from which an indicator stays above its baseline median + k*s for `persist` frames, s = 1.4826*MAD of the baseline's frame-to-frame changes / sqrt(2), floored at 1 bar or 0.01 diameters; watched: h0_mean_death, h0_sd_death, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs, src/analysis/baseline.rs)",
         },
         "distances": opts.distances,
         "plotted_times": plotted,

@@ -5,8 +5,11 @@
 //! surface has formed".
 //!
 //! Rule, fixed in advance (not tuned to a desired answer):
-//! 1. Baseline: the first `baseline` fraction of the analysed frames (at
-//!    least [`MIN_BASELINE`] frames). For each watched indicator, its median
+//! 1. Baseline: the analysed frames before the slope starts to fail (the
+//!    first bond break away from the plate, or the plate force at half its
+//!    peak, whichever comes first: [`super::baseline`]). Fewer than
+//!    [`MIN_BASELINE`] such frames is "no baseline": no warning, no lead
+//!    time. For each watched indicator, its median
 //!    `m` over the baseline, and its frame-to-frame noise
 //!    `s = 1.4826·MAD(Δx)/√2` (the robust standard deviation of the
 //!    first differences; unlike the MAD of the values themselves it is not
@@ -27,11 +30,12 @@
 //!      suddenly become longer).
 //!
 //! Frames with fewer than 2 nodes are left out. Defaults: `k = 3`,
-//! `persist = 3`, `baseline = 0.2`. The 1.5 cut and the floors are in the
+//! `persist = 3`. The 1.5 cut and the floors are in the
 //! units of the Rips filtration (mean particle diameters); with `--filtration
 //! force` the rule still runs on the same columns, but the paper's reading
 //! does not apply to them.
 
+use super::baseline::{BaselineRule, FailureOnset};
 use super::indicators::Indicators;
 use serde::Serialize;
 
@@ -55,8 +59,8 @@ pub struct WarningRule {
     pub k: f64,
     /// Consecutive frames above the level.
     pub persist: usize,
-    /// Fraction of the analysed frames used as baseline.
-    pub baseline: f64,
+    /// Where the baseline ends.
+    pub baseline: BaselineRule,
 }
 
 impl Default for WarningRule {
@@ -64,7 +68,7 @@ impl Default for WarningRule {
         WarningRule {
             k: 3.0,
             persist: 3,
-            baseline: 0.2,
+            baseline: BaselineRule::default(),
         }
     }
 }
@@ -93,8 +97,10 @@ pub struct Warning {
     pub rule: WarningRule,
     /// Baseline frames used.
     pub baseline_frames: usize,
-    /// End of the baseline, s.
+    /// End of the baseline, s (the last baseline frame).
     pub baseline_end: Option<f64>,
+    /// When the slope starts to fail, and why: what ends the baseline.
+    pub onset: FailureOnset,
     /// Earliest trigger time, s (`None`: no trigger).
     pub trigger_time: Option<f64>,
     /// The indicator(s) that fired first.
@@ -139,28 +145,46 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Applies `rule` to the indicator series (in time order). Frames with fewer
-/// than 2 nodes (e.g. the first frame of a run, before contacts are detected)
-/// carry no topology and are left out.
-pub fn evaluate(series: &[Indicators], rule: &WarningRule) -> Warning {
+/// Applies `rule` to the indicator series (in time order), with the
+/// baseline ending at `onset`. Frames with fewer than 2 nodes (e.g. the first
+/// frame of a run, before contacts are detected) carry no topology and are
+/// left out.
+pub fn evaluate(series: &[Indicators], rule: &WarningRule, onset: &FailureOnset) -> Warning {
     let series: Vec<Indicators> = series.iter().filter(|s| s.nodes >= 2).cloned().collect();
     let series = &series[..];
-    let nb = ((series.len() as f64 * rule.baseline).ceil() as usize).max(MIN_BASELINE);
+    let nb = match onset.time_s {
+        Some(t) => series.iter().take_while(|s| s.time < t).count(),
+        None => series.len(),
+    };
     let mut out = Warning {
         rule: *rule,
-        baseline_frames: nb.min(series.len()),
+        baseline_frames: nb,
         baseline_end: None,
+        onset: onset.clone(),
         trigger_time: None,
         fired: vec![],
         watches: vec![],
         note: None,
     };
+    if onset.time_s.is_none() {
+        out.note = Some(format!(
+            "no baseline end: {}; there is no failure to warn of",
+            onset.cause
+        ));
+        return out;
+    }
+    if nb < MIN_BASELINE {
+        out.note = Some(format!(
+            "no baseline: {nb} analysed frame(s) before the slope starts to fail at {:.4} s ({}); {MIN_BASELINE} are needed: record frames more densely at the start",
+            onset.time_s.unwrap_or(0.0),
+            onset.cause
+        ));
+        return out;
+    }
     if series.len() < nb + rule.persist.max(1) {
         out.note = Some(format!(
-            "{} frames analysed; the rule needs at least {} ({} baseline + {} to persist): analyse a longer window",
+            "{} frames analysed, {nb} of them before the failure starts; the rule needs {} more to persist: analyse a longer window",
             series.len(),
-            nb + rule.persist.max(1),
-            nb,
             rule.persist.max(1)
         ));
         return out;
@@ -210,7 +234,7 @@ impl Warning {
     pub fn line(&self) -> String {
         match (self.trigger_time, &self.note) {
             (Some(t), _) => format!(
-                "early warning: trigger at {t:.4} s by {} (k = {}, persist = {}, baseline to {:.4} s)",
+                "early warning: trigger at {t:.4} s by {} (k = {}, persist = {}, baseline to {:.4} s, before the failure starts)",
                 self.fired.join(" and "),
                 self.rule.k,
                 self.rule.persist,

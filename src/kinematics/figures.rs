@@ -4,6 +4,7 @@
 //! with the fitted slip line.
 
 use super::bonds::{cumulative, BrokenBond, Mode};
+use super::mechanism::{ExitOn, Mechanism, MechanismClass, Reference};
 use super::plate::PlateSample;
 use super::slip::{Slip, SlipSurface};
 use super::velocity::{Field, MonitorSample, Peaks};
@@ -469,4 +470,154 @@ pub fn bond_map_svg(
     );
     doc.text(LEFT + 360.0, y, "at onset", &ts);
     finish(doc, &a)
+}
+
+/// Draws the traced surface, the chord from the plate edge to the exit and
+/// their end points (reference coordinates), with the reading's label.
+fn draw_mechanism(doc: &mut Document, a: &Axes, m: &Mechanism) {
+    let red = Color(220, 40, 40);
+    if m.trace.len() >= 2 {
+        let pts: Vec<(f64, f64)> = m
+            .trace
+            .iter()
+            .map(|p| (a.px(p[0] * 1e3), a.py(p[1] * 1e3)))
+            .collect();
+        doc.polyline(&pts, &Style::stroke(red, 2.5));
+    }
+    if let Some(x) = m.exit {
+        doc.line(
+            a.px(m.edge[0] * 1e3),
+            a.py(m.edge[1] * 1e3),
+            a.px(x[0] * 1e3),
+            a.py(x[1] * 1e3),
+            &Style {
+                dash: Some("6 4".into()),
+                ..Style::stroke(Color::WHITE, 1.8)
+            },
+        );
+        doc.circle(a.px(x[0] * 1e3), a.py(x[1] * 1e3), 5.0, &Style::fill(red));
+    }
+    doc.circle(
+        a.px(m.edge[0] * 1e3),
+        a.py(m.edge[1] * 1e3),
+        5.0,
+        &Style::fill(red),
+    );
+}
+
+/// The label of a reading: class and angles.
+pub fn mechanism_label(m: &Mechanism) -> String {
+    let deg = |v: Option<f64>| v.map_or("–".to_string(), |a| format!("{a:.1}°"));
+    match m.class {
+        MechanismClass::FaceSlip => format!(
+            "face slip {} (plate edge → exit through the {}); {} at 1 d, {} at 3 d",
+            deg(m.angle_deg),
+            if m.exit_on == Some(ExitOn::Floor) {
+                "floor"
+            } else {
+                "face"
+            },
+            deg(m.angle_shallow_deg),
+            deg(m.angle_deep_deg)
+        ),
+        c => c.as_str().to_string(),
+    }
+}
+
+/// The mechanism reading on two panels: the speed contour at the read
+/// frame (the paper's Fig. 3), and the displacement since the first frame
+/// as a fraction of the plate's, at the first frame's positions, with the
+/// block's grains outlined. Both carry the traced surface and the chord
+/// from the plate's crest-side edge to the exit, drawn where they lay in the
+/// first frame.
+pub fn mechanism_svg(
+    f: &Field,
+    r: &Reference,
+    current: &[[f64; 2]],
+    m: &Mechanism,
+    scene: &pb::Scene,
+    plate: Option<&PlateSample>,
+    e: Extent,
+    push_m: f64,
+) -> String {
+    let width = 1100.0;
+    let h = width * (e.3 - e.2) / (e.1 - e.0).max(1e-12);
+    let gap = 70.0;
+    let mut doc = Document::new(LEFT + width + BAR, TOP + 2.0 * h + gap + 64.0);
+    let ts = TextStyle {
+        size: 13.0,
+        anchor: TextAnchor::Middle,
+        ..Default::default()
+    };
+    let panel = |y: f64| {
+        Axes::new(
+            Rect {
+                x: LEFT,
+                y,
+                w: width,
+                h,
+            },
+            (e.0 * 1e3, e.1 * 1e3),
+            (e.2 * 1e3, e.3 * 1e3),
+        )
+    };
+    // speed at the frame
+    let a = panel(TOP);
+    let vmax = speed_scale(f, e);
+    doc.text(
+        LEFT + width / 2.0,
+        20.0,
+        &format!(
+            "t = {:.3} s: {} | speed (colour to the 99th percentile, {:.3} m/s)",
+            f.time,
+            mechanism_label(m),
+            vmax
+        ),
+        &ts,
+    );
+    walls_and_plate(&mut doc, &a, scene, plate);
+    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
+        let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
+        let c = viridis(if vmax > 0.0 { f.speed(k) / vmax } else { 0.0 });
+        doc.circle(
+            a.px(x),
+            a.py(y),
+            (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
+            &Style::fill(c),
+        );
+    }
+    draw_mechanism(&mut doc, &a, m);
+    colorbar(&mut doc, bar_rect(&a), 0.0, vmax, "speed (m/s)");
+    a.frame(&mut doc);
+    a.y_axis(&mut doc, "y (mm)");
+    // displacement since the first frame, at the first frame's positions
+    let b = panel(TOP + h + gap);
+    doc.text(
+        LEFT + width / 2.0,
+        TOP + h + gap - 14.0,
+        &format!(
+            "displacement since the first frame / the plate's {:.2} mm (at the first frame's positions; block outlined, {} grains)",
+            push_m * 1e3,
+            m.block_grains
+        ),
+        &ts,
+    );
+    walls_and_plate(&mut doc, &b, scene, None);
+    for k in 0..r.len().min(current.len()) {
+        let (x, y) = (r.pos[k][0] * 1e3, r.pos[k][1] * 1e3);
+        let u = (current[k][0] - r.pos[k][0]).hypot(current[k][1] - r.pos[k][1]);
+        let t = if push_m > 0.0 {
+            (u / push_m).min(1.0)
+        } else {
+            0.0
+        };
+        let rr = (b.px(x + r.radius[k] * 1e3) - b.px(x)).max(0.5);
+        doc.circle(b.px(x), b.py(y), rr, &Style::fill(viridis(t)));
+        if m.block.get(k).copied().unwrap_or(false) {
+            doc.circle(b.px(x), b.py(y), rr, &Style::stroke(Color::WHITE, 0.8));
+        }
+    }
+    draw_mechanism(&mut doc, &b, m);
+    colorbar(&mut doc, bar_rect(&b), 0.0, 1.0, "|u| / plate push");
+    finish(doc, &b)
 }

@@ -1,9 +1,11 @@
 //! Kinematics of a replayed run (`slope-topo kinematics`): what the paper's
 //! §3 shows, computed from the log.
 //!
-//! - [`velocity`]: per-frame velocity fields and the y-velocity of a
-//!   monitoring point (the paper's E) averaged over nearby particles, with its
-//!   upward and downward peaks (Fig. 2, 3, 4).
+//! - [`velocity`]: per-frame velocity fields, the mean over a monitor's
+//!   fixed disc, and the upward and downward peaks of a series (Fig. 2, 3, 4).
+//! - [`tagged`]: the monitoring point E on the grains in its disc at the
+//!   start of loading (never empty; grains that leave the slope counted).
+//! - [`formation`]: the mechanism at every frame and when the face slip forms.
 //! - [`plate`]: the plate's force against its displacement.
 //! - [`bonds`]: broken bonds over time, by mode, and where they broke.
 //! - [`mechanism`]: the failure mechanism from the displacement field (the
@@ -14,18 +16,22 @@
 //! - [`slip`]: the second, separately labelled reading: a line through the
 //!   broken bonds and separated pairs.
 //! - [`series`]: one pass over a log collecting all of the above.
+//! - [`pipeline`]: all of it for one log, into a directory.
 //! - [`figures`]: the SVG figures; [`cli`]: the subcommand.
 
 pub mod bonds;
 pub mod cli;
 mod error;
 pub mod figures;
+pub mod formation;
 pub mod mechanism;
+pub mod pipeline;
 pub mod plate;
 pub mod profile;
 pub mod series;
 pub mod slip;
 pub mod synthetic_field;
+pub mod tagged;
 pub mod velocity;
 
 pub use error::KinematicsError;

@@ -3,6 +3,7 @@
 
 use super::bonds::BrokenBond;
 use super::plate::PlateSample;
+use super::tagged::{Tag, TaggedSample};
 use super::velocity::{monitor_mean, Field, MonitorSample};
 use super::KinematicsError;
 use crate::record::{pb, Record, Topic};
@@ -15,8 +16,12 @@ pub struct Series {
     pub times: Vec<f64>,
     /// Particle centres of every frame, m (index: frame, then particle).
     pub positions: Vec<Vec<[f64; 2]>>,
-    /// The monitor at every frame (empty without a monitor).
+    /// The monitor's fixed disc at every frame (empty without a monitor).
     pub monitor: Vec<MonitorSample>,
+    /// The monitor's tagged grains: those in its disc in the first frame.
+    pub tag: Option<Tag>,
+    /// The tagged grains' mean at every frame (empty without a monitor).
+    pub tagged: Vec<TaggedSample>,
     /// The plate at every frame that recorded it.
     pub plate: Vec<PlateSample>,
     /// Full fields of the requested frames, in the order requested.
@@ -62,6 +67,10 @@ pub fn collect(
                 .collect(),
         );
         if let Some(m) = monitor {
+            let tag = s.tag.get_or_insert_with(|| Tag::new(p, m));
+            let mut t = tag.sample(p, &scene.radius);
+            t.time = f.time;
+            s.tagged.push(t);
             let mut sample = monitor_mean(p, m);
             sample.time = f.time;
             let idx = scene.monitors.iter().position(|q| q.name == m.name);

@@ -98,6 +98,9 @@ pub struct SoilRuleArgs {
     /// Runs at once, one thread each.
     #[arg(long, default_value_t = 2)]
     pub jobs: usize,
+    /// Scale the bond stiffnesses with the strengths (the `soil` condition's final form).
+    #[arg(long)]
+    pub scale_stiffness: bool,
     /// Output directory (packings, logs, rows.csv, summary.md, summary.json).
     #[arg(long, short)]
     pub out: PathBuf,
@@ -124,6 +127,7 @@ pub fn run_soil_rule(a: &SoilRuleArgs) -> anyhow::Result<()> {
         duration: time("--duration", &a.duration)?,
         out: a.out.clone(),
         jobs: a.jobs.max(1),
+        scale_stiffness: a.scale_stiffness,
         progress: !a.quiet,
         ..SoilRuleOptions::default()
     };

@@ -50,6 +50,9 @@ pub struct SoilRuleOptions {
     pub duration: f64,
     /// Time step as a fraction of the condition's stability limit.
     pub dt_fraction: f64,
+    /// Scale the bond stiffnesses with the strengths (the `soil` condition's
+    /// final form), keeping Tab. 2's breaking displacements.
+    pub scale_stiffness: bool,
     /// Output directory: packings, logs, rows, summary.
     pub out: PathBuf,
     /// Runs at once, one thread each.
@@ -65,6 +68,7 @@ impl Default for SoilRuleOptions {
             scales: GRID.to_vec(),
             duration: 0.5,
             dt_fraction: paper::LOADING_DT_FRACTION,
+            scale_stiffness: false,
             out: PathBuf::from("soil-rule"),
             jobs: 2,
             progress: true,
@@ -140,9 +144,15 @@ pub fn ensure_packing(path: &Path, seed: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The unloaded world of a packing with both bond strengths × `scale`, no
-/// local damping, dt at `dt_fraction` of its own limit.
-pub fn unloaded_world(packed: &Path, scale: f64, dt_fraction: f64) -> anyhow::Result<World> {
+/// The unloaded world of a packing with both bond strengths × `scale` (and
+/// both stiffnesses with `scale_stiffness`), no local damping, dt at
+/// `dt_fraction` of its own limit.
+pub fn unloaded_world(
+    packed: &Path,
+    scale: f64,
+    scale_stiffness: bool,
+    dt_fraction: f64,
+) -> anyhow::Result<World> {
     let ck = crate::cli_sim::read_checkpoint(packed, None)?;
     let mut raw: RawScene = crate::config::parse_toml(
         &ck.scene_toml,
@@ -156,6 +166,10 @@ pub fn unloaded_world(packed: &Path, scale: f64, dt_fraction: f64) -> anyhow::Re
     })?;
     b.normal_strength *= scale;
     b.shear_strength *= scale;
+    if scale_stiffness {
+        b.normal_stiffness *= scale;
+        b.shear_stiffness *= scale;
+    }
     raw.run.local_damping = 0.0;
     raw.plate = None;
     let scene = Scene::resolve(raw)?;
@@ -180,7 +194,7 @@ pub fn standing_run(
     log: &Path,
 ) -> anyhow::Result<StandingRow> {
     let started = std::time::Instant::now();
-    let mut w = unloaded_world(packed, scale, o.dt_fraction)?;
+    let mut w = unloaded_world(packed, scale, o.scale_stiffness, o.dt_fraction)?;
     let start: Vec<[f64; 2]> = w.p.pos.iter().map(|p| [p.x, p.y]).collect();
     let radius = w.p.radius.clone();
     let bonds = w.bonds.as_ref().map_or(0, |b| b.len());
@@ -471,6 +485,7 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<(Vec<StandingRow>, SoilRuleVer
     let json = serde_json::json!({
         "rule": "docs/paper-study.md, Conditions",
         "seeds": o.seeds, "scales": o.scales, "duration_s": o.duration, "dt_fraction": o.dt_fraction,
+        "stiffness_scaled_with_strength": o.scale_stiffness,
         "verdict": v, "rows": rows,
     });
     std::fs::write(

@@ -5,7 +5,7 @@
 use super::entities::{self, BrokenBond};
 use super::primitives::timestamp;
 use super::topic::{VizTopic, CHILD_FRAME_ID, FRAME_ID};
-use crate::analysis::network::{self, ForceThreshold, Links, NetworkOptions};
+use crate::analysis::network::{self, ForceThreshold, Links, NetworkOptions, NodeRule};
 use crate::analysis::region::Region;
 use crate::record::{pb, time_to_ns, RecordError};
 use crate::replay::Frame;
@@ -149,6 +149,8 @@ impl VizBuilder {
                 region: Region::everything(),
                 links: Links::Contacts,
                 threshold: self.threshold,
+                nodes: NodeRule::Loaded,
+                members: None,
             },
         );
         // Classes are relative to the cut (the mean for the strong network),

@@ -1,0 +1,122 @@
+//! When the slip surface forms: the mechanism read at every frame, each on
+//! the displacement since the first frame, and the first frame from which
+//! every later frame reads a face slip.
+
+use super::mechanism::{
+    detect, Mechanism, MechanismClass, MechanismOptions, PlateWindow, Reference,
+};
+use serde::Serialize;
+
+/// The mechanism over a run.
+#[derive(Debug, Clone)]
+pub struct MechanismSeries {
+    /// Frame times, s.
+    pub times: Vec<f64>,
+    /// The class at every frame.
+    pub classes: Vec<MechanismClass>,
+    /// The reading at the last frame.
+    pub last: Option<Mechanism>,
+    /// The first frame from which every later frame reads a face slip.
+    pub formed: Option<Formation>,
+}
+
+/// The face slip when it formed.
+#[derive(Debug, Clone, Serialize)]
+pub struct Formation {
+    /// Index of the frame.
+    pub frame: usize,
+    /// Its time, s.
+    pub time_s: f64,
+    /// The reading at that frame.
+    pub mechanism: Mechanism,
+}
+
+/// Reads `frames` (time, positions) against the first; `plate_at(t)` is the
+/// plate's footprint at the first frame and its displacement since then.
+pub fn read_series(
+    r: &Reference,
+    frames: &[(f64, &[[f64; 2]])],
+    plate_at: &dyn Fn(f64) -> PlateWindow,
+    o: &MechanismOptions,
+) -> MechanismSeries {
+    let readings: Vec<Mechanism> = frames
+        .iter()
+        .map(|(t, pos)| detect(r, pos, plate_at(*t), o))
+        .collect();
+    let classes: Vec<MechanismClass> = readings.iter().map(|m| m.class).collect();
+    // the start of the last run of face slips that reaches the end
+    let formed = classes
+        .iter()
+        .rposition(|c| *c != MechanismClass::FaceSlip)
+        .map_or(0, |k| k + 1);
+    let formed = (formed < readings.len()).then(|| Formation {
+        frame: formed,
+        time_s: frames[formed].0,
+        mechanism: readings[formed].clone(),
+    });
+    MechanismSeries {
+        times: frames.iter().map(|f| f.0).collect(),
+        classes,
+        last: readings.last().cloned(),
+        formed,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::synthetic_field::{field, FieldKind, FieldPlate};
+
+    #[test]
+    fn formation_is_the_first_frame_of_the_last_run_of_face_slips() {
+        // a hexagonal slope; the block slides in from frame 3 on, after a
+        // flicker at frame 1
+        let r = 1.5e-3;
+        let mut pos = Vec::new();
+        for row in 0..20 {
+            for col in 0..50 {
+                let x = -0.09 + col as f64 * 2.0 * r + if row % 2 == 1 { r } else { 0.0 };
+                let y = r + row as f64 * r * 3f64.sqrt();
+                if x <= 0.0 || y <= 0.06 - x * 55f64.to_radians().tan() {
+                    pos.push([x, y]);
+                }
+            }
+        }
+        let rad = vec![r; pos.len()];
+        let reference = Reference::new(&pos, &rad).unwrap();
+        let plate = FieldPlate {
+            setback: 0.02,
+            width: 0.01,
+            push: 0.005,
+        };
+        let slide = field(
+            &reference,
+            FieldKind::Block { angle_deg: 45.0 },
+            plate,
+            0.0,
+            1,
+        )
+        .current;
+        let rest = pos.clone();
+        let frames: Vec<(f64, &[[f64; 2]])> = (0..6)
+            .map(|k| {
+                let p: &[[f64; 2]] = if k == 1 || k >= 3 { &slide } else { &rest };
+                (k as f64 * 1e-3, p)
+            })
+            .collect();
+        let o = MechanismOptions::default();
+        let s = read_series(&reference, &frames, &|_| plate.window(&reference), &o);
+        assert_eq!(s.classes[1], MechanismClass::FaceSlip);
+        assert_eq!(s.classes[2], MechanismClass::None);
+        let f = s.formed.expect("formed");
+        assert_eq!((f.frame, f.time_s), (3, 3e-3));
+        assert!((f.mechanism.angle_deg.unwrap() - 45.0).abs() < 3.0);
+        // never a face slip at the end: not formed
+        let frames: Vec<(f64, &[[f64; 2]])> = vec![(0.0, &slide), (1e-3, &rest)];
+        assert!(
+            read_series(&reference, &frames, &|_| plate.window(&reference), &o)
+                .formed
+                .is_none()
+        );
+    }
+}
