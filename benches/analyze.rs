@@ -6,7 +6,7 @@
 //! `cargo bench --bench analyze` (env `ANALYZE_FRAMES`, `ANALYZE_PARTICLES` to resize).
 use slope::analysis::distance::{bottleneck, wasserstein1};
 use slope::analysis::filtration::{self, FiltrationOptions};
-use slope::analysis::network::{self, ForceThreshold, Links, NetworkOptions};
+use slope::analysis::network::{self, ForceThreshold, Links, NetworkOptions, NodeRule};
 use slope::analysis::region::Region;
 use slope::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
 use slope::record::synthetic::{Synthetic, SyntheticRun};
@@ -81,6 +81,8 @@ fn distances_alone(syn: &Synthetic, pairs: usize) {
         region: Region::everything(),
         links: Links::Contacts,
         threshold: ForceThreshold::None,
+        nodes: NodeRule::Loaded,
+        members: None,
     };
     let barcodes: Vec<Barcode> = (0..=pairs)
         .map(|k| {

@@ -3,7 +3,7 @@
 
 use crate::config::{self, raw::RawPlate, RawScene, Scene};
 use crate::prepare::{self, PrepareOptions};
-use crate::presets::{self, paper};
+use crate::presets::{self, paper, paper::Condition};
 use crate::record::{pb, McapOptions, McapSink, Sink, Topic, TopicSet};
 use crate::replay::{Log, Window};
 use crate::run::{self, RecordPlan};
@@ -41,6 +41,11 @@ pub struct RecordArgs {
     /// Plate position for the paper slope: A, B, C, D or an x such as -62.5mm.
     #[arg(long, allow_hyphen_values = true)]
     pub load_position: Option<String>,
+    /// The paper scene's condition with --load-position: `literal` (Tab. 2 as
+    /// printed, local damping 0.7) or `soil` (bonds weakened and softened by
+    /// the calibrated factor, no local damping; docs/paper-study.md).
+    #[arg(long, default_value = "literal", value_parser = Condition::parse)]
+    pub condition: Condition,
     /// Simulated time to run, e.g. 1s or 200ms (default: the scene's run.duration).
     #[arg(long)]
     pub duration: Option<String>,
@@ -179,7 +184,15 @@ pub fn start_world(
     opts: WorldOptions,
     progress: bool,
 ) -> anyhow::Result<World> {
-    start_world_edited(src, load, duration, opts, progress, &|_| {})
+    start_world_edited(
+        src,
+        load,
+        Condition::Literal,
+        duration,
+        opts,
+        progress,
+        &|_| {},
+    )
 }
 
 /// [`start_world`] with a last edit of the scene (from any source) before it
@@ -187,6 +200,7 @@ pub fn start_world(
 pub fn start_world_edited(
     src: &SourceArgs,
     load: Option<&str>,
+    condition: Condition,
     duration: Option<f64>,
     opts: WorldOptions,
     progress: bool,
@@ -210,7 +224,7 @@ pub fn start_world_edited(
                 .map(|k| (ck.x[k], ck.y[k], paper::RADIUS))
                 .collect();
             raw.plate = Some(plate_for(&pos, x));
-            raw.run.local_damping = paper::LOCAL_DAMPING;
+            condition.apply(&mut raw);
         }
         if let Some(d) = duration {
             raw.run.duration = d;
@@ -219,7 +233,7 @@ pub fn start_world_edited(
         let scene = Scene::resolve(raw)?;
         let mut w = World::restore(scene, &ck, opts)?;
         if load.is_some() {
-            w.set_dt_fraction(paper::LOADING_DT_FRACTION, opts.force_dt)?;
+            w.set_dt_fraction(condition.dt_fraction(), opts.force_dt)?;
         }
         return Ok(w);
     }
@@ -249,13 +263,13 @@ pub fn start_world_edited(
                 .map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k]))
                 .collect();
             raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?));
-            raw.run.local_damping = paper::LOCAL_DAMPING;
+            condition.apply(&mut raw);
             if let Some(d) = duration {
                 raw.run.duration = d;
             }
             edit(&mut raw);
             w = World::restore(Scene::resolve(raw)?, &ck, opts)?;
-            w.set_dt_fraction(paper::LOADING_DT_FRACTION, opts.force_dt)?;
+            w.set_dt_fraction(condition.dt_fraction(), opts.force_dt)?;
             Ok(w)
         }
         "liggghts-slope" => {
@@ -294,12 +308,14 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         contact_events: args.contact_events && topics.contains(Topic::Events),
         ..WorldOptions::default()
     };
-    let mut w = start_world(
+    let mut w = start_world_edited(
         &args.source,
         args.load_position.as_deref(),
+        args.condition,
         duration,
         opts,
         !args.quiet,
+        &|_| {},
     )?;
     if let Some(a) = args.local_damping {
         w.set_local_damping(a)?;

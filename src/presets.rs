@@ -236,6 +236,81 @@ pub mod paper {
     /// at any dt (README, Speed against accuracy).
     pub const LOADING_DT_FRACTION: f64 = 0.7;
 
+    /// The `soil` condition's factor on both bond strengths and both bond
+    /// stiffnesses: the smallest grid value at or above 3 s*, where s* is the
+    /// weakest factor at which five unloaded calibration packings stand
+    /// (docs/paper-study.md, Conditions; `recordings/soil-rule/`).
+    pub const SOIL_BOND_SCALE: f64 = 3e-4;
+
+    /// The two conditions of the paper scene (docs/paper-study.md, Conditions).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum Condition {
+        /// Tab. 1 and Tab. 2 as printed, with Cundall local damping.
+        Literal,
+        /// Bonds (strengths and stiffnesses) × [`SOIL_BOND_SCALE`], no local damping.
+        Soil,
+    }
+
+    impl Condition {
+        /// Both, in the order of the tables.
+        pub const ALL: [Condition; 2] = [Condition::Literal, Condition::Soil];
+
+        /// The name used on the command line and in files.
+        pub fn name(self) -> &'static str {
+            match self {
+                Condition::Literal => "literal",
+                Condition::Soil => "soil",
+            }
+        }
+
+        /// Parses [`name`](Self::name).
+        pub fn parse(text: &str) -> Result<Condition, String> {
+            Self::ALL
+                .into_iter()
+                .find(|c| c.name().eq_ignore_ascii_case(text.trim()))
+                .ok_or_else(|| {
+                    format!("`{text}` is not a condition; use literal (Tab. 2 as printed) or soil")
+                })
+        }
+
+        /// Factor on both bond strengths (σc, τc).
+        pub fn strength_scale(self) -> f64 {
+            match self {
+                Condition::Literal => 1.0,
+                Condition::Soil => SOIL_BOND_SCALE,
+            }
+        }
+
+        /// Factor on both bond stiffnesses (Sn, St).
+        pub fn stiffness_scale(self) -> f64 {
+            self.strength_scale()
+        }
+
+        /// Cundall local damping of the loading phase.
+        pub fn local_damping(self) -> f64 {
+            match self {
+                Condition::Literal => LOCAL_DAMPING,
+                Condition::Soil => 0.0,
+            }
+        }
+
+        /// Time step of the loading phase as a fraction of the condition's own limit.
+        pub fn dt_fraction(self) -> f64 {
+            LOADING_DT_FRACTION
+        }
+
+        /// Applies the condition to a paper scene: bonds and damping.
+        pub fn apply(self, raw: &mut crate::config::raw::RawScene) {
+            if let Some(b) = raw.bonds.as_mut() {
+                b.normal_strength *= self.strength_scale();
+                b.shear_strength *= self.strength_scale();
+                b.normal_stiffness *= self.stiffness_scale();
+                b.shear_stiffness *= self.stiffness_scale();
+            }
+            raw.run.local_damping = self.local_damping();
+        }
+    }
+
     /// Load position by name.
     pub fn load_position(name: &str) -> Option<f64> {
         LOAD_POSITIONS

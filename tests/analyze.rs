@@ -4,7 +4,7 @@
 use slope::analysis::distance::{bottleneck, wasserstein1};
 use slope::analysis::filtration::{self, Filtration, FiltrationOptions};
 use slope::analysis::indicators::{dim_stats, Grid};
-use slope::analysis::network::{self, ForceThreshold, Links, Network, NetworkOptions};
+use slope::analysis::network::{self, ForceThreshold, Links, Network, NetworkOptions, NodeRule};
 use slope::analysis::region::Region;
 use slope::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
 use slope::record::synthetic::{Rng, Synthetic, SyntheticRun};
@@ -70,6 +70,8 @@ fn node_rule_on_a_hand_made_frame() {
         region: region(-1.0, 2.5, -1.0, 1.0),
         links,
         threshold,
+        nodes: NodeRule::Loaded,
+        members: None,
     };
     // contacts: links 0-1 (2 N) and 2-3 (4 N; 3 outside). Nodes 0, 1, 2; edge 0-1 only.
     let n = network::build(&f, &radius, &opts(Links::Contacts, ForceThreshold::None));
@@ -108,6 +110,7 @@ fn force_filtration_on_a_known_graph() {
         strongest: vec![4.0, 4.0, 2.0, 1.0],
         edges: vec![(0, 1, 4.0), (1, 2, 2.0), (2, 3, 1.0), (0, 3, 1.0)],
         cut: 0.0,
+        region_particles: 4,
     };
     let g = filtration::force_graph(&net);
     assert_eq!(g.vertex_birth, vec![-2.0, -2.0, -1.0, -0.5]);

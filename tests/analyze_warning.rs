@@ -1,12 +1,15 @@
 //! The early-warning rule on synthetic indicator series with a known onset
 //! (it must fire at the onset, by the right indicator) and without one (it
 //! must stay quiet), including a region that loses nodes as it loosens.
+use slope::analysis::baseline::FailureOnset;
 use slope::analysis::indicators::{DimStats, Indicators};
 use slope::analysis::warning::{evaluate, WarningRule};
 use slope::record::synthetic::Rng;
 
 const FRAMES: usize = 100;
 const DT: f64 = 0.01;
+/// The slope starts to fail at 0.2 s: 20 baseline frames.
+const BASELINE_END: f64 = 0.195;
 
 /// Roughly normal noise with unit standard deviation (sum of three uniforms).
 fn noise(rng: &mut Rng) -> f64 {
@@ -66,7 +69,7 @@ fn series(seed: u64, onset: impl Fn(usize, &mut (usize, f64, f64, usize))) -> Ve
 fn no_onset_no_trigger() {
     for seed in 0..200 {
         let s = series(seed, |_, _| {});
-        let w = evaluate(&s, &WarningRule::default());
+        let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(BASELINE_END));
         assert!(w.note.is_none(), "{:?}", w.note);
         assert_eq!(w.trigger_time, None, "seed {seed}: {}", w.line());
     }
@@ -83,7 +86,7 @@ fn h0_bars_lengthening_fire_at_the_onset_even_as_nodes_leave() {
                 v.0 = v.0.saturating_sub(5 * (k - 59));
             }
         });
-        let w = evaluate(&s, &WarningRule::default());
+        let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(BASELINE_END));
         let t = w
             .trigger_time
             .unwrap_or_else(|| panic!("seed {seed}: {}", w.line()));
@@ -106,7 +109,7 @@ fn h0_bars_spreading_fire_at_the_step() {
                 v.2 += 0.06;
             }
         });
-        let w = evaluate(&s, &WarningRule::default());
+        let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(BASELINE_END));
         assert_eq!(w.trigger_time, Some(50.0 * DT), "seed {seed}: {}", w.line());
         assert_eq!(w.fired, vec!["h0_sd_death".to_string()]);
     }
@@ -120,7 +123,7 @@ fn large_h1_pores_appearing_fire_when_they_appear() {
                 v.3 = 6 + k % 3;
             }
         });
-        let w = evaluate(&s, &WarningRule::default());
+        let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(BASELINE_END));
         assert_eq!(w.trigger_time, Some(70.0 * DT), "seed {seed}: {}", w.line());
         assert_eq!(w.fired, vec!["h1_death_gt_1.5".to_string()]);
     }
@@ -135,18 +138,63 @@ fn a_single_frame_excursion_does_not_fire() {
             v.3 = 20;
         }
     });
-    let w = evaluate(&s, &WarningRule::default());
+    let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(BASELINE_END));
     assert_eq!(w.trigger_time, None, "{}", w.line());
 }
 
 #[test]
 fn too_short_a_window_is_not_evaluated() {
     let s = series(1, |_, _| {});
-    let w = evaluate(&s[..7], &WarningRule::default());
+    let w = evaluate(&s[..7], &WarningRule::default(), &FailureOnset::at(0.05));
     assert!(w.trigger_time.is_none());
     assert!(
         w.note.as_deref().unwrap_or("").contains("longer window"),
         "{:?}",
         w.note
     );
+}
+
+#[test]
+fn a_failure_before_five_frames_leaves_no_baseline() {
+    // the onset of H1 pores at frame 70 would fire, but the slope started to
+    // fail at 0.04 s: 4 frames of baseline are no baseline, and no lead
+    let s = series(1, |k, v| {
+        if k >= 70 {
+            v.3 = 8;
+        }
+    });
+    let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(0.035));
+    assert_eq!(
+        (w.trigger_time, w.baseline_frames),
+        (None, 4),
+        "{}",
+        w.line()
+    );
+    assert!(
+        w.note.as_deref().unwrap_or("").starts_with("no baseline"),
+        "{:?}",
+        w.note
+    );
+    // 5 frames are enough
+    let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(0.045));
+    assert_eq!(
+        (w.trigger_time, w.baseline_frames),
+        (Some(0.7), 5),
+        "{}",
+        w.line()
+    );
+}
+
+#[test]
+fn the_baseline_ends_where_the_failure_starts() {
+    // a step at frame 30 inside a fraction-of-frames baseline would be hidden
+    // in it; with the failure starting at 0.3 s it is caught
+    let s = series(2, |k, v| {
+        if k >= 30 {
+            v.3 = 9;
+        }
+    });
+    let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(0.295));
+    assert_eq!(w.trigger_time, Some(0.3), "{}", w.line());
+    assert_eq!(w.baseline_frames, 30);
 }

@@ -1,10 +1,13 @@
-//! `slope-sim study` orchestration (issue 7): a tiny study of two positions
-//! from the committed packed slope writes the report files, one table row per
-//! position with the paper's angles, cells taken from each position's own
-//! kinematics and analysis outputs, and a page whose every image exists.
-//! Plus the errors a user meets first (unknown letter, unwritable DIR, bad --from).
+//! `slope-sim study paper` through its own code path: a tiny study of one
+//! packing (both conditions, two positions, a few ms) writes every report
+//! file, one row per run whose cells come from the run's own outputs, and a
+//! page whose every image exists; a tiny ensemble (two packings) writes the
+//! summary's statistics and claims, and is resumed without running again;
+//! the errors a user meets first.
 
-use slope::study::run::{parse_positions, run_study, StudyOptions};
+use slope::presets::paper::Condition;
+use slope::study::ensemble::{parse_positions, run_study, StudyOptions};
+use slope::study::row::RunRow;
 use slope::study::StudyError;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -15,138 +18,217 @@ fn packed() -> PathBuf {
 
 fn options(out: &Path, positions: &str) -> StudyOptions {
     StudyOptions {
+        conditions: Condition::ALL.to_vec(),
+        seeds: None,
+        from: Some(packed()),
         positions: parse_positions(positions).unwrap(),
         duration: 4e-3,
         frame_interval: 0.5e-3,
-        from: Some(packed()),
+        smooth: 1e-3,
         out: out.to_path_buf(),
-        threads: 1,
         jobs: 2,
-        smooth: None,
-        every: 1,
         progress: false,
         command: "test".into(),
     }
 }
 
-fn csv_rows(text: &str) -> Vec<std::collections::HashMap<String, String>> {
-    // The notes column may be quoted with commas inside; it is the last one.
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    lines
-        .map(|l| {
-            let (head, notes) = match l.find(",\"") {
-                Some(k) => (&l[..k], l[k + 1..].to_string()),
-                None => {
-                    let k = l.rfind(',').unwrap();
-                    (&l[..k], l[k + 1..].to_string())
-                }
-            };
-            let mut f: Vec<String> = head.split(',').map(String::from).collect();
-            f.push(notes);
-            assert_eq!(f.len(), header.len(), "{l}");
-            header.iter().cloned().zip(f).collect()
-        })
-        .collect()
+fn read_json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(
+        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+    )
+    .unwrap()
 }
 
 #[test]
-fn tiny_study_writes_a_row_per_position_with_the_papers_angles() {
+fn tiny_study_of_one_packing_writes_a_row_per_run() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("study");
     let report = run_study(&options(&out, "B,D"), &AtomicBool::new(false)).unwrap();
     for f in [
         "index.html",
-        "summary.csv",
+        "rows.csv",
         "summary.md",
-        "study.json",
-        "E_velocity.svg",
+        "summary.json",
+        "angles.svg",
+        "jobs.txt",
+        "jobs.json",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    for p in ["B", "D"] {
-        for f in [
-            "run.mcap",
-            "kinematics/kinematics.json",
-            "analysis/summary.json",
-        ] {
-            assert!(out.join(p).join(f).is_file(), "{p}/{f} missing");
-        }
-    }
-    assert_eq!(report.rows.len(), 2);
+    assert_eq!(report.rows.len(), 4, "2 conditions x 2 positions");
     assert!(report.failures().is_empty(), "{:?}", report.failures());
-
-    let rows = csv_rows(&std::fs::read_to_string(out.join("summary.csv")).unwrap());
-    assert_eq!(rows.len(), 2, "one row per position");
-    assert_eq!(rows[0]["position"], "B");
-    assert_eq!(rows[1]["position"], "D");
-    // The paper (§3.3): 40° at B, no slip surface at D.
-    assert_eq!(rows[0]["paper_angle_deg"], "40");
-    assert_eq!(rows[0]["paper_slip_surface"], "true");
-    assert_eq!(rows[1]["paper_angle_deg"], "");
-    assert_eq!(rows[1]["paper_slip_surface"], "false");
-    assert_eq!(rows[0]["x_m"].parse::<f64>().unwrap(), -0.0625);
-    assert_eq!(rows[1]["x_m"].parse::<f64>().unwrap(), -0.0825);
-
-    // The cells come from each position's own outputs.
-    for (row, p) in rows.iter().zip(["B", "D"]) {
-        let kin: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out.join(p).join("kinematics/kinematics.json")).unwrap(),
-        )
-        .unwrap();
-        let no_slip = kin["slip"]["no_slip_surface"].as_bool() == Some(true);
-        assert_eq!(row["slip_surface"], (!no_slip).to_string(), "{p}");
-        if !no_slip {
-            let a: f64 = row["slip_angle_deg"].parse().unwrap();
-            assert_eq!(a, kin["slip"]["angle_deg"].as_f64().unwrap());
+    for c in ["literal", "soil"] {
+        for p in ["B", "D"] {
+            let dir = out.join("runs").join(c).join(p);
+            for f in [
+                "run.mcap",
+                "row.json",
+                "kinematics/kinematics.json",
+                "analysis/summary.json",
+            ] {
+                assert!(dir.join(f).is_file(), "{c}/{p}/{f} missing");
+            }
+            // the row's cells are the run's own outputs
+            let row: RunRow = serde_json::from_value(read_json(&dir.join("row.json"))).unwrap();
+            let kin = read_json(&dir.join("kinematics/kinematics.json"));
+            assert_eq!(
+                row.class.as_deref(),
+                kin["mechanism"]["final"]["class"].as_str()
+            );
+            assert_eq!(row.bonds_broken, kin["bonds"]["broken"].as_u64());
+            assert_eq!(
+                row.e_grains,
+                kin["monitor"]["tagged"]["grains"]
+                    .as_u64()
+                    .map(|n| n as usize)
+            );
+            assert!(
+                row.e_grains.unwrap() >= 5,
+                "E holds {:?} grains",
+                row.e_grains
+            );
+            let an = read_json(&dir.join("analysis/summary.json"));
+            assert_eq!(row.warning_s, an["early_warning"]["trigger_time"].as_f64());
+            assert_eq!((row.condition.as_str(), row.position.as_str()), (c, p));
         }
-        assert_eq!(
-            row["bonds_broken"].parse::<u64>().unwrap(),
-            kin["bonds"]["broken"].as_u64().unwrap()
-        );
-        match kin["monitor"]["upward_peak"]["time_s"].as_f64() {
-            Some(t) => assert_eq!(row["e_up_peak_s"].parse::<f64>().unwrap(), t),
-            None => assert_eq!(row["e_up_peak_s"], ""),
-        }
-        let an: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out.join(p).join("analysis/summary.json")).unwrap(),
-        )
-        .unwrap();
-        match an["early_warning"]["trigger_time"].as_f64() {
-            Some(t) => assert_eq!(row["warning_trigger_s"].parse::<f64>().unwrap(), t),
-            None => assert_eq!(row["warning_trigger_s"], ""),
-        }
-        assert_eq!(row["run_status"], "complete");
     }
-
-    // Markdown: header, rule, two rows with the paper's column.
-    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    let table: Vec<&str> = md.lines().take_while(|l| l.starts_with('|')).collect();
-    assert_eq!(table.len(), 4, "{md}");
+    let rows = std::fs::read_to_string(out.join("rows.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 5, "{rows}");
+    // one packing: the summary says it is one draw
+    assert!(std::fs::read_to_string(out.join("summary.md"))
+        .unwrap()
+        .starts_with("One packing"));
+    assert_eq!(read_json(&out.join("summary.json"))["one_draw"], true);
+    // the soil condition ran with no local damping and weaker bonds
+    let soil = slope::replay::Log::open(out.join("runs/soil/B/run.mcap")).unwrap();
+    let lit = slope::replay::Log::open(out.join("runs/literal/B/run.mcap")).unwrap();
+    let (bs, bl) = (soil.scene().bonds.unwrap(), lit.scene().bonds.unwrap());
     assert!(
-        table[2].starts_with("| B (-62.5 mm) |") && table[2].contains("| 40° |"),
-        "{md}"
+        (bs.normal_strength / bl.normal_strength - slope::presets::paper::SOIL_BOND_SCALE).abs()
+            < 1e-12
     );
     assert!(
-        table[3].starts_with("| D (-82.5 mm) |") && table[3].contains("| none |"),
-        "{md}"
+        (bs.normal_stiffness / bl.normal_stiffness - slope::presets::paper::SOIL_BOND_SCALE).abs()
+            < 1e-12
+    );
+    assert!(
+        lit.scene().scene_toml.contains("local_damping = 0.7"),
+        "literal runs with local damping"
+    );
+    assert!(
+        !soil.scene().scene_toml.contains("local_damping"),
+        "soil runs undamped (0 is not written)"
     );
 
-    // The page: a table row per position, and every image it shows exists.
+    // the page: every image it shows exists
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
-    assert_eq!(html.matches("<tr><td>").count(), 2);
     let srcs: Vec<&str> = html
         .split("<img src=\"")
         .skip(1)
         .map(|s| &s[..s.find('"').unwrap()])
         .collect();
-    assert!(srcs.len() > 10, "{} images", srcs.len());
+    assert!(srcs.len() > 20, "{} images", srcs.len());
     for s in &srcs {
         assert!(out.join(s).is_file(), "{s} is linked but missing");
     }
-    for p in ["B/kinematics/monitor_E.svg", "D/analysis/indicators.svg"] {
+    for p in [
+        "angles.svg",
+        "runs/literal/B/kinematics/mechanism_final.svg",
+        "runs/soil/D/analysis/indicators.svg",
+    ] {
         assert!(srcs.contains(&p), "{p} not on the page");
     }
+}
+
+#[test]
+fn tiny_ensemble_writes_statistics_and_claims_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ens");
+    // two "packings": copies of the committed one (the prepare jobs find them)
+    std::fs::create_dir_all(out.join("packings")).unwrap();
+    for s in [1, 2] {
+        std::fs::copy(
+            packed(),
+            out.join("packings").join(format!("seed-{s}.mcap")),
+        )
+        .unwrap();
+    }
+    let mut o = options(&out, "A,D");
+    o.from = None;
+    o.seeds = Some(vec![1, 2]);
+    o.conditions = vec![Condition::Soil];
+    let first = run_study(&o, &AtomicBool::new(false)).unwrap();
+    assert_eq!((first.rows.len(), first.ran), (4, 4));
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["one_draw"], false);
+    let c = &s["summaries"][0];
+    assert_eq!(
+        (
+            c["condition"].as_str(),
+            c["runs"].as_u64(),
+            c["packings"].as_u64()
+        ),
+        (Some("soil"), Some(4), Some(2))
+    );
+    let positions: Vec<&str> = c["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["position"].as_str().unwrap())
+        .collect();
+    assert_eq!(positions, ["A", "D"]);
+    for p in c["positions"].as_array().unwrap() {
+        assert_eq!(p["face_slip"]["n"], 2);
+        assert!(
+            p["face_slip"]["ci"].is_array(),
+            "a Wilson interval for every rate"
+        );
+    }
+    let claims: Vec<&str> = c["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["claim"].as_str().unwrap())
+        .collect();
+    assert!(
+        claims.contains(&"no slip surface at D")
+            && claims.contains(&"the topology warns before the slip"),
+        "{claims:?}"
+    );
+    for v in c["claims"].as_array().unwrap() {
+        // two packings are fewer than a verdict needs
+        assert_eq!(v["verdict"], "not resolved", "{v}");
+    }
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.starts_with("| claim | soil |"), "{md}");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        html.contains("The paper&#39;s claims") || html.contains("The paper's claims"),
+        "claims on the page"
+    );
+    // the manifest lists every job as a command
+    let jobs = std::fs::read_to_string(out.join("jobs.txt")).unwrap();
+    assert_eq!(
+        jobs.lines()
+            .filter(|l| l.starts_with("slope-sim study job "))
+            .count(),
+        4
+    );
+    assert_eq!(
+        jobs.lines()
+            .filter(|l| l.starts_with("slope-sim prepare "))
+            .count(),
+        2
+    );
+    // resumed: nothing runs again, the same rows and summary
+    let rows_before = std::fs::read_to_string(out.join("rows.csv")).unwrap();
+    let again = run_study(&o, &AtomicBool::new(false)).unwrap();
+    assert_eq!(again.ran, 0);
+    assert_eq!(again.rows, first.rows);
+    assert_eq!(
+        std::fs::read_to_string(out.join("rows.csv")).unwrap(),
+        rows_before
+    );
 }
 
 #[test]

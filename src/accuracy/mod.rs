@@ -209,6 +209,7 @@ fn build_world(
     let mut w = start_world_edited(
         &source(a),
         Some(&a.load_position),
+        crate::presets::paper::Condition::Literal,
         Some(duration),
         opts,
         false,

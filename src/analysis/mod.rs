@@ -9,6 +9,7 @@
 //! - [`indicators`]: per-frame summaries (counts, total persistence, entropy,
 //!   Betti curves, distance to the previous frame).
 //! - [`baseline`]: when the slope starts to fail, which ends the warning's baseline.
+//! - [`levels`]: how many separate groups an H0 barcode's deaths form (Fig. 6).
 //! - [`warning`]: the early-warning rule over the indicator time series.
 //! - [`figures`]: SVG figures (barcodes, Betti heat map, network, time series).
 //! - [`run`]: streaming, parallel analysis of a window into an output directory.
@@ -21,6 +22,7 @@ mod error;
 pub mod figures;
 pub mod filtration;
 pub mod indicators;
+pub mod levels;
 pub mod network;
 mod network_simplex;
 pub mod region;

@@ -1,53 +1,230 @@
-//! `slope-sim study paper [--positions A,B,C,D] [--duration T] [--from LOG] --out DIR`.
+//! `slope-sim study paper|soil-rule|job`: the arguments, turned into the
+//! option structs of [`super::ensemble`], [`super::soil_rule`] and [`super::job`].
 
-use super::run::{parse_positions, run_study, StudyOptions, StudyReport};
+use super::ensemble::{parse_positions, run_study, StudyOptions, StudyReport};
+use super::job::{run_job, RunJob};
 use super::StudyError;
+use crate::presets::paper::Condition;
 use crate::units::parse_time;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Arguments of `slope-sim study`.
+/// Arguments of `slope-sim study paper`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct StudyArgs {
+    /// Conditions: `literal` (Tab. 2 as printed), `soil` (docs/paper-study.md), or `both`.
+    #[arg(long, default_value = "literal")]
+    pub condition: String,
+    /// Rain seeds of an ensemble of packings, e.g. 1..15 or 1,4,9 (each prepared into
+    /// OUT/packings/). Without it: the one packing of --from (or seed 1, prepared), one draw.
+    #[arg(long)]
+    pub seeds: Option<String>,
     /// Load positions, comma separated, in the order to run them.
     #[arg(long, default_value = "A,B,C,D")]
     pub positions: String,
-    /// Simulated loading time per position, e.g. 1s (the paper's) or 20ms.
+    /// Simulated loading time per run, e.g. 1s (the paper's) or 0.3s.
     #[arg(long, default_value = "1s")]
     pub duration: String,
     /// Time between recorded frames.
     #[arg(long, default_value = "1ms")]
     pub frame_interval: String,
-    /// Start every position from this packed log (`slope-sim prepare`'s
-    /// output, e.g. recordings/paper-packed/packed.mcap) instead of preparing
-    /// the slope first (about 30 s).
-    #[arg(long)]
+    /// Without --seeds: start every run from this packed log (`slope-sim prepare`'s output,
+    /// e.g. recordings/paper-packed/packed.mcap) instead of preparing one.
+    #[arg(long, conflicts_with = "seeds")]
     pub from: Option<PathBuf>,
-    /// Output directory: index.html, summary.csv, summary.md, study.json and
-    /// one folder per position (log, kinematics, analysis).
+    /// Output directory: index.html, rows.csv, summary.md, summary.json, angles.svg,
+    /// jobs.txt, and runs/ (each run's log, kinematics, analysis and row).
     #[arg(long, short)]
     pub out: PathBuf,
-    /// Threads of each recording (results are identical for any count; 1 is
-    /// the fastest on 2 cores, see the README's benchmarks).
-    #[arg(long, default_value_t = 1)]
-    pub threads: usize,
-    /// Positions recorded at once. Default with 1 thread: all of them, and
-    /// the cores are shared among them, so the study takes its total CPU
-    /// time over the cores however long each run turns out to be (a run the
-    /// watchdog stops early frees its share at once). With more threads:
-    /// the cores divided by --threads (a thread team must not share a core).
+    /// Jobs at once, one thread each (default: one per core). Finished jobs are not run again.
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Moving-average window of E's y-velocity for its peaks, e.g. 10ms (default: the raw frames).
-    #[arg(long)]
-    pub smooth: Option<String>,
-    /// Analyse every Nth recorded frame.
-    #[arg(long, default_value_t = 1)]
-    pub every: usize,
-    /// No progress bar and no table on standard output.
+    /// Moving average of E's y-velocity for its peaks.
+    #[arg(long, default_value = "5ms")]
+    pub smooth: String,
+    /// No progress bar and no summary on standard output.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// Arguments of `slope-sim study job`: one run of a study (the command its
+/// manifest lists; the local runner executes the same job).
+#[derive(Debug, Clone, clap::Args)]
+pub struct JobArgs {
+    /// `literal` or `soil`.
+    #[arg(long, value_parser = Condition::parse)]
+    pub condition: Condition,
+    /// Rain seed of the packing (recorded in the row).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Load position, A–D.
+    #[arg(long)]
+    pub position: String,
+    /// The packed log the run starts from.
+    #[arg(long)]
+    pub packing: PathBuf,
+    /// Simulated loading time.
+    #[arg(long)]
+    pub duration: String,
+    /// Time between recorded frames.
+    #[arg(long, default_value = "1ms")]
+    pub frame_interval: String,
+    /// Moving average of E's y-velocity for its peaks.
+    #[arg(long, default_value = "5ms")]
+    pub smooth: String,
+    /// The run's directory (run.mcap, kinematics/, analysis/, row.json).
+    #[arg(long)]
+    pub dir: PathBuf,
+}
+
+fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
+    parse_time(text).map_err(|reason| StudyError::BadOption {
+        option,
+        text: text.to_string(),
+        reason,
+    })
+}
+
+/// The conditions of `--condition`.
+pub fn parse_conditions(text: &str) -> Result<Vec<Condition>, StudyError> {
+    if text.trim().eq_ignore_ascii_case("both") {
+        return Ok(Condition::ALL.to_vec());
+    }
+    let mut out = Vec::new();
+    for item in text.split(',') {
+        let c = Condition::parse(item).map_err(|reason| StudyError::BadOption {
+            option: "--condition",
+            text: text.to_string(),
+            reason,
+        })?;
+        if !out.contains(&c) {
+            out.push(c);
+        }
+    }
+    Ok(out)
+}
+
+/// The options of a study from its arguments (checked).
+pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyError> {
+    let seeds = a
+        .seeds
+        .as_deref()
+        .map(parse_seeds)
+        .transpose()
+        .map_err(|reason| StudyError::BadOption {
+            option: "--seeds",
+            text: a.seeds.clone().unwrap_or_default(),
+            reason,
+        })?;
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let o = StudyOptions {
+        conditions: parse_conditions(&a.condition)?,
+        seeds,
+        from: a.from.clone(),
+        positions: parse_positions(&a.positions)?,
+        duration: time("--duration", &a.duration)?,
+        frame_interval: time("--frame-interval", &a.frame_interval)?,
+        smooth: time("--smooth", &a.smooth)?,
+        out: a.out.clone(),
+        jobs: a.jobs.unwrap_or(cores).max(1),
+        progress: !a.quiet,
+        command,
+    };
+    o.validate()?;
+    Ok(o)
+}
+
+/// Runs `slope-sim study paper`, then prints the summary. Fails (after
+/// writing the report) when a run did not run through.
+pub fn run(a: &StudyArgs, command: String) -> anyhow::Result<StudyReport> {
+    let opts = options(a, command)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let s = stop.clone();
+        // Installed once per process; a second call (tests) keeps the first.
+        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    }
+    let report = run_study(&opts, &stop)?;
+    if !a.quiet {
+        if let Ok(md) = std::fs::read_to_string(opts.out.join("summary.md")) {
+            print!("{md}");
+        }
+        println!(
+            "{} runs ({} run now) in {:.1} s; wrote {}",
+            report.rows.len(),
+            report.ran,
+            report.wall_s,
+            opts.out.join("index.html").display()
+        );
+    }
+    if report.interrupted {
+        anyhow::bail!(
+            "interrupted; the report of the runs finished so far is in {} (run the same command again to go on)",
+            opts.out.join("index.html").display()
+        );
+    }
+    let failed = report.failures();
+    if !failed.is_empty() {
+        let what: Vec<String> = failed
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} {} {}: {}",
+                    r.condition,
+                    r.seed.map_or("-".into(), |s| s.to_string()),
+                    r.position,
+                    r.run_status
+                )
+            })
+            .collect();
+        anyhow::bail!(
+            "the report is written ({}), but {} run(s) did not run through: {}",
+            opts.out.join("index.html").display(),
+            failed.len(),
+            what.join(" | ")
+        );
+    }
+    Ok(report)
+}
+
+/// Runs `slope-sim study job`: one run into its directory.
+pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
+    let j = RunJob {
+        condition: a.condition.name().into(),
+        seed: a.seed,
+        position: a.position.to_ascii_uppercase(),
+        packing: a.packing.clone(),
+        duration_s: time("--duration", &a.duration)?,
+        frame_interval_s: time("--frame-interval", &a.frame_interval)?,
+        smooth_s: time("--smooth", &a.smooth)?,
+        dir: a.dir.clone(),
+    };
+    parse_positions(&j.position)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let s = stop.clone();
+        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    }
+    let row = run_job(&j, &stop)?;
+    eprintln!(
+        "{}: {} | {} | {}",
+        j.dir.display(),
+        row.run_status,
+        row.class.as_deref().unwrap_or("n/a"),
+        row.angle_deg
+            .map_or("no face slip".into(), |a| format!("{a:.1}°"))
+    );
+    if !row.ok() {
+        anyhow::bail!(
+            "the run did not run through: {} {}",
+            row.run_status,
+            row.problems.join("; ")
+        );
+    }
+    Ok(())
 }
 
 /// Parses `--seeds`: a range `a..b` (inclusive) or a comma list, e.g.
@@ -136,98 +313,6 @@ pub fn run_soil_rule(a: &SoilRuleArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Positions at once by default: all of them on one thread each (the cores
-/// are shared), else one team per group of `threads` cores.
-fn default_jobs(threads: usize, positions: usize) -> usize {
-    if threads == 1 {
-        return positions.max(1);
-    }
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    (cores / threads).max(1)
-}
-
-fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
-    parse_time(text).map_err(|reason| StudyError::BadOption {
-        option,
-        text: text.to_string(),
-        reason,
-    })
-}
-
-/// The options of a study from its arguments (checked).
-pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyError> {
-    let positions = parse_positions(&a.positions)?;
-    let o = StudyOptions {
-        jobs: a
-            .jobs
-            .unwrap_or_else(|| default_jobs(a.threads.max(1), positions.len())),
-        positions,
-        duration: time("--duration", &a.duration)?,
-        frame_interval: time("--frame-interval", &a.frame_interval)?,
-        from: a.from.clone(),
-        out: a.out.clone(),
-        threads: a.threads.max(1),
-        smooth: a
-            .smooth
-            .as_deref()
-            .map(|s| time("--smooth", s))
-            .transpose()?,
-        every: a.every.max(1),
-        progress: !a.quiet,
-        command,
-    };
-    o.validate()?;
-    Ok(o)
-}
-
-/// Runs `slope-sim study`: the study, then the table on stdout. Fails
-/// (after writing the report) when a position's recording or analysis failed.
-pub fn run(a: &StudyArgs, command: String) -> anyhow::Result<StudyReport> {
-    let opts = options(a, command)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let s = stop.clone();
-        // Installed once per process; a second call (tests) keeps the first.
-        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
-    }
-    let report = run_study(&opts, &stop)?;
-    if !a.quiet {
-        print!("{}", super::table::to_markdown(&report.rows));
-        println!(
-            "study of {} position(s) in {:.1} s; wrote {}",
-            report.rows.len(),
-            report.wall_s,
-            opts.out.join("index.html").display()
-        );
-    }
-    let failed = report.failures();
-    if !failed.is_empty() {
-        let what: Vec<String> = failed
-            .iter()
-            .map(|r| {
-                let mut n = r.notes();
-                n.retain(|x| !x.starts_with("no slip surface") && !x.starts_with("early warning"));
-                format!("{}: {}", r.position, n.join("; "))
-            })
-            .collect();
-        anyhow::bail!(
-            "the report is written ({}), but {} position(s) did not run through: {}",
-            opts.out.join("index.html").display(),
-            failed.len(),
-            what.join(" | ")
-        );
-    }
-    if report.interrupted {
-        anyhow::bail!(
-            "interrupted; the report of the positions run so far is in {}",
-            opts.out.join("index.html").display()
-        );
-    }
-    Ok(report)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -246,21 +331,16 @@ mod tests {
     }
 
     #[test]
-    fn defaults_are_the_papers_study() {
+    fn defaults_are_the_papers_study_on_one_packing() {
         let o = parse(&[]).unwrap();
         let letters: Vec<&str> = o.positions.iter().map(|p| p.letter.as_str()).collect();
         assert_eq!(letters, ["A", "B", "C", "D"]);
-        assert_eq!(o.duration, 1.0);
-        assert_eq!(o.frame_interval, 1e-3);
-        assert!(o.from.is_none());
-        // One thread each: every position at once, the cores shared.
-        assert_eq!((o.threads, o.jobs), (1, 4));
-        assert_eq!(parse(&["--positions", "B,D"]).unwrap().jobs, 2);
-        assert_eq!(parse(&["--jobs", "1"]).unwrap().jobs, 1);
-        let cores = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1);
-        assert_eq!(parse(&["--threads", "2"]).unwrap().jobs, (cores / 2).max(1));
+        assert_eq!((o.duration, o.frame_interval, o.smooth), (1.0, 1e-3, 5e-3));
+        assert_eq!(o.conditions, vec![Condition::Literal]);
+        assert!(o.from.is_none() && o.seeds.is_none());
+        let o = parse(&["--condition", "both", "--seeds", "3..5", "--jobs", "1"]).unwrap();
+        assert_eq!(o.conditions, Condition::ALL.to_vec());
+        assert_eq!((o.seeds, o.jobs), (Some(vec![3, 4, 5]), 1));
     }
 
     #[test]
@@ -273,5 +353,11 @@ mod tests {
         assert!(e.to_string().starts_with("--frame-interval"), "{e}");
         let e = parse(&["--positions", "B,X"]).unwrap_err();
         assert!(e.to_string().contains("`X`"), "{e}");
+        let e = parse(&["--condition", "rock"]).unwrap_err();
+        assert!(e.to_string().starts_with("--condition"), "{e}");
+        let e = parse(&["--seeds", "5..3"]).unwrap_err();
+        assert!(e.to_string().starts_with("--seeds"), "{e}");
+        assert_eq!(parse_seeds("1,3,2").unwrap(), vec![1, 3, 2]);
+        assert!(parse_seeds("1,1").is_err() && parse_seeds("x").is_err());
     }
 }

@@ -1,23 +1,29 @@
-//! The paper's study (`slope-sim study paper`, issue 7): the plate at the
-//! load positions A–D of Zhang et al. §3.3, each recorded from the same
-//! packed slope, analysed, and gathered into one report.
+//! The paper's study (`slope-sim study paper`): conditions × packings ×
+//! the load positions A–D of Zhang et al. §3.3, every run an independent
+//! job, read the same way, gathered into statistics, the paper's claims with
+//! verdicts, and one report.
 //!
 //! One concept per module:
-//! - [`run`]: the orchestration (prepare or reuse a packed log, record every
-//!   position, kinematics and analysis in-process, one progress bar).
-//! - [`table`]: one row per position, with the paper's angles; CSV and Markdown.
-//! - [`html`]: `index.html` with the table and every figure, linked relative
-//!   to the study directory.
-//! - [`figures`]: E's y-velocity at every position on one plot (Fig. 4).
+//! - [`ensemble`]: the plan (packings, runs), the manifest, the local runner.
+//! - [`job`]: one job: prepare a packing, or record, read and reduce a run to its row.
+//! - [`row`]: one run's readings; CSV.
+//! - [`stats`]: means, bootstrap and Wilson intervals, binomial tails,
+//!   Spearman with a permutation test, Kolmogorov–Smirnov.
+//! - [`summary`]: per-condition statistics and the claims table with its verdict rules.
+//! - [`report`], [`html`], [`figures`]: the files and the page.
 //! - [`soil_rule`]: the `soil` condition's calibration (unloaded standing runs).
-//! - [`cli`]: the subcommand's arguments.
+//! - [`cli`]: the subcommands' arguments.
 
 pub mod cli;
+pub mod ensemble;
 mod error;
 pub mod figures;
 pub mod html;
-pub mod run;
+pub mod job;
+pub mod report;
+pub mod row;
 pub mod soil_rule;
-pub mod table;
+pub mod stats;
+pub mod summary;
 
 pub use error::{Cause, StudyError};

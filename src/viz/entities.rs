@@ -168,6 +168,7 @@ mod tests {
             strongest: vec![1.0; 3],
             edges: vec![(0, 1, 1.0), (1, 2, 5.0), (0, 2, 1.5)],
             cut: 1.0,
+            region_particles: 3,
         };
         let e = force_chains(&net, 1.0, 0.002, timestamp(5).unwrap());
         assert_eq!(e.lines.len(), 2, "classes [1,2) and [4,8)");

@@ -1,0 +1,398 @@
+//! A study: conditions × packings × load positions, each run an independent
+//! one-thread job, `jobs` at a time. The plan is written as a manifest
+//! (`jobs.json`, and `jobs.txt` with one exact `slope-sim` command per job);
+//! the local runner executes the same jobs, so a local and a scheduled study
+//! cannot drift apart. A job whose row is written and whose log opens is not
+//! run again. Then every row is collected into one summary, the claims
+//! table and `index.html`.
+//!
+//! Layout of DIR: `packings/seed-N.mcap`, `runs/<condition>/seed-N/<P>/`
+//! (or `runs/<condition>/<P>/` for the one packing of `--from`),
+//! `rows.csv`, `summary.json`, `summary.md`, `angles.svg`, `index.html`.
+
+use super::job::{run_job, run_prepare, Job, RunJob};
+use super::report;
+use super::row::RunRow;
+use super::StudyError;
+use crate::presets::paper::{self, Condition};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// A load position of the paper.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Position {
+    /// Letter, `A`–`D`.
+    pub letter: String,
+    /// Plate centre, m.
+    pub x_m: f64,
+}
+
+fn valid_positions() -> String {
+    paper::LOAD_POSITIONS
+        .iter()
+        .map(|(l, x)| format!("{l} (x = {:.1} mm)", x * 1e3))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Parses `--positions`: comma-separated letters, case-insensitive, each at
+/// most once, in the order given.
+pub fn parse_positions(text: &str) -> Result<Vec<Position>, StudyError> {
+    let mut out: Vec<Position> = Vec::new();
+    for item in text.split(',').map(str::trim) {
+        let Some((l, x)) = paper::LOAD_POSITIONS
+            .iter()
+            .find(|(l, _)| l.eq_ignore_ascii_case(item))
+        else {
+            return Err(StudyError::UnknownPosition {
+                text: item.to_string(),
+                valid: valid_positions(),
+            });
+        };
+        if out.iter().any(|p| p.letter == *l) {
+            return Err(StudyError::DuplicatePosition {
+                letter: l.to_string(),
+            });
+        }
+        out.push(Position {
+            letter: l.to_string(),
+            x_m: *x,
+        });
+    }
+    Ok(out)
+}
+
+/// What a study runs.
+#[derive(Debug, Clone)]
+pub struct StudyOptions {
+    /// The conditions, in order.
+    pub conditions: Vec<Condition>,
+    /// Rain seeds of the packings; `None`: one packing (`from`, or seed 1 prepared).
+    pub seeds: Option<Vec<u64>>,
+    /// With `seeds` `None`: the packed log every run starts from.
+    pub from: Option<PathBuf>,
+    /// The positions, in order.
+    pub positions: Vec<Position>,
+    /// Simulated loading time per run, s.
+    pub duration: f64,
+    /// Time between recorded frames, s.
+    pub frame_interval: f64,
+    /// Moving average of E's peaks, s.
+    pub smooth: f64,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Jobs at once, one thread each.
+    pub jobs: usize,
+    /// Progress bar and one line per finished job on stderr.
+    pub progress: bool,
+    /// The command line, shown on the page.
+    pub command: String,
+}
+
+impl StudyOptions {
+    /// Checks the numbers before anything runs.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        let bad = |option, v: f64, reason: &str| StudyError::BadOption {
+            option,
+            text: format!("{v} s"),
+            reason: reason.into(),
+        };
+        if self.positions.is_empty() {
+            return Err(StudyError::BadOption {
+                option: "--positions",
+                text: String::new(),
+                reason: format!("give at least one of {}", valid_positions()),
+            });
+        }
+        if self.conditions.is_empty() {
+            return Err(StudyError::BadOption {
+                option: "--condition",
+                text: String::new(),
+                reason: "give literal, soil or both".into(),
+            });
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(bad(
+                "--duration",
+                self.duration,
+                "must be a positive time, e.g. 0.3s or 20ms",
+            ));
+        }
+        if !(self.frame_interval.is_finite()
+            && self.frame_interval > 0.0
+            && self.frame_interval <= self.duration)
+        {
+            return Err(bad(
+                "--frame-interval",
+                self.frame_interval,
+                "must be positive and at most the duration, e.g. 1ms",
+            ));
+        }
+        if !(self.smooth.is_finite() && self.smooth >= 0.0) {
+            return Err(bad("--smooth", self.smooth, "must be a time ≥ 0, e.g. 5ms"));
+        }
+        if self.seeds.as_ref().is_some_and(|s| s.is_empty()) {
+            return Err(StudyError::BadOption {
+                option: "--seeds",
+                text: String::new(),
+                reason: "give at least one seed, e.g. 1..15".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The packing of `seed` (`None`: the one packing).
+    pub fn packing(&self, seed: Option<u64>) -> PathBuf {
+        match (seed, &self.from) {
+            (Some(s), _) => self.out.join("packings").join(format!("seed-{s}.mcap")),
+            (None, Some(p)) => p.clone(),
+            (None, None) => self.out.join("packed.mcap"),
+        }
+    }
+
+    /// The directory of one run.
+    pub fn run_dir(&self, c: Condition, seed: Option<u64>, position: &str) -> PathBuf {
+        let base = self.out.join("runs").join(c.name());
+        match seed {
+            Some(s) => base.join(format!("seed-{s}")).join(position),
+            None => base.join(position),
+        }
+    }
+}
+
+/// The study's jobs: the packings to prepare, then every run.
+pub fn plan(o: &StudyOptions) -> Vec<Job> {
+    let seeds: Vec<Option<u64>> = match &o.seeds {
+        Some(s) => s.iter().copied().map(Some).collect(),
+        None => vec![None],
+    };
+    let mut jobs = Vec::new();
+    for s in &seeds {
+        match (s, &o.from) {
+            (Some(seed), _) => jobs.push(Job::Prepare {
+                seed: *seed,
+                out: o.packing(*s),
+            }),
+            (None, None) => jobs.push(Job::Prepare {
+                seed: 1,
+                out: o.packing(None),
+            }),
+            (None, Some(_)) => {}
+        }
+    }
+    for &c in &o.conditions {
+        for s in &seeds {
+            for p in &o.positions {
+                jobs.push(Job::Run(RunJob {
+                    condition: c.name().into(),
+                    seed: *s,
+                    position: p.letter.clone(),
+                    packing: o.packing(*s),
+                    duration_s: o.duration,
+                    frame_interval_s: o.frame_interval,
+                    smooth_s: o.smooth,
+                    dir: o.run_dir(c, *s, &p.letter),
+                }));
+            }
+        }
+    }
+    jobs
+}
+
+/// Writes the manifest: `jobs.json` and `jobs.txt` (one command per line).
+pub fn write_manifest(dir: &Path, jobs: &[Job], program: &str) -> Result<(), StudyError> {
+    let w = |name: &str, text: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|source| StudyError::Write {
+            path: path.display().to_string(),
+            source,
+        })
+    };
+    w(
+        "jobs.json",
+        serde_json::to_string_pretty(jobs).unwrap_or_default() + "\n",
+    )?;
+    w(
+        "jobs.txt",
+        jobs.iter()
+            .map(|j| j.command_line(program) + "\n")
+            .collect(),
+    )
+}
+
+/// What a study did.
+#[derive(Debug, Clone)]
+pub struct StudyReport {
+    /// Every run's row, in plan order.
+    pub rows: Vec<RunRow>,
+    /// Runs that ran now (the others were finished before).
+    pub ran: usize,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Whether Ctrl-C stopped it.
+    pub interrupted: bool,
+}
+
+impl StudyReport {
+    /// Rows that did not record to their end or whose stages failed.
+    pub fn failures(&self) -> Vec<&RunRow> {
+        self.rows.iter().filter(|r| !r.ok()).collect()
+    }
+}
+
+fn bar(progress: bool, total: u64) -> ProgressBar {
+    if !progress {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(total);
+    b.set_style(
+        ProgressStyle::with_template(
+            "{spinner} study [{elapsed_precise}] {bar:30} {pos}/{len} jobs {msg} ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b.enable_steady_tick(Duration::from_millis(500));
+    b
+}
+
+/// Runs `f` on items `0..n`, `jobs` at a time, until `stop`.
+fn pool(n: usize, jobs: usize, stop: &AtomicBool, f: &(dyn Fn(usize) + Sync)) {
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1).min(n) {
+            s.spawn(|| loop {
+                if stop.load(Ordering::SeqCst) {
+                    break;
+                }
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                if k >= n {
+                    break;
+                }
+                f(k);
+            });
+        }
+    });
+}
+
+/// Plans, runs what is not finished, and writes the summary and report.
+pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, StudyError> {
+    o.validate()?;
+    let started = Instant::now();
+    std::fs::create_dir_all(&o.out).map_err(|source| StudyError::OutputDir {
+        path: o.out.display().to_string(),
+        source,
+    })?;
+    if let Some(p) = &o.from {
+        crate::cli_sim::read_checkpoint(p, None).map_err(|e| StudyError::Source {
+            path: p.display().to_string(),
+            source: e.into(),
+        })?;
+    }
+    let jobs = plan(o);
+    write_manifest(&o.out, &jobs, "slope-sim")?;
+    let pb = bar(o.progress, jobs.len() as u64);
+    let say = |line: String| {
+        if o.progress {
+            pb.println(line);
+        }
+    };
+    // Packings first: every run of a seed needs its packing.
+    let prepares: Vec<(u64, PathBuf)> = jobs
+        .iter()
+        .filter_map(|j| match j {
+            Job::Prepare { seed, out } => Some((*seed, out.clone())),
+            Job::Run(_) => None,
+        })
+        .collect();
+    let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    pool(prepares.len(), o.jobs, stop, &|k| {
+        let (seed, out) = &prepares[k];
+        let t = Instant::now();
+        match run_prepare(*seed, out) {
+            Ok(()) => say(format!(
+                "packing of seed {seed} ready ({:.0} s)",
+                t.elapsed().as_secs_f64()
+            )),
+            Err(e) => errors
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(format!("seed {seed}: {e:#}")),
+        }
+        pb.inc(1);
+    });
+    if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
+        pb.finish_and_clear();
+        return Err(StudyError::Prepare {
+            source: e.clone().into(),
+        });
+    }
+    let runs: Vec<&RunJob> = jobs
+        .iter()
+        .filter_map(|j| match j {
+            Job::Run(r) => Some(r),
+            Job::Prepare { .. } => None,
+        })
+        .collect();
+    let rows: Vec<Mutex<Option<RunRow>>> = runs.iter().map(|_| Mutex::new(None)).collect();
+    let ran = AtomicUsize::new(0);
+    pool(runs.len(), o.jobs, stop, &|k| {
+        let j = runs[k];
+        let label = Job::Run(j.clone()).label();
+        let row = match j.finished_row() {
+            Some(r) => Some(r),
+            None => {
+                pb.set_message(label.clone());
+                let t = Instant::now();
+                match run_job(j, stop) {
+                    Ok(r) => {
+                        ran.fetch_add(1, Ordering::SeqCst);
+                        say(format!(
+                            "{label}: {} | {} | {}{} | {:.0} s",
+                            r.run_status,
+                            r.class.as_deref().unwrap_or("n/a"),
+                            r.angle_deg.map_or("no face slip".into(), |a| format!(
+                                "{a:.1}° at {:.3} s",
+                                r.formed_s.unwrap_or(0.0)
+                            )),
+                            if r.problems.is_empty() {
+                                String::new()
+                            } else {
+                                format!(" | {}", r.problems.join("; "))
+                            },
+                            t.elapsed().as_secs_f64()
+                        ));
+                        Some(r)
+                    }
+                    Err(e) => {
+                        say(format!("{label}: did not start: {e:#}"));
+                        let mut r =
+                            RunRow::new(&j.condition, j.seed, &j.position, 0.0, j.duration_s);
+                        r.run_status = format!("failed: {e:#}");
+                        Some(r)
+                    }
+                }
+            }
+        };
+        if let Ok(mut slot) = rows[k].lock() {
+            *slot = row;
+        }
+        pb.inc(1);
+    });
+    pb.finish_and_clear();
+    let interrupted = stop.load(Ordering::SeqCst);
+    let rows: Vec<RunRow> = rows
+        .into_iter()
+        .filter_map(|m| m.into_inner().ok().flatten())
+        .collect();
+    let wall_s = started.elapsed().as_secs_f64();
+    report::write(o, &rows, wall_s, interrupted)?;
+    Ok(StudyReport {
+        rows,
+        ran: ran.into_inner(),
+        wall_s,
+        interrupted,
+    })
+}

@@ -1,0 +1,368 @@
+//! The jobs a study is made of: preparing a packing, and one run (a packing
+//! loaded at one position in one condition, recorded, read, and reduced to
+//! its row). Each job is independent, runs on one thread, and is the same
+//! whether the local runner executes it or a scheduler does through
+//! `slope-sim study job …` ([`Job::argv`] renders that command, and the
+//! command parses back to the same job).
+
+use super::row::RunRow;
+use crate::analysis::filtration::{self, FiltrationOptions};
+use crate::analysis::levels::levels;
+use crate::analysis::network::{self, NetworkOptions, NodeRule, RegionFrame};
+use crate::analysis::region::Region;
+use crate::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
+use crate::cli_sim::{start_world_edited, SourceArgs};
+use crate::kinematics::pipeline::{self, KinematicsOptions};
+use crate::presets::paper::{self, Condition};
+use crate::record::{McapOptions, McapSink, RunOutcome, Sink, Topic};
+use crate::replay::{Log, Window};
+use crate::run::{self, RecordPlan};
+use crate::sim::WorldOptions;
+use anyhow::Context;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// Times of the velocity and speed figures, as fractions of the duration
+/// (the paper's Fig. 2: 0.2, 0.6, 0.8 and 1 s of a 1 s run).
+pub const FIGURE_FRACTIONS: [f64; 4] = [0.2, 0.6, 0.8, 1.0];
+
+/// Times of the barcode and network figures, as fractions of the duration
+/// (the paper's Fig. 6–8: 0.2, 0.6 and 1 s).
+pub const BARCODE_FRACTIONS: [f64; 3] = [0.2, 0.6, 1.0];
+
+/// The time of the paper's Fig. 6 barcode ("three levels"), s.
+pub const LEVELS_AT_S: f64 = 0.2;
+
+/// The topics a run records: what its readings read.
+pub const RUN_TOPICS: &str = "particles,contacts,plate,stats,events";
+
+/// One job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Job {
+    /// Prepare the packing of a rain seed into `out`.
+    Prepare {
+        /// Rain seed.
+        seed: u64,
+        /// The packed log to write.
+        out: PathBuf,
+    },
+    /// One run.
+    Run(RunJob),
+}
+
+/// A packing loaded at one position in one condition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunJob {
+    /// `literal` or `soil`.
+    pub condition: String,
+    /// Rain seed of the packing (`None`: a packing given with `--from`).
+    pub seed: Option<u64>,
+    /// Load position, `A`–`D`.
+    pub position: String,
+    /// The packed log it starts from.
+    pub packing: PathBuf,
+    /// Simulated loading time, s.
+    pub duration_s: f64,
+    /// Time between frames, s.
+    pub frame_interval_s: f64,
+    /// Moving average of E's peaks, s.
+    pub smooth_s: f64,
+    /// The run's directory: `run.mcap`, `kinematics/`, `analysis/`, `row.json`.
+    pub dir: PathBuf,
+}
+
+fn secs(s: f64) -> String {
+    format!("{s}s")
+}
+
+impl Job {
+    /// The `slope-sim` arguments that run this job (without the program name).
+    pub fn argv(&self) -> Vec<String> {
+        match self {
+            Job::Prepare { seed, out } => vec![
+                "prepare".into(),
+                "--threads".into(),
+                "1".into(),
+                "--seed".into(),
+                seed.to_string(),
+                "--out".into(),
+                out.display().to_string(),
+                "-q".into(),
+            ],
+            Job::Run(r) => {
+                let mut v = vec![
+                    "study".into(),
+                    "job".into(),
+                    "--condition".into(),
+                    r.condition.clone(),
+                    "--position".into(),
+                    r.position.clone(),
+                    "--packing".into(),
+                    r.packing.display().to_string(),
+                    "--duration".into(),
+                    secs(r.duration_s),
+                    "--frame-interval".into(),
+                    secs(r.frame_interval_s),
+                    "--smooth".into(),
+                    secs(r.smooth_s),
+                    "--dir".into(),
+                    r.dir.display().to_string(),
+                ];
+                if let Some(s) = r.seed {
+                    v.extend(["--seed".into(), s.to_string()]);
+                }
+                v
+            }
+        }
+    }
+
+    /// The command line, with arguments quoted where a shell needs it.
+    pub fn command_line(&self, program: &str) -> String {
+        std::iter::once(program.to_string())
+            .chain(self.argv().iter().map(|a| shell_quote(a)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    /// A label for progress lines.
+    pub fn label(&self) -> String {
+        match self {
+            Job::Prepare { seed, .. } => format!("packing {seed}"),
+            Job::Run(r) => format!(
+                "{} {}{}",
+                r.condition,
+                r.seed.map_or("packing".into(), |s| format!("seed {s} ")),
+                r.position
+            ),
+        }
+    }
+}
+
+fn shell_quote(a: &str) -> String {
+    if !a.is_empty()
+        && a.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./:=+,".contains(c))
+    {
+        a.to_string()
+    } else {
+        format!("'{}'", a.replace('\'', "'\\''"))
+    }
+}
+
+impl RunJob {
+    /// The run's log.
+    pub fn log(&self) -> PathBuf {
+        self.dir.join("run.mcap")
+    }
+
+    /// The run's row.
+    pub fn row_path(&self) -> PathBuf {
+        self.dir.join("row.json")
+    }
+
+    /// The row of a finished run: `row.json` exists, reads, and its log opens
+    /// (its chunks and index check out) with a complete or failed status
+    /// (a failed run is a result too; an interrupted one is not).
+    pub fn finished_row(&self) -> Option<RunRow> {
+        let text = std::fs::read_to_string(self.row_path()).ok()?;
+        let row: RunRow = serde_json::from_str(&text).ok()?;
+        if row.run_status.starts_with("interrupted") || row.run_status == "not run" {
+            return None;
+        }
+        Log::open(self.log()).ok()?;
+        Some(row)
+    }
+
+    fn condition(&self) -> anyhow::Result<Condition> {
+        Condition::parse(&self.condition).map_err(anyhow::Error::msg)
+    }
+
+    fn x_m(&self) -> anyhow::Result<f64> {
+        paper::load_position(&self.position).with_context(|| {
+            format!(
+                "`{}` is not a load position; use A, B, C or D",
+                self.position
+            )
+        })
+    }
+}
+
+/// Records the run's log.
+fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunOutcome> {
+    let src = SourceArgs {
+        scene: None,
+        preset: None,
+        from: Some(j.packing.clone()),
+        at: None,
+    };
+    let wopts = WorldOptions {
+        threads: 1,
+        ..WorldOptions::default()
+    };
+    let mut w = start_world_edited(
+        &src,
+        Some(&j.position),
+        j.condition()?,
+        Some(j.duration_s),
+        wopts,
+        false,
+        &|_| {},
+    )?;
+    let end_time = w.time + j.duration_s;
+    let mut sink = McapSink::create(
+        &j.log(),
+        McapOptions {
+            topics: RUN_TOPICS.parse().map_err(anyhow::Error::msg)?,
+            ..McapOptions::default()
+        },
+    )?;
+    let plan = RecordPlan {
+        end_time,
+        frame_interval: j.frame_interval_s,
+        checkpoint_every: None,
+        progress: false,
+    };
+    Ok(run::record(&mut w, &mut sink as &mut dyn Sink, &plan, stop)?.outcome)
+}
+
+/// H0 levels of the frame nearest `at` (if the run reaches it) under both node rules.
+fn h0_levels(log: &Log, at: f64) -> anyhow::Result<(Option<usize>, Option<usize>)> {
+    let times = log.frame_times(Topic::Particles)?;
+    let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
+        return Ok((None, None));
+    };
+    let ns = crate::record::time_to_ns(at).unwrap_or(u64::MAX);
+    if ns > last + (last - first) / times.len().max(1) as u64 {
+        return Ok((None, None));
+    }
+    let near = *times
+        .iter()
+        .min_by_key(|t| t.abs_diff(ns))
+        .unwrap_or(&first);
+    let scene = log.scene();
+    let region = Region::resolve("slope-top", scene)?;
+    let mut frames = log.frames(Window::ALL)?;
+    let first_frame = frames
+        .next()
+        .transpose()?
+        .context("the log has no frames")?;
+    let members = network::members_of(&first_frame.particles, &region);
+    let frame = log
+        .frames(Window {
+            start_ns: near,
+            end_ns: near + 1,
+        })?
+        .next()
+        .transpose()?
+        .context("the frame at the levels' time is missing")?;
+    let count = |nodes: NodeRule| -> anyhow::Result<usize> {
+        let o = NetworkOptions {
+            nodes,
+            members: Some(members.clone()),
+            ..NetworkOptions::space(region.clone())
+        };
+        let net = network::build(&frame, &scene.radius, &o);
+        let bars = filtration::barcode(&net, &FiltrationOptions::default())?;
+        let deaths: Vec<f64> = bars
+            .dims
+            .first()
+            .map_or(vec![], |d| d.iter().map(|b| b.death).collect());
+        Ok(levels(&deaths).len())
+    };
+    Ok((Some(count(NodeRule::All)?), Some(count(NodeRule::Loaded)?)))
+}
+
+/// Runs one job: records (unless its log is already complete), reads the
+/// kinematics and the topology, and writes `row.json`. A stage that fails is
+/// noted in the row; the row is always written.
+pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
+    let x_m = j.x_m()?;
+    j.condition()?;
+    std::fs::create_dir_all(&j.dir)
+        .with_context(|| format!("cannot create {}", j.dir.display()))?;
+    let mut row = RunRow::new(&j.condition, j.seed, &j.position, x_m, j.duration_s);
+    match record(j, stop) {
+        Ok(RunOutcome::Complete) => row.run_status = "complete".into(),
+        Ok(o) => row.run_status = o.as_str().to_string(),
+        Err(e) => row.run_status = format!("failed: {}", crate::error_chain::describe(&e)),
+    }
+    let log_path = j.log();
+    let log = match Log::open(&log_path) {
+        Ok(l) => Some(l),
+        Err(e) => {
+            row.problems.push(format!("the log does not open: {e}"));
+            None
+        }
+    };
+    if let Some(log) = &log {
+        let (t0, t1) = log
+            .frame_times(Topic::Particles)
+            .ok()
+            .and_then(|t| Some((*t.first()?, *t.last()?)))
+            .map_or((0.0, j.duration_s), |(a, b)| {
+                (crate::record::ns_to_time(a), crate::record::ns_to_time(b))
+            });
+        let at = |f: &f64| (t0 + f * j.duration_s).min(t1);
+        let ko = KinematicsOptions {
+            times: FIGURE_FRACTIONS.iter().map(at).collect(),
+            smooth: Some(j.smooth_s),
+            ..KinematicsOptions::new(&log_path, j.dir.join("kinematics"))
+        };
+        match pipeline::run(&ko) {
+            Ok(rep) => row.fill_kinematics(&rep.json),
+            Err(e) => row.problems.push(format!("kinematics failed: {e}")),
+        }
+        let ao = AnalyzeOptions {
+            window: WindowSpec::Range(0.0, 1e9),
+            out: j.dir.join("analysis"),
+            plot_times: Some(BARCODE_FRACTIONS.iter().map(at).collect()),
+            distances: false,
+            region_frame: RegionFrame::Material,
+            nodes: NodeRule::Loaded,
+            ..AnalyzeOptions::default()
+        };
+        match analyze(&log_path, &ao) {
+            Ok(rep) => {
+                let w = &rep.warning;
+                row.failure_onset_s = w.onset.time_s;
+                row.baseline_frames = Some(w.baseline_frames);
+                row.warning_s = w.trigger_time;
+                row.warning_indicators = w.fired.clone();
+                row.warning_note = w.note.clone();
+                let beyond = |t: f64| {
+                    rep.series
+                        .iter()
+                        .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
+                        .and_then(|i| i.dims.get(1))
+                        .map(|d| d.death_gt_cut)
+                };
+                row.h1_beyond_preload = rep
+                    .series
+                    .first()
+                    .and_then(|i| i.dims.get(1))
+                    .map(|d| d.death_gt_cut);
+                row.h1_beyond_at_formation = row.formed_s.and_then(beyond);
+            }
+            Err(e) => row.problems.push(format!("analysis failed: {e}")),
+        }
+        match h0_levels(log, t0 + LEVELS_AT_S) {
+            Ok((all, loaded)) => {
+                row.h0_levels_all = all;
+                row.h0_levels_loaded = loaded;
+            }
+            Err(e) => row.problems.push(format!("H0 levels failed: {e:#}")),
+        }
+    }
+    row.update_lead();
+    let text = serde_json::to_string_pretty(&row)? + "\n";
+    std::fs::write(j.row_path(), text)
+        .with_context(|| format!("cannot write {}", j.row_path().display()))?;
+    Ok(row)
+}
+
+/// Runs a prepare job (one thread), unless a readable packing is there.
+pub fn run_prepare(seed: u64, out: &Path) -> anyhow::Result<()> {
+    super::soil_rule::ensure_packing(out, seed)
+}

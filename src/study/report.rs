@@ -1,0 +1,464 @@
+//! A study's outputs from its rows: `rows.csv`, `summary.json`,
+//! `summary.md`, `angles.svg` and `index.html`. The same rows give the same
+//! bytes (no times or paths of the machine in them beyond the command).
+
+use super::ensemble::StudyOptions;
+use super::figures::{self, Curve};
+use super::html::{self, Figure, Link, Page, Section, Table};
+use super::row::{to_csv, RunRow};
+use super::summary::{self, ConditionSummary};
+use super::StudyError;
+use crate::record::CODE_VERSION;
+use serde_json::json;
+use std::path::Path;
+
+fn write_file(path: &Path, text: &str) -> Result<(), StudyError> {
+    std::fs::write(path, text).map_err(|source| StudyError::Write {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+fn rel(base: &Path, path: &Path) -> String {
+    let p = path.strip_prefix(base).unwrap_or(path);
+    p.components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+/// The SVG files of `dir`, by name.
+fn svgs(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".svg"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn deg(v: Option<f64>) -> String {
+    v.map_or("–".into(), |a| format!("{a:.1}°"))
+}
+
+fn sec(v: Option<f64>) -> String {
+    v.map_or("–".into(), |t| format!("{t:.3} s"))
+}
+
+fn peak(t: Option<f64>, v: Option<f64>) -> String {
+    match (t, v) {
+        (Some(t), Some(v)) => format!("{:+.1} mm/s at {t:.3} s", v * 1e3),
+        _ => "–".into(),
+    }
+}
+
+/// The table of every run.
+fn runs_table(rows: &[RunRow]) -> Table {
+    Table {
+        headers: [
+            "condition",
+            "packing",
+            "position",
+            "mechanism (last frame)",
+            "slip angle at formation",
+            "formed",
+            "1 d / 3 d",
+            "at the last frame",
+            "bond line",
+            "paper",
+            "E grains (left)",
+            "E up",
+            "E down",
+            "warning",
+            "lead",
+            "recording",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: rows
+            .iter()
+            .map(|r| {
+                vec![
+                    r.condition.clone(),
+                    r.seed.map_or("given".into(), |s| s.to_string()),
+                    r.position.clone(),
+                    r.class.clone().unwrap_or_else(|| "n/a".into()),
+                    deg(r.angle_deg),
+                    sec(r.formed_s),
+                    format!("{} / {}", deg(r.angle_1d_deg), deg(r.angle_3d_deg)),
+                    deg(r.final_angle_deg),
+                    deg(r.bond_line_deg),
+                    r.paper_angle_deg()
+                        .map_or("none".into(), |a| format!("{a:.0}°")),
+                    format!(
+                        "{} ({})",
+                        r.e_grains.map_or("–".into(), |n| n.to_string()),
+                        r.e_left_at_end.map_or("–".into(), |n| n.to_string())
+                    ),
+                    peak(r.e_up_s, r.e_up_m_s),
+                    peak(r.e_down_s, r.e_down_m_s),
+                    match (&r.warning_s, &r.warning_note) {
+                        (Some(t), _) => format!("{t:.3} s ({})", r.warning_indicators.join(", ")),
+                        (None, Some(n)) => n.clone(),
+                        (None, None) => "no trigger".into(),
+                    },
+                    r.lead_s.map_or("–".into(), |l| format!("{l:+.3} s")),
+                    if r.problems.is_empty() {
+                        r.run_status.clone()
+                    } else {
+                        format!("{}; {}", r.run_status, r.problems.join("; "))
+                    },
+                ]
+            })
+            .collect(),
+    }
+}
+
+fn claims_table(s: &[ConditionSummary]) -> Table {
+    let mut t = Table {
+        headers: std::iter::once("the paper's claim".to_string())
+            .chain(
+                s.iter()
+                    .map(|c| format!("{} ({} packings)", c.condition, c.packings)),
+            )
+            .collect(),
+        rows: vec![],
+    };
+    if let Some(first) = s.first() {
+        for (k, c) in first.claims.iter().enumerate() {
+            let mut row = vec![c.claim.clone()];
+            for x in s {
+                row.push(x.claims.get(k).map_or("n/a".into(), |c| {
+                    format!("{}: {}", c.verdict.as_str().to_uppercase(), c.measured)
+                }));
+            }
+            t.rows.push(row);
+        }
+    }
+    t
+}
+
+fn positions_table(c: &ConditionSummary) -> Table {
+    Table {
+        headers: [
+            "position",
+            "runs",
+            "mechanisms at the last frame",
+            "face slips (Wilson 95 %)",
+            "angle at formation: mean [bootstrap 95 %] (n)",
+            "sd",
+            "paper",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: c
+            .positions
+            .iter()
+            .map(|p| {
+                vec![
+                    p.position.clone(),
+                    p.runs.to_string(),
+                    p.classes
+                        .iter()
+                        .map(|(k, v)| format!("{k} {v}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    match p.face_slip.ci {
+                        Some((lo, hi)) => {
+                            format!("{}/{} [{lo:.2}, {hi:.2}]", p.face_slip.k, p.face_slip.n)
+                        }
+                        None => "–".into(),
+                    },
+                    match (p.angle.mean, p.angle.ci) {
+                        (Some(m), Some((lo, hi))) => {
+                            format!("{m:.1}° [{lo:.1}, {hi:.1}] ({})", p.angle.n)
+                        }
+                        (Some(m), None) => format!("{m:.1}° ({})", p.angle.n),
+                        _ => format!("– ({})", p.angle.n),
+                    },
+                    p.angle.sd.map_or("–".into(), |s| format!("{s:.1}°")),
+                    p.paper_deg.map_or("no slip".into(), |a| format!("{a:.0}°")),
+                ]
+            })
+            .collect(),
+    }
+}
+
+/// Writes every output of the study in `o.out`.
+pub fn write(
+    o: &StudyOptions,
+    rows: &[RunRow],
+    wall_s: f64,
+    interrupted: bool,
+) -> Result<(), StudyError> {
+    let out = o.out.as_path();
+    write_file(&out.join("rows.csv"), &to_csv(rows))?;
+    let summaries: Vec<ConditionSummary> = o
+        .conditions
+        .iter()
+        .map(|c| {
+            let of: Vec<&RunRow> = rows.iter().filter(|r| r.condition == c.name()).collect();
+            summary::summarize(c.name(), &of)
+        })
+        .collect();
+    let ensemble = o.seeds.as_ref().is_some_and(|s| s.len() > 1);
+    let mut md = String::new();
+    if !ensemble {
+        md.push_str("One packing: every value is one draw of the packing, not a statistic. Run with --seeds for an ensemble.\n\n");
+    }
+    md.push_str(&summary::markdown(&summaries));
+    write_file(&out.join("summary.md"), &md)?;
+    write_file(
+        &out.join("summary.json"),
+        &(serde_json::to_string_pretty(&json!({
+            "study": "paper",
+            "command": o.command,
+            "conditions": o.conditions.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "seeds": o.seeds,
+            "positions": o.positions.iter().map(|p| &p.letter).collect::<Vec<_>>(),
+            "duration_s": o.duration,
+            "frame_interval_s": o.frame_interval,
+            "e_smoothing_s": o.smooth,
+            "one_draw": !ensemble,
+            "code_version": CODE_VERSION,
+            "interrupted": interrupted,
+            "summaries": summaries,
+        }))
+        .unwrap_or_default()
+            + "\n"),
+    )?;
+    write_file(
+        &out.join("angles.svg"),
+        &figures::angles_svg(&summaries, rows),
+    )?;
+
+    let mut sections = Vec::new();
+    if ensemble {
+        sections.push(Section {
+            title: "The paper's claims".into(),
+            text: vec![
+                "Each claim of Zhang et al. against the ensemble, per condition, with the measured value, its 95 % interval, and the verdict of the rule stated in docs/paper-study.md (Verdicts), fixed before the runs.".into(),
+            ],
+            tables: vec![claims_table(&summaries)],
+            ..Default::default()
+        });
+    } else {
+        sections.push(Section {
+            title: "One packing".into(),
+            text: vec!["Every value below is one draw of one packing, not a statistic: a single run's angle is mostly its packing. Run the study with --seeds for an ensemble and the claims table.".into()],
+            ..Default::default()
+        });
+    }
+    for c in &summaries {
+        let mut text = vec![];
+        for (k, d) in &c.differences {
+            if let (Some(m), Some((lo, hi))) = (d.mean, d.ci) {
+                text.push(format!(
+                    "Paired per packing, {k}: {m:+.1}° [{lo:+.1}, {hi:+.1}] (n = {}).",
+                    d.n
+                ));
+            }
+        }
+        if let Some((d, p)) = c.ks_uniform {
+            text.push(format!("Pooled angles against a uniform spread on 0–90°: Kolmogorov–Smirnov D = {d:.3}, p = {p:.3}."));
+        }
+        if !c.failed.is_empty() {
+            text.push(format!(
+                "Runs that did not run through: {}.",
+                c.failed.join(" | ")
+            ));
+        }
+        sections.push(Section {
+            title: format!(
+                "Condition `{}`: {} runs, {} packing(s)",
+                c.condition, c.runs, c.packings
+            ),
+            text,
+            tables: vec![positions_table(c)],
+            ..Default::default()
+        });
+    }
+    let mut overview = vec![Figure {
+        path: "angles.svg".into(),
+        caption: "Slip angle at formation of every packing with a face slip, per position and condition, with the mean, its 95 % interval and the paper's angles".into(),
+    }];
+    if !ensemble {
+        for c in &o.conditions {
+            let curves: Vec<Curve> = rows
+                .iter()
+                .filter(|r| r.condition == c.name())
+                .filter_map(|r| {
+                    let dir = o.run_dir(*c, r.seed, &r.position);
+                    let text =
+                        std::fs::read_to_string(dir.join("kinematics").join("monitor_E.csv"))
+                            .ok()?;
+                    Some(Curve {
+                        position: r.position.clone(),
+                        points: figures::read_monitor_csv(&text),
+                        up: r.e_up_s.zip(r.e_up_m_s),
+                        down: r.e_down_s.zip(r.e_down_m_s),
+                    })
+                })
+                .collect();
+            if !curves.is_empty() {
+                let name = format!("E_velocity_{}.svg", c.name());
+                write_file(&out.join(&name), &figures::e_velocity_svg("E", &curves))?;
+                overview.push(Figure {
+                    path: name,
+                    caption: format!(
+                        "E's tagged mean y-velocity at every position, `{}` (paper Fig. 4)",
+                        c.name()
+                    ),
+                });
+            }
+        }
+    }
+    sections.push(Section {
+        title: "Figures".into(),
+        figures: overview,
+        links: ["rows.csv", "summary.md", "summary.json", "jobs.txt"]
+            .iter()
+            .map(|f| Link {
+                path: f.to_string(),
+                label: f.to_string(),
+            })
+            .collect(),
+        ..Default::default()
+    });
+    sections.push(Section {
+        title: "Every run".into(),
+        text: vec!["The slip angle is read from the displacement field (the boundary between the block moving with the plate's push and the soil at rest, from the plate's crest-side edge to where it leaves the slope; docs/paper-study.md, Readings), at the frame it forms; the bond line is the second, separately labelled reading. E is the mean y-velocity of the grains tagged in its disc at the start of loading. The lead is the slip's formation minus the warning's trigger (positive: the warning came first).".into()],
+        tables: vec![runs_table(rows)],
+        ..Default::default()
+    });
+    for r in rows {
+        let Ok(c) = crate::presets::paper::Condition::parse(&r.condition) else {
+            continue;
+        };
+        let dir = o.run_dir(c, r.seed, &r.position);
+        let kin = dir.join("kinematics");
+        let an = dir.join("analysis");
+        let mut figs = Vec::new();
+        let names: Vec<String> = if ensemble {
+            vec![
+                "mechanism_formation.svg".into(),
+                "mechanism_final.svg".into(),
+            ]
+        } else {
+            svgs(&kin)
+        };
+        for n in names {
+            let p = kin.join(&n);
+            if p.is_file() {
+                figs.push(Figure {
+                    path: rel(out, &p),
+                    caption: format!(
+                        "{} {} {}: {}",
+                        r.condition,
+                        r.seed.map_or("".into(), |s| format!("seed {s}")),
+                        r.position,
+                        n.trim_end_matches(".svg").replace('_', " ")
+                    ),
+                });
+            }
+        }
+        if !ensemble {
+            for n in svgs(&an) {
+                figs.push(Figure {
+                    path: rel(out, &an.join(&n)),
+                    caption: format!(
+                        "{} {}: {}",
+                        r.condition,
+                        r.position,
+                        n.trim_end_matches(".svg").replace('_', " ")
+                    ),
+                });
+            }
+        }
+        let links = [
+            "run.mcap",
+            "row.json",
+            "kinematics/kinematics.json",
+            "analysis/summary.json",
+        ]
+        .iter()
+        .filter(|f| dir.join(f).is_file())
+        .map(|f| Link {
+            path: rel(out, &dir.join(f)),
+            label: f.to_string(),
+        })
+        .collect();
+        sections.push(Section {
+            title: format!(
+                "{} {}{} (x = {:.1} mm)",
+                r.condition,
+                r.seed.map_or(String::new(), |s| format!("seed {s}, ")),
+                r.position,
+                r.x_m * 1e3
+            ),
+            text: vec![format!("Recording: {}.", r.run_status)],
+            links,
+            figures: figs,
+            ..Default::default()
+        });
+    }
+    let page = Page {
+        title: "slope: the paper's load positions A–D (Zhang et al.)".into(),
+        meta: vec![
+            ("command".into(), o.command.clone()),
+            (
+                "conditions".into(),
+                o.conditions
+                    .iter()
+                    .map(|c| c.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
+            (
+                "packings".into(),
+                match &o.seeds {
+                    Some(s) => format!(
+                        "{} (rain seeds {})",
+                        s.len(),
+                        s.iter()
+                            .map(|x| x.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    None => o
+                        .from
+                        .as_ref()
+                        .map_or("one, prepared with seed 1".into(), |p| {
+                            format!("one, {}", p.display())
+                        }),
+                },
+            ),
+            (
+                "loading".into(),
+                format!(
+                    "{} s per run, frames every {} ms, E's peaks on a {} ms moving average",
+                    o.duration,
+                    o.frame_interval * 1e3,
+                    o.smooth * 1e3
+                ),
+            ),
+            ("code version".into(), CODE_VERSION.to_string()),
+            (
+                "wall time".into(),
+                format!(
+                    "{wall_s:.0} s{}",
+                    if interrupted {
+                        " (interrupted: Ctrl-C)"
+                    } else {
+                        ""
+                    }
+                ),
+            ),
+        ],
+        sections,
+    };
+    write_file(&out.join("index.html"), &html::index_html(&page))
+}

@@ -1,0 +1,294 @@
+//! One run of a study, as a row: a packing loaded at one position in one
+//! condition, and everything its readings found. Rows are written as
+//! `row.json` next to each run's log, so a study is resumed and collected
+//! from its rows, and as one CSV for the whole study.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::fmt::Write as _;
+
+/// The paper's slip-surface angles (Zhang et al. §3.3, Fig. 3): 63° at A,
+/// 40° at B, 31° at C, and no slip surface at D.
+pub const PAPER_SLIP_ANGLE_DEG: [(&str, Option<f64>); 4] = [
+    ("A", Some(63.0)),
+    ("B", Some(40.0)),
+    ("C", Some(31.0)),
+    ("D", None),
+];
+
+/// The paper's angle at `letter` (`None` for D and unknown letters).
+pub fn paper_angle(letter: &str) -> Option<f64> {
+    PAPER_SLIP_ANGLE_DEG
+        .iter()
+        .find(|(l, _)| l.eq_ignore_ascii_case(letter))
+        .and_then(|(_, a)| *a)
+}
+
+/// One run's readings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct RunRow {
+    /// `literal` or `soil`.
+    pub condition: String,
+    /// Rain seed of the packing (`None`: a packing given with `--from`).
+    pub seed: Option<u64>,
+    /// Load position, `A`–`D`.
+    pub position: String,
+    /// Plate centre, m.
+    pub x_m: f64,
+    /// How the recording ended: `complete`, `interrupted`, `failed: …`.
+    pub run_status: String,
+    /// Simulated loading time, s.
+    pub duration_s: f64,
+    /// Bonds broken during the run.
+    pub bonds_broken: Option<u64>,
+    /// The plate's peak resisting force, N.
+    pub peak_plate_force_n: Option<f64>,
+
+    /// The mechanism at the last frame: `face slip`, `plateau side`, `punching` or `none`.
+    pub class: Option<String>,
+    /// When the face slip formed (the first frame from which every later one reads one), s.
+    pub formed_s: Option<f64>,
+    /// The slip angle when it formed (plate edge to exit), degrees: the study's angle.
+    pub angle_deg: Option<f64>,
+    /// The angle of the line from the plate edge to where the surface crosses 1 d below the top, at formation, degrees.
+    pub angle_1d_deg: Option<f64>,
+    /// The same at 3 d, degrees.
+    pub angle_3d_deg: Option<f64>,
+    /// Where the surface leaves the slope at formation: `face` or `floor`.
+    pub exit_on: Option<String>,
+    /// The slip angle at the last frame, degrees.
+    pub final_angle_deg: Option<f64>,
+
+    /// The broken-bond line at the last frame (the second reading), degrees.
+    pub bond_line_deg: Option<f64>,
+    /// The first broken-bond line, degrees.
+    pub bond_line_onset_deg: Option<f64>,
+
+    /// Grains tagged for E in the first frame.
+    pub e_grains: Option<usize>,
+    /// Tagged grains that had left the slope by the end.
+    pub e_left_at_end: Option<u32>,
+    /// Frames in which no tagged grain was in the slope.
+    pub e_frames_without_grains: Option<usize>,
+    /// E's upward peak (tagged mean, moving average), s.
+    pub e_up_s: Option<f64>,
+    /// Its value, m/s.
+    pub e_up_m_s: Option<f64>,
+    /// E's downward peak, s.
+    pub e_down_s: Option<f64>,
+    /// Its value, m/s.
+    pub e_down_m_s: Option<f64>,
+    /// The moving average of E's peaks, s.
+    pub e_smoothing_s: Option<f64>,
+    /// Frames in which E's fixed disc held no grain (the old reading).
+    pub e_disc_empty_frames: Option<usize>,
+
+    /// H0 levels at 0.2 s, nodes `all` (docs/paper-study.md, Readings).
+    pub h0_levels_all: Option<usize>,
+    /// H0 levels at 0.2 s, nodes `loaded`.
+    pub h0_levels_loaded: Option<usize>,
+    /// H1 bars dying beyond ε = 1.5 at the first (pre-load) frame.
+    pub h1_beyond_preload: Option<usize>,
+    /// The same at the frame nearest the slip's formation.
+    pub h1_beyond_at_formation: Option<usize>,
+    /// When the slope starts to fail (end of the warning's baseline), s.
+    pub failure_onset_s: Option<f64>,
+    /// Baseline frames of the early warning.
+    pub baseline_frames: Option<usize>,
+    /// The early warning's trigger, s.
+    pub warning_s: Option<f64>,
+    /// The indicators that fired first.
+    pub warning_indicators: Vec<String>,
+    /// Why the warning was not evaluated (e.g. "no baseline: …").
+    pub warning_note: Option<String>,
+    /// The warning's lead over the slip's formation, s (> 0: it came first).
+    pub lead_s: Option<f64>,
+
+    /// Stages that failed, with their errors.
+    pub problems: Vec<String>,
+}
+
+impl RunRow {
+    /// An empty row before any stage ran.
+    pub fn new(
+        condition: &str,
+        seed: Option<u64>,
+        position: &str,
+        x_m: f64,
+        duration_s: f64,
+    ) -> RunRow {
+        RunRow {
+            condition: condition.into(),
+            seed,
+            position: position.into(),
+            x_m,
+            duration_s,
+            run_status: "not run".into(),
+            ..Default::default()
+        }
+    }
+
+    /// The paper's angle at this position.
+    pub fn paper_angle_deg(&self) -> Option<f64> {
+        paper_angle(&self.position)
+    }
+
+    /// Whether the run recorded to its end and every stage ran.
+    pub fn ok(&self) -> bool {
+        self.run_status == "complete" && self.problems.is_empty()
+    }
+
+    /// Whether the last frame reads a face slip.
+    pub fn face_slip(&self) -> bool {
+        self.class.as_deref() == Some("face slip")
+    }
+
+    /// Fills the mechanism, bond-line, E and plate cells from `kinematics.json`.
+    pub fn fill_kinematics(&mut self, j: &Value) {
+        let m = &j["mechanism"];
+        self.class = m["final"]["class"].as_str().map(String::from);
+        self.final_angle_deg = m["final"]["angle_deg"].as_f64();
+        self.formed_s = m["formed_at_s"].as_f64();
+        let f = &m["at_formation"];
+        self.angle_deg = f["angle_deg"].as_f64();
+        self.angle_1d_deg = f["angle_shallow_deg"].as_f64();
+        self.angle_3d_deg = f["angle_deep_deg"].as_f64();
+        self.exit_on = f["exit_on"].as_str().map(String::from);
+        let bl = &j["bond_line"];
+        self.bond_line_deg = bl["final"]["angle_deg"].as_f64();
+        self.bond_line_onset_deg = bl["onset"]["angle_deg"].as_f64();
+        let e = &j["monitor"];
+        let t = &e["tagged"];
+        self.e_grains = t["grains"].as_u64().map(|v| v as usize);
+        self.e_left_at_end = t["left_at_end"].as_u64().map(|v| v as u32);
+        self.e_frames_without_grains = t["frames_without_grains"].as_u64().map(|v| v as usize);
+        self.e_up_s = t["peaks"]["upward_peak"]["time_s"].as_f64();
+        self.e_up_m_s = t["peaks"]["upward_peak"]["vy_m_s"].as_f64();
+        self.e_down_s = t["peaks"]["downward_peak"]["time_s"].as_f64();
+        self.e_down_m_s = t["peaks"]["downward_peak"]["vy_m_s"].as_f64();
+        self.e_smoothing_s = e["smoothing_window_s"].as_f64();
+        self.e_disc_empty_frames = e["disc"]["frames_without_particles"]
+            .as_u64()
+            .map(|v| v as usize);
+        self.bonds_broken = j["bonds"]["broken"].as_u64();
+        self.peak_plate_force_n = j["plate"]["peak_force_y_n"].as_f64();
+    }
+
+    /// The lead of the warning over the slip's formation.
+    pub fn update_lead(&mut self) {
+        self.lead_s = match (self.formed_s, self.warning_s) {
+            (Some(f), Some(w)) => Some(f - w),
+            _ => None,
+        };
+    }
+}
+
+/// The CSV header of [`to_csv`].
+pub const CSV_HEADER: &str = "condition,seed,position,x_m,run_status,duration_s,bonds_broken,peak_plate_force_n,class,formed_s,angle_deg,angle_1d_deg,angle_3d_deg,exit_on,final_angle_deg,paper_angle_deg,bond_line_deg,bond_line_onset_deg,e_grains,e_left_at_end,e_frames_without_grains,e_up_s,e_up_m_s,e_down_s,e_down_m_s,e_smoothing_s,e_disc_empty_frames,h0_levels_all,h0_levels_loaded,h1_beyond_preload,h1_beyond_at_formation,failure_onset_s,baseline_frames,warning_s,warning_indicators,warning_note,lead_s,problems";
+
+fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
+    v.as_ref().map_or(String::new(), |x| x.to_string())
+}
+
+/// The rows as CSV: SI units, empty cells for "none" or not known.
+pub fn to_csv(rows: &[RunRow]) -> String {
+    let mut s = String::from(CSV_HEADER);
+    s.push('\n');
+    for r in rows {
+        let cells = [
+            r.condition.clone(),
+            opt(&r.seed),
+            r.position.clone(),
+            r.x_m.to_string(),
+            r.run_status.clone(),
+            r.duration_s.to_string(),
+            opt(&r.bonds_broken),
+            opt(&r.peak_plate_force_n),
+            opt(&r.class),
+            opt(&r.formed_s),
+            opt(&r.angle_deg),
+            opt(&r.angle_1d_deg),
+            opt(&r.angle_3d_deg),
+            opt(&r.exit_on),
+            opt(&r.final_angle_deg),
+            opt(&r.paper_angle_deg()),
+            opt(&r.bond_line_deg),
+            opt(&r.bond_line_onset_deg),
+            opt(&r.e_grains),
+            opt(&r.e_left_at_end),
+            opt(&r.e_frames_without_grains),
+            opt(&r.e_up_s),
+            opt(&r.e_up_m_s),
+            opt(&r.e_down_s),
+            opt(&r.e_down_m_s),
+            opt(&r.e_smoothing_s),
+            opt(&r.e_disc_empty_frames),
+            opt(&r.h0_levels_all),
+            opt(&r.h0_levels_loaded),
+            opt(&r.h1_beyond_preload),
+            opt(&r.h1_beyond_at_formation),
+            opt(&r.failure_onset_s),
+            opt(&r.baseline_frames),
+            opt(&r.warning_s),
+            r.warning_indicators.join(";"),
+            opt(&r.warning_note),
+            opt(&r.lead_s),
+            r.problems.join("; "),
+        ];
+        let line: Vec<String> = cells.iter().map(|c| field(c)).collect();
+        let _ = writeln!(s, "{}", line.join(","));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn a_row_from_kinematics_and_its_csv() {
+        let mut r = RunRow::new("soil", Some(3), "B", -0.0625, 0.3);
+        r.fill_kinematics(&json!({
+            "mechanism": {
+                "final": {"class": "face slip", "angle_deg": 44.0},
+                "formed_at_s": 0.12,
+                "at_formation": {"angle_deg": 41.5, "angle_shallow_deg": 60.0, "angle_deep_deg": 50.0, "exit_on": "face"}
+            },
+            "bond_line": {"final": {"angle_deg": 70.0}, "onset": {"no_slip_surface": true}},
+            "monitor": {"smoothing_window_s": 0.005, "tagged": {"grains": 9, "left_at_end": 1, "frames_without_grains": 0,
+                "peaks": {"upward_peak": {"time_s": 0.05, "vy_m_s": 0.01}, "downward_peak": {"time_s": 0.2, "vy_m_s": -0.03}}},
+                "disc": {"frames_without_particles": 120}},
+            "bonds": {"broken": 17},
+            "plate": {"peak_force_y_n": 0.4}
+        }));
+        r.run_status = "complete".into();
+        r.warning_s = Some(0.1);
+        r.update_lead();
+        assert!(r.face_slip() && r.ok());
+        assert_eq!(
+            (r.angle_deg, r.final_angle_deg, r.bond_line_onset_deg),
+            (Some(41.5), Some(44.0), None)
+        );
+        assert!((r.lead_s.unwrap() - 0.02).abs() < 1e-12);
+        let csv = to_csv(&[r.clone()]);
+        let line = csv.lines().nth(1).unwrap();
+        assert_eq!(
+            line.split(',').count(),
+            CSV_HEADER.split(',').count(),
+            "{line}"
+        );
+        assert!(line.starts_with("soil,3,B,-0.0625,complete,0.3,17,0.4,face slip,0.12,41.5,60,50,face,44,40,70,,9,1,0,"), "{line}");
+        // a row survives row.json
+        let back: RunRow = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+        assert_eq!(back, r);
+    }
+}
