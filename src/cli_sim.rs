@@ -12,8 +12,7 @@ use crate::units::{parse_length, parse_time};
 use anyhow::{bail, Context};
 use clap::Args;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// Where the initial state comes from.
 #[derive(Debug, Args, Clone)]
@@ -44,11 +43,17 @@ pub struct RecordArgs {
     /// Simulated time to run, e.g. 1s or 200ms (default: the scene's run.duration).
     #[arg(long)]
     pub duration: Option<String>,
-    /// Time between recorded frames (1ms, ...) or `step` for every step.
-    #[arg(long, default_value = "1ms")]
-    pub frame_interval: String,
-    /// Threads for the force loops; 0 = one per core (the default). Results
-    /// are identical for any count (README, Determinism).
+    /// With --from: run until this simulated time, or `end` for the end the
+    /// log was planned to reach, on the log's frame grid (resumes an
+    /// interrupted run).
+    #[arg(long, requires = "from", conflicts_with = "duration")]
+    pub until: Option<String>,
+    /// Time between recorded frames (1ms, ...) or `step` for every step
+    /// (default: the scene's run.frame_interval; with --until, the log's).
+    #[arg(long)]
+    pub frame_interval: Option<String>,
+    /// Threads for the force loops; 0 = one per core (the default); capped
+    /// at the core count. Results are identical for any count (README, Determinism).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Output log.
@@ -145,15 +150,31 @@ pub fn read_checkpoint(path: &std::path::Path, at: Option<f64>) -> anyhow::Resul
     best.context("no checkpoint decoded")
 }
 
-fn plate_for(positions: &[(f64, f64, f64)], x: f64) -> RawPlate {
+fn plate_for(positions: &[(f64, f64, f64)], x: f64) -> anyhow::Result<RawPlate> {
     // Bottom 0.1 mm above the highest particle under the plate's footprint.
     let half = 0.5 * paper::PLATE_WIDTH;
-    let top = positions
+    let under: Vec<_> = positions
         .iter()
         .filter(|(px, _, r)| (px - x).abs() < half + r)
-        .map(|(_, py, r)| py + r)
-        .fold(0.0, f64::max);
-    RawPlate {
+        .collect();
+    if under.is_empty() {
+        let lo = positions
+            .iter()
+            .map(|p| p.0 - p.2)
+            .fold(f64::INFINITY, f64::min);
+        let hi = positions
+            .iter()
+            .map(|p| p.0 + p.2)
+            .fold(f64::NEG_INFINITY, f64::max);
+        bail!(
+            "--load-position: x = {:.1} mm puts the plate over no particle (the slope spans x = {:.1} .. {:.1} mm); give A, B, C, D or an x inside the slope",
+            x * 1e3,
+            lo * 1e3,
+            hi * 1e3
+        );
+    }
+    let top = under.iter().map(|(_, py, r)| py + r).fold(0.0, f64::max);
+    Ok(RawPlate {
         material: "steel".into(),
         width: paper::PLATE_WIDTH,
         height: paper::PLATE_HEIGHT,
@@ -161,7 +182,7 @@ fn plate_for(positions: &[(f64, f64, f64)], x: f64) -> RawPlate {
         velocity: [0.0, -paper::PLATE_SPEED],
         t_start: 0.0,
         t_stop: paper::PLATE_STOP,
-    }
+    })
 }
 
 fn load_x(text: &str) -> anyhow::Result<f64> {
@@ -209,7 +230,7 @@ pub fn start_world_edited(
             let pos: Vec<(f64, f64, f64)> = (0..ck.x.len())
                 .map(|k| (ck.x[k], ck.y[k], paper::RADIUS))
                 .collect();
-            raw.plate = Some(plate_for(&pos, x));
+            raw.plate = Some(plate_for(&pos, x)?);
             raw.run.local_damping = paper::LOCAL_DAMPING;
         }
         if let Some(d) = duration {
@@ -225,6 +246,9 @@ pub fn start_world_edited(
     }
     if let Some(path) = &src.scene {
         let mut raw = config::load(path)?.raw;
+        if raw.particles.is_empty() {
+            bail!("scene file {} defines no particles: add a [[particles]] group (recordings/scenes/plate-on-pile.toml is an example)", path.display());
+        }
         if let Some(d) = duration {
             raw.run.duration = d;
         }
@@ -248,7 +272,7 @@ pub fn start_world_edited(
             let pos: Vec<(f64, f64, f64)> = (0..w.p.len())
                 .map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k]))
                 .collect();
-            raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?));
+            raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?)?);
             raw.run.local_damping = paper::LOCAL_DAMPING;
             if let Some(d) = duration {
                 raw.run.duration = d;
@@ -270,26 +294,103 @@ pub fn start_world_edited(
     }
 }
 
-/// `slope-sim record`.
-pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
+/// A CLI time that must be a finite number > 0 s; the error names the flag.
+fn positive_time(flag: &str, text: &str) -> anyhow::Result<f64> {
+    let t = parse_time(text).map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
+    if t <= 0.0 {
+        bail!("{flag}: `{text}` must be more than 0 s");
+    }
+    Ok(t)
+}
+
+/// `--threads` capped at the cores of the machine (more only adds waiting),
+/// with a one-line note; 0 stays 0 (one per core).
+pub fn capped_threads(requested: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if requested > cores {
+        eprintln!("note: --threads {requested} capped at {cores}, the cores of this machine (more threads only wait on each other; the results are the same)");
+        return cores;
+    }
+    requested
+}
+
+/// Refuses an output path that is one of the inputs (it would be truncated
+/// before it is read).
+fn refuse_overwriting_input(out: &std::path::Path, src: &SourceArgs) -> anyhow::Result<()> {
+    let Ok(out_abs) = out.canonicalize() else {
+        return Ok(()); // no such file yet
+    };
+    for input in [&src.from, &src.scene].into_iter().flatten() {
+        if input.canonicalize().is_ok_and(|i| i == out_abs) {
+            bail!(
+                "--out {} is the input of the run; give another output path (the input would be overwritten before it is read)",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Free bytes on the filesystem that holds `path` (`None` if unknown).
+fn free_bytes(path: &std::path::Path) -> Option<u64> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    let c = std::ffi::CString::new(dir.as_os_str().as_encoded_bytes()).ok()?;
+    let mut st = std::mem::MaybeUninit::<libc::statvfs>::uninit();
+    // SAFETY: `c` is a valid NUL-terminated path and `st` a writable statvfs.
+    let rc = unsafe { libc::statvfs(c.as_ptr(), st.as_mut_ptr()) };
+    if rc != 0 {
+        return None;
+    }
+    // SAFETY: statvfs returned 0, so it filled `st`.
+    let st = unsafe { st.assume_init() };
+    Some((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
+}
+
+/// The run's end time for `--until T|end` on a `--from` log, and the frame
+/// grid (origin, interval) of that log.
+fn until_plan(from: &std::path::Path, until: &str) -> anyhow::Result<(f64, f64, f64)> {
+    let log = Log::open(from).with_context(|| format!("cannot resume from {}", from.display()))?;
+    let s = log.scene();
+    let end = if until == "end" {
+        s.duration
+    } else {
+        parse_time(until).map_err(|e| anyhow::anyhow!("--until: {e}, or `end`"))?
+    };
+    Ok((end, s.start_time, s.frame_interval))
+}
+
+/// `slope-sim record`; the exit code is 128 + the signal when a signal stopped the run.
+pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
     args.viz.check()?;
     let topics: TopicSet = args
         .topics
         .parse()
         .map_err(|e| anyhow::anyhow!("--topics: {e}"))?;
-    let frame_interval = if args.frame_interval == "step" {
-        0.0
-    } else {
-        parse_time(&args.frame_interval).map_err(|e| anyhow::anyhow!("--frame-interval: {e}"))?
+    let frame_interval = match args.frame_interval.as_deref() {
+        None => None,
+        Some("step") => Some(0.0),
+        Some(t) => Some(positive_time("--frame-interval", t)?),
     };
     let duration = args
         .duration
         .as_deref()
-        .map(parse_time)
-        .transpose()
-        .map_err(|e| anyhow::anyhow!("--duration: {e}"))?;
+        .map(|t| positive_time("--duration", t))
+        .transpose()?;
+    let checkpoint_every = args
+        .checkpoint_every
+        .as_deref()
+        .map(|t| positive_time("--checkpoint-every", t))
+        .transpose()?;
+    refuse_overwriting_input(&args.out, &args.source)?;
+    let until = match (&args.until, &args.source.from) {
+        (Some(u), Some(from)) => Some(until_plan(from, u)?),
+        _ => None,
+    };
     let opts = WorldOptions {
-        threads: args.threads,
+        threads: capped_threads(args.threads),
         force_dt: args.force,
         contact_events: args.contact_events && topics.contains(Topic::Events),
         ..WorldOptions::default()
@@ -301,16 +402,41 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         opts,
         !args.quiet,
     )?;
+    if w.p.is_empty() {
+        bail!("the scene has no particles: nothing to simulate; add a [[particles]] group");
+    }
+    if w.p.len() == 1 {
+        eprintln!("note: the scene has one particle, so there are no particle contacts (walls and the plate still act)");
+    }
     if let Some(a) = args.local_damping {
-        w.set_local_damping(a)?;
+        w.set_local_damping(a)
+            .map_err(|e| anyhow::anyhow!("--local-damping: {e}"))?;
     }
     if let Some(z) = args.bond_damping {
-        w.set_bond_damping(z)?;
+        w.set_bond_damping(z)
+            .map_err(|e| anyhow::anyhow!("--bond-damping: {e}"))?;
     }
     if let Some(f) = args.dt_fraction {
-        w.set_dt_fraction(f, args.force)?;
+        w.set_dt_fraction(f, args.force)
+            .map_err(|e| anyhow::anyhow!("--dt-fraction: {e}"))?;
     }
-    let end_time = w.time + duration.unwrap_or(w.scene.run.duration);
+    let (end_time, frame_origin, frame_interval) = match until {
+        Some((end, origin, log_interval)) => {
+            if end <= w.time {
+                bail!(
+                    "--until {}: the checkpoint is already at t = {:.6} s; give a later time",
+                    args.until.as_deref().unwrap_or(""),
+                    w.time
+                );
+            }
+            (end, origin, frame_interval.unwrap_or(log_interval))
+        }
+        None => (
+            w.time + duration.unwrap_or(w.scene.run.duration),
+            w.time,
+            frame_interval.unwrap_or(w.scene.run.frame_interval),
+        ),
+    };
     let l = w.limits;
     let mut damping = String::new();
     if w.scene.run.local_damping > 0.0 {
@@ -345,38 +471,46 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         mopts.shuffle_floats = false;
     }
     mopts.full_frames = args.full_frames;
-    let mut sink = McapSink::create(&args.out, mopts)?;
+    let span = end_time - w.time;
     let frames = if frame_interval > 0.0 {
-        ((end_time - w.time) / frame_interval) as u64 + 1
+        span / frame_interval + 1.0
     } else {
-        ((end_time - w.time) / w.dt()) as u64 + 1
+        span / w.dt() + 1.0
     };
+    let estimate = run::estimate_bytes(&w, 1, &topics) as f64 * frames;
+    if let Some(free) = free_bytes(&args.out) {
+        if estimate > free as f64 {
+            bail!(
+                "the log would need about {:.3e} MB ({frames:.3e} frames over {span} s of simulated time), but only {:.0} MB are free for {}; shorten --duration, raise --frame-interval or record fewer --topics",
+                estimate / 1e6,
+                free as f64 / 1e6,
+                args.out.display()
+            );
+        }
+    }
+    let mut sink = McapSink::create(&args.out, mopts)?;
     eprintln!(
         "recording {} frames to {} (about {:.0} MB)",
-        frames,
+        frames as u64,
         args.out.display(),
-        run::estimate_bytes(&w, frames, &sink) as f64 / 1e6
+        estimate / 1e6
     );
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let s = stop.clone();
-        // A second handler cannot be installed in tests that call this twice; ignore that.
-        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
-    }
+    let interrupt = crate::signals::install();
     let plan = RecordPlan {
         end_time,
         frame_interval,
-        checkpoint_every: args
-            .checkpoint_every
-            .as_deref()
-            .map(parse_time)
-            .transpose()
-            .map_err(|e| anyhow::anyhow!("--checkpoint-every: {e}"))?,
+        checkpoint_every,
         progress: !args.quiet,
     };
     let mut viz = args.viz.sink(&mut sink)?;
     w.set_phase_timing(args.phases);
-    let report = run::record(&mut w, &mut viz as &mut dyn Sink, &plan, &stop);
+    let report = run::record_on_grid(
+        &mut w,
+        &mut viz as &mut dyn Sink,
+        &plan,
+        frame_origin,
+        interrupt.flag(),
+    );
     if let (Some(p), Ok(r)) = (w.phase_times(), &report) {
         print_run_phases(p, w.threads(), r.wall_s);
     }
@@ -394,7 +528,17 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
                 r.bytes as f64 / 1e6,
                 args.out.display()
             );
-            Ok(())
+            match interrupt.exit_code() {
+                Some(code) if r.outcome == crate::record::RunOutcome::Interrupted => {
+                    eprintln!(
+                        "stopped by signal {}: resume with `slope-sim record --from {} --until end --out NEXT.mcap`",
+                        interrupt.signal().unwrap_or(0),
+                        args.out.display()
+                    );
+                    Ok(std::process::ExitCode::from(code))
+                }
+                _ => Ok(std::process::ExitCode::SUCCESS),
+            }
         }
         Err(e) => Err(e.context(format!("the run stopped; {} holds everything recorded up to the failure (status `failed` in its metadata)", args.out.display()))),
     }
@@ -427,7 +571,7 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
         None => crate::presets::paper::CREST_X,
     };
     let prep = prepare::prepare_paper(&PrepareOptions {
-        threads: args.threads,
+        threads: capped_threads(args.threads),
         seed: args.seed,
         crest_x,
         progress: !args.quiet,

@@ -32,6 +32,7 @@ pub mod presets;
 pub mod record;
 pub mod replay;
 pub mod run;
+pub mod signals;
 pub mod sim;
 pub mod study;
 pub mod topo;

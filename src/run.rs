@@ -138,19 +138,19 @@ pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
 /// Rough size of a log with `frames` frames of the default layout (5 floats
 /// a particle, 2 floats and the pair a contact, 3 floats a bond; zstd keeps
 /// about 3/4 of f32 data).
-pub fn estimate_bytes(w: &World, frames: u64, sink: &dyn Sink) -> u64 {
+pub fn estimate_bytes(w: &World, frames: u64, topics: &crate::record::TopicSet) -> u64 {
     let n = w.p.len() as u64;
     let contacts = w.pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64
         + w.wall_pairs.out.iter().filter(|o| o.overlap > 0.0).count() as u64;
     let bonds = w.bonds.as_ref().map(|b| b.len() as u64).unwrap_or(0);
     let mut per = 100;
-    if sink.wants(Topic::Particles) {
+    if topics.contains(Topic::Particles) {
         per += n * 20;
     }
-    if sink.wants(Topic::Contacts) {
+    if topics.contains(Topic::Contacts) {
         per += contacts * 10;
     }
-    if sink.wants(Topic::Bonds) {
+    if topics.contains(Topic::Bonds) {
         per += bonds * 13;
     }
     per * 3 / 4 * frames
@@ -258,12 +258,36 @@ pub fn record(
     record_with_progress(w, sink, plan, stop, &mut |_| {})
 }
 
+/// [`record`] whose frames fall on the grid `grid_origin + k * plan.frame_interval`
+/// instead of one that starts at the world's time: a run resumed from a
+/// checkpoint taken between frames goes on with the frames of the original run.
+pub fn record_on_grid(
+    w: &mut World,
+    sink: &mut dyn Sink,
+    plan: &RecordPlan,
+    grid_origin: f64,
+    stop: &AtomicBool,
+) -> anyhow::Result<RunReport> {
+    record_and_finish(w, sink, plan, Some(grid_origin), stop, &mut |_| {})
+}
+
 /// [`record`] that also calls `on_progress` with the world every 512 steps,
 /// for a caller that draws its own progress display (`slope-sim study`).
 pub fn record_with_progress(
     w: &mut World,
     sink: &mut dyn Sink,
     plan: &RecordPlan,
+    stop: &AtomicBool,
+    on_progress: &mut dyn FnMut(&World),
+) -> anyhow::Result<RunReport> {
+    record_and_finish(w, sink, plan, None, stop, on_progress)
+}
+
+fn record_and_finish(
+    w: &mut World,
+    sink: &mut dyn Sink,
+    plan: &RecordPlan,
+    grid_origin: Option<f64>,
     stop: &AtomicBool,
     on_progress: &mut dyn FnMut(&World),
 ) -> anyhow::Result<RunReport> {
@@ -279,7 +303,7 @@ pub fn record_with_progress(
         bytes: 0,
         outcome: RunOutcome::Complete,
     };
-    let result = record_inner(w, sink, plan, stop, &mut report, t0, on_progress);
+    let result = record_inner(w, sink, plan, grid_origin, stop, &mut report, on_progress);
     w.set_contact_outputs_every_step(true);
     report.steps = w.step - start_step;
     report.wall_s = t0.elapsed().as_secs_f64();
@@ -315,9 +339,9 @@ fn record_inner(
     w: &mut World,
     sink: &mut dyn Sink,
     plan: &RecordPlan,
+    grid_origin: Option<f64>,
     stop: &AtomicBool,
     report: &mut RunReport,
-    t0: Instant,
     on_progress: &mut dyn FnMut(&World),
 ) -> anyhow::Result<RunOutcome> {
     sink.scene(&scene_message(w, plan))?;
@@ -340,7 +364,14 @@ fn record_inner(
     report.frames += 1;
     w.set_contact_outputs_every_step(false);
     let frame_every = plan.frame_interval;
-    let mut next_frame = w.time + frame_every;
+    let mut next_frame = match grid_origin {
+        // The first grid time more than half a step after now.
+        Some(origin) if frame_every > 0.0 => {
+            let k = ((w.time + 0.5 * dt - origin) / frame_every).floor() + 1.0;
+            origin + k * frame_every
+        }
+        _ => w.time + frame_every,
+    };
     let mut next_ckpt = plan.checkpoint_every.map(|c| w.time + c);
     let mut last_report = (Instant::now(), w.step);
     let mut rate = 0.0;
@@ -403,7 +434,6 @@ fn record_inner(
             }
         }
     }
-    let _ = t0;
     if let Some(b) = &bar {
         b.finish_with_message(format!(
             "t = {:.4} s | {} frames | {:.1} MB",

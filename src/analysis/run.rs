@@ -32,10 +32,20 @@ pub enum WindowSpec {
 impl std::str::FromStr for WindowSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let t = |v: &str| crate::units::parse_time(v);
+        let t = |v: &str| {
+            let x = crate::units::parse_time(v)?;
+            if x < 0.0 {
+                return Err(format!(
+                    "`{v}`: a log's times start at 0 s; give a time >= 0, e.g. 0.2s"
+                ));
+            }
+            Ok(x)
+        };
         match s.split_once("..") {
             Some((a, b)) => {
-                let (a, b) = (t(a)?, t(b)?);
+                // An open end runs to the start or the end of the log.
+                let a = if a.trim().is_empty() { 0.0 } else { t(a)? };
+                let b = if b.trim().is_empty() { 1e9 } else { t(b)? };
                 if b < a {
                     return Err(format!(
                         "`{s}`: the range end comes before its start; write e.g. 0.2s..1.0s"
@@ -277,10 +287,115 @@ fn region_json(r: &Region) -> Value {
     json!({"name": r.name, "x_mm": [f(r.x_min), f(r.x_max)], "y_mm": [f(r.y_min), f(r.y_max)]})
 }
 
+/// What a reader of the results must know about the log: a run that did
+/// not complete, or a log with parts lost to damage.
+fn status_note(log: &Log) -> Option<String> {
+    let path = log.path().display();
+    let mut notes = Vec::new();
+    let status = log.run_status().and_then(|m| m.get("status").cloned());
+    match status.as_deref() {
+        Some("failed") => notes.push(format!(
+            "{path} is the log of a run that failed ({}); the results cover the frames before the failure",
+            log.run_status()
+                .and_then(|m| m.get("error"))
+                .map(String::as_str)
+                .unwrap_or("no error recorded")
+        )),
+        Some("interrupted") => notes.push(format!(
+            "{path} is the log of an interrupted run (it ends at {:.6} s of a planned {:.6} s); the results cover the frames recorded",
+            log.time_range_s().1,
+            log.scene().duration
+        )),
+        Some("recovered") => notes.push(format!(
+            "{path} was rebuilt by `slope-topo recover` (original status `{}`)",
+            log.run_status()
+                .and_then(|m| m.get("original_status"))
+                .map(String::as_str)
+                .unwrap_or("unknown")
+        )),
+        _ => {}
+    }
+    if let Some(d) = log.metadata().get(crate::replay::recover::DAMAGE_METADATA) {
+        notes.push(format!(
+            "it lacks data lost to damage: {}",
+            d.get("lost").map(String::as_str).unwrap_or("?")
+        ));
+    }
+    for part in log.damage() {
+        notes.push(format!("damaged and skipped (--allow-damaged): {part}"));
+    }
+    (!notes.is_empty()).then(|| notes.join("; "))
+}
+
+/// Whether `name` is a file that `analyze` writes.
+fn is_analyze_output(name: &str) -> bool {
+    let frame_figure = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix("ms.svg"))
+            .is_some_and(|ms| !ms.is_empty() && ms.bytes().all(|b| b.is_ascii_digit()))
+    };
+    matches!(
+        name,
+        "barcodes.json" | "indicators.csv" | "betti.svg" | "indicators.svg" | "summary.json"
+    ) || frame_figure("barcode_")
+        || frame_figure("network_")
+}
+
+/// Removes the outputs of an earlier `analyze` from `out`, so that no figure
+/// of another window survives next to the new results; refuses a directory
+/// that holds anything else.
+fn clear_stale_outputs(out: &Path) -> Result<(), AnalysisError> {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return Ok(()); // a new directory
+    };
+    let write_err = |source| AnalysisError::Write {
+        path: out.display().to_string(),
+        source,
+    };
+    let mut ours = Vec::new();
+    let mut foreign = Vec::new();
+    for e in entries {
+        let e = e.map_err(write_err)?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        let is_file = e.file_type().map_err(write_err)?.is_file();
+        if is_file && is_analyze_output(&name) {
+            ours.push(e.path());
+        } else {
+            foreign.push(name);
+        }
+    }
+    if !foreign.is_empty() {
+        foreign.sort();
+        return Err(AnalysisError::BadOption {
+            option: "--out",
+            text: out.display().to_string(),
+            reason: format!(
+                "the directory holds files analyze did not write ({}); give a new or empty directory, or one with only an earlier analysis's outputs (they are replaced)",
+                foreign.join(", ")
+            ),
+        });
+    }
+    if !ours.is_empty() {
+        for p in &ours {
+            std::fs::remove_file(p).map_err(write_err)?;
+        }
+        eprintln!(
+            "note: removed {} outputs of an earlier analysis from {}",
+            ours.len(),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
 /// Analyses `log_path` into `opts.out` (see the module docs).
 pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, AnalysisError> {
     let started = std::time::Instant::now();
     let log = Log::open(log_path)?;
+    let log_status = status_note(&log);
+    if let Some(note) = &log_status {
+        eprintln!("note: {note}");
+    }
     let scene = log.scene();
     let region = match &opts.region {
         Some(t) => Region::resolve(t, scene)?,
@@ -319,6 +434,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         ]
         .into(),
     };
+    clear_stale_outputs(&opts.out)?;
     std::fs::create_dir_all(&opts.out).map_err(|source| AnalysisError::Write {
         path: opts.out.display().to_string(),
         source,
@@ -587,6 +703,8 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             "rule": "first frame after the baseline from which an indicator stays above its baseline median + k*s for `persist` frames, s = 1.4826*MAD of the baseline's frame-to-frame changes / sqrt(2), floored at 1 bar or 0.01 diameters; watched: h0_mean_death, h0_sd_death, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs)",
         },
         "distances": opts.distances,
+        "log_status": log.run_status().and_then(|m| m.get("status")),
+        "log_note": log_status,
         "plotted_times": plotted,
         "seconds": seconds,
     });

@@ -9,6 +9,10 @@ use std::process::ExitCode;
     about = "Planar DEM for granular slopes (Hertz-Mindlin + bonded particles), recorded to MCAP"
 )]
 struct Cli {
+    /// Read damaged logs (`record --from`, `study --from`): skip their damaged
+    /// chunks and say so, instead of refusing them.
+    #[arg(long, global = true)]
+    allow_damaged: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -43,7 +47,9 @@ enum StudyCmd {
 }
 
 fn main() -> ExitCode {
+    slope::signals::default_sigpipe();
     let cli = Cli::parse();
+    slope::replay::set_allow_damaged(cli.allow_damaged);
     let result = match cli.cmd {
         Cmd::Verify { fast } => {
             let level = if fast {
@@ -60,7 +66,10 @@ fn main() -> ExitCode {
             }
         }
         Cmd::Bench(args) => slope::bench::run(&args),
-        Cmd::Record(args) => slope::cli_sim::record(&args),
+        Cmd::Record(args) => match slope::cli_sim::record(&args) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
         Cmd::Study(StudyCmd::Accuracy(args)) => slope::accuracy::run(&args).map(|rows| {
             if let Ok(md) = std::fs::read_to_string(args.out.join("accuracy.md")) {

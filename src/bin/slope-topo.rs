@@ -10,6 +10,11 @@ use std::process::ExitCode;
     about = "Replay slope logs and compute force-chain topology"
 )]
 struct Cli {
+    /// Read damaged logs: skip their damaged chunks and say so on stderr,
+    /// instead of refusing them (not for export-viz, which copies the file
+    /// as it is: `recover` it first).
+    #[arg(long, global = true)]
+    allow_damaged: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -33,7 +38,14 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
-    let result = match Cli::parse().cmd {
+    slope::signals::default_sigpipe();
+    let cli = Cli::parse();
+    if cli.allow_damaged && matches!(cli.cmd, Cmd::ExportViz(_)) {
+        eprintln!("error: export-viz copies the log record by record and cannot leave damage out; run `slope-topo recover LOG FIXED.mcap` and export FIXED.mcap (its damage stays on record)");
+        return ExitCode::from(2);
+    }
+    slope::replay::set_allow_damaged(cli.allow_damaged);
+    let result = match cli.cmd {
         Cmd::Info(a) => cli::info(&a),
         Cmd::Verify(a) => cli::verify(&a),
         Cmd::Recover(a) => cli::recover(&a),

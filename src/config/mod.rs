@@ -56,8 +56,85 @@ impl ConfigError {
 pub fn parse_toml(text: &str, path: &str) -> Result<RawScene, ConfigError> {
     toml::from_str(text).map_err(|e| ConfigError::Parse {
         path: path.to_string(),
-        message: e.to_string(),
+        message: match e
+            .span()
+            .and_then(|span| key_at(text, span.start, e.message()))
+        {
+            Some((key, line)) => format!("key `{key}` (line {line}): {}", e.message()),
+            None => e.to_string(),
+        },
     })
+}
+
+/// The dotted key (e.g. `particles[0].columns`) and line of a TOML error at
+/// byte `at`. An error inside a tagged table (particles, contact models) is
+/// placed at the table's header; its key is then the one whose value the
+/// message quotes (`invalid type: string "thirty", expected usize`).
+fn key_at(text: &str, at: usize, message: &str) -> Option<(String, usize)> {
+    let lines: Vec<(usize, &str)> = text
+        .split_inclusive('\n')
+        .scan(0, |pos, l| {
+            let start = *pos;
+            *pos += l.len();
+            Some((start, l))
+        })
+        .collect();
+    let here = lines.iter().rposition(|(start, _)| *start <= at)?;
+    // The table that holds line `here`, with [[array]] indices counted.
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    let mut table = String::new();
+    let mut header = None;
+    for (k, (_, l)) in lines.iter().enumerate().take(here + 1) {
+        let t = l.trim();
+        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let n = counts.entry(name.trim().to_string()).or_insert(0);
+            table = format!("{}[{}]", name.trim(), *n);
+            *n += 1;
+            header = Some(k);
+        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            table = name.trim().to_string();
+            header = Some(k);
+        }
+    }
+    let key_of = |l: &str| {
+        let (k, v) = l.split_once('=')?;
+        let k = k.trim();
+        (!k.is_empty() && !k.starts_with('[') && !k.starts_with('#')).then(|| {
+            (
+                k.to_string(),
+                v.split('#').next().unwrap_or("").trim().to_string(),
+            )
+        })
+    };
+    let dotted = |k: &str| {
+        if table.is_empty() {
+            k.to_string()
+        } else {
+            format!("{table}.{k}")
+        }
+    };
+    if header != Some(here) {
+        let (k, _) = key_of(lines[here].1)?;
+        return Some((dotted(&k), here + 1));
+    }
+    // At a header: find the key whose value the message quotes.
+    let quoted = message.strip_prefix("invalid type: ").and_then(|m| {
+        let m = m.split(", expected").next()?;
+        let (_, v) = m.split_once(' ')?;
+        Some(v.trim_matches('`').to_string())
+    })?;
+    for (k, (_, l)) in lines.iter().enumerate().skip(here + 1) {
+        let t = l.trim();
+        if t.starts_with('[') {
+            break;
+        }
+        if let Some((key, v)) = key_of(t) {
+            if v == quoted || v.trim_matches(['"', '\'']) == quoted.trim_matches('"') {
+                return Some((dotted(&key), k + 1));
+            }
+        }
+    }
+    None
 }
 
 /// Read, parse and resolve a scene file.

@@ -287,6 +287,63 @@ pub struct Scene {
     pub monitors: Vec<Monitor>,
 }
 
+/// Whether a wall lies ahead of a disc of radius `r` at `p` moving along the
+/// unit direction `d`: some part of the wall within `r` of the line through
+/// `p` along `d`, not behind the disc.
+fn wall_ahead(p: [f64; 2], r: f64, d: [f64; 2], w: &Wall) -> bool {
+    let n = [-d[1], d[0]];
+    let rel = |q: [f64; 2]| [q[0] - p[0], q[1] - p[1]];
+    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+    let (a, b) = (rel(w.from), rel(w.to));
+    let (ua, ub) = (dot(a, n), dot(b, n));
+    let (sa, sb) = (dot(a, d), dot(b, d));
+    // The part of the segment (t in [0, 1]) with |u| <= r.
+    let du = ub - ua;
+    let (lo, hi) = if du.abs() < 1e-300 {
+        if ua.abs() > r {
+            return false;
+        }
+        (0.0, 1.0)
+    } else {
+        let (t1, t2) = ((-r - ua) / du, (r - ua) / du);
+        (t1.min(t2).max(0.0), t1.max(t2).min(1.0))
+    };
+    lo <= hi && (sa + lo * (sb - sa)).max(sa + hi * (sb - sa)) >= -r
+}
+
+/// With gravity and walls, every particle must have a wall ahead of it
+/// along gravity: one that has none falls past every wall for ever.
+fn check_particles_caught(
+    particles: &ParticleSpec,
+    walls: &[Wall],
+    gravity: [f64; 2],
+) -> Result<(), ConfigError> {
+    let g = gravity[0].hypot(gravity[1]);
+    if walls.is_empty() || g == 0.0 {
+        return Ok(());
+    }
+    let d = [gravity[0] / g, gravity[1] / g];
+    let lost: Vec<usize> = (0..particles.position.len())
+        .filter(|&k| {
+            let (p, r) = (particles.position[k], particles.radius[k]);
+            !walls.iter().any(|w| wall_ahead(p, r, d, w))
+        })
+        .collect();
+    let Some(&first) = lost.first() else {
+        return Ok(());
+    };
+    let p = particles.position[first];
+    Err(ConfigError::invalid(
+        "particles",
+        format!("{} of {} particles", lost.len(), particles.position.len()),
+        format!(
+            "no wall lies below them along gravity, so they would fall past every wall (the first at x = {:.2} mm, y = {:.2} mm); move them inside the walls or extend a wall under them",
+            p[0] * 1e3,
+            p[1] * 1e3
+        ),
+    ))
+}
+
 fn check_pos(key: &str, v: f64, unit: &str) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -391,6 +448,7 @@ impl Scene {
                 material: mat_id(&format!("{key}.material"), &rw.material)?,
             });
         }
+        check_particles_caught(&particles, &walls, raw.gravity)?;
         let plate = match &raw.plate {
             None => None,
             Some(p) => {

@@ -197,9 +197,5 @@ pub fn recover(args: &RecoverArgs) -> anyhow::Result<ExitCode> {
     })?;
     println!("{report}");
     println!("wrote {}", args.output.display());
-    if !report.topics.contains_key(Topic::Scene.name()) {
-        eprintln!("warning: no /dem/scene message was saved: the output is a valid MCAP but not a readable slope log");
-        return Ok(ExitCode::from(1));
-    }
     Ok(ExitCode::SUCCESS)
 }

@@ -60,6 +60,16 @@ pub enum ReplayError {
         /// The CRC computed from the data.
         computed: u32,
     },
+    /// The file fails its integrity checks; nothing was read from it.
+    #[error("{path} is damaged: {part}; nothing was read from it. `slope-topo verify {path}` lists all the damage, `slope-topo recover {path} FIXED.mcap` keeps every intact chunk{allow}")]
+    DamagedLog {
+        /// The log path.
+        path: String,
+        /// The first damaged part found.
+        part: super::DamagedPart,
+        /// How `--allow-damaged` helps, or why it cannot.
+        allow: &'static str,
+    },
     /// A time window that does not intersect the log.
     #[error("window [{:.6} s, {:.6} s) is outside the log, whose messages span [{:.6} s, {:.6} s]; choose a window inside that range",
         crate::record::ns_to_time(*.start_ns), crate::record::ns_to_time(*.end_ns),
@@ -133,6 +143,14 @@ pub enum ReplayError {
     SameFile {
         /// The path.
         path: String,
+    },
+    /// Recovery found nothing readable to save; no file was written.
+    #[error("nothing readable could be saved from {path}: {why}; no file was written")]
+    NothingSaved {
+        /// The input path.
+        path: String,
+        /// What is missing.
+        why: String,
     },
     /// Writing the recovered log failed.
     #[error("cannot write {path}: {source}")]

@@ -1,6 +1,7 @@
 //! `Log`: an opened slope log. Opening reads only the footer, the summary
 //! and the scene; messages are read by time window through the chunk index.
 
+use super::integrity::{self, DamagedPart};
 use super::ReplayError;
 use crate::record::{pb, Record, Topic, CODE_VERSION, RUN_METADATA, SCHEMA_VERSION};
 use mcap::records::{op, MessageIndex};
@@ -90,6 +91,7 @@ pub struct Log {
     channel_topics: HashMap<u16, Topic>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     chunks: Arc<HashMap<u64, ChunkMeta>>,
+    damage: Vec<DamagedPart>,
 }
 
 /// What a CRC check of a chunk needs, by the offset of its compressed data.
@@ -128,6 +130,29 @@ fn check_summary_lengths(
     })
 }
 
+/// Checks the MCAP magic at both ends of a file long enough for a footer.
+fn check_magics(file: &mut File, display: &str, file_size: u64) -> Result<(), ReplayError> {
+    let io = ReplayError::io(display);
+    let mut magic = [0u8; 8];
+    file.seek(SeekFrom::Start(0)).map_err(io)?;
+    if file_size < 8 || file.read_exact(&mut magic).is_err() || magic != mcap::MAGIC {
+        return Err(ReplayError::NotMcap {
+            path: display.to_string(),
+        });
+    }
+    file.seek(SeekFrom::Start(file_size.saturating_sub(8)))
+        .map_err(ReplayError::io(display))?;
+    file.read_exact(&mut magic)
+        .map_err(ReplayError::io(display))?;
+    if file_size < 16 + 29 || magic != mcap::MAGIC {
+        return Err(ReplayError::Unfinished {
+            path: display.to_string(),
+            reason: "no footer: the file does not end with the MCAP magic".into(),
+        });
+    }
+    Ok(())
+}
+
 /// Reads the summary of an MCAP file (footer first, then the summary
 /// section), checking the magic at both ends. Returns it with the bytes read.
 pub(crate) fn read_summary(
@@ -139,24 +164,11 @@ pub(crate) fn read_summary(
         path: display.to_string(),
         source: e,
     };
-    let mut magic = [0u8; 8];
-    if file_size < 8 || file.read_exact(&mut magic).is_err() || magic != mcap::MAGIC {
-        return Err(ReplayError::NotMcap {
-            path: display.to_string(),
-        });
-    }
+    check_magics(file, display, file_size)?;
     let unfinished = |reason: &str| ReplayError::Unfinished {
         path: display.to_string(),
         reason: reason.to_string(),
     };
-    file.seek(SeekFrom::Start(file_size.saturating_sub(8)))
-        .map_err(io)?;
-    file.read_exact(&mut magic).map_err(io)?;
-    if file_size < 16 + 29 || magic != mcap::MAGIC {
-        return Err(unfinished(
-            "no footer: the file does not end with the MCAP magic",
-        ));
-    }
     check_summary_lengths(file, display, file_size)?;
     file.seek(SeekFrom::Start(0)).map_err(io)?;
     let mut reader = SummaryReader::new();
@@ -190,13 +202,68 @@ impl Log {
         let io = ReplayError::io(&display);
         let mut file = File::open(&path).map_err(io)?;
         let file_size = file.metadata().map_err(ReplayError::io(&display))?.len();
-        let (summary, mut summary_bytes) = read_summary(&mut file, &display, file_size)?;
-
-        let counts = summary
+        check_magics(&mut file, &display, file_size)?;
+        let allow = integrity::allow_damaged();
+        let sections = integrity::check_sections(&mut file, &display, file_size)?;
+        if let Some(part) = sections.summary_fault {
+            return Err(ReplayError::DamagedLog {
+                path: display,
+                part,
+                allow: "; --allow-damaged cannot help: the index of the chunks is in the damaged summary",
+            });
+        }
+        let (mut summary, mut summary_bytes) = read_summary(&mut file, &display, file_size)?;
+        let mut counts = summary
             .stats
             .as_ref()
             .map(|s| s.channel_message_counts.clone())
             .unwrap_or_default();
+        let mut damage = Vec::new();
+        let mut trust_metadata = true;
+        if sections.data_fault.is_some() || !sections.data_crc_present {
+            // Find which chunks are damaged: the refusal names them, and a
+            // damaged read leaves them out.
+            let verdicts = integrity::check_chunks(&mut file, &display, file_size, &summary)?;
+            let mut kept = Vec::new();
+            counts.clear();
+            for (ci, verdict) in summary.chunk_indexes.drain(..).zip(verdicts) {
+                match verdict {
+                    Ok(c) => {
+                        for (ch, n) in c {
+                            *counts.entry(ch).or_default() += n;
+                        }
+                        kept.push(ci);
+                    }
+                    Err(part) => damage.push(part),
+                }
+            }
+            summary.chunk_indexes = kept;
+            if damage.is_empty() {
+                if let Some(part) = sections.data_fault {
+                    // Only records outside the chunks can be damaged, the
+                    // run metadata among them.
+                    trust_metadata = false;
+                    damage.push(part);
+                }
+            }
+        }
+        if let Some(part) = damage.first() {
+            if !allow {
+                return Err(ReplayError::DamagedLog {
+                    path: display,
+                    part: part.clone(),
+                    allow: ", and --allow-damaged reads only the intact parts",
+                });
+            }
+            for p in &damage {
+                eprintln!("warning: {display} is damaged: skipped {p}");
+            }
+            if !trust_metadata {
+                eprintln!(
+                    "warning: {display}: the run metadata is not read (it may be the damaged part)"
+                );
+            }
+        }
         let mut topics: Vec<TopicInfo> = summary
             .channels
             .values()
@@ -257,7 +324,12 @@ impl Log {
         }
 
         let mut metadata = BTreeMap::new();
-        for idx in &summary.metadata_indexes {
+        let trusted = if trust_metadata {
+            &summary.metadata_indexes[..]
+        } else {
+            &[]
+        };
+        for idx in trusted {
             let (bytes, body) = read_record(&mut file, &display, idx.offset, Some(idx.length))?;
             summary_bytes += bytes;
             super::lengths::check_record(op::METADATA, &body).map_err(|what| {
@@ -296,11 +368,19 @@ impl Log {
             topics,
             channel_topics,
             metadata,
+            damage,
         };
         let mut scenes = log.messages(Window::ALL, &[Topic::Scene])?;
         let scene = match scenes.next() {
             Some(Ok(Record::Scene(s))) => s,
             Some(Err(e)) => return Err(e),
+            _ if !log.damage.is_empty() => {
+                return Err(ReplayError::DamagedLog {
+                    path: log.display.clone(),
+                    part: log.damage[0].clone(),
+                    allow: ", which rebuilds the scene from a checkpoint: the damaged part holds the scene, without which the log cannot be read",
+                })
+            }
             _ => {
                 return Err(not_slope_after(
                     &log,
@@ -334,6 +414,12 @@ impl Log {
     /// Bytes read by `open` (footer, summary, metadata and the scene's chunk).
     pub fn open_bytes_read(&self) -> u64 {
         self.summary_bytes
+    }
+
+    /// The damaged parts skipped when the log was opened with damaged reads
+    /// allowed ([`super::set_allow_damaged`]); empty for an intact log.
+    pub fn damage(&self) -> &[DamagedPart] {
+        &self.damage
     }
 
     /// The scene of the run.
@@ -508,6 +594,17 @@ impl Log {
             }
         }
         times.sort_unstable();
+        let counted = self.message_count(topic);
+        if times.len() as u64 != counted {
+            return Err(ReplayError::Damaged {
+                path: self.display.clone(),
+                what: format!(
+                    "the message indexes list {} {} messages, the statistics {counted}",
+                    times.len(),
+                    topic.name()
+                ),
+            });
+        }
         Ok(times)
     }
 
@@ -887,4 +984,18 @@ impl Iterator for Frames {
             }
         }
     }
+}
+
+/// The summary of the log at `path` when its footer and summary are intact
+/// (CRC checked), whatever the state of its data section.
+pub(crate) fn intact_summary(path: &Path) -> Option<Summary> {
+    let display = path.display().to_string();
+    let mut file = File::open(path).ok()?;
+    let size = file.metadata().ok()?.len();
+    check_magics(&mut file, &display, size).ok()?;
+    let sections = integrity::check_sections(&mut file, &display, size).ok()?;
+    if sections.summary_fault.is_some() {
+        return None;
+    }
+    read_summary(&mut file, &display, size).ok().map(|s| s.0)
 }

@@ -1,12 +1,14 @@
 //! Replay: reading slope logs back.
 //!
-//! - [`Log`]: open a log (summary only), read messages or joined [`Frame`]s by time window.
+//! - [`Log`]: open a log (integrity checks and summary), read messages or joined [`Frame`]s by time window.
+//! - [`mod@integrity`]: the section CRCs and per-chunk checks behind every open; `--allow-damaged`.
 //! - [`mod@verify`]: a CRC-validated linear pass and index checks (`slope-topo verify`).
 //! - [`mod@recover`]: rebuild a truncated log from its complete chunks (`slope-topo recover`).
 //! - [`cli`]: the `info`, `verify` and `recover` subcommands.
 
 pub mod cli;
 mod error;
+pub mod integrity;
 mod lengths;
 mod log;
 pub mod recover;
@@ -15,6 +17,7 @@ pub mod verify;
 
 pub use crate::record::Record;
 pub use error::ReplayError;
+pub use integrity::{allow_damaged, set_allow_damaged, DamagedPart};
 pub use log::{Frame, Frames, Log, Messages, TopicInfo, Window};
 pub use recover::{recover, RecoverReport};
 pub use verify::{verify, VerifyReport};

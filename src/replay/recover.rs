@@ -1,14 +1,51 @@
-//! `recover`: rebuilds a truncated or unfinished log from its complete
-//! chunks into a valid, finished MCAP with run status `recovered`.
+//! `recover`: rebuilds a truncated, unfinished or damaged log from its
+//! intact chunks into a valid, finished MCAP with run status `recovered`.
+//! A damaged chunk is skipped and the pass goes on after it; the time spans
+//! lost are reported and recorded in a [`DAMAGE_METADATA`] record, so that
+//! `verify` never passes the result as clean. A lost scene is rebuilt from
+//! the last intact checkpoint.
 
-use super::scan::{scan, Place, StopKind, Visitor};
+use super::scan::{scan, ChunkFound, Place, Stop, StopKind, Visitor};
 use super::ReplayError;
-use crate::record::{RunOutcome, RunStatus, RUN_METADATA};
+use crate::record::{pb, Record, RunOutcome, RunStatus, Topic, RUN_METADATA};
 use mcap::records::{MessageHeader, Metadata, Record as McapRecord};
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Name of the metadata record of a log rebuilt from a damaged one: `source`
+/// (the input), `lost` (the parts skipped, with their log-time spans).
+pub const DAMAGE_METADATA: &str = "slope.damage";
+
+/// A part of the input that `recover` could not keep.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct LostPart {
+    /// File offset of the damaged chunk.
+    pub offset: u64,
+    /// Why it was skipped.
+    pub reason: String,
+    /// Last log time saved before it and first saved after it, ns: the
+    /// messages lost lie strictly between (`None` at an end of the log).
+    pub between_ns: (Option<u64>, Option<u64>),
+    /// The log-time span of its messages by the input's (intact) chunk index, ns.
+    pub span_ns: Option<(u64, u64)>,
+}
+
+impl std::fmt::Display for LostPart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = |t: Option<u64>| match t {
+            Some(ns) => format!("{:.6} s", crate::record::ns_to_time(ns)),
+            None => "an end of the log".into(),
+        };
+        match (self.span_ns, self.between_ns) {
+            (None, (None, None)) => return write!(f, "{}", self.reason),
+            (Some((a, b)), _) => write!(f, "log time {} .. {}", s(Some(a)), s(Some(b)))?,
+            (None, (a, b)) => write!(f, "log time between {} and {}", s(a), s(b))?,
+        }
+        write!(f, " (chunk at byte {}: {})", self.offset, self.reason)
+    }
+}
 
 /// What `recover` saved.
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -27,6 +64,10 @@ pub struct RecoverReport {
     pub input_size: u64,
     /// Why the read stopped before the end (`None` if the input was whole).
     pub stopped: Option<String>,
+    /// Damaged chunks skipped, with the time spans lost.
+    pub lost: Vec<LostPart>,
+    /// Where the scene came from when its own chunk was lost.
+    pub scene_rebuilt_from: Option<String>,
 }
 
 impl std::fmt::Display for RecoverReport {
@@ -46,6 +87,15 @@ impl std::fmt::Display for RecoverReport {
         )?;
         for (t, n) in &self.topics {
             writeln!(f, "  {t:<18} {n:>8}")?;
+        }
+        for l in &self.lost {
+            writeln!(f, "lost {l}")?;
+        }
+        if let Some(from) = &self.scene_rebuilt_from {
+            writeln!(
+                f,
+                "the scene's chunk was lost; the scene was rebuilt from {from}"
+            )?;
         }
         match &self.stopped {
             Some(why) => write!(
@@ -68,7 +118,10 @@ struct Copy<W: std::io::Write + std::io::Seek> {
     other_metadata: Vec<Metadata>,
     report: RecoverReport,
     error: Option<mcap::McapError>,
-    chunk_end: u64,
+    /// Offset and first and last log time of every chunk kept.
+    kept: Vec<(u64, Option<(u64, u64)>)>,
+    /// The last checkpoint message saved.
+    last_checkpoint: Option<Vec<u8>>,
 }
 
 impl<W: std::io::Write + std::io::Seek> Copy<W> {
@@ -111,6 +164,13 @@ impl<W: std::io::Write + std::io::Seek> Copy<W> {
         let r = &mut self.report;
         r.messages += 1;
         let topic = self.channels[&header.channel_id].topic.clone();
+        if topic == Topic::Checkpoint.name() {
+            self.last_checkpoint = Some(data.to_vec());
+        }
+        if let Some((_, span)) = self.kept.last_mut() {
+            let t = header.log_time;
+            *span = Some(span.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
+        }
         *r.topics.entry(topic).or_default() += 1;
         let t = header.log_time;
         r.log_time = Some(r.log_time.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
@@ -119,9 +179,9 @@ impl<W: std::io::Write + std::io::Seek> Copy<W> {
 }
 
 impl<W: std::io::Write + std::io::Seek> Visitor for Copy<W> {
-    fn chunk(&mut self, c: &super::scan::ChunkFound) {
+    fn chunk(&mut self, c: &ChunkFound) {
         self.report.chunks += 1;
-        self.chunk_end = c.offset + c.length;
+        self.kept.push((c.offset, None));
     }
     fn record(&mut self, place: Place, rec: &McapRecord<'_>) {
         if self.error.is_some() || matches!(place, Place::Summary(_)) {
@@ -156,17 +216,18 @@ impl<W: std::io::Write + std::io::Seek> Visitor for Copy<W> {
     }
 }
 
-/// Rebuilds the log at `input` into `output` from its complete chunks:
-/// reads linearly with CRC checks, stops at the first damaged or partial
-/// record, and writes a finished log with run status `recovered` (the
-/// original status, if there was one, is kept as `original_status`).
+/// Rebuilds the log at `input` into `output` from its intact chunks: reads
+/// linearly with CRC checks, skips each damaged chunk whose framing is sound
+/// and goes on after it, stops at a record it cannot frame, and writes a
+/// finished log with run status `recovered` (the original status, if there
+/// was one, is kept as `original_status`). Nothing is written when nothing
+/// readable could be saved.
 pub fn recover(
     input: impl AsRef<Path>,
     output: impl AsRef<Path>,
 ) -> Result<RecoverReport, ReplayError> {
     let (input, output) = (input.as_ref(), output.as_ref());
     let in_display = input.display().to_string();
-    let out_display = output.display().to_string();
     let input_size = std::fs::metadata(input)
         .map_err(ReplayError::io(&in_display))?
         .len();
@@ -175,10 +236,39 @@ pub fn recover(
             return Err(ReplayError::SameFile { path: in_display });
         }
     }
+    // Written beside the output and renamed at the end, so a failure leaves
+    // no file behind.
+    let mut partial = output.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    let result = recover_into(input, &in_display, input_size, &partial);
+    match result {
+        Ok(report) => {
+            std::fs::rename(&partial, output)
+                .map_err(ReplayError::io(&output.display().to_string()))?;
+            Ok(report)
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(&partial);
+            Err(e)
+        }
+    }
+}
+
+fn recover_into(
+    input: &Path,
+    in_display: &str,
+    input_size: u64,
+    output: &Path,
+) -> Result<RecoverReport, ReplayError> {
+    let out_display = output.display().to_string();
     let write_err = |source| ReplayError::Write {
         path: out_display.clone(),
         source,
     };
+    // An intact summary knows every schema and channel (also those of a lost
+    // chunk) and the time span of every chunk.
+    let summary = super::log::intact_summary(input);
     let file = File::create(output).map_err(ReplayError::io(&out_display))?;
     let out = crate::record::copy_write_options()
         .create(BufWriter::new(file))
@@ -196,17 +286,56 @@ pub fn recover(
             ..Default::default()
         },
         error: None,
-        chunk_end: 0,
+        kept: Vec::new(),
+        last_checkpoint: None,
     };
-    let end = scan(&in_display, true, &mut copy)?;
+    if let Some(s) = &summary {
+        for (id, sc) in &s.schemas {
+            copy.schemas.insert(
+                *id,
+                (sc.name.clone(), sc.encoding.clone(), sc.data.to_vec()),
+            );
+        }
+        for (id, c) in &s.channels {
+            let c = mcap::records::Channel {
+                id: c.id,
+                schema_id: c.schema.as_ref().map(|s| s.id).unwrap_or(0),
+                topic: c.topic.clone(),
+                message_encoding: c.message_encoding.clone(),
+                metadata: c.metadata.clone(),
+            };
+            copy.channels.insert(*id, c);
+        }
+    }
+    let end = scan(in_display, true, &mut copy)?;
     if let Some(e) = copy.error.take() {
         return Err(write_err(e));
+    }
+    copy.report.lost = lost_parts(&end.damaged, &copy.kept, summary.as_ref());
+    let data_crc_failed = end
+        .stop
+        .as_ref()
+        .is_some_and(|s| s.kind == StopKind::DataCrc);
+    if data_crc_failed && end.damaged.is_empty() {
+        copy.report.lost.push(LostPart {
+            offset: 0,
+            reason: "the data-section CRC fails though every chunk checks out: a record outside the chunks (header, metadata or the CRC itself) is damaged, and the metadata copied may be wrong".into(),
+            ..Default::default()
+        });
+    }
+    if !copy.report.topics.contains_key(Topic::Scene.name()) {
+        rebuild_scene(&mut copy, summary.as_ref()).map_err(|why| ReplayError::NothingSaved {
+            path: in_display.to_string(),
+            why,
+        })?;
     }
     copy.report.bytes_used = match &end.stop {
         Some(s) => s.offset,
         None => input_size,
     };
     copy.report.stopped = match end.stop {
+        // The data-section CRC fails whenever a byte was damaged: listed in `lost`.
+        Some(s) if s.kind == StopKind::DataCrc => None,
         Some(s) if s.kind == StopKind::Truncated => Some(format!(
             "{} (a partial record: the file was cut or the writer killed)",
             s.reason
@@ -226,7 +355,7 @@ pub fn recover(
         }
         meta.insert("original_status".into(), original_status);
     }
-    meta.insert("recovered_from".into(), in_display.clone());
+    meta.insert("recovered_from".into(), in_display.to_string());
     meta.insert(
         "recovered_messages".into(),
         copy.report.messages.to_string(),
@@ -236,7 +365,34 @@ pub fn recover(
     }
     let mut out = copy.out;
     for m in &copy.other_metadata {
-        out.write_metadata(m).map_err(write_err)?;
+        if m.name != DAMAGE_METADATA {
+            out.write_metadata(m).map_err(write_err)?;
+        }
+    }
+    let mut lost: Vec<String> = copy.report.lost.iter().map(|l| l.to_string()).collect();
+    // A log rebuilt from one that was itself rebuilt from damage keeps that record.
+    if let Some(prior) = copy
+        .other_metadata
+        .iter()
+        .find(|m| m.name == DAMAGE_METADATA)
+        .and_then(|m| m.metadata.get("lost"))
+    {
+        lost.insert(0, prior.clone());
+    }
+    if let Some(from) = &copy.report.scene_rebuilt_from {
+        lost.push(format!(
+            "the scene's chunk (the scene was rebuilt from {from})"
+        ));
+    }
+    if !lost.is_empty() {
+        out.write_metadata(&Metadata {
+            name: DAMAGE_METADATA.into(),
+            metadata: BTreeMap::from([
+                ("source".into(), in_display.to_string()),
+                ("lost".into(), lost.join("; ")),
+            ]),
+        })
+        .map_err(write_err)?;
     }
     out.write_metadata(&Metadata {
         name: RUN_METADATA.into(),
@@ -247,4 +403,134 @@ pub fn recover(
     let mut inner = out.into_inner();
     std::io::Write::flush(&mut inner).map_err(ReplayError::io(&out_display))?;
     Ok(copy.report)
+}
+
+/// The damaged chunks with the log times around them.
+fn lost_parts(
+    damaged: &[Stop],
+    kept: &[(u64, Option<(u64, u64)>)],
+    summary: Option<&mcap::Summary>,
+) -> Vec<LostPart> {
+    damaged
+        .iter()
+        .map(|d| {
+            let before = kept
+                .iter()
+                .filter(|(at, _)| *at < d.offset)
+                .filter_map(|(_, span)| span.map(|s| s.1))
+                .max();
+            let after = kept
+                .iter()
+                .filter(|(at, _)| *at > d.offset)
+                .filter_map(|(_, span)| span.map(|s| s.0))
+                .min();
+            let span_ns = summary.and_then(|s| {
+                s.chunk_indexes
+                    .iter()
+                    .find(|c| c.chunk_start_offset == d.offset)
+                    .map(|c| (c.message_start_time, c.message_end_time))
+            });
+            let prefix = format!("chunk at byte {}", d.offset);
+            let reason = d.reason.strip_prefix(&prefix).unwrap_or(&d.reason);
+            LostPart {
+                offset: d.offset,
+                reason: reason.trim_start_matches([':', ' ']).to_string(),
+                between_ns: (before, after),
+                span_ns,
+            }
+        })
+        .collect()
+}
+
+/// Writes a `/dem/scene` rebuilt from the last checkpoint saved (its scene
+/// TOML and state), for a log whose scene chunk was lost.
+fn rebuild_scene<W: std::io::Write + std::io::Seek>(
+    copy: &mut Copy<W>,
+    summary: Option<&mcap::Summary>,
+) -> Result<(), String> {
+    let no_scene = "no /dem/scene message survived";
+    let Some(bytes) = copy.last_checkpoint.take() else {
+        return Err(format!(
+            "{no_scene} and no intact checkpoint holds the scene to rebuild it from ({} other messages could be read, but a slope log without its scene cannot be read)",
+            copy.report.messages
+        ));
+    };
+    let ck = match Record::decode(Topic::Checkpoint, &bytes) {
+        Ok(Record::Checkpoint(c)) => c,
+        _ => {
+            return Err(format!(
+                "{no_scene} and the last checkpoint does not decode"
+            ))
+        }
+    };
+    let scene = crate::config::parse_toml(&ck.scene_toml, "the checkpoint's scene")
+        .and_then(crate::config::Scene::resolve)
+        .map_err(|e| format!("{no_scene} and the checkpoint's scene does not resolve: {e}"))?;
+    let duration = scene.run.duration;
+    let frame_interval = scene.run.frame_interval;
+    let w = crate::sim::World::restore(scene, &ck, crate::sim::WorldOptions::default())
+        .map_err(|e| format!("{no_scene} and the checkpoint does not restore: {e}"))?;
+    // The run started at the first log time of the input, when its summary tells.
+    let start_ns = summary
+        .and_then(|s| s.stats.as_ref().map(|s| s.message_start_time))
+        .or(copy.report.log_time.map(|t| t.0))
+        .unwrap_or(0);
+    let start_time = crate::record::ns_to_time(start_ns);
+    let plan = crate::run::RecordPlan {
+        end_time: start_time + duration,
+        frame_interval,
+        checkpoint_every: None,
+        progress: false,
+    };
+    let mut msg: pb::Scene = crate::run::scene_message(&w, &plan);
+    msg.start_time = start_time;
+    msg.start_step = ck
+        .step
+        .saturating_sub(((ck.time - start_time) / w.dt()).round().max(0.0) as u64);
+    let channel = match copy
+        .channels
+        .values()
+        .find(|c| c.topic == Topic::Scene.name())
+        .map(|c| c.id)
+    {
+        Some(id) => copy.channel(id),
+        None => copy
+            .out
+            .add_schema(
+                Topic::Scene.schema_name(),
+                "protobuf",
+                crate::record::SLOPE_FDS,
+            )
+            .and_then(|s| {
+                copy.out
+                    .add_channel(s, Topic::Scene.name(), "protobuf", &BTreeMap::new())
+            })
+            .map(Some),
+    }
+    .map_err(|e| format!("cannot write the rebuilt scene: {e}"))?
+    .ok_or_else(|| "cannot write the rebuilt scene: no channel".to_string())?;
+    let mut data = Vec::new();
+    Record::Scene(msg).encode(&mut data);
+    copy.out
+        .write_to_known_channel(
+            &MessageHeader {
+                channel_id: channel,
+                sequence: 0,
+                log_time: start_ns,
+                publish_time: start_ns,
+            },
+            &data,
+        )
+        .map_err(|e| format!("cannot write the rebuilt scene: {e}"))?;
+    copy.report.messages += 1;
+    *copy
+        .report
+        .topics
+        .entry(Topic::Scene.name().to_string())
+        .or_default() += 1;
+    copy.report.scene_rebuilt_from = Some(format!(
+        "the checkpoint at step {} (t = {:.6} s)",
+        ck.step, ck.time
+    ));
+    Ok(())
 }

@@ -40,6 +40,8 @@ pub(crate) enum StopKind {
     Truncated,
     /// A CRC mismatch.
     Crc,
+    /// The data-section CRC (in DataEnd) fails: some byte before it changed.
+    DataCrc,
     /// Anything else that cannot be parsed.
     Corrupt,
 }
@@ -64,6 +66,9 @@ pub(crate) struct ScanEnd {
     pub footer: bool,
     /// Set when the pass stopped on a problem.
     pub stop: Option<Stop>,
+    /// Chunks skipped because they failed their checks (their framing was
+    /// sound, so the pass went on after them).
+    pub damaged: Vec<Stop>,
 }
 
 /// Visits the records of a file in order.
@@ -105,9 +110,8 @@ pub(crate) fn scan(
                     mcap::McapError::UnexpectedEof | mcap::McapError::RecordTooLarge { .. } => {
                         StopKind::Truncated
                     }
-                    mcap::McapError::BadDataCrc { .. } | mcap::McapError::BadSummaryCrc { .. } => {
-                        StopKind::Crc
-                    }
+                    mcap::McapError::BadDataCrc { .. } => StopKind::DataCrc,
+                    mcap::McapError::BadSummaryCrc { .. } => StopKind::Crc,
                     _ => StopKind::Corrupt,
                 };
                 let reason = match &e {
@@ -136,9 +140,20 @@ pub(crate) fn scan(
                 let here = offset;
                 offset += 9 + data.len() as u64;
                 if opcode == op::CHUNK {
-                    if let Err(stop) = chunk(here, data, validate_crcs, &mut scratch, v) {
-                        end.stop = Some(stop);
-                        break;
+                    match open_chunk(here, data, validate_crcs, &mut scratch) {
+                        Ok((found, records)) => {
+                            v.chunk(&found);
+                            for (offset, rec) in &records {
+                                let place = Place::Chunk {
+                                    chunk: here,
+                                    offset: *offset,
+                                };
+                                v.record(place, rec);
+                            }
+                        }
+                        // The record's length framed it, so the next record
+                        // starts where it ends: skip it and go on.
+                        Err(stop) => end.damaged.push(stop),
                     }
                     continue;
                 }
@@ -181,15 +196,17 @@ pub(crate) fn scan(
     Ok(end)
 }
 
-/// Opens one chunk record: decompress, check its CRC, parse every record,
-/// then hand them to the visitor (all or nothing).
-fn chunk(
+/// A chunk and its records, each with its offset in the uncompressed records.
+pub(crate) type OpenedChunk<'a> = (ChunkFound, Vec<(u64, Record<'a>)>);
+
+/// Opens one chunk record (its body `data`, found at file offset `at`):
+/// decompress, check its CRC, parse every record (all or nothing).
+pub(crate) fn open_chunk<'a>(
     at: u64,
-    data: &[u8],
+    data: &'a [u8],
     validate: bool,
-    scratch: &mut Vec<u8>,
-    v: &mut dyn Visitor,
-) -> Result<(), Stop> {
+    scratch: &'a mut Vec<u8>,
+) -> Result<OpenedChunk<'a>, Stop> {
     let corrupt = |reason: String| Stop {
         offset: at,
         kind: StopKind::Corrupt,
@@ -202,9 +219,14 @@ fn chunk(
         Ok(_) => return Err(corrupt(format!("chunk at byte {at} is not a chunk"))),
         Err(e) => return Err(corrupt(format!("chunk at byte {at} does not parse: {e}"))),
     };
-    let records: &[u8] = match header.compression.as_str() {
-        "" => &compressed,
-        "zstd" => {
+    let compressed_len = compressed.len() as u64;
+    let records: &'a [u8] = match (header.compression.as_str(), compressed) {
+        ("", std::borrow::Cow::Borrowed(c)) => c,
+        ("", std::borrow::Cow::Owned(c)) => {
+            *scratch = c;
+            &scratch[..]
+        }
+        ("zstd", compressed) => {
             let size = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
             match zstd::bulk::decompress(&compressed, size) {
                 Ok(d) if d.len() as u64 == header.uncompressed_size => {
@@ -229,7 +251,7 @@ fn chunk(
                 }
             }
         }
-        other => {
+        (other, _) => {
             return Err(corrupt(format!(
                 "chunk at byte {at} uses compression `{other}`, which slope does not read"
             )))
@@ -280,18 +302,8 @@ fn chunk(
     let found = ChunkFound {
         offset: at,
         length: 9 + data.len() as u64,
-        compressed_len: compressed.len() as u64,
+        compressed_len,
         header,
     };
-    v.chunk(&found);
-    for (offset, rec) in &parsed {
-        v.record(
-            Place::Chunk {
-                chunk: at,
-                offset: *offset,
-            },
-            rec,
-        );
-    }
-    Ok(())
+    Ok((found, parsed))
 }

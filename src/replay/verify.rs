@@ -212,6 +212,12 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
         };
         problems.push(format!("linear pass stopped: {}{fix}", stop.reason));
     }
+    for d in &end.damaged {
+        problems.push(format!(
+            "skipped a damaged chunk: {}; `slope-topo recover {display} FIXED.mcap` keeps every intact chunk",
+            d.reason
+        ));
+    }
     if end.stop.is_none() && !end.footer {
         problems.push("no footer: the file is unfinished (run `slope-topo recover IN OUT`)".into());
     }
@@ -320,10 +326,20 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
         }
     }
 
-    // Slope-level checks (scene present, schema names, schema version).
-    if end.footer && end.stop.is_none() {
-        if let Err(e) = Log::open(path.as_ref()) {
-            problems.push(format!("not readable as a slope log: {e}"));
+    // Slope-level checks (scene present, schema names, schema version), and
+    // the record of damage in a log rebuilt from a damaged one.
+    if end.footer && problems.is_empty() {
+        match Log::open(path.as_ref()) {
+            Err(e) => problems.push(format!("not readable as a slope log: {e}")),
+            Ok(log) => {
+                if let Some(d) = log.metadata().get(super::recover::DAMAGE_METADATA) {
+                    problems.push(format!(
+                        "rebuilt from a damaged log ({}): {}",
+                        d.get("source").map(String::as_str).unwrap_or("?"),
+                        d.get("lost").map(String::as_str).unwrap_or("?")
+                    ));
+                }
+            }
         }
     }
 
