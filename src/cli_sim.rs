@@ -213,6 +213,9 @@ pub fn start_world_edited(
     progress: bool,
     edit: &dyn Fn(&mut RawScene),
 ) -> anyhow::Result<World> {
+    if src.at.is_some() && src.from.is_none() {
+        bail!("--at picks a checkpoint of the --from log; give --from LOG, or drop --at");
+    }
     if let Some(path) = &src.from {
         let at = src
             .at
@@ -364,6 +367,8 @@ fn until_plan(from: &std::path::Path, until: &str) -> anyhow::Result<(f64, f64, 
 
 /// `slope-sim record`; the exit code is 128 + the signal when a signal stopped the run.
 pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
+    // First: a signal during the set-up then stops the run at its start.
+    let interrupt = crate::signals::install();
     args.viz.check()?;
     let topics: TopicSet = args
         .topics
@@ -495,7 +500,6 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
         args.out.display(),
         estimate / 1e6
     );
-    let interrupt = crate::signals::install();
     let plan = RecordPlan {
         end_time,
         frame_interval,

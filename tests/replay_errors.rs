@@ -1,6 +1,8 @@
 //! Bad input: each error names the problem and the fix; truncated and
 //! unfinished logs are recovered from their complete chunks.
 
+mod common;
+
 use slope::record::synthetic::{Synthetic, SyntheticRun};
 use slope::record::{McapOptions, McapSink, Record, Sink, Topic};
 use slope::replay::{recover, verify, Log, ReplayError, Window};
@@ -16,17 +18,7 @@ fn synthetic(frames: usize) -> Synthetic {
 
 /// A finished log of `frames` frames, chunks ended every 10 frames.
 fn good_log(dir: &Path, frames: usize) -> PathBuf {
-    let path = dir.join("good.mcap");
-    let mut sink = McapSink::create(
-        &path,
-        McapOptions {
-            flush_every_frames: 10,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    synthetic(frames).record(&mut sink).unwrap();
-    path
+    common::synthetic_log(dir, frames)
 }
 
 fn all_messages(path: &Path) -> Vec<Record> {
@@ -219,20 +211,15 @@ fn a_flipped_byte_in_a_chunk_fails_verify() {
         "{text}"
     );
 
-    // Reads check no CRC unless asked to.
-    let log = Log::open(&bad).unwrap();
-    let e = log
-        .messages(Window::ALL, &Topic::ALL)
-        .unwrap()
-        .with_crc_check()
-        .find_map(Result::err)
-        .unwrap();
-    assert!(matches!(e, ReplayError::Crc { .. }), "{e}");
-    assert!(e.to_string().contains("slope-topo verify"), "{e}");
+    // Every read refuses it, naming the chunk and the fix.
+    let e = Log::open(&bad).err().unwrap();
+    assert!(matches!(e, ReplayError::DamagedLog { .. }), "{e}");
+    assert!(e.to_string().contains("slope-topo recover"), "{e}");
 
-    // Recover keeps the chunk before the damage.
+    // Recover keeps every chunk but the damaged one.
     let r = recover(&bad, dir.path().join("fixed.mcap")).unwrap();
-    assert!(r.chunks == 1 && r.messages > 0, "{r}");
+    let total = log.summary().chunk_indexes.len() as u64;
+    assert!(r.chunks == total - 1 && r.messages > 0, "{r}");
 }
 
 #[test]

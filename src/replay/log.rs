@@ -79,6 +79,14 @@ pub struct Frame {
     pub stats: Option<pb::FrameStats>,
 }
 
+/// How [`Log::open_with`] treats a damaged log.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct OpenOptions {
+    /// Skip damaged chunks (reported on stderr and by [`Log::damage`])
+    /// instead of refusing the log.
+    pub allow_damaged: bool,
+}
+
 /// An opened slope log.
 pub struct Log {
     path: PathBuf,
@@ -196,14 +204,26 @@ impl Log {
     /// Opens a slope log: reads the footer and summary (no scan of the
     /// file), the scene and the metadata, and checks that the file is a slope
     /// log of a schema version this build reads.
+    /// Damaged logs are refused unless the process allows them
+    /// ([`super::set_allow_damaged`]); [`Log::open_with`] decides per call.
     pub fn open(path: impl AsRef<Path>) -> Result<Log, ReplayError> {
+        Self::open_with(
+            path,
+            &OpenOptions {
+                allow_damaged: integrity::allow_damaged(),
+            },
+        )
+    }
+
+    /// [`Log::open`] with explicit options.
+    pub fn open_with(path: impl AsRef<Path>, opts: &OpenOptions) -> Result<Log, ReplayError> {
         let path = path.as_ref().to_path_buf();
         let display = path.display().to_string();
         let io = ReplayError::io(&display);
         let mut file = File::open(&path).map_err(io)?;
         let file_size = file.metadata().map_err(ReplayError::io(&display))?.len();
         check_magics(&mut file, &display, file_size)?;
-        let allow = integrity::allow_damaged();
+        let allow = opts.allow_damaged;
         let sections = integrity::check_sections(&mut file, &display, file_size)?;
         if let Some(part) = sections.summary_fault {
             return Err(ReplayError::DamagedLog {

@@ -18,6 +18,6 @@ pub mod verify;
 pub use crate::record::Record;
 pub use error::ReplayError;
 pub use integrity::{allow_damaged, set_allow_damaged, DamagedPart};
-pub use log::{Frame, Frames, Log, Messages, TopicInfo, Window};
-pub use recover::{recover, RecoverReport};
+pub use log::{Frame, Frames, Log, Messages, OpenOptions, TopicInfo, Window};
+pub use recover::{recover, LostPart, RecoverReport, DAMAGE_METADATA};
 pub use verify::{verify, VerifyReport};

@@ -269,6 +269,9 @@ fn recover_into(
     // An intact summary knows every schema and channel (also those of a lost
     // chunk) and the time span of every chunk.
     let summary = super::log::intact_summary(input);
+    // A file that ends with the magic was finished: whatever stops the pass
+    // early, or a summary that fails its check, is damage, not a cut.
+    let finished = ends_with_magic(input);
     let file = File::create(output).map_err(ReplayError::io(&out_display))?;
     let out = crate::record::copy_write_options()
         .create(BufWriter::new(file))
@@ -312,14 +315,31 @@ fn recover_into(
         return Err(write_err(e));
     }
     copy.report.lost = lost_parts(&end.damaged, &copy.kept, summary.as_ref());
-    let data_crc_failed = end
-        .stop
-        .as_ref()
-        .is_some_and(|s| s.kind == StopKind::DataCrc);
-    if data_crc_failed && end.damaged.is_empty() {
+    let last_saved = copy.kept.iter().filter_map(|(_, s)| s.map(|s| s.1)).max();
+    match &end.stop {
+        Some(s) if s.kind == StopKind::DataCrc => {
+            if end.damaged.is_empty() {
+                copy.report.lost.push(LostPart {
+                    offset: 0,
+                    reason: "the data-section CRC fails though every chunk checks out: a record outside the chunks (header, metadata or the CRC itself) is damaged, and the metadata copied may be wrong".into(),
+                    ..Default::default()
+                });
+            }
+        }
+        Some(s) if finished || s.kind != StopKind::Truncated => copy.report.lost.push(LostPart {
+            offset: s.offset,
+            reason: format!("{}; nothing after it could be read", s.reason),
+            between_ns: (last_saved, None),
+            span_ns: None,
+        }),
+        _ => {}
+    }
+    if finished && summary.is_none() && end.stop.is_none() && end.damaged.is_empty() {
         copy.report.lost.push(LostPart {
-            offset: 0,
-            reason: "the data-section CRC fails though every chunk checks out: a record outside the chunks (header, metadata or the CRC itself) is damaged, and the metadata copied may be wrong".into(),
+            offset: input_size,
+            reason:
+                "the summary section or footer is damaged (rebuilt from the data; no message lost)"
+                    .into(),
             ..Default::default()
         });
     }
@@ -403,6 +423,18 @@ fn recover_into(
     let mut inner = out.into_inner();
     std::io::Write::flush(&mut inner).map_err(ReplayError::io(&out_display))?;
     Ok(copy.report)
+}
+
+fn ends_with_magic(path: &Path) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut tail = [0u8; 8];
+    File::open(path)
+        .and_then(|mut f| {
+            f.seek(SeekFrom::End(-8))?;
+            f.read_exact(&mut tail)
+        })
+        .is_ok()
+        && tail == mcap::MAGIC
 }
 
 /// The damaged chunks with the log times around them.

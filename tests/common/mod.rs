@@ -124,3 +124,25 @@ pub fn check_phases_cells(cells: &[&str], threads: usize) {
         "the parts add up to the step: {row}"
     );
 }
+
+/// A finished synthetic log `DIR/good.mcap` of `frames` frames, chunks ended every 10 frames.
+pub fn synthetic_log(dir: &std::path::Path, frames: usize) -> std::path::PathBuf {
+    use slope::record::synthetic::{Synthetic, SyntheticRun};
+    use slope::record::{McapOptions, McapSink};
+    let path = dir.join("good.mcap");
+    let mut sink = McapSink::create(
+        &path,
+        McapOptions {
+            flush_every_frames: 10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    Synthetic::new(SyntheticRun {
+        frames,
+        ..Default::default()
+    })
+    .record(&mut sink)
+    .unwrap();
+    path
+}
