@@ -52,7 +52,7 @@ pub fn install() -> &'static Interrupt {
         };
         for s in STOP_SIGNALS {
             // Registered first, so it sees the flag as it was before this signal.
-            let code = (128 + s) as i32;
+            let code = 128 + s;
             let _ = signal_hook::flag::register_conditional_shutdown(s, code, i.stop.clone());
             let _ = signal_hook::flag::register_usize(s, i.signal.clone(), s as usize);
             let _ = signal_hook::flag::register(s, i.stop.clone());

@@ -638,24 +638,26 @@ fn zero_friction_gives_no_tangential_force_and_no_spin() {
 // Zero and one particle.
 
 #[test]
-fn zero_particles_record_empty_frames() {
+fn zero_particles_are_refused_with_the_fix() {
+    // Nothing to simulate is an input error, not an empty log (issue 23).
     let dir = tempfile::tempdir().unwrap();
     let scene = format!(
         "name = \"empty\"\n{}\n[[walls]]\nfrom = [0.0, 0.0]\nto = [1.0, 0.0]\nmaterial = \"rigid\"\n",
         materials(2000.0, 469e6)
     );
-    let (_, recs) = record_ok(
+    let run = record(
         dir.path(),
         "empty",
         &scene,
         &["--duration", "1ms", "--frame-interval", "0.1ms"],
     );
-    let frames = particles(&recs);
-    assert_eq!(frames.len(), 11);
-    assert!(frames.iter().all(|f| f.x.is_empty()));
-    assert!(stats(&recs)
-        .iter()
-        .all(|s| s.kinetic_energy == 0.0 && s.n_contacts == 0));
+    assert!(!run.ok);
+    assert!(
+        run.stderr.contains("add a [[particles]] group"),
+        "{}",
+        run.stderr
+    );
+    assert!(!run.log.exists());
 }
 
 #[test]

@@ -5,6 +5,7 @@
 
 mod common;
 
+use mcap::records::ChunkIndex;
 use proptest::prelude::*;
 use slope::record::{McapOptions, McapSink, Record, Topic};
 use slope::replay::{recover, verify, Log, OpenOptions, ReplayError, Window};
@@ -59,6 +60,13 @@ fn flipped(dir: &Path, src: &Path, at: usize, mask: u8, name: &str) -> PathBuf {
     let out = dir.join(name);
     std::fs::write(&out, bytes).unwrap();
     out
+}
+
+/// A copy of `src` with the byte at `back` bytes before the end of its chunk `k` flipped.
+fn flipped_chunk(dir: &Path, src: &Path, k: usize, back: u64, mask: u8) -> (PathBuf, ChunkIndex) {
+    let ci = Log::open(src).unwrap().summary().chunk_indexes[k].clone();
+    let at = (ci.chunk_start_offset + ci.chunk_length - back) as usize;
+    (flipped(dir, src, at, mask, &format!("chunk{k}.mcap")), ci)
 }
 
 fn stamped(log: &Log) -> Vec<(u64, Record)> {
@@ -130,14 +138,8 @@ fn a_flipped_chunk_is_refused_with_its_offset_span_and_the_fix() {
     let dir = tempfile::tempdir().unwrap();
     let good = common::synthetic_log(dir.path(), 40);
     let log = Log::open(&good).unwrap();
-    let chunk = log.summary().chunk_indexes[2].clone();
-    let bad = flipped(
-        dir.path(),
-        &good,
-        (chunk.chunk_start_offset + chunk.chunk_length / 2) as usize,
-        0x40,
-        "bad.mcap",
-    );
+    let n = log.summary().chunk_indexes[2].chunk_length;
+    let (bad, chunk) = flipped_chunk(dir.path(), &good, 2, n - n / 2, 0x40);
     let e = Log::open(&bad)
         .err()
         .expect("a damaged log must be refused");
@@ -238,15 +240,7 @@ fn a_flip_outside_the_chunks_and_in_the_summary_is_refused() {
 fn export_viz_refuses_a_damaged_log_and_allow_damaged_is_turned_away() {
     let dir = tempfile::tempdir().unwrap();
     let src = small();
-    let log = Log::open(&src).unwrap();
-    let ci = &log.summary().chunk_indexes[3];
-    let bad = flipped(
-        dir.path(),
-        &src,
-        (ci.chunk_start_offset + ci.chunk_length - 20) as usize,
-        0x10,
-        "bad.mcap",
-    );
+    let (bad, _) = flipped_chunk(dir.path(), &src, 3, 20, 0x10);
     let out = dir.path().join("viz.mcap");
     let (code, text) = run(topo().arg("export-viz").arg(&bad).arg(&out));
     assert_eq!(code, Some(2), "{text}");
@@ -266,14 +260,8 @@ fn every_reader_refuses_a_damaged_log_and_reads_it_with_allow_damaged() {
     let dir = tempfile::tempdir().unwrap();
     let src = small();
     let log = Log::open(&src).unwrap();
-    let ci = &log.summary().chunk_indexes[2];
-    let bad = flipped(
-        dir.path(),
-        &src,
-        (ci.chunk_start_offset + ci.chunk_length / 2) as usize,
-        0x02,
-        "bad.mcap",
-    );
+    let n = log.summary().chunk_indexes[2].chunk_length;
+    let (bad, _) = flipped_chunk(dir.path(), &src, 2, n - n / 2, 0x02);
     let o = |n: &str| dir.path().join(n);
     let cases: Vec<(&str, Command)> = vec![
         ("info", {
@@ -335,14 +323,8 @@ fn recover_keeps_every_chunk_after_a_damaged_one_and_reports_the_span() {
     let log = Log::open(&good).unwrap();
     let n_chunks = log.summary().chunk_indexes.len();
     assert!(n_chunks >= 6);
-    let ci = log.summary().chunk_indexes[3].clone();
-    let bad = flipped(
-        dir.path(),
-        &good,
-        (ci.chunk_start_offset + ci.chunk_length / 3) as usize,
-        0x08,
-        "bad.mcap",
-    );
+    let n = log.summary().chunk_indexes[3].chunk_length;
+    let (bad, ci) = flipped_chunk(dir.path(), &good, 3, n - n / 3, 0x08);
     let fixed = dir.path().join("fixed.mcap");
     let r = recover(&bad, &fixed).unwrap();
     assert_eq!(r.chunks as usize, n_chunks - 1, "{r}");
@@ -375,14 +357,7 @@ fn recover_rebuilds_a_lost_scene_from_a_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let src = small();
     let log = Log::open(&src).unwrap();
-    let scene_chunk = &log.summary().chunk_indexes[0];
-    let bad = flipped(
-        dir.path(),
-        &src,
-        (scene_chunk.chunk_start_offset + scene_chunk.chunk_length - 30) as usize,
-        0x20,
-        "bad.mcap",
-    );
+    let (bad, _) = flipped_chunk(dir.path(), &src, 0, 30, 0x20);
     assert!(Log::open(&bad).is_err());
     let fixed = dir.path().join("fixed.mcap");
     let r = recover(&bad, &fixed).unwrap();
@@ -415,15 +390,7 @@ fn recover_leaves_no_file_when_nothing_can_be_saved() {
     assert!(!out.exists(), "{text}");
     assert!(!text.contains("wrote"), "{text}");
     // The synthetic scene chunk damaged and its checkpoint cannot rebuild a scene.
-    let log = Log::open(&good).unwrap();
-    let c0 = &log.summary().chunk_indexes[0];
-    let bad = flipped(
-        dir.path(),
-        &good,
-        (c0.chunk_start_offset + c0.chunk_length - 30) as usize,
-        0x01,
-        "scene.mcap",
-    );
+    let (bad, _) = flipped_chunk(dir.path(), &good, 0, 30, 0x01);
     let (code, text) = run(topo().arg("recover").arg(&bad).arg(&out));
     assert_eq!(code, Some(2), "{text}");
     assert!(text.contains("nothing readable could be saved"), "{text}");
@@ -555,6 +522,48 @@ fn sigterm_leaves_a_log_that_resumes_to_the_frames_of_a_straight_run() {
         &straight,
         &["--duration", &format!("{until}s")],
     ));
+    assert_eq!(code, Some(0), "{text}");
+    assert_same_frames(&straight, &cut, &rest);
+}
+
+/// The acceptance run of issue 23 on the paper slope at B: SIGTERM at 5 s of
+/// wall time, resume to the planned end, compare with a straight run frame
+/// for frame. About a minute of CPU: `cargo test --release --test
+/// reliability -- --ignored sigterm_at_5s`.
+#[test]
+#[ignore = "a minute of CPU on the paper slope"]
+fn sigterm_at_5s_on_the_paper_slope_resumes_to_a_straight_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let packed = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/paper-packed/packed.mcap");
+    let at_b = |out: &Path| {
+        let mut c = sim();
+        c.args(["record", "--from"])
+            .arg(&packed)
+            .args(["--load-position", "B", "--duration", "20ms", "-q", "--out"])
+            .arg(out);
+        c
+    };
+    let cut = dir.path().join("cut.mcap");
+    let child = at_b(&cut)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = kill_after(child, std::time::Duration::from_secs(5), libc::SIGTERM);
+    assert_eq!(
+        out.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (_, t_cut) = Log::open(&cut).unwrap().time_range_s();
+    eprintln!("cut at t = {t_cut} s of 0.02 s");
+    assert!(t_cut < 0.02);
+    let rest = dir.path().join("rest.mcap");
+    let (code, text) = resume(&cut, "end", &rest);
+    assert_eq!(code, Some(0), "{text}");
+    let straight = dir.path().join("straight.mcap");
+    let (code, text) = run(&mut at_b(&straight));
     assert_eq!(code, Some(0), "{text}");
     assert_same_frames(&straight, &cut, &rest);
 }

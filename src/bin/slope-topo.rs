@@ -25,7 +25,7 @@ enum Cmd {
     Info(cli::InfoArgs),
     /// Check a log: CRCs, indexes, statistics, decoding, finite values (exit 1 on problems).
     Verify(cli::VerifyArgs),
-    /// Rebuild a truncated or unfinished log from its complete chunks.
+    /// Rebuild a truncated, unfinished or damaged log from its intact chunks (docs/reliability.md).
     Recover(cli::RecoverArgs),
     /// Persistence barcodes (H0–H2) of a point cloud, distance matrix (Rips) or filtered graph (flag).
     Ph(slope::topo::cli::PhArgs),

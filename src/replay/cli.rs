@@ -31,7 +31,7 @@ pub struct VerifyArgs {
 /// `slope-topo recover IN OUT`
 #[derive(Debug, clap::Args)]
 pub struct RecoverArgs {
-    /// The truncated or unfinished log.
+    /// The truncated, unfinished or damaged log.
     pub input: PathBuf,
     /// Where to write the rebuilt log.
     pub output: PathBuf,

@@ -66,7 +66,7 @@ pub enum ReplayError {
         /// The log path.
         path: String,
         /// The first damaged part found.
-        part: super::DamagedPart,
+        part: Box<super::DamagedPart>,
         /// How `--allow-damaged` helps, or why it cannot.
         allow: &'static str,
     },

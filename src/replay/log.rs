@@ -228,7 +228,7 @@ impl Log {
         if let Some(part) = sections.summary_fault {
             return Err(ReplayError::DamagedLog {
                 path: display,
-                part,
+                part: Box::new(part),
                 allow: "; --allow-damaged cannot help: the index of the chunks is in the damaged summary",
             });
         }
@@ -271,7 +271,7 @@ impl Log {
             if !allow {
                 return Err(ReplayError::DamagedLog {
                     path: display,
-                    part: part.clone(),
+                    part: Box::new(part.clone()),
                     allow: ", and --allow-damaged reads only the intact parts",
                 });
             }
@@ -397,7 +397,7 @@ impl Log {
             _ if !log.damage.is_empty() => {
                 return Err(ReplayError::DamagedLog {
                     path: log.display.clone(),
-                    part: log.damage[0].clone(),
+                    part: Box::new(log.damage[0].clone()),
                     allow: ", which rebuilds the scene from a checkpoint: the damaged part holds the scene, without which the log cannot be read",
                 })
             }
@@ -714,9 +714,10 @@ pub struct Messages {
 }
 
 impl Messages {
-    /// Also checks the CRC of every chunk read (decompressing it a second
-    /// time); a mismatch is a [`ReplayError::Crc`]. Off by default: the
-    /// indexed reader checks no CRCs, `slope-topo verify` checks them all.
+    /// Also checks the CRC of every chunk as it is read (decompressing it a
+    /// second time); a mismatch is a [`ReplayError::Crc`]. Off by default:
+    /// [`Log::open`] has checked the CRCs of the whole file; this is for a
+    /// file that may change under the reader.
     pub fn with_crc_check(mut self) -> Self {
         self.check_crcs = true;
         self

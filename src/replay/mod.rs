@@ -3,7 +3,7 @@
 //! - [`Log`]: open a log (integrity checks and summary), read messages or joined [`Frame`]s by time window.
 //! - [`mod@integrity`]: the section CRCs and per-chunk checks behind every open; `--allow-damaged`.
 //! - [`mod@verify`]: a CRC-validated linear pass and index checks (`slope-topo verify`).
-//! - [`mod@recover`]: rebuild a truncated log from its complete chunks (`slope-topo recover`).
+//! - [`mod@recover`]: rebuild a cut or damaged log from its intact chunks (`slope-topo recover`).
 //! - [`cli`]: the `info`, `verify` and `recover` subcommands.
 
 pub mod cli;

@@ -18,6 +18,10 @@ use std::path::{Path, PathBuf};
 /// (the input), `lost` (the parts skipped, with their log-time spans).
 pub const DAMAGE_METADATA: &str = "slope.damage";
 
+/// The damage of a summary or footer, which the copy rebuilds from the data.
+const SUMMARY_REBUILT: &str =
+    "the summary section or footer is damaged (rebuilt from the data; no message lost)";
+
 /// A part of the input that `recover` could not keep.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct LostPart {
@@ -102,6 +106,12 @@ impl std::fmt::Display for RecoverReport {
                 f,
                 "used {} of {} bytes; stopped: {why}",
                 self.bytes_used, self.input_size
+            ),
+            None if !self.lost.is_empty() => write!(
+                f,
+                "read all {} bytes of the input; {} damaged part(s) lost (above)",
+                self.input_size,
+                self.lost.len()
             ),
             None => write!(f, "the input was complete ({} bytes)", self.input_size),
         }
@@ -317,15 +327,19 @@ fn recover_into(
     copy.report.lost = lost_parts(&end.damaged, &copy.kept, summary.as_ref());
     let last_saved = copy.kept.iter().filter_map(|(_, s)| s.map(|s| s.1)).max();
     match &end.stop {
-        Some(s) if s.kind == StopKind::DataCrc => {
-            if end.damaged.is_empty() {
-                copy.report.lost.push(LostPart {
-                    offset: 0,
-                    reason: "the data-section CRC fails though every chunk checks out: a record outside the chunks (header, metadata or the CRC itself) is damaged, and the metadata copied may be wrong".into(),
-                    ..Default::default()
-                });
-            }
-        }
+        // With chunks skipped, the data-section CRC must fail: they are listed.
+        Some(s) if s.kind == StopKind::DataCrc && !end.damaged.is_empty() => {}
+        Some(s) if s.kind == StopKind::DataCrc => copy.report.lost.push(LostPart {
+            offset: 0,
+            reason: "the data-section CRC fails though every chunk checks out: a record outside the chunks (header, metadata or the CRC itself) is damaged, and the metadata copied may be wrong".into(),
+            ..Default::default()
+        }),
+        // Past DataEnd: only the summary, which the copy rebuilds.
+        Some(_) if end.data_end => copy.report.lost.push(LostPart {
+            offset: input_size,
+            reason: SUMMARY_REBUILT.into(),
+            ..Default::default()
+        }),
         Some(s) if finished || s.kind != StopKind::Truncated => copy.report.lost.push(LostPart {
             offset: s.offset,
             reason: format!("{}; nothing after it could be read", s.reason),
@@ -337,9 +351,7 @@ fn recover_into(
     if finished && summary.is_none() && end.stop.is_none() && end.damaged.is_empty() {
         copy.report.lost.push(LostPart {
             offset: input_size,
-            reason:
-                "the summary section or footer is damaged (rebuilt from the data; no message lost)"
-                    .into(),
+            reason: SUMMARY_REBUILT.into(),
             ..Default::default()
         });
     }
