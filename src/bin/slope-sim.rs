@@ -62,7 +62,9 @@ fn main() -> ExitCode {
             if rows.iter().all(|r| r.pass()) {
                 Ok(())
             } else {
-                Err(anyhow::anyhow!("verification failed"))
+                // A check that failed, not an input error: exit 1.
+                eprintln!("verification failed: see the rows not marked ok");
+                return ExitCode::from(1);
             }
         }
         Cmd::Bench(args) => slope::bench::run(&args),
