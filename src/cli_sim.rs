@@ -77,9 +77,9 @@ pub struct RecordArgs {
     /// Also record contact made/lost events (chatty: ~7000 per ms in the loaded paper slope).
     #[arg(long)]
     pub contact_events: bool,
-    /// Store floats plainly instead of byte-shuffled (bigger logs, readable by generic protobuf tools).
-    #[arg(long)]
-    pub plain_floats: bool,
+    /// How the log stores its floats: `--compact`, `--zstd-level`.
+    #[command(flatten)]
+    pub encoding: LogEncodingArgs,
     /// Also record particle rotation angles (theta) and contact overlaps,
     /// which no reader of the log needs (~12 kB/frame more on the paper slope).
     #[arg(long)]
@@ -95,6 +95,33 @@ pub struct RecordArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// How a log stores its frames (docs/log-format.md, "Float encoding").
+#[derive(Debug, Args, Clone, Default)]
+pub struct LogEncodingArgs {
+    /// Store the frames' floats byte-shuffled in one `shuffled_f32` block:
+    /// a smaller log that slope-topo reads, but generic protobuf readers
+    /// (Python, Foxglove) then see empty arrays. Default: plain repeated floats.
+    #[arg(long)]
+    pub compact: bool,
+    /// Plain repeated floats: the default (accepted so older scripts still run).
+    #[arg(long, hide = true, conflicts_with = "compact")]
+    pub plain_floats: bool,
+    /// zstd level of the log's chunks, 1 (fastest) to 22 (smallest); default 6.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=22))]
+    pub zstd_level: Option<u32>,
+}
+
+impl LogEncodingArgs {
+    /// The writer options with this encoding.
+    pub fn apply(&self, mut options: McapOptions) -> McapOptions {
+        options.shuffle_floats = self.compact;
+        if let Some(level) = self.zstd_level {
+            options.compression_level = level;
+        }
+        options
+    }
 }
 
 /// `slope-sim prepare` options.
@@ -337,14 +364,11 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<()> {
         w.time,
         end_time
     );
-    let mut mopts = McapOptions {
+    let mopts = McapOptions {
         topics,
-        ..McapOptions::default()
+        full_frames: args.full_frames,
+        ..args.encoding.apply(McapOptions::default())
     };
-    if args.plain_floats {
-        mopts.shuffle_floats = false;
-    }
-    mopts.full_frames = args.full_frames;
     let mut sink = McapSink::create(&args.out, mopts)?;
     let frames = if frame_interval > 0.0 {
         ((end_time - w.time) / frame_interval) as u64 + 1

@@ -303,6 +303,59 @@ fn the_independent_python_reader_decodes_every_topic() {
     }
 }
 
+/// The default log stores plain repeated floats: the Python reader, with
+/// only the embedded schema and no unshuffling code, gets every value of
+/// every frame (`--require-plain`); a `--compact` log and a frame with a
+/// short array are both reported.
+#[test]
+fn a_default_log_gives_the_python_reader_full_float_arrays() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    if !root.join(".venv/bin/python").exists() {
+        assert!(std::env::var_os("CI").is_none(), "CI must create .venv");
+        eprintln!("skipped: no .venv at the repo root");
+        return;
+    }
+    let check = |path: &std::path::Path| {
+        let out = std::process::Command::new(root.join("tools/check_log.sh"))
+            .arg(path)
+            .arg("--require-plain")
+            .output()
+            .unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let syn = run(6);
+    let plain = dir.path().join("plain.mcap");
+    write(&plain, &syn, McapOptions::default());
+    let (ok, text) = check(&plain);
+    assert!(ok, "{text}");
+
+    let compact = dir.path().join("compact.mcap");
+    let opts = McapOptions {
+        shuffle_floats: true,
+        ..Default::default()
+    };
+    write(&compact, &syn, opts);
+    let (ok, text) = check(&compact);
+    assert!(!ok && text.contains("compact shuffled_f32"), "{text}");
+
+    let short = dir.path().join("short.mcap");
+    let mut sink = McapSink::create(&short, McapOptions::default()).unwrap();
+    sink.scene(&syn.scene()).unwrap();
+    let mut f = syn.particles(1);
+    f.omega.pop();
+    sink.particles(&f).unwrap();
+    sink.finish(&RunStatus::complete(1, 0.0)).unwrap();
+    let (ok, text) = check(&short);
+    assert!(
+        !ok && text.contains("1636 values of omega, expected 1637"),
+        "{text}"
+    );
+}
+
 #[test]
 fn plain_floats_stored_bond_ratios_and_full_frames_round_trip_too() {
     let dir = tempfile::tempdir().unwrap();

@@ -19,9 +19,16 @@ Checks
     message and `shuffled_f32` holds a whole number of floats for them, and
     every bond frame without pairs refers to a key frame read before it whose
     bond count fits its `intact` bitmap and its number of values
+  * frames stored as plain repeated floats (the default) are full: every
+    particle frame holds x, y, vx, vy, omega for each particle of the scene,
+    every contact frame force_n, force_t for each pair, and every bond frame
+    force_n, force_t, moment for each bond it lists or marks intact; with
+    --require-plain, a frame in the compact encoding (`shuffled_f32`, written
+    by `slope-sim record --compact`) is a problem too. This script has no
+    unshuffling code: what it reads is what any protobuf reader gets.
 
 Install: python3 -m venv .venv && .venv/bin/pip install -r tools/requirements-mcap.txt
-Usage:   check_mcap.py FILE [--decode] [--window START_NS END_NS] [--topic T ...]
+Usage:   check_mcap.py FILE [--decode] [--require-plain] [--window START_NS END_NS] [--topic T ...]
 Exit status 0 = no problems, 1 = problems found (listed under "problems").
 """
 import argparse
@@ -154,6 +161,40 @@ def structural(path: str, problems: list) -> dict:
     return out
 
 
+PLAIN_FIELDS = {
+    "/dem/particles": ("x", "y", "vx", "vy", "omega"),
+    "/dem/contacts": ("force_n", "force_t"),
+    "/dem/bonds": ("force_n", "force_t", "moment"),
+}
+
+
+def full_arrays(topic, obj, n_particles, keys, require_plain, problems):
+    """A frame in plain floats holds every value of its fields (module doc)."""
+    if topic not in PLAIN_FIELDS:
+        return
+    where = f"{topic} step {obj.step}"
+    if len(bytes(obj.shuffled_f32)):
+        if require_plain:
+            problems.append(f"{where}: floats in the compact shuffled_f32 block; a default log stores plain repeated floats")
+        return
+    if topic == "/dem/particles":
+        want = n_particles
+    elif topic == "/dem/contacts":
+        want = len(obj.i)
+    elif len(obj.i):
+        want = len(obj.i)
+    else:  # schema v2 frame without pairs: the key frame's bonds, less the broken ones
+        bits = bytes(getattr(obj, "intact", b""))
+        n = keys.get(obj.bond_set_step)
+        want = sum(bin(b).count("1") for b in bits) if bits else n
+        if want is None:
+            return  # frame_layout reports the missing key frame
+    for name in PLAIN_FIELDS[topic]:
+        got = len(getattr(obj, name))
+        if got != want:
+            problems.append(f"{where}: {got} values of {name}, expected {want}")
+
+
 def frame_layout(topic, obj, keys, problems):
     """Schema-v2 layout checks of one /dem frame (see the module doc)."""
     if not hasattr(obj, "shuffled_f32"):
@@ -196,10 +237,10 @@ def frame_layout(topic, obj, keys, problems):
         problems.append(f"{where}: {len(bits)}-byte bitmap, {intact} intact of {n}, {values} values")
 
 
-def decode(path, topics, window, problems) -> dict:
+def decode(path, topics, window, require_plain, problems) -> dict:
     from mcap_protobuf.decoder import DecoderFactory
 
-    first, n, keys = {}, 0, {}
+    first, n, keys, n_particles = {}, 0, {}, None
     kw = {}
     if window:
         kw = dict(starting_at=window[0], ending_before=window[1])
@@ -210,8 +251,12 @@ def decode(path, topics, window, problems) -> dict:
                 n += 1
                 if window and not (window[0] <= msg.log_time < window[1]):
                     problems.append(f"message at {msg.log_time} outside window")
+                if channel.topic == "/dem/scene":
+                    n_particles = len(obj.radius)
                 if not window and channel.topic.startswith("/dem/"):
                     frame_layout(channel.topic, obj, keys, problems)
+                    if n_particles is not None:
+                        full_arrays(channel.topic, obj, n_particles, keys, require_plain, problems)
                 if channel.topic not in first:
                     fields = {fd.name: v for fd, v in obj.ListFields()}
                     short = {
@@ -228,13 +273,14 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("file")
     ap.add_argument("--decode", action="store_true")
+    ap.add_argument("--require-plain", action="store_true", help="frames in the compact encoding are problems")
     ap.add_argument("--window", nargs=2, type=int, metavar=("START_NS", "END_NS"))
     ap.add_argument("--topic", action="append")
     a = ap.parse_args()
     problems: list = []
     report = {"file": a.file, "structure": structural(a.file, problems)}
     if a.decode or a.window:
-        report["decode"] = decode(a.file, a.topic, a.window, problems)
+        report["decode"] = decode(a.file, a.topic, a.window, a.require_plain, problems)
     report["problems"] = problems
     print(json.dumps(report, indent=1, default=str))
     sys.exit(1 if problems else 0)

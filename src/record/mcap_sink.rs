@@ -53,8 +53,11 @@ pub struct McapOptions {
     /// cost ~20 kB/frame, and the replay derives them again.
     pub bond_ratios: bool,
     /// Write the f32 fields of particle, contact and bond frames as one
-    /// byte-plane shuffled block (`shuffled_f32`, see [`super::shuffle`]):
-    /// lossless, ~40% smaller. On by default; readers of this crate unshuffle.
+    /// byte-plane shuffled block (`shuffled_f32`, see [`super::shuffle`];
+    /// `slope-sim record --compact`): lossless and smaller (docs/log-format.md
+    /// has the sizes), but a generic protobuf reader then sees empty arrays.
+    /// Off by default: plain `repeated float` fields, readable with nothing
+    /// but the schema. Readers of this crate read both.
     pub shuffle_floats: bool,
     /// Also write `ParticleFrame.theta` and `ContactFrame.overlap`. Off by
     /// default: no reader of the log uses them, they are 12 kB of a 93 kB
@@ -81,7 +84,7 @@ impl Default for McapOptions {
             // the paper slope for 0.4 ms more per frame (README, Recording).
             compression_level: 6,
             bond_ratios: false,
-            shuffle_floats: true,
+            shuffle_floats: false,
             full_frames: false,
         }
     }

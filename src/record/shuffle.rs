@@ -1,8 +1,9 @@
-//! Byte-plane shuffling of a frame's f32 fields: all the first bytes of the
-//! floats, then all the second bytes, and so on. Lossless; it puts the sign
-//! and exponent bytes (nearly constant across particles) next to each other,
-//! which zstd then compresses well: about 40% smaller frames than plain
-//! `repeated float` fields (see benches/record.rs).
+//! Byte-plane shuffling of a frame's f32 fields, the compact float encoding
+//! of a log (`slope-sim record --compact`; the default is plain repeated
+//! floats): all the first bytes of the floats, then all the second bytes,
+//! and so on. Lossless; it puts the sign and exponent bytes (nearly constant
+//! across particles) next to each other, which zstd then compresses well
+//! (docs/log-format.md has the sizes of both encodings).
 //!
 //! In a message, the block is the `shuffled_f32` field and the repeated
 //! float fields it replaces are empty; `shuffled_fields` lists their field
