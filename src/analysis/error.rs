@@ -44,15 +44,8 @@ pub enum AnalysisError {
         reason: String,
     },
     /// The window holds no recorded frame.
-    #[error("window {window} holds no recorded frame; the log's frames span [{first:.6} s, {last:.6} s]")]
-    NoFrames {
-        /// The window as given.
-        window: String,
-        /// First frame time, s.
-        first: f64,
-        /// Last frame time, s.
-        last: f64,
-    },
+    #[error(transparent)]
+    NoFrames(crate::replay::window::SelectError),
     /// Writing an output failed.
     #[error("cannot write {path}: {source}; check that the --out directory is writable")]
     Write {
@@ -61,4 +54,14 @@ pub enum AnalysisError {
         /// The I/O error.
         source: std::io::Error,
     },
+}
+
+impl From<crate::replay::window::SelectError> for AnalysisError {
+    fn from(e: crate::replay::window::SelectError) -> Self {
+        use crate::replay::window::SelectError;
+        match e {
+            SelectError::Replay(e) => AnalysisError::Replay(e),
+            e @ SelectError::NoFrames { .. } => AnalysisError::NoFrames(e),
+        }
+    }
 }

@@ -10,8 +10,8 @@ use super::region::Region;
 use super::warning::{self, Warning, WarningRule};
 use super::{figures, AnalysisError};
 use crate::plot::barcode::{barcode_svg, BarcodePlot};
-use crate::record::{ns_to_time, time_to_ns, Topic};
-use crate::replay::{Frame, Log, ReplayError, Window};
+use crate::record::{time_to_ns, Topic};
+use crate::replay::{Frame, Log, Window};
 use crate::topo::Barcode;
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -20,42 +20,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// `--window`: one time (the nearest recorded frame) or a range `a..b` (inclusive).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum WindowSpec {
-    /// The frame nearest this time, s.
-    At(f64),
-    /// Every frame with time in `[a, b]`, s.
-    Range(f64, f64),
-}
-
-impl std::str::FromStr for WindowSpec {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let t = |v: &str| crate::units::parse_time(v);
-        match s.split_once("..") {
-            Some((a, b)) => {
-                let (a, b) = (t(a)?, t(b)?);
-                if b < a {
-                    return Err(format!(
-                        "`{s}`: the range end comes before its start; write e.g. 0.2s..1.0s"
-                    ));
-                }
-                Ok(WindowSpec::Range(a, b))
-            }
-            None => Ok(WindowSpec::At(t(s)?)),
-        }
-    }
-}
-
-impl std::fmt::Display for WindowSpec {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            WindowSpec::At(t) => write!(f, "{t} s"),
-            WindowSpec::Range(a, b) => write!(f, "{a} s..{b} s"),
-        }
-    }
-}
+pub use crate::replay::window::WindowSpec;
 
 /// Everything `analyze` needs besides the log.
 #[derive(Debug, Clone)]
@@ -123,89 +88,8 @@ pub struct Report {
     pub seconds: f64,
 }
 
-/// The frame times (ns) of the window, before `--every`.
-fn select(log: &Log, spec: WindowSpec) -> Result<Vec<u64>, AnalysisError> {
-    let times = log.frame_times(Topic::Particles)?;
-    let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
-        return Err(missing(log, Topic::Particles));
-    };
-    let (a, b) = log.time_range();
-    let outside = |s: f64, e: f64| ReplayError::WindowOutside {
-        start_ns: time_to_ns(s).unwrap_or(0),
-        end_ns: time_to_ns(e).unwrap_or(u64::MAX),
-        log_start_ns: a,
-        log_end_ns: b,
-    };
-    match spec {
-        WindowSpec::At(t) => {
-            // nearest frame, but only within half a frame interval of the recorded frames
-            let gap = if times.len() > 1 {
-                (last - first) / (times.len() as u64 - 1)
-            } else {
-                0
-            };
-            let tn = time_to_ns(t.max(0.0)).unwrap_or(u64::MAX);
-            if t < 0.0 || tn + gap / 2 < first || tn > last.saturating_add(gap / 2) {
-                return Err(outside(t, t).into());
-            }
-            let i = times.partition_point(|&x| x < tn);
-            let best = match (i.checked_sub(1).map(|j| times[j]), times.get(i).copied()) {
-                (Some(x), Some(y)) => {
-                    if tn - x <= y - tn {
-                        x
-                    } else {
-                        y
-                    }
-                }
-                (x, y) => x.or(y).unwrap_or(first),
-            };
-            Ok(vec![best])
-        }
-        WindowSpec::Range(s, e) => {
-            // frame times jitter a little around the nominal grid (dt need not divide the
-            // frame interval): a quarter frame of slack at both ends keeps "..0.1s" inclusive
-            let gap = if times.len() > 1 {
-                (last - first) / (times.len() as u64 - 1)
-            } else {
-                0
-            };
-            let sn = time_to_ns(s.max(0.0)).unwrap_or(0).saturating_sub(gap / 4);
-            let en = time_to_ns(e).unwrap_or(u64::MAX).saturating_add(gap / 4);
-            let sel: Vec<u64> = times
-                .iter()
-                .copied()
-                .filter(|&x| sn <= x && x <= en)
-                .collect();
-            if sel.is_empty() {
-                if en < first || sn > last {
-                    return Err(outside(s, e).into());
-                }
-                return Err(AnalysisError::NoFrames {
-                    window: spec.to_string(),
-                    first: ns_to_time(first),
-                    last: ns_to_time(last),
-                });
-            }
-            Ok(sel)
-        }
-    }
-}
-
 fn missing(log: &Log, topic: Topic) -> AnalysisError {
-    let recorded = log
-        .topics()
-        .iter()
-        .filter(|t| t.message_count > 0)
-        .map(|t| t.name.as_str())
-        .collect::<Vec<_>>()
-        .join(", ");
-    ReplayError::MissingTopic {
-        path: log.path().display().to_string(),
-        topic: topic.name(),
-        short: topic.short_name(),
-        recorded,
-    }
-    .into()
+    crate::replay::window::missing_topic(log, topic).into()
 }
 
 /// The Betti grid: ε in [0, threshold] for Rips, −f/⟨f⟩ in [−4, 0] for force.
@@ -296,10 +180,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         return Err(missing(&log, Topic::Bonds));
     }
     let every = opts.every.max(1);
-    let selected: Vec<u64> = select(&log, opts.window)?
-        .into_iter()
-        .step_by(every)
-        .collect();
+    let selected = crate::replay::window::select_frames(&log, opts.window, every)?;
     let wanted: HashSet<u64> = selected.iter().copied().collect();
     let plot_ns: HashSet<u64> = match &opts.plot_times {
         Some(ts) => ts
