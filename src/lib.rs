@@ -12,6 +12,7 @@
 //! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
+//! - [`export`]: a log's frames as VTK PolyData (ParaView) or long CSV tables (pandas) (`slope-topo export`).
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`accuracy`]: the speed–accuracy study (`slope-sim study accuracy`).
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
@@ -25,6 +26,7 @@ pub mod bench;
 pub mod cli_sim;
 pub mod config;
 pub mod error_chain;
+pub mod export;
 pub mod kinematics;
 pub mod plot;
 pub mod prepare;

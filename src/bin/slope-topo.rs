@@ -28,6 +28,8 @@ enum Cmd {
     Kinematics(slope::kinematics::cli::KinematicsArgs),
     /// Force-chain topology of a window: barcodes, indicators, figures and the early warning.
     Analyze(slope::analysis::cli::AnalyzeArgs),
+    /// A log's frames as VTK XML PolyData (.vtp per frame + .pvd, ParaView) or long CSV tables (pandas).
+    Export(slope::export::cli::ExportArgs),
     /// Copy a log and add the viewer topics (/viz/*, /tf) for Foxglove-style viewers.
     ExportViz(slope::viz::cli::ExportVizArgs),
 }
@@ -42,6 +44,9 @@ fn main() -> ExitCode {
             .map(|_| ExitCode::SUCCESS)
             .map_err(Into::into),
         Cmd::Analyze(a) => slope::analysis::cli::run(&a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(Into::into),
+        Cmd::Export(a) => slope::export::cli::run(&a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
         Cmd::ExportViz(a) => slope::viz::cli::run(&a)
