@@ -23,6 +23,7 @@
 pub mod accuracy;
 pub mod analysis;
 pub mod bench;
+pub mod build_info;
 pub mod cli_sim;
 pub mod config;
 pub mod error_chain;

@@ -1,11 +1,11 @@
 //! `slope-sim`: run DEM scenes, verify the physics, benchmark.
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
     name = "slope-sim",
-    version,
+    version = slope::build_info::VERSION,
     about = "Planar DEM for granular slopes (Hertz-Mindlin + bonded particles), recorded to MCAP"
 )]
 struct Cli {
@@ -31,6 +31,11 @@ enum Cmd {
     /// `accuracy` (the speed–accuracy trade).
     #[command(subcommand)]
     Study(StudyCmd),
+    /// Print a shell completion script: `slope-sim completions bash > ~/.local/share/bash-completion/completions/slope-sim`.
+    Completions {
+        /// The shell (bash, zsh, fish, elvish, powershell).
+        shell: clap_complete::Shell,
+    },
 }
 
 #[derive(Subcommand)]
@@ -53,13 +58,23 @@ fn main() -> ExitCode {
             };
             let rows = slope::verify::run_suite(level);
             print!("{}", slope::verify::format_table(&rows));
-            if rows.iter().all(|r| r.pass()) {
-                Ok(())
-            } else {
-                Err(anyhow::anyhow!("verification failed"))
+            if !rows.iter().all(|r| r.pass()) {
+                // A failed check, not a usage error: exit 1 (docs/cli.md).
+                eprintln!("error: verification failed (the rows marked FAIL above)");
+                return ExitCode::from(1);
             }
+            Ok(())
         }
         Cmd::Bench(args) => slope::bench::run(&args),
+        Cmd::Completions { shell } => {
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "slope-sim",
+                &mut std::io::stdout(),
+            );
+            Ok(())
+        }
         Cmd::Record(args) => slope::cli_sim::record(&args),
         Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
         Cmd::Study(StudyCmd::Accuracy(args)) => slope::accuracy::run(&args).map(|rows| {

@@ -1,12 +1,12 @@
 //! `slope-topo`: replay a log and analyse it.
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use slope::replay::cli;
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
     name = "slope-topo",
-    version,
+    version = slope::build_info::VERSION,
     about = "Replay slope logs and compute force-chain topology"
 )]
 struct Cli {
@@ -32,6 +32,11 @@ enum Cmd {
     Export(slope::export::cli::ExportArgs),
     /// Copy a log and add the viewer topics (/viz/*, /tf) for Foxglove-style viewers.
     ExportViz(slope::viz::cli::ExportVizArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
 fn main() -> ExitCode {
@@ -52,6 +57,15 @@ fn main() -> ExitCode {
         Cmd::ExportViz(a) => slope::viz::cli::run(&a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
+        Cmd::Completions { shell } => {
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "slope-topo",
+                &mut std::io::stdout(),
+            );
+            Ok(ExitCode::SUCCESS)
+        }
     };
     result.unwrap_or_else(|e| {
         eprintln!("error: {}", slope::error_chain::describe(&e));
