@@ -495,6 +495,24 @@ mod tests {
     }
 
     #[test]
+    fn floats_are_plain_unless_compact_and_the_zstd_level_is_checked() {
+        let opts = |args: &[&str]| {
+            let mut all = vec!["record"];
+            all.extend(args);
+            Record::try_parse_from(all).map(|r| r.args.encoding.apply(McapOptions::default()))
+        };
+        let default = opts(&[]).unwrap();
+        assert!(!default.shuffle_floats && default.compression_level == 6);
+        assert!(opts(&["--compact"]).unwrap().shuffle_floats);
+        assert!(!opts(&["--plain-floats"]).unwrap().shuffle_floats);
+        assert!(opts(&["--compact", "--plain-floats"]).is_err());
+        assert_eq!(opts(&["--zstd-level", "19"]).unwrap().compression_level, 19);
+        for bad in ["0", "23", "-1", "six"] {
+            assert!(opts(&["--zstd-level", bad]).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
     fn load_position_takes_a_negative_length_as_the_help_says() {
         let r = Record::try_parse_from(["record", "--load-position", "-62.5mm"]).unwrap();
         assert_eq!(r.args.load_position.as_deref(), Some("-62.5mm"));

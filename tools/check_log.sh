@@ -2,9 +2,11 @@
 # Checks a slope log with an independent reader (the upstream Python `mcap`
 # package, not our Rust code): CRCs, statistics, chunk and message indexes,
 # and decoding of every message with only the schemas embedded in the file.
-# Every slope topic present must decode. Exit 0 = clean, 1 = problems.
+# Every slope topic present must decode, and frames in plain floats must be
+# full. Exit 0 = clean, 1 = problems.
 #
-# Usage: tools/check_log.sh LOG [extra check_mcap.py args, e.g. --window START END]
+# Usage: tools/check_log.sh LOG [extra check_mcap.py args: --require-plain for
+#        a default log (compact frames are problems), --window START END]
 # Needs .venv at the repo root: python3 -m venv .venv && .venv/bin/pip install -r tools/requirements-mcap.txt
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
