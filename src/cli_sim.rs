@@ -82,9 +82,9 @@ pub struct RecordArgs {
     /// Also record contact made/lost events (chatty: ~7000 per ms in the loaded paper slope).
     #[arg(long)]
     pub contact_events: bool,
-    /// Store floats plainly instead of byte-shuffled (bigger logs, readable by generic protobuf tools).
-    #[arg(long)]
-    pub plain_floats: bool,
+    /// How the log stores its floats: `--compact`, `--zstd-level`.
+    #[command(flatten)]
+    pub encoding: LogEncodingArgs,
     /// Also record particle rotation angles (theta) and contact overlaps,
     /// which no reader of the log needs (~12 kB/frame more on the paper slope).
     #[arg(long)]
@@ -100,6 +100,33 @@ pub struct RecordArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// How a log stores its frames (docs/log-format.md, "Float encoding").
+#[derive(Debug, Args, Clone, Default)]
+pub struct LogEncodingArgs {
+    /// Store the frames' floats byte-shuffled in one `shuffled_f32` block:
+    /// a smaller log that slope-topo reads, but generic protobuf readers
+    /// (Python, Foxglove) then see empty arrays. Default: plain repeated floats.
+    #[arg(long)]
+    pub compact: bool,
+    /// Plain repeated floats: the default (accepted so older scripts still run).
+    #[arg(long, hide = true, conflicts_with = "compact")]
+    pub plain_floats: bool,
+    /// zstd level of the log's chunks, 1 (fastest) to 22 (smallest); default 6.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=22))]
+    pub zstd_level: Option<u32>,
+}
+
+impl LogEncodingArgs {
+    /// The writer options with this encoding.
+    pub fn apply(&self, mut options: McapOptions) -> McapOptions {
+        options.shuffle_floats = self.compact;
+        if let Some(level) = self.zstd_level {
+            options.compression_level = level;
+        }
+        options
+    }
 }
 
 /// `slope-sim prepare` options.
@@ -471,14 +498,11 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
         w.time,
         end_time
     );
-    let mut mopts = McapOptions {
+    let mopts = McapOptions {
         topics,
-        ..McapOptions::default()
+        full_frames: args.full_frames,
+        ..args.encoding.apply(McapOptions::default())
     };
-    if args.plain_floats {
-        mopts.shuffle_floats = false;
-    }
-    mopts.full_frames = args.full_frames;
     let span = end_time - w.time;
     let frames = if frame_interval > 0.0 {
         span / frame_interval + 1.0
@@ -619,6 +643,24 @@ mod tests {
     struct Record {
         #[command(flatten)]
         args: RecordArgs,
+    }
+
+    #[test]
+    fn floats_are_plain_unless_compact_and_the_zstd_level_is_checked() {
+        let opts = |args: &[&str]| {
+            let mut all = vec!["record"];
+            all.extend(args);
+            Record::try_parse_from(all).map(|r| r.args.encoding.apply(McapOptions::default()))
+        };
+        let default = opts(&[]).unwrap();
+        assert!(!default.shuffle_floats && default.compression_level == 6);
+        assert!(opts(&["--compact"]).unwrap().shuffle_floats);
+        assert!(!opts(&["--plain-floats"]).unwrap().shuffle_floats);
+        assert!(opts(&["--compact", "--plain-floats"]).is_err());
+        assert_eq!(opts(&["--zstd-level", "19"]).unwrap().compression_level, 19);
+        for bad in ["0", "23", "-1", "six"] {
+            assert!(opts(&["--zstd-level", bad]).is_err(), "{bad}");
+        }
     }
 
     #[test]

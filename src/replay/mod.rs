@@ -4,6 +4,7 @@
 //! - [`mod@integrity`]: the section CRCs and per-chunk checks behind every open; `--allow-damaged`.
 //! - [`mod@verify`]: a CRC-validated linear pass and index checks (`slope-topo verify`).
 //! - [`mod@recover`]: rebuild a cut or damaged log from its intact chunks (`slope-topo recover`).
+//! - [`window`]: the frames a `--window a..b` and `--every N` select.
 //! - [`cli`]: the `info`, `verify` and `recover` subcommands.
 
 pub mod cli;
@@ -14,6 +15,7 @@ mod log;
 pub mod recover;
 mod scan;
 pub mod verify;
+pub mod window;
 
 pub use crate::record::Record;
 pub use error::ReplayError;
@@ -21,3 +23,4 @@ pub use integrity::{allow_damaged, set_allow_damaged, DamagedPart};
 pub use log::{Frame, Frames, Log, Messages, OpenOptions, TopicInfo, Window};
 pub use recover::{recover, LostPart, RecoverReport, DAMAGE_METADATA};
 pub use verify::{verify, VerifyReport};
+pub use window::WindowSpec;
