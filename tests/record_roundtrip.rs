@@ -53,7 +53,7 @@ fn everything_written_reads_back_in_log_time_order() {
     assert_eq!(log.message_count(Topic::Particles), 300);
     assert_eq!(log.message_count(Topic::Events), 900);
     assert_eq!(log.run_status().unwrap()["status"], "complete");
-    assert_eq!(log.run_status().unwrap()["schema_version"], "2");
+    assert_eq!(log.run_status().unwrap()["schema_version"], "3");
 
     let mut it = log.messages(Window::ALL, &Topic::ALL).unwrap();
     let mut got = vec![];

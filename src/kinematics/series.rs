@@ -68,7 +68,8 @@ pub fn collect(
             sample.stats_vy = f
                 .stats
                 .as_ref()
-                .and_then(|st| idx.and_then(|i| st.monitor_vy.get(i).copied()));
+                .and_then(|st| idx.and_then(|i| crate::record::monitor::reading(st, i)))
+                .and_then(|r| r.vy);
             s.monitor.push(sample);
         }
         if let Some(pl) = &f.plate {

@@ -127,6 +127,13 @@ pub fn stats(f: &pb::FrameStats) -> Result<(), RecordError> {
     c.scalar("mean_force_n", f.mean_force_n)?;
     c.f64s("monitor_vx", &f.monitor_vx)?;
     c.f64s("monitor_vy", &f.monitor_vy)?;
+    for (k, m) in f.monitors.iter().enumerate() {
+        for (field, v) in [("monitors.vx", m.vx), ("monitors.vy", m.vy)] {
+            if let Some(v) = v.filter(|v| c.bad(*v)) {
+                return Err(c.err(field, Some(k), v));
+            }
+        }
+    }
     c.scalar("steps_per_second", f.steps_per_second)
 }
 

@@ -5,6 +5,7 @@
 //! - [`Sink`]: what the simulation calls; [`McapSink`] writes the MCAP log,
 //!   [`MemorySink`] keeps the messages for tests.
 //! - [`finite`]: the last guard against NaN/inf reaching the log.
+//! - [`monitor`]: the monitoring points of `/dem/stats`, of any schema version.
 
 pub mod bond_ratios;
 pub mod bond_set;
@@ -13,6 +14,7 @@ pub mod finite;
 mod mcap_sink;
 mod memory;
 mod message;
+pub mod monitor;
 pub mod shuffle;
 mod sink;
 pub mod synthetic;
@@ -41,8 +43,13 @@ pub const SLOPE_FDS: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/slope_des
 /// - 1: every bond frame lists its pairs; shuffled blocks have a fixed layout.
 /// - 2: bond frames carry the pairs only in key frames ([`bond_set`]);
 ///   shuffled blocks name their fields (`shuffled_fields`); `theta` and
-///   `overlap` are recorded only with `full_frames`. This build reads both.
-pub const SCHEMA_VERSION: u32 = 2;
+///   `overlap` are recorded only with `full_frames`.
+/// - 3: `/dem/stats` holds the monitors in `monitors`, a count and a mean
+///   that is absent for an empty disc ([`monitor`]); `monitor_vx`,
+///   `monitor_vy` and `monitor_count` (0 for an empty disc) stay empty.
+///
+/// This build reads all three.
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Name of the MCAP metadata record holding the run status.
 pub const RUN_METADATA: &str = "slope.run";

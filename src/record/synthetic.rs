@@ -317,9 +317,7 @@ impl Synthetic {
             n_bonds_intact: self.pairs.len() as u32,
             max_overlap_ratio: 1e-3,
             mean_force_n: 1.0,
-            monitor_vx: vec![0.01],
-            monitor_vy: vec![-0.001],
-            monitor_count: vec![12],
+            monitors: vec![super::monitor::from_sum([0.12, -0.012], 12)],
             steps_per_second: 1e4,
             ..Default::default()
         }

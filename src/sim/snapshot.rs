@@ -99,8 +99,9 @@ impl World {
         })
     }
 
-    /// Mean velocity and count of the particles within each monitor's radius.
-    pub fn monitor_velocities(&self) -> Vec<(Vector2<f64>, u32)> {
+    /// Each monitor's reading: the particles within its radius and their
+    /// mean velocity (none for an empty disc).
+    pub fn monitor_readings(&self) -> Vec<pb::MonitorReading> {
         self.scene
             .monitors
             .iter()
@@ -113,14 +114,7 @@ impl World {
                         n += 1;
                     }
                 }
-                (
-                    if n > 0 {
-                        sum / n as f64
-                    } else {
-                        Vector2::zeros()
-                    },
-                    n,
-                )
+                crate::record::monitor::from_sum([sum.x, sum.y], n)
             })
             .collect()
     }
@@ -140,7 +134,6 @@ impl World {
             .iter()
             .filter(|o| o.overlap > 0.0)
             .count() as u32;
-        let mon = self.monitor_velocities();
         pb::FrameStats {
             step: self.step,
             time: self.time,
@@ -150,14 +143,14 @@ impl World {
             n_bonds_broken: self.bonds.as_ref().map(|b| b.broken as u32).unwrap_or(0),
             max_overlap_ratio: self.max_overlap_ratio,
             mean_force_n: if n > 0 { sum / n as f64 } else { 0.0 },
-            monitor_vx: mon.iter().map(|m| m.0.x).collect(),
-            monitor_vy: mon.iter().map(|m| m.0.y).collect(),
-            monitor_count: mon.iter().map(|m| m.1).collect(),
+            monitors: self.monitor_readings(),
             steps_per_second: if steps_per_second.is_finite() {
                 steps_per_second
             } else {
                 0.0
             },
+            // The schema v1-v2 monitor arrays stay empty.
+            ..Default::default()
         }
     }
 
