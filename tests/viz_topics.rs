@@ -1,7 +1,9 @@
-//! Viewer topics (issue 9): `slope-sim record --viz-every N` and
-//! `slope-topo export-viz` give the same viewer bytes, leave the data topics
-//! untouched, follow the viewer rules (frame `world`, entity timestamps =
-//! log time, stable ids, even LINE_LISTs), and bad input gets a clear error.
+//! Viewer topics: `slope-sim record --viz-every N` and `slope-topo
+//! export-viz` give the same viewer bytes and the same fitted layout, leave
+//! the data topics untouched, follow the viewer rules (frame `world`, entity
+//! timestamps = log time, stable ids, even LINE_LISTs); a windowed export
+//! holds only the window; the shipped layout is the paper preset's; and bad
+//! input gets a clear error.
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use prost::Message as _;
 use slope::replay::Log;
@@ -73,9 +75,26 @@ fn recorded_and_exported_viewer_topics_are_the_same_bytes() {
         dir.path().join("plain.mcap"),
         dir.path().join("exported.mcap"),
     );
-    record(&with, &["--viz-every", "2"]);
+    let (recorded_layout, exported_layout) = (
+        dir.path().join("recorded.json"),
+        dir.path().join("exported.json"),
+    );
+    let path = |p: &Path| p.to_str().unwrap().to_string();
+    record(
+        &with,
+        &["--viz-every", "2", "--layout-out", &path(&recorded_layout)],
+    );
     record(&plain, &[]);
-    export(&plain, &exported, &["--every", "2"]);
+    export(
+        &plain,
+        &exported,
+        &["--every", "2", "--layout-out", &path(&exported_layout)],
+    );
+    assert_eq!(
+        std::fs::read_to_string(&recorded_layout).unwrap(),
+        std::fs::read_to_string(&exported_layout).unwrap(),
+        "the layout of a log is the same recorded and exported"
+    );
     let (a, b, c) = (messages(&with), messages(&plain), messages(&exported));
     // 5 frames (0, 0.5, ..., 2 ms): viewer topics at frames 0, 2, 4.
     let viz = [
@@ -109,6 +128,78 @@ fn recorded_and_exported_viewer_topics_are_the_same_bytes() {
     let log = Log::open(&exported).unwrap();
     assert_eq!(log.run_status().unwrap()["status"], "complete");
     assert_eq!(log.metadata()["slope.viz"]["every"], "2");
+}
+
+/// How `tools/slope-layout.json` is made (docs/viewer.md).
+const REGENERATE_LAYOUT: &str = "slope-sim record --from recordings/paper-packed/packed.mcap --load-position B --duration 2ms --frame-interval 0.5ms --viz-every 2 --layout-out tools/slope-layout.json --out /tmp/layout.mcap -q";
+
+#[test]
+fn the_shipped_layout_is_the_one_the_paper_preset_gives() {
+    let dir = tempfile::tempdir().unwrap();
+    let layout = dir.path().join("layout.json");
+    record(
+        &dir.path().join("b.mcap"),
+        &["--viz-every", "2", "--layout-out", layout.to_str().unwrap()],
+    );
+    let made = std::fs::read_to_string(&layout).unwrap();
+    let shipped = std::fs::read_to_string(repo("tools/slope-layout.json")).unwrap();
+    let first_difference = made
+        .lines()
+        .zip(shipped.lines())
+        .position(|(a, b)| a != b)
+        .map_or_else(|| "in length".to_string(), |k| format!("at line {}", k + 1));
+    assert!(
+        made == shipped,
+        "tools/slope-layout.json differs {first_difference} from the layout of the paper preset; regenerate it with\n  {REGENERATE_LAYOUT}"
+    );
+    // The fitted camera: the paper box, x = -165 ... 205 mm, 5 % a side in a square panel.
+    let l: serde_json::Value = serde_json::from_str(&made).unwrap();
+    let c = &l["configById"]["3D!slope"]["cameraState"];
+    assert_eq!(c["targetOffset"][0], 0.02, "{c}");
+    assert_eq!(c["distance"], 0.4071, "{c}");
+}
+
+#[test]
+fn a_windowed_export_holds_only_the_window() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = repo("recordings/paper-b-short/run.mcap");
+    let out = dir.path().join("w.mcap");
+    export(&input, &out, &["--window", "10ms..30ms", "--every", "1"]);
+    let (start, end) = (10_000_000, 30_000_000);
+    let m = messages(&out);
+    let inside = |t: &u64| (start..=end).contains(t);
+    let stats = &m["/dem/stats"];
+    assert_eq!(stats.len(), 5, "frames at 10, 15, ..., 30 ms");
+    assert!(stats.iter().all(|(t, _)| inside(t)));
+    for (topic, msgs) in &m {
+        let outside: Vec<u64> = msgs.iter().map(|x| x.0).filter(|t| !inside(t)).collect();
+        match topic.as_str() {
+            "/dem/scene" => assert_eq!(outside, [0], "the scene is copied whole"),
+            // The key frame holding the pairs of the window's bond frames.
+            "/dem/bonds" => assert!(outside.len() <= 1 && outside.iter().all(|t| *t < start)),
+            _ => assert!(
+                outside.is_empty(),
+                "{topic}: {outside:?} outside the window"
+            ),
+        }
+    }
+    assert_eq!(m["/viz/particles"].len(), 5);
+    // The copy is a slope log whose bond frames still expand.
+    assert!(slope::replay::verify(&out).unwrap().ok());
+    let log = Log::open(&out).unwrap();
+    let frames: Vec<_> = log
+        .frames(slope::replay::Window::ALL)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(frames.len(), 5);
+    assert!(frames
+        .iter()
+        .all(|f| f.bonds.as_ref().is_some_and(|b| !b.i.is_empty())));
+    // One time: that frame only.
+    let one = dir.path().join("one.mcap");
+    export(&input, &one, &["--window", "20ms"]);
+    assert_eq!(messages(&one)["/dem/stats"].len(), 1);
 }
 
 #[test]
@@ -195,7 +286,7 @@ fn export_errors_are_clear() {
     let o = out.to_str().unwrap();
     let not_mcap = dir.path().join("not.mcap");
     std::fs::write(&not_mcap, b"hello").unwrap();
-    let cases: [(Vec<&str>, &str); 5] = [
+    let cases: [(Vec<&str>, &str); 6] = [
         (vec!["export-viz", inp, inp], "is the input"),
         (vec!["export-viz", inp, o, "--every", "0"], "at least 1"),
         (
@@ -210,6 +301,10 @@ fn export_errors_are_clear() {
             vec!["export-viz", inp, o, "--speed-max", "0"],
             "--speed-max",
         ),
+        (
+            vec!["export-viz", inp, o, "--layout-out", "/nonexistent/l.json"],
+            "the directory /nonexistent does not exist",
+        ),
     ];
     for (args, want) in cases {
         let r = run(env!("CARGO_BIN_EXE_slope-topo"), &args);
@@ -220,21 +315,24 @@ fn export_errors_are_clear() {
             "{args:?}: {err}"
         );
     }
-    let r = run(
-        env!("CARGO_BIN_EXE_slope-sim"),
-        &[
-            "record",
-            "--preset",
-            "liggghts-slope",
-            "--duration",
-            "1ms",
-            "--viz-every",
-            "0",
-            "-q",
-            "--out",
-            o,
-        ],
+    // Bad viewer flags of `record` are refused before the log is created.
+    let refused = |flags: &[&str], want: &str| {
+        let mut args = vec!["record", "--preset", "liggghts-slope", "--duration", "1ms"];
+        args.extend_from_slice(flags);
+        args.extend_from_slice(&["-q", "--out", o]);
+        let r = run(env!("CARGO_BIN_EXE_slope-sim"), &args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            err.contains(want) && !r.status.success(),
+            "{flags:?}: {err}"
+        );
+        assert!(!out.exists(), "{flags:?}");
+    };
+    refused(&["--viz-every", "0"], "--viz-every 0");
+    // A layout shows the viewer topics.
+    refused(&["--layout-out", "l.json"], "add --viz-every N");
+    refused(
+        &["--viz-every", "1", "--layout-out", "/nonexistent/l.json"],
+        "the directory /nonexistent does not exist",
     );
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--viz-every 0"));
-    assert!(!r.status.success());
 }

@@ -53,6 +53,14 @@ pub enum RecordError {
         /// What was being written.
         topic: String,
     },
+    /// The viewer layout of the run (`--layout-out`) could not be written.
+    #[error("cannot write the viewer layout {path}: {source}")]
+    Layout {
+        /// The layout file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// A message of a viewer topic (`/viz/*`, outside the slope contract) could not be built.
     #[error("viewer topic {topic}: {reason}")]
     Viewer {

@@ -27,6 +27,9 @@ pub struct ExportVizArgs {
     /// Speed at the top of the colour map, m/s (default: the plate's speed).
     #[arg(long)]
     pub speed_max: Option<f64>,
+    /// Also write a viewer layout whose camera is fitted to the log's scene (docs/viewer.md).
+    #[arg(long, value_name = "FILE")]
+    pub layout_out: Option<PathBuf>,
 }
 
 /// Runs `export-viz` and prints what it wrote.
@@ -36,6 +39,9 @@ pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
             "--speed-max {v}: must be a speed > 0 in m/s, e.g. 0.05"
         )));
     }
+    if let Some(p) = &a.layout_out {
+        super::layout::check_path(p).map_err(VizError::Option)?;
+    }
     let opts = ExportOptions {
         every: a.every,
         window: a.window,
@@ -43,14 +49,20 @@ pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
             threshold: a.force_threshold,
             speed_max: a.speed_max,
         },
+        layout_out: a.layout_out.clone(),
     };
     let r = export_viz(&a.input, &a.output, &opts)?;
     let added = r.output_bytes as f64 / r.input_bytes.max(1) as f64 - 1.0;
     println!(
-        "{} frames drawn ({} viewer messages), {} messages copied{} → {} ({:.2} MB, {:+.1} % against {:.2} MB)",
+        "{} frames drawn ({} viewer messages), {} messages copied{}{} → {} ({:.2} MB, {:+.1} % against {:.2} MB)",
         r.frames,
         r.viz_messages,
         r.copied,
+        if r.outside_window > 0 {
+            format!(", {} outside the window left out", r.outside_window)
+        } else {
+            String::new()
+        },
         if r.replaced > 0 {
             format!(", {} earlier viewer messages replaced", r.replaced)
         } else {
@@ -61,18 +73,24 @@ pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
         100.0 * added,
         r.input_bytes as f64 / 1e6
     );
+    if let Some(p) = &a.layout_out {
+        println!("layout fitted to the scene → {}", p.display());
+    }
     Ok(())
 }
 
 /// The viewer flags of `slope-sim record`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RecordVizArgs {
-    /// Also write the viewer topics (/viz/*, /tf) every N recorded frames (README, Viewing a log).
+    /// Also write the viewer topics (/viz/*, /tf) every N recorded frames (docs/viewer.md).
     #[arg(long)]
     pub viz_every: Option<u64>,
     /// Stream the viewer topics and /dem/stats on HOST:PORT, e.g. 127.0.0.1:8765 (cargo feature `live`).
     #[arg(long)]
     pub live: Option<String>,
+    /// With --viz-every or --live: write a viewer layout whose camera is fitted to this run's scene.
+    #[arg(long, value_name = "FILE")]
+    pub layout_out: Option<PathBuf>,
 }
 
 impl RecordVizArgs {
@@ -82,6 +100,15 @@ impl RecordVizArgs {
             anyhow::bail!(
                 "--viz-every 0: must be at least 1 (leave it out for no viewer topics in the log)"
             );
+        }
+        if let Some(path) = &self.layout_out {
+            if self.viz_every.is_none() && self.live.is_none() {
+                anyhow::bail!(
+                    "--layout-out {}: the layout shows the viewer topics; add --viz-every N or --live HOST:PORT, or write it later with `slope-topo export-viz LOG COPY --layout-out FILE`",
+                    path.display()
+                );
+            }
+            super::layout::check_path(path).map_err(anyhow::Error::msg)?;
         }
         if let Some(address) = &self.live {
             super::live::parse_address(address).map_err(anyhow::Error::msg)?;
@@ -93,8 +120,8 @@ impl RecordVizArgs {
     }
 
     /// The sink of the run: viewer topics every N frames into `log` (none
-    /// without `--viz-every`), and every frame to a live viewer (announced
-    /// on stderr) while one is subscribed.
+    /// without `--viz-every`), every frame to a live viewer (announced on
+    /// stderr) while one is subscribed, and the layout with `--layout-out`.
     pub fn sink<'a>(&self, log: &'a mut McapSink) -> anyhow::Result<VizSink<&'a mut McapSink>> {
         self.check()?;
         let view = match &self.live {
@@ -109,11 +136,15 @@ impl RecordVizArgs {
             }
             None => None,
         };
-        Ok(VizSink::new(
+        let sink = VizSink::new(
             log,
             self.viz_every.unwrap_or(0),
             view,
             VizOptions::default(),
-        ))
+        );
+        Ok(match &self.layout_out {
+            Some(path) => sink.with_layout(path.clone()),
+            None => sink,
+        })
     }
 }

@@ -1,22 +1,27 @@
 //! `export_viz`: copies a log and adds the viewer topics, built from its
-//! `/dem/*` frames through the replay module. Everything of the input is kept
-//! (messages, schemas, channels, metadata, attachments) except earlier viewer
-//! topics, which are replaced. Viewer messages are written right after the
-//! frame they are drawn from, so the copy stays in log-time order.
+//! `/dem/*` frames through the replay module. The copy holds the messages of
+//! the window on every topic (so a viewer's plots and 3D panel cover the same
+//! time), the schemas, channels, metadata and attachments, and earlier viewer
+//! topics are replaced. Copied whole, whatever the window: `/dem/scene`,
+//! which every reader needs to read the frames, and under schema v2+ the last
+//! bond key frame before the window, which holds the bond pairs of the
+//! window's bond frames (`record::bond_set`). Viewer messages are written
+//! right after the frame they are drawn from, so the copy stays in log-time
+//! order.
 
 use super::builder::{VizBuilder, VizMessage, VizOptions};
 use super::error::VizError;
 use super::topic::VizTopic;
 use crate::analysis::run::WindowSpec;
-use crate::record::{finite, pb, Record, Topic, CODE_VERSION};
+use crate::record::{bond_set, finite, pb, Record, Topic, CODE_VERSION};
 use crate::replay::{Frames, Log, Window};
-use mcap::records::{op, Metadata, Record as McapRecord};
+use mcap::records::{op, MessageHeader, Metadata, Record as McapRecord};
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 use mcap::Attachment;
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::fs::File;
 use std::io::{BufWriter, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Name of the metadata record that says how the viewer topics were made.
 pub const VIZ_METADATA: &str = "slope.viz";
@@ -26,10 +31,12 @@ pub const VIZ_METADATA: &str = "slope.viz";
 pub struct ExportOptions {
     /// Draw every N-th recorded frame of the window (1 = all).
     pub every: u64,
-    /// The frames to draw (the whole log is copied either way).
+    /// The frames to draw and the messages to copy (see the module doc).
     pub window: WindowSpec,
     /// What the viewer topics show.
     pub viz: VizOptions,
+    /// Where to write the log's viewer layout ([`super::layout`]), if anywhere.
+    pub layout_out: Option<PathBuf>,
 }
 
 /// What `export_viz` wrote.
@@ -37,6 +44,8 @@ pub struct ExportOptions {
 pub struct ExportReport {
     /// Messages copied from the input.
     pub copied: u64,
+    /// Messages of the input outside the window, left out.
+    pub outside_window: u64,
     /// Viewer messages of the input that were dropped (replaced).
     pub replaced: u64,
     /// Frames drawn.
@@ -122,6 +131,43 @@ fn window(log: &Log, spec: WindowSpec) -> Result<Window, VizError> {
     }
 }
 
+/// Which messages of the input the copy keeps: those of the window, and
+/// `/dem/scene` and the bond key frame before the window whatever it is.
+struct WindowCut {
+    window: Window,
+    /// Bond frames refer to key frames (schema v2+, `record::bond_set`).
+    keyed_bonds: bool,
+    /// The last bond key frame before the window, not written yet.
+    held_key: Option<(MessageHeader, Vec<u8>)>,
+}
+
+impl WindowCut {
+    /// Whether a message of `topic` is copied; a bond key frame before the
+    /// window is held for [`WindowCut::due_key`] instead.
+    fn keeps(&mut self, topic: Option<Topic>, header: &MessageHeader, data: &[u8]) -> bool {
+        if topic == Some(Topic::Scene) || self.window.contains(header.log_time) {
+            return true;
+        }
+        if self.keyed_bonds
+            && topic == Some(Topic::Bonds)
+            && header.log_time < self.window.start_ns
+            && <pb::BondFrame as prost::Message>::decode(data).is_ok_and(|f| bond_set::is_key(&f))
+        {
+            self.held_key = Some((*header, data.to_vec()));
+        }
+        false
+    }
+
+    /// The held key frame, to write before the window's first message (which
+    /// `topic` begins unless it is the scene), so the copy stays in time order.
+    fn due_key(&mut self, topic: Option<Topic>) -> Option<(MessageHeader, Vec<u8>)> {
+        if topic == Some(Topic::Scene) {
+            return None;
+        }
+        self.held_key.take()
+    }
+}
+
 /// The output file being written: channels and schemas mapped from the input.
 struct Copy {
     out: mcap::Writer<BufWriter<File>>,
@@ -170,6 +216,23 @@ impl Copy {
         Ok(Some(out))
     }
 
+    /// Copies a message of the input; `false` when its channel is unknown.
+    fn message(&mut self, header: MessageHeader, data: &[u8]) -> Result<bool, VizError> {
+        let Some(channel_id) = self.channel(header.channel_id)? else {
+            return Ok(false);
+        };
+        self.out
+            .write_to_known_channel(
+                &MessageHeader {
+                    channel_id,
+                    ..header
+                },
+                data,
+            )
+            .map_err(self.err())?;
+        Ok(true)
+    }
+
     fn viz(&mut self, m: &VizMessage) -> Result<(), VizError> {
         let id = match self.viz_channels.get(&m.topic) {
             Some(&id) => id,
@@ -188,7 +251,7 @@ impl Copy {
             }
         };
         let seq = self.sequences.entry(m.topic).or_default();
-        let header = mcap::records::MessageHeader {
+        let header = MessageHeader {
             channel_id: id,
             sequence: *seq,
             log_time: m.log_time,
@@ -299,6 +362,11 @@ pub fn export_viz(
         path: in_path.clone(),
         source,
     })?;
+    let mut cut = WindowCut {
+        window: win,
+        keyed_bonds: log.scene().schema_version >= 2,
+        held_key: None,
+    };
     let mut reader = LinearReader::new();
     while let Some(event) = reader.next_event() {
         match event.map_err(read_err)? {
@@ -331,6 +399,20 @@ pub fn export_viz(
                             report.replaced += 1;
                             continue;
                         }
+                        let topic = copy
+                            .channels
+                            .get(&header.channel_id)
+                            .and_then(|c| Topic::from_mcap_name(&c.topic));
+                        if !cut.keeps(topic, &header, &data) {
+                            report.outside_window += 1;
+                            continue;
+                        }
+                        if let Some((key_header, key)) = cut.due_key(topic) {
+                            if copy.message(key_header, &key)? {
+                                report.outside_window -= 1;
+                                report.copied += 1;
+                            }
+                        }
                         // Viewer messages of frames before this message go first.
                         while drawn.peek_time()?.is_some_and(|t| t < header.log_time) {
                             if let Some(m) = drawn.queue.pop_front() {
@@ -338,16 +420,7 @@ pub fn export_viz(
                                 report.viz_messages += 1;
                             }
                         }
-                        if let Some(channel_id) = copy.channel(header.channel_id)? {
-                            copy.out
-                                .write_to_known_channel(
-                                    &mcap::records::MessageHeader {
-                                        channel_id,
-                                        ..header
-                                    },
-                                    &data,
-                                )
-                                .map_err(copy.err())?;
+                        if copy.message(header, &data)? {
                             report.copied += 1;
                         }
                     }
@@ -394,5 +467,27 @@ pub fn export_viz(
     let mut w = copy.out.into_inner();
     std::io::Write::flush(&mut w).map_err(io_out)?;
     report.output_bytes = std::fs::metadata(output).map_err(io_out)?.len();
+    if let Some(path) = &opts.layout_out {
+        write_layout(&log, path)?;
+    }
     Ok(report)
+}
+
+/// Writes the viewer layout of `log` to `path`: fitted to its scene and its
+/// first frame, whatever the window, as `slope-sim record --layout-out` does.
+fn write_layout(log: &Log, path: &Path) -> Result<(), VizError> {
+    let first = log.frames(Window::ALL)?.next().transpose()?;
+    let Some(first) = first else {
+        return Err(VizError::Option(format!(
+            "--layout-out {}: {} has no frame to fit the camera to",
+            path.display(),
+            log.path().display()
+        )));
+    };
+    let text = super::layout::layout_text(log.scene(), &first.particles, first.plate.as_ref());
+    std::fs::write(path, text).map_err(|source| VizError::Io {
+        what: "writing",
+        path: path.display().to_string(),
+        source,
+    })
 }

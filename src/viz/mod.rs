@@ -24,7 +24,8 @@
 //! - [`sink`]: [`VizSink`], viewer topics while recording.
 //! - [`live`]: [`LiveView`], the WebSocket server (feature `live`).
 //! - [`export`]: [`export_viz`], viewer topics added to a copy of a log.
-//! - [`cli`]: the `export-viz` subcommand.
+//! - [`layout`]: the viewer layout of a log, its camera fitted to the scene.
+//! - [`cli`]: the `export-viz` subcommand and the viewer flags of `record`.
 
 pub mod builder;
 pub mod cli;
@@ -32,6 +33,7 @@ mod entities;
 mod error;
 pub mod export;
 mod finite;
+pub mod layout;
 pub mod live;
 mod primitives;
 pub mod sink;
@@ -45,7 +47,7 @@ pub use sink::{VizOut, VizSink};
 pub use topic::{VizTopic, FRAME_ID};
 
 /// Default decimation of `export-viz`: every N-th recorded frame. Every frame
-/// added 16 % to `recordings/paper-b-short` and every 2nd 9 % (README,
-/// "Viewing a log in Foxglove or Lichtblick"); 2 keeps a margin under the
+/// added 16 % to `recordings/paper-b-short` and every 2nd 9 %
+/// (docs/viewer.md); 2 keeps a margin under the
 /// 25 % budget for frames with more motion than that early-loading log.
 pub const DEFAULT_EVERY: u64 = 2;

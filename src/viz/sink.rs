@@ -1,11 +1,13 @@
 //! `VizSink`: wraps the log's sink and adds the viewer topics while the
-//! simulation records: every N-th frame into the file, and to a live viewer.
+//! simulation records: every N-th frame into the file, and to a live viewer;
+//! and writes the run's viewer layout once its first frame is known.
 
 use super::builder::{VizBuilder, VizMessage, VizOptions};
 use super::live::LiveView;
 use crate::record::{pb, McapSink, RecordError, RunStatus, Sink, Topic};
 use crate::replay::Frame;
 use prost::Message as _;
+use std::path::PathBuf;
 
 /// Where viewer messages go besides the live view: the log file.
 pub trait VizOut {
@@ -44,6 +46,16 @@ pub struct VizSink<S> {
     pending: Option<Frame>,
     frames: u64,
     viz_frames: u64,
+    layout: Option<LayoutOut>,
+}
+
+/// The layout file to write, and what it is fitted to: the scene and the
+/// first frame (as [`super::export`] reads them back from the log).
+struct LayoutOut {
+    path: PathBuf,
+    scene: Option<pb::Scene>,
+    particles: Option<pb::ParticleFrame>,
+    plate: Option<pb::PlateFrame>,
 }
 
 impl<S: Sink + VizOut> VizSink<S> {
@@ -59,7 +71,20 @@ impl<S: Sink + VizOut> VizSink<S> {
             pending: None,
             frames: 0,
             viz_frames: 0,
+            layout: None,
         }
+    }
+
+    /// Also writes the viewer layout of the run to `path` ([`super::layout`])
+    /// at the end of its first frame.
+    pub fn with_layout(mut self, path: PathBuf) -> Self {
+        self.layout = Some(LayoutOut {
+            path,
+            scene: None,
+            particles: None,
+            plate: None,
+        });
+        self
     }
 
     /// Frames whose viewer topics went into the file.
@@ -73,7 +98,13 @@ impl<S: Sink + VizOut> VizSink<S> {
     }
 
     fn active(&self) -> bool {
-        self.every > 0 || self.live.is_some()
+        self.every > 0 || self.live.is_some() || self.layout.is_some()
+    }
+
+    /// The layout's part of the first frame, if a layout is still to be written.
+    fn first_frame_layout(&mut self) -> Option<&mut LayoutOut> {
+        let first = self.frames == 0;
+        self.layout.as_mut().filter(|_| first)
     }
 
     fn file_due(&self) -> bool {
@@ -100,11 +131,17 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
         if self.active() {
             self.builder = Some(VizBuilder::new(s, self.opts));
         }
+        if let Some(l) = self.layout.as_mut() {
+            l.scene = Some(s.clone());
+        }
         Ok(())
     }
     fn particles(&mut self, f: &pb::ParticleFrame) -> Result<(), RecordError> {
         // The inner sink runs the finite guards first: only checked frames are drawn.
         self.inner.particles(f)?;
+        if let Some(l) = self.first_frame_layout() {
+            l.particles = Some(f.clone());
+        }
         if self.builder.is_some() && (self.file_due() || self.live_due()) {
             crate::record::finite::particles(f)?;
             self.pending = Some(Frame {
@@ -132,6 +169,9 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
     }
     fn plate(&mut self, f: &pb::PlateFrame) -> Result<(), RecordError> {
         self.inner.plate(f)?;
+        if let Some(l) = self.first_frame_layout() {
+            l.plate = Some(*f);
+        }
         if let Some(p) = self.pending.as_mut().filter(|p| p.step == f.step) {
             crate::record::finite::plate(f)?;
             p.plate = Some(*f);
@@ -161,6 +201,16 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
     }
     fn end_frame(&mut self) -> Result<(), RecordError> {
         self.inner.end_frame()?;
+        if let Some(l) = self.first_frame_layout() {
+            if let (Some(scene), Some(particles)) = (&l.scene, &l.particles) {
+                let text = super::layout::layout_text(scene, particles, l.plate.as_ref());
+                std::fs::write(&l.path, text).map_err(|source| RecordError::Layout {
+                    path: l.path.clone(),
+                    source,
+                })?;
+            }
+            self.layout = None;
+        }
         let (file, live) = (self.file_due(), self.live_due());
         self.frames += 1;
         let (Some(frame), Some(b)) = (self.pending.take(), self.builder.as_ref()) else {
