@@ -3,8 +3,8 @@
 // viewers (Foxglove, Lichtblick) are built on: @mcap/core for the file and
 // protobufjs for the messages, decoded only from the schemas in the file.
 //
-// Usage: node contract.mjs [--layout LAYOUT.json] FILE.mcap [FILE.mcap ...]
-//        node contract.mjs --self-test FILE.mcap   (each rule must catch a broken copy)
+// Usage: node contract.mjs [--self-test] [--layout LAYOUT.json] FILE.mcap [FILE.mcap ...]
+//        (a --layout applies to the files after it; --self-test: each rule must catch a broken copy)
 //
 // Rules checked on every file:
 //  - the viewer topics exist with schema foxglove.SceneUpdate (/viz/*) or
@@ -16,8 +16,15 @@
 //  - every number in a viewer message is finite; /viz/particles has one sphere per
 //    particle of /dem/scene;
 //  - log times increase: strictly per viewer topic, and never decrease in file order;
-//  - with --layout: the 3D panel's topics exist, and every Plot path resolves to a
-//    finite number in every message of its topic.
+//  - /dem/stats has no fake zero: a monitor whose disc is empty has no mean (schema v3
+//    omits it; a v1-v2 log's 0 beside a count of 0 is reported);
+//  - with --layout: the 3D panel's topics exist; every Plot path resolves to a finite
+//    number in every message of its topic, or to nothing where its field is optional
+//    (a gap in the plot); and the camera (top-down, orthographic, in frame `world`) holds
+//    the scene in a panel PANEL_ASPECT wide per unit of height, with at most MAX_MARGIN
+//    of it on each side along the axis it fills. The scene is every wall of /dem/scene,
+//    cut at the top of what is drawn (every sphere of /viz/particles and cube of
+//    /viz/plate in the file), plus that drawing (src/viz/layout.rs fits it).
 // Prints one line per file and rule, and a closing "N passed, N failed" line; exit 1 on a failure.
 import { open, readFile } from "node:fs/promises";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
@@ -36,6 +43,10 @@ const REQUIRED = ["/viz/particles", "/viz/force_chains", "/viz/broken_bonds", "/
 const FRAME_ID = "world";
 const LINE_LIST = 2;
 const TO_OBJECT = { longs: Number, enums: Number, defaults: true, arrays: true };
+// The 3D panel's width / height the layouts are fitted for (src/viz/layout.rs PANEL_ASPECT).
+const PANEL_ASPECT = 1.0;
+// Largest margin on each side along the axis the scene fills, as a fraction of the scene.
+const MAX_MARGIN = 0.15;
 
 function typeOf(schema) {
   const set = descriptor.FileDescriptorSet.decode(schema.data);
@@ -78,16 +89,90 @@ export function messageProblems(topic, logTime, msg, ids) {
   return out;
 }
 
-// The value at a Plot path such as `/dem/stats.monitor_vy[0]` in a decoded message.
-function resolve(obj, fieldPath) {
+// The value at a Plot path such as `/dem/stats.monitors[0].vy` in a decoded message of
+// protobufjs type `type`: { value, optional } (optional: the last field is proto3
+// `optional`, absent when unset), or { error } when the path names no field of the type.
+function resolve(type, obj, fieldPath) {
   let v = obj;
+  let t = type;
+  let optional = false;
   for (const part of fieldPath.split(".")) {
     const m = /^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$/.exec(part);
-    if (!m) return undefined;
+    const field = m && t?.fields?.[m[1]];
+    if (!field) return { error: `no field \`${m ? m[1] : part}\` in ${t?.fullName ?? "a scalar"}` };
+    // proto3 `optional` (a synthetic oneof) or a oneof member: absent when unset.
+    optional = Boolean(field.options?.proto3_optional || field.partOf);
     v = v?.[m[1]]; // protobufjs keeps the proto field names, as the viewers' Plot paths do
     for (const idx of m[2].matchAll(/\[(\d+)\]/g)) v = v?.[Number(idx[1])];
+    t = field.resolvedType;
   }
-  return v;
+  return { value: v, optional };
+}
+
+// The scene the layout's camera must hold: the walls of /dem/scene, cut at the top of
+// what is drawn, and the drawing (spheres of /viz/particles, cubes of /viz/plate).
+export function sceneExtent(scene, messages) {
+  const drawn = { x0: Infinity, x1: -Infinity, y0: Infinity, y1: -Infinity };
+  const add = (b, x, y) => {
+    b.x0 = Math.min(b.x0, x);
+    b.x1 = Math.max(b.x1, x);
+    b.y0 = Math.min(b.y0, y);
+    b.y1 = Math.max(b.y1, y);
+  };
+  for (const m of messages) {
+    if (m.topic !== "/viz/particles" && m.topic !== "/viz/plate") continue;
+    for (const e of m.obj.entities)
+      for (const p of [...e.spheres, ...e.cubes]) {
+        const { x, y } = p.pose.position;
+        add(drawn, x - p.size.x / 2, y - p.size.y / 2);
+        add(drawn, x + p.size.x / 2, y + p.size.y / 2);
+      }
+  }
+  const all = { ...drawn };
+  const top = Number.isFinite(drawn.y1) ? drawn.y1 : Infinity;
+  for (const w of scene?.walls ?? []) for (const [x, y] of [[w.x0, w.y0], [w.x1, w.y1]]) add(all, x, Math.min(y, top));
+  return Number.isFinite(all.x0) ? all : null;
+}
+
+// Every problem of the 3D panel's camera for a scene of extent `e` (sceneExtent).
+export function cameraProblems(layout, e) {
+  const out = [];
+  const panels = Object.entries(layout.configById ?? {}).filter(([id]) => id.startsWith("3D!"));
+  if (panels.length !== 1) return [`${panels.length} 3D panels, expected 1`];
+  const [id, cfg] = panels[0];
+  const c = cfg.cameraState ?? {};
+  if (c.perspective !== false || c.phi !== 0 || c.thetaOffset !== 0)
+    out.push(`${id}: camera perspective=${c.perspective} phi=${c.phi} thetaOffset=${c.thetaOffset}, expected a top-down orthographic view (false, 0, 0)`);
+  if (cfg.followTf !== FRAME_ID) out.push(`${id}: followTf \`${cfg.followTf}\`, expected \`${FRAME_ID}\``);
+  const [tx, ty] = c.targetOffset ?? [];
+  const d = c.distance;
+  if (![tx, ty, d].every(Number.isFinite) || !(d > 0)) return [...out, `${id}: targetOffset ${JSON.stringify(c.targetOffset)} / distance ${d} are not a view`];
+  const view = { x0: tx - (d * PANEL_ASPECT) / 2, x1: tx + (d * PANEL_ASPECT) / 2, y0: ty - d / 2, y1: ty + d / 2 };
+  const mm = (v) => `${(v * 1e3 + 0).toFixed(1)} mm`;
+  const where = `view x ${mm(view.x0)} … ${mm(view.x1)}, y ${mm(view.y0)} … ${mm(view.y1)}; scene x ${mm(e.x0)} … ${mm(e.x1)}, y ${mm(e.y0)} … ${mm(e.y1)}`;
+  const margins = { left: e.x0 - view.x0, right: view.x1 - e.x1, bottom: e.y0 - view.y0, top: view.y1 - e.y1 };
+  for (const [side, m] of Object.entries(margins)) if (m < 0) out.push(`${id}: the view cuts ${mm(-m)} off the scene's ${side} (${where})`);
+  const w = e.x1 - e.x0;
+  const h = e.y1 - e.y0;
+  const [axis, size, sides] = w / (view.x1 - view.x0) >= h / (view.y1 - view.y0) ? ["x", w, ["left", "right"]] : ["y", h, ["bottom", "top"]];
+  for (const side of sides)
+    if (margins[side] > MAX_MARGIN * size)
+      out.push(`${id}: ${((100 * margins[side]) / size).toFixed(0)} % of the scene's ${axis} extent as margin on the ${side}, more than ${100 * MAX_MARGIN} % (${where})`);
+  return out;
+}
+
+// Every fake zero of a /dem/stats message: a monitor mean written for an empty disc.
+export function monitorProblems(logTime, stats) {
+  const out = [];
+  const where = `/dem/stats @ ${logTime}`;
+  for (const [k, r] of (stats.monitors ?? []).entries()) {
+    const means = [r.vx, r.vy];
+    if (r.count === 0 && means.some((v) => v !== undefined)) out.push(`${where}: monitors[${k}] has count 0 and a mean (${means})`);
+    if (r.count > 0 && !means.every(Number.isFinite)) out.push(`${where}: monitors[${k}] has count ${r.count} and no finite mean (${means})`);
+  }
+  for (const [k, n] of (stats.monitor_count ?? []).entries())
+    if (n === 0 && k < (stats.monitor_vy ?? []).length) out.push(`${where}: monitor_vy[${k}] = ${stats.monitor_vy[k]} written for an empty disc (schema v1-v2; v3 omits it)`);
+  return out;
 }
 
 function plotPaths(layout) {
@@ -122,7 +207,7 @@ async function readAll(file) {
   for await (const m of reader.readMessages({ validateCrcs: true })) {
     const ch = reader.channelsById.get(m.channelId);
     const t = types.get(ch.schemaId);
-    messages.push({ topic: ch.topic, logTime: m.logTime, obj: t ? t.toObject(t.decode(m.data), TO_OBJECT) : null });
+    messages.push({ topic: ch.topic, logTime: m.logTime, type: t, obj: t ? t.toObject(t.decode(m.data), TO_OBJECT) : null });
   }
   await fh.close();
   // File order, through the streaming reader (what a viewer's linear fallback sees).
@@ -185,7 +270,10 @@ async function checkFile(file, layout, record) {
     prev = m.logTime > prev ? m.logTime : prev;
   }
   record(file, "increasing log times", timeProblems.slice(0, 20));
+  const stats = messages.filter((m) => m.topic === "/dem/stats");
+  record(file, `no monitor mean for an empty disc (${stats.length} /dem/stats messages)`, stats.flatMap((m) => monitorProblems(m.logTime, m.obj)));
   // layout
+  const extent = sceneExtent(scene, messages);
   if (layout) {
     const lp = [];
     for (const t of sceneTopics(layout)) if (!byTopic.has(t)) lp.push(`3D panel topic ${t} is not in the file`);
@@ -196,23 +284,32 @@ async function checkFile(file, layout, record) {
       const ms = messages.filter((m) => m.topic === topic);
       if (!ms.length) lp.push(`Plot path ${path}: no message on ${topic}`);
       for (const m of ms) {
-        const v = resolve(m.obj, field);
-        if (typeof v !== "number" || !Number.isFinite(v)) {
-          lp.push(`Plot path ${path} @ ${m.logTime}: ${JSON.stringify(v)} is not a finite number`);
+        const r = resolve(m.type, m.obj, field);
+        if (r.error) {
+          lp.push(`Plot path ${path}: ${r.error}`);
+          break;
+        }
+        if (r.value === undefined && r.optional) continue; // a gap, not a value
+        if (typeof r.value !== "number" || !Number.isFinite(r.value)) {
+          lp.push(`Plot path ${path} @ ${m.logTime}: ${JSON.stringify(r.value)} is not a finite number`);
           break;
         }
       }
     }
-    record(file, `layout: 3D topics present, Plot fields numeric (${plotPaths(layout).length} paths)`, lp);
+    record(file, `layout: 3D topics present, Plot fields numeric or gaps (${plotPaths(layout).length} paths)`, lp);
+    record(file, `layout: the camera holds the scene, at most ${100 * MAX_MARGIN} % margin a side`, extent ? cameraProblems(layout, extent) : ["no walls or drawing to fit"]);
   }
-  return messages;
+  return { messages, extent };
 }
 
-// Each rule must catch a broken copy of a real message.
-function selfTest(messages, record) {
-  const first = (topic) => structuredClone(messages.find((m) => m.topic === topic));
+// Each rule must catch a broken copy of a real message or layout.
+function selfTest({ messages, extent }, layout, record) {
+  const first = (topic, has = () => true) => {
+    const m = messages.find((x) => x.topic === topic && has(x.obj)) ?? messages.find((x) => x.topic === topic);
+    return m && { topic: m.topic, logTime: m.logTime, obj: structuredClone(m.obj) };
+  };
   const cases = [];
-  const chains = first("/viz/force_chains");
+  const chains = first("/viz/force_chains", (o) => o.entities[0]?.lines[0]?.points.length > 0);
   const tf = first("/tf");
   const parts = first("/viz/particles");
   if (!chains || !tf || !parts) {
@@ -235,19 +332,54 @@ function selfTest(messages, record) {
     const ok = mutate ? found.length > 0 : found.length === 0;
     record("self-test", `${name}: ${mutate ? "caught" : "clean"}`, ok ? [] : [mutate ? "not caught" : found.join("; ")]);
   }
+  const stats = messages.find((m) => m.topic === "/dem/stats" && m.obj.monitors?.length);
+  if (stats) {
+    const fake = structuredClone(stats.obj);
+    fake.monitors[0] = { count: 0, vx: 0, vy: 0 };
+    const gap = structuredClone(stats.obj);
+    gap.monitors[0] = { count: 0 };
+    const lost = structuredClone(stats.obj);
+    delete lost.monitors[0].vy;
+    const v2 = { monitor_vy: [0], monitor_count: [0] };
+    for (const [name, obj, bad] of [["empty disc without a mean", gap, false], ["a 0 for an empty disc", fake, true], ["no mean for a full disc", lost, true], ["a v2 zero for an empty disc", v2, true]]) {
+      const found = monitorProblems(stats.logTime, obj);
+      record("self-test", `${name}: ${bad ? "caught" : "clean"}`, found.length > 0 === bad ? [] : [bad ? "not caught" : found.join("; ")]);
+    }
+  }
+  if (layout && extent) {
+    const w = extent.x1 - extent.x0;
+    const camera = (f) => {
+      const l = structuredClone(layout);
+      const [, cfg] = Object.entries(l.configById).find(([id]) => id.startsWith("3D!"));
+      f(cfg.cameraState);
+      return l;
+    };
+    const cases = [
+      ["camera as fitted", layout, false],
+      // The camera of the layout before it was fitted (for the crest at x = 0).
+      ["camera of the unfitted layout", camera((c) => ((c.targetOffset = [0.065, 0.06, 0]), (c.distance = 0.42))), true],
+      ["camera zoomed out 1.5x", camera((c) => (c.distance *= 1.5)), true],
+      ["camera shifted by 10 % of the scene", camera((c) => (c.targetOffset[0] += 0.1 * w)), true],
+      ["camera tilted", camera((c) => (c.phi = 30)), true],
+    ];
+    for (const [name, l, bad] of cases) {
+      const found = cameraProblems(l, extent);
+      record("self-test", `${name}: ${bad ? "caught" : "clean"}`, found.length > 0 === bad ? [] : [bad ? "not caught" : found.join("; ")]);
+    }
+  }
 }
 
 const args = process.argv.slice(2);
 let layout = null;
 let self = false;
-const files = [];
+const files = []; // [file, layout]
 for (let k = 0; k < args.length; k++) {
   if (args[k] === "--layout") layout = JSON.parse(await readFile(args[++k], "utf8"));
   else if (args[k] === "--self-test") self = true;
-  else files.push(args[k]);
+  else files.push([args[k], layout]);
 }
 if (!files.length) {
-  console.error("usage: node contract.mjs [--layout LAYOUT.json] [--self-test] FILE.mcap ...");
+  console.error("usage: node contract.mjs [--self-test] [--layout LAYOUT.json] FILE.mcap ... [--layout OTHER.json FILE.mcap ...]");
   process.exit(2);
 }
 let passed = 0;
@@ -262,10 +394,10 @@ const record = (file, rule, problems) => {
     console.log(`ok   ${file}: ${rule}`);
   }
 };
-for (const f of files) {
+for (const [f, l] of files) {
   try {
-    const messages = await checkFile(f, layout, record);
-    if (self) selfTest(messages, record);
+    const checked = await checkFile(f, l, record);
+    if (self) selfTest(checked, l, record);
   } catch (e) {
     record(f, "readable by @mcap/core with CRCs", [String(e)]);
   }
