@@ -383,10 +383,11 @@ mod tests {
         }
     }
 
-    /// A box 0.3 m wide with 0.4 m walls, two grains on the floor and a plate above them.
+    /// A box 0.3 m wide with 0.4 m walls, two grains above the floor and a
+    /// plate above them (binary fractions, so the f32 positions are exact).
     fn scene() -> (pb::Scene, pb::ParticleFrame) {
         let scene = pb::Scene {
-            radius: vec![0.01; 2],
+            radius: vec![0.015625; 2],
             walls: vec![
                 wall(-0.1, 0.0, 0.2, 0.0),
                 wall(-0.1, 0.0, -0.1, 0.4),
@@ -406,8 +407,8 @@ mod tests {
             ..Default::default()
         };
         let p = pb::ParticleFrame {
-            x: vec![0.0, 0.1],
-            y: vec![0.01, 0.01],
+            x: vec![0.0, 0.125],
+            y: vec![0.03125, 0.03125],
             ..Default::default()
         };
         (scene, p)
