@@ -131,7 +131,7 @@ fn a_newer_schema_version_is_refused() {
             e,
             ReplayError::NewerSchema {
                 found: 99,
-                supported: 2,
+                supported: slope::record::SCHEMA_VERSION,
                 ..
             }
         ),
@@ -139,7 +139,9 @@ fn a_newer_schema_version_is_refused() {
     );
     let msg = e.to_string();
     assert!(
-        msg.contains("99") && msg.contains("up to 2") && msg.contains("upgrade slope"),
+        msg.contains("99")
+            && msg.contains(&format!("up to {}", slope::record::SCHEMA_VERSION))
+            && msg.contains("upgrade slope"),
         "{msg}"
     );
 }
