@@ -11,8 +11,8 @@ use super::region::Region;
 use super::warning::{self, Warning, WarningRule};
 use super::{figures, AnalysisError};
 use crate::plot::barcode::{barcode_svg, BarcodePlot};
-use crate::record::{ns_to_time, time_to_ns, Topic};
-use crate::replay::{Frame, Log, ReplayError, Window};
+use crate::record::{time_to_ns, Topic};
+use crate::replay::{Frame, Log, Window};
 use crate::topo::Barcode;
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -21,42 +21,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// `--window`: one time (the nearest recorded frame) or a range `a..b` (inclusive).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum WindowSpec {
-    /// The frame nearest this time, s.
-    At(f64),
-    /// Every frame with time in `[a, b]`, s.
-    Range(f64, f64),
-}
-
-impl std::str::FromStr for WindowSpec {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let t = |v: &str| crate::units::parse_time(v);
-        match s.split_once("..") {
-            Some((a, b)) => {
-                let (a, b) = (t(a)?, t(b)?);
-                if b < a {
-                    return Err(format!(
-                        "`{s}`: the range end comes before its start; write e.g. 0.2s..1.0s"
-                    ));
-                }
-                Ok(WindowSpec::Range(a, b))
-            }
-            None => Ok(WindowSpec::At(t(s)?)),
-        }
-    }
-}
-
-impl std::fmt::Display for WindowSpec {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            WindowSpec::At(t) => write!(f, "{t} s"),
-            WindowSpec::Range(a, b) => write!(f, "{a} s..{b} s"),
-        }
-    }
-}
+pub use crate::replay::window::WindowSpec;
 
 /// Everything `analyze` needs besides the log.
 #[derive(Debug, Clone)]
@@ -130,89 +95,8 @@ pub struct Report {
     pub seconds: f64,
 }
 
-/// The frame times (ns) of the window, before `--every`.
-fn select(log: &Log, spec: WindowSpec) -> Result<Vec<u64>, AnalysisError> {
-    let times = log.frame_times(Topic::Particles)?;
-    let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
-        return Err(missing(log, Topic::Particles));
-    };
-    let (a, b) = log.time_range();
-    let outside = |s: f64, e: f64| ReplayError::WindowOutside {
-        start_ns: time_to_ns(s).unwrap_or(0),
-        end_ns: time_to_ns(e).unwrap_or(u64::MAX),
-        log_start_ns: a,
-        log_end_ns: b,
-    };
-    match spec {
-        WindowSpec::At(t) => {
-            // nearest frame, but only within half a frame interval of the recorded frames
-            let gap = if times.len() > 1 {
-                (last - first) / (times.len() as u64 - 1)
-            } else {
-                0
-            };
-            let tn = time_to_ns(t.max(0.0)).unwrap_or(u64::MAX);
-            if t < 0.0 || tn + gap / 2 < first || tn > last.saturating_add(gap / 2) {
-                return Err(outside(t, t).into());
-            }
-            let i = times.partition_point(|&x| x < tn);
-            let best = match (i.checked_sub(1).map(|j| times[j]), times.get(i).copied()) {
-                (Some(x), Some(y)) => {
-                    if tn - x <= y - tn {
-                        x
-                    } else {
-                        y
-                    }
-                }
-                (x, y) => x.or(y).unwrap_or(first),
-            };
-            Ok(vec![best])
-        }
-        WindowSpec::Range(s, e) => {
-            // frame times jitter a little around the nominal grid (dt need not divide the
-            // frame interval): a quarter frame of slack at both ends keeps "..0.1s" inclusive
-            let gap = if times.len() > 1 {
-                (last - first) / (times.len() as u64 - 1)
-            } else {
-                0
-            };
-            let sn = time_to_ns(s.max(0.0)).unwrap_or(0).saturating_sub(gap / 4);
-            let en = time_to_ns(e).unwrap_or(u64::MAX).saturating_add(gap / 4);
-            let sel: Vec<u64> = times
-                .iter()
-                .copied()
-                .filter(|&x| sn <= x && x <= en)
-                .collect();
-            if sel.is_empty() {
-                if en < first || sn > last {
-                    return Err(outside(s, e).into());
-                }
-                return Err(AnalysisError::NoFrames {
-                    window: spec.to_string(),
-                    first: ns_to_time(first),
-                    last: ns_to_time(last),
-                });
-            }
-            Ok(sel)
-        }
-    }
-}
-
 fn missing(log: &Log, topic: Topic) -> AnalysisError {
-    let recorded = log
-        .topics()
-        .iter()
-        .filter(|t| t.message_count > 0)
-        .map(|t| t.name.as_str())
-        .collect::<Vec<_>>()
-        .join(", ");
-    ReplayError::MissingTopic {
-        path: log.path().display().to_string(),
-        topic: topic.name(),
-        short: topic.short_name(),
-        recorded,
-    }
-    .into()
+    crate::replay::window::missing_topic(log, topic).into()
 }
 
 /// The Betti grid: ε in [0, threshold] for Rips, −f/⟨f⟩ in [−4, 0] for force.
@@ -284,10 +168,115 @@ fn region_json(r: &Region) -> Value {
     json!({"name": r.name, "x_mm": [f(r.x_min), f(r.x_max)], "y_mm": [f(r.y_min), f(r.y_max)]})
 }
 
+/// What a reader of the results must know about the log: a run that did
+/// not complete, or a log with parts lost to damage.
+fn status_note(log: &Log) -> Option<String> {
+    let path = log.path().display();
+    let mut notes = Vec::new();
+    let status = log.run_status().and_then(|m| m.get("status").cloned());
+    match status.as_deref() {
+        Some("failed") => notes.push(format!(
+            "{path} is the log of a run that failed ({}); the results cover the frames before the failure",
+            log.run_status()
+                .and_then(|m| m.get("error"))
+                .map(String::as_str)
+                .unwrap_or("no error recorded")
+        )),
+        Some("interrupted") => notes.push(format!(
+            "{path} is the log of an interrupted run (it ends at {:.6} s of a planned {:.6} s); the results cover the frames recorded",
+            log.time_range_s().1,
+            log.scene().duration
+        )),
+        Some("recovered") => notes.push(format!(
+            "{path} was rebuilt by `slope-topo recover` (original status `{}`)",
+            log.run_status()
+                .and_then(|m| m.get("original_status"))
+                .map(String::as_str)
+                .unwrap_or("unknown")
+        )),
+        _ => {}
+    }
+    if let Some(d) = log.metadata().get(crate::replay::recover::DAMAGE_METADATA) {
+        notes.push(format!(
+            "it lacks data lost to damage: {}",
+            d.get("lost").map(String::as_str).unwrap_or("?")
+        ));
+    }
+    for part in log.damage() {
+        notes.push(format!("damaged and skipped (--allow-damaged): {part}"));
+    }
+    (!notes.is_empty()).then(|| notes.join("; "))
+}
+
+/// Whether `name` is a file that `analyze` writes.
+fn is_analyze_output(name: &str) -> bool {
+    let frame_figure = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix("ms.svg"))
+            .is_some_and(|ms| !ms.is_empty() && ms.bytes().all(|b| b.is_ascii_digit()))
+    };
+    matches!(
+        name,
+        "barcodes.json" | "indicators.csv" | "betti.svg" | "indicators.svg" | "summary.json"
+    ) || frame_figure("barcode_")
+        || frame_figure("network_")
+}
+
+/// Removes the outputs of an earlier `analyze` from `out`, so that no figure
+/// of another window survives next to the new results; refuses a directory
+/// that holds anything else.
+fn clear_stale_outputs(out: &Path) -> Result<(), AnalysisError> {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return Ok(()); // a new directory
+    };
+    let write_err = |source| AnalysisError::Write {
+        path: out.display().to_string(),
+        source,
+    };
+    let mut ours = Vec::new();
+    let mut foreign = Vec::new();
+    for e in entries {
+        let e = e.map_err(write_err)?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        let is_file = e.file_type().map_err(write_err)?.is_file();
+        if is_file && is_analyze_output(&name) {
+            ours.push(e.path());
+        } else {
+            foreign.push(name);
+        }
+    }
+    if !foreign.is_empty() {
+        foreign.sort();
+        return Err(AnalysisError::BadOption {
+            option: "--out",
+            text: out.display().to_string(),
+            reason: format!(
+                "the directory holds files analyze did not write ({}); give a new or empty directory, or one with only an earlier analysis's outputs (they are replaced)",
+                foreign.join(", ")
+            ),
+        });
+    }
+    if !ours.is_empty() {
+        for p in &ours {
+            std::fs::remove_file(p).map_err(write_err)?;
+        }
+        eprintln!(
+            "note: removed {} outputs of an earlier analysis from {}",
+            ours.len(),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
 /// Analyses `log_path` into `opts.out` (see the module docs).
 pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, AnalysisError> {
     let started = std::time::Instant::now();
     let log = Log::open(log_path)?;
+    let log_status = status_note(&log);
+    if let Some(note) = &log_status {
+        eprintln!("note: {note}");
+    }
     let scene = log.scene();
     let region = match &opts.region {
         Some(t) => Region::resolve(t, scene)?,
@@ -303,10 +292,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         return Err(missing(&log, Topic::Bonds));
     }
     let every = opts.every.max(1);
-    let selected: Vec<u64> = select(&log, opts.window)?
-        .into_iter()
-        .step_by(every)
-        .collect();
+    let selected = crate::replay::window::select_frames(&log, opts.window, every)?;
     let wanted: HashSet<u64> = selected.iter().copied().collect();
     let plot_ns: HashSet<u64> = match &opts.plot_times {
         Some(ts) => ts
@@ -326,6 +312,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
         ]
         .into(),
     };
+    clear_stale_outputs(&opts.out)?;
     std::fs::create_dir_all(&opts.out).map_err(|source| AnalysisError::Write {
         path: opts.out.display().to_string(),
         source,
@@ -612,6 +599,8 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             "rule": "baseline: the frames before the slope starts to fail (the first bond break more than `away_d` diameters from the plate, or the plate force at `force_fraction` of its peak, whichever first; fewer than 5 frames: no baseline); the warning: the first frame after the baseline from which an indicator stays above its baseline median + k*s for `persist` frames, s = 1.4826*MAD of the baseline's frame-to-frame changes / sqrt(2), floored at 1 bar or 0.01 diameters; watched: h0_mean_death, h0_sd_death, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs, src/analysis/baseline.rs)",
         },
         "distances": opts.distances,
+        "log_status": log.run_status().and_then(|m| m.get("status")),
+        "log_note": log_status,
         "plotted_times": plotted,
         "seconds": seconds,
     });

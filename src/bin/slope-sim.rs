@@ -1,14 +1,18 @@
 //! `slope-sim`: run DEM scenes, verify the physics, benchmark.
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
     name = "slope-sim",
-    version,
+    version = slope::build_info::VERSION,
     about = "Planar DEM for granular slopes (Hertz-Mindlin + bonded particles), recorded to MCAP"
 )]
 struct Cli {
+    /// Read damaged logs (`record --from`, `study --from`): skip their damaged
+    /// chunks and say so, instead of refusing them.
+    #[arg(long, global = true)]
+    allow_damaged: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -31,6 +35,11 @@ enum Cmd {
     /// `accuracy` (the speed–accuracy trade).
     #[command(subcommand)]
     Study(StudyCmd),
+    /// Print a shell completion script: `slope-sim completions bash > ~/.local/share/bash-completion/completions/slope-sim`.
+    Completions {
+        /// The shell (bash, zsh, fish, elvish, powershell).
+        shell: clap_complete::Shell,
+    },
 }
 
 #[derive(Subcommand)]
@@ -49,7 +58,9 @@ enum StudyCmd {
 }
 
 fn main() -> ExitCode {
+    slope::signals::default_sigpipe();
     let cli = Cli::parse();
+    slope::replay::set_allow_damaged(cli.allow_damaged);
     let result = match cli.cmd {
         Cmd::Verify { fast } => {
             let level = if fast {
@@ -59,14 +70,27 @@ fn main() -> ExitCode {
             };
             let rows = slope::verify::run_suite(level);
             print!("{}", slope::verify::format_table(&rows));
-            if rows.iter().all(|r| r.pass()) {
-                Ok(())
-            } else {
-                Err(anyhow::anyhow!("verification failed"))
+            if !rows.iter().all(|r| r.pass()) {
+                // A failed check, not a usage error: exit 1 (docs/cli.md).
+                eprintln!("error: verification failed (the rows marked FAIL above)");
+                return ExitCode::from(1);
             }
+            Ok(())
         }
         Cmd::Bench(args) => slope::bench::run(&args),
-        Cmd::Record(args) => slope::cli_sim::record(&args),
+        Cmd::Completions { shell } => {
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "slope-sim",
+                &mut std::io::stdout(),
+            );
+            Ok(())
+        }
+        Cmd::Record(args) => match slope::cli_sim::record(&args) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
         Cmd::Study(StudyCmd::Accuracy(args)) => slope::accuracy::run(&args).map(|rows| {
             if let Ok(md) = std::fs::read_to_string(args.out.join("accuracy.md")) {

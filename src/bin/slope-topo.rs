@@ -1,15 +1,20 @@
 //! `slope-topo`: replay a log and analyse it.
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use slope::replay::cli;
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
     name = "slope-topo",
-    version,
+    version = slope::build_info::VERSION,
     about = "Replay slope logs and compute force-chain topology"
 )]
 struct Cli {
+    /// Read damaged logs: skip their damaged chunks and say so on stderr,
+    /// instead of refusing them (not for export-viz, which copies the file
+    /// as it is: `recover` it first).
+    #[arg(long, global = true)]
+    allow_damaged: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -20,7 +25,7 @@ enum Cmd {
     Info(cli::InfoArgs),
     /// Check a log: CRCs, indexes, statistics, decoding, finite values (exit 1 on problems).
     Verify(cli::VerifyArgs),
-    /// Rebuild a truncated or unfinished log from its complete chunks.
+    /// Rebuild a truncated, unfinished or damaged log from its intact chunks (docs/reliability.md).
     Recover(cli::RecoverArgs),
     /// Persistence barcodes (H0–H2) of a point cloud, distance matrix (Rips) or filtered graph (flag).
     Ph(slope::topo::cli::PhArgs),
@@ -28,12 +33,26 @@ enum Cmd {
     Kinematics(slope::kinematics::cli::KinematicsArgs),
     /// Force-chain topology of a window: barcodes, indicators, figures and the early warning.
     Analyze(slope::analysis::cli::AnalyzeArgs),
+    /// A log's frames as VTK XML PolyData (.vtp per frame + .pvd, ParaView) or long CSV tables (pandas).
+    Export(slope::export::cli::ExportArgs),
     /// Copy a log and add the viewer topics (/viz/*, /tf) for Foxglove-style viewers.
     ExportViz(slope::viz::cli::ExportVizArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
 fn main() -> ExitCode {
-    let result = match Cli::parse().cmd {
+    slope::signals::default_sigpipe();
+    let cli = Cli::parse();
+    if cli.allow_damaged && matches!(cli.cmd, Cmd::ExportViz(_)) {
+        eprintln!("error: export-viz copies the log record by record and cannot leave damage out; run `slope-topo recover LOG FIXED.mcap` and export FIXED.mcap (its damage stays on record)");
+        return ExitCode::from(2);
+    }
+    slope::replay::set_allow_damaged(cli.allow_damaged);
+    let result = match cli.cmd {
         Cmd::Info(a) => cli::info(&a),
         Cmd::Verify(a) => cli::verify(&a),
         Cmd::Recover(a) => cli::recover(&a),
@@ -44,9 +63,21 @@ fn main() -> ExitCode {
         Cmd::Analyze(a) => slope::analysis::cli::run(&a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
+        Cmd::Export(a) => slope::export::cli::run(&a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(Into::into),
         Cmd::ExportViz(a) => slope::viz::cli::run(&a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
+        Cmd::Completions { shell } => {
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "slope-topo",
+                &mut std::io::stdout(),
+            );
+            Ok(ExitCode::SUCCESS)
+        }
     };
     result.unwrap_or_else(|e| {
         eprintln!("error: {}", slope::error_chain::describe(&e));

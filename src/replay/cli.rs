@@ -31,7 +31,7 @@ pub struct VerifyArgs {
 /// `slope-topo recover IN OUT`
 #[derive(Debug, clap::Args)]
 pub struct RecoverArgs {
-    /// The truncated or unfinished log.
+    /// The truncated, unfinished or damaged log.
     pub input: PathBuf,
     /// Where to write the rebuilt log.
     pub output: PathBuf,
@@ -197,9 +197,5 @@ pub fn recover(args: &RecoverArgs) -> anyhow::Result<ExitCode> {
     })?;
     println!("{report}");
     println!("wrote {}", args.output.display());
-    if !report.topics.contains_key(Topic::Scene.name()) {
-        eprintln!("warning: no /dem/scene message was saved: the output is a valid MCAP but not a readable slope log");
-        return Ok(ExitCode::from(1));
-    }
     Ok(ExitCode::SUCCESS)
 }
