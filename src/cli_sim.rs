@@ -545,6 +545,7 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
     let plan = RecordPlan {
         end_time,
         frame_interval,
+        dense_start: None,
         checkpoint_every,
         progress: !args.quiet,
     };

@@ -295,6 +295,7 @@ pub fn write_packed(opts: &PrepareOptions, out: &std::path::Path) -> anyhow::Res
     let plan = crate::run::RecordPlan {
         end_time: 0.0,
         frame_interval: 0.0,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

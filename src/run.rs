@@ -17,6 +17,10 @@ pub struct RecordPlan {
     pub end_time: f64,
     /// Simulated time between frames, s (0 = every step).
     pub frame_interval: f64,
+    /// Denser frames at the start of a fresh run: (interval, until), s. A
+    /// failure that starts within a few frames of the plate's contact leaves
+    /// an early-warning baseline too short to read at the main interval.
+    pub dense_start: Option<(f64, f64)>,
     /// Simulated time between checkpoints, s (a final one is always written).
     pub checkpoint_every: Option<f64>,
     /// Show a progress bar on stderr.
@@ -364,13 +368,21 @@ fn record_inner(
     report.frames += 1;
     w.set_contact_outputs_every_step(false);
     let frame_every = plan.frame_interval;
+    // A fresh run's dense start (a resumed one keeps its grid).
+    let dense = plan
+        .dense_start
+        .filter(|&(i, until)| grid_origin.is_none() && i > 0.0 && until > w.time);
+    let interval_after = |t: f64| match dense {
+        Some((i, until)) if t < until - 0.5 * dt => i,
+        _ => frame_every,
+    };
     let mut next_frame = match grid_origin {
         // The first grid time more than half a step after now.
         Some(origin) if frame_every > 0.0 => {
             let k = ((w.time + 0.5 * dt - origin) / frame_every).floor() + 1.0;
             origin + k * frame_every
         }
-        _ => w.time + frame_every,
+        _ => w.time + interval_after(w.time),
     };
     let mut next_ckpt = plan.checkpoint_every.map(|c| w.time + c);
     let mut last_report = (Instant::now(), w.step);
@@ -405,7 +417,7 @@ fn record_inner(
             write_frame(w, sink, rate)?;
             report.frames += 1;
             while next_frame <= w.time + 0.5 * dt {
-                next_frame += frame_every.max(dt);
+                next_frame += interval_after(next_frame).max(dt);
             }
         }
         if let Some(nc) = next_ckpt {

@@ -75,6 +75,7 @@ fn resume_through_a_log_file() {
     let plan = RecordPlan {
         end_time: end - 0.1 * b.dt(),
         frame_interval: 1e-3,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

@@ -120,6 +120,7 @@ fn interrupted_run_finishes_a_valid_log() {
     let plan = RecordPlan {
         end_time: 0.01,
         frame_interval: 1e-3,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };
@@ -149,6 +150,7 @@ fn failed_run_keeps_what_was_recorded_and_the_error() {
     let plan = RecordPlan {
         end_time: 1.0,
         frame_interval: 0.0,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

@@ -389,6 +389,7 @@ fn record_log(dir: &Path, name: &str, topics: TopicSet, monitor: bool) -> PathBu
     let plan = RecordPlan {
         end_time: 2000.0 * w.dt(),
         frame_interval: 200.0 * w.dt(),
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

@@ -24,6 +24,7 @@ fn frames_equal_a_world_that_writes_outputs_every_step() {
         let plan = RecordPlan {
             end_time: 400.0 * dt,
             frame_interval: 37.0 * dt,
+            dense_start: None,
             checkpoint_every: None,
             progress: false,
         };
@@ -80,4 +81,38 @@ fn frames_equal_a_world_that_writes_outputs_every_step() {
         }
         assert_eq!(k, recorded.len());
     }
+}
+
+/// A dense start puts frames every `i` until `until`, then every interval,
+/// each at the step nearest its time.
+#[test]
+fn a_dense_start_records_denser_frames_first() {
+    let mut w = World::new(
+        Scene::resolve(common::pile_under_plate()).unwrap(),
+        WorldOptions::default(),
+    )
+    .unwrap();
+    let dt = w.dt();
+    let plan = RecordPlan {
+        end_time: 100.0 * dt,
+        frame_interval: 20.0 * dt,
+        dense_start: Some((5.0 * dt, 30.0 * dt)),
+        checkpoint_every: None,
+        progress: false,
+    };
+    let mut sink = MemorySink::new(TopicSet::all());
+    record(&mut w, &mut sink, &plan, &AtomicBool::new(false)).unwrap();
+    let steps: Vec<u64> = sink
+        .records
+        .iter()
+        .filter_map(|r| match r {
+            Record::Particles(p) => Some(p.step),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        steps,
+        vec![0, 5, 10, 15, 20, 25, 30, 50, 70, 90],
+        "{steps:?}"
+    );
 }

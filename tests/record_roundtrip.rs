@@ -474,6 +474,7 @@ fn a_real_bonded_run_reads_back_frame_by_frame() {
     let plan = RecordPlan {
         end_time: w.time + 0.016,
         frame_interval: 0.5e-3,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

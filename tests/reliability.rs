@@ -117,6 +117,7 @@ fn write_committed_log() {
     let plan = RecordPlan {
         end_time: 4e-3,
         frame_interval: 5e-4,
+        dense_start: None,
         checkpoint_every: Some(1e-3),
         progress: false,
     };
@@ -585,6 +586,7 @@ fn until_end_resumes_to_the_planned_end() {
     let plan = RecordPlan {
         end_time: 3e-3,
         frame_interval: 5e-4,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

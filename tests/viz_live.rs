@@ -127,6 +127,7 @@ fn a_loopback_client_subscribes_and_decodes_the_live_topics() {
     let plan = RecordPlan {
         end_time: 0.004,
         frame_interval: 1e-3,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

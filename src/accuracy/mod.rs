@@ -253,6 +253,7 @@ fn run_one(
     let plan = RecordPlan {
         end_time: w.time + duration,
         frame_interval: v.frame_interval(d),
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

@@ -1,5 +1,6 @@
 //! Monitoring point E on tagged grains: the grains whose centres lie in E's
-//! disc at the start of loading (the first frame), followed wherever they
+//! disc at the start of loading (the first frame; at least [`MIN_TAGGED`], the
+//! nearest to its centre when the disc holds fewer), followed wherever they
 //! go. A disc fixed in space empties as soon as its grains move (at A it is
 //! empty in most frames), and one grain crossing it later becomes "E"; the
 //! tagged grains are the same soil from the first frame to the last.
@@ -40,16 +41,26 @@ pub struct TaggedSample {
 }
 
 impl Tag {
-    /// The grains of the first frame `p` inside `m`'s disc (boundary included).
+    /// The grains of the first frame `p` inside `m`'s disc (boundary
+    /// included) or, when the disc holds fewer than [`MIN_TAGGED`] (a disc at
+    /// the crest corner lies half outside the slope), the [`MIN_TAGGED`]
+    /// grains nearest its centre.
     pub fn new(p: &pb::ParticleFrame, m: &pb::MonitorPoint) -> Tag {
-        let r2 = m.radius * m.radius;
-        let ids = (0..p.x.len().min(p.y.len()))
-            .filter(|&k| {
-                let (dx, dy) = (p.x[k] as f64 - m.x, p.y[k] as f64 - m.y);
-                dx * dx + dy * dy <= r2
-            })
-            .map(|k| k as u32)
+        let d2 = |k: usize| {
+            let (dx, dy) = (p.x[k] as f64 - m.x, p.y[k] as f64 - m.y);
+            dx * dx + dy * dy
+        };
+        let mut by_distance: Vec<usize> = (0..p.x.len().min(p.y.len())).collect();
+        by_distance.sort_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)));
+        let inside = by_distance
+            .iter()
+            .filter(|&&k| d2(k) <= m.radius * m.radius)
+            .count();
+        let mut ids: Vec<u32> = by_distance[..inside.max(MIN_TAGGED).min(by_distance.len())]
+            .iter()
+            .map(|&k| k as u32)
             .collect();
+        ids.sort_unstable();
         Tag {
             name: m.name.clone(),
             ids,
@@ -117,15 +128,16 @@ mod tests {
             &[(0.0, 0.0), (0.003, 0.0), (-0.003, 0.0), (0.02, 0.0)],
             &[0.0; 4],
         );
+        // one grain in the disc: topped up to the nearest MIN_TAGGED (all four here)
         let tag = Tag::new(&start, &m);
-        assert_eq!(tag.ids, vec![0]);
+        assert_eq!(tag.ids, vec![0, 1, 2, 3]);
         let r = [0.0015; 4];
-        let wide = pb::MonitorPoint {
-            radius: 0.0031,
-            ..m
+        // the three touching grains, followed
+        let tag = Tag {
+            name: "E".into(),
+            ids: vec![0, 1, 2],
+            disc: [0.0, 0.0, 0.0031],
         };
-        let tag = Tag::new(&start, &wide);
-        assert_eq!(tag.ids, vec![0, 1, 2]);
         // all three moved 1 cm down together: still in the slope, mean of their vy
         let moved = frame(
             &[(0.0, -0.01), (0.003, -0.01), (-0.003, -0.01), (0.02, 0.0)],
@@ -149,5 +161,21 @@ mod tests {
         );
         let s = tag.sample(&gone, &r);
         assert_eq!((s.vy, s.in_slope, s.left), (None, 0, 3));
+    }
+
+    #[test]
+    fn a_disc_short_of_grains_is_topped_up_by_distance() {
+        let xy: Vec<(f32, f32)> = (0..10).map(|k| (0.003 * k as f32, 0.0)).collect();
+        let start = frame(&xy, &[0.0; 10]);
+        let disc = |radius| pb::MonitorPoint {
+            name: "E".into(),
+            x: 0.0,
+            y: 0.0,
+            radius,
+        };
+        // three grains in the disc: the five nearest
+        assert_eq!(Tag::new(&start, &disc(0.0061)).ids, vec![0, 1, 2, 3, 4]);
+        // eight in the disc: all eight
+        assert_eq!(Tag::new(&start, &disc(0.0211)).ids.len(), 8);
     }
 }

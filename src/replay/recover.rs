@@ -523,6 +523,7 @@ fn rebuild_scene<W: std::io::Write + std::io::Seek>(
     let plan = crate::run::RecordPlan {
         end_time: start_time + duration,
         frame_interval,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

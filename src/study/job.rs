@@ -34,6 +34,11 @@ pub const BARCODE_FRACTIONS: [f64; 3] = [0.2, 0.6, 1.0];
 /// The time of the paper's Fig. 6 barcode ("three levels"), s.
 pub const LEVELS_AT_S: f64 = 0.2;
 
+/// Frames every 0.25 ms for the first 10 ms of a run: the `soil` condition
+/// starts to fail within a few ms of the plate's contact, and the early
+/// warning needs five frames of baseline before that.
+pub const DENSE_START: (f64, f64) = (0.25e-3, 10e-3);
+
 /// The topics a run records: what its readings read.
 pub const RUN_TOPICS: &str = "particles,contacts,plate,stats,events";
 
@@ -221,6 +226,7 @@ fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunOutcome> {
     let plan = RecordPlan {
         end_time,
         frame_interval: j.frame_interval_s,
+        dense_start: (j.frame_interval_s > DENSE_START.0).then_some(DENSE_START),
         checkpoint_every: None,
         progress: false,
     };

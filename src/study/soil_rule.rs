@@ -221,6 +221,7 @@ pub fn standing_run(
     let plan = RecordPlan {
         end_time: w.time + o.duration,
         frame_interval: 0.01,
+        dense_start: None,
         checkpoint_every: None,
         progress: false,
     };

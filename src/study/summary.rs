@@ -565,8 +565,9 @@ pub fn markdown(summaries: &[ConditionSummary]) -> String {
                 p.paper_deg.map_or("no slip".into(), |a| format!("{a:.0}°"))
             );
         }
+        s.push('\n');
         for (k, d) in &c.differences {
-            let _ = writeln!(s, "\n- {k}: {}", d.text("°"));
+            let _ = writeln!(s, "- {k}: {}", d.text("°"));
         }
         if let Some((d, p)) = c.ks_uniform {
             let _ = writeln!(
