@@ -117,7 +117,8 @@ fn block_error_distribution_at_thirty_percent_noise() {
     let (cases, _) = block_cases(&r, 0.30, &MechanismOptions::default());
     let errs: Vec<f64> = cases
         .iter()
-        .filter_map(|(a, _, _, c, g)| (*c == MechanismClass::FaceSlip).then(|| g.unwrap() - a))
+        .filter(|(_, _, _, c, _)| *c == MechanismClass::FaceSlip)
+        .map(|(a, _, _, _, g)| g.expect("a face slip reads an angle") - a)
         .collect();
     let face = errs.len();
     let mut abs: Vec<f64> = errs.iter().map(|e| e.abs()).collect();

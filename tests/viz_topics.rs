@@ -165,7 +165,10 @@ fn a_windowed_export_holds_only_the_window() {
     let input = repo("recordings/paper-b-short/run.mcap");
     let out = dir.path().join("w.mcap");
     export(&input, &out, &["--window", "10ms..30ms", "--every", "1"]);
-    let (start, end) = (10_000_000, 30_000_000);
+    // a frame lies at the step nearest its time, up to half a step off its
+    // grid; the window keeps what `analyze --window` keeps: a quarter frame of
+    // slack at both ends
+    let (start, end) = (10_000_000 - 1_250_000, 30_000_000 + 1_250_000);
     let m = messages(&out);
     let inside = |t: &u64| (start..=end).contains(t);
     let stats = &m["/dem/stats"];

@@ -524,6 +524,16 @@ pub fn mechanism_label(m: &Mechanism) -> String {
     }
 }
 
+/// The grains' displacement since the first frame, against the plate's.
+pub struct Displacement<'a> {
+    /// The first frame's grains.
+    pub reference: &'a Reference,
+    /// The positions now, in the reference's order (m).
+    pub current: &'a [[f64; 2]],
+    /// The plate's displacement since the first frame (m).
+    pub push_m: f64,
+}
+
 /// The mechanism reading on two panels: the speed contour at the read
 /// frame (the paper's Fig. 3), and the displacement since the first frame
 /// as a fraction of the plate's, at the first frame's positions, with the
@@ -532,14 +542,13 @@ pub fn mechanism_label(m: &Mechanism) -> String {
 /// first frame.
 pub fn mechanism_svg(
     f: &Field,
-    r: &Reference,
-    current: &[[f64; 2]],
+    d: &Displacement,
     m: &Mechanism,
     scene: &pb::Scene,
     plate: Option<&PlateSample>,
     e: Extent,
-    push_m: f64,
 ) -> String {
+    let (r, current, push_m) = (d.reference, d.current, d.push_m);
     let width = 1100.0;
     let h = width * (e.3 - e.2) / (e.1 - e.0).max(1e-12);
     let gap = 70.0;
@@ -603,9 +612,9 @@ pub fn mechanism_svg(
         &ts,
     );
     walls_and_plate(&mut doc, &b, scene, None);
-    for k in 0..r.len().min(current.len()) {
+    for (k, now) in current.iter().enumerate().take(r.len()) {
         let (x, y) = (r.pos[k][0] * 1e3, r.pos[k][1] * 1e3);
-        let u = (current[k][0] - r.pos[k][0]).hypot(current[k][1] - r.pos[k][1]);
+        let u = (now[0] - r.pos[k][0]).hypot(now[1] - r.pos[k][1]);
         let t = if push_m > 0.0 {
             (u / push_m).min(1.0)
         } else {

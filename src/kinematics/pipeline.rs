@@ -252,13 +252,15 @@ fn mechanism(
             let t = s.times[k];
             let svg = figures::mechanism_svg(
                 field,
-                &reference,
-                &s.positions[k],
+                &figures::Displacement {
+                    reference: &reference,
+                    current: &s.positions[k],
+                    push_m: plate_at(t).displacement,
+                },
                 m,
                 scene,
                 plate_sample(t).as_ref(),
                 extent,
-                plate_at(t).displacement,
             );
             write(dir, name, &svg, files)
         };

@@ -294,8 +294,13 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
     let jobs = plan(o);
     write_manifest(&o.out, &jobs, "slope-sim")?;
     let pb = bar(o.progress, jobs.len() as u64);
+    // A line above the bar; on stderr when the bar is not drawn (no
+    // terminal, e.g. a log file or a scheduler), nothing without progress.
     let say = |line: String| {
-        if o.progress {
+        if !o.progress {
+        } else if pb.is_hidden() {
+            eprintln!("{line}");
+        } else {
             pb.println(line);
         }
     };

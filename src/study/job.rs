@@ -217,7 +217,7 @@ fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunOutcome> {
     )?;
     let end_time = w.time + j.duration_s;
     let mut sink = McapSink::create(
-        &j.log(),
+        j.log(),
         McapOptions {
             topics: RUN_TOPICS.parse().map_err(anyhow::Error::msg)?,
             ..McapOptions::default()

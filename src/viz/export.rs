@@ -103,32 +103,22 @@ impl Drawn {
     }
 }
 
-/// The log-time window of `spec` in `log`.
+/// The log-time window of `spec` in `log`: from the first to the last frame
+/// that `slope-topo analyze --window` selects (frame times jitter around
+/// their grid by up to half a step, and a quarter frame of slack keeps
+/// "..30ms" inclusive), every message of the input in between.
 fn window(log: &Log, spec: WindowSpec) -> Result<Window, VizError> {
-    match spec {
-        WindowSpec::Range(a, b) => {
-            let w = Window::seconds(a, b);
-            Ok(Window {
-                end_ns: w.end_ns.saturating_add(1),
-                ..w
-            })
-        }
-        WindowSpec::At(t) => {
-            let times = log.frame_times(Topic::Particles)?;
-            let want = crate::record::time_to_ns(t.max(0.0)).unwrap_or(u64::MAX);
-            let best = times.iter().copied().min_by_key(|&x| x.abs_diff(want));
-            Ok(best.map_or(
-                Window {
-                    start_ns: 0,
-                    end_ns: 0,
-                },
-                |x| Window {
-                    start_ns: x,
-                    end_ns: x + 1,
-                },
-            ))
-        }
-    }
+    let frames = crate::replay::window::select_frames(log, spec, 1).unwrap_or_default();
+    Ok(match (frames.first(), frames.last()) {
+        (Some(&a), Some(&b)) => Window {
+            start_ns: a,
+            end_ns: b.saturating_add(1),
+        },
+        _ => Window {
+            start_ns: 0,
+            end_ns: 0,
+        },
+    })
 }
 
 /// Which messages of the input the copy keeps: those of the window, and
