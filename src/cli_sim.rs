@@ -1,7 +1,11 @@
 //! The `slope-sim record` and `slope-sim prepare` commands: scene selection,
 //! overrides, the log sink, Ctrl-C, and a summary line.
 
-use crate::config::{self, raw::RawPlate, RawScene, Scene};
+use crate::config::{
+    self,
+    raw::{RawParticles, RawPlate},
+    RawScene, Scene,
+};
 use crate::prepare::{self, PrepareOptions};
 use crate::presets::{self, paper, paper::Condition};
 use crate::record::{pb, McapOptions, McapSink, Sink, Topic, TopicSet};
@@ -152,9 +156,35 @@ pub struct PrepareArgs {
     /// -45mm, the default (README, The paper's slope); the box moves with it.
     #[arg(long, allow_hyphen_values = true)]
     pub crest_x: Option<String>,
+    /// Face angle from the horizontal, degrees (the paper scene's: 55).
+    #[arg(long)]
+    pub face_angle: Option<f64>,
+    /// Grain radii uniform in 1.5 mm × (1 ± SPREAD), e.g. 0.1; 0 (the default): one size.
+    #[arg(long)]
+    pub radius_spread: Option<f64>,
+    /// Left wall in the paper's x, e.g. -100mm (the paper scene's: -165mm).
+    #[arg(long, allow_hyphen_values = true)]
+    pub left_wall: Option<String>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+impl PrepareArgs {
+    /// The packing geometry the flags give (the paper scene's where absent).
+    pub fn geometry(&self) -> anyhow::Result<prepare::PackingGeometry> {
+        let d = prepare::PackingGeometry::default();
+        let g = prepare::PackingGeometry {
+            face_angle_deg: self.face_angle.unwrap_or(d.face_angle_deg),
+            radius_spread: self.radius_spread.unwrap_or(d.radius_spread),
+            left_wall_x: match &self.left_wall {
+                Some(t) => parse_length(t).map_err(|e| anyhow::anyhow!("--left-wall: {e}"))?,
+                None => d.left_wall_x,
+            },
+        };
+        g.check()?;
+        Ok(g)
+    }
 }
 
 /// Read the checkpoint of a log (the last, or the one nearest `at`).
@@ -181,9 +211,13 @@ pub fn read_checkpoint(path: &std::path::Path, at: Option<f64>) -> anyhow::Resul
     best.context("no checkpoint decoded")
 }
 
-fn plate_for(positions: &[(f64, f64, f64)], x: f64) -> anyhow::Result<RawPlate> {
+fn plate_for(
+    positions: &[(f64, f64, f64)],
+    x: f64,
+    shape: paper::PlateShape,
+) -> anyhow::Result<RawPlate> {
     // Bottom 0.1 mm above the highest particle under the plate's footprint.
-    let half = 0.5 * paper::PLATE_WIDTH;
+    let half = 0.5 * shape.width_m;
     let under: Vec<_> = positions
         .iter()
         .filter(|(px, _, r)| (px - x).abs() < half + r)
@@ -207,13 +241,26 @@ fn plate_for(positions: &[(f64, f64, f64)], x: f64) -> anyhow::Result<RawPlate> 
     let top = under.iter().map(|(_, py, r)| py + r).fold(0.0, f64::max);
     Ok(RawPlate {
         material: "steel".into(),
-        width: paper::PLATE_WIDTH,
+        width: shape.width_m,
         height: paper::PLATE_HEIGHT,
         bottom_center: [x, top + 1e-4],
-        velocity: [0.0, -paper::PLATE_SPEED],
+        velocity: [0.0, -shape.speed_m_s],
         t_start: 0.0,
-        t_stop: paper::PLATE_STOP,
+        // The same travel at any speed (25 mm at the paper scene's).
+        t_stop: paper::PLATE_STOP * paper::PLATE_SPEED / shape.speed_m_s,
     })
+}
+
+/// The radii of a scene given as one particle list (a prepared packing),
+/// empty otherwise.
+fn list_radii(raw: &RawScene, n: usize) -> Vec<f64> {
+    match raw.particles.as_slice() {
+        [RawParticles::List { radii: Some(r), .. }] if r.len() == n => r.clone(),
+        [RawParticles::List {
+            radius: Some(r), ..
+        }] => vec![*r; n],
+        _ => Vec::new(),
+    }
 }
 
 fn load_x(text: &str) -> anyhow::Result<f64> {
@@ -233,8 +280,11 @@ pub fn start_world(
 ) -> anyhow::Result<World> {
     start_world_edited(
         src,
-        load,
-        Condition::Literal,
+        LoadCase {
+            position: load,
+            plate: paper::PlateShape::PAPER,
+            condition: Condition::Literal,
+        },
         duration,
         opts,
         progress,
@@ -242,17 +292,33 @@ pub fn start_world(
     )
 }
 
+/// What loads the paper scene: the plate's position (`None`: the scene's
+/// own plate), its shape, and the condition.
+#[derive(Debug, Clone, Copy)]
+pub struct LoadCase<'a> {
+    /// `--load-position`: A-D or an x.
+    pub position: Option<&'a str>,
+    /// The plate's width and speed.
+    pub plate: paper::PlateShape,
+    /// The condition applied with a position.
+    pub condition: Condition,
+}
+
 /// [`start_world`] with a last edit of the scene (from any source) before it
 /// is resolved (the accuracy study varies the skin and the normal law this way).
 pub fn start_world_edited(
     src: &SourceArgs,
-    load: Option<&str>,
-    condition: Condition,
+    case: LoadCase,
     duration: Option<f64>,
     opts: WorldOptions,
     progress: bool,
     edit: &dyn Fn(&mut RawScene),
 ) -> anyhow::Result<World> {
+    let LoadCase {
+        position: load,
+        plate,
+        condition,
+    } = case;
     if src.at.is_some() && src.from.is_none() {
         bail!("--at picks a checkpoint of the --from log; give --from LOG, or drop --at");
     }
@@ -270,10 +336,17 @@ pub fn start_world_edited(
         )?;
         if let Some(l) = load {
             let x = load_x(l)?;
+            let radii = list_radii(&raw, ck.x.len());
             let pos: Vec<(f64, f64, f64)> = (0..ck.x.len())
-                .map(|k| (ck.x[k], ck.y[k], paper::RADIUS))
+                .map(|k| {
+                    (
+                        ck.x[k],
+                        ck.y[k],
+                        radii.get(k).copied().unwrap_or(paper::RADIUS),
+                    )
+                })
                 .collect();
-            raw.plate = Some(plate_for(&pos, x)?);
+            raw.plate = Some(plate_for(&pos, x, plate)?);
             condition.apply(&mut raw);
         }
         if let Some(d) = duration {
@@ -315,7 +388,7 @@ pub fn start_world_edited(
             let pos: Vec<(f64, f64, f64)> = (0..w.p.len())
                 .map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k]))
                 .collect();
-            raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?)?);
+            raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?, plate)?);
             condition.apply(&mut raw);
             if let Some(d) = duration {
                 raw.run.duration = d;
@@ -445,8 +518,11 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
     };
     let mut w = start_world_edited(
         &args.source,
-        args.load_position.as_deref(),
-        args.condition,
+        LoadCase {
+            position: args.load_position.as_deref(),
+            plate: paper::PlateShape::PAPER,
+            condition: args.condition,
+        },
         duration,
         opts,
         !args.quiet,
@@ -622,6 +698,7 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
             threads: capped_threads(args.threads),
             seed: args.seed,
             crest_x,
+            geometry: args.geometry()?,
             progress: !args.quiet,
             ..PrepareOptions::default()
         },

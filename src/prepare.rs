@@ -29,6 +29,8 @@ pub struct PrepareOptions {
     /// Crest edge, m (the whole box moves with it; default
     /// [`paper::CREST_X`]).
     pub crest_x: f64,
+    /// The packing's geometry and grain sizes.
+    pub geometry: PackingGeometry,
     /// Progress bars.
     pub progress: bool,
 }
@@ -42,8 +44,65 @@ impl Default for PrepareOptions {
             threads: 2,
             seed: 1,
             crest_x: paper::CREST_X,
+            geometry: PackingGeometry::default(),
             progress: false,
         }
+    }
+}
+
+/// What the paper leaves out of the slope's shape and grains, each with the
+/// paper scene's value as its default (the sensitivity study varies them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackingGeometry {
+    /// Face angle from the horizontal, degrees.
+    pub face_angle_deg: f64,
+    /// Radii uniform in R (1 ± spread); 0: every grain R = 1.5 mm (the paper's).
+    pub radius_spread: f64,
+    /// Left wall, m, in the paper's x (with the crest at [`paper::CREST_X`];
+    /// it moves with `crest_x` like the rest of the box).
+    pub left_wall_x: f64,
+}
+
+impl Default for PackingGeometry {
+    fn default() -> Self {
+        PackingGeometry {
+            face_angle_deg: paper::FACE_ANGLE_DEG,
+            radius_spread: 0.0,
+            left_wall_x: paper::X_LEFT,
+        }
+    }
+}
+
+impl PackingGeometry {
+    /// Checks the values before a rain is spent on them.
+    pub fn check(&self) -> anyhow::Result<()> {
+        if !(self.face_angle_deg.is_finite() && (20.0..=85.0).contains(&self.face_angle_deg)) {
+            anyhow::bail!(
+                "face angle {}° is outside 20°..85°; the paper's slope is 55° (a steeper face does not stand, a flatter one leaves no face for A)",
+                self.face_angle_deg
+            );
+        }
+        if !(self.radius_spread.is_finite() && (0.0..0.5).contains(&self.radius_spread)) {
+            anyhow::bail!(
+                "radius spread {} must be in [0, 0.5): radii are uniform in R (1 ± spread), e.g. 0.1 for ±10 %",
+                self.radius_spread
+            );
+        }
+        let plateau = paper::CREST_X - self.left_wall_x;
+        let d_left = paper::LOAD_POSITIONS[3].1 - 0.5 * paper::PLATE_WIDTH - self.left_wall_x;
+        if !(self.left_wall_x.is_finite() && d_left > 2.0 * paper::RADIUS && plateau <= 0.3) {
+            anyhow::bail!(
+                "left wall at x = {:.1} mm: it must leave room for a plate at D (its left edge at {:.1} mm) and a plateau of at most 300 mm; the paper scene's is {:.1} mm",
+                self.left_wall_x * 1e3,
+                (paper::LOAD_POSITIONS[3].1 - 0.5 * paper::PLATE_WIDTH) * 1e3,
+                paper::X_LEFT * 1e3
+            );
+        }
+        Ok(())
+    }
+
+    fn tan_face(&self) -> f64 {
+        self.face_angle_deg.to_radians().tan()
     }
 }
 
@@ -62,11 +121,23 @@ pub struct Prepared {
 }
 
 /// Face profile: is the centre (x, y) inside the slope of crest height h
-/// with its crest edge at `crest_x`?
-fn inside(x: f64, y: f64, h: f64, crest_x: f64) -> bool {
-    let tan = paper::FACE_ANGLE_DEG.to_radians().tan();
+/// with its crest edge at `crest_x` and a face of slope `tan`?
+fn inside(x: f64, y: f64, h: f64, crest_x: f64, tan: f64) -> bool {
     let x = x - crest_x;
     y <= h && (x <= 0.0 || y <= h - x * tan)
+}
+
+/// The paper base's left wall (and the floor's left end) at `x`.
+fn set_left_wall(s: &mut RawScene, x: f64) {
+    for w in &mut s.walls {
+        if w.name == "left" {
+            w.from[0] = x;
+            w.to[0] = x;
+        }
+        if w.name == "floor" {
+            w.from[0] = x;
+        }
+    }
 }
 
 /// Move every wall by `dx` (the box follows the crest).
@@ -112,13 +183,20 @@ fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::
 
 /// The paper's slope with its named region and monitor for crest height h,
 /// the box shifted so that the crest edge is at `crest_x`.
-pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64, crest_x: f64) -> RawScene {
+pub fn paper_scene(
+    positions: Vec<[f64; 2]>,
+    radii: Option<Vec<f64>>,
+    crest_height: f64,
+    crest_x: f64,
+    geometry: &PackingGeometry,
+) -> RawScene {
     let mut s = presets::paper_base();
+    set_left_wall(&mut s, geometry.left_wall_x);
     shift_walls(&mut s, crest_x - paper::CREST_X);
     s.particles = vec![RawParticles::List {
         material: "soil".into(),
-        radius: Some(paper::RADIUS),
-        radii: None,
+        radius: radii.is_none().then_some(paper::RADIUS),
+        radii,
         positions,
         velocities: None,
         omegas: None,
@@ -144,10 +222,13 @@ pub fn paper_scene(positions: Vec<[f64; 2]>, crest_height: f64, crest_x: f64) ->
 
 /// Run the accumulation.
 pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
+    let g = opts.geometry;
+    g.check()?;
     // Phase 1: rain into the box, the right wall at the future toe.
     let shift = opts.crest_x - paper::CREST_X;
     let toe = opts.crest_x + 0.080;
     let mut rain = presets::paper_base();
+    set_left_wall(&mut rain, g.left_wall_x);
     shift_walls(&mut rain, shift);
     rain.name = "paper-rain".into();
     rain.bonds = None;
@@ -162,9 +243,9 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     };
     rain.particles = vec![RawParticles::RandomFill {
         material: "soil".into(),
-        radius: paper::RADIUS,
-        radius_max: None,
-        region: [paper::X_LEFT + shift, 0.0, toe, 0.30],
+        radius: paper::RADIUS * (1.0 - g.radius_spread),
+        radius_max: (g.radius_spread > 0.0).then_some(paper::RADIUS * (1.0 + g.radius_spread)),
+        region: [g.left_wall_x + shift, 0.0, toe, 0.30],
         count: opts.rain_count,
     }];
     let scene = Scene::resolve(rain)?;
@@ -182,9 +263,11 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     // Phase 2: carve. The smallest crest height that keeps at least COUNT centres,
     // then drop the extra particles nearest the cut surface.
     let pos: Vec<Vector2<f64>> = w.p.pos.clone();
+    let rain_radius: Vec<f64> = w.p.radius.clone();
+    let tan = g.tan_face();
     let count = |h: f64| {
         pos.iter()
-            .filter(|p| inside(p.x, p.y, h, opts.crest_x))
+            .filter(|p| inside(p.x, p.y, h, opts.crest_x, tan))
             .count()
     };
     let (mut lo, mut hi) = (0.0, 0.4);
@@ -203,28 +286,29 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         }
     }
     let h = hi;
-    let tan = paper::FACE_ANGLE_DEG.to_radians().tan();
-    let mut kept: Vec<(f64, [f64; 2])> = pos
+    let mut kept: Vec<(f64, [f64; 2], f64)> = pos
         .iter()
-        .filter(|p| inside(p.x, p.y, h, opts.crest_x))
-        .map(|p| {
+        .zip(&rain_radius)
+        .filter(|(p, _)| inside(p.x, p.y, h, opts.crest_x, tan))
+        .map(|(p, r)| {
             let x = p.x - opts.crest_x;
             let surface = if x <= 0.0 { h } else { h - x * tan };
-            (surface - p.y, [p.x, p.y])
+            (surface - p.y, [p.x, p.y], *r)
         })
         .collect();
     kept.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap_or(std::cmp::Ordering::Equal));
     kept.truncate(paper::COUNT);
-    let mut positions: Vec<[f64; 2]> = kept.into_iter().map(|k| k.1).collect();
-    positions.sort_by(|a, b| {
-        (a[1], a[0])
-            .partial_cmp(&(b[1], b[0]))
+    kept.sort_by(|a, b| {
+        (a.1[1], a.1[0])
+            .partial_cmp(&(b.1[1], b.1[0]))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let crest = positions.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + paper::RADIUS;
+    let crest = kept.iter().map(|k| k.1[1] + k.2).fold(f64::MIN, f64::max);
+    let radii = (g.radius_spread > 0.0).then(|| kept.iter().map(|k| k.2).collect());
+    let positions: Vec<[f64; 2]> = kept.into_iter().map(|k| k.1).collect();
 
     // Phase 3: settle the carved slope (unbonded), then bond at t_BOND.
-    let mut raw = paper_scene(positions, crest, opts.crest_x);
+    let mut raw = paper_scene(positions, radii, crest, opts.crest_x, &g);
     if let Some(b) = raw.bonds.as_mut() {
         b.t_bond = opts.settle_time;
     }

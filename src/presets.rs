@@ -220,6 +220,23 @@ pub mod paper {
     /// Plate stops at, s; the paper's figures run to 1 s with the plate stopped before.
     pub const PLATE_STOP: f64 = 0.5;
 
+    /// The plate's width and speed (the sensitivity study varies them).
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub struct PlateShape {
+        /// Width, m.
+        pub width_m: f64,
+        /// Speed down, m/s.
+        pub speed_m_s: f64,
+    }
+
+    impl PlateShape {
+        /// [`PLATE_WIDTH`] at [`PLATE_SPEED`].
+        pub const PAPER: PlateShape = PlateShape {
+            width_m: PLATE_WIDTH,
+            speed_m_s: PLATE_SPEED,
+        };
+    }
+
     /// Cundall local damping of the loading phase (a documented deviation from
     /// EDEM, which has none). Potyondy & Cundall (2004) run their bonded-particle
     /// model at 0.7 for quasi-static loading. Undamped, the Tab. 2 bonds (72 N

@@ -208,8 +208,11 @@ fn build_world(
     let vv = v.clone();
     let mut w = start_world_edited(
         &source(a),
-        Some(&a.load_position),
-        crate::presets::paper::Condition::Literal,
+        crate::cli_sim::LoadCase {
+            position: Some(&a.load_position),
+            plate: crate::presets::paper::PlateShape::PAPER,
+            condition: crate::presets::paper::Condition::Literal,
+        },
         Some(duration),
         opts,
         false,

@@ -31,8 +31,8 @@ enum Cmd {
     Record(Box<slope::cli_sim::RecordArgs>),
     /// Prepare the paper's slope once (rain, settle, carve, settle, bond) and save it as a checkpoint log.
     Prepare(slope::cli_sim::PrepareArgs),
-    /// Studies over many runs: `paper` (the A–D load positions with an HTML report) and
-    /// `accuracy` (the speed–accuracy trade).
+    /// Studies over many runs: `paper` (the A–D load positions with an HTML report),
+    /// `sensitivity` and `accuracy` (sweeps from a spec), `trajectory` (one run against the finest dt).
     #[command(subcommand)]
     Study(StudyCmd),
     /// Print a shell completion script: `slope-sim completions bash > ~/.local/share/bash-completion/completions/slope-sim`.
@@ -47,9 +47,15 @@ enum StudyCmd {
     /// The paper's study: conditions x packings x load positions A-D, each run read the same way,
     /// statistics and the paper's claims with verdicts in DIR/index.html.
     Paper(slope::study::cli::StudyArgs),
-    /// Vary dt, normal law, skin, frame interval and threads one at a time on a load case and
-    /// score each run's wall time and error against the finest (table + Pareto figure).
-    Accuracy(slope::accuracy::AccuracyArgs),
+    /// What the paper leaves out: one-at-a-time levels around the soil condition on the same
+    /// packings, each level's change in the slip-angle trend with its interval (--spec).
+    Sensitivity(slope::study::cli::SweepArgs),
+    /// Speed against accuracy on ensemble statistics: knob levels against a fine reference on
+    /// the same packings, and the declared rule's pick (--spec).
+    Accuracy(slope::study::cli::SweepArgs),
+    /// One trajectory against the finest dt, point by point: where runs are comparable (before
+    /// the first bond break) and the convergence order there (table + Pareto figure).
+    Trajectory(slope::accuracy::AccuracyArgs),
     /// One run of a study (the command a study's manifest lists for each run).
     Job(slope::study::cli::JobArgs),
     /// The `soil` condition's calibration: the unloaded slope of calibration packings at each
@@ -92,7 +98,10 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
-        Cmd::Study(StudyCmd::Accuracy(args)) => slope::accuracy::run(&args).map(|rows| {
+        Cmd::Study(StudyCmd::Sensitivity(args)) | Cmd::Study(StudyCmd::Accuracy(args)) => {
+            slope::study::cli::run_sweep(&args)
+        }
+        Cmd::Study(StudyCmd::Trajectory(args)) => slope::accuracy::run(&args).map(|rows| {
             if let Ok(md) = std::fs::read_to_string(args.out.join("accuracy.md")) {
                 print!("{md}");
             }

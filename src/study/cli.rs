@@ -3,6 +3,7 @@
 
 use super::ensemble::{parse_positions, run_study, StudyOptions, StudyReport};
 use super::job::{run_job, RunJob};
+use super::variant::Variant;
 use super::StudyError;
 use crate::presets::paper::Condition;
 use crate::units::parse_time;
@@ -76,6 +77,19 @@ pub struct JobArgs {
     /// The run's directory (run.mcap, kinematics/, analysis/, row.json).
     #[arg(long)]
     pub dir: PathBuf,
+    /// Changes to the condition as JSON, e.g. '{"plate_width_m":0.02}' (a sweep's level;
+    /// keys: plate_width_m, plate_speed_m_s, local_damping, bond_strength_factor,
+    /// dt_fraction, normal (hertz|hooke), rolling (none|a|c)).
+    #[arg(long, value_parser = parse_variant)]
+    pub variant: Option<Variant>,
+}
+
+fn parse_variant(text: &str) -> Result<Variant, String> {
+    let v: Variant = serde_json::from_str(text).map_err(|e| {
+        format!("`{text}` is not a variant: {e}; write e.g. '{{\"plate_width_m\":0.02}}'")
+    })?;
+    v.check()?;
+    Ok(v)
 }
 
 fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
@@ -190,6 +204,78 @@ pub fn run(a: &StudyArgs, command: String) -> anyhow::Result<StudyReport> {
     Ok(report)
 }
 
+/// Arguments of `slope-sim study sensitivity|accuracy`: a sweep from a spec file.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SweepArgs {
+    /// The committed spec (TOML): the condition, seeds, positions, duration, the base
+    /// level and the levels (e.g. recordings/sensitivity/spec.toml).
+    #[arg(long)]
+    pub spec: PathBuf,
+    /// Output directory: levels.md, levels.json, rows.csv, packings.csv, effects.svg,
+    /// scatter.svg (and pareto.svg with a rule), jobs.txt, and runs/.
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Jobs at once, one thread each (default: one per core). Finished jobs are not run again.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Where the packings go, `DIR/<geometry>/seed-N.mcap` (default OUT/packings): sweeps of
+    /// the same seeds can share them.
+    #[arg(long)]
+    pub packings: Option<PathBuf>,
+    /// No progress bar and no table on standard output.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Runs a sweep and prints its table.
+pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
+    let mut s = super::sweep::Sweep::load(&a.spec, a.out.clone())?;
+    if let Some(p) = &a.packings {
+        s.packings = p.clone();
+    }
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let s = stop.clone();
+        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    }
+    let started = std::time::Instant::now();
+    let rep = super::sweep::run_sweep(&s, a.jobs.unwrap_or(cores).max(1), !a.quiet, &stop)?;
+    if !a.quiet {
+        if let Ok(md) = std::fs::read_to_string(a.out.join("levels.md")) {
+            print!("{}", md.split("\n## Every statistic").next().unwrap_or(&md));
+        }
+    }
+    eprintln!(
+        "{} runs ({} ran now) in {:.0} s wall; wrote {}",
+        rep.rows.len(),
+        rep.ran,
+        started.elapsed().as_secs_f64(),
+        a.out.join("levels.md").display()
+    );
+    let failed: Vec<String> = rep
+        .rows
+        .iter()
+        .filter(|r| !r.row.ok())
+        .map(|r| {
+            format!(
+                "{} seed {:?} {}: {}",
+                r.level, r.row.seed, r.row.position, r.row.run_status
+            )
+        })
+        .collect();
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "the table is written, but {} run(s) did not run through: {}",
+            failed.len(),
+            failed.join(" | ")
+        );
+    }
+    Ok(())
+}
+
 /// Runs `slope-sim study job`: one run into its directory.
 pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
     let j = RunJob {
@@ -201,6 +287,7 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
         frame_interval_s: time("--frame-interval", &a.frame_interval)?,
         smooth_s: time("--smooth", &a.smooth)?,
         dir: a.dir.clone(),
+        variant: a.variant.clone().unwrap_or_default(),
     };
     parse_positions(&j.position)?;
     let stop = Arc::new(AtomicBool::new(false));

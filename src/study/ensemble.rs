@@ -10,9 +10,10 @@
 //! (or `runs/<condition>/<P>/` for the one packing of `--from`),
 //! `rows.csv`, `summary.json`, `summary.md`, `angles.svg`, `index.html`.
 
-use super::job::{run_job, run_prepare, Job, RunJob};
+use super::job::{note_wall_s, run_job, run_prepare, Job, RunJob};
 use super::report;
 use super::row::RunRow;
+use super::variant::{PackingSpec, Variant};
 use super::StudyError;
 use crate::presets::paper::{self, Condition};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -175,10 +176,12 @@ pub fn plan(o: &StudyOptions) -> Vec<Job> {
             (Some(seed), _) => jobs.push(Job::Prepare {
                 seed: *seed,
                 out: o.packing(*s),
+                packing: PackingSpec::default(),
             }),
             (None, None) => jobs.push(Job::Prepare {
                 seed: 1,
                 out: o.packing(None),
+                packing: PackingSpec::default(),
             }),
             (None, Some(_)) => {}
         }
@@ -195,6 +198,7 @@ pub fn plan(o: &StudyOptions) -> Vec<Job> {
                     frame_interval_s: o.frame_interval,
                     smooth_s: o.smooth,
                     dir: o.run_dir(c, *s, &p.letter),
+                    variant: Variant::default(),
                 }));
             }
         }
@@ -293,11 +297,39 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
     }
     let jobs = plan(o);
     write_manifest(&o.out, &jobs, "slope-sim")?;
-    let pb = bar(o.progress, jobs.len() as u64);
+    let Executed { rows, ran } = execute(&jobs, o.jobs, o.progress, stop)?;
+    let interrupted = stop.load(Ordering::SeqCst);
+    let wall_s = started.elapsed().as_secs_f64();
+    report::write(o, &rows, wall_s, interrupted)?;
+    Ok(StudyReport {
+        rows,
+        ran,
+        wall_s,
+        interrupted,
+    })
+}
+
+/// What [`execute`] ran.
+pub struct Executed {
+    /// Every run's row, in the jobs' order.
+    pub rows: Vec<RunRow>,
+    /// Runs that ran now (the others were finished before).
+    pub ran: usize,
+}
+
+/// Runs the jobs, `n_jobs` at a time: the packings first (every run of a
+/// seed needs its packing), then every run that is not finished.
+pub fn execute(
+    jobs: &[Job],
+    n_jobs: usize,
+    progress: bool,
+    stop: &AtomicBool,
+) -> Result<Executed, StudyError> {
+    let pb = bar(progress, jobs.len() as u64);
     // A line above the bar; on stderr when the bar is not drawn (no
     // terminal, e.g. a log file or a scheduler), nothing without progress.
     let say = |line: String| {
-        if !o.progress {
+        if !progress {
         } else if pb.is_hidden() {
             eprintln!("{line}");
         } else {
@@ -305,18 +337,18 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
         }
     };
     // Packings first: every run of a seed needs its packing.
-    let prepares: Vec<(u64, PathBuf)> = jobs
+    let prepares: Vec<(u64, PathBuf, PackingSpec)> = jobs
         .iter()
         .filter_map(|j| match j {
-            Job::Prepare { seed, out } => Some((*seed, out.clone())),
+            Job::Prepare { seed, out, packing } => Some((*seed, out.clone(), packing.clone())),
             Job::Run(_) => None,
         })
         .collect();
     let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    pool(prepares.len(), o.jobs, stop, &|k| {
-        let (seed, out) = &prepares[k];
+    pool(prepares.len(), n_jobs, stop, &|k| {
+        let (seed, out, packing) = &prepares[k];
         let t = Instant::now();
-        match run_prepare(*seed, out) {
+        match run_prepare(*seed, out, packing) {
             Ok(()) => say(format!(
                 "packing of seed {seed} ready ({:.0} s)",
                 t.elapsed().as_secs_f64()
@@ -334,16 +366,10 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
             source: e.clone().into(),
         });
     }
-    let runs: Vec<&RunJob> = jobs
-        .iter()
-        .filter_map(|j| match j {
-            Job::Run(r) => Some(r),
-            Job::Prepare { .. } => None,
-        })
-        .collect();
+    let runs: Vec<&RunJob> = jobs.iter().filter_map(Job::as_run).collect();
     let rows: Vec<Mutex<Option<RunRow>>> = runs.iter().map(|_| Mutex::new(None)).collect();
     let ran = AtomicUsize::new(0);
-    pool(runs.len(), o.jobs, stop, &|k| {
+    pool(runs.len(), n_jobs, stop, &|k| {
         let j = runs[k];
         let label = Job::Run(j.clone()).label();
         let row = match j.finished_row() {
@@ -354,6 +380,7 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
                 match run_job(j, stop) {
                     Ok(r) => {
                         ran.fetch_add(1, Ordering::SeqCst);
+                        note_wall_s(j, t.elapsed().as_secs_f64());
                         say(format!(
                             "{label}: {} | {} | {}{} | {:.0} s",
                             r.run_status,
@@ -387,17 +414,12 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
         pb.inc(1);
     });
     pb.finish_and_clear();
-    let interrupted = stop.load(Ordering::SeqCst);
     let rows: Vec<RunRow> = rows
         .into_iter()
         .filter_map(|m| m.into_inner().ok().flatten())
         .collect();
-    let wall_s = started.elapsed().as_secs_f64();
-    report::write(o, &rows, wall_s, interrupted)?;
-    Ok(StudyReport {
+    Ok(Executed {
         rows,
         ran: ran.into_inner(),
-        wall_s,
-        interrupted,
     })
 }

@@ -6,12 +6,13 @@
 //! command parses back to the same job).
 
 use super::row::RunRow;
+use super::variant::{PackingSpec, Variant};
 use crate::analysis::filtration::{self, FiltrationOptions};
 use crate::analysis::levels::levels;
 use crate::analysis::network::{self, NetworkOptions, NodeRule, RegionFrame};
 use crate::analysis::region::Region;
 use crate::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
-use crate::cli_sim::{start_world_edited, SourceArgs};
+use crate::cli_sim::{start_world_edited, LoadCase, SourceArgs};
 use crate::kinematics::pipeline::{self, KinematicsOptions};
 use crate::presets::paper::{self, Condition};
 use crate::record::{McapOptions, McapSink, RunOutcome, Sink, Topic};
@@ -52,6 +53,9 @@ pub enum Job {
         seed: u64,
         /// The packed log to write.
         out: PathBuf,
+        /// Its geometry, where it is not the paper scene's.
+        #[serde(default, skip_serializing_if = "PackingSpec::is_default")]
+        packing: PackingSpec,
     },
     /// One run.
     Run(RunJob),
@@ -76,6 +80,9 @@ pub struct RunJob {
     pub smooth_s: f64,
     /// The run's directory: `run.mcap`, `kinematics/`, `analysis/`, `row.json`.
     pub dir: PathBuf,
+    /// Changes to the condition's model and loading (a sweep's level).
+    #[serde(default, skip_serializing_if = "Variant::is_default")]
+    pub variant: Variant,
 }
 
 fn secs(s: f64) -> String {
@@ -86,16 +93,20 @@ impl Job {
     /// The `slope-sim` arguments that run this job (without the program name).
     pub fn argv(&self) -> Vec<String> {
         match self {
-            Job::Prepare { seed, out } => vec![
-                "prepare".into(),
-                "--threads".into(),
-                "1".into(),
-                "--seed".into(),
-                seed.to_string(),
-                "--out".into(),
-                out.display().to_string(),
-                "-q".into(),
-            ],
+            Job::Prepare { seed, out, packing } => {
+                let mut v: Vec<String> = vec![
+                    "prepare".into(),
+                    "--threads".into(),
+                    "1".into(),
+                    "--seed".into(),
+                    seed.to_string(),
+                    "--out".into(),
+                    out.display().to_string(),
+                ];
+                v.extend(packing.prepare_flags());
+                v.push("-q".into());
+                v
+            }
             Job::Run(r) => {
                 let mut v = vec![
                     "study".into(),
@@ -118,6 +129,12 @@ impl Job {
                 if let Some(s) = r.seed {
                     v.extend(["--seed".into(), s.to_string()]);
                 }
+                if !r.variant.is_default() {
+                    v.extend([
+                        "--variant".into(),
+                        serde_json::to_string(&r.variant).unwrap_or_default(),
+                    ]);
+                }
                 v
             }
         }
@@ -129,6 +146,14 @@ impl Job {
             .chain(self.argv().iter().map(|a| shell_quote(a)))
             .collect::<Vec<_>>()
             .join(" ")
+    }
+
+    /// The run, if this is one.
+    pub fn as_run(&self) -> Option<&RunJob> {
+        match self {
+            Job::Run(r) => Some(r),
+            Job::Prepare { .. } => None,
+        }
     }
 
     /// A label for progress lines.
@@ -206,15 +231,23 @@ fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunOutcome> {
         threads: 1,
         ..WorldOptions::default()
     };
+    j.variant.check().map_err(anyhow::Error::msg)?;
+    let condition = j.condition()?;
     let mut w = start_world_edited(
         &src,
-        Some(&j.position),
-        j.condition()?,
+        LoadCase {
+            position: Some(&j.position),
+            plate: j.variant.plate(),
+            condition,
+        },
         Some(j.duration_s),
         wopts,
         false,
-        &|_| {},
+        &|raw| j.variant.apply(raw),
     )?;
+    if let Some(f) = j.variant.dt_fraction {
+        w.set_dt_fraction(f, false)?;
+    }
     let end_time = w.time + j.duration_s;
     let mut sink = McapSink::create(
         j.log(),
@@ -369,6 +402,24 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
 }
 
 /// Runs a prepare job (one thread), unless a readable packing is there.
-pub fn run_prepare(seed: u64, out: &Path) -> anyhow::Result<()> {
-    super::soil_rule::ensure_packing(out, seed)
+pub fn run_prepare(seed: u64, out: &Path, packing: &PackingSpec) -> anyhow::Result<()> {
+    super::soil_rule::ensure_packing_of(out, seed, packing.geometry())
+}
+
+/// The wall time of a run, s, as its runner noted it in `wall.json` (kept
+/// apart from the row, so that rows stay the same bytes on every machine).
+pub fn wall_s(j: &RunJob) -> Option<f64> {
+    let text = std::fs::read_to_string(j.dir.join("wall.json")).ok()?;
+    serde_json::from_str::<serde_json::Value>(&text)
+        .ok()?
+        .get("wall_s")?
+        .as_f64()
+}
+
+/// Notes a run's wall time next to its row.
+pub fn note_wall_s(j: &RunJob, wall_s: f64) {
+    let _ = std::fs::write(
+        j.dir.join("wall.json"),
+        serde_json::json!({ "wall_s": wall_s }).to_string() + "\n",
+    );
 }

@@ -11,6 +11,9 @@
 //!   Spearman with a permutation test, Kolmogorov–Smirnov.
 //! - [`summary`]: per-condition statistics and the claims table with its verdict rules.
 //! - [`report`], [`html`], [`figures`]: the files and the page.
+//! - [`variant`]: what a sweep changes around a condition (model, loading, packing geometry).
+//! - [`sweep`], [`sweep_stats`], [`sweep_report`]: one-at-a-time levels around a base on the
+//!   same packings (the sensitivity and accuracy studies), paired statistics, the files.
 //! - [`soil_rule`]: the `soil` condition's calibration (unloaded standing runs).
 //! - [`cli`]: the subcommands' arguments.
 
@@ -25,5 +28,9 @@ pub mod row;
 pub mod soil_rule;
 pub mod stats;
 pub mod summary;
+pub mod sweep;
+pub mod sweep_report;
+pub mod sweep_stats;
+pub mod variant;
 
 pub use error::{Cause, StudyError};

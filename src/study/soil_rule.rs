@@ -127,6 +127,15 @@ fn packing_path(out: &Path, seed: u64) -> PathBuf {
 /// Prepares the packing of `seed` into `path` (one thread), unless a
 /// readable packing is already there.
 pub fn ensure_packing(path: &Path, seed: u64) -> anyhow::Result<()> {
+    ensure_packing_of(path, seed, crate::prepare::PackingGeometry::default())
+}
+
+/// [`ensure_packing`] of a given geometry.
+pub fn ensure_packing_of(
+    path: &Path,
+    seed: u64,
+    geometry: crate::prepare::PackingGeometry,
+) -> anyhow::Result<()> {
     if path.exists() && crate::cli_sim::read_checkpoint(path, None).is_ok() {
         return Ok(());
     }
@@ -137,6 +146,7 @@ pub fn ensure_packing(path: &Path, seed: u64) -> anyhow::Result<()> {
         &crate::prepare::PrepareOptions {
             threads: 1,
             seed,
+            geometry,
             ..crate::prepare::PrepareOptions::default()
         },
         path,

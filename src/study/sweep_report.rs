@@ -1,0 +1,444 @@
+//! A sweep's files: `rows.csv` (every run, with its level and its packing's
+//! ψ6), `packings.csv`, `levels.json`, `levels.md` (the table a user reads),
+//! `effects.svg` (each level's change against the base with its interval:
+//! A − C, and D's face-slip rate), `scatter.svg` (the between-packing angle sd
+//! per position and level) and `pareto.svg` (wall time against the change).
+//! The same rows give the same bytes, except `pareto.svg` and the wall
+//! column, which are the machine's.
+
+use super::figures::COLORS;
+use super::row::to_csv;
+use super::sweep::{Sweep, SweepRow};
+use super::sweep_stats::{Kind, LevelSummary, LevelTable, PackingOrder, StatRow};
+use super::StudyError;
+use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};
+use crate::plot::{Axes, Rect};
+use std::path::Path;
+
+fn write_file(path: &Path, text: &str) -> Result<(), StudyError> {
+    std::fs::write(path, text).map_err(|source| StudyError::Write {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| x.to_string())
+}
+
+/// `rows.csv`: the level, the factor and the packing's ψ6 before each run's columns.
+pub fn rows_csv(rows: &[SweepRow]) -> String {
+    let runs: Vec<_> = rows.iter().map(|r| r.row.clone()).collect();
+    let csv = to_csv(&runs);
+    let mut lines = csv.lines();
+    let mut out = format!(
+        "level,factor,psi6_mean,psi6_above_0_9,{}\n",
+        lines.next().unwrap_or_default()
+    );
+    for (r, line) in rows.iter().zip(lines) {
+        out += &format!(
+            "{},{},{},{},{line}\n",
+            r.level,
+            r.factor,
+            opt(r.psi6_mean),
+            opt(r.psi6_above_0_9)
+        );
+    }
+    out
+}
+
+fn unit(k: Kind) -> &'static str {
+    match k {
+        Kind::Angle => "°",
+        Kind::Rate => "",
+        Kind::Time => " s",
+        Kind::Velocity => " m/s",
+        Kind::Count => "",
+    }
+}
+
+fn num(k: Kind, v: f64) -> String {
+    match k {
+        Kind::Angle => format!("{v:.1}"),
+        Kind::Rate => format!("{v:.2}"),
+        Kind::Time => format!("{v:.4}"),
+        Kind::Velocity => format!("{v:.4}"),
+        Kind::Count => format!("{v:.1}"),
+    }
+}
+
+fn with_ci(k: Kind, m: Option<f64>, ci: Option<(f64, f64)>) -> String {
+    match (m, ci) {
+        (Some(m), Some((lo, hi))) => {
+            format!("{}{} [{}, {}]", num(k, m), unit(k), num(k, lo), num(k, hi))
+        }
+        (Some(m), None) => format!("{}{}", num(k, m), unit(k)),
+        _ => "–".into(),
+    }
+}
+
+fn stat<'a>(l: &'a LevelSummary, name: &str) -> Option<&'a StatRow> {
+    l.stats.iter().find(|s| s.statistic == name)
+}
+
+/// `levels.md`: the headline table (angles, A − C, D's face-slip rate,
+/// pooled sd, each with its change against the base), then every statistic.
+pub fn levels_md(s: &Sweep, t: &LevelTable) -> String {
+    let mut md = format!(
+        "# {}\n\nCondition `{}`, packings of seeds {}, one-at-a-time around `{}`; every change is paired by packing, with its bootstrap 95 % interval (rates: Wilson's for the level).\n\n",
+        s.spec.title,
+        s.condition.name(),
+        s.spec.seeds,
+        s.spec.base.name
+    );
+    md += "| level | factor | runs (failed) | A − C | change | D face slip | change | pooled angle sd | wall (core-s) |\n|---|---|---|---|---|---|---|---|---|\n";
+    for l in &t.levels {
+        let ac = stat(l, "A - C");
+        let d = stat(l, "face slip D");
+        let rate = |r: Option<&StatRow>| match r {
+            Some(r) => format!(
+                "{} of {} {}",
+                (r.mean.unwrap_or(0.0) * r.n as f64).round(),
+                r.n,
+                r.ci.map_or(String::new(), |(lo, hi)| format!("[{lo:.2}, {hi:.2}]"))
+            ),
+            None => "–".into(),
+        };
+        md += &format!(
+            "| `{}` | {} | {} ({}) | {} | {} | {} | {} | {} | {} |\n",
+            l.level,
+            l.factor,
+            l.runs,
+            l.failed,
+            ac.map_or("–".into(), |r| with_ci(Kind::Angle, r.mean, r.ci)),
+            ac.map_or("–".into(), |r| with_ci(
+                Kind::Angle,
+                r.change,
+                r.change_ci
+            )),
+            rate(d),
+            d.map_or("–".into(), |r| with_ci(Kind::Rate, r.change, r.change_ci)),
+            l.pooled_angle_sd.map_or("–".into(), |v| format!("{v:.1}°")),
+            l.wall_s.map_or("–".into(), |w| format!("{w:.0}")),
+        );
+    }
+    if let Some(rule) = &t.rule {
+        md += &format!(
+            "\nRule (declared in the spec): {rule}.\n\nPick: **{}**.\n\n| level | passes | why |\n|---|---|---|\n",
+            t.pick.as_deref().unwrap_or("none passes")
+        );
+        for l in &t.levels {
+            if let Some((ok, why)) = &l.rule {
+                md += &format!(
+                    "| `{}` | {} | {} |\n",
+                    l.level,
+                    if *ok { "yes" } else { "no" },
+                    why
+                );
+            }
+        }
+    }
+    md += "\n## Every statistic\n\n| level | statistic | n | mean [95 %] | sd | pairs | change [95 %] |\n|---|---|---|---|---|---|---|\n";
+    for l in &t.levels {
+        for r in &l.stats {
+            md += &format!(
+                "| `{}` | {} | {} | {} | {} | {} | {} |\n",
+                l.level,
+                r.statistic,
+                r.n,
+                with_ci(r.kind, r.mean, r.ci),
+                r.sd.map_or("–".into(), |v| num(r.kind, v)),
+                r.paired_n,
+                with_ci(r.kind, r.change, r.change_ci)
+            );
+        }
+    }
+    md += "\n## Model parts of each level\n\n";
+    for l in &t.levels {
+        md += &format!("- `{}`: {}\n", l.level, l.model);
+    }
+    md
+}
+
+/// `packings.csv`: each packing's hexatic order.
+pub fn packings_csv(order: &[PackingOrder]) -> String {
+    let mut s = String::from("packing,seed,psi6_mean,psi6_above_0_9\n");
+    for o in order {
+        s += &format!(
+            "{},{},{},{}\n",
+            o.packing, o.seed, o.psi6_mean, o.psi6_above_0_9
+        );
+    }
+    s
+}
+
+/// One bar of an interval panel: a name, a value and its interval.
+type Bar = (String, Option<f64>, Option<(f64, f64)>);
+
+/// One panel of horizontal interval bars, a row per level, with a zero line.
+fn interval_panel(doc: &mut Document, r: Rect, title: &str, xlabel: &str, items: &[Bar]) {
+    let lo = items
+        .iter()
+        .filter_map(|i| i.2.map(|c| c.0).or(i.1))
+        .fold(0.0f64, f64::min);
+    let hi = items
+        .iter()
+        .filter_map(|i| i.2.map(|c| c.1).or(i.1))
+        .fold(0.0f64, f64::max);
+    let pad = 0.1 * (hi - lo).max(1e-9);
+    let n = items.len().max(1) as f64;
+    let a = Axes::new(r, (lo - pad, hi + pad), (n, 0.0));
+    let ts = TextStyle {
+        size: 13.0,
+        anchor: TextAnchor::Middle,
+        ..Default::default()
+    };
+    doc.text(r.x + r.w / 2.0, r.y - 10.0, title, &ts);
+    doc.line(
+        a.px(0.0),
+        r.y,
+        a.px(0.0),
+        r.y + r.h,
+        &Style::stroke(Color(150, 150, 150), 1.0),
+    );
+    let ls = TextStyle {
+        size: 11.0,
+        anchor: TextAnchor::End,
+        ..Default::default()
+    };
+    for (k, (name, m, ci)) in items.iter().enumerate() {
+        let y = a.py(k as f64 + 0.5);
+        doc.text(r.x - 6.0, y + 4.0, name, &ls);
+        if let Some((l, h)) = ci {
+            let c = if *l > 0.0 || *h < 0.0 {
+                COLORS[3]
+            } else {
+                COLORS[0]
+            };
+            doc.line(a.px(*l), y, a.px(*h), y, &Style::stroke(c, 3.0));
+        }
+        if let Some(m) = m {
+            doc.circle(a.px(*m), y, 4.0, &Style::fill(Color::BLACK));
+        }
+    }
+    a.frame(doc);
+    a.x_axis(doc, xlabel);
+}
+
+/// `effects.svg`: each level's change against the base, A − C (left) and
+/// D's face-slip rate (right); red where the interval excludes 0.
+pub fn effects_svg(t: &LevelTable) -> String {
+    let levels: Vec<&LevelSummary> = t.levels.iter().skip(1).collect();
+    let h = 28.0 * levels.len().max(1) as f64;
+    let (left, w) = (200.0, 380.0);
+    let mut doc = Document::new(left + 2.0 * w + 260.0, h + 110.0);
+    let items = |name: &str| -> Vec<Bar> {
+        levels
+            .iter()
+            .map(|l| {
+                let s = stat(l, name);
+                (
+                    l.level.clone(),
+                    s.and_then(|s| s.change),
+                    s.and_then(|s| s.change_ci),
+                )
+            })
+            .collect()
+    };
+    interval_panel(
+        &mut doc,
+        Rect {
+            x: left,
+            y: 40.0,
+            w,
+            h,
+        },
+        "change of A − C against the base (95 %)",
+        "degrees",
+        &items("A - C"),
+    );
+    interval_panel(
+        &mut doc,
+        Rect {
+            x: left + w + 220.0,
+            y: 40.0,
+            w,
+            h,
+        },
+        "change of D's face-slip rate (95 %)",
+        "rate",
+        &items("face slip D"),
+    );
+    doc.finish()
+}
+
+/// `scatter.svg`: the between-packing sd of the angle at each position, per
+/// level: which factor carries the scatter.
+pub fn scatter_svg(t: &LevelTable) -> String {
+    let n = t.levels.len().max(1);
+    let (left, top, w, h) = (70.0, 50.0, 60.0 * n as f64 + 40.0, 360.0);
+    let mut doc = Document::new(left + w + 160.0, top + h + 180.0);
+    let max = t
+        .levels
+        .iter()
+        .flat_map(|l| l.stats.iter())
+        .filter(|s| s.kind == Kind::Angle && s.statistic.starts_with("angle "))
+        .filter_map(|s| s.sd)
+        .fold(1.0f64, f64::max);
+    let a = Axes::new(
+        Rect {
+            x: left,
+            y: top,
+            w,
+            h,
+        },
+        (-0.5, n as f64 - 0.5),
+        (0.0, 1.1 * max),
+    );
+    let ts = TextStyle {
+        size: 14.0,
+        anchor: TextAnchor::Middle,
+        ..Default::default()
+    };
+    doc.text(
+        left + w / 2.0,
+        25.0,
+        "Between-packing sd of the slip angle, per position and level",
+        &ts,
+    );
+    let positions = ["A", "B", "C", "D"];
+    for (k, l) in t.levels.iter().enumerate() {
+        for (pi, p) in positions.iter().enumerate() {
+            if let Some(sd) = stat(l, &format!("angle {p}")).and_then(|s| s.sd) {
+                doc.circle(
+                    a.px(k as f64 - 0.2 + 0.13 * pi as f64),
+                    a.py(sd),
+                    4.5,
+                    &Style::fill(COLORS[pi]),
+                );
+            }
+        }
+        let ls = TextStyle {
+            size: 11.0,
+            anchor: TextAnchor::End,
+            rotate: -45.0,
+            ..Default::default()
+        };
+        doc.text(a.px(k as f64), top + h + 14.0, &l.level, &ls);
+    }
+    for (pi, p) in positions.iter().enumerate() {
+        let y = top + 20.0 + 20.0 * pi as f64;
+        doc.circle(left + w + 30.0, y, 5.0, &Style::fill(COLORS[pi]));
+        doc.text(left + w + 42.0, y + 4.0, p, &TextStyle::default());
+    }
+    a.frame(&mut doc);
+    a.y_axis(&mut doc, "sd of the angle over packings (°)");
+    doc.finish()
+}
+
+/// `pareto.svg`: each level's wall time (x, log) against its A − C change
+/// with the interval (y).
+pub fn pareto_svg(t: &LevelTable) -> String {
+    // (log10 wall, the level's bar)
+    let pts: Vec<(f64, Bar)> = t
+        .levels
+        .iter()
+        .filter_map(|l| {
+            let s = stat(l, "A - C");
+            Some((
+                l.wall_s?.max(1e-3).log10(),
+                (
+                    l.level.clone(),
+                    s.and_then(|s| s.change),
+                    s.and_then(|s| s.change_ci),
+                ),
+            ))
+        })
+        .collect();
+    let (left, top, w, h) = (80.0, 50.0, 620.0, 380.0);
+    let mut doc = Document::new(left + w + 40.0, top + h + 70.0);
+    let xs = pts.iter().map(|p| p.0);
+    let (x0, x1) = (
+        xs.clone().fold(f64::INFINITY, f64::min) - 0.1,
+        xs.fold(f64::NEG_INFINITY, f64::max) + 0.1,
+    );
+    let ys = pts
+        .iter()
+        .flat_map(|(_, b)| [b.1, b.2.map(|c| c.0), b.2.map(|c| c.1)])
+        .flatten();
+    let y0 = ys.clone().fold(0.0f64, f64::min);
+    let y1 = ys.fold(0.0f64, f64::max);
+    let pad = 0.1 * (y1 - y0).max(1e-9);
+    let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (0.0, 1.0) };
+    let a = Axes::new(
+        Rect {
+            x: left,
+            y: top,
+            w,
+            h,
+        },
+        (x0, x1),
+        (y0 - pad, y1 + pad),
+    );
+    let ts = TextStyle {
+        size: 14.0,
+        anchor: TextAnchor::Middle,
+        ..Default::default()
+    };
+    doc.text(
+        left + w / 2.0,
+        25.0,
+        "Wall time against the change of A − C from the reference (95 %)",
+        &ts,
+    );
+    doc.line(
+        left,
+        a.py(0.0),
+        left + w,
+        a.py(0.0),
+        &Style::stroke(Color(150, 150, 150), 1.0),
+    );
+    for (k, (x, (name, m, ci))) in pts.iter().enumerate() {
+        let c = COLORS[k % COLORS.len()];
+        if let Some((lo, hi)) = ci {
+            doc.line(
+                a.px(*x),
+                a.py(*lo),
+                a.px(*x),
+                a.py(*hi),
+                &Style::stroke(c, 2.0),
+            );
+        }
+        if let Some(m) = m {
+            doc.circle(a.px(*x), a.py(*m), 4.5, &Style::fill(c));
+            doc.text(a.px(*x) + 7.0, a.py(*m) - 6.0, name, &TextStyle::default());
+        }
+    }
+    a.frame(&mut doc);
+    a.x_axis(&mut doc, "log10 wall time of the level's runs (core-s)");
+    a.y_axis(&mut doc, "change of A − C (°)");
+    doc.finish()
+}
+
+/// Writes every file of a sweep into its directory.
+pub fn write(
+    s: &Sweep,
+    rows: &[SweepRow],
+    t: &LevelTable,
+    order: &[PackingOrder],
+) -> Result<(), StudyError> {
+    let d = &s.out;
+    write_file(&d.join("rows.csv"), &rows_csv(rows))?;
+    write_file(&d.join("packings.csv"), &packings_csv(order))?;
+    write_file(
+        &d.join("levels.json"),
+        &(serde_json::to_string_pretty(t).unwrap_or_default() + "\n"),
+    )?;
+    write_file(&d.join("levels.md"), &levels_md(s, t))?;
+    write_file(&d.join("effects.svg"), &effects_svg(t))?;
+    write_file(&d.join("scatter.svg"), &scatter_svg(t))?;
+    if s.spec.rule.is_some() {
+        write_file(&d.join("pareto.svg"), &pareto_svg(t))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,517 @@
+//! A sweep's statistics per level: each statistic a user reports (the angle
+//! per position, A − C, the face-slip rates, the formation time, E's peak,
+//! H1 at formation) over the packings, with its interval, and its change
+//! against the base paired by packing; the pooled angle sd; the wall time;
+//! and, for an accuracy sweep, the recommendation rule's pick. Also the
+//! hexatic order ψ6 of each packing.
+
+use super::row::RunRow;
+use super::stats::{bootstrap_mean_ci, mean, sd, wilson};
+use super::sweep::{RuleSpec, Sweep, SweepRow};
+use serde::{Deserialize, Serialize};
+
+/// Seed of every bootstrap here (a table is the same bytes every time).
+const BOOT_SEED: u64 = 0x5eed_2026;
+
+/// What a statistic measures (its unit, and its width in the rule).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// Degrees.
+    Angle,
+    /// A rate, 0–1.
+    Rate,
+    /// Seconds.
+    Time,
+    /// m/s.
+    Velocity,
+    /// A count.
+    Count,
+}
+
+/// One statistic at one level.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StatRow {
+    /// E.g. `angle A`, `A - C`, `face slip D`.
+    pub statistic: String,
+    /// Its kind.
+    pub kind: Kind,
+    /// Packings with a value.
+    pub n: usize,
+    /// Mean over them (a rate: k / n).
+    pub mean: Option<f64>,
+    /// Bootstrap 95 % interval of the mean (a rate: Wilson's).
+    pub ci: Option<(f64, f64)>,
+    /// Between-packing sd.
+    pub sd: Option<f64>,
+    /// Packings with a value at this level and at the base.
+    pub paired_n: usize,
+    /// Mean change against the base over them.
+    pub change: Option<f64>,
+    /// Bootstrap 95 % interval of the change.
+    pub change_ci: Option<(f64, f64)>,
+}
+
+/// One level's statistics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LevelSummary {
+    /// Level name.
+    pub level: String,
+    /// Its factor.
+    pub factor: String,
+    /// The model parts it ran, in words.
+    pub model: String,
+    /// Runs planned.
+    pub runs: usize,
+    /// Runs that did not run through.
+    pub failed: usize,
+    /// Wall time of its runs on one core each, s (`None` if any is unknown).
+    pub wall_s: Option<f64>,
+    /// sqrt of the mean over positions of the between-packing angle variance.
+    pub pooled_angle_sd: Option<f64>,
+    /// Every statistic.
+    pub stats: Vec<StatRow>,
+    /// With a rule: whether every statistic passes it, and the first that does not.
+    pub rule: Option<(bool, String)>,
+}
+
+/// Every level's statistics, and the rule's pick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LevelTable {
+    /// In the spec's order, the base first.
+    pub levels: Vec<LevelSummary>,
+    /// The rule, in words.
+    pub rule: Option<String>,
+    /// The fastest level that passes the rule.
+    pub pick: Option<String>,
+}
+
+/// A reading of one run's row.
+type RowReading = fn(&RunRow) -> Option<f64>;
+
+/// A statistic's reading of one packing's rows at one level.
+type Reading = Box<dyn Fn(&[&RunRow]) -> Option<f64>>;
+
+fn at<'a>(rows: &[&'a RunRow], p: &str) -> Option<&'a RunRow> {
+    rows.iter().copied().find(|r| r.position == p && r.ok())
+}
+
+fn angle(rows: &[&RunRow], p: &str) -> Option<f64> {
+    at(rows, p).filter(|r| r.face_slip())?.angle_deg
+}
+
+/// The statistics of positions `ps`: name, kind, reading of one packing's rows.
+fn statistics(ps: &[String]) -> Vec<(String, Kind, Reading)> {
+    let mut v: Vec<(String, Kind, Reading)> = Vec::new();
+    for p in ps {
+        let p1 = p.clone();
+        v.push((
+            format!("angle {p}"),
+            Kind::Angle,
+            Box::new(move |r| angle(r, &p1)),
+        ));
+    }
+    if ps.iter().any(|p| p == "A") && ps.iter().any(|p| p == "C") {
+        v.push((
+            "A - C".into(),
+            Kind::Angle,
+            Box::new(|r| Some(angle(r, "A")? - angle(r, "C")?)),
+        ));
+    }
+    let per_position: [(&str, Kind, RowReading); 5] = [
+        ("face slip", Kind::Rate, |r| {
+            Some(if r.face_slip() { 1.0 } else { 0.0 })
+        }),
+        ("formed", Kind::Time, |r| r.formed_s),
+        ("E up time", Kind::Time, |r| r.e_up_s),
+        ("E up", Kind::Velocity, |r| r.e_up_m_s),
+        ("H1 at formation", Kind::Count, |r| {
+            r.h1_beyond_at_formation.map(|n| n as f64)
+        }),
+    ];
+    for (name, kind, f) in per_position {
+        for p in ps {
+            let p1 = p.clone();
+            v.push((
+                format!("{name} {p}"),
+                kind,
+                Box::new(move |r| at(r, &p1).and_then(f)),
+            ));
+        }
+    }
+    v
+}
+
+/// The rows of one level and seed.
+fn packing_rows<'a>(rows: &'a [SweepRow], level: &str, seed: u64) -> Vec<&'a RunRow> {
+    rows.iter()
+        .filter(|r| r.level == level && r.row.seed == Some(seed))
+        .map(|r| &r.row)
+        .collect()
+}
+
+/// Every level's statistics; `walls` holds each run's wall time in the rows' order.
+pub fn level_table(s: &Sweep, rows: &[SweepRow], walls: &[Option<f64>]) -> LevelTable {
+    let base = &s.spec.base;
+    let mut levels = Vec::new();
+    for l in s.levels() {
+        let ps = s.positions_of(l);
+        let mut stats = Vec::new();
+        for (name, kind, read) in statistics(ps) {
+            let vals: Vec<(u64, f64)> = s
+                .seeds
+                .iter()
+                .filter_map(|&seed| Some((seed, read(&packing_rows(rows, &l.name, seed))?)))
+                .collect();
+            let xs: Vec<f64> = vals.iter().map(|v| v.1).collect();
+            let pairs: Vec<f64> = vals
+                .iter()
+                .filter_map(|(seed, x)| Some(x - read(&packing_rows(rows, &base.name, *seed))?))
+                .collect();
+            let ci = match kind {
+                Kind::Rate => wilson(xs.iter().filter(|x| **x > 0.5).count(), xs.len()),
+                _ => bootstrap_mean_ci(&xs, BOOT_SEED),
+            };
+            stats.push(StatRow {
+                statistic: name,
+                kind,
+                n: xs.len(),
+                mean: mean(&xs),
+                ci,
+                sd: sd(&xs),
+                paired_n: pairs.len(),
+                change: mean(&pairs),
+                change_ci: bootstrap_mean_ci(&pairs, BOOT_SEED),
+            });
+        }
+        let angle_vars: Vec<f64> = stats
+            .iter()
+            .filter(|r| r.statistic.starts_with("angle "))
+            .filter_map(|r| r.sd.map(|x| x * x))
+            .collect();
+        let mine: Vec<usize> = (0..rows.len())
+            .filter(|&k| rows[k].level == l.name)
+            .collect();
+        let wall_s = mine
+            .iter()
+            .map(|&k| walls.get(k).copied().flatten())
+            .sum::<Option<f64>>();
+        levels.push(LevelSummary {
+            level: l.name.clone(),
+            factor: l.factor.clone(),
+            model: l.variant.model_parts(s.condition),
+            runs: mine.len(),
+            failed: mine.iter().filter(|&&k| !rows[k].row.ok()).count(),
+            wall_s,
+            pooled_angle_sd: mean(&angle_vars).map(f64::sqrt),
+            stats,
+            rule: None,
+        });
+    }
+    let (rule, pick) = match &s.spec.rule {
+        Some(r) => {
+            for l in &mut levels {
+                l.rule = Some(passes(r, l, l.level == base.name));
+            }
+            let pick = levels
+                .iter()
+                .filter(|l| l.rule.as_ref().is_some_and(|x| x.0))
+                .filter_map(|l| Some((l.wall_s?, l.level.clone())))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|x| x.1);
+            (Some(rule_text(r)), pick)
+        }
+        None => (None, None),
+    };
+    LevelTable { levels, rule, pick }
+}
+
+fn width_of(r: &RuleSpec, k: Kind) -> f64 {
+    match k {
+        Kind::Angle => r.angle_width_deg,
+        Kind::Rate => r.rate_width,
+        Kind::Time => r.time_width_s,
+        Kind::Velocity => r.velocity_width_m_s,
+        Kind::Count => r.count_width,
+    }
+}
+
+/// The rule's words, from its numbers.
+pub fn rule_text(r: &RuleSpec) -> String {
+    format!(
+        "the fastest level whose every statistic's paired 95 % interval against the reference contains 0 and is narrower than {} deg (angles), {} (rates), {} s (times), {} m/s (E's peak), {} (counts); a statistic the reference has on two or more packings and the level on fewer fails",
+        r.angle_width_deg, r.rate_width, r.time_width_s, r.velocity_width_m_s, r.count_width
+    )
+}
+
+fn passes(r: &RuleSpec, l: &LevelSummary, is_reference: bool) -> (bool, String) {
+    if is_reference {
+        return (true, "the reference".into());
+    }
+    if l.failed > 0 {
+        return (false, format!("{} run(s) did not run through", l.failed));
+    }
+    for st in &l.stats {
+        let Some((lo, hi)) = st.change_ci else {
+            if st.n >= 2 || st.paired_n > 0 {
+                return (
+                    false,
+                    format!("{}: {} pair(s), no interval", st.statistic, st.paired_n),
+                );
+            }
+            continue;
+        };
+        if lo > 0.0 || hi < 0.0 {
+            return (
+                false,
+                format!("{}: change {:.4}..{:.4} excludes 0", st.statistic, lo, hi),
+            );
+        }
+        if hi - lo >= width_of(r, st.kind) {
+            return (
+                false,
+                format!(
+                    "{}: interval {:.4} wide, not under {}",
+                    st.statistic,
+                    hi - lo,
+                    width_of(r, st.kind)
+                ),
+            );
+        }
+    }
+    (true, "every statistic passes".into())
+}
+
+/// |ψ6| of each grain: the hexatic order of its neighbours (centres closer
+/// than 1.2 × the sum of radii), `None` for a grain with fewer than two.
+pub fn psi6(x: &[f64], y: &[f64], r: &[f64]) -> Vec<Option<f64>> {
+    let n = x.len();
+    (0..n)
+        .map(|i| {
+            let (mut re, mut im, mut k) = (0.0, 0.0, 0usize);
+            for j in 0..n {
+                if j == i {
+                    continue;
+                }
+                let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                let cut = 1.2 * (r[i] + r[j]);
+                if dx * dx + dy * dy < cut * cut {
+                    let th = 6.0 * dy.atan2(dx);
+                    re += th.cos();
+                    im += th.sin();
+                    k += 1;
+                }
+            }
+            (k >= 2).then(|| (re * re + im * im).sqrt() / k as f64)
+        })
+        .collect()
+}
+
+/// The order of one packing: mean |ψ6| and the fraction of grains above 0.9.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PackingOrder {
+    /// The packed log.
+    pub packing: String,
+    /// Rain seed.
+    pub seed: u64,
+    /// Mean |ψ6| over grains with two or more neighbours.
+    pub psi6_mean: f64,
+    /// Fraction of them with |ψ6| > 0.9.
+    pub psi6_above_0_9: f64,
+}
+
+/// [`PackingOrder`] of a packed log, `None` if it does not read.
+pub fn order_of(path: &std::path::Path, seed: u64) -> Option<PackingOrder> {
+    let ck = crate::cli_sim::read_checkpoint(path, None).ok()?;
+    let raw: crate::config::RawScene = crate::config::parse_toml(&ck.scene_toml, "packing").ok()?;
+    let n = ck.x.len();
+    let r: Vec<f64> = match raw.particles.as_slice() {
+        [crate::config::raw::RawParticles::List { radii: Some(r), .. }] if r.len() == n => {
+            r.clone()
+        }
+        [crate::config::raw::RawParticles::List {
+            radius: Some(r), ..
+        }] => vec![*r; n],
+        _ => return None,
+    };
+    let v: Vec<f64> = psi6(&ck.x, &ck.y, &r).into_iter().flatten().collect();
+    Some(PackingOrder {
+        packing: path.display().to_string(),
+        seed,
+        psi6_mean: mean(&v)?,
+        psi6_above_0_9: v.iter().filter(|p| **p > 0.9).count() as f64 / v.len() as f64,
+    })
+}
+
+/// The order of every packing of a sweep, in its plan's order.
+pub fn packing_order(s: &Sweep) -> Vec<PackingOrder> {
+    s.plan()
+        .iter()
+        .filter_map(|j| match j {
+            super::job::Job::Prepare { seed, out, .. } => order_of(out, *seed),
+            super::job::Job::Run(_) => None,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn psi6_is_one_on_a_hexagonal_lattice_and_zero_on_a_square_one() {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for row in 0..9 {
+            for col in 0..9 {
+                x.push(col as f64 * 2.0 + if row % 2 == 1 { 1.0 } else { 0.0 });
+                y.push(row as f64 * 3f64.sqrt());
+            }
+        }
+        let r = vec![1.0; x.len()];
+        let p = psi6(&x, &y, &r);
+        let centre = 4 * 9 + 4;
+        assert!((p[centre].unwrap() - 1.0).abs() < 1e-12);
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for row in 0..5 {
+            for col in 0..5 {
+                x.push(col as f64 * 2.0);
+                y.push(row as f64 * 2.0);
+            }
+        }
+        let p = psi6(&x, &y, &vec![1.0; x.len()]);
+        assert!(p[12].unwrap() < 1e-12, "{:?}", p[12]);
+    }
+
+    fn row(level: &str, seed: u64, p: &str, angle: Option<f64>) -> SweepRow {
+        let mut r = RunRow::new("soil", Some(seed), p, 0.0, 0.5);
+        r.run_status = "complete".into();
+        r.class = Some(
+            if angle.is_some() {
+                "face slip"
+            } else {
+                "punching"
+            }
+            .into(),
+        );
+        r.angle_deg = angle;
+        SweepRow {
+            level: level.into(),
+            factor: level.into(),
+            psi6_mean: None,
+            psi6_above_0_9: None,
+            row: r,
+        }
+    }
+
+    fn sweep(rule: bool) -> Sweep {
+        let mut text = String::from(
+            r#"
+title = "t"
+condition = "soil"
+seeds = "1..3"
+positions = ["A", "C"]
+duration = "5ms"
+[base]
+name = "base"
+factor = "base"
+[[levels]]
+name = "wide"
+factor = "plate width"
+variant = { plate_width_m = 0.02 }
+"#,
+        );
+        if rule {
+            text += "[rule]\nangle_width_deg = 1.0\nrate_width = 0.5\ntime_width_s = 1.0\nvelocity_width_m_s = 1.0\ncount_width = 1.0\n";
+        }
+        Sweep::new(toml::from_str(&text).unwrap(), "/tmp/none".into()).unwrap()
+    }
+
+    #[test]
+    fn the_change_is_paired_by_packing() {
+        // A differs by packing (60, 62, 64) but the level adds 5 to each, so
+        // the paired change is exactly 5 with no width; C is the same.
+        let mut rows = Vec::new();
+        for (k, seed) in [1u64, 2, 3].into_iter().enumerate() {
+            let a = 60.0 + 2.0 * k as f64;
+            rows.push(row("base", seed, "A", Some(a)));
+            rows.push(row("base", seed, "C", Some(40.0)));
+            rows.push(row("wide", seed, "A", Some(a + 5.0)));
+            rows.push(row(
+                "wide",
+                seed,
+                "C",
+                if seed == 3 { None } else { Some(40.0) },
+            ));
+        }
+        let walls = vec![Some(1.0); rows.len()];
+        let t = level_table(&sweep(false), &rows, &walls);
+        let wide = &t.levels[1];
+        let ac = wide.stats.iter().find(|s| s.statistic == "A - C").unwrap();
+        assert_eq!(ac.n, 2);
+        assert_eq!(ac.paired_n, 2);
+        assert_eq!(ac.change, Some(5.0));
+        assert_eq!(ac.change_ci, Some((5.0, 5.0)));
+        let a = wide
+            .stats
+            .iter()
+            .find(|s| s.statistic == "angle A")
+            .unwrap();
+        assert_eq!(a.mean, Some(67.0));
+        assert_eq!(a.sd, Some(2.0));
+        assert_eq!(a.change, Some(5.0));
+        let fs = wide
+            .stats
+            .iter()
+            .find(|s| s.statistic == "face slip C")
+            .unwrap();
+        assert_eq!((fs.n, fs.mean), (3, Some(2.0 / 3.0)));
+        assert_eq!(wide.wall_s, Some(6.0));
+        // the base against itself changes nothing
+        let b = t.levels[0]
+            .stats
+            .iter()
+            .find(|s| s.statistic == "A - C")
+            .unwrap();
+        assert_eq!(b.change, Some(0.0));
+    }
+
+    #[test]
+    fn the_rule_refuses_a_shift_and_picks_the_fastest_that_passes() {
+        let mut rows = Vec::new();
+        for seed in [1u64, 2, 3] {
+            rows.push(row("base", seed, "A", Some(60.0)));
+            rows.push(row("base", seed, "C", Some(40.0)));
+            rows.push(row("wide", seed, "A", Some(63.0)));
+            rows.push(row("wide", seed, "C", Some(40.0)));
+        }
+        let mut walls = vec![Some(10.0); rows.len()];
+        for (k, r) in rows.iter().enumerate() {
+            if r.level == "wide" {
+                walls[k] = Some(1.0);
+            }
+        }
+        let t = level_table(&sweep(true), &rows, &walls);
+        let (ok, why) = t.levels[1].rule.clone().unwrap();
+        assert!(!ok);
+        assert!(why.contains("excludes 0"), "{why}");
+        // the slower reference is all that passes
+        assert_eq!(t.pick.as_deref(), Some("base"));
+        // the same level without the shift passes and, faster, is the pick
+        for r in rows
+            .iter_mut()
+            .filter(|r| r.level == "wide" && r.row.position == "A")
+        {
+            r.row.angle_deg = Some(60.0);
+        }
+        let t = level_table(&sweep(true), &rows, &walls);
+        assert_eq!(t.pick.as_deref(), Some("wide"));
+    }
+
+    #[test]
+    fn a_lone_grain_has_no_psi6() {
+        assert_eq!(
+            psi6(&[0.0, 10.0], &[0.0, 0.0], &[1.0, 1.0]),
+            vec![None, None]
+        );
+    }
+}
