@@ -57,7 +57,7 @@ pub struct RecordArgs {
     #[arg(long)]
     pub frame_interval: Option<String>,
     /// Threads for the force loops; 0 = one per core (the default); capped
-    /// at the core count. Results are identical for any count (README, Determinism).
+    /// at the core count. Results are identical for any count (docs/design.md, Determinism).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Output log.
@@ -149,7 +149,7 @@ pub struct PrepareArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Crest edge in the paper's x (the load positions A-D are fixed x), e.g.
-    /// -45mm, the default (README, The paper's slope); the box moves with it.
+    /// -45mm, the default (docs/design.md, The paper scene); the box moves with it.
     #[arg(long, allow_hyphen_values = true)]
     pub crest_x: Option<String>,
     /// No progress bar.

@@ -1,6 +1,6 @@
 //! # slope: record-and-analyze pipeline for granular slope science
 //!
-//! Two stages joined by one durable file format (see `DESIGN.md` of the project):
+//! Two stages joined by one durable file format (docs/design.md):
 //!
 //! ```text
 //! scene.toml ──► slope-sim ──► run.mcap ──► slope-topo ──► barcodes, indicators, figures

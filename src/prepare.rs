@@ -1,4 +1,4 @@
-//! "Natural accumulation" of the paper's slope (DESIGN §1.3): rain the
+//! "Natural accumulation" of the paper's slope (docs/design.md, Preparation): rain the
 //! particles into the box, let them settle, carve the slope profile, settle
 //! again, bond. Every load position then starts from the same packing.
 

@@ -189,8 +189,7 @@ pub mod paper {
     /// i.e. runs along the face, which only a plate at the crest edge makes.
     /// So A's right edge is 2.5 mm (under a grain) from the crest edge. This
     /// reads A's reported angle, so A's agreement is not an independent check;
-    /// one placement was tried, not fitted. Sessions 1-4 had the crest at x = 0
-    /// (A 47.5 mm in), where every position punched down to the floor (README).
+    /// one placement was tried, not fitted (docs/design.md, The paper scene).
     pub const CREST_X: f64 = -0.045;
     /// Left wall, m: a 120 mm plateau, so a 10 mm plate at D = -82.5 mm sits
     /// well inside it.
@@ -224,7 +223,8 @@ pub mod paper {
     /// EDEM, which has none). Potyondy & Cundall (2004) run their bonded-particle
     /// model at 0.7 for quasi-static loading. Undamped, the Tab. 2 bonds (72 N
     /// in tension, 2.5e5 x a grain's weight, each storing 7.8e-4 J at failure)
-    /// make the slope fail explosively under the plate (README, Paper study).
+    /// make the slope fail explosively under the plate (docs/design.md, Damping;
+    /// docs/paper-study.md, Conditions).
     /// `--local-damping 0` gives the EDEM-literal run.
     pub const LOCAL_DAMPING: f64 = 0.7;
 
@@ -233,7 +233,7 @@ pub mod paper {
     /// is 0.537 of the bond limit, 0.905 us). In the accuracy study the plate
     /// force before the first bond break is within 1e-5 of the dt = 0.05
     /// reference; after it the failure sequence branches with the last bits
-    /// at any dt (README, Speed against accuracy).
+    /// at any dt (docs/accuracy.md).
     pub const LOADING_DT_FRACTION: f64 = 0.7;
 
     /// The `soil` condition's factor on both bond strengths and both bond

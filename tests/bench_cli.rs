@@ -1,5 +1,5 @@
 //! `slope-sim bench` end to end on a short settle (the figures themselves
-//! belong to the README, not to a test).
+//! belong to docs/benchmarks.md, not to a test).
 mod common;
 
 use std::process::Command;

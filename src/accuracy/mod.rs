@@ -109,7 +109,7 @@ pub struct Row {
     pub err_plate: Option<f64>,
     /// The same, over the reference's frames before its first bond break:
     /// the elastic loading, before the failure sequence (sensitive to the
-    /// last bit, README) can branch.
+    /// last bit, docs/accuracy.md) can branch.
     pub err_plate_pre_break: Option<f64>,
     /// Mean shift of the break times, s.
     pub break_shift_s: Option<f64>,

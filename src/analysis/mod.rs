@@ -1,4 +1,4 @@
-//! Force-chain topology of a recorded run (`slope-topo analyze`, DESIGN §3).
+//! Force-chain topology of a recorded run (`slope-topo analyze`, docs/design.md, Analysis).
 //!
 //! Pipeline, one concept per module:
 //! - [`region`]: which part of the slope (a named scene region or a box in mm).

@@ -1,4 +1,4 @@
-//! The force-chain network of one frame over a region (DESIGN §3).
+//! The force-chain network of one frame over a region (docs/design.md, Analysis).
 //!
 //! Rule (the Python check `tools/analyze_check.py` applies the same one):
 //! 1. *Links* are particle–particle contacts with compressive normal force

@@ -1,5 +1,5 @@
 //! The bond stress ratios of a [`pb::BondFrame`], derived from its forces
-//! and the scene's [`pb::BondModel`] (DESIGN.md §1.1). The log omits them by
+//! and the scene's [`pb::BondModel`] (docs/design.md, Bonds). The log omits them by
 //! default (they are a quarter of a frame and incompressible) and the replay
 //! derives them again with this same function, so both sides agree bit for bit.
 

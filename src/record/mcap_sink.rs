@@ -73,7 +73,7 @@ impl Default for McapOptions {
             topics: TopicSet::all(),
             // 4 MiB: ~35 frames of the paper slope. Values that repeat from
             // frame to frame (pairs, kinds, exponent bytes) cost once per chunk:
-            // 1 MiB chunks made frames 1.7-3.4 kB bigger (README, Recording).
+            // 1 MiB chunks made frames 1.7-3.4 kB bigger (docs/design.md, Chunks and compression).
             chunk_size: 4 << 20,
             flush_every_frames: 100,
             // 30 s: on a loaded machine (0.7 s per 1 kHz frame) 10 s cut the
@@ -81,7 +81,7 @@ impl Default for McapOptions {
             // the frames of the last 30 s (slope-topo recover keeps the rest).
             flush_interval: Duration::from_secs(30),
             // 6 rather than zstd's default 3: 0.9 kB (1 %) smaller frames of
-            // the paper slope for 0.4 ms more per frame (README, Recording).
+            // the paper slope for 0.4 ms more per frame (docs/design.md, Chunks and compression).
             compression_level: 6,
             bond_ratios: false,
             shuffle_floats: false,

@@ -3,7 +3,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// One topic of a slope log (DESIGN.md §2).
+/// One topic of a slope log (docs/log-format.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Topic {
     /// `/dem/scene`: [`pb::Scene`](super::pb::Scene), once at the start.
