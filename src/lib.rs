@@ -28,6 +28,7 @@ pub mod cli_sim;
 pub mod config;
 pub mod error_chain;
 pub mod export;
+pub mod geom;
 pub mod kinematics;
 pub mod plot;
 pub mod prepare;

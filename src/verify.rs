@@ -766,9 +766,9 @@ fn energy_conservation(out: &mut Vec<CaseResult>, level: Level) {
     )
     .expect("world");
     // Random velocities ~1 m/s.
-    let mut rng = crate::sim::rng::Rng::new(5);
+    let mut rng = crate::geom::rng::Rng::new(5);
     for v in w.p.vel.iter_mut() {
-        *v = nalgebra::Vector2::new(rng.next_f64() * 2.0 - 1.0, rng.next_f64() * 2.0 - 1.0);
+        *v = nalgebra::Vector2::new(rng.uniform() * 2.0 - 1.0, rng.uniform() * 2.0 - 1.0);
     }
     let total = |w: &World| -> f64 {
         let mut e = w.p.kinetic_energy();
@@ -1357,12 +1357,12 @@ fn shaken_bonded_lattice(n: usize, dt_fraction: f64, bonds: RawBonds, seed: u64)
         rows: n,
     }];
     let mut w = world(raw);
-    let mut rng = crate::sim::rng::Rng::new(seed);
+    let mut rng = crate::geom::rng::Rng::new(seed);
     for v in w.p.vel.iter_mut() {
-        *v = nalgebra::Vector2::new(1e-3 * (rng.next_f64() - 0.5), 1e-3 * (rng.next_f64() - 0.5));
+        *v = nalgebra::Vector2::new(1e-3 * (rng.uniform() - 0.5), 1e-3 * (rng.uniform() - 0.5));
     }
     for om in w.p.omega.iter_mut() {
-        *om = 0.5 * (rng.next_f64() - 0.5);
+        *om = 0.5 * (rng.uniform() - 0.5);
     }
     w
 }

@@ -7,7 +7,8 @@ use slope::analysis::indicators::{dim_stats, Grid};
 use slope::analysis::network::{self, ForceThreshold, Links, Network, NetworkOptions, NodeRule};
 use slope::analysis::region::Region;
 use slope::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
-use slope::record::synthetic::{Rng, Synthetic, SyntheticRun};
+use slope::geom::rng::SplitMix64;
+use slope::record::synthetic::{Synthetic, SyntheticRun};
 use slope::record::{pb, McapOptions, McapSink, Topic, TopicSet};
 use slope::replay::Frame;
 use slope::topo::Bar;
@@ -195,7 +196,7 @@ fn brute(a: &[Bar], b: &[Bar]) -> (f64, f64) {
     (bb, ww)
 }
 
-fn random_diagram(rng: &mut Rng, n: usize, common_birth: bool) -> Vec<Bar> {
+fn random_diagram(rng: &mut SplitMix64, n: usize, common_birth: bool) -> Vec<Bar> {
     (0..n)
         .map(|_| {
             let b = if common_birth { 0.0 } else { rng.uniform() };
@@ -206,7 +207,7 @@ fn random_diagram(rng: &mut Rng, n: usize, common_birth: bool) -> Vec<Bar> {
 
 #[test]
 fn distances_match_brute_force_and_hand_values() {
-    let mut rng = Rng::new(11);
+    let mut rng = SplitMix64::new(11);
     for it in 0..300 {
         let common = it % 3 == 0;
         let na = (rng.next_u64() % 4) as usize;
@@ -243,7 +244,7 @@ fn distances_match_brute_force_and_hand_values() {
 
 #[test]
 fn distance_properties_on_random_diagrams() {
-    let mut rng = Rng::new(3);
+    let mut rng = SplitMix64::new(3);
     for it in 0..40 {
         let common = it % 2 == 0;
         let mut d = || {

@@ -6,7 +6,7 @@
 //! ties), dense lattice-like clouds near the diagonal, and the edge cases
 //! (empty sides, duplicates, infinite bars).
 use slope::analysis::distance::{bottleneck, wasserstein1, wasserstein1_hungarian};
-use slope::record::synthetic::Rng;
+use slope::geom::rng::SplitMix64;
 use slope::topo::Bar;
 
 /// `v` rounded to a multiple of `grid` (unchanged when `grid` is 0).
@@ -20,7 +20,7 @@ fn on_grid(v: f64, grid: f64) -> f64 {
 
 /// Births 0 (`common`) or in [1, 1.2]; lengths in [0.01, 1]; values rounded
 /// to multiples of `grid` when it is non-zero.
-fn diagram(rng: &mut Rng, n: usize, common: bool, grid: f64) -> Vec<Bar> {
+fn diagram(rng: &mut SplitMix64, n: usize, common: bool, grid: f64) -> Vec<Bar> {
     let q = |v: f64| on_grid(v, grid);
     (0..n)
         .map(|_| {
@@ -37,7 +37,7 @@ fn diagram(rng: &mut Rng, n: usize, common: bool, grid: f64) -> Vec<Bar> {
 
 /// A copy of `a` as the next frame would give it: most points moved by up to
 /// `jitter`, some kept exactly, some dropped, a few new ones.
-fn next_frame(rng: &mut Rng, a: &[Bar], common: bool, jitter: f64) -> Vec<Bar> {
+fn next_frame(rng: &mut SplitMix64, a: &[Bar], common: bool, jitter: f64) -> Vec<Bar> {
     let mut out = Vec::new();
     for x in a {
         match rng.next_u64() % 10 {
@@ -74,7 +74,7 @@ fn check(a: &[Bar], b: &[Bar]) {
 
 #[test]
 fn w1_matches_the_hungarian_on_small_random_diagrams() {
-    let mut rng = Rng::new(2024);
+    let mut rng = SplitMix64::new(2024);
     for it in 0..3000 {
         let common = it % 2 == 0;
         let grid = [0.0, 0.05, 0.25][it % 3];
@@ -92,7 +92,7 @@ fn w1_matches_the_hungarian_on_small_random_diagrams() {
 
 #[test]
 fn w1_matches_the_hungarian_on_frame_sized_diagrams() {
-    let mut rng = Rng::new(77);
+    let mut rng = SplitMix64::new(77);
     for it in 0..24 {
         let common = it % 2 == 0;
         let n = 50 + (rng.next_u64() % 250) as usize;
@@ -109,7 +109,7 @@ fn w1_matches_the_hungarian_on_frame_sized_diagrams() {
 fn w1_of_one_birth_with_the_other_births_moved_takes_the_flow_path() {
     // the same diagrams with one birth moved off 0 leave the line sweep for
     // the min-cost flow; both must agree with the oracle
-    let mut rng = Rng::new(5);
+    let mut rng = SplitMix64::new(5);
     for _ in 0..200 {
         let n = 1 + (rng.next_u64() % 10) as usize;
         let a = diagram(&mut rng, n, true, 0.0);
@@ -198,7 +198,7 @@ fn bottleneck_reference(a: &[Bar], b: &[Bar]) -> f64 {
 
 #[test]
 fn bottleneck_matches_the_definition_on_random_diagrams() {
-    let mut rng = Rng::new(99);
+    let mut rng = SplitMix64::new(99);
     for it in 0..600 {
         let common = it % 2 == 0;
         let grid = [0.0, 0.05, 0.25][it % 3];
@@ -219,7 +219,7 @@ fn bottleneck_matches_the_definition_on_random_diagrams() {
 /// Diagrams shaped like the H1 of a dense lattice (the `analyze` bench):
 /// every point within `box_` of (1, 1), just above the diagonal, so nearly
 /// every pair is profitable and the flow is far from a nearest-neighbour one.
-fn lattice_like(rng: &mut Rng, n: usize, box_: f64, grid: f64) -> Vec<Bar> {
+fn lattice_like(rng: &mut SplitMix64, n: usize, box_: f64, grid: f64) -> Vec<Bar> {
     let q = |v: f64| on_grid(v, grid);
     (0..n)
         .map(|_| {
@@ -232,7 +232,7 @@ fn lattice_like(rng: &mut Rng, n: usize, box_: f64, grid: f64) -> Vec<Bar> {
 
 #[test]
 fn w1_matches_the_hungarian_on_lattice_like_diagrams() {
-    let mut rng = Rng::new(31);
+    let mut rng = SplitMix64::new(31);
     for it in 0..40 {
         let n = 20 + (rng.next_u64() % 180) as usize;
         let grid = [0.0, 1e-3, 0.0, 4e-3][it % 4];
@@ -247,7 +247,7 @@ fn w1_matches_the_hungarian_on_lattice_like_diagrams() {
 
 #[test]
 fn bottleneck_matches_the_definition_on_lattice_like_diagrams() {
-    let mut rng = Rng::new(32);
+    let mut rng = SplitMix64::new(32);
     for it in 0..150 {
         let n = 1 + (rng.next_u64() % 16) as usize;
         let grid = [0.0, 2e-3][it % 2];
@@ -294,7 +294,7 @@ fn distances_of_empty_one_sided_duplicate_and_infinite_diagrams() {
     check(&b, &c);
     check(&c, &b);
     // every point of a dense lattice-like diagram duplicated
-    let mut rng = Rng::new(8);
+    let mut rng = SplitMix64::new(8);
     let d = lattice_like(&mut rng, 60, 0.02, 0.0);
     let dd: Vec<Bar> = d.iter().chain(&d).copied().collect();
     let e = lattice_like(&mut rng, 90, 0.02, 0.0);

@@ -4,7 +4,7 @@
 use slope::analysis::baseline::FailureOnset;
 use slope::analysis::indicators::{DimStats, Indicators};
 use slope::analysis::warning::{evaluate, WarningRule};
-use slope::record::synthetic::Rng;
+use slope::geom::rng::SplitMix64;
 
 const FRAMES: usize = 100;
 const DT: f64 = 0.01;
@@ -12,7 +12,7 @@ const DT: f64 = 0.01;
 const BASELINE_END: f64 = 0.195;
 
 /// Roughly normal noise with unit standard deviation (sum of three uniforms).
-fn noise(rng: &mut Rng) -> f64 {
+fn noise(rng: &mut SplitMix64) -> f64 {
     rng.signed() + rng.signed() + rng.signed()
 }
 
@@ -44,7 +44,7 @@ fn frame(k: usize, nodes: usize, h0_mean: f64, h0_sd: f64, h1_big: usize) -> Ind
 
 /// A quiet slope: gaps of ~0.98 d with 0.003 d of frame-to-frame noise, a
 /// spread of ~0.05 d, 0–2 large pores, 450 ± 50 nodes.
-fn quiet(rng: &mut Rng) -> (usize, f64, f64, usize) {
+fn quiet(rng: &mut SplitMix64) -> (usize, f64, f64, usize) {
     let nodes = (450.0 + 50.0 * rng.signed()) as usize;
     (
         nodes,
@@ -55,7 +55,7 @@ fn quiet(rng: &mut Rng) -> (usize, f64, f64, usize) {
 }
 
 fn series(seed: u64, onset: impl Fn(usize, &mut (usize, f64, f64, usize))) -> Vec<Indicators> {
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     (0..FRAMES)
         .map(|k| {
             let mut v = quiet(&mut rng);

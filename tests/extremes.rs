@@ -174,17 +174,6 @@ fn failing_step(stderr: &str) -> u64 {
     digits.chars().rev().collect::<String>().parse().unwrap()
 }
 
-/// Small deterministic generator for initial velocities (xorshift64*).
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
-
 // ---------------------------------------------------------------------------
 // dt from 0.5x to 2x the stability limit.
 
@@ -198,7 +187,7 @@ const R: f64 = 1.5e-3;
 fn bonded_layer(dt_fraction: f64) -> String {
     let (cols, rows) = (10, 6);
     let spacing = 2.0 * R * 1.01;
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = slope::geom::rng::SplitMix64::new(1);
     let (mut pos, mut vel, mut omega) = (Vec::new(), Vec::new(), Vec::new());
     for row in 0..rows {
         for col in 0..cols {
@@ -207,10 +196,10 @@ fn bonded_layer(dt_fraction: f64) -> String {
             pos.push(format!("[{x:e}, {y:e}]"));
             vel.push(format!(
                 "[{:e}, {:e}]",
-                1e-3 * rng.uniform(),
-                1e-3 * rng.uniform()
+                1e-3 * rng.signed(),
+                1e-3 * rng.signed()
             ));
-            omega.push(format!("{:e}", rng.uniform()));
+            omega.push(format!("{:e}", rng.signed()));
         }
     }
     format!(

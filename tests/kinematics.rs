@@ -3,11 +3,11 @@
 //! including bad input.
 use slope::config::raw::*;
 use slope::config::Scene;
+use slope::geom::rng::SplitMix64;
 use slope::kinematics::bonds::{BrokenBond, Mode};
 use slope::kinematics::cli::{run, KinematicsArgs};
 use slope::kinematics::slip::{detect, formation_time, onset, Slip, SlipInput, SlipOptions};
 use slope::kinematics::KinematicsError;
-use slope::record::synthetic::Rng;
 use slope::record::{McapOptions, McapSink, Sink, Topic, TopicSet};
 use slope::run::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
@@ -66,7 +66,7 @@ fn sliding_block(
     let reference = lattice(-0.06, 40, 26);
     let (s, c) = angle_deg.to_radians().sin_cos();
     let above = |p: &[f64; 2]| p[1] - 0.030 > -(s / c) * p[0];
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let current: Vec<[f64; 2]> = reference
         .iter()
         .map(|p| {
@@ -219,7 +219,7 @@ fn onset_is_the_first_surface_and_the_last_frame_the_later_one() {
         let (s, c) = st.0.to_radians().sin_cos();
         p[1] - st.1[1] > -(s / c) * (p[0] - st.1[0])
     };
-    let mut rng = Rng::new(11);
+    let mut rng = SplitMix64::new(11);
     let mut bonds = Vec::new();
     for st in &stages {
         for i in 0..n {
@@ -300,7 +300,7 @@ fn compression_under_a_plate_is_no_slip_surface() {
     let n = reference.len();
     let h = reference.iter().map(|p| p[1]).fold(0.0, f64::max);
     let (half, u) = (0.005, 6e-3);
-    let mut rng = Rng::new(9);
+    let mut rng = SplitMix64::new(9);
     // uniform vertical strain in the column under the plate (and one grain beside it)
     let current: Vec<[f64; 2]> = reference
         .iter()

@@ -592,14 +592,14 @@ impl NetworkSimplex {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::record::synthetic::Rng;
+    use crate::geom::rng::SplitMix64;
 
     /// A random transportation problem: `na` supplies of 1 to `nb` demands of
     /// 1 through a root that takes or gives the rest, all arcs costed;
     /// checked against brute force over all assignments.
     #[test]
     fn small_assignments_match_brute_force() {
-        let mut rng = Rng::new(11);
+        let mut rng = SplitMix64::new(11);
         for _ in 0..400 {
             let na = 1 + (rng.next_u64() % 4) as usize;
             let nb = 1 + (rng.next_u64() % 4) as usize;
@@ -657,7 +657,7 @@ mod tests {
     /// bookkeeping stays consistent through many pivots.
     #[test]
     fn warm_start_after_adding_arcs() {
-        let mut rng = Rng::new(3);
+        let mut rng = SplitMix64::new(3);
         let (na, nb) = (30, 25);
         let spokes: Vec<Spoke> = (0..na + nb)
             .map(|u| Spoke {

@@ -3,7 +3,7 @@
 
 use super::raw::*;
 use super::ConfigError;
-use crate::sim::rng::Rng;
+use crate::geom::rng::Rng;
 
 /// A resolved material.
 #[derive(Debug, Clone, PartialEq)]
@@ -1011,12 +1011,12 @@ fn random_fill(
             return Err(placed);
         }
         let r = if rmax > rmin {
-            rmin + (rmax - rmin) * rng.next_f64()
+            rmin + (rmax - rmin) * rng.uniform()
         } else {
             rmin
         };
-        let x = x0 + r + (x1 - x0 - 2.0 * r) * rng.next_f64();
-        let y = y0 + r + (y1 - y0 - 2.0 * r) * rng.next_f64();
+        let x = x0 + r + (x1 - x0 - 2.0 * r) * rng.uniform();
+        let y = y0 + r + (y1 - y0 - 2.0 * r) * rng.uniform();
         let cx = (((x - x0) / cell) as usize).min(nx - 1);
         let cy = (((y - y0) / cell) as usize).min(ny - 1);
         let mut ok = true;
@@ -1059,7 +1059,7 @@ fn check_initial_overlaps(scene: &Scene) -> Result<(), ConfigError> {
         .iter()
         .map(|q| nalgebra::Vector2::new(q[0], q[1]))
         .collect();
-    let pairs = crate::sim::neighbors::all_pairs_within(&pos, &p.radius, 0.0, rmax);
+    let pairs = crate::geom::grid::all_pairs_within(&pos, &p.radius, 0.0, rmax);
     for (i, j) in pairs {
         let (a, b) = (p.position[i as usize], p.position[j as usize]);
         let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
@@ -1075,7 +1075,7 @@ fn check_initial_overlaps(scene: &Scene) -> Result<(), ConfigError> {
     }
     for (w, wall) in scene.walls.iter().enumerate() {
         for k in 0..p.len() {
-            let (d, _) = crate::sim::geometry::segment_distance(p.position[k], wall.from, wall.to);
+            let (d, _) = crate::geom::segment::segment_distance(p.position[k], wall.from, wall.to);
             let overlap = p.radius[k] - d;
             if overlap > limit * p.radius[k] {
                 return Err(ConfigError::invalid(

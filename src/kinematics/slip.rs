@@ -50,7 +50,7 @@
 //! long and its sides moved apart by half a grain), not fitted to any case.
 
 use super::bonds::BrokenBond;
-use crate::record::synthetic::Rng;
+use crate::geom::rng::SplitMix64;
 use serde::Serialize;
 
 /// Thresholds of the detection, lengths in mean particle diameters.
@@ -439,7 +439,7 @@ fn detect_with_pairs(inp: &SlipInput, pairs: &[(usize, usize)], o: &SlipOptions)
     }
     let (band, gap) = (o.band * d, 3.0 * d);
     // RANSAC hypotheses, best first
-    let mut rng = Rng::new(o.seed);
+    let mut rng = SplitMix64::new(o.seed);
     let mut hyps: Vec<(f64, Line)> = Vec::new();
     let n = cands.len();
     for _ in 0..o.iterations {
@@ -528,7 +528,7 @@ fn surface(
     opening: f64,
 ) -> SlipSurface {
     let a0 = wrap180(h.line.angle_deg());
-    let mut rng = Rng::new(o.seed ^ 0x5eed);
+    let mut rng = SplitMix64::new(o.seed ^ 0x5eed);
     let m = h.idx.len();
     let mut angles = Vec::with_capacity(o.bootstrap);
     for _ in 0..o.bootstrap {

@@ -9,7 +9,7 @@
 //! rest alike.
 
 use super::mechanism::{PlateWindow, Reference};
-use crate::record::synthetic::Rng;
+use crate::geom::rng::SplitMix64;
 
 /// A prescribed field.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,7 +69,7 @@ impl FieldPlate {
 }
 
 /// Gaussian sample (Box–Muller).
-fn gauss(rng: &mut Rng) -> f64 {
+fn gauss(rng: &mut SplitMix64) -> f64 {
     let u1 = rng.uniform().max(1e-300);
     let u2 = rng.uniform();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
@@ -135,7 +135,7 @@ pub fn field(r: &Reference, kind: FieldKind, plate: FieldPlate, noise: f64, seed
         // the normal pointing up
         side * (tx * dy - ty * dx) > 0.0 && side * dx > 0.0
     };
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut moving = vec![false; r.len()];
     let current = (0..r.len())
         .map(|k| {

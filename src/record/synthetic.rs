@@ -4,33 +4,7 @@
 //! contacts and bonds, and events at steps between frames.
 
 use super::{pb, RecordError, RunStatus, Sink};
-
-/// A small deterministic RNG (SplitMix64): no dependency, same data everywhere.
-#[derive(Debug, Clone)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in [-1, 1).
-    pub fn signed(&mut self) -> f64 {
-        2.0 * self.uniform() - 1.0
-    }
-}
+use crate::geom::rng::SplitMix64;
 
 /// The shape of a synthetic run.
 #[derive(Debug, Clone)]
@@ -80,7 +54,7 @@ impl Synthetic {
     /// Lays out the particles (row by row, so ids are spatially ordered as
     /// after the packing step) and finds their neighbour pairs.
     pub fn new(run: SyntheticRun) -> Self {
-        let mut rng = Rng::new(run.seed);
+        let mut rng = SplitMix64::new(run.seed);
         let r = 0.0025;
         let per_row = ((run.particles as f64).sqrt() * 1.6).ceil() as usize;
         let (mut x0, mut y0, mut radius, mut phase) = (vec![], vec![], vec![], vec![]);
@@ -325,7 +299,8 @@ impl Synthetic {
 
     /// The events between frame `k` and frame `k + 1`, at random steps strictly between them.
     pub fn events(&self, k: usize) -> Vec<pb::Event> {
-        let mut rng = Rng::new(self.run.seed ^ (k as u64).wrapping_mul(0x2545_F491_4F6C_DD1D));
+        let mut rng =
+            SplitMix64::new(self.run.seed ^ (k as u64).wrapping_mul(0x2545_F491_4F6C_DD1D));
         let mut steps: Vec<u64> = (0..self.run.events_per_frame)
             .map(|_| self.step(k) + 1 + rng.next_u64() % (self.run.steps_per_frame - 1).max(1))
             .collect();

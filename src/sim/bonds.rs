@@ -831,7 +831,7 @@ pub fn critical_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::rng::Rng;
+    use crate::geom::rng::Rng;
 
     /// Bonds of plausible magnitudes (the bit comparisons need no more).
     fn params(bond_radius: f64) -> BondParams {
@@ -851,7 +851,7 @@ mod tests {
     fn the_dispatched_bond_law_gives_the_bits_of_the_baseline_copy() {
         let p = params(1.2e-3);
         let mut rng = Rng::new(11);
-        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.uniform();
         let mut modes = [0usize; 3];
         for (criterion, zeta) in [
             (BreakCriterion::Edem, 0.0),
@@ -917,7 +917,7 @@ mod tests {
     fn the_same_radius_path_gives_the_bits_of_the_general_one() {
         let c = BondConstants::new(&params(1.0e-3));
         let mut rng = Rng::new(3);
-        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.uniform();
         let r = 1.5e-3;
         let mut general = BondBatch {
             n: LANES,

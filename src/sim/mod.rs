@@ -1,23 +1,20 @@
 //! The planar DEM engine: spheres in a quasi-2D slot (x, y, rotation about z),
 //! contact laws as slots, fixed walls, a kinematic plate.
 //!
-//! Modules: [`particles`] (state columns), [`neighbors`] (cell grid + Verlet
-//! criterion), [`contact`] (force laws), [`geometry`] (walls, plate box),
+//! Modules: [`particles`] (state columns), [`contact`] (force laws),
 //! [`timestep`] (critical step), [`world`] (the step), [`bonds`] (the
 //! bonded-particle model), [`team`] (the threads of a step), [`reduce`]
 //! (deterministic per-particle sums on a team), [`lanes`] (batches laid out
 //! for vector code, and the vector unit they run on), [`phase_times`] (where
-//! a step's time goes, for the benchmark), [`snapshot`], [`rng`].
+//! a step's time goes, for the benchmark), [`snapshot`]. The cell grid, the
+//! wall and plate geometry and the generators are in [`crate::geom`].
 
 pub mod bonds;
 pub mod contact;
-pub mod geometry;
 pub mod lanes;
-pub mod neighbors;
 pub mod particles;
 pub mod phase_times;
 pub mod reduce;
-pub mod rng;
 pub mod snapshot;
 pub mod team;
 pub mod timestep;

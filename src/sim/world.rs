@@ -10,15 +10,15 @@ use super::bonds::{critical_step, BondBreak, BondConstants, BondInputs, BondSet,
 use super::contact::{
     contact_forces, contact_law_lanes, ContactGeometry, ContactHistory, ContactLanes,
 };
-use super::geometry::{box_distance, segment_distance};
 use super::lanes::{self, Lane, LANES};
-use super::neighbors::CellGrid;
 use super::particles::{particle_kinetic, Particles, KE_BLOCK};
 use super::reduce::Scatter;
 use super::team::{part, Split, Team};
 use super::timestep::{self, TimeStepLimits};
 use super::SimError;
 use crate::config::{ContactModel, PairCoefficients, PairTable, RollingLaw, Scene};
+use crate::geom::grid::CellGrid;
+use crate::geom::segment::{box_distance, segment_distance};
 use nalgebra::Vector2;
 
 /// Body index of the plate in wall-contact lists.
@@ -409,7 +409,7 @@ impl World {
         };
         let margin = (params.contact_radius_ratio - 1.0) * 2.0 * self.r_max;
         let candidates =
-            super::neighbors::all_pairs_within(&self.p.pos, &self.p.radius, margin, self.r_max);
+            crate::geom::grid::all_pairs_within(&self.p.pos, &self.p.radius, margin, self.r_max);
         let set = BondSet::create(
             &self.p.pos,
             &self.p.radius,
@@ -2168,7 +2168,7 @@ mod tests {
     use super::*;
     use crate::config::raw::CoulombBasis;
     use crate::config::NormalLaw;
-    use crate::sim::rng::Rng;
+    use crate::geom::rng::Rng;
 
     fn model(rolling: RollingLaw) -> ContactModel {
         ContactModel {
@@ -2183,7 +2183,7 @@ mod tests {
     /// A batch of `n` touching pairs with random geometry and spins; `pick`
     /// gives each lane's (ra, rb, ma, mb, ia, ib).
     fn random_batch(rng: &mut Rng, n: usize, mut pick: impl FnMut(&mut Rng) -> [f64; 6]) -> Batch {
-        let u = |rng: &mut Rng, lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let u = |rng: &mut Rng, lo: f64, hi: f64| lo + (hi - lo) * rng.uniform();
         let mut bt = Batch {
             n,
             ..Batch::default()
@@ -2241,7 +2241,7 @@ mod tests {
         for rolling in [RollingLaw::Cdt, RollingLaw::Epsd { damping: 0.3 }] {
             for n in [1, 7, LANES] {
                 let mut bt = random_batch(&mut rng, n, |rng| {
-                    let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+                    let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.uniform();
                     [
                         1.5e-3,
                         u(1.4e-3, 1.6e-3),

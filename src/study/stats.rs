@@ -4,7 +4,7 @@
 //! Kolmogorov–Smirnov test of angles against a uniform spread. Every random
 //! draw comes from a fixed seed, so a summary is the same bytes every time.
 
-use crate::record::synthetic::Rng;
+use crate::geom::rng::SplitMix64;
 
 /// Resamples of a bootstrap interval.
 pub const BOOTSTRAP_RESAMPLES: usize = 4000;
@@ -41,7 +41,7 @@ pub fn bootstrap_mean_ci(v: &[f64], seed: u64) -> Option<(f64, f64)> {
     if v.len() < 2 {
         return None;
     }
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let n = v.len();
     let mut means: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
         .map(|_| {
@@ -184,7 +184,7 @@ pub fn within_group_spearman(groups: &[Vec<(f64, f64)>], seed: u64) -> Option<(f
             }
         }
     } else {
-        let mut rng = Rng::new(seed);
+        let mut rng = SplitMix64::new(seed);
         for _ in 0..PERMUTATIONS {
             let pick: Vec<Vec<f64>> = ys
                 .iter()

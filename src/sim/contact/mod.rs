@@ -433,7 +433,7 @@ pub(crate) fn contact_law_lanes(model: &ContactModel, dt: f64, l: &mut ContactLa
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::rng::Rng;
+    use crate::geom::rng::Rng;
 
     /// Uniform in [lo, hi).
     fn uniform(rng: &mut Rng, lo: f64, hi: f64) -> f64 {

@@ -1,5 +1,6 @@
-//! Contact detection: a uniform cell grid that yields candidate pairs (it never
-//! calls a force law) and the Verlet criterion for rebuilding.
+//! A uniform cell grid of 2D discs that yields the pairs within a margin of
+//! touching: the engine's candidate contacts (it never calls a force law) and
+//! the scene checks' initial overlaps.
 //!
 //! Pairs come out sorted by (i, j) with i < j. Sorted lists let contact history
 //! be carried to a new list by a merge, and make the force reduction order
@@ -122,16 +123,16 @@ pub fn all_pairs_within(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::rng::Rng;
+    use crate::geom::rng::Rng;
 
     #[test]
     fn grid_matches_all_pairs_brute_force() {
         let mut rng = Rng::new(3);
         for n in [0usize, 1, 2, 50, 400] {
             let pos: Vec<Vector2<f64>> = (0..n)
-                .map(|_| Vector2::new(rng.next_f64() * 0.1, rng.next_f64() * 0.05))
+                .map(|_| Vector2::new(rng.uniform() * 0.1, rng.uniform() * 0.05))
                 .collect();
-            let rad: Vec<f64> = (0..n).map(|_| 1e-3 + 1e-3 * rng.next_f64()).collect();
+            let rad: Vec<f64> = (0..n).map(|_| 1e-3 + 1e-3 * rng.uniform()).collect();
             let got = all_pairs_within(&pos, &rad, 5e-4, 2e-3);
             let mut want = Vec::new();
             for i in 0..n {
