@@ -42,6 +42,7 @@
 //!   (`tools/analyze_check.py`).
 
 use super::network_simplex::{NetworkSimplex, TreeArc};
+use crate::geom::grid::Bins;
 use crate::topo::Bar;
 
 /// Bars shorter than this are cut before any distance.
@@ -107,16 +108,10 @@ fn birth_range(to: &[Pt], k: f64, r: f64) -> std::ops::Range<usize> {
 }
 
 /// A uniform grid over the (birth, death) plane holding one diagram's
-/// points, for the L∞ range queries of the bottleneck tests.
+/// points, for the L∞ range queries of the bottleneck tests. Deaths run
+/// along the grid's x, births along its y.
 struct PlaneGrid {
-    b0: f64,
-    d0: f64,
-    cell: f64,
-    nb: usize,
-    nd: usize,
-    /// CSR over the cells (`cb·nd + cd`): `items[start[c]..start[c+1]]`.
-    start: Vec<u32>,
-    items: Vec<u32>,
+    bins: Bins,
 }
 
 impl PlaneGrid {
@@ -147,50 +142,27 @@ impl PlaneGrid {
             .into_iter()
             .find(|&c| usable(c))
             .unwrap_or(1.0);
-        let (nb, nd) = ((wb / cell) as usize + 1, (wd / cell) as usize + 1);
-        let mut g = PlaneGrid {
-            b0: if bb[0].is_finite() { bb[0] } else { 0.0 },
-            d0: if bb[2].is_finite() { bb[2] } else { 0.0 },
-            cell,
-            nb,
-            nd,
-            start: vec![0; nb * nd + 1],
-            items: vec![0; pts.len()],
-        };
-        let cells: Vec<usize> = pts.iter().map(|p| g.cell_index(p)).collect();
-        for &c in &cells {
-            g.start[c + 1] += 1;
-        }
-        for c in 0..nb * nd {
-            g.start[c + 1] += g.start[c];
-        }
-        let mut fill = g.start.clone();
-        for (i, &c) in cells.iter().enumerate() {
-            g.items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
-        g
-    }
-
-    fn coord(&self, v: f64, origin: f64, n: usize) -> usize {
-        (((v - origin) / self.cell).floor().max(0.0) as usize).min(n - 1)
-    }
-
-    fn cell_index(&self, p: &Pt) -> usize {
-        self.coord(p.b, self.b0, self.nb) * self.nd + self.coord(p.d, self.d0, self.nd)
+        let origin = [
+            if bb[2].is_finite() { bb[2] } else { 0.0 },
+            if bb[0].is_finite() { bb[0] } else { 0.0 },
+        ];
+        let dims = [Bins::cells_along(wd, cell), Bins::cells_along(wb, cell)];
+        let mut bins = Bins::default();
+        bins.rebuild(origin, cell, dims, pts.iter().map(|p| [p.d, p.b]));
+        PlaneGrid { bins }
     }
 
     /// Calls `f(j)` for each point `j` of `pts` (the grid's points) with
     /// `d∞(p, pts[j]) ≤ delta`; one extra cell each way absorbs rounding.
     fn within(&self, pts: &[Pt], p: &Pt, delta: f64, mut f: impl FnMut(usize)) {
-        let lo_b = self.coord(p.b - delta, self.b0, self.nb).saturating_sub(1);
-        let hi_b = (self.coord(p.b + delta, self.b0, self.nb) + 1).min(self.nb - 1);
-        let lo_d = self.coord(p.d - delta, self.d0, self.nd).saturating_sub(1);
-        let hi_d = (self.coord(p.d + delta, self.d0, self.nd) + 1).min(self.nd - 1);
+        let [nd, nb] = self.bins.dims();
+        let (lo_d, lo_b) = self.bins.cell_xy([p.d - delta, p.b - delta]);
+        let (hi_d, hi_b) = self.bins.cell_xy([p.d + delta, p.b + delta]);
+        let (lo_b, hi_b) = (lo_b.saturating_sub(1), (hi_b + 1).min(nb - 1));
+        let (lo_d, hi_d) = (lo_d.saturating_sub(1), (hi_d + 1).min(nd - 1));
         for cb in lo_b..=hi_b {
-            let row = cb * self.nd;
-            let (s, e) = (self.start[row + lo_d], self.start[row + hi_d + 1]);
-            for &j in &self.items[s as usize..e as usize] {
+            let span = self.bins.row_span(cb, lo_d, hi_d);
+            for &j in &self.bins.items()[span.start as usize..span.end as usize] {
                 if p.dist(&pts[j as usize]) <= delta {
                     f(j as usize);
                 }
@@ -200,8 +172,9 @@ impl PlaneGrid {
     /// The (up to) `k` points of `pts` (the grid's points) nearest to `p` in
     /// L∞, as `(distance, index)` into `out`, nearest first.
     fn nearest(&self, pts: &[Pt], p: &Pt, k: usize, out: &mut Vec<(f64, u32)>) {
-        let span = self.cell * (self.nb.max(self.nd) + 2) as f64;
-        let mut r = self.cell;
+        let [nd, nb] = self.bins.dims();
+        let span = self.bins.cell() * (nb.max(nd) + 2) as f64;
+        let mut r = self.bins.cell();
         loop {
             out.clear();
             self.within(pts, p, r, |j| out.push((p.dist(&pts[j]), j as u32)));

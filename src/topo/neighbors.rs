@@ -7,6 +7,7 @@
 //! keeps each row's indices close together (barcodes do not depend on the labels).
 
 use super::TopoError;
+use crate::geom::grid::Bins;
 
 /// A vertex-weighted graph with edge values, in compressed sparse row form.
 #[derive(Debug, Clone, Default)]
@@ -187,43 +188,28 @@ impl NeighborGraph {
         // to O(n) when t is tiny compared with the cloud.
         let per_axis_cap = (2.0 * (n as f64).sqrt()).ceil().max(1.0);
         let cell = t.max(extent / per_axis_cap).max(f64::MIN_POSITIVE);
-        let nx = ((x1 - x0) / cell).floor() as usize + 1;
-        let ny = ((y1 - y0) / cell).floor() as usize + 1;
-        let cell_of = |p: &[f64; 2]| -> usize {
-            let cx = (((p[0] - x0) / cell).floor() as usize).min(nx - 1);
-            let cy = (((p[1] - y0) / cell).floor() as usize).min(ny - 1);
-            cy * nx + cx
-        };
-        // counting sort of points by cell
-        let mut start = vec![0u32; nx * ny + 1];
-        let cells: Vec<usize> = points.iter().map(cell_of).collect();
-        for &c in &cells {
-            start[c + 1] += 1;
-        }
-        for c in 0..nx * ny {
-            start[c + 1] += start[c];
-        }
-        let mut fill = start.clone();
-        let mut pts = vec![[0.0f64; 2]; n];
-        for (i, &c) in cells.iter().enumerate() {
-            pts[fill[c] as usize] = points[i];
-            fill[c] += 1;
-        }
+        let dims = [
+            Bins::cells_along(x1 - x0, cell),
+            Bins::cells_along(y1 - y0, cell),
+        ];
+        let [nx, ny] = dims;
+        let mut bins = Bins::default();
+        bins.rebuild([x0, y0], cell, dims, points.iter().copied());
+        // vertex u is the u-th point in cell order
+        let pts: Vec<[f64; 2]> = bins.items().iter().map(|&i| points[i as usize]).collect();
         let mut offsets = Vec::with_capacity(n + 1);
         offsets.push(0u32);
         let mut nbr = Vec::with_capacity(n * 32);
         let mut value = Vec::with_capacity(n * 32);
         for cy in 0..ny {
             for cx in 0..nx {
-                let c = cy * nx + cx;
                 let (xa, xb) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
-                for u in start[c]..start[c + 1] {
+                for u in bins.row_span(cy, cx, cx) {
                     let p = pts[u as usize];
                     // rows of cells in increasing cy, each a contiguous id range, so the
                     // row comes out sorted by vertex id
                     for ry in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                        let (a, b) = (start[ry * nx + xa], start[ry * nx + xb + 1]);
-                        for v in a..b {
+                        for v in bins.row_span(ry, xa, xb) {
                             if v == u {
                                 continue;
                             }
