@@ -1,6 +1,6 @@
 //! # slope: record-and-analyze pipeline for granular slope science
 //!
-//! Two stages joined by one durable file format (see `DESIGN.md` of the project):
+//! Two stages joined by one durable file format (docs/design.md):
 //!
 //! ```text
 //! scene.toml ──► slope-sim ──► run.mcap ──► slope-topo ──► barcodes, indicators, figures
@@ -28,6 +28,7 @@ pub mod cli_sim;
 pub mod config;
 pub mod error_chain;
 pub mod export;
+pub mod geom;
 pub mod kinematics;
 pub mod plot;
 pub mod prepare;
