@@ -179,7 +179,7 @@ fn a_failure_before_five_frames_leaves_no_baseline() {
     let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(0.045));
     assert_eq!(
         (w.trigger_time, w.baseline_frames),
-        (Some(0.7), 5),
+        (Some(70.0 * DT), 5),
         "{}",
         w.line()
     );
@@ -195,6 +195,6 @@ fn the_baseline_ends_where_the_failure_starts() {
         }
     });
     let w = evaluate(&s, &WarningRule::default(), &FailureOnset::at(0.295));
-    assert_eq!(w.trigger_time, Some(0.3), "{}", w.line());
+    assert_eq!(w.trigger_time, Some(30.0 * DT), "{}", w.line());
     assert_eq!(w.baseline_frames, 30);
 }

@@ -82,6 +82,11 @@ fn vtk_frames_hold_the_logs_particles_contacts_bonds_and_broken_bonds() {
     let sets: Vec<&str> = pvd.lines().filter(|l| l.contains("<DataSet")).collect();
     assert_eq!(sets.len(), log_frames.len());
     let n = Log::open(committed_run()).unwrap().scene().radius.len();
+    // The run starts from the committed packing: every bond it formed is
+    // intact or broken in every frame.
+    let packed = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/paper-packed/packed.mcap");
+    let formed = frames(&packed)[0].bonds.as_ref().unwrap().i.len();
+    assert!(formed > 3000, "{formed} bonds in the packing");
     let mut broken_seen = 0;
     for (set, f) in sets.iter().zip(&log_frames) {
         assert_eq!(attribute(set, "timestep").parse::<f64>().unwrap(), f.time);
@@ -97,7 +102,7 @@ fn vtk_frames_hold_the_logs_particles_contacts_bonds_and_broken_bonds() {
         // Broken so far: the stats' count, and the bonds missing from the frame.
         let broken = count(CellKind::BrokenBond);
         assert_eq!(broken, stats.n_bonds_broken as usize);
-        assert_eq!(bonds.i.len() + broken, 3741);
+        assert_eq!(bonds.i.len() + broken, formed);
         assert!(broken >= broken_seen);
         broken_seen = broken;
         assert_eq!(

@@ -432,13 +432,19 @@ fn the_subcommand_on_a_recorded_log() {
     assert_eq!(j["frames"].as_u64().unwrap() as usize, times.len());
     assert_eq!(j["times"]["skipped_s"][0].as_f64(), Some(5.0));
     assert_eq!(j["times"]["used"].as_array().unwrap().len(), 2);
+    // E's disc and its tagged grains both read; the mechanism classifies the last frame.
     assert!(
-        j["monitor"]["mean_count"].as_f64().unwrap() > 3.0,
+        j["monitor"]["disc"]["mean_count"].as_f64().unwrap() > 3.0,
         "{}",
         j["monitor"]
     );
-    assert!(j["monitor"]["upward_peak"]["time_s"].is_f64());
-    assert!(j["slip"]["no_slip_surface"].as_bool().is_some() || j["slip"]["angle_deg"].is_f64());
+    assert!(j["monitor"]["tagged"]["grains"].as_u64().unwrap() >= 5);
+    assert!(j["monitor"]["tagged"]["peaks"]["upward_peak"]["time_s"].is_f64());
+    assert!(
+        j["mechanism"]["final"]["class"].is_string(),
+        "{}",
+        j["mechanism"]
+    );
     for f in [
         "kinematics.json",
         "monitor_E.csv",
@@ -458,12 +464,23 @@ fn the_subcommand_on_a_recorded_log() {
         .count();
     assert_eq!(svgs, 4);
     // the monitor recomputed from the particles agrees with the simulator's /dem/stats
+    // (the disc's mean; both empty where the disc holds no grain)
     let csv = std::fs::read_to_string(out.join("monitor_E.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (disc, stats) = (col("disc_vy_m_s"), col("stats_vy_m_s"));
+    let mut compared = 0;
     for line in csv.lines().skip(1) {
         let v: Vec<&str> = line.split(',').collect();
-        let (mine, sim): (f64, f64) = (v[1].parse().unwrap(), v[4].parse().unwrap());
+        assert_eq!(v[disc].is_empty(), v[stats].is_empty(), "{line}");
+        if v[disc].is_empty() {
+            continue;
+        }
+        let (mine, sim): (f64, f64) = (v[disc].parse().unwrap(), v[stats].parse().unwrap());
         assert!((mine - sim).abs() <= 1e-6 * (1.0 + sim.abs()), "{line}");
+        compared += 1;
     }
+    assert!(compared >= 2, "{compared} frames compared");
     // default times: 4 evenly spaced
     let rep = run(&args(&log, &dir.path().join("out2"), vec![])).unwrap();
     assert_eq!(rep.json["times"]["used"].as_array().unwrap().len(), 4);

@@ -62,8 +62,9 @@ fn an_empty_disc_records_a_count_and_no_mean() {
 
 #[test]
 fn older_logs_read_their_monitors_through_the_same_reading() {
-    // Schema v2: the committed 50 ms at B, E holds 6-7 grains throughout.
-    let log = Log::open(repo("recordings/paper-b-short/run.mcap")).unwrap();
+    // Schema v2: 50 ms at B as recorded by schema v2 (kept as a fixture); E
+    // holds 6-7 grains throughout.
+    let log = Log::open(repo("tests/data/paper_b_short_v2.mcap")).unwrap();
     assert_eq!(log.scene().schema_version, 2);
     let all = stats(&log);
     assert_eq!(all.len(), 11);

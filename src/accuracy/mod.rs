@@ -319,8 +319,8 @@ fn read_back(log_path: &Path, kin_dir: &Path, smooth: f64) -> anyhow::Result<Mea
             .map(|r| (r[0], r[1]))
             .collect())
     };
-    let monitor_vy = curve("monitor_E.csv", "vy_mean_m_s")?;
-    let monitor_vy_smooth = curve("monitor_E.csv", "vy_smoothed_m_s")?;
+    let monitor_vy = curve("monitor_E.csv", "tagged_vy_m_s")?;
+    let monitor_vy_smooth = curve("monitor_E.csv", "tagged_vy_smoothed_m_s")?;
     let plate_force = curve("plate.csv", "force_y_n")?;
     let mut breaks: Vec<f64> = read_csv(&kin_dir.join("bonds_broken.csv"), &["time_s"])?
         .into_iter()
