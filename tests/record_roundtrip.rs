@@ -555,7 +555,7 @@ fn a_real_bonded_run_reads_back_frame_by_frame() {
 /// Logs of schema v1 (every bond frame with its pairs, shuffled blocks of a
 /// fixed layout, theta and overlap always recorded) stay readable;
 /// `tests/data/schema_v1_packed.mcap` is one (the prepared slope committed
-/// in session 2, with the crest at x = 0). Its frame is the f32 of its checkpoint.
+/// by an earlier preparation, with the crest at x = 0). Its frame is the f32 of its checkpoint.
 #[test]
 fn a_schema_v1_log_still_reads() {
     let path =
