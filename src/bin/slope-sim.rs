@@ -46,12 +46,15 @@ enum Cmd {
 enum StudyCmd {
     /// The paper's study: conditions x packings x load positions A-D, each run read the same way,
     /// statistics and the paper's claims with verdicts in DIR/index.html.
-    Paper(slope::study::cli::StudyArgs),
+    Paper(Box<slope::study::cli::StudyArgs>),
     /// Vary dt, normal law, skin, frame interval and threads one at a time on a load case and
     /// score each run's wall time and error against the finest (table + Pareto figure).
     Accuracy(slope::accuracy::AccuracyArgs),
     /// One run of a study (the command a study's manifest lists for each run).
     Job(slope::study::cli::JobArgs),
+    /// Gather a study whose jobs ran elsewhere (`study paper --emit-jobs DIR`, then Slurm) into
+    /// the same summary and report as a local run; lists each missing or failed job's rerun command.
+    Collect(slope::study::cli::CollectArgs),
     /// The `soil` condition's calibration: the unloaded slope of calibration packings at each
     /// bond-strength factor of the rule's grid (docs/paper-study.md, Conditions).
     SoilRule(slope::study::cli::SoilRuleArgs),
@@ -100,9 +103,10 @@ fn main() -> ExitCode {
         }),
         Cmd::Study(StudyCmd::SoilRule(args)) => slope::study::cli::run_soil_rule(&args),
         Cmd::Study(StudyCmd::Job(args)) => slope::study::cli::run_one(&args),
+        Cmd::Study(StudyCmd::Collect(args)) => slope::study::cli::run_collect(&args),
         Cmd::Study(StudyCmd::Paper(args)) => {
             let command = std::env::args().collect::<Vec<_>>().join(" ");
-            slope::study::cli::run(&args, command).map(|_| ())
+            slope::study::cli::paper(&args, command)
         }
     };
     match result {

@@ -1,7 +1,10 @@
-//! `slope-sim study paper|soil-rule|job`: the arguments, turned into the
-//! option structs of [`super::ensemble`], [`super::soil_rule`] and [`super::job`].
+//! `slope-sim study paper|soil-rule|job|collect`: the arguments, turned into
+//! the option structs of [`super::ensemble`], [`super::soil_rule`],
+//! [`super::job`], [`super::cluster`] and [`super::collect`].
 
-use super::ensemble::{parse_positions, run_study, StudyOptions, StudyReport};
+use super::cluster::{self, EmitOptions, SlurmOptions};
+use super::collect::{self, PaperSpec, StudySpec};
+use super::ensemble::{parse_positions, plan, run_study, StudyOptions, StudyReport};
 use super::job::{run_job, RunJob};
 use super::StudyError;
 use crate::presets::paper::Condition;
@@ -35,8 +38,13 @@ pub struct StudyArgs {
     pub from: Option<PathBuf>,
     /// Output directory: index.html, rows.csv, summary.md, summary.json, angles.svg,
     /// jobs.txt, and runs/ (each run's log, kinematics, analysis and row).
-    #[arg(long, short)]
-    pub out: PathBuf,
+    #[arg(
+        long,
+        short,
+        required_unless_present = "emit_jobs",
+        conflicts_with = "emit_jobs"
+    )]
+    pub out: Option<PathBuf>,
     /// Jobs at once, one thread each (default: one per core). Finished jobs are not run again.
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -44,6 +52,65 @@ pub struct StudyArgs {
     #[arg(long, default_value = "5ms")]
     pub smooth: String,
     /// No progress bar and no summary on standard output.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Hand the jobs to a scheduler instead of running them.
+    #[command(flatten)]
+    pub emit: EmitArgs,
+}
+
+/// `--emit-jobs DIR` and the scheduler's settings (any study's jobs).
+#[derive(Debug, Clone, clap::Args)]
+pub struct EmitArgs {
+    /// Run nothing: write the jobs into DIR (the study's directory, in place of --out) as a
+    /// manifest (jobs.txt, jobs.json) and Slurm job arrays (DIR/slurm/submit.sh submits them),
+    /// to be gathered with `slope-sim study collect DIR` (docs/cluster.md).
+    #[arg(long, value_name = "DIR")]
+    pub emit_jobs: Option<PathBuf>,
+    /// Slurm partition of every task (default: the cluster's default).
+    #[arg(long, requires = "emit_jobs")]
+    pub slurm_partition: Option<String>,
+    /// Slurm account to charge (default: the user's default).
+    #[arg(long, requires = "emit_jobs")]
+    pub slurm_account: Option<String>,
+    /// Time limit of each task, in Slurm's syntax.
+    #[arg(long, default_value = "01:00:00", requires = "emit_jobs")]
+    pub slurm_time: String,
+    /// Memory of each task, in Slurm's syntax (a 0.5 s run peaks near 200 MB; docs/cluster.md).
+    #[arg(long, default_value = "1G", requires = "emit_jobs")]
+    pub slurm_mem: String,
+}
+
+impl EmitArgs {
+    /// The emit options for the study directory `dir` (absolute), with the
+    /// running `slope-sim` as the program of every command.
+    pub fn options(&self, dir: PathBuf) -> anyhow::Result<EmitOptions> {
+        let program = std::env::current_exe()
+            .and_then(std::fs::canonicalize)
+            .map_err(|e| {
+                anyhow::anyhow!("cannot find the running slope-sim for the job commands: {e}")
+            })?;
+        let o = EmitOptions {
+            dir,
+            program: program.display().to_string(),
+            slurm: SlurmOptions {
+                partition: self.slurm_partition.clone(),
+                account: self.slurm_account.clone(),
+                time: self.slurm_time.clone(),
+                mem: self.slurm_mem.clone(),
+            },
+        };
+        o.slurm.validate()?;
+        Ok(o)
+    }
+}
+
+/// Arguments of `slope-sim study collect`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CollectArgs {
+    /// The directory of `--emit-jobs DIR`.
+    pub dir: PathBuf,
+    /// Print only the jobs that lack a result, not the summary.
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -128,13 +195,95 @@ pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyErro
         duration: time("--duration", &a.duration)?,
         frame_interval: time("--frame-interval", &a.frame_interval)?,
         smooth: time("--smooth", &a.smooth)?,
-        out: a.out.clone(),
+        out: a
+            .emit
+            .emit_jobs
+            .clone()
+            .or_else(|| a.out.clone())
+            .ok_or_else(|| StudyError::BadOption {
+                option: "--out",
+                text: String::new(),
+                reason: "give the output directory, e.g. --out study/ (or --emit-jobs DIR)".into(),
+            })?,
         jobs: a.jobs.unwrap_or(cores).max(1),
         progress: !a.quiet,
         command,
     };
     o.validate()?;
     Ok(o)
+}
+
+/// `slope-sim study paper`: runs the study, or with `--emit-jobs` writes its jobs.
+pub fn paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
+    match a.emit.emit_jobs {
+        Some(_) => emit_paper(a, command),
+        None => run(a, command).map(|_| ()),
+    }
+}
+
+/// An absolute form of `p` (created when `create`), for the job commands.
+fn absolute(p: &std::path::Path, create: bool) -> anyhow::Result<PathBuf> {
+    if create {
+        std::fs::create_dir_all(p).map_err(|source| StudyError::OutputDir {
+            path: p.display().to_string(),
+            source,
+        })?;
+    }
+    std::fs::canonicalize(p).map_err(|e| anyhow::anyhow!("cannot resolve {}: {e}", p.display()))
+}
+
+/// `--emit-jobs DIR`: the paper study's jobs for a scheduler; runs nothing.
+fn emit_paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
+    let mut o = options(a, command)?;
+    o.out = absolute(&o.out, true)?;
+    if let Some(p) = &o.from {
+        crate::cli_sim::read_checkpoint(p, None).map_err(|e| StudyError::Source {
+            path: p.display().to_string(),
+            source: e.into(),
+        })?;
+        o.from = Some(absolute(p, false)?);
+    }
+    let e = cluster::emit(
+        &plan(&o),
+        &StudySpec::Paper(PaperSpec::of(&o)),
+        &a.emit.options(o.out.clone())?,
+    )?;
+    if !a.quiet {
+        println!(
+            "wrote {} packing job(s) and {} run job(s) to {} (jobs.txt, jobs.json, slurm/)\nsubmit: {}\ncollect when they are done: slope-sim study collect {}",
+            e.prepares,
+            e.runs,
+            o.out.display(),
+            e.submit.display(),
+            o.out.display()
+        );
+    }
+    Ok(())
+}
+
+/// `slope-sim study collect DIR`: the report of the jobs' results; fails
+/// (after writing it) when a job lacks a result or failed.
+pub fn run_collect(a: &CollectArgs) -> anyhow::Result<()> {
+    let c = collect::collect(&a.dir)?;
+    eprint!("{}", c.describe());
+    if !a.quiet {
+        if let Ok(md) = std::fs::read_to_string(c.dir.join("summary.md")) {
+            print!("{md}");
+        }
+        println!(
+            "{} rows collected; wrote {}",
+            c.rows.len(),
+            c.dir.join("index.html").display()
+        );
+    }
+    let (m, f) = (c.missing.len(), c.failed.len());
+    if m + f > 0 {
+        anyhow::bail!(
+            "the report is written ({}), but {m} job(s) lack a result and {f} run(s) failed; their rerun commands are listed above",
+            c.dir.join("index.html").display()
+        );
+    }
+    Ok(())
 }
 
 /// Runs `slope-sim study paper`, then prints the summary. Fails (after

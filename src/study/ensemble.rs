@@ -388,12 +388,23 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
     });
     pb.finish_and_clear();
     let interrupted = stop.load(Ordering::SeqCst);
+    let mut missing = Vec::new();
     let rows: Vec<RunRow> = rows
         .into_iter()
-        .filter_map(|m| m.into_inner().ok().flatten())
+        .zip(&runs)
+        .filter_map(|(m, j)| {
+            let row = m.into_inner().ok().flatten();
+            if row.is_none() {
+                missing.push(format!(
+                    "{}: not run (interrupted)",
+                    Job::Run((*j).clone()).label()
+                ));
+            }
+            row
+        })
         .collect();
     let wall_s = started.elapsed().as_secs_f64();
-    report::write(o, &rows, wall_s, interrupted)?;
+    report::write(o, &rows, &missing, interrupted)?;
     Ok(StudyReport {
         rows,
         ran: ran.into_inner(),

@@ -62,4 +62,12 @@ pub enum StudyError {
         #[source]
         source: Cause,
     },
+    /// `study collect` of a directory that is not an emitted study.
+    #[error("cannot collect {dir}: {reason}; a study's jobs are emitted with `slope-sim study paper ... --emit-jobs DIR`")]
+    NotEmitted {
+        /// The directory.
+        dir: String,
+        /// What is wrong.
+        reason: String,
+    },
 }

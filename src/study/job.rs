@@ -138,14 +138,15 @@ impl Job {
             Job::Run(r) => format!(
                 "{} {}{}",
                 r.condition,
-                r.seed.map_or("packing".into(), |s| format!("seed {s} ")),
+                r.seed.map_or("packing ".into(), |s| format!("seed {s} ")),
                 r.position
             ),
         }
     }
 }
 
-fn shell_quote(a: &str) -> String {
+/// `a` as one shell word: as it is when that is safe, else in single quotes.
+pub fn shell_quote(a: &str) -> String {
     if !a.is_empty()
         && a.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./:=+,".contains(c))
@@ -171,13 +172,25 @@ impl RunJob {
     /// (its chunks and index check out) with a complete or failed status
     /// (a failed run is a result too; an interrupted one is not).
     pub fn finished_row(&self) -> Option<RunRow> {
-        let text = std::fs::read_to_string(self.row_path()).ok()?;
-        let row: RunRow = serde_json::from_str(&text).ok()?;
+        self.check_finished().ok()
+    }
+
+    /// [`RunJob::finished_row`], or why the run is not finished (for
+    /// `study collect`, which lists it with its rerun command).
+    pub fn check_finished(&self) -> Result<RunRow, String> {
+        let text = std::fs::read_to_string(self.row_path()).map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound => {
+                "no row.json (the job did not run or did not finish)".to_string()
+            }
+            _ => format!("row.json does not read: {e}"),
+        })?;
+        let row: RunRow =
+            serde_json::from_str(&text).map_err(|e| format!("row.json does not parse: {e}"))?;
         if row.run_status.starts_with("interrupted") || row.run_status == "not run" {
-            return None;
+            return Err(format!("the run is `{}`", row.run_status));
         }
-        Log::open(self.log()).ok()?;
-        Some(row)
+        Log::open(self.log()).map_err(|e| format!("run.mcap does not open: {e}"))?;
+        Ok(row)
     }
 
     fn condition(&self) -> anyhow::Result<Condition> {

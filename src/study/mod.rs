@@ -5,6 +5,8 @@
 //!
 //! One concept per module:
 //! - [`ensemble`]: the plan (packings, runs), the manifest, the local runner.
+//! - [`cluster`]: the jobs for a Slurm cluster (`--emit-jobs`): manifest, job arrays, per-task logs.
+//! - [`collect`]: `study collect`: the report of jobs that ran elsewhere, and what they lack.
 //! - [`job`]: one job: prepare a packing, or record, read and reduce a run to its row.
 //! - [`row`]: one run's readings; CSV.
 //! - [`stats`]: means, bootstrap and Wilson intervals, binomial tails,
@@ -15,6 +17,8 @@
 //! - [`cli`]: the subcommands' arguments.
 
 pub mod cli;
+pub mod cluster;
+pub mod collect;
 pub mod ensemble;
 mod error;
 pub mod figures;

@@ -1,6 +1,9 @@
 //! A study's outputs from its rows: `rows.csv`, `summary.json`,
 //! `summary.md`, `angles.svg` and `index.html`. The same rows give the same
-//! bytes (no times or paths of the machine in them beyond the command).
+//! bytes: no wall time (the command prints it), no path of the machine in
+//! the rows or the summary, so a study collected from a scheduler's jobs
+//! writes the summary of the same study run locally, byte for byte, and
+//! collecting twice writes the same page.
 
 use super::ensemble::StudyOptions;
 use super::figures::{self, Curve};
@@ -187,14 +190,23 @@ fn positions_table(c: &ConditionSummary) -> Table {
     }
 }
 
-/// Writes every output of the study in `o.out`.
+/// Writes every output of the study in `o.out`. `missing`: the planned runs
+/// without a result (label and reason), which no statistic holds.
 pub fn write(
     o: &StudyOptions,
     rows: &[RunRow],
-    wall_s: f64,
+    missing: &[String],
     interrupted: bool,
 ) -> Result<(), StudyError> {
     let out = o.out.as_path();
+    let lacks = (!missing.is_empty()).then(|| {
+        format!(
+            "{} of {} planned runs have no result and are in no statistic: {}.",
+            missing.len(),
+            missing.len() + rows.len(),
+            missing.join(" | ")
+        )
+    });
     write_file(&out.join("rows.csv"), &to_csv(rows))?;
     let summaries: Vec<ConditionSummary> = o
         .conditions
@@ -206,6 +218,9 @@ pub fn write(
         .collect();
     let ensemble = o.seeds.as_ref().is_some_and(|s| s.len() > 1);
     let mut md = String::new();
+    if let Some(l) = &lacks {
+        md.push_str(&format!("Missing: {l}\n\n"));
+    }
     if !ensemble {
         md.push_str("One packing: every value is one draw of the packing, not a statistic. Run with --seeds for an ensemble.\n\n");
     }
@@ -215,7 +230,6 @@ pub fn write(
         &out.join("summary.json"),
         &(serde_json::to_string_pretty(&json!({
             "study": "paper",
-            "command": o.command,
             "conditions": o.conditions.iter().map(|c| c.name()).collect::<Vec<_>>(),
             "seeds": o.seeds,
             "positions": o.positions.iter().map(|p| &p.letter).collect::<Vec<_>>(),
@@ -225,6 +239,7 @@ pub fn write(
             "one_draw": !ensemble,
             "code_version": CODE_VERSION,
             "interrupted": interrupted,
+            "missing": missing,
             "summaries": summaries,
         }))
         .unwrap_or_default()
@@ -236,6 +251,16 @@ pub fn write(
     )?;
 
     let mut sections = Vec::new();
+    if let Some(l) = lacks {
+        sections.push(Section {
+            title: "Missing runs".into(),
+            text: vec![
+                l,
+                "`slope-sim study collect DIR` lists the command that reruns each.".into(),
+            ],
+            ..Default::default()
+        });
+    }
     if ensemble {
         sections.push(Section {
             title: "The paper's claims".into(),
@@ -446,18 +471,15 @@ pub fn write(
                 ),
             ),
             ("code version".into(), CODE_VERSION.to_string()),
+        ]
+        .into_iter()
+        .chain(interrupted.then(|| {
             (
-                "wall time".into(),
-                format!(
-                    "{wall_s:.0} s{}",
-                    if interrupted {
-                        " (interrupted: Ctrl-C)"
-                    } else {
-                        ""
-                    }
-                ),
-            ),
-        ],
+                "interrupted".into(),
+                "Ctrl-C: the runs finished so far".into(),
+            )
+        }))
+        .collect(),
         sections,
     };
     write_file(&out.join("index.html"), &html::index_html(&page))

@@ -1,0 +1,284 @@
+//! `slope-sim study collect DIR`: a study whose jobs ran elsewhere (a
+//! scheduler, or by hand) gathered into the same rows, summary, claims table
+//! and page as a local run. It runs nothing. Each job is checked: its row
+//! reads and is this job's (condition, packing, position, duration), its log
+//! opens with its chunks and index intact, its line in `jobs.txt` still
+//! gives its arguments, and its task log says how it ended. A job that is
+//! missing or failed is listed with the exact command that reruns it; the
+//! summary names the runs it lacks and no statistic holds them.
+
+use super::cluster::{ordered, Array, EmittedStudy, TaskLog, STUDY_FILE};
+use super::ensemble::{parse_positions, StudyOptions};
+use super::job::Job;
+use super::report;
+use super::row::RunRow;
+use super::StudyError;
+use crate::presets::paper::Condition;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What an emitted study is, so that `collect` can rebuild its report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "study", rename_all = "snake_case")]
+pub enum StudySpec {
+    /// `slope-sim study paper`.
+    Paper(PaperSpec),
+}
+
+/// The inputs of a paper study (the serializable form of [`StudyOptions`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PaperSpec {
+    /// Condition names, in order.
+    pub conditions: Vec<String>,
+    /// Rain seeds of the packings; `None`: one packing.
+    pub seeds: Option<Vec<u64>>,
+    /// The one packing every run starts from (with `seeds` `None`).
+    pub from: Option<PathBuf>,
+    /// Position letters, in order.
+    pub positions: Vec<String>,
+    /// Simulated loading time per run, s.
+    pub duration_s: f64,
+    /// Time between frames, s.
+    pub frame_interval_s: f64,
+    /// Moving average of E's peaks, s.
+    pub smooth_s: f64,
+    /// The study's directory.
+    pub out: PathBuf,
+    /// The command that emitted it (shown on the page).
+    pub command: String,
+}
+
+impl PaperSpec {
+    /// The spec of a study's options.
+    pub fn of(o: &StudyOptions) -> PaperSpec {
+        PaperSpec {
+            conditions: o.conditions.iter().map(|c| c.name().to_string()).collect(),
+            seeds: o.seeds.clone(),
+            from: o.from.clone(),
+            positions: o.positions.iter().map(|p| p.letter.clone()).collect(),
+            duration_s: o.duration,
+            frame_interval_s: o.frame_interval,
+            smooth_s: o.smooth,
+            out: o.out.clone(),
+            command: o.command.clone(),
+        }
+    }
+
+    /// The options again (checked).
+    pub fn options(&self) -> Result<StudyOptions, StudyError> {
+        let conditions = self
+            .conditions
+            .iter()
+            .map(|c| {
+                Condition::parse(c).map_err(|reason| StudyError::BadOption {
+                    option: "study.json conditions",
+                    text: c.clone(),
+                    reason,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let o = StudyOptions {
+            conditions,
+            seeds: self.seeds.clone(),
+            from: self.from.clone(),
+            positions: parse_positions(&self.positions.join(","))?,
+            duration: self.duration_s,
+            frame_interval: self.frame_interval_s,
+            smooth: self.smooth_s,
+            out: self.out.clone(),
+            jobs: 1,
+            progress: false,
+            command: self.command.clone(),
+        };
+        o.validate()?;
+        Ok(o)
+    }
+}
+
+/// A job that did not give a result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lacking {
+    /// The job's label, e.g. `soil seed 2 D`.
+    pub label: String,
+    /// Why: what its files say, and its task log.
+    pub reason: String,
+    /// The exact command that reruns it.
+    pub command: String,
+    /// Its array and task index (`sbatch --array=INDEX` reruns it there).
+    pub array: Array,
+    /// Its task index.
+    pub index: usize,
+}
+
+/// What `collect` found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collected {
+    /// The rows of the runs that gave one, in plan order.
+    pub rows: Vec<RunRow>,
+    /// Packings and runs without a result.
+    pub missing: Vec<Lacking>,
+    /// Runs whose row is a failure (they are rows, as in a local run).
+    pub failed: Vec<Lacking>,
+    /// The study's directory.
+    pub dir: PathBuf,
+}
+
+fn read_text(path: &Path, dir: &Path) -> Result<String, StudyError> {
+    std::fs::read_to_string(path).map_err(|e| StudyError::NotEmitted {
+        dir: dir.display().to_string(),
+        reason: format!("{} does not read ({e})", path.display()),
+    })
+}
+
+fn parse_json<T: serde::de::DeserializeOwned>(path: &Path, dir: &Path) -> Result<T, StudyError> {
+    serde_json::from_str(&read_text(path, dir)?).map_err(|e| StudyError::NotEmitted {
+        dir: dir.display().to_string(),
+        reason: format!("{} does not parse ({e})", path.display()),
+    })
+}
+
+/// Whether the row is the job's own (a row left by another study is not).
+fn row_belongs(r: &RunRow, j: &super::job::RunJob) -> bool {
+    r.condition == j.condition
+        && r.seed == j.seed
+        && r.position == j.position
+        && r.duration_s == j.duration_s
+}
+
+/// Checks every job of the study in `dir` and writes its report (rows.csv,
+/// summary.json, summary.md, angles.svg, index.html) from what the jobs
+/// left. Runs nothing; the same files give the same bytes.
+pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
+    let dir = std::fs::canonicalize(dir).map_err(|e| StudyError::NotEmitted {
+        dir: dir.display().to_string(),
+        reason: format!("it does not open ({e})"),
+    })?;
+    let emitted: EmittedStudy = parse_json(&dir.join(STUDY_FILE), &dir)?;
+    let StudySpec::Paper(spec) = &emitted.study;
+    let o = spec.options()?;
+    if o.out != dir {
+        return Err(StudyError::NotEmitted {
+            dir: dir.display().to_string(),
+            reason: format!(
+                "it was emitted as {} and its jobs write there; collect that directory, or emit the study again here",
+                o.out.display()
+            ),
+        });
+    }
+    let jobs: Vec<Job> = parse_json(&dir.join("jobs.json"), &dir)?;
+    let lines: Vec<String> = read_text(&dir.join("jobs.txt"), &dir)?
+        .lines()
+        .map(String::from)
+        .collect();
+    let mut out = Collected {
+        rows: Vec::new(),
+        missing: Vec::new(),
+        failed: Vec::new(),
+        dir: dir.clone(),
+    };
+    let mut lacking_runs = Vec::new();
+    for (k, (array, index, job)) in ordered(&jobs).into_iter().enumerate() {
+        let command = job.command_line(&emitted.program);
+        // The program may differ (moved binary); the arguments must not.
+        let args = |l: &str| l.split_once(' ').map(|(_, a)| a.to_string());
+        let line_note = match lines.get(k) {
+            Some(l) if args(l) == args(&command) => None,
+            Some(_) => Some(format!(
+                "jobs.txt line {} is not this job's command (edited?)",
+                k + 1
+            )),
+            None => Some(format!("jobs.txt has no line {}", k + 1)),
+        };
+        let task = TaskLog::read(&dir, array, index);
+        let lack = |why: String| Lacking {
+            label: job.label(),
+            reason: match &line_note {
+                Some(n) => format!("{why}; {n}; {}", task.describe()),
+                None => format!("{why}; {}", task.describe()),
+            },
+            command: command.clone(),
+            array,
+            index,
+        };
+        match job {
+            Job::Prepare { out: path, .. } => {
+                if let Err(e) = crate::cli_sim::read_checkpoint(path, None) {
+                    out.missing.push(lack(format!(
+                        "the packing does not read: {}",
+                        crate::error_chain::describe(&e)
+                    )));
+                }
+            }
+            Job::Run(r) => {
+                let checked = r.check_finished().and_then(|row| {
+                    if !row_belongs(&row, r) {
+                        Err(format!(
+                            "row.json is of another job ({} {:?} {} {} s)",
+                            row.condition, row.seed, row.position, row.duration_s
+                        ))
+                    } else if let Some(n) = &line_note {
+                        // Its output may not be this job's.
+                        Err(n.clone())
+                    } else {
+                        Ok(row)
+                    }
+                });
+                match checked {
+                    Ok(row) => {
+                        if !row.ok() {
+                            out.failed.push(lack(format!(
+                                "the run did not run through: {}{}",
+                                row.run_status,
+                                if row.problems.is_empty() {
+                                    String::new()
+                                } else {
+                                    format!("; {}", row.problems.join("; "))
+                                }
+                            )));
+                        }
+                        out.rows.push(row);
+                    }
+                    Err(why) => {
+                        lacking_runs.push(format!("{}: {why}", job.label()));
+                        out.missing.push(lack(why));
+                    }
+                }
+            }
+        }
+    }
+    report::write(&o, &out.rows, &lacking_runs, false)?;
+    Ok(out)
+}
+
+impl Collected {
+    /// The report for the terminal: each lacking job with its rerun
+    /// commands, then the `sbatch --array` lines that rerun them all.
+    pub fn describe(&self) -> String {
+        let mut s = String::new();
+        for (what, list) in [("missing", &self.missing), ("failed", &self.failed)] {
+            for l in list.iter() {
+                s.push_str(&format!(
+                    "{what}: {}: {}\n  rerun: {}\n",
+                    l.label, l.reason, l.command
+                ));
+            }
+        }
+        for a in [Array::Prepare, Array::Runs] {
+            let idx: Vec<String> = self
+                .missing
+                .iter()
+                .chain(&self.failed)
+                .filter(|l| l.array == a)
+                .map(|l| l.index.to_string())
+                .collect();
+            if !idx.is_empty() {
+                s.push_str(&format!(
+                    "rerun on the cluster: sbatch --array={} {}\n",
+                    idx.join(","),
+                    a.script(&self.dir).display()
+                ));
+            }
+        }
+        s
+    }
+}
