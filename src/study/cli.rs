@@ -68,20 +68,41 @@ pub struct EmitArgs {
     #[arg(long, value_name = "DIR")]
     pub emit_jobs: Option<PathBuf>,
     /// Slurm partition of every task (default: the cluster's default).
-    #[arg(long, requires = "emit_jobs")]
+    #[arg(long)]
     pub slurm_partition: Option<String>,
     /// Slurm account to charge (default: the user's default).
-    #[arg(long, requires = "emit_jobs")]
+    #[arg(long)]
     pub slurm_account: Option<String>,
-    /// Time limit of each task, in Slurm's syntax.
-    #[arg(long, default_value = "01:00:00", requires = "emit_jobs")]
-    pub slurm_time: String,
-    /// Memory of each task, in Slurm's syntax (a 0.5 s run peaks near 200 MB; docs/cluster.md).
-    #[arg(long, default_value = "1G", requires = "emit_jobs")]
-    pub slurm_mem: String,
+    /// Time limit of each task, in Slurm's syntax [default: 01:00:00].
+    #[arg(long)]
+    pub slurm_time: Option<String>,
+    /// Memory of each task, in Slurm's syntax (a 0.5 s run peaks near 60 MB; docs/cluster.md)
+    /// [default: 1G].
+    #[arg(long)]
+    pub slurm_mem: Option<String>,
 }
 
 impl EmitArgs {
+    /// Refuses scheduler settings without `--emit-jobs` (they would do nothing).
+    pub fn check(&self) -> Result<(), StudyError> {
+        let given = [
+            ("--slurm-partition", &self.slurm_partition),
+            ("--slurm-account", &self.slurm_account),
+            ("--slurm-time", &self.slurm_time),
+            ("--slurm-mem", &self.slurm_mem),
+        ]
+        .into_iter()
+        .find(|(_, v)| v.is_some());
+        match (given, &self.emit_jobs) {
+            (Some((option, v)), None) => Err(StudyError::BadOption {
+                option,
+                text: v.clone().unwrap_or_default(),
+                reason: "is a setting of the emitted Slurm jobs; add --emit-jobs DIR (in place of --out DIR)".into(),
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// The emit options for the study directory `dir` (absolute), with the
     /// running `slope-sim` as the program of every command.
     pub fn options(&self, dir: PathBuf) -> anyhow::Result<EmitOptions> {
@@ -96,8 +117,8 @@ impl EmitArgs {
             slurm: SlurmOptions {
                 partition: self.slurm_partition.clone(),
                 account: self.slurm_account.clone(),
-                time: self.slurm_time.clone(),
-                mem: self.slurm_mem.clone(),
+                time: self.slurm_time.clone().unwrap_or_else(|| "01:00:00".into()),
+                mem: self.slurm_mem.clone().unwrap_or_else(|| "1G".into()),
             },
         };
         o.slurm.validate()?;
@@ -174,6 +195,7 @@ pub fn parse_conditions(text: &str) -> Result<Vec<Condition>, StudyError> {
 
 /// The options of a study from its arguments (checked).
 pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyError> {
+    a.emit.check()?;
     let seeds = a
         .seeds
         .as_deref()
@@ -508,5 +530,7 @@ mod tests {
         assert!(e.to_string().starts_with("--seeds"), "{e}");
         assert_eq!(parse_seeds("1,3,2").unwrap(), vec![1, 3, 2]);
         assert!(parse_seeds("1,1").is_err() && parse_seeds("x").is_err());
+        let e = parse(&["--slurm-partition", "main"]).unwrap_err();
+        assert!(e.to_string().starts_with("--slurm-partition `main`"), "{e}");
     }
 }
