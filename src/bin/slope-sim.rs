@@ -46,7 +46,7 @@ enum Cmd {
 enum StudyCmd {
     /// The paper's study: conditions x packings x load positions A-D, each run read the same way,
     /// statistics and the paper's claims with verdicts in DIR/index.html.
-    Paper(slope::study::cli::StudyArgs),
+    Paper(Box<slope::study::cli::StudyArgs>),
     /// What the paper leaves out: one-at-a-time levels around the soil condition on the same
     /// packings, each level's change in the slip-angle trend with its interval (--spec).
     Sensitivity(slope::study::cli::SweepArgs),
@@ -58,6 +58,9 @@ enum StudyCmd {
     Trajectory(slope::accuracy::AccuracyArgs),
     /// One run of a study (the command a study's manifest lists for each run).
     Job(slope::study::cli::JobArgs),
+    /// Gather a study whose jobs ran elsewhere (`study paper --emit-jobs DIR`, then Slurm) into
+    /// the same summary and report as a local run; lists each missing or failed job's rerun command.
+    Collect(slope::study::cli::CollectArgs),
     /// The `soil` condition's calibration: the unloaded slope of calibration packings at each
     /// bond-strength factor of the rule's grid (docs/paper-study.md, Conditions).
     SoilRule(slope::study::cli::SoilRuleArgs),
@@ -109,9 +112,10 @@ fn main() -> ExitCode {
         }),
         Cmd::Study(StudyCmd::SoilRule(args)) => slope::study::cli::run_soil_rule(&args),
         Cmd::Study(StudyCmd::Job(args)) => slope::study::cli::run_one(&args),
+        Cmd::Study(StudyCmd::Collect(args)) => slope::study::cli::run_collect(&args),
         Cmd::Study(StudyCmd::Paper(args)) => {
             let command = std::env::args().collect::<Vec<_>>().join(" ");
-            slope::study::cli::run(&args, command).map(|_| ())
+            slope::study::cli::paper(&args, command)
         }
     };
     match result {

@@ -297,10 +297,10 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
     }
     let jobs = plan(o);
     write_manifest(&o.out, &jobs, "slope-sim")?;
-    let Executed { rows, ran } = execute(&jobs, o.jobs, o.progress, stop)?;
+    let Executed { rows, ran, missing } = execute(&jobs, o.jobs, o.progress, stop)?;
     let interrupted = stop.load(Ordering::SeqCst);
     let wall_s = started.elapsed().as_secs_f64();
-    report::write(o, &rows, wall_s, interrupted)?;
+    report::write(o, &rows, &missing, interrupted)?;
     Ok(StudyReport {
         rows,
         ran,
@@ -315,6 +315,8 @@ pub struct Executed {
     pub rows: Vec<RunRow>,
     /// Runs that ran now (the others were finished before).
     pub ran: usize,
+    /// The runs without a row (interrupted), by label.
+    pub missing: Vec<String>,
 }
 
 /// Runs the jobs, `n_jobs` at a time: the packings first (every run of a
@@ -414,12 +416,24 @@ pub fn execute(
         pb.inc(1);
     });
     pb.finish_and_clear();
+    let mut missing = Vec::new();
     let rows: Vec<RunRow> = rows
         .into_iter()
-        .filter_map(|m| m.into_inner().ok().flatten())
+        .zip(&runs)
+        .filter_map(|(m, j)| {
+            let row = m.into_inner().ok().flatten();
+            if row.is_none() {
+                missing.push(format!(
+                    "{}: not run (interrupted)",
+                    Job::Run((*j).clone()).label()
+                ));
+            }
+            row
+        })
         .collect();
     Ok(Executed {
         rows,
         ran: ran.into_inner(),
+        missing,
     })
 }

@@ -307,7 +307,7 @@ pub fn run_sweep(
         path: s.out.join("spec.toml").display().to_string(),
         source,
     })?;
-    let Executed { rows, ran } = execute(&jobs, n_jobs, progress, stop)?;
+    let Executed { rows, ran, .. } = execute(&jobs, n_jobs, progress, stop)?;
     let runs: Vec<&RunJob> = jobs.iter().filter_map(Job::as_run).collect();
     if rows.len() != runs.len() {
         return Err(StudyError::Interrupted {
