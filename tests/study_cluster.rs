@@ -219,3 +219,72 @@ fn collect_of_a_plain_directory_says_what_to_do() {
         "{e}"
     );
 }
+
+/// A sweep through the same path: `study sensitivity --emit-jobs`, the
+/// tasks, `study collect`, against the same sweep run locally.
+#[test]
+fn an_emitted_sweep_collects_to_the_local_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    // One packing, shared: the committed one stands for seed 1's.
+    let packings = tmp.path().join("packings");
+    std::fs::create_dir_all(packings.join("paper")).unwrap();
+    std::fs::copy(packed(), packings.join("paper/seed-1.mcap")).unwrap();
+    let spec = tmp.path().join("spec.toml");
+    std::fs::write(
+        &spec,
+        r#"
+title = "two levels"
+condition = "soil"
+seeds = "1"
+positions = ["B"]
+duration = "3ms"
+frame_interval = "0.5ms"
+smooth = "1ms"
+[base]
+name = "base"
+factor = "base"
+[[levels]]
+name = "damping-0.1"
+factor = "local damping"
+variant = { local_damping = 0.1 }
+"#,
+    )
+    .unwrap();
+    let (s, p) = (spec.to_str().unwrap(), packings.to_str().unwrap());
+    let local = tmp.path().join("local");
+    ok(&slope(&[
+        "study",
+        "sensitivity",
+        "--spec",
+        s,
+        "--packings",
+        p,
+        "--out",
+        local.to_str().unwrap(),
+        "-q",
+    ]));
+    let dir = tmp.path().join("emitted");
+    ok(&slope(&[
+        "study",
+        "sensitivity",
+        "--spec",
+        s,
+        "--packings",
+        p,
+        "--emit-jobs",
+        dir.to_str().unwrap(),
+        "-q",
+    ]));
+    for task in 0..2 {
+        assert!(run_task(&dir, task), "task {task}");
+    }
+    ok(&slope(&["study", "collect", dir.to_str().unwrap(), "-q"]));
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&dir, "rows.csv"), read(&local, "rows.csv"));
+    assert_eq!(read(&dir, "rows.csv").lines().count(), 3);
+    let levels = read(&dir, "levels.md");
+    assert!(levels.contains("`damping-0.1`"), "{levels}");
+    // collecting again writes the same bytes
+    ok(&slope(&["study", "collect", dir.to_str().unwrap(), "-q"]));
+    assert_eq!(read(&dir, "levels.md"), levels);
+}

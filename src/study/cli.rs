@@ -303,7 +303,10 @@ pub fn run_collect(a: &CollectArgs) -> anyhow::Result<()> {
     let c = collect::collect(&a.dir)?;
     eprint!("{}", c.describe());
     if !a.quiet {
-        if let Ok(md) = std::fs::read_to_string(c.dir.join("summary.md")) {
+        // A paper study's summary, or a sweep's table.
+        if let Ok(md) = std::fs::read_to_string(c.dir.join("summary.md"))
+            .or_else(|_| std::fs::read_to_string(c.dir.join("levels.md")))
+        {
             print!("{md}");
         }
         println!(
@@ -384,8 +387,16 @@ pub struct SweepArgs {
     pub spec: PathBuf,
     /// Output directory: levels.md, levels.json, rows.csv, packings.csv, effects.svg,
     /// scatter.svg (and pareto.svg with a rule), jobs.txt, and runs/.
-    #[arg(long, short)]
-    pub out: PathBuf,
+    #[arg(
+        long,
+        short,
+        required_unless_present = "emit_jobs",
+        conflicts_with = "emit_jobs"
+    )]
+    pub out: Option<PathBuf>,
+    /// Hand the jobs to a scheduler instead of running them.
+    #[command(flatten)]
+    pub emit: EmitArgs,
     /// Jobs at once, one thread each (default: one per core). Finished jobs are not run again.
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -400,10 +411,21 @@ pub struct SweepArgs {
 
 /// Runs a sweep and prints its table.
 pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
-    let mut s = super::sweep::Sweep::load(&a.spec, a.out.clone())?;
+    a.emit.check()?;
+    let out = a
+        .emit
+        .emit_jobs
+        .clone()
+        .or_else(|| a.out.clone())
+        .unwrap_or_default();
+    let mut s = super::sweep::Sweep::load(&a.spec, out)?;
     if let Some(p) = &a.packings {
         s.packings = p.clone();
     }
+    if a.emit.emit_jobs.is_some() {
+        return emit_sweep(a, s);
+    }
+    let out = s.out.clone();
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
@@ -415,7 +437,7 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let rep = super::sweep::run_sweep(&s, a.jobs.unwrap_or(cores).max(1), !a.quiet, &stop)?;
     if !a.quiet {
-        if let Ok(md) = std::fs::read_to_string(a.out.join("levels.md")) {
+        if let Ok(md) = std::fs::read_to_string(out.join("levels.md")) {
             print!("{}", md.split("\n## Every statistic").next().unwrap_or(&md));
         }
     }
@@ -424,7 +446,7 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
         rep.rows.len(),
         rep.ran,
         started.elapsed().as_secs_f64(),
-        a.out.join("levels.md").display()
+        out.join("levels.md").display()
     );
     let failed: Vec<String> = rep
         .rows
@@ -442,6 +464,33 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
             "the table is written, but {} run(s) did not run through: {}",
             failed.len(),
             failed.join(" | ")
+        );
+    }
+    Ok(())
+}
+
+/// `--emit-jobs DIR` of a sweep: its jobs for a scheduler; runs nothing.
+fn emit_sweep(a: &SweepArgs, mut s: super::sweep::Sweep) -> anyhow::Result<()> {
+    s.out = absolute(&s.out, true)?;
+    s.packings = absolute(&s.packings, true)?;
+    s.write_spec()?;
+    let e = cluster::emit(
+        &s.plan(),
+        &StudySpec::Sweep(Box::new(collect::SweepEmitted {
+            spec: s.spec.clone(),
+            out: s.out.clone(),
+            packings: s.packings.clone(),
+        })),
+        &a.emit.options(s.out.clone())?,
+    )?;
+    if !a.quiet {
+        println!(
+            "wrote {} packing job(s) and {} run job(s) to {} (jobs.txt, jobs.json, slurm/)\nsubmit: {}\ncollect when they are done: slope-sim study collect {}",
+            e.prepares,
+            e.runs,
+            s.out.display(),
+            e.submit.display(),
+            s.out.display()
         );
     }
     Ok(())
@@ -466,7 +515,9 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
         let s = stop.clone();
         let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
     }
+    let t = std::time::Instant::now();
     let row = run_job(&j, &stop)?;
+    super::job::note_wall_s(&j, t.elapsed().as_secs_f64());
     eprintln!(
         "{}: {} | {} | {}",
         j.dir.display(),

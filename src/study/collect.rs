@@ -23,6 +23,28 @@ use std::path::{Path, PathBuf};
 pub enum StudySpec {
     /// `slope-sim study paper`.
     Paper(PaperSpec),
+    /// `slope-sim study sensitivity|accuracy`.
+    Sweep(Box<SweepEmitted>),
+}
+
+/// The inputs of a sweep: its spec and where its outputs and packings go.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepEmitted {
+    /// The spec as read.
+    pub spec: super::sweep::SweepSpec,
+    /// The sweep's directory.
+    pub out: PathBuf,
+    /// Its packings' directory.
+    pub packings: PathBuf,
+}
+
+impl SweepEmitted {
+    /// The sweep again (checked).
+    pub fn sweep(&self) -> Result<super::sweep::Sweep, StudyError> {
+        let mut s = super::sweep::Sweep::new(self.spec.clone(), self.out.clone())?;
+        s.packings = self.packings.clone();
+        Ok(s)
+    }
 }
 
 /// The inputs of a paper study (the serializable form of [`StudyOptions`]).
@@ -154,14 +176,21 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
         reason: format!("it does not open ({e})"),
     })?;
     let emitted: EmittedStudy = parse_json(&dir.join(STUDY_FILE), &dir)?;
-    let StudySpec::Paper(spec) = &emitted.study;
-    let o = spec.options()?;
-    if o.out != dir {
+    let (paper, sweep) = match &emitted.study {
+        StudySpec::Paper(spec) => (Some(spec.options()?), None),
+        StudySpec::Sweep(e) => (None, Some(e.sweep()?)),
+    };
+    let emitted_out = paper
+        .as_ref()
+        .map(|o| o.out.clone())
+        .or(sweep.as_ref().map(|s| s.out.clone()))
+        .unwrap_or_default();
+    if emitted_out != dir {
         return Err(StudyError::NotEmitted {
             dir: dir.display().to_string(),
             reason: format!(
                 "it was emitted as {} and its jobs write there; collect that directory, or emit the study again here",
-                o.out.display()
+                emitted_out.display()
             ),
         });
     }
@@ -177,6 +206,8 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
         dir: dir.clone(),
     };
     let mut lacking_runs = Vec::new();
+    // Each run's row by its directory, for a sweep's plan order.
+    let mut by_dir: std::collections::HashMap<PathBuf, RunRow> = Default::default();
     for (k, (array, index, job)) in ordered(&jobs).into_iter().enumerate() {
         let command = job.command_line(&emitted.program);
         // The program may differ (moved binary); the arguments must not.
@@ -236,6 +267,7 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
                                 }
                             )));
                         }
+                        by_dir.insert(r.dir.clone(), row.clone());
                         out.rows.push(row);
                     }
                     Err(why) => {
@@ -246,7 +278,19 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
             }
         }
     }
-    report::write(&o, &out.rows, &lacking_runs, false)?;
+    match (&paper, &sweep) {
+        (Some(o), _) => report::write(o, &out.rows, &lacking_runs, false)?,
+        (None, Some(s)) => {
+            let rows = s
+                .plan()
+                .iter()
+                .filter_map(Job::as_run)
+                .map(|r| by_dir.get(&r.dir).cloned())
+                .collect();
+            super::sweep::write_report(s, rows)?;
+        }
+        (None, None) => {}
+    }
     Ok(out)
 }
 

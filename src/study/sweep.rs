@@ -194,6 +194,17 @@ impl Sweep {
         })
     }
 
+    /// A copy of the spec in the output directory, beside its results.
+    pub fn write_spec(&self) -> Result<(), StudyError> {
+        let path = self.out.join("spec.toml");
+        std::fs::write(&path, toml::to_string(&self.spec).unwrap_or_default()).map_err(|source| {
+            StudyError::Write {
+                path: path.display().to_string(),
+                source,
+            }
+        })
+    }
+
     /// Every level, the base first.
     pub fn levels(&self) -> impl Iterator<Item = &LevelSpec> {
         std::iter::once(&self.spec.base).chain(&self.spec.levels)
@@ -302,11 +313,7 @@ pub fn run_sweep(
     })?;
     let jobs = s.plan();
     write_manifest(&s.out, &jobs, "slope-sim")?;
-    let spec_copy = toml::to_string(&s.spec).unwrap_or_default();
-    std::fs::write(s.out.join("spec.toml"), spec_copy).map_err(|source| StudyError::Write {
-        path: s.out.join("spec.toml").display().to_string(),
-        source,
-    })?;
+    s.write_spec()?;
     let Executed { rows, ran, .. } = execute(&jobs, n_jobs, progress, stop)?;
     let runs: Vec<&RunJob> = jobs.iter().filter_map(Job::as_run).collect();
     if rows.len() != runs.len() {
@@ -315,6 +322,19 @@ pub fn run_sweep(
             total: runs.len(),
         });
     }
+    let (rows, table) = write_report(s, rows.into_iter().map(Some).collect())?;
+    Ok(SweepReport { rows, table, ran })
+}
+
+/// Writes the rows, the level table and the figures from each planned
+/// run's row in plan order (`None`: the run gave none; it is left out of
+/// every statistic, and `levels.md` counts it as planned).
+pub fn write_report(
+    s: &Sweep,
+    rows: Vec<Option<RunRow>>,
+) -> Result<(Vec<SweepRow>, super::sweep_stats::LevelTable), StudyError> {
+    let jobs = s.plan();
+    let runs: Vec<&RunJob> = jobs.iter().filter_map(Job::as_run).collect();
     let mut level_of = Vec::new();
     for l in s.levels() {
         for _ in &s.seeds {
@@ -328,26 +348,22 @@ pub fn run_sweep(
         let key = j.packing.display().to_string();
         packing_order.iter().find(|o| o.packing == key)
     };
-    let sweep_rows: Vec<SweepRow> = rows
-        .into_iter()
-        .zip(&level_of)
-        .zip(&runs)
-        .map(|((row, l), j)| SweepRow {
+    let mut sweep_rows = Vec::new();
+    let mut walls = Vec::new();
+    for ((row, l), j) in rows.into_iter().zip(&level_of).zip(&runs) {
+        let Some(row) = row else { continue };
+        walls.push(super::job::wall_s(j));
+        sweep_rows.push(SweepRow {
             level: l.name.clone(),
             factor: l.factor.clone(),
             psi6_mean: order_of(j).map(|o| o.psi6_mean),
             psi6_above_0_9: order_of(j).map(|o| o.psi6_above_0_9),
             row,
-        })
-        .collect();
-    let walls: Vec<Option<f64>> = runs.iter().map(|j| super::job::wall_s(j)).collect();
+        });
+    }
     let table = super::sweep_stats::level_table(s, &sweep_rows, &walls);
     super::sweep_report::write(s, &sweep_rows, &table, &packing_order)?;
-    Ok(SweepReport {
-        rows: sweep_rows,
-        table,
-        ran,
-    })
+    Ok((sweep_rows, table))
 }
 
 /// What a sweep did.
