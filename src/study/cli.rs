@@ -285,16 +285,21 @@ fn emit_paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
         &a.emit.options(o.out.clone())?,
     )?;
     if !a.quiet {
-        println!(
-            "wrote {} packing job(s) and {} run job(s) to {} (jobs.txt, jobs.json, slurm/)\nsubmit: {}\ncollect when they are done: slope-sim study collect {}",
-            e.prepares,
-            e.runs,
-            o.out.display(),
-            e.submit.display(),
-            o.out.display()
-        );
+        say_emitted(&e, &o.out);
     }
     Ok(())
+}
+
+/// What an emit wrote and what to do next.
+fn say_emitted(e: &cluster::Emitted, dir: &std::path::Path) {
+    println!(
+        "wrote {} packing job(s) and {} run job(s) to {} (jobs.txt, jobs.json, slurm/)\nsubmit: {}\ncollect when they are done: slope-sim study collect {}",
+        e.prepares,
+        e.runs,
+        dir.display(),
+        e.submit.display(),
+        dir.display()
+    );
 }
 
 /// `slope-sim study collect DIR`: the report of the jobs' results; fails
@@ -484,14 +489,7 @@ fn emit_sweep(a: &SweepArgs, mut s: super::sweep::Sweep) -> anyhow::Result<()> {
         &a.emit.options(s.out.clone())?,
     )?;
     if !a.quiet {
-        println!(
-            "wrote {} packing job(s) and {} run job(s) to {} (jobs.txt, jobs.json, slurm/)\nsubmit: {}\ncollect when they are done: slope-sim study collect {}",
-            e.prepares,
-            e.runs,
-            s.out.display(),
-            e.submit.display(),
-            s.out.display()
-        );
+        say_emitted(&e, &s.out);
     }
     Ok(())
 }
