@@ -27,7 +27,9 @@ Network rule: links are particle-particle contacts with force_n > 0 and/or
 intact bonds with |force_n| (`both`: one link per pair, the larger force);
 candidates have at least one end in the region; the force cut (`mean`: the
 mean over candidates) keeps f >= cut; nodes are region particles with a kept
-link; edges are kept links with both ends in the region.
+link (`nodes = all`: every region particle); edges are kept links with both
+ends in the region. The region is its box at each frame (`region_frame =
+space`) or the particles in its box at the log's first frame (`material`).
 Rips: centres / mean node diameter, edges with distance <= threshold.
 Force: flag complex, edge value -f/<f> (<f> = mean edge force), vertex birth
 -f_max/<f> of its strongest kept link.
@@ -102,7 +104,7 @@ def read(log, want_ns):
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory
 
-    scene, frames, key = None, {t: {} for t in want_ns}, None
+    scene, frames, key, first = None, {t: {} for t in want_ns}, None, None
     with open(log, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, ch, msg, obj in reader.iter_decoded_messages(
@@ -115,20 +117,32 @@ def read(log, want_ns):
                     key = (obj.step, np.asarray(obj.i, np.int64), np.asarray(obj.j, np.int64))
                 if msg.log_time in frames:
                     frames[msg.log_time]["bond_pairs"] = bond_pairs(obj, key)
+            if ch.topic == "/dem/particles" and first is None:
+                first = obj
             if msg.log_time in frames:
                 frames[msg.log_time][ch.topic] = obj
-    return scene, frames
+    return scene, frames, first
 
 
-def network(fr, radius, region, links, cut_spec):
+def in_box(p, region):
+    x, y = floats(p, ["x", "y"])
+    x, y = x.astype(np.float64), y.astype(np.float64)
+    (x0, x1), (y0, y1) = region
+    if x0 is None:
+        return np.ones(len(x), bool)
+    return (x0 * 1e-3 <= x) & (x <= x1 * 1e-3) & (y0 * 1e-3 <= y) & (y <= y1 * 1e-3)
+
+
+def network(fr, radius, region, links, cut_spec, members=None, nodes="loaded"):
     p = fr["/dem/particles"]
     x, y = floats(p, ["x", "y"])
     x, y = x.astype(np.float64), y.astype(np.float64)
     n = len(x)
-    (x0, x1), (y0, y1) = region
-    inside = np.ones(n, bool)
-    if x0 is not None:
-        inside = (x0 * 1e-3 <= x) & (x <= x1 * 1e-3) & (y0 * 1e-3 <= y) & (y <= y1 * 1e-3)
+    if members is None:
+        inside = in_box(p, region)
+    else:
+        inside = np.zeros(n, bool)
+        inside[: min(n, len(members))] = members[:n]
     link = {}
 
     def put(i, j, f):
@@ -169,6 +183,10 @@ def network(fr, radius, region, links, cut_spec):
         for v in (i, j):
             if inside[v]:
                 strongest[v] = max(strongest.get(v, -math.inf), f)
+    if nodes == "all":
+        for v in range(n):
+            if inside[v] and v not in strongest:
+                strongest[v] = 0.0
     ids = sorted(strongest)
     idx = {v: k for k, v in enumerate(ids)}
     edges = [(idx[i], idx[j], f) for i, j, f in kept if inside[i] and inside[j]]
@@ -280,10 +298,12 @@ def main():
     k = min(a.frames, len(frames))
     pick = sorted({round(i * (len(frames) - 1) / max(k - 1, 1)) for i in range(k)})
     chosen = {round(frames[i]["time"] * 1e9): frames[i] for i in pick}
-    scene, logf = read(a.log, set(chosen))
+    scene, logf, first = read(a.log, set(chosen))
     radius = list(scene.radius)
     reg = sm["region"]
     region = (tuple(reg["x_mm"]), tuple(reg["y_mm"]))
+    # A material region: the particles in its box at the log's first frame.
+    members = in_box(first, region) if sm.get("region_frame", "space") == "material" else None
     ok = True
     for t, fr in sorted(chosen.items()):
         got = logf.get(t, {})
@@ -291,7 +311,8 @@ def main():
             print(f"frame at {t} ns: not found in the log")
             ok = False
             continue
-        ids, pos, rad, strongest, edges = network(got, radius, region, sm["links"], str(sm["force_threshold"]))
+        ids, pos, rad, strongest, edges = network(got, radius, region, sm["links"], str(sm["force_threshold"]),
+                                                  members, sm.get("nodes", "loaded"))
         if (len(ids), len(edges)) != (fr["nodes"], fr["edges"]):
             print(f"t={fr['time']:.6f} s: network differs: python {len(ids)} nodes/{len(edges)} edges, "
                   f"slope-topo {fr['nodes']}/{fr['edges']}")
