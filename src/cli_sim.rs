@@ -688,6 +688,16 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
     if args.preset != "paper" {
         bail!("unknown preset `{}` for prepare; known: paper", args.preset);
     }
+    // Before the preparation, not after it: a missing folder would cost the run.
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!(
+                "--out {}: the folder {} does not exist; create it or pick another --out",
+                args.out.display(),
+                dir.display()
+            );
+        }
+    }
     let t0 = std::time::Instant::now();
     let crest_x = match &args.crest_x {
         Some(t) => parse_length(t).map_err(|e| anyhow::anyhow!("--crest-x: {e}"))?,

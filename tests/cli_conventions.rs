@@ -70,3 +70,19 @@ fn usage_errors_exit_2() {
         assert_eq!(code, 2, "{err}");
     }
 }
+
+#[test]
+fn prepare_refuses_a_missing_output_folder_before_it_prepares() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("missing").join("packed.mcap");
+    let (code, _, err) = run(
+        env!("CARGO_BIN_EXE_slope-sim"),
+        &["prepare", "--out", out.to_str().unwrap(), "-q"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("does not exist") && err.contains("missing"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
