@@ -479,6 +479,14 @@ fn emit_sweep(a: &SweepArgs, mut s: super::sweep::Sweep) -> anyhow::Result<()> {
     s.out = absolute(&s.out, true)?;
     s.packings = absolute(&s.packings, true)?;
     s.write_spec()?;
+    // `prepare` writes into an existing folder: one per packing geometry.
+    for j in s.plan() {
+        if let super::job::Job::Prepare { out, .. } = j {
+            if let Some(dir) = out.parent() {
+                absolute(dir, true)?;
+            }
+        }
+    }
     let e = cluster::emit(
         &s.plan(),
         &StudySpec::Sweep(Box::new(collect::SweepEmitted {
