@@ -253,7 +253,7 @@ fn plate_for(
 
 /// The radii of a scene given as one particle list (a prepared packing),
 /// empty otherwise.
-fn list_radii(raw: &RawScene, n: usize) -> Vec<f64> {
+pub fn list_radii(raw: &RawScene, n: usize) -> Vec<f64> {
     match raw.particles.as_slice() {
         [RawParticles::List { radii: Some(r), .. }] if r.len() == n => r.clone(),
         [RawParticles::List {

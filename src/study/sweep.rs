@@ -408,7 +408,7 @@ positions = ["D"]
 
     #[test]
     fn the_plan_pairs_every_level_with_the_same_packings() {
-        let s = Sweep::new(spec(), "/tmp/x".into()).unwrap();
+        let s = Sweep::new(spec(), "out".into()).unwrap();
         let jobs = s.plan();
         let prepares: Vec<_> = jobs
             .iter()
@@ -431,7 +431,7 @@ positions = ["D"]
         let wide_a1 = &runs[4];
         assert_eq!(base_a1.packing, wide_a1.packing);
         assert_eq!(wide_a1.variant.plate_width_m, Some(0.02));
-        assert!(runs[8].packing.starts_with("/tmp/x/packings/face-45"));
+        assert!(runs[8].packing.starts_with("out/packings/face-45"));
         assert_eq!(runs[8].position, "D");
         // the commands parse back: a level's variant travels as JSON
         let line = Job::Run((*wide_a1).clone()).command_line("slope-sim");
@@ -445,14 +445,14 @@ positions = ["D"]
     fn a_bad_spec_is_named() {
         let mut sp = spec();
         sp.levels[0].name = "plate 20".into();
-        let e = Sweep::new(sp, "/tmp/x".into()).unwrap_err().to_string();
+        let e = Sweep::new(sp, "out".into()).unwrap_err().to_string();
         assert!(e.contains("level `plate 20`"), "{e}");
         let mut sp = spec();
         sp.levels[1].name = "base".into();
-        let e = Sweep::new(sp, "/tmp/x".into()).unwrap_err().to_string();
+        let e = Sweep::new(sp, "out".into()).unwrap_err().to_string();
         assert!(e.contains("two levels share"), "{e}");
         let mut sp = spec();
         sp.levels[0].variant.dt_fraction = Some(2.0);
-        assert!(Sweep::new(sp, "/tmp/x".into()).is_err());
+        assert!(Sweep::new(sp, "out".into()).is_err());
     }
 }

@@ -324,16 +324,10 @@ pub struct PackingOrder {
 pub fn order_of(path: &std::path::Path, seed: u64) -> Option<PackingOrder> {
     let ck = crate::cli_sim::read_checkpoint(path, None).ok()?;
     let raw: crate::config::RawScene = crate::config::parse_toml(&ck.scene_toml, "packing").ok()?;
-    let n = ck.x.len();
-    let r: Vec<f64> = match raw.particles.as_slice() {
-        [crate::config::raw::RawParticles::List { radii: Some(r), .. }] if r.len() == n => {
-            r.clone()
-        }
-        [crate::config::raw::RawParticles::List {
-            radius: Some(r), ..
-        }] => vec![*r; n],
-        _ => return None,
-    };
+    let r = crate::cli_sim::list_radii(&raw, ck.x.len());
+    if r.is_empty() {
+        return None;
+    }
     let v: Vec<f64> = psi6(&ck.x, &ck.y, &r).into_iter().flatten().collect();
     Some(PackingOrder {
         packing: path.display().to_string(),
@@ -423,7 +417,7 @@ variant = { plate_width_m = 0.02 }
         if rule {
             text += "[rule]\nangle_width_deg = 1.0\nrate_width = 0.5\ntime_width_s = 1.0\nvelocity_width_m_s = 1.0\ncount_width = 1.0\n";
         }
-        Sweep::new(toml::from_str(&text).unwrap(), "/tmp/none".into()).unwrap()
+        Sweep::new(toml::from_str(&text).unwrap(), "out".into()).unwrap()
     }
 
     #[test]
