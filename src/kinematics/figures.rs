@@ -187,16 +187,8 @@ pub fn velocity_svg(
     finish(doc, &a)
 }
 
-/// Fig. 3: particles filled by speed, with a colour bar.
-pub fn speed_svg(f: &Field, scene: &pb::Scene, plate: Option<&PlateSample>, e: Extent) -> String {
-    let vmax = speed_scale(f, e);
-    let title = format!(
-        "Speed, t = {:.3} s (colour scale to the 99th percentile; max {:.3} m/s)",
-        f.time,
-        f.max_speed()
-    );
-    let (mut doc, a) = canvas(e, 1100.0, &title);
-    walls_and_plate(&mut doc, &a, scene, plate);
+/// The particles inside `e`, filled by speed on viridis up to `vmax`.
+fn speed_particles(doc: &mut Document, a: &Axes, f: &Field, e: Extent, vmax: f64) {
     for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
         let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
         let c = viridis(if vmax > 0.0 { f.speed(k) / vmax } else { 0.0 });
@@ -207,6 +199,19 @@ pub fn speed_svg(f: &Field, scene: &pb::Scene, plate: Option<&PlateSample>, e: E
             &Style::fill(c),
         );
     }
+}
+
+/// Fig. 3: particles filled by speed, with a colour bar.
+pub fn speed_svg(f: &Field, scene: &pb::Scene, plate: Option<&PlateSample>, e: Extent) -> String {
+    let vmax = speed_scale(f, e);
+    let title = format!(
+        "Speed, t = {:.3} s (colour scale to the 99th percentile; max {:.3} m/s)",
+        f.time,
+        f.max_speed()
+    );
+    let (mut doc, a) = canvas(e, 1100.0, &title);
+    walls_and_plate(&mut doc, &a, scene, plate);
+    speed_particles(&mut doc, &a, f, e, vmax);
     colorbar(&mut doc, bar_rect(&a), 0.0, vmax, "speed (m/s)");
     finish(doc, &a)
 }
@@ -585,16 +590,7 @@ pub fn mechanism_svg(
         &ts,
     );
     walls_and_plate(&mut doc, &a, scene, plate);
-    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
-        let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
-        let c = viridis(if vmax > 0.0 { f.speed(k) / vmax } else { 0.0 });
-        doc.circle(
-            a.px(x),
-            a.py(y),
-            (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
-            &Style::fill(c),
-        );
-    }
+    speed_particles(&mut doc, &a, f, e, vmax);
     draw_mechanism(&mut doc, &a, m);
     colorbar(&mut doc, bar_rect(&a), 0.0, vmax, "speed (m/s)");
     a.frame(&mut doc);
