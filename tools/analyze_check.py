@@ -21,7 +21,7 @@ diagrams in barcodes.json are recomputed with GUDHI
 wasserstein_distance(order=1, internal_p=inf)`, exact optimal transport by
 POT) and compared with the `*_bottleneck_prev` and `*_w1_prev` columns of
 indicators.csv (rtol as above, plus 1e-12 absolute). As in
-src/analysis/distance.rs, only finite bars with persistence >= 1e-9 count.
+src/analysis/distance/, only finite bars with persistence >= 1e-9 count.
 
 Network rule: links are particle-particle contacts with force_n > 0 and/or
 intact bonds with |force_n| (`both`: one link per pair, the larger force);

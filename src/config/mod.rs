@@ -1,11 +1,32 @@
 //! Scene files: TOML (`raw`, a serde mirror that rejects unknown keys) →
 //! a validated, resolved [`Scene`] (`resolve`). Values are SI inside.
+//!
+//! One concept per file: [`raw`] (what the user writes), `model` (the
+//! resolved types), `check` (value and placement checks), `resolve` (raw →
+//! resolved), `generate` (particle groups → particles).
+//!
+//! The scene has three forms, each needed and each converted once:
+//! - raw ([`RawScene`]): the TOML schema as written, serde with
+//!   `deny_unknown_fields`, so a typo is an error; defaults and generators
+//!   are still unexpanded. The log keeps it as `scene_toml`
+//!   ([`Scene::to_toml`]), read back by [`parse_toml`] on resume.
+//! - resolved ([`Scene`]): validated SI values, names turned into indices,
+//!   particles generated, pair coefficients mixed. Raw → resolved is
+//!   [`Scene::resolve`], the only conversion.
+//! - wire (`schemas/slope/v1/scene.proto`, `record::pb::Scene`): what the
+//!   analysis stage reads from a log, with the step limits and per-particle
+//!   masses of the running world. Resolved → wire is `run::scene_message`
+//!   only; no wire → resolved copy exists (docs/design.md).
 
+mod check;
+mod generate;
+mod model;
 pub mod raw;
 mod resolve;
 
+pub use generate::MAX_PARTICLES;
+pub use model::*;
 pub use raw::RawScene;
-pub use resolve::*;
 
 /// What is wrong with a scene, with the key, the value and what is allowed.
 #[derive(Debug, thiserror::Error)]

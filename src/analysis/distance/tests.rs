@@ -1,13 +1,15 @@
-//! The exact W1 of `analysis::distance` (line sweep for a common birth,
-//! network simplex otherwise) against the dense Hungarian oracle kept in the
-//! same module, and the bottleneck against its definition, on random
-//! diagrams shaped like the ones `analyze` sees: independent draws, perturbed
-//! copies (consecutive frames), shared points, values on a coarse grid (many
-//! ties), dense lattice-like clouds near the diagonal, and the edge cases
-//! (empty sides, duplicates, infinite bars).
-use slope::analysis::distance::{bottleneck, wasserstein1, wasserstein1_hungarian};
-use slope::geom::rng::SplitMix64;
-use slope::topo::Bar;
+//! The exact W1 (line sweep for a common birth, network simplex otherwise)
+//! against the dense Hungarian oracle, and the bottleneck against its
+//! definition (both in `oracle`), on random diagrams shaped like the ones
+//! `analyze` sees: independent draws, perturbed copies (consecutive
+//! frames), shared points, values on a coarse grid (many ties), dense
+//! lattice-like clouds near the diagonal, and the edge cases (empty sides,
+//! duplicates, infinite bars).
+
+use super::oracle::{bottleneck_reference, wasserstein1_hungarian};
+use super::{bottleneck, wasserstein1};
+use crate::geom::rng::SplitMix64;
+use crate::topo::Bar;
 
 /// `v` rounded to a multiple of `grid` (unchanged when `grid` is 0).
 fn on_grid(v: f64, grid: f64) -> f64 {
@@ -141,59 +143,6 @@ fn w1_and_bottleneck_hand_values() {
     let a = [Bar::new(0.0, 1.0), Bar::new(0.0, 1.1), Bar::new(0.0, 1.2)];
     let b = [Bar::new(0.0, 1.0), Bar::new(0.0, 1.2)];
     assert!((wasserstein1(&a, &b) - 0.55).abs() < 1e-12);
-}
-
-/// Bottleneck by the definition: the smallest candidate value (a pair
-/// distance or a half-persistence) at which the augmented diagrams (each
-/// side plus the other's diagonal projections) have a perfect matching,
-/// found by plain augmenting paths over the whole augmented graph.
-fn bottleneck_reference(a: &[Bar], b: &[Bar]) -> f64 {
-    let keep = |x: &&Bar| x.death.is_finite() && x.death - x.birth >= 1e-9;
-    let a: Vec<Bar> = a.iter().filter(keep).copied().collect();
-    let b: Vec<Bar> = b.iter().filter(keep).copied().collect();
-    let (n, m) = (a.len(), b.len());
-    let half = |x: &Bar| (x.death - x.birth) / 2.0;
-    let d = |x: &Bar, y: &Bar| (x.birth - y.birth).abs().max((x.death - y.death).abs());
-    // left: a_0..a_n, then diag(b_0..b_m); right: b_0..b_m, then diag(a_0..a_n)
-    let cost = |l: usize, r: usize| match (l < n, r < m) {
-        (true, true) => d(&a[l], &b[r]),
-        (true, false) if r - m == l => half(&a[l]),
-        (true, false) => f64::INFINITY,
-        (false, true) if l - n == r => half(&b[r]),
-        (false, true) => f64::INFINITY,
-        (false, false) => 0.0,
-    };
-    let k = n + m;
-    let perfect = |delta: f64| -> bool {
-        let mut owner = vec![usize::MAX; k];
-        fn try_kuhn(
-            l: usize,
-            k: usize,
-            ok: &dyn Fn(usize, usize) -> bool,
-            seen: &mut [bool],
-            owner: &mut [usize],
-        ) -> bool {
-            for r in 0..k {
-                if ok(l, r) && !seen[r] {
-                    seen[r] = true;
-                    if owner[r] == usize::MAX || try_kuhn(owner[r], k, ok, seen, owner) {
-                        owner[r] = l;
-                        return true;
-                    }
-                }
-            }
-            false
-        }
-        let ok = |l: usize, r: usize| cost(l, r) <= delta;
-        (0..k).all(|l| try_kuhn(l, k, &ok, &mut vec![false; k], &mut owner))
-    };
-    let mut cand: Vec<f64> = vec![0.0];
-    cand.extend(a.iter().chain(&b).map(half));
-    for x in &a {
-        cand.extend(b.iter().map(|y| d(x, y)));
-    }
-    cand.sort_by(f64::total_cmp);
-    cand.into_iter().find(|&c| perfect(c)).unwrap_or(0.0)
 }
 
 #[test]
