@@ -9,7 +9,7 @@
 //! Crate map:
 //! - [`config`]: scene files (TOML) → a resolved, validated [`config::Scene`].
 //! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
-//! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
+//! - [`verification`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
 //! - [`export`]: a log's frames as VTK PolyData (ParaView) or long CSV tables (pandas) (`slope-topo export`).
@@ -41,5 +41,5 @@ pub mod sim;
 pub mod study;
 pub mod topo;
 pub mod units;
-pub mod verify;
+pub mod verification;
 pub mod viz;

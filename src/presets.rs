@@ -9,10 +9,10 @@ use crate::config::raw::*;
 pub fn soil() -> RawMaterial {
     RawMaterial {
         name: "soil".into(),
-        density: 2000.0,
+        density: paper::SOIL_DENSITY,
         youngs_modulus: None,
-        shear_modulus: Some(469e6),
-        poisson_ratio: 0.35,
+        shear_modulus: Some(paper::SOIL_SHEAR_MODULUS),
+        poisson_ratio: paper::SOIL_POISSON_RATIO,
     }
 }
 
@@ -33,12 +33,32 @@ pub fn steel() -> RawMaterial {
 pub fn soil_contact() -> RawContact {
     RawContact {
         normal: RawNormal::Hertz,
-        damping: RawDamping::Tsuji { restitution: 0.5 },
+        damping: RawDamping::Tsuji {
+            restitution: paper::RESTITUTION,
+        },
         tangential: RawTangential::Mindlin {
-            friction: 0.5,
+            friction: paper::FRICTION,
             coulomb: CoulombBasis::Elastic,
         },
-        rolling: RawRolling::Cdt { friction: 0.001 },
+        rolling: RawRolling::Cdt {
+            friction: paper::ROLLING_FRICTION,
+        },
+    }
+}
+
+/// The paper's parallel bonds (Tab. 2), formed at t = 0 within
+/// [`BOND_CONTACT_RADIUS_RATIO`](paper::BOND_CONTACT_RADIUS_RATIO) (r_i + r_j),
+/// without bond damping (as in EDEM).
+pub fn paper_bonds() -> RawBonds {
+    RawBonds {
+        normal_stiffness: paper::BOND_NORMAL_STIFFNESS,
+        shear_stiffness: paper::BOND_SHEAR_STIFFNESS,
+        normal_strength: paper::BOND_NORMAL_STRENGTH,
+        shear_strength: paper::BOND_SHEAR_STRENGTH,
+        bond_radius: paper::BOND_RADIUS,
+        contact_radius_ratio: paper::BOND_CONTACT_RADIUS_RATIO,
+        t_bond: 0.0,
+        damping_ratio: 0.0,
     }
 }
 
@@ -178,10 +198,44 @@ pub fn lattice_pile(n: usize) -> RawScene {
     s
 }
 
-/// Geometry of the paper's slope (Zhang et al., Fig. 1), in the paper's
-/// coordinates: the load positions A-D at negative x, the plateau to the
-/// left of the crest edge at [`CREST_X`](paper::CREST_X), y = 0 on the floor.
+/// The paper's material table (Zhang et al., Tab. 1 and Tab. 2) and the
+/// geometry of its slope (Fig. 1), in the paper's coordinates: the load
+/// positions A-D at negative x, the plateau to the left of the crest edge at
+/// [`CREST_X`](paper::CREST_X), y = 0 on the floor.
 pub mod paper {
+    // The paper's material table (Tab. 1: the soil and its contacts; Tab. 2:
+    // the parallel bonds) as printed, plus the two values it leaves out. Each
+    // is written here once: the presets, the verification suite and the tests
+    // read them from here.
+
+    /// Soil particle density rho, kg/m^3 (Tab. 1).
+    pub const SOIL_DENSITY: f64 = 2000.0;
+    /// Soil shear modulus G, Pa (Tab. 1).
+    pub const SOIL_SHEAR_MODULUS: f64 = 469e6;
+    /// Soil Poisson ratio nu (Tab. 1).
+    pub const SOIL_POISSON_RATIO: f64 = 0.35;
+    /// Sliding friction mu (Tab. 1).
+    pub const FRICTION: f64 = 0.5;
+    /// Rolling friction mu_r (Tab. 1).
+    pub const ROLLING_FRICTION: f64 = 0.001;
+    /// Coefficient of restitution. Not in the paper: the LIGGGHTS peer's
+    /// assumption for soil.
+    pub const RESTITUTION: f64 = 0.5;
+    /// Bond normal stiffness per area Sn, N/m^3 (Tab. 2).
+    pub const BOND_NORMAL_STIFFNESS: f64 = 1670e9;
+    /// Bond shear stiffness per area St, N/m^3 (Tab. 2).
+    pub const BOND_SHEAR_STIFFNESS: f64 = 667e9;
+    /// Bond normal (tensile) strength sigma_c, Pa (Tab. 2).
+    pub const BOND_NORMAL_STRENGTH: f64 = 36e6;
+    /// Bond shear strength tau_c, Pa (Tab. 2).
+    pub const BOND_SHEAR_STRENGTH: f64 = 24e6;
+    /// Bond radius R_B, m (Tab. 2).
+    pub const BOND_RADIUS: f64 = 0.8e-3;
+    /// Bonding distance as a multiple of r_i + r_j. Not in the paper: pairs
+    /// within 5 % of d of touching count as "in contact" at t_BOND (EDEM
+    /// requires a contact radius above the physical one).
+    pub const BOND_CONTACT_RADIUS_RATIO: f64 = 1.05;
+
     /// Crest edge, m. The paper gives A-D's x but not its origin. Its text
     /// places them by the free face: at B "the soil on the right side moves
     /// downward and to the right ... due to its proximity to the free end",
@@ -201,7 +255,7 @@ pub mod paper {
     pub const FACE_ANGLE_DEG: f64 = 55.0;
     /// Particles, all d = 3 mm (paper §3.1).
     pub const COUNT: usize = 1637;
-    /// Radius, m.
+    /// Particle radius, m.
     pub const RADIUS: f64 = 1.5e-3;
     /// Load positions (paper §3.1), m.
     pub const LOAD_POSITIONS: [(&str, f64); 4] = [
@@ -385,18 +439,7 @@ pub fn paper_base() -> RawScene {
             },
         ],
         plate: None,
-        // Tab. 2. Contact radius 1.05 (r_i + r_j): pairs within 5 % of d of touching count as
-        // "in contact" at t_BOND (EDEM requires a contact radius above the physical one).
-        bonds: Some(RawBonds {
-            normal_stiffness: 1670e9,
-            shear_stiffness: 667e9,
-            normal_strength: 36e6,
-            shear_strength: 24e6,
-            bond_radius: 0.8e-3,
-            contact_radius_ratio: 1.05,
-            t_bond: 0.0,
-            damping_ratio: 0.0,
-        }),
+        bonds: Some(paper_bonds()),
         regions: vec![],
         monitors: vec![],
     }

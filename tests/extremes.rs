@@ -11,6 +11,7 @@
 //! sphere at rest overlaps by (3 m g / 4 E* sqrt R)^(2/3), and a frictionless
 //! contact carries no tangential force.
 
+use slope::presets::{self, paper};
 use slope::record::{pb, Record, Topic};
 use slope::replay::{verify, Log, Window};
 use std::path::{Path, PathBuf};
@@ -21,7 +22,7 @@ const SOIL: &str = r#"
 name = "soil"
 density = DENSITY
 shear_modulus = SHEAR
-poisson_ratio = 0.35
+poisson_ratio = NU
 
 [[material]]
 name = "rigid"
@@ -33,6 +34,7 @@ poisson_ratio = 0.3
 fn materials(density: f64, shear: f64) -> String {
     SOIL.replace("DENSITY", &format!("{density:e}"))
         .replace("SHEAR", &format!("{shear:e}"))
+        .replace("NU", &format!("{:e}", paper::SOIL_POISSON_RATIO))
 }
 
 /// What `slope-sim record` did.
@@ -177,7 +179,7 @@ fn failing_step(stderr: &str) -> u64 {
 // ---------------------------------------------------------------------------
 // dt from 0.5x to 2x the stability limit.
 
-const R: f64 = 1.5e-3;
+const R: f64 = paper::RADIUS;
 
 /// A free bonded hexagonal layer (paper bond constants, no gravity, no
 /// damping), 1 % apart so no Hertz contact acts, with small random
@@ -222,18 +224,12 @@ positions = [{}]
 velocities = [{}]
 omegas = [{}]
 [bonds]
-normal_stiffness = 1670e9
-shear_stiffness = 667e9
-normal_strength = 36e6
-shear_strength = 24e6
-bond_radius = 0.8e-3
-contact_radius_ratio = 1.05
-t_bond = 0.0
-"#,
+{bonds}"#,
         pos.join(", "),
         vel.join(", "),
         omega.join(", "),
-        mat = materials(2000.0, 469e6),
+        mat = materials(paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS),
+        bonds = toml::to_string(&presets::paper_bonds()).unwrap(),
     )
 }
 
@@ -298,14 +294,17 @@ fn dt_above_the_limit_is_refused_with_the_limit_named() {
     let pile = |dt: &str| {
         format!(
             "[run]\n{dt}\n{}\n[[particles]]\nkind = \"hex_lattice\"\nmaterial = \"soil\"\nradius = 1.5e-3\nspacing = 3.03e-3\norigin = [1.6e-3, 1.6e-3]\ncolumns = 5\nrows = 3\n",
-            materials(2000.0, 469e6)
+            materials(paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS)
         )
     };
     let run = record(dir.path(), "pile-2x", &pile("dt_fraction = 2.0"), &[]);
     assert!(!run.ok && run.stderr.contains("2.00 x the stability limit"));
     let run = record(dir.path(), "pile-dt", &pile("dt = 1e-4"), &[]);
     // Rayleigh step of a 3 mm soil grain: pi R sqrt(rho/G) / (0.1631 nu + 0.8766).
-    let rayleigh = std::f64::consts::PI * R * (2000.0f64 / 469e6).sqrt() / (0.1631 * 0.35 + 0.8766);
+    let nu = paper::SOIL_POISSON_RATIO;
+    let rayleigh =
+        std::f64::consts::PI * R * (paper::SOIL_DENSITY / paper::SOIL_SHEAR_MODULUS).sqrt()
+            / (0.1631 * nu + 0.8766);
     let named = format!("stability limit {rayleigh:.4e} s");
     assert!(
         !run.ok && run.stderr.contains(&named),
@@ -406,7 +405,7 @@ material = "rigid"
 
 /// Static Hertz overlap of a sphere on a rigid plane: m g = 4/3 E* sqrt(R) d^(3/2).
 fn hertz_rest_overlap(density: f64, shear: f64) -> f64 {
-    let nu: f64 = 0.35;
+    let nu = paper::SOIL_POISSON_RATIO;
     let e = 2.0 * shear * (1.0 + nu);
     let e_star = e / (1.0 - nu * nu);
     let m = density * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
@@ -417,7 +416,8 @@ fn check_rest_overlap(name: &str, density: f64, shear: f64) -> f64 {
     let dir = tempfile::tempdir().unwrap();
     // About 40 periods of the contact oscillation sqrt(S_n / m) for every case
     // (the period scales like the Rayleigh step).
-    let rayleigh = std::f64::consts::PI * R * (density / shear).sqrt() / (0.1631 * 0.35 + 0.8766);
+    let rayleigh = std::f64::consts::PI * R * (density / shear).sqrt()
+        / (0.1631 * paper::SOIL_POISSON_RATIO + 0.8766);
     let duration = format!("{:e}", 4e4 * rayleigh);
     let (_, recs) = record_ok(
         dir.path(),
@@ -461,14 +461,15 @@ fn check_rest_overlap(name: &str, density: f64, shear: f64) -> f64 {
 
 #[test]
 fn stiffness_x1000_and_density_x1_1000_keep_hertz_statics() {
-    let base = check_rest_overlap("base", 2000.0, 469e6);
-    let stiff = check_rest_overlap("stiff-x1000", 2000.0, 469e9);
-    let light = check_rest_overlap("light-x1_1000", 2.0, 469e6);
+    let (rho, g) = (paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS);
+    let base = check_rest_overlap("base", rho, g);
+    let stiff = check_rest_overlap("stiff-x1000", rho, 1e3 * g);
+    let light = check_rest_overlap("light-x1_1000", rho / 1e3, g);
     // The Rayleigh step scales like sqrt(rho / G).
     assert!((base / stiff - 1000f64.sqrt()).abs() < 1e-9);
     assert!((base / light - 1000f64.sqrt()).abs() < 1e-9);
     // And the overlaps by (m / E)^(2/3): 1/100 in both cases.
-    let ratio = hertz_rest_overlap(2000.0, 469e6) / hertz_rest_overlap(2000.0, 469e9);
+    let ratio = hertz_rest_overlap(rho, g) / hertz_rest_overlap(rho, 1e3 * g);
     assert!((ratio - 100.0).abs() < 1e-9);
 }
 
@@ -608,7 +609,7 @@ fn zero_friction_gives_no_tangential_force_and_no_spin() {
         assert!(ck.torque.iter().all(|&t| t == 0.0), "{name}");
     }
     // A sphere sliding on a frictionless floor keeps its speed (x = x0 + v t).
-    let slider = sphere_on_floor(2000.0, 469e6)
+    let slider = sphere_on_floor(paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS)
         .replace("friction = 0.5", "friction = 0.0")
         .replace(
             "positions = [[0.0, 1.5e-3]]",
@@ -632,7 +633,7 @@ fn zero_particles_are_refused_with_the_fix() {
     let dir = tempfile::tempdir().unwrap();
     let scene = format!(
         "name = \"empty\"\n{}\n[[walls]]\nfrom = [0.0, 0.0]\nto = [1.0, 0.0]\nmaterial = \"rigid\"\n",
-        materials(2000.0, 469e6)
+        materials(paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS)
     );
     let run = record(
         dir.path(),
@@ -655,7 +656,7 @@ fn one_particle_falls_as_y0_minus_g_t2_over_2() {
     let y0 = 0.1;
     let scene = format!(
         "name = \"one\"\n[run]\ndt = 1e-5\n{}\n[[particles]]\nkind = \"list\"\nmaterial = \"soil\"\nradius = 1.5e-3\npositions = [[0.0, {y0}]]\n",
-        materials(2000.0, 469e6)
+        materials(paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS)
     );
     let (_, recs) = record_ok(
         dir.path(),
@@ -699,7 +700,7 @@ fn overlapping_pair(overlap_fraction: f64, extra_run: &str) -> String {
     let d = 2.0 * R * (1.0 - 0.5 * overlap_fraction);
     format!(
         "name = \"overlap\"\ngravity = [0.0, 0.0]\n[run]\ndt_fraction = 0.05\n{extra_run}\n{}\n[contact]\ndamping = {{ model = \"none\" }}\n[[particles]]\nkind = \"list\"\nmaterial = \"soil\"\nradius = {R:e}\npositions = [[0.0, 0.0], [{d:e}, 0.0]]\n",
-        materials(2000.0, 469e6)
+        materials(paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS)
     )
 }
 
@@ -738,8 +739,8 @@ fn overlapping_particles_are_refused_or_pushed_apart_with_their_elastic_energy()
             ck.vx[1] > 0.0 && ck.x[1] - ck.x[0] > 2.0 * R,
             "{name}: apart"
         );
-        let nu: f64 = 0.35;
-        let e_star = 2.0 * 469e6 * (1.0 + nu) / (2.0 * (1.0 - nu * nu));
+        let nu = paper::SOIL_POISSON_RATIO;
+        let e_star = 2.0 * paper::SOIL_SHEAR_MODULUS * (1.0 + nu) / (2.0 * (1.0 - nu * nu));
         let delta = fraction * R;
         let u0 = 8.0 / 15.0 * e_star * (0.5 * R).sqrt() * delta.powf(2.5);
         let ke = 0.5 * m * (ck.vx[0].powi(2) + ck.vx[1].powi(2));
@@ -801,7 +802,7 @@ fn resolve_text(text: &str) -> Result<slope::config::Scene, slope::config::Confi
 
 #[test]
 fn huge_particle_counts_and_regions_get_errors_or_results_not_panics() {
-    let mat = materials(2000.0, 469e6);
+    let mat = materials(paper::SOIL_DENSITY, paper::SOIL_SHEAR_MODULUS);
     let hex = |cols: &str, rows: &str| {
         format!("{mat}\n[[particles]]\nkind = \"hex_lattice\"\nmaterial = \"soil\"\nradius = 1e-3\nspacing = 3e-3\norigin = [0.0, 0.0]\ncolumns = {cols}\nrows = {rows}\n")
     };

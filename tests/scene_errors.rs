@@ -1,5 +1,7 @@
 //! Bad scenes and unstable runs get clear errors that name the problem.
+use slope::config::raw::RawBonds;
 use slope::config::{parse_toml, Scene};
+use slope::presets;
 use slope::sim::{SimError, World, WorldOptions};
 
 const GOOD: &str = r#"
@@ -144,9 +146,11 @@ fn damping_out_of_range_is_named_with_its_range() {
         e.contains("run.local_damping") && e.contains("[0, 1)"),
         "{e}"
     );
-    let bonded = format!(
-        "{GOOD}\n[bonds]\nnormal_stiffness = 1670e9\nshear_stiffness = 667e9\nnormal_strength = 36e6\nshear_strength = 24e6\nbond_radius = 0.8e-3\ncontact_radius_ratio = 1.05\nt_bond = 0.0\ndamping_ratio = -0.1\n"
-    );
+    let bonds = RawBonds {
+        damping_ratio: -0.1,
+        ..presets::paper_bonds()
+    };
+    let bonded = format!("{GOOD}\n[bonds]\n{}", toml::to_string(&bonds).unwrap());
     let e = resolve(&bonded).unwrap_err();
     assert!(
         e.contains("bonds.damping_ratio") && e.contains("[0, 1)"),

@@ -1,6 +1,6 @@
 //! The fast subset of `slope-sim verify` (Chung & Ooi 1-8, static column,
 //! energy, rolling friction, momentum): every check within its tolerance.
-use slope::verify::{format_table, run_suite, Level};
+use slope::verification::{format_table, run_suite, Level};
 
 #[test]
 fn fast_verification_suite_passes() {

@@ -73,12 +73,12 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Verify { fast } => {
             let level = if fast {
-                slope::verify::Level::Fast
+                slope::verification::Level::Fast
             } else {
-                slope::verify::Level::Full
+                slope::verification::Level::Full
             };
-            let rows = slope::verify::run_suite(level);
-            print!("{}", slope::verify::format_table(&rows));
+            let rows = slope::verification::run_suite(level);
+            print!("{}", slope::verification::format_table(&rows));
             if !rows.iter().all(|r| r.pass()) {
                 // A failed check, not a usage error: exit 1 (docs/cli.md).
                 eprintln!("error: verification failed (the rows marked FAIL above)");
