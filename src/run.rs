@@ -5,7 +5,7 @@
 
 use crate::record::{pb, RunOutcome, RunStatus, Sink, Topic, CODE_VERSION, SCHEMA_VERSION};
 use crate::sim::bonds::BreakMode;
-use crate::sim::world::{ContactEventKind, PLATE_BODY};
+use crate::sim::neighbor_list::{ContactEventKind, PLATE_BODY};
 use crate::sim::World;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -49,20 +49,17 @@ pub struct RunReport {
 /// The `/dem/scene` message of a world.
 pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
     let s = &w.scene;
+    let logged = w.limits.logged();
     pb::Scene {
         schema_version: SCHEMA_VERSION,
         code_version: CODE_VERSION.to_string(),
         name: s.name.clone(),
         scene_toml: s.to_toml(),
         seed: s.run.seed,
-        dt: w.limits.dt,
-        dt_rayleigh: w.limits.rayleigh,
-        dt_bond: if w.limits.bond.is_finite() {
-            w.limits.bond
-        } else {
-            0.0
-        },
-        dt_critical: w.limits.critical,
+        dt: logged.dt,
+        dt_rayleigh: logged.rayleigh,
+        dt_bond: logged.bond,
+        dt_critical: logged.critical,
         gravity_x: s.gravity[0],
         gravity_y: s.gravity[1],
         duration: plan.end_time,

@@ -82,7 +82,7 @@ pub struct RawRun {
     pub initial_overlap_limit: f64,
     /// Cundall's local (non-viscous) damping coefficient alpha (0 = none, as in
     /// EDEM). A deviation from EDEM used by PFC's bonded-particle model; see
-    /// `sim::world::local_damping`.
+    /// `sim::local_damping`.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub local_damping: f64,
 }

@@ -7,8 +7,9 @@
 use super::bonds::BondSet;
 use super::contact::kernels::hertz_energy;
 use super::contact::ContactHistory;
-use super::timestep::TimeStepLimits;
-use super::world::{World, WorldOptions, PLATE_BODY};
+use super::neighbor_list::PLATE_BODY;
+use super::timestep::LoggedLimits;
+use super::world::{World, WorldOptions};
 use super::SimError;
 use crate::config::{NormalLaw, Scene};
 use crate::record::pb;
@@ -194,6 +195,7 @@ impl World {
     /// The full restartable state.
     pub fn checkpoint(&self) -> pb::Checkpoint {
         let p = &self.p;
+        let logged = self.limits.logged();
         let mut c = pb::Checkpoint {
             step: self.step,
             time: self.time,
@@ -209,14 +211,10 @@ impl World {
             torque: p.torque.clone(),
             neighbor_ref_x: self.neighbor_ref.iter().map(|v| v.x).collect(),
             neighbor_ref_y: self.neighbor_ref.iter().map(|v| v.y).collect(),
-            dt: self.limits.dt,
-            dt_rayleigh: self.limits.rayleigh,
-            dt_bond: if self.limits.bond.is_finite() {
-                self.limits.bond
-            } else {
-                0.0
-            },
-            dt_critical: self.limits.critical,
+            dt: logged.dt,
+            dt_rayleigh: logged.rayleigh,
+            dt_bond: logged.bond,
+            dt_critical: logged.critical,
             energy_in: self.ledger.plate_work,
             rebuilds: self.rebuilds,
             ..Default::default()
@@ -371,22 +369,12 @@ impl World {
         w.step = c.step;
         w.time = c.time;
         if c.dt > 0.0 {
-            let bond = if c.dt_bond > 0.0 {
-                c.dt_bond
-            } else {
-                f64::INFINITY
-            };
-            // The limit is recomputed from its parts: the scene may run with
-            // other local damping than the run that wrote the checkpoint.
-            w.limits = TimeStepLimits {
-                rayleigh: c.dt_rayleigh,
-                spring: w.limits.spring,
-                bond,
-                damping: w.limits.damping,
-                critical: c.dt_critical,
+            w.limits = w.limits.with_logged(LoggedLimits {
                 dt: c.dt,
-            };
-            w.limits.update_critical();
+                rayleigh: c.dt_rayleigh,
+                bond: c.dt_bond,
+                critical: c.dt_critical,
+            });
             if !opts.force_dt {
                 w.limits.check()?;
             }

@@ -47,6 +47,57 @@ impl TimeStepLimits {
     pub fn update_critical(&mut self) {
         self.critical = critical_of(self.rayleigh, self.spring, self.bond, self.damping);
     }
+
+    /// The limits as a log stores them (`/dem/scene` and every checkpoint).
+    pub fn logged(&self) -> LoggedLimits {
+        LoggedLimits {
+            dt: self.dt,
+            rayleigh: self.rayleigh,
+            bond: if self.bond.is_finite() {
+                self.bond
+            } else {
+                0.0
+            },
+            critical: self.critical,
+        }
+    }
+
+    /// These limits with the step, Rayleigh and bond limits of a log; the
+    /// critical step is recomputed from its parts, with this run's spring
+    /// limit and local damping (a resumed run may damp otherwise than the run
+    /// that wrote the log).
+    pub fn with_logged(&self, logged: LoggedLimits) -> TimeStepLimits {
+        let bond = if logged.bond > 0.0 {
+            logged.bond
+        } else {
+            f64::INFINITY
+        };
+        let mut limits = TimeStepLimits {
+            rayleigh: logged.rayleigh,
+            spring: self.spring,
+            bond,
+            damping: self.damping,
+            critical: logged.critical,
+            dt: logged.dt,
+        };
+        limits.update_critical();
+        limits
+    }
+}
+
+/// The time-step fields of a log (`dt`, `dt_rayleigh`, `dt_bond`,
+/// `dt_critical` of `/dem/scene` and of a checkpoint, schemas/slope/v1),
+/// all in s; a bond limit of 0 means none (no bonds yet).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoggedLimits {
+    /// The step used.
+    pub dt: f64,
+    /// Rayleigh step.
+    pub rayleigh: f64,
+    /// Bond-graph limit, 0 without bonds.
+    pub bond: f64,
+    /// Critical step.
+    pub critical: f64,
 }
 
 /// Factor on the stability limit of Cundall local damping with coefficient

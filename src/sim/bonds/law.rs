@@ -1,31 +1,11 @@
-//! The bonded-particle model of EDEM "Hertz-Mindlin with bonding"
-//! (Potyondy & Cundall 2004 parallel bond, 2D form).
-//!
-//! Bonds form once, at t_BOND, between every pair whose centre distance is
-//! within `contact_radius_ratio * (r_i + r_j)`; a broken bond never re-forms.
-//! Forces start at zero and are updated incrementally each step:
-//! `dFn = vn Sn A dt` (compression > 0, vn = approach speed),
-//! `dFt = -vt St A dt` (vt = slip at the bond point, including omega x r),
-//! `dM = -(omega_i - omega_j) Sn (J/2) dt` (bending; 2D has no twist).
-//! The shear force is a scalar along t = (-n_y, n_x), so it turns with the bond;
-//! no reference orientation is ever assumed (the LAMMPS `bpm/rotational` bug
-//! of notes/dem.md finding 5 cannot happen).
-//! Break when `sigma_c < -Fn/A + 2|M| R_B/J` (tension + bending) or
-//! `tau_c < |Ft|/A` (shear). The paper's eq. 7 writes F_t in the normal test:
-//! with it a bond in pure tension never breaks ([`BreakCriterion::PaperTypo`]
-//! exists only so a test can show that).
-//! No bond damping by default (EDEM documents none). `damping_ratio` > 0 adds
-//! a dashpot in parallel with each spring (a documented deviation from EDEM):
-//! `c = 2 zeta sqrt(m K)` on each spring, with m the inertia the spring sees
-//! on its own coordinate (`bond_mode_inertias`). The dashpot
-//! force acts on the particles but not in the break test (the cement's stress
-//! is the elastic one), and it lowers the stability limit (see
-//! [`critical_step`]). Hertz-Mindlin acts in parallel whenever the
-//! spheres overlap (the contact list is independent).
+//! The bond law's kernel: per-bond constants and the break test, the
+//! dashpot coefficients, and the law itself on batches of [`LANES`] bonds
+//! (vector code, see [`crate::sim::lanes`]) gathered from and applied to the
+//! columns in bond order. It owns no bonds ([`super::set`] does).
 
-use super::lanes::{self, Lane, LANES};
-use super::reduce::Scatter;
 use crate::config::BondParams;
+use crate::sim::lanes::{self, Lane, LANES};
+use crate::sim::reduce::Scatter;
 use nalgebra::Vector2;
 
 /// Which break test to apply.
@@ -44,25 +24,6 @@ pub enum BreakMode {
     Tension,
     /// Shear.
     Shear,
-}
-
-/// A broken bond (event).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BondBreak {
-    /// Particle i.
-    pub i: u32,
-    /// Particle j.
-    pub j: u32,
-    /// Mode.
-    pub mode: BreakMode,
-    /// -Fn/A + 2|M| R_B/J, Pa.
-    pub tensile_stress: f64,
-    /// |Ft|/A, Pa.
-    pub shear_stress: f64,
-    /// Fn, N.
-    pub force_n: f64,
-    /// Midpoint, m.
-    pub point: Vector2<f64>,
 }
 
 /// Per-bond stiffnesses and strengths derived from [`BondParams`].
@@ -153,39 +114,6 @@ impl BondConstants {
     }
 }
 
-/// The intact bonds, sorted by (i, j), as columns.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct BondSet {
-    /// Particle i (< j).
-    pub i: Vec<u32>,
-    /// Particle j.
-    pub j: Vec<u32>,
-    /// Normal force, compression > 0, N.
-    pub force_n: Vec<f64>,
-    /// Shear force on i along t, N.
-    pub force_t: Vec<f64>,
-    /// Bending moment on i about z, N m.
-    pub moment: Vec<f64>,
-    /// Bonds broken so far.
-    pub broken: u64,
-    /// Each bond's dashpot coefficients (normal, shear, bending), derived
-    /// from its particles' masses: see [`BondSet::ensure_dashpots`].
-    pub dashpot: Dashpots,
-}
-
-/// Per-bond dashpot coefficients `2 zeta sqrt(m K)` of the normal, shear and
-/// bending springs. Derived from the masses and radii, which never change,
-/// so computed once instead of every step (three square roots and seven
-/// divisions per bond). Not state: it never takes part in a comparison.
-#[derive(Debug, Clone, Default)]
-pub struct Dashpots(pub Vec<[f64; 3]>);
-
-impl PartialEq for Dashpots {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
 /// One bond's evaluation for this step.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BondOut {
@@ -251,7 +179,14 @@ impl<'a> BondInputs<'a> {
 /// reduced inertia for bending. A dashpot `2 zeta sqrt(m K)` on each gives
 /// every spring of a lone pair the damping ratio zeta.
 #[inline]
-fn bond_mode_inertias(ma: f64, mb: f64, ia: f64, ib: f64, ra: f64, rb: f64) -> (f64, f64, f64) {
+pub(super) fn bond_mode_inertias(
+    ma: f64,
+    mb: f64,
+    ia: f64,
+    ib: f64,
+    ra: f64,
+    rb: f64,
+) -> (f64, f64, f64) {
     let m_n = ma * mb / (ma + mb);
     let m_t = 1.0 / (1.0 / ma + 1.0 / mb + ra * ra / ia + rb * rb / ib);
     (m_n, m_t, ia * ib / (ia + ib))
@@ -273,7 +208,7 @@ pub fn dashpot_coefficients(
     ]
 }
 
-/// One batch of bonds, one array per quantity (see [`super::lanes`]): what
+/// One batch of bonds, one array per quantity (see [`crate::sim::lanes`]): what
 /// the law reads of the particles and of each bond's state, and what it
 /// gives back.
 #[derive(Clone)]
@@ -436,7 +371,7 @@ fn bond_law_of<const SAME: bool>(
 /// once ([`bond_law`]), then apply the results in bond order.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // one part of each column
-fn for_each_bond(
+pub(super) fn for_each_bond(
     c: &BondConstants,
     criterion: BreakCriterion,
     p: &BondInputs,
@@ -523,309 +458,6 @@ fn for_each_bond(
             }
         }
     }
-}
-
-/// The event of a bond that breaks with evaluation `o`.
-fn break_event(
-    c: &BondConstants,
-    p: &BondInputs,
-    a: usize,
-    b: usize,
-    mode: BreakMode,
-    o: &BondOut,
-) -> BondBreak {
-    let (sigma, tau) = c.stresses(o.force_n, o.force_t, o.moment);
-    let (ra, rb) = (p.radius[a], p.radius[b]);
-    BondBreak {
-        i: a as u32,
-        j: b as u32,
-        mode,
-        tensile_stress: sigma,
-        shear_stress: tau,
-        force_n: o.force_n,
-        point: p.pos[a] + (p.pos[b] - p.pos[a]) * (ra / (ra + rb)),
-    }
-}
-
-impl BondSet {
-    /// Number of intact bonds.
-    pub fn len(&self) -> usize {
-        self.i.len()
-    }
-
-    /// True when no bond is intact.
-    pub fn is_empty(&self) -> bool {
-        self.i.is_empty()
-    }
-
-    /// Bond every pair (i < j, from a sorted candidate list) within the bonding distance.
-    pub fn create(
-        pos: &[Vector2<f64>],
-        radius: &[f64],
-        candidates: &[(u32, u32)],
-        ratio: f64,
-    ) -> Self {
-        let mut s = BondSet::default();
-        for &(a, b) in candidates {
-            let d = (pos[b as usize] - pos[a as usize]).norm();
-            if d <= ratio * (radius[a as usize] + radius[b as usize]) {
-                s.i.push(a);
-                s.j.push(b);
-                s.force_n.push(0.0);
-                s.force_t.push(0.0);
-                s.moment.push(0.0);
-            }
-        }
-        s
-    }
-
-    /// Update every bond by one step, add its forces and torques to the
-    /// particles (in bond order), remove the bonds that break and report
-    /// them: [`BondSet::scatter_part`] over all bonds, then [`BondSet::finish`].
-    pub fn update(
-        &mut self,
-        c: &BondConstants,
-        criterion: BreakCriterion,
-        p: &BondInputs,
-        force: &mut [Vector2<f64>],
-        torque: &mut [f64],
-        breaks: &mut Vec<BondBreak>,
-    ) {
-        let mut broke = Vec::new();
-        let mut sink = Scatter::new(force, torque, 0);
-        self.ensure_dashpots(c, p);
-        BondSet::scatter_part(
-            c,
-            criterion,
-            p,
-            (&self.i, &self.j),
-            &self.dashpot.0,
-            (&mut self.force_n, &mut self.force_t, &mut self.moment),
-            &mut sink,
-            0,
-            Some(&mut broke),
-        );
-        self.finish(c, p, &broke, breaks);
-    }
-
-    /// Evaluate the bonds `(bi, bj)` (slots `offset..`) with their state
-    /// columns, which they update, and add each intact bond's forces and
-    /// torques to the particles of `sink` (in bond order). With `broke`,
-    /// collect the bonds that break (slot, evaluation), in bond order, for
-    /// [`BondSet::finish`]; a member evaluating another's bond on a copy of
-    /// its state passes None.
-    #[allow(clippy::too_many_arguments)] // one part of each column
-    pub fn scatter_part(
-        c: &BondConstants,
-        criterion: BreakCriterion,
-        p: &BondInputs,
-        (bi, bj): (&[u32], &[u32]),
-        dash: &[[f64; 3]],
-        state: (&mut [f64], &mut [f64], &mut [f64]),
-        sink: &mut Scatter,
-        offset: usize,
-        mut broke: Option<&mut Vec<(usize, BondOut)>>,
-    ) {
-        let p = &p.sliced();
-        for_each_bond(c, criterion, p, (bi, bj), dash, state, sink, |q, o| {
-            if let Some(list) = broke.as_mut() {
-                list.push((offset + q, o));
-            }
-        });
-    }
-
-    /// Report and remove the bonds that broke (from [`BondSet::scatter_part`], in bond order).
-    pub fn finish(
-        &mut self,
-        c: &BondConstants,
-        p: &BondInputs,
-        broke: &[(usize, BondOut)],
-        breaks: &mut Vec<BondBreak>,
-    ) {
-        let first_break = breaks.len();
-        for (k, o) in broke {
-            let (a, b) = (self.i[*k] as usize, self.j[*k] as usize);
-            let mode = o.broke.expect("only broken bonds are passed");
-            breaks.push(break_event(c, p, a, b, mode, o));
-        }
-        self.remove(breaks, first_break);
-    }
-
-    /// Compute the dashpot coefficients of every bond, unless the column
-    /// already matches the bonds (it is kept in step by `remove`).
-    pub fn ensure_dashpots(&mut self, c: &BondConstants, p: &BondInputs) {
-        if self.dashpot.0.len() == self.i.len() {
-            return;
-        }
-        self.dashpot.0 = self
-            .i
-            .iter()
-            .zip(&self.j)
-            .map(|(&a, &b)| {
-                let (a, b) = (a as usize, b as usize);
-                dashpot_coefficients(
-                    c,
-                    (p.mass[a], p.inertia[a], p.radius[a]),
-                    (p.mass[b], p.inertia[b], p.radius[b]),
-                )
-            })
-            .collect();
-    }
-
-    /// Drop the bonds of `breaks[first..]` (in bond order) from the columns.
-    fn remove(&mut self, breaks: &[BondBreak], first: usize) {
-        if breaks.len() == first {
-            return;
-        }
-        // Bonds are sorted by (i, j) and break events come in bond order.
-        let gone: Vec<(u32, u32)> = breaks[first..].iter().map(|b| (b.i, b.j)).collect();
-        let mut next = gone.iter().peekable();
-        let keep: Vec<bool> = self
-            .i
-            .iter()
-            .zip(&self.j)
-            .map(|(&a, &b)| {
-                if next.peek() == Some(&&(a, b)) {
-                    next.next();
-                    false
-                } else {
-                    true
-                }
-            })
-            .collect();
-        for col in [&mut self.force_n, &mut self.force_t, &mut self.moment] {
-            let mut it = keep.iter();
-            col.retain(|_| *it.next().unwrap_or(&true));
-        }
-        for col in [&mut self.i, &mut self.j] {
-            let mut it = keep.iter();
-            col.retain(|_| *it.next().unwrap_or(&true));
-        }
-        if self.dashpot.0.len() == keep.len() {
-            let mut it = keep.iter();
-            self.dashpot.0.retain(|_| *it.next().unwrap_or(&true));
-        } else {
-            self.dashpot.0.clear();
-        }
-        self.broken += gone.len() as u64;
-    }
-
-    /// Total elastic energy of the bonds, J.
-    pub fn energy(&self, c: &BondConstants) -> f64 {
-        (0..self.len())
-            .map(|k| c.energy(self.force_n[k], self.force_t[k], self.moment[k]))
-            .sum()
-    }
-}
-
-/// Critical time step of the bond graph: 2/omega_max of the undamped
-/// central-difference scheme, with omega_max^2 the largest eigenvalue of
-/// M^-1/2 K M^-1/2 over (x, y, theta) of every particle, found by power iteration.
-/// K holds each bond's normal spring, shear spring (coupled to the rotations
-/// through the lever arms) and bending spring.
-#[allow(clippy::needless_range_loop)] // bonds index three parallel columns
-pub fn critical_step(
-    bonds: &BondSet,
-    c: &BondConstants,
-    pos: &[Vector2<f64>],
-    radius: &[f64],
-    mass: &[f64],
-    inertia: &[f64],
-) -> f64 {
-    if bonds.is_empty() {
-        return f64::INFINITY;
-    }
-    let n = pos.len();
-    // Work in mass-scaled coordinates: q = M^1/2 u.
-    let inv_sqrt_m: Vec<[f64; 3]> = (0..n)
-        .map(|k| {
-            [
-                1.0 / mass[k].sqrt(),
-                1.0 / mass[k].sqrt(),
-                1.0 / inertia[k].sqrt(),
-            ]
-        })
-        .collect();
-    let geo: Vec<(Vector2<f64>, Vector2<f64>, f64, f64)> = (0..bonds.len())
-        .map(|k| {
-            let (a, b) = (bonds.i[k] as usize, bonds.j[k] as usize);
-            let d = pos[b] - pos[a];
-            let len = d.norm();
-            let nn = d / len;
-            let arm_a = len * radius[a] / (radius[a] + radius[b]);
-            (nn, Vector2::new(-nn.y, nn.x), arm_a, len - arm_a)
-        })
-        .collect();
-    let mut x: Vec<[f64; 3]> = (0..n)
-        .map(|k| {
-            [
-                1.0 + (k % 7) as f64 * 0.1,
-                0.5 - (k % 5) as f64 * 0.1,
-                0.3 + (k % 3) as f64 * 0.2,
-            ]
-        })
-        .collect();
-    let mut y = vec![[0.0; 3]; n];
-    let mut lambda = 0.0;
-    for _ in 0..2000 {
-        let norm: f64 = x
-            .iter()
-            .flat_map(|v| v.iter())
-            .map(|v| v * v)
-            .sum::<f64>()
-            .sqrt();
-        for v in x.iter_mut() {
-            for c in v.iter_mut() {
-                *c /= norm;
-            }
-        }
-        y.iter_mut().for_each(|v| *v = [0.0; 3]);
-        for k in 0..bonds.len() {
-            let (a, b) = (bonds.i[k] as usize, bonds.j[k] as usize);
-            let (nn, t, arm_a, arm_b) = geo[k];
-            let ua = Vector2::new(x[a][0] * inv_sqrt_m[a][0], x[a][1] * inv_sqrt_m[a][1]);
-            let ub = Vector2::new(x[b][0] * inv_sqrt_m[b][0], x[b][1] * inv_sqrt_m[b][1]);
-            let (tha, thb) = (x[a][2] * inv_sqrt_m[a][2], x[b][2] * inv_sqrt_m[b][2]);
-            let du = ua - ub;
-            let stretch = du.dot(&nn);
-            let slip = du.dot(&t) + tha * arm_a + thb * arm_b;
-            let bend = tha - thb;
-            // Generalised forces K u for this bond.
-            let fa = c.k_n * stretch * nn + c.k_t * slip * t;
-            let ma = c.k_t * slip * arm_a + c.k_b * bend;
-            let mb = c.k_t * slip * arm_b - c.k_b * bend;
-            y[a][0] += fa.x * inv_sqrt_m[a][0];
-            y[a][1] += fa.y * inv_sqrt_m[a][1];
-            y[a][2] += ma * inv_sqrt_m[a][2];
-            y[b][0] -= fa.x * inv_sqrt_m[b][0];
-            y[b][1] -= fa.y * inv_sqrt_m[b][1];
-            y[b][2] += mb * inv_sqrt_m[b][2];
-        }
-        lambda = x
-            .iter()
-            .zip(&y)
-            .map(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-            .sum();
-        std::mem::swap(&mut x, &mut y);
-    }
-    let omega_max = lambda.sqrt();
-    if c.damping_ratio == 0.0 {
-        return 2.0 / omega_max;
-    }
-    // A mode's damping ratio is zeta times a stiffness-weighted mean of
-    // omega / omega_e over the springs it strains (omega_e = sqrt(K/m) of each
-    // spring on its own coordinate): bound it by the slowest spring.
-    let omega_e_min = (0..bonds.len())
-        .map(|k| {
-            let (a, b) = (bonds.i[k] as usize, bonds.j[k] as usize);
-            let (m_n, m_t, i_b) = bond_mode_inertias(
-                mass[a], mass[b], inertia[a], inertia[b], radius[a], radius[b],
-            );
-            (c.k_n / m_n).min(c.k_t / m_t).min(c.k_b / i_b).sqrt()
-        })
-        .fold(f64::INFINITY, f64::min);
-    let zeta_mode = c.damping_ratio * (omega_max / omega_e_min).max(1.0);
-    2.0 / omega_max * ((1.0 + zeta_mode * zeta_mode).sqrt() - zeta_mode)
 }
 
 #[cfg(test)]
