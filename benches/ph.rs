@@ -1,7 +1,7 @@
 //! Persistence engine benchmark: Rips H0+H1 at t=3 on the committed dense packings
 //! (compute only: neighbour grid + reduction, no file parsing).
 //! `cargo bench --bench ph`; `tools/bench_ph.py` runs the side-by-side with GUDHI.
-use slope::topo::cli::parse_table;
+use slope::topo::table::parse_table;
 use slope::topo::{rips, RipsOptions};
 use std::time::Instant;
 

@@ -7,51 +7,38 @@ use crate::config::raw::{RawDamping, RawNormal, RawPlate, RawRolling, RawScene, 
 use crate::config::Scene;
 use crate::presets;
 use crate::sim::{World, WorldOptions};
-use clap::Args;
 use nalgebra::Vector2;
 use std::time::Instant;
 
-/// Benchmark options.
-#[derive(Debug, Args)]
-pub struct BenchArgs {
+/// What `slope-sim bench` measures.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
     /// Settling steps before the timed segments (LIGGGHTS peer: 200000).
-    #[arg(long, default_value_t = 200_000)]
     pub settle: u64,
     /// Steps of each timed segment (LIGGGHTS peer: 50000).
-    #[arg(long, default_value_t = 50_000)]
     pub steps: u64,
     /// Thread counts to measure.
-    #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
-    /// Particle counts for the scaling table (`--scaling` with no value: skip it).
-    #[arg(long, value_delimiter = ',', num_args = 0.., default_value = "1000,4000,16000,64000")]
+    /// Particle counts for the scaling table (empty: skip it).
     pub scaling: Vec<usize>,
     /// Steps per scaling point.
-    #[arg(long, default_value_t = 2_000)]
     pub scaling_steps: u64,
     /// Add a 100 000-particle point to the scaling table (opt-in: about a minute).
-    #[arg(long)]
     pub large: bool,
     /// Skip the peer-slope segments (e.g. to run only the scaling table).
-    #[arg(long)]
     pub no_peer: bool,
     /// Print only the slot-cost table: the same settled pile with one slot
     /// changed at a time, measured side by side, interleaved.
-    #[arg(long)]
     pub slots: bool,
     /// Particles of the slot-cost pile.
-    #[arg(long, default_value_t = 4_000)]
     pub slot_particles: usize,
     /// Timed steps per slot variant and round.
-    #[arg(long, default_value_t = 1_000)]
     pub slot_steps: u64,
     /// Rounds over all slot variants (the fastest round of each is reported).
-    #[arg(long, default_value_t = 5)]
     pub slot_rounds: usize,
     /// Also print where each segment's step time goes: the first half kick,
     /// neighbour rebuilds, the force phase (slowest member and each
     /// member) and the serial rest (five more clock reads per step).
-    #[arg(long)]
     pub phases: bool,
 }
 
@@ -297,7 +284,7 @@ pub fn slot_costs(n: usize, steps: u64, rounds: usize) -> anyhow::Result<Vec<Slo
     Ok(best.into_iter().flatten().collect())
 }
 
-fn print_slots(args: &BenchArgs) -> anyhow::Result<()> {
+fn print_slots(args: &BenchOptions) -> anyhow::Result<()> {
     let rows = slot_costs(args.slot_particles, args.slot_steps, args.slot_rounds)?;
     let base = rows[0].seconds_per_step;
     println!(
@@ -322,7 +309,7 @@ fn print_slots(args: &BenchArgs) -> anyhow::Result<()> {
 }
 
 /// Run the benchmark and print the tables.
-pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+pub fn run(args: &BenchOptions) -> anyhow::Result<()> {
     // Which copy of the lane kernels runs (the figures depend on it, the results do not).
     println!(
         "# vector unit of the force kernels: {}",
@@ -376,7 +363,7 @@ fn print_phases(segments: &[Segment]) {
     }
 }
 
-fn print_scaling(args: &BenchArgs) -> anyhow::Result<()> {
+fn print_scaling(args: &BenchOptions) -> anyhow::Result<()> {
     let mut counts = args.scaling.clone();
     if args.large && !counts.contains(&100_000) {
         counts.push(100_000);

@@ -1,13 +1,13 @@
 //! The accuracy study end to end on a tiny case: the table, the figure, and
 //! the one error the physics fixes exactly (threads change no bit).
-use slope::accuracy::{self, variant::Variant, AccuracyArgs};
+use slope::accuracy::{self, variant::Variant, AccuracyOptions};
 use std::path::PathBuf;
 
 #[test]
 fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
     let out = std::env::temp_dir().join(format!("slope-accuracy-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let args = AccuracyArgs {
+    let args = AccuracyOptions {
         from: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("recordings/paper-packed/packed.mcap"),
         load_position: "B".into(),
         duration: "5ms".into(),
@@ -61,7 +61,7 @@ fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
 
 #[test]
 fn unknown_variant_names_the_known_ones() {
-    let args = AccuracyArgs {
+    let args = AccuracyOptions {
         from: PathBuf::from("recordings/paper-packed/packed.mcap"),
         load_position: "B".into(),
         duration: "1ms".into(),

@@ -1,11 +1,11 @@
 //! Run N steps + checkpoint + resume + N steps gives the same bytes as 2N
 //! steps, with bonds, a moving plate, contact history and rolling friction;
 //! also through a log file (McapSink → checkpoint → restore).
-use slope::cli_sim::read_checkpoint;
 use slope::config::{parse_toml, Scene};
 use slope::record::{McapOptions, McapSink, Sink};
-use slope::run::{record, RecordPlan};
+use slope::runs::record::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
+use slope::start::read_checkpoint;
 use std::sync::atomic::AtomicBool;
 
 mod common;

@@ -6,7 +6,7 @@ mod common;
 use slope::config::{load, Scene};
 use slope::record::{McapOptions, McapSink, Sink, Topic};
 use slope::replay::{Log, Window};
-use slope::run::{record, RecordPlan};
+use slope::runs::record::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
 use std::path::Path;
 use std::process::Command;

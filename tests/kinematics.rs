@@ -1,15 +1,15 @@
 //! `slope-topo kinematics`: slip detection on synthetic fields with a known
 //! angle and without slip, and the subcommand on a small recorded log,
 //! including bad input.
+use slope::cli::kinematics::{run, KinematicsArgs};
 use slope::config::raw::*;
 use slope::config::Scene;
 use slope::geom::rng::SplitMix64;
 use slope::kinematics::bonds::{BrokenBond, Mode};
-use slope::kinematics::cli::{run, KinematicsArgs};
 use slope::kinematics::slip::{detect, formation_time, onset, Slip, SlipInput, SlipOptions};
 use slope::kinematics::KinematicsError;
 use slope::record::{McapOptions, McapSink, Sink, Topic, TopicSet};
-use slope::run::{record, RecordPlan};
+use slope::runs::record::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;

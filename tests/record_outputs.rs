@@ -6,7 +6,7 @@ mod common;
 
 use slope::config::Scene;
 use slope::record::{MemorySink, Record, TopicSet};
-use slope::run::{record, RecordPlan};
+use slope::runs::record::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
 use std::sync::atomic::AtomicBool;
 

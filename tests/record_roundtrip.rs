@@ -449,11 +449,11 @@ impl Sink for Tee<'_> {
 /// bond frames after the breaks carry the pairs of the intact bonds.
 #[test]
 fn a_real_bonded_run_reads_back_frame_by_frame() {
-    use slope::cli_sim::{start_world, SourceArgs};
-    use slope::run::{record, RecordPlan};
+    use slope::runs::record::{record, RecordPlan};
     use slope::sim::WorldOptions;
+    use slope::start::{start_world, Source};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let src = SourceArgs {
+    let src = Source {
         scene: None,
         preset: None,
         from: Some(root.join("recordings/paper-packed/packed.mcap")),
@@ -563,7 +563,7 @@ fn a_schema_v1_log_still_reads() {
     let log = Log::open(&path).unwrap();
     assert_eq!(log.scene().schema_version, 1);
     let f = log.frames(Window::ALL).unwrap().next().unwrap().unwrap();
-    let ck = slope::cli_sim::read_checkpoint(&path, None).unwrap();
+    let ck = slope::start::read_checkpoint(&path, None).unwrap();
     let f32s = |v: &[f64]| v.iter().map(|x| *x as f32).collect::<Vec<_>>();
     let p = &f.particles;
     assert_eq!(p.x.len(), 1637);

@@ -101,7 +101,7 @@ fn chunk_message_counts(path: &Path) -> Vec<(u64, u64)> {
 #[ignore = "writes the committed log"]
 fn write_committed_log() {
     use slope::config::Scene;
-    use slope::run::{record, RecordPlan};
+    use slope::runs::record::{record, RecordPlan};
     use slope::sim::{World, WorldOptions};
     let mut raw = common::pile_under_plate();
     raw.run.duration = 4e-3;
@@ -574,7 +574,7 @@ fn sigterm_at_5s_on_the_paper_slope_resumes_to_a_straight_run() {
 #[test]
 fn until_end_resumes_to_the_planned_end() {
     use slope::config::Scene;
-    use slope::run::{record_with_progress, RecordPlan};
+    use slope::runs::record::{record_with_progress, RecordPlan};
     use slope::sim::{World, WorldOptions};
     use std::sync::atomic::{AtomicBool, Ordering};
     let dir = tempfile::tempdir().unwrap();

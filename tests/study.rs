@@ -6,7 +6,8 @@
 //! the errors a user meets first.
 
 use slope::presets::paper::Condition;
-use slope::study::ensemble::{parse_positions, run_study, StudyOptions};
+use slope::study::ensemble::run_study;
+use slope::study::options::{parse_positions, StudyOptions};
 use slope::study::row::RunRow;
 use slope::study::StudyError;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! bars of length ≤ tol are ignored, the rest must match one-to-one (maximum
 //! bipartite matching) with |Δ| ≤ atol + rtol·max(|x|,|y|), rtol 1e-6, atol 1e-9, and
 //! infinite bars must match in number and birth.
-use slope::topo::cli::parse_table;
+use slope::topo::table::parse_table;
 use slope::topo::{rips, Bar, Barcode, RipsOptions};
 use std::path::Path;
 

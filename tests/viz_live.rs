@@ -8,7 +8,7 @@ use foxglove::messages::SceneUpdate;
 use prost::Message as _;
 use slope::config::load;
 use slope::record::{pb, McapOptions, McapSink};
-use slope::run::{record, RecordPlan};
+use slope::runs::record::{record, RecordPlan};
 use slope::sim::{World, WorldOptions};
 use slope::viz::{LiveView, VizOptions, VizSink};
 use std::collections::HashMap;

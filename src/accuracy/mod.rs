@@ -16,13 +16,13 @@ pub mod variant;
 use crate::analysis::filtration::{self, FiltrationOptions};
 use crate::analysis::network::{self, ForceThreshold, Links, NetworkOptions, NodeRule};
 use crate::analysis::region::Region;
-use crate::cli_sim::{start_world_edited, SourceArgs};
-use crate::kinematics::cli::KinematicsArgs;
+use crate::kinematics::pipeline::{self, KinematicsOptions};
 use crate::presets::paper;
 use crate::record::{McapOptions, McapSink, Topic};
 use crate::replay::{Log, Window};
-use crate::run::{self, RecordPlan};
+use crate::runs::record::{self as run, RecordPlan};
 use crate::sim::WorldOptions;
+use crate::start::{start_world_edited, LoadCase, Source};
 use crate::units::parse_time;
 use anyhow::Context;
 use metrics::Curve;
@@ -30,39 +30,31 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use variant::{Defaults, Variant};
 
-/// `slope-sim study accuracy` options.
-#[derive(Debug, Clone, clap::Args)]
-pub struct AccuracyArgs {
+/// What the study runs (`slope-sim study trajectory`); `duration` and
+/// `smooth` are times as written (`30ms`), checked when the study starts.
+#[derive(Debug, Clone)]
+pub struct AccuracyOptions {
     /// Packed slope to load (from `slope-sim prepare`).
-    #[arg(long, default_value = "recordings/paper-packed/packed.mcap")]
     pub from: PathBuf,
     /// Plate position: A, B, C, D or an x such as -62.5mm.
-    #[arg(long, default_value = "B")]
     pub load_position: String,
     /// Simulated time of each run.
-    #[arg(long, default_value = "30ms")]
     pub duration: String,
     /// dt fraction of the reference run (the finest step).
-    #[arg(long, default_value_t = 0.05)]
     pub finest: f64,
     /// Output directory (runs, table, figure).
-    #[arg(long, default_value = "accuracy")]
     pub out: PathBuf,
     /// Only these variants (names as in the table, e.g. dt-0.05,dt-0.4,threads-2).
-    #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
     /// Moving average applied to E's y-velocity before it is compared (the
     /// paper's Fig. 4 curves are smooth; raw 1 ms samples of a mean over ~10
     /// grains carry bond-break spikes whose 50 µs shifts dominate a pointwise
     /// error). The raw error is reported too.
-    #[arg(long, default_value = "5ms")]
     pub smooth: String,
     /// Reuse the logs already in OUT/runs (their recorded wall time and
     /// outcome) instead of running again: rescoring costs seconds.
-    #[arg(long)]
     pub reuse: bool,
     /// No progress output.
-    #[arg(long, short)]
     pub quiet: bool,
 }
 
@@ -120,7 +112,7 @@ pub struct Row {
 }
 
 /// Run the study.
-pub fn run(a: &AccuracyArgs) -> anyhow::Result<Vec<Row>> {
+pub fn run(a: &AccuracyOptions) -> anyhow::Result<Vec<Row>> {
     let duration = parse_time(&a.duration).map_err(|e| anyhow::anyhow!("--duration: {e}"))?;
     let smooth = parse_time(&a.smooth).map_err(|e| anyhow::anyhow!("--smooth: {e}"))?;
     if !(a.finest > 0.0 && a.finest <= 1.0) {
@@ -175,7 +167,7 @@ pub fn run(a: &AccuracyArgs) -> anyhow::Result<Vec<Row>> {
 }
 
 /// E* of the soil-soil contact of the packed slope.
-fn hertz_e_star(a: &AccuracyArgs) -> anyhow::Result<f64> {
+fn hertz_e_star(a: &AccuracyOptions) -> anyhow::Result<f64> {
     let w = build_world(
         a,
         &Variant::DtFraction(a.finest),
@@ -185,8 +177,8 @@ fn hertz_e_star(a: &AccuracyArgs) -> anyhow::Result<f64> {
     Ok(w.scene.pairs.get(0, 0).e_star)
 }
 
-fn source(a: &AccuracyArgs) -> SourceArgs {
-    SourceArgs {
+fn source(a: &AccuracyOptions) -> Source {
+    Source {
         scene: None,
         preset: None,
         from: Some(a.from.clone()),
@@ -195,7 +187,7 @@ fn source(a: &AccuracyArgs) -> SourceArgs {
 }
 
 fn build_world(
-    a: &AccuracyArgs,
+    a: &AccuracyOptions,
     v: &Variant,
     d: &Defaults,
     duration: f64,
@@ -208,7 +200,7 @@ fn build_world(
     let vv = v.clone();
     let mut w = start_world_edited(
         &source(a),
-        crate::cli_sim::LoadCase {
+        LoadCase {
             position: Some(&a.load_position),
             plate: crate::presets::paper::PlateShape::PAPER,
             condition: crate::presets::paper::Condition::Literal,
@@ -224,7 +216,7 @@ fn build_world(
 
 /// Record one variant (or reuse its log) and read back what the study compares.
 fn run_one(
-    a: &AccuracyArgs,
+    a: &AccuracyOptions,
     v: &Variant,
     d: &Defaults,
     duration: f64,
@@ -304,13 +296,12 @@ fn read_csv(path: &Path, cols: &[&str]) -> anyhow::Result<Vec<Vec<f64>>> {
 
 /// The curves, breaks and slip from `slope-topo kinematics`, and the H1 barcode.
 fn read_back(log_path: &Path, kin_dir: &Path, smooth: f64) -> anyhow::Result<Measured> {
-    let k = crate::kinematics::cli::run(&KinematicsArgs {
-        log: log_path.to_path_buf(),
+    let k = pipeline::run(&KinematicsOptions {
         times: vec![],
-        out: kin_dir.to_path_buf(),
         monitor: None,
         smooth: Some(smooth),
-        quiet: true,
+        progress: false,
+        ..KinematicsOptions::new(log_path, kin_dir)
     })?;
     let curve = |file: &str, col: &str| -> anyhow::Result<Curve> {
         Ok(read_csv(&kin_dir.join(file), &["time_s", col])?

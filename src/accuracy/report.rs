@@ -1,7 +1,7 @@
 //! The study's table (CSV, Markdown), Pareto figure and recommendation.
 
 use super::variant::Variant;
-use super::{AccuracyArgs, Row};
+use super::{AccuracyOptions, Row};
 use crate::plot::axes::{Axes, Rect};
 use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};
 use anyhow::Context;
@@ -73,7 +73,7 @@ pub fn recommend(rows: &[Row]) -> (Option<f64>, Option<f64>) {
 }
 
 /// Write accuracy.csv, accuracy.md and pareto.svg into `out`.
-pub fn write(out: &Path, a: &AccuracyArgs, rows: &[Row]) -> anyhow::Result<()> {
+pub fn write(out: &Path, a: &AccuracyOptions, rows: &[Row]) -> anyhow::Result<()> {
     let mut csv = String::from(
         "variant,knob,value,outcome,wall_s,steps,monitor_vy_smoothed_rel_l2,monitor_vy_raw_rel_l2,plate_force_rel_l2,plate_force_pre_break_rel_l2,bond_breaks,break_time_shift_s,slip_deg,slip_error_deg,h1_bottleneck,last_frame_s\n",
     );

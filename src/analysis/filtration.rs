@@ -13,7 +13,7 @@ use super::network::Network;
 use crate::topo::{self, Barcode, FilteredGraph, RipsOptions, TopoError};
 
 /// Which filtration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Filtration {
     /// Vietoris–Rips on node centres, ε in mean diameters.
     #[default]

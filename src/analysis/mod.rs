@@ -13,10 +13,10 @@
 //! - [`warning`]: the early-warning rule over the indicator time series.
 //! - [`figures`]: SVG figures (barcodes, Betti heat map, network, time series).
 //! - [`run`]: streaming, parallel analysis of a window into an output directory.
-//! - [`cli`]: the `analyze` subcommand.
+//!
+//! The `analyze` subcommand's arguments are in `crate::cli::analyze`.
 
 pub mod baseline;
-pub mod cli;
 pub mod distance;
 mod error;
 pub mod figures;

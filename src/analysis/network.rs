@@ -31,7 +31,7 @@ use crate::replay::Frame;
 use std::collections::HashMap;
 
 /// Which links make the network.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Links {
     /// Particle–particle contacts in compression (default).
     #[default]
@@ -74,7 +74,7 @@ impl std::str::FromStr for ForceThreshold {
 }
 
 /// Which region particles are nodes (module doc, rule 3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum NodeRule {
     /// Particles that carry at least one kept link.
     #[default]
@@ -84,7 +84,7 @@ pub enum NodeRule {
 }
 
 /// Whether the region follows its particles or stays in place.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RegionFrame {
     /// The particles in the region at the log's first frame, followed.
     #[default]

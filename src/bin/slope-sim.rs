@@ -26,11 +26,11 @@ enum Cmd {
         fast: bool,
     },
     /// Benchmark particle-steps per second on the 1637-sphere slope, 1 and 2 threads.
-    Bench(slope::bench::BenchArgs),
+    Bench(slope::cli::bench::BenchArgs),
     /// Run a scene and record every frame and event to an MCAP log.
-    Record(Box<slope::cli_sim::RecordArgs>),
+    Record(Box<slope::cli::sim::RecordArgs>),
     /// Prepare the paper's slope once (rain, settle, carve, settle, bond) and save it as a checkpoint log.
-    Prepare(slope::cli_sim::PrepareArgs),
+    Prepare(slope::cli::sim::PrepareArgs),
     /// Studies over many runs: `paper` (the A–D load positions with an HTML report),
     /// `sensitivity` and `accuracy` (sweeps from a spec), `trajectory` (one run against the finest dt).
     #[command(subcommand)]
@@ -46,24 +46,24 @@ enum Cmd {
 enum StudyCmd {
     /// The paper's study: conditions x packings x load positions A-D, each run read the same way,
     /// statistics and the paper's claims with verdicts in DIR/index.html.
-    Paper(Box<slope::study::cli::StudyArgs>),
+    Paper(Box<slope::cli::study::StudyArgs>),
     /// What the paper leaves out: one-at-a-time levels around the soil condition on the same
     /// packings, each level's change in the slip-angle trend with its interval (--spec).
-    Sensitivity(slope::study::cli::SweepArgs),
+    Sensitivity(slope::cli::study::SweepArgs),
     /// Speed against accuracy on ensemble statistics: knob levels against a fine reference on
     /// the same packings, and the declared rule's pick (--spec).
-    Accuracy(slope::study::cli::SweepArgs),
+    Accuracy(slope::cli::study::SweepArgs),
     /// One trajectory against the finest dt, point by point: where runs are comparable (before
     /// the first bond break) and the convergence order there (table + Pareto figure).
-    Trajectory(slope::accuracy::AccuracyArgs),
+    Trajectory(slope::cli::accuracy::AccuracyArgs),
     /// One run of a study (the command a study's manifest lists for each run).
-    Job(slope::study::cli::JobArgs),
+    Job(slope::cli::study::JobArgs),
     /// Gather a study whose jobs ran elsewhere (`study paper --emit-jobs DIR`, then Slurm) into
     /// the same summary and report as a local run; lists each missing or failed job's rerun command.
-    Collect(slope::study::cli::CollectArgs),
+    Collect(slope::cli::study::CollectArgs),
     /// The `soil` condition's calibration: the unloaded slope of calibration packings at each
     /// bond-strength factor of the rule's grid (docs/paper-study.md, Conditions).
-    SoilRule(slope::study::cli::SoilRuleArgs),
+    SoilRule(slope::cli::study::SoilRuleArgs),
 }
 
 fn main() -> ExitCode {
@@ -86,7 +86,7 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
-        Cmd::Bench(args) => slope::bench::run(&args),
+        Cmd::Bench(args) => slope::cli::bench::run(&args),
         Cmd::Completions { shell } => {
             clap_complete::generate(
                 shell,
@@ -96,26 +96,21 @@ fn main() -> ExitCode {
             );
             Ok(())
         }
-        Cmd::Record(args) => match slope::cli_sim::record(&args) {
+        Cmd::Record(args) => match slope::cli::sim::record(&args) {
             Ok(code) => return code,
             Err(e) => Err(e),
         },
-        Cmd::Prepare(args) => slope::cli_sim::prepare(&args),
+        Cmd::Prepare(args) => slope::cli::sim::prepare(&args),
         Cmd::Study(StudyCmd::Sensitivity(args)) | Cmd::Study(StudyCmd::Accuracy(args)) => {
-            slope::study::cli::run_sweep(&args)
+            slope::cli::study::run_sweep(&args)
         }
-        Cmd::Study(StudyCmd::Trajectory(args)) => slope::accuracy::run(&args).map(|rows| {
-            if let Ok(md) = std::fs::read_to_string(args.out.join("accuracy.md")) {
-                print!("{md}");
-            }
-            eprintln!("{} runs; wrote {}", rows.len(), args.out.display());
-        }),
-        Cmd::Study(StudyCmd::SoilRule(args)) => slope::study::cli::run_soil_rule(&args),
-        Cmd::Study(StudyCmd::Job(args)) => slope::study::cli::run_one(&args),
-        Cmd::Study(StudyCmd::Collect(args)) => slope::study::cli::run_collect(&args),
+        Cmd::Study(StudyCmd::Trajectory(args)) => slope::cli::accuracy::trajectory(&args),
+        Cmd::Study(StudyCmd::SoilRule(args)) => slope::cli::study::run_soil_rule(&args),
+        Cmd::Study(StudyCmd::Job(args)) => slope::cli::study::run_one(&args),
+        Cmd::Study(StudyCmd::Collect(args)) => slope::cli::study::run_collect(&args),
         Cmd::Study(StudyCmd::Paper(args)) => {
             let command = std::env::args().collect::<Vec<_>>().join(" ");
-            slope::study::cli::paper(&args, command)
+            slope::cli::study::paper(&args, command)
         }
     };
     match result {

@@ -1,6 +1,6 @@
 //! `slope-topo`: replay a log and analyse it.
 use clap::{CommandFactory, Parser, Subcommand};
-use slope::replay::cli;
+use slope::cli;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -22,21 +22,21 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Topics, time range, scene summary and run status of a log.
-    Info(cli::InfoArgs),
+    Info(cli::replay::InfoArgs),
     /// Check a log: CRCs, indexes, statistics, decoding, finite values (exit 1 on problems).
-    Verify(cli::VerifyArgs),
+    Verify(cli::replay::VerifyArgs),
     /// Rebuild a truncated, unfinished or damaged log from its intact chunks (docs/reliability.md).
-    Recover(cli::RecoverArgs),
+    Recover(cli::replay::RecoverArgs),
     /// Persistence barcodes (H0–H2) of a point cloud, distance matrix (Rips) or filtered graph (flag).
-    Ph(slope::topo::cli::PhArgs),
+    Ph(cli::topo::PhArgs),
     /// Velocity fields, monitoring point, plate force, broken bonds and the slip surface (figures, CSV, JSON).
-    Kinematics(slope::kinematics::cli::KinematicsArgs),
+    Kinematics(cli::kinematics::KinematicsArgs),
     /// Force-chain topology of a window: barcodes, indicators, figures and the early warning.
-    Analyze(slope::analysis::cli::AnalyzeArgs),
+    Analyze(cli::analyze::AnalyzeArgs),
     /// A log's frames as VTK XML PolyData (.vtp per frame + .pvd, ParaView) or long CSV tables (pandas).
-    Export(slope::export::cli::ExportArgs),
+    Export(cli::export::ExportArgs),
     /// Copy a log and add the viewer topics (/viz/*, /tf) for Foxglove-style viewers.
-    ExportViz(slope::viz::cli::ExportVizArgs),
+    ExportViz(cli::viz::ExportVizArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions {
         /// The shell.
@@ -53,20 +53,20 @@ fn main() -> ExitCode {
     }
     slope::replay::set_allow_damaged(cli.allow_damaged);
     let result = match cli.cmd {
-        Cmd::Info(a) => cli::info(&a),
-        Cmd::Verify(a) => cli::verify(&a),
-        Cmd::Recover(a) => cli::recover(&a),
-        Cmd::Ph(a) => slope::topo::cli::run(&a).map(|()| ExitCode::SUCCESS),
-        Cmd::Kinematics(a) => slope::kinematics::cli::run(&a)
+        Cmd::Info(a) => cli::replay::info(&a),
+        Cmd::Verify(a) => cli::replay::verify(&a),
+        Cmd::Recover(a) => cli::replay::recover(&a),
+        Cmd::Ph(a) => cli::topo::run(&a).map(|()| ExitCode::SUCCESS),
+        Cmd::Kinematics(a) => cli::kinematics::run(&a)
             .map(|_| ExitCode::SUCCESS)
             .map_err(Into::into),
-        Cmd::Analyze(a) => slope::analysis::cli::run(&a)
+        Cmd::Analyze(a) => cli::analyze::run(&a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
-        Cmd::Export(a) => slope::export::cli::run(&a)
+        Cmd::Export(a) => cli::export::run(&a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
-        Cmd::ExportViz(a) => slope::viz::cli::run(&a)
+        Cmd::ExportViz(a) => cli::viz::run(&a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(Into::into),
         Cmd::Completions { shell } => {

@@ -6,12 +6,12 @@
 //!   (`pandas.read_csv` with no options).
 //! - [`links`]: the links of a frame (contacts and intact bonds) and where a
 //!   wall or plate contact touches its partner.
-//! - [`cli`]: the subcommand.
+//!
+//! The subcommand's arguments are in `crate::cli::export`.
 //!
 //! Frames are chosen as by `slope-topo analyze` ([`crate::replay::window`])
 //! and streamed: memory holds one frame and the log's broken bonds.
 
-pub mod cli;
 pub mod csv;
 mod error;
 pub mod links;
@@ -28,7 +28,7 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 /// What `export` writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ExportFormat {
     /// VTK XML PolyData: `frame_NNNNNN.vtp` per frame and `frames.pvd` (ParaView).
     Vtk,

@@ -17,10 +17,9 @@
 //!   broken bonds and separated pairs.
 //! - [`series`]: one pass over a log collecting all of the above.
 //! - [`pipeline`]: all of it for one log, into a directory.
-//! - [`figures`]: the SVG figures; [`cli`]: the subcommand.
+//! - [`figures`]: the SVG figures (the subcommand's arguments are in `crate::cli::kinematics`).
 
 pub mod bonds;
-pub mod cli;
 mod error;
 pub mod figures;
 pub mod formation;

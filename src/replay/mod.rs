@@ -5,9 +5,9 @@
 //! - [`mod@verify`]: a CRC-validated linear pass and index checks (`slope-topo verify`).
 //! - [`mod@recover`]: rebuild a cut or damaged log from its intact chunks (`slope-topo recover`).
 //! - [`window`]: the frames a `--window a..b` and `--every N` select.
-//! - [`cli`]: the `info`, `verify` and `recover` subcommands.
+//!
+//! The `info`, `verify` and `recover` subcommands are in `crate::cli::replay`.
 
-pub mod cli;
 mod error;
 pub mod integrity;
 mod lengths;

@@ -7,9 +7,9 @@
 //! is, not one study's arguments. Every path it writes is absolute, so a
 //! task finds its inputs from whatever directory the scheduler starts it in.
 
-use super::collect::StudySpec;
 use super::ensemble::write_manifest;
 use super::job::{shell_quote, Job};
+use super::spec::StudySpec;
 use super::StudyError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -11,158 +11,16 @@
 //! `rows.csv`, `summary.json`, `summary.md`, `angles.svg`, `index.html`.
 
 use super::job::{note_wall_s, run_job, run_prepare, Job, RunJob};
+use super::options::StudyOptions;
 use super::report;
 use super::row::RunRow;
 use super::variant::{PackingSpec, Variant};
 use super::StudyError;
-use crate::presets::paper::{self, Condition};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
-
-/// A load position of the paper.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Position {
-    /// Letter, `A`–`D`.
-    pub letter: String,
-    /// Plate centre, m.
-    pub x_m: f64,
-}
-
-fn valid_positions() -> String {
-    paper::LOAD_POSITIONS
-        .iter()
-        .map(|(l, x)| format!("{l} (x = {:.1} mm)", x * 1e3))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// Parses `--positions`: comma-separated letters, case-insensitive, each at
-/// most once, in the order given.
-pub fn parse_positions(text: &str) -> Result<Vec<Position>, StudyError> {
-    let mut out: Vec<Position> = Vec::new();
-    for item in text.split(',').map(str::trim) {
-        let Some((l, x)) = paper::LOAD_POSITIONS
-            .iter()
-            .find(|(l, _)| l.eq_ignore_ascii_case(item))
-        else {
-            return Err(StudyError::UnknownPosition {
-                text: item.to_string(),
-                valid: valid_positions(),
-            });
-        };
-        if out.iter().any(|p| p.letter == *l) {
-            return Err(StudyError::DuplicatePosition {
-                letter: l.to_string(),
-            });
-        }
-        out.push(Position {
-            letter: l.to_string(),
-            x_m: *x,
-        });
-    }
-    Ok(out)
-}
-
-/// What a study runs.
-#[derive(Debug, Clone)]
-pub struct StudyOptions {
-    /// The conditions, in order.
-    pub conditions: Vec<Condition>,
-    /// Rain seeds of the packings; `None`: one packing (`from`, or seed 1 prepared).
-    pub seeds: Option<Vec<u64>>,
-    /// With `seeds` `None`: the packed log every run starts from.
-    pub from: Option<PathBuf>,
-    /// The positions, in order.
-    pub positions: Vec<Position>,
-    /// Simulated loading time per run, s.
-    pub duration: f64,
-    /// Time between recorded frames, s.
-    pub frame_interval: f64,
-    /// Moving average of E's peaks, s.
-    pub smooth: f64,
-    /// Output directory.
-    pub out: PathBuf,
-    /// Jobs at once, one thread each.
-    pub jobs: usize,
-    /// Progress bar and one line per finished job on stderr.
-    pub progress: bool,
-    /// The command line, shown on the page.
-    pub command: String,
-}
-
-impl StudyOptions {
-    /// Checks the numbers before anything runs.
-    pub fn validate(&self) -> Result<(), StudyError> {
-        let bad = |option, v: f64, reason: &str| StudyError::BadOption {
-            option,
-            text: format!("{v} s"),
-            reason: reason.into(),
-        };
-        if self.positions.is_empty() {
-            return Err(StudyError::BadOption {
-                option: "--positions",
-                text: String::new(),
-                reason: format!("give at least one of {}", valid_positions()),
-            });
-        }
-        if self.conditions.is_empty() {
-            return Err(StudyError::BadOption {
-                option: "--condition",
-                text: String::new(),
-                reason: "give literal, soil or both".into(),
-            });
-        }
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            return Err(bad(
-                "--duration",
-                self.duration,
-                "must be a positive time, e.g. 0.3s or 20ms",
-            ));
-        }
-        if !(self.frame_interval.is_finite()
-            && self.frame_interval > 0.0
-            && self.frame_interval <= self.duration)
-        {
-            return Err(bad(
-                "--frame-interval",
-                self.frame_interval,
-                "must be positive and at most the duration, e.g. 1ms",
-            ));
-        }
-        if !(self.smooth.is_finite() && self.smooth >= 0.0) {
-            return Err(bad("--smooth", self.smooth, "must be a time ≥ 0, e.g. 5ms"));
-        }
-        if self.seeds.as_ref().is_some_and(|s| s.is_empty()) {
-            return Err(StudyError::BadOption {
-                option: "--seeds",
-                text: String::new(),
-                reason: "give at least one seed, e.g. 1..15".into(),
-            });
-        }
-        Ok(())
-    }
-
-    /// The packing of `seed` (`None`: the one packing).
-    pub fn packing(&self, seed: Option<u64>) -> PathBuf {
-        match (seed, &self.from) {
-            (Some(s), _) => self.out.join("packings").join(format!("seed-{s}.mcap")),
-            (None, Some(p)) => p.clone(),
-            (None, None) => self.out.join("packed.mcap"),
-        }
-    }
-
-    /// The directory of one run.
-    pub fn run_dir(&self, c: Condition, seed: Option<u64>, position: &str) -> PathBuf {
-        let base = self.out.join("runs").join(c.name());
-        match seed {
-            Some(s) => base.join(format!("seed-{s}")).join(position),
-            None => base.join(position),
-        }
-    }
-}
 
 /// The study's jobs: the packings to prepare, then every run.
 pub fn plan(o: &StudyOptions) -> Vec<Job> {
@@ -290,7 +148,7 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
         source,
     })?;
     if let Some(p) = &o.from {
-        crate::cli_sim::read_checkpoint(p, None).map_err(|e| StudyError::Source {
+        crate::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
             path: p.display().to_string(),
             source: e.into(),
         })?;

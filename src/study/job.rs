@@ -12,13 +12,13 @@ use crate::analysis::levels::levels;
 use crate::analysis::network::{self, NetworkOptions, NodeRule, RegionFrame};
 use crate::analysis::region::Region;
 use crate::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
-use crate::cli_sim::{start_world_edited, LoadCase, SourceArgs};
 use crate::kinematics::pipeline::{self, KinematicsOptions};
 use crate::presets::paper::{self, Condition};
 use crate::record::{McapOptions, McapSink, RunOutcome, Sink, Topic};
 use crate::replay::{Log, Window};
-use crate::run::{self, RecordPlan};
+use crate::runs::record::{self as run, RecordPlan};
 use crate::sim::WorldOptions;
+use crate::start::{start_world_edited, LoadCase, Source};
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -234,7 +234,7 @@ impl RunJob {
 
 /// Records the run's log.
 fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunOutcome> {
-    let src = SourceArgs {
+    let src = Source {
         scene: None,
         preset: None,
         from: Some(j.packing.clone()),

@@ -4,8 +4,10 @@
 //! verdicts, and one report.
 //!
 //! One concept per module:
+//! - [`options`]: what a paper study runs; its seeds and positions parsed.
 //! - [`ensemble`]: the plan (packings, runs), the manifest, the local runner.
 //! - [`cluster`]: the jobs for a Slurm cluster (`--emit-jobs`): manifest, job arrays, per-task logs.
+//! - [`spec`]: what an emitted study is (`study.json`), for `collect` to rebuild it.
 //! - [`collect`]: `study collect`: the report of jobs that ran elsewhere, and what they lack.
 //! - [`job`]: one job: prepare a packing, or record, read and reduce a run to its row.
 //! - [`row`]: one run's readings; CSV.
@@ -14,12 +16,13 @@
 //! - [`summary`]: per-condition statistics and the claims table with its verdict rules.
 //! - [`report`], [`html`], [`figures`]: the files and the page.
 //! - [`variant`]: what a sweep changes around a condition (model, loading, packing geometry).
-//! - [`sweep`], [`sweep_stats`], [`sweep_report`]: one-at-a-time levels around a base on the
-//!   same packings (the sensitivity and accuracy studies), paired statistics, the files.
+//! - [`sweep`], [`sweep_stats`], [`sweep_report`], [`sweep_run`]: one-at-a-time levels around
+//!   a base on the same packings (the sensitivity and accuracy studies), paired statistics,
+//!   the files, and the runner that ties them together.
 //! - [`soil_rule`]: the `soil` condition's calibration (unloaded standing runs).
-//! - [`cli`]: the subcommands' arguments.
+//!
+//! The subcommands' arguments are in `crate::cli::study`.
 
-pub mod cli;
 pub mod cluster;
 pub mod collect;
 pub mod ensemble;
@@ -27,13 +30,16 @@ mod error;
 pub mod figures;
 pub mod html;
 pub mod job;
+pub mod options;
 pub mod report;
 pub mod row;
 pub mod soil_rule;
+pub mod spec;
 pub mod stats;
 pub mod summary;
 pub mod sweep;
 pub mod sweep_report;
+pub mod sweep_run;
 pub mod sweep_stats;
 pub mod variant;
 

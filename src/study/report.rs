@@ -5,9 +5,9 @@
 //! writes the summary of the same study run locally, byte for byte, and
 //! collecting twice writes the same page.
 
-use super::ensemble::StudyOptions;
 use super::figures::{self, Curve};
 use super::html::{self, Figure, Link, Page, Section, Table};
+use super::options::StudyOptions;
 use super::row::{to_csv, RunRow};
 use super::summary::{self, ConditionSummary};
 use super::StudyError;

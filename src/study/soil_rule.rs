@@ -15,7 +15,7 @@ use crate::config::{raw::RawScene, Scene};
 use crate::kinematics::profile::SlopeProfile;
 use crate::presets::paper;
 use crate::record::{McapOptions, McapSink, RunOutcome, Sink};
-use crate::run::{self, RecordPlan};
+use crate::runs::record::{self as run, RecordPlan};
 use crate::sim::{World, WorldOptions};
 use anyhow::Context;
 use serde::Serialize;
@@ -127,27 +127,27 @@ fn packing_path(out: &Path, seed: u64) -> PathBuf {
 /// Prepares the packing of `seed` into `path` (one thread), unless a
 /// readable packing is already there.
 pub fn ensure_packing(path: &Path, seed: u64) -> anyhow::Result<()> {
-    ensure_packing_of(path, seed, crate::prepare::PackingGeometry::default())
+    ensure_packing_of(path, seed, crate::runs::prepare::PackingGeometry::default())
 }
 
 /// [`ensure_packing`] of a given geometry.
 pub fn ensure_packing_of(
     path: &Path,
     seed: u64,
-    geometry: crate::prepare::PackingGeometry,
+    geometry: crate::runs::prepare::PackingGeometry,
 ) -> anyhow::Result<()> {
-    if path.exists() && crate::cli_sim::read_checkpoint(path, None).is_ok() {
+    if path.exists() && crate::start::read_checkpoint(path, None).is_ok() {
         return Ok(());
     }
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    crate::prepare::write_packed(
-        &crate::prepare::PrepareOptions {
+    crate::runs::prepare::write_packed(
+        &crate::runs::prepare::PrepareOptions {
             threads: 1,
             seed,
             geometry,
-            ..crate::prepare::PrepareOptions::default()
+            ..crate::runs::prepare::PrepareOptions::default()
         },
         path,
     )?;
@@ -163,7 +163,7 @@ pub fn unloaded_world(
     scale_stiffness: bool,
     dt_fraction: f64,
 ) -> anyhow::Result<World> {
-    let ck = crate::cli_sim::read_checkpoint(packed, None)?;
+    let ck = crate::start::read_checkpoint(packed, None)?;
     let mut raw: RawScene = crate::config::parse_toml(
         &ck.scene_toml,
         &format!("{} (checkpoint scene)", packed.display()),

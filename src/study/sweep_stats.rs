@@ -322,9 +322,9 @@ pub struct PackingOrder {
 
 /// [`PackingOrder`] of a packed log, `None` if it does not read.
 pub fn order_of(path: &std::path::Path, seed: u64) -> Option<PackingOrder> {
-    let ck = crate::cli_sim::read_checkpoint(path, None).ok()?;
+    let ck = crate::start::read_checkpoint(path, None).ok()?;
     let raw: crate::config::RawScene = crate::config::parse_toml(&ck.scene_toml, "packing").ok()?;
-    let r = crate::cli_sim::list_radii(&raw, ck.x.len());
+    let r = crate::start::list_radii(&raw, ck.x.len());
     if r.is_empty() {
         return None;
     }

@@ -4,8 +4,8 @@
 //! words which model parts a run ran.
 
 use crate::config::raw::{RawNormal, RawRolling, RawScene};
-use crate::prepare::PackingGeometry;
 use crate::presets::paper::{self, Condition, PlateShape};
+use crate::runs::prepare::PackingGeometry;
 use serde::{Deserialize, Serialize};
 
 /// The contact force at which the Hooke level's stiffness matches Hertz's

@@ -21,16 +21,17 @@
 //!
 //! Values are f64 throughout. [`reduce_naive`] is the textbook boundary-matrix
 //! reduction, the test oracle. [`barcode`] holds the output type, its JSON form and
-//! JavaPlex quantisation; [`cli`] is the `slope-topo ph` command.
+//! JavaPlex quantisation; [`table`] reads the CSV tables of `slope-topo ph`
+//! (whose arguments are in `crate::cli::topo`).
 
 pub mod barcode;
 pub mod binomial;
-pub mod cli;
 pub mod flag;
 pub mod neighbors;
 pub mod reduce;
 pub mod reduce_naive;
 pub mod rips;
+pub mod table;
 pub mod union_find;
 
 pub use barcode::{Bar, Barcode, JavaPlex};

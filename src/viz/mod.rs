@@ -25,10 +25,10 @@
 //! - [`live`]: [`LiveView`], the WebSocket server (feature `live`).
 //! - [`export`]: [`export_viz`], viewer topics added to a copy of a log.
 //! - [`layout`]: the viewer layout of a log, its camera fitted to the scene.
-//! - [`cli`]: the `export-viz` subcommand and the viewer flags of `record`.
+//!
+//! The `export-viz` subcommand and the viewer flags of `record` are in `crate::cli::viz`.
 
 pub mod builder;
-pub mod cli;
 mod entities;
 mod error;
 pub mod export;

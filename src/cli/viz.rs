@@ -1,11 +1,11 @@
 //! `slope-topo export-viz`: a copy of a log with the viewer topics added.
 
-use super::builder::VizOptions;
-use super::export::{export_viz, ExportOptions};
-use super::{LiveView, VizError, VizSink, DEFAULT_EVERY};
 use crate::analysis::network::ForceThreshold;
 use crate::analysis::run::WindowSpec;
 use crate::record::McapSink;
+use crate::viz::builder::VizOptions;
+use crate::viz::export::{export_viz, ExportOptions};
+use crate::viz::{self, LiveView, VizError, VizSink, DEFAULT_EVERY};
 use std::path::PathBuf;
 
 /// Arguments of `slope-topo export-viz`.
@@ -40,7 +40,7 @@ pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
         )));
     }
     if let Some(p) = &a.layout_out {
-        super::layout::check_path(p).map_err(VizError::Option)?;
+        viz::layout::check_path(p).map_err(VizError::Option)?;
     }
     let opts = ExportOptions {
         every: a.every,
@@ -108,10 +108,10 @@ impl RecordVizArgs {
                     path.display()
                 );
             }
-            super::layout::check_path(path).map_err(anyhow::Error::msg)?;
+            viz::layout::check_path(path).map_err(anyhow::Error::msg)?;
         }
         if let Some(address) = &self.live {
-            super::live::parse_address(address).map_err(anyhow::Error::msg)?;
+            viz::live::parse_address(address).map_err(anyhow::Error::msg)?;
             if !cfg!(feature = "live") {
                 anyhow::bail!("--live needs the WebSocket server, which this build does not have: build with `cargo build --release --features live`");
             }
@@ -127,7 +127,7 @@ impl RecordVizArgs {
         let view = match &self.live {
             Some(address) => {
                 let view = LiveView::start(address).map_err(anyhow::Error::msg)?;
-                let (host, _) = super::live::parse_address(address).map_err(anyhow::Error::msg)?;
+                let (host, _) = viz::live::parse_address(address).map_err(anyhow::Error::msg)?;
                 eprintln!(
                     "live view on ws://{host}:{} (in Foxglove: Open connection, Foxglove WebSocket)",
                     view.port()

@@ -1,8 +1,8 @@
 //! The `slope-topo` subcommands on logs: `info`, `verify`, `recover`.
 //! Each returns the process exit code; errors go to `main`, which prints them.
 
-use super::Log;
 use crate::record::Topic;
+use crate::replay::{self, Log};
 use anyhow::Context as _;
 use serde_json::json;
 use std::path::PathBuf;
@@ -173,7 +173,7 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
 
 /// Verifies a log; exit code 1 when problems were found.
 pub fn verify(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
-    let report = super::verify(&args.log)?;
+    let report = replay::verify(&args.log)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -188,7 +188,7 @@ pub fn verify(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
 
 /// Recovers a log and reports what was saved.
 pub fn recover(args: &RecoverArgs) -> anyhow::Result<ExitCode> {
-    let report = super::recover(&args.input, &args.output).with_context(|| {
+    let report = replay::recover(&args.input, &args.output).with_context(|| {
         format!(
             "recovering {} into {}",
             args.input.display(),

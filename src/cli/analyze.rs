@@ -1,12 +1,34 @@
-//! `slope-topo analyze`: force-chain topology of a recorded window.
+//! `slope-topo analyze`: force-chain topology of a recorded window; the
+//! arguments, turned into [`AnalyzeOptions`], and a short report.
 
-use super::baseline::BaselineRule;
-use super::filtration::{Filtration, FiltrationOptions};
-use super::network::{ForceThreshold, Links, NodeRule, RegionFrame};
-use super::run::{analyze, AnalyzeOptions, WindowSpec};
-use super::warning::WarningRule;
-use super::AnalysisError;
+use crate::analysis::baseline::BaselineRule;
+use crate::analysis::filtration::{Filtration, FiltrationOptions};
+use crate::analysis::network::{ForceThreshold, Links, NodeRule, RegionFrame};
+use crate::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
+use crate::analysis::warning::WarningRule;
+use crate::analysis::AnalysisError;
 use std::path::PathBuf;
+
+super::value_enum!(Filtration {
+    Rips => "rips", "Vietoris–Rips on node centres, ε in mean diameters";
+    Force => "force", "Flag complex of the network by decreasing normal force (−f/⟨f⟩)";
+});
+
+super::value_enum!(Links {
+    Contacts => "contacts", "Particle–particle contacts in compression (default)";
+    Bonds => "bonds", "Intact bonds";
+    Both => "both", "Both; one link per pair";
+});
+
+super::value_enum!(NodeRule {
+    Loaded => "loaded", "Particles that carry at least one kept link";
+    All => "all", "Every particle of the region";
+});
+
+super::value_enum!(RegionFrame {
+    Material => "material", "The particles in the region at the log's first frame, followed";
+    Space => "space", "The particles in the region's box at each frame";
+});
 
 /// Arguments of `slope-topo analyze`.
 #[derive(Debug, clap::Args)]

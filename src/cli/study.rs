@@ -1,14 +1,17 @@
-//! `slope-sim study paper|soil-rule|job|collect`: the arguments, turned into
-//! the option structs of [`super::ensemble`], [`super::soil_rule`],
-//! [`super::job`], [`super::cluster`] and [`super::collect`].
+//! `slope-sim study paper|sensitivity|accuracy|soil-rule|job|collect`: the
+//! arguments, turned into the option structs of [`crate::study`]
+//! ([`StudyOptions`], the soil rule's, a job's, a sweep's, the emit's of
+//! [`cluster`]) and the library's calls, with the summaries they print.
 
-use super::cluster::{self, EmitOptions, SlurmOptions};
-use super::collect::{self, PaperSpec, StudySpec};
-use super::ensemble::{parse_positions, plan, run_study, StudyOptions, StudyReport};
-use super::job::{run_job, RunJob};
-use super::variant::Variant;
-use super::StudyError;
 use crate::presets::paper::Condition;
+use crate::study::cluster::{self, EmitOptions, SlurmOptions};
+use crate::study::collect;
+use crate::study::ensemble::{plan, run_study, StudyReport};
+use crate::study::job::{run_job, RunJob};
+use crate::study::options::{parse_positions, parse_seeds, StudyOptions};
+use crate::study::spec::{PaperSpec, StudySpec, SweepEmitted};
+use crate::study::variant::Variant;
+use crate::study::{self, StudyError};
 use crate::units::parse_time;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -273,7 +276,7 @@ fn emit_paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
     let mut o = options(a, command)?;
     o.out = absolute(&o.out, true)?;
     if let Some(p) = &o.from {
-        crate::cli_sim::read_checkpoint(p, None).map_err(|e| StudyError::Source {
+        crate::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
             path: p.display().to_string(),
             source: e.into(),
         })?;
@@ -423,7 +426,7 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
         .clone()
         .or_else(|| a.out.clone())
         .unwrap_or_default();
-    let mut s = super::sweep::Sweep::load(&a.spec, out)?;
+    let mut s = study::sweep::Sweep::load(&a.spec, out)?;
     if let Some(p) = &a.packings {
         s.packings = p.clone();
     }
@@ -440,7 +443,7 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
         let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
     }
     let started = std::time::Instant::now();
-    let rep = super::sweep::run_sweep(&s, a.jobs.unwrap_or(cores).max(1), !a.quiet, &stop)?;
+    let rep = study::sweep_run::run_sweep(&s, a.jobs.unwrap_or(cores).max(1), !a.quiet, &stop)?;
     if !a.quiet {
         if let Ok(md) = std::fs::read_to_string(out.join("levels.md")) {
             print!("{}", md.split("\n## Every statistic").next().unwrap_or(&md));
@@ -475,13 +478,13 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
 }
 
 /// `--emit-jobs DIR` of a sweep: its jobs for a scheduler; runs nothing.
-fn emit_sweep(a: &SweepArgs, mut s: super::sweep::Sweep) -> anyhow::Result<()> {
+fn emit_sweep(a: &SweepArgs, mut s: study::sweep::Sweep) -> anyhow::Result<()> {
     s.out = absolute(&s.out, true)?;
     s.packings = absolute(&s.packings, true)?;
     s.write_spec()?;
     // `prepare` writes into an existing folder: one per packing geometry.
     for j in s.plan() {
-        if let super::job::Job::Prepare { out, .. } = j {
+        if let study::job::Job::Prepare { out, .. } = j {
             if let Some(dir) = out.parent() {
                 absolute(dir, true)?;
             }
@@ -489,7 +492,7 @@ fn emit_sweep(a: &SweepArgs, mut s: super::sweep::Sweep) -> anyhow::Result<()> {
     }
     let e = cluster::emit(
         &s.plan(),
-        &StudySpec::Sweep(Box::new(collect::SweepEmitted {
+        &StudySpec::Sweep(Box::new(SweepEmitted {
             spec: s.spec.clone(),
             out: s.out.clone(),
             packings: s.packings.clone(),
@@ -523,7 +526,7 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
     }
     let t = std::time::Instant::now();
     let row = run_job(&j, &stop)?;
-    super::job::note_wall_s(&j, t.elapsed().as_secs_f64());
+    study::job::note_wall_s(&j, t.elapsed().as_secs_f64());
     eprintln!(
         "{}: {} | {} | {}",
         j.dir.display(),
@@ -540,39 +543,6 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-/// Parses `--seeds`: a range `a..b` (inclusive) or a comma list, e.g.
-/// `101..105` or `1,3,7`.
-pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
-    let t = text.trim();
-    let num = |v: &str| {
-        v.trim().parse::<u64>().map_err(|_| {
-            format!("`{v}` is not a seed (a whole number ≥ 0); write e.g. 1..15 or 1,2,5")
-        })
-    };
-    let seeds: Vec<u64> = match t.split_once("..") {
-        Some((a, b)) => {
-            let (a, b) = (num(a)?, num(b)?);
-            if b < a {
-                return Err(format!(
-                    "`{t}`: the range ends before it starts; write e.g. 1..15"
-                ));
-            }
-            (a..=b).collect()
-        }
-        None => t.split(',').map(num).collect::<Result<_, _>>()?,
-    };
-    let mut sorted = seeds.clone();
-    sorted.sort_unstable();
-    sorted.dedup();
-    if sorted.len() != seeds.len() {
-        return Err(format!("`{t}` names a seed twice"));
-    }
-    if seeds.len() > 10_000 {
-        return Err(format!("`{t}` is {} seeds; at most 10000", seeds.len()));
-    }
-    Ok(seeds)
 }
 
 /// Arguments of `slope-sim study soil-rule`.
@@ -603,7 +573,7 @@ pub struct SoilRuleArgs {
 
 /// Runs `slope-sim study soil-rule` and prints its summary.
 pub fn run_soil_rule(a: &SoilRuleArgs) -> anyhow::Result<()> {
-    use super::soil_rule::{self, SoilRuleOptions};
+    use crate::study::soil_rule::{self, SoilRuleOptions};
     let seeds = parse_seeds(&a.seeds).map_err(|e| anyhow::anyhow!("--seeds: {e}"))?;
     let scales = if a.scales.is_empty() {
         soil_rule::GRID.to_vec()

@@ -376,7 +376,7 @@ pub fn write_packed(opts: &PrepareOptions, out: &std::path::Path) -> anyhow::Res
     let prep = prepare_paper(opts)?;
     let mut w = prep.world;
     let mut sink = McapSink::create(out, McapOptions::default())?;
-    let plan = crate::run::RecordPlan {
+    let plan = crate::runs::record::RecordPlan {
         end_time: 0.0,
         frame_interval: 0.0,
         dense_start: None,
@@ -384,7 +384,7 @@ pub fn write_packed(opts: &PrepareOptions, out: &std::path::Path) -> anyhow::Res
         progress: false,
     };
     let stop = std::sync::atomic::AtomicBool::new(false);
-    let r = crate::run::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop)?;
+    let r = crate::runs::record::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop)?;
     Ok(Packed {
         particles: w.p.len(),
         bonds: w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),

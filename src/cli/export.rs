@@ -1,8 +1,13 @@
-//! The `slope-topo export` subcommand.
+//! The `slope-topo export` subcommand: its arguments, turned into [`ExportOptions`].
 
-use super::{export, ExportError, ExportFormat, ExportOptions};
+use crate::export::{export, ExportError, ExportFormat, ExportOptions};
 use crate::replay::window::WindowSpec;
 use std::path::PathBuf;
+
+super::value_enum!(ExportFormat {
+    Vtk => "vtk", "VTK XML PolyData: `frame_NNNNNN.vtp` per frame and `frames.pvd` (ParaView)";
+    Csv => "csv", "`particles.csv`, `links.csv` and `broken_bonds.csv` in long format (pandas)";
+});
 
 /// Arguments of `slope-topo export`.
 #[derive(Debug, clap::Args)]

@@ -1,8 +1,8 @@
 //! `slope-topo kinematics LOG --times … --out DIR`: the arguments, and the
-//! summary on standard output; the work is [`super::pipeline`].
+//! summary on standard output; the work is [`crate::kinematics::pipeline`].
 
-use super::pipeline::{self, KinematicsOptions, Report};
-use super::KinematicsError;
+use crate::kinematics::pipeline::{self, KinematicsOptions, Report};
+use crate::kinematics::KinematicsError;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
