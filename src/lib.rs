@@ -9,8 +9,6 @@
 //! Crate map:
 //! - [`config`]: scene files (TOML) → a resolved, validated [`config::Scene`].
 //! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
-//! - [`runs`]: the recording loop into a log, and the paper slope's preparation (`slope-sim prepare`).
-//! - [`start`]: where a run starts: a scene file, a preset, or a log's checkpoint (`slope-sim record`).
 //! - [`verify`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
@@ -20,6 +18,8 @@
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 //! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
 //! - [`study`]: the paper's A–D study in one command, with an HTML report (`slope-sim study`).
+//! - [`runs`]: the recording loop into a log, and the paper slope's preparation (`slope-sim prepare`).
+//! - [`start`]: where a run starts: a scene file, a preset, or a log's checkpoint (`slope-sim record`).
 //! - [`cli`]: the command line (the only module that knows clap): arguments → option structs
 //!   → the modules above.
 #![warn(missing_docs)]
