@@ -18,26 +18,30 @@
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 //! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
 //! - [`study`]: the paper's A–D study in one command, with an HTML report (`slope-sim study`).
+//! - [`runs`]: the recording loop into a log, and the paper slope's preparation (`slope-sim prepare`).
+//! - [`start`]: where a run starts: a scene file, a preset, or a log's checkpoint (`slope-sim record`).
+//! - [`cli`]: the command line (the only module that knows clap): arguments → option structs
+//!   → the modules above.
 #![warn(missing_docs)]
 
 pub mod accuracy;
 pub mod analysis;
 pub mod bench;
 pub mod build_info;
-pub mod cli_sim;
+pub mod cli;
 pub mod config;
 pub mod error_chain;
 pub mod export;
 pub mod geom;
 pub mod kinematics;
 pub mod plot;
-pub mod prepare;
 pub mod presets;
 pub mod record;
 pub mod replay;
-pub mod run;
+pub mod runs;
 pub mod signals;
 pub mod sim;
+pub mod start;
 pub mod study;
 pub mod topo;
 pub mod units;
