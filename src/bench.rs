@@ -182,7 +182,7 @@ fn slot_variants(top: f64, width: f64) -> Vec<(&'static str, Box<dyn Fn(&mut Raw
     };
     // The paper's Tab. 2 bonds, formed at the first step.
     let bonds = presets::paper_base().bonds;
-    let (plate2, bonds2) = (plate.clone(), bonds.clone());
+    let (plate2, bonds2) = (plate.clone(), bonds);
     vec![
         (
             "base: hertz + tsuji + mindlin + cdt, walls",
@@ -220,7 +220,7 @@ fn slot_variants(top: f64, width: f64) -> Vec<(&'static str, Box<dyn Fn(&mut Raw
         ),
         (
             "+ bonds (paper Tab. 2, formed at the first step)",
-            Box::new(move |s| s.bonds = bonds.clone()),
+            Box::new(move |s| s.bonds = bonds),
         ),
         ("walls none", Box::new(|s| s.walls.clear())),
         (
@@ -235,7 +235,7 @@ fn slot_variants(top: f64, width: f64) -> Vec<(&'static str, Box<dyn Fn(&mut Raw
             "full: base + plate + bonds",
             Box::new(move |s| {
                 s.plate = Some(plate2.clone());
-                s.bonds = bonds2.clone();
+                s.bonds = bonds2;
             }),
         ),
     ]

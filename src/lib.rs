@@ -6,20 +6,29 @@
 //! scene.toml ──► slope-sim ──► run.mcap ──► slope-topo ──► barcodes, indicators, figures
 //! ```
 //!
-//! Crate map:
+//! Crate map, from the bottom up: a module uses only the modules above it
+//! in this list (`tests/architecture.rs` holds the code to it; docs/design.md,
+//! Source layout).
+//! - [`units`], [`error_chain`], [`signals`], [`build_info`], [`geom`]: quantities
+//!   with units, error text, Ctrl-C, the version line; one cell grid, the seedable
+//!   generators and segment geometry.
 //! - [`config`]: scene files (TOML) → a resolved, validated [`config::Scene`].
+//! - [`record`]: the log's protobuf types (`schemas/`) and the sinks that write them.
+//! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
+//! - [`presets`]: the built-in scenes; the paper's Tab. 1 and Tab. 2, once.
+//! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 //! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
 //! - [`verification`]: the built-in verification suite (Chung & Ooi 2011 and more).
-//! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
+//! - [`mod@bench`]: the particle-steps benchmark of `slope-sim bench`.
+//! - [`replay`]: reading logs back: frames, windows, integrity, recovery.
+//! - [`runs`]: where a run starts (scene, preset or a log's checkpoint), the
+//!   recording loop into a log, and the paper slope's preparation.
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
-//! - [`export`]: a log's frames as VTK PolyData (ParaView) or long CSV tables (pandas) (`slope-topo export`).
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
-//! - [`accuracy`]: the speed–accuracy study (`slope-sim study accuracy`).
-//! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
+//! - [`export`]: a log's frames as VTK PolyData (ParaView) or long CSV tables (pandas) (`slope-topo export`).
 //! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
-//! - [`study`]: the paper's A–D study in one command, with an HTML report (`slope-sim study`).
-//! - [`runs`]: the recording loop into a log, and the paper slope's preparation (`slope-sim prepare`).
-//! - [`start`]: where a run starts: a scene file, a preset, or a log's checkpoint (`slope-sim record`).
+//! - [`accuracy`]: the single-trajectory speed–accuracy study (`slope-sim study trajectory`).
+//! - [`study`]: the paper's study as ensembles, the sweeps, the cluster jobs and the HTML report (`slope-sim study`).
 //! - [`cli`]: the command line (the only module that knows clap): arguments → option structs
 //!   → the modules above.
 #![warn(missing_docs)]
@@ -41,7 +50,6 @@ pub mod replay;
 pub mod runs;
 pub mod signals;
 pub mod sim;
-pub mod start;
 pub mod study;
 pub mod topo;
 pub mod units;

@@ -4,8 +4,8 @@
 use slope::config::{parse_toml, Scene};
 use slope::record::{McapOptions, McapSink, Sink};
 use slope::runs::record::{record, RecordPlan};
+use slope::runs::start::read_checkpoint;
 use slope::sim::{World, WorldOptions};
-use slope::start::read_checkpoint;
 use std::sync::atomic::AtomicBool;
 
 mod common;

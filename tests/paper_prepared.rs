@@ -3,8 +3,8 @@
 //! settled, bonded; and a resumed load case runs from it.
 use slope::config::{parse_toml, Scene};
 use slope::presets::paper;
+use slope::runs::start::read_checkpoint;
 use slope::sim::{World, WorldOptions};
-use slope::start::read_checkpoint;
 use std::path::Path;
 
 fn packed() -> std::path::PathBuf {

@@ -450,8 +450,8 @@ impl Sink for Tee<'_> {
 #[test]
 fn a_real_bonded_run_reads_back_frame_by_frame() {
     use slope::runs::record::{record, RecordPlan};
+    use slope::runs::start::{start_world, Source};
     use slope::sim::WorldOptions;
-    use slope::start::{start_world, Source};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let src = Source {
         scene: None,
@@ -563,7 +563,7 @@ fn a_schema_v1_log_still_reads() {
     let log = Log::open(&path).unwrap();
     assert_eq!(log.scene().schema_version, 1);
     let f = log.frames(Window::ALL).unwrap().next().unwrap().unwrap();
-    let ck = slope::start::read_checkpoint(&path, None).unwrap();
+    let ck = slope::runs::start::read_checkpoint(&path, None).unwrap();
     let f32s = |v: &[f64]| v.iter().map(|x| *x as f32).collect::<Vec<_>>();
     let p = &f.particles;
     assert_eq!(p.x.len(), 1637);

@@ -1,4 +1,4 @@
-//! The speed–accuracy study (`slope-sim study accuracy`): the same load case
+//! The single-trajectory speed–accuracy study (`slope-sim study trajectory`): the same load case
 //! run with one knob changed at a time (dt fraction, normal law, skin, frame
 //! interval, threads), each scored by its wall time and by the error of what
 //! users look at against the finest run: E's y-velocity curve and the plate
@@ -21,8 +21,8 @@ use crate::presets::paper;
 use crate::record::{McapOptions, McapSink, Topic};
 use crate::replay::{Log, Window};
 use crate::runs::record::{self as run, RecordPlan};
+use crate::runs::start::{start_world_edited, LoadCase, Source};
 use crate::sim::WorldOptions;
-use crate::start::{start_world_edited, LoadCase, Source};
 use crate::units::parse_time;
 use anyhow::Context;
 use metrics::Curve;

@@ -3,7 +3,7 @@
 use super::variant::Variant;
 use super::{AccuracyOptions, Row};
 use crate::plot::axes::{Axes, Rect};
-use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};
+use crate::plot::svg::{Color, Document, Style, TextStyle};
 use anyhow::Context;
 use std::path::Path;
 
@@ -175,15 +175,11 @@ pub fn pareto_svg(rows: &[Row]) -> String {
         &mut doc,
         "log10 relative L2 error of E's smoothed y-velocity",
     );
-    doc.text(
+    crate::plot::charts::title(
+        &mut doc,
         w / 2.0,
         24.0,
         "Speed against accuracy (reference: finest dt; errors at 1e-12 are exact)",
-        &TextStyle {
-            size: 14.0,
-            anchor: TextAnchor::Middle,
-            ..TextStyle::default()
-        },
     );
     for (x, y, label) in &pts {
         let (px, py) = (axes.px(*x), axes.py(*y));

@@ -1,14 +1,14 @@
 //! The `slope-sim record` and `slope-sim prepare` commands: their arguments,
 //! overrides, the log sink, Ctrl-C, and a summary line; where a run starts is
-//! [`crate::start`].
+//! [`crate::runs::start`].
 
 use crate::presets::{paper, paper::Condition};
 use crate::record::{McapOptions, McapSink, Sink, Topic, TopicSet};
 use crate::replay::Log;
 use crate::runs::prepare::{self, PrepareOptions};
 use crate::runs::record::{self as run, RecordPlan};
+use crate::runs::start::{start_world_edited, LoadCase, Source};
 use crate::sim::WorldOptions;
-use crate::start::{start_world_edited, LoadCase, Source};
 use crate::units::{parse_length, parse_time};
 use anyhow::{bail, Context};
 use clap::Args;

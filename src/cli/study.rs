@@ -276,7 +276,7 @@ fn emit_paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
     let mut o = options(a, command)?;
     o.out = absolute(&o.out, true)?;
     if let Some(p) = &o.from {
-        crate::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
+        crate::runs::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
             path: p.display().to_string(),
             source: e.into(),
         })?;

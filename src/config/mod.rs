@@ -15,7 +15,7 @@
 //!   [`Scene::resolve`], the only conversion.
 //! - wire (`schemas/slope/v1/scene.proto`, `record::pb::Scene`): what the
 //!   analysis stage reads from a log, with the step limits and per-particle
-//!   masses of the running world. Resolved → wire is `run::scene_message`
+//!   masses of the running world. Resolved → wire is `sim::scene_message`
 //!   only; no wire → resolved copy exists (docs/design.md).
 
 mod check;

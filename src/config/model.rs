@@ -172,26 +172,9 @@ impl Plate {
     }
 }
 
-/// Bonded-particle model parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BondParams {
-    /// Sn, N/m^3
-    pub normal_stiffness: f64,
-    /// St, N/m^3
-    pub shear_stiffness: f64,
-    /// sigma_c, Pa
-    pub normal_strength: f64,
-    /// tau_c, Pa
-    pub shear_strength: f64,
-    /// R_B, m
-    pub bond_radius: f64,
-    /// Bonding distance / (r_i + r_j).
-    pub contact_radius_ratio: f64,
-    /// s
-    pub t_bond: f64,
-    /// Bond dashpot as a fraction of critical damping (0 = EDEM, none).
-    pub damping_ratio: f64,
-}
+/// Bonded-particle model parameters: the scene file's `[bonds]` as written,
+/// once `Scene::resolve` has checked them (they need no conversion).
+pub type BondParams = super::raw::RawBonds;
 
 impl BondParams {
     /// Cross-section area A = pi R_B^2.

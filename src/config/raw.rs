@@ -375,7 +375,7 @@ pub struct RawPlate {
 }
 
 /// The bonded-particle model (EDEM "Hertz-Mindlin with bonding").
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RawBonds {
     /// Sn, N/m^3.

@@ -125,16 +125,7 @@ impl Scene {
                         "must be in [0, 1) (fraction of critical damping; 0 = none, as in EDEM)",
                     ));
                 }
-                Some(BondParams {
-                    normal_stiffness: b.normal_stiffness,
-                    shear_stiffness: b.shear_stiffness,
-                    normal_strength: b.normal_strength,
-                    shear_strength: b.shear_strength,
-                    bond_radius: b.bond_radius,
-                    contact_radius_ratio: b.contact_radius_ratio,
-                    t_bond: b.t_bond,
-                    damping_ratio: b.damping_ratio,
-                })
+                Some(*b)
             }
         };
         let mut regions = Vec::new();

@@ -157,15 +157,9 @@ pub fn velocity_svg(
     walls_and_plate(&mut doc, &a, scene, plate);
     let d = 2e3 * f.r.iter().sum::<f64>() / f.r.len().max(1) as f64;
     let scale = if vmax > 0.0 { 3.0 * d / vmax } else { 0.0 };
-    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
-        let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
-        doc.circle(
-            a.px(x),
-            a.py(y),
-            (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
-            &Style::stroke(Color(215, 215, 215), 0.5),
-        );
-    }
+    particles(&mut doc, &a, f, e, |_| {
+        Style::stroke(Color(215, 215, 215), 0.5)
+    });
     for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
         let s = f.speed(k);
         if vmax <= 0.0 || s < 0.05 * vmax {
@@ -187,18 +181,24 @@ pub fn velocity_svg(
     finish(doc, &a)
 }
 
-/// The particles inside `e`, filled by speed on viridis up to `vmax`.
-fn speed_particles(doc: &mut Document, a: &Axes, f: &Field, e: Extent, vmax: f64) {
+/// The particles inside `e`, each drawn with `style(k)`.
+fn particles(doc: &mut Document, a: &Axes, f: &Field, e: Extent, style: impl Fn(usize) -> Style) {
     for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
         let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
-        let c = viridis(if vmax > 0.0 { f.speed(k) / vmax } else { 0.0 });
         doc.circle(
             a.px(x),
             a.py(y),
             (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
-            &Style::fill(c),
+            &style(k),
         );
     }
+}
+
+/// The particles inside `e`, filled by speed on viridis up to `vmax`.
+fn speed_particles(doc: &mut Document, a: &Axes, f: &Field, e: Extent, vmax: f64) {
+    particles(doc, a, f, e, |k| {
+        Style::fill(viridis(if vmax > 0.0 { f.speed(k) / vmax } else { 0.0 }))
+    });
 }
 
 /// Fig. 3: particles filled by speed, with a colour bar.
@@ -365,15 +365,9 @@ pub fn bond_map_svg(
     };
     let (mut doc, a) = canvas(e, 1100.0, &title);
     walls_and_plate(&mut doc, &a, scene, None);
-    for k in (0..f.len()).filter(|&k| inside(f, k, e)) {
-        let (x, y) = (f.x[k] * 1e3, f.y[k] * 1e3);
-        doc.circle(
-            a.px(x),
-            a.py(y),
-            (a.px(x + f.r[k] * 1e3) - a.px(x)).max(0.5),
-            &Style::stroke(Color(200, 200, 200), 0.6),
-        );
-    }
+    particles(&mut doc, &a, f, e, |_| {
+        Style::stroke(Color(200, 200, 200), 0.6)
+    });
     let span = (t_range.1 - t_range.0).max(1e-12);
     for b in bonds
         .iter()

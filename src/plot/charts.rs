@@ -1,9 +1,19 @@
-//! Building blocks shared by field and series figures: a vertical colour
-//! bar, multi-series line plots, and segment clipping for drawing walls.
+//! Building blocks shared by field and series figures: a title, a vertical
+//! colour bar, multi-series line plots, and segment clipping for drawing walls.
 
 use super::axes::{Axes, Rect};
 use super::colormap::viridis;
 use super::svg::{Color, Document, Style, TextAnchor, TextStyle};
+
+/// A figure's title: 14 px, centred on `x_center` at height `y`.
+pub fn title(doc: &mut Document, x_center: f64, y: f64, text: &str) {
+    let ts = TextStyle {
+        size: 14.0,
+        anchor: TextAnchor::Middle,
+        ..Default::default()
+    };
+    doc.text(x_center, y, text, &ts);
+}
 
 /// Draws a vertical viridis colour bar in `r` for values `[lo, hi]`, with
 /// ticks on its right and a rotated label.

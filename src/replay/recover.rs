@@ -520,14 +520,8 @@ fn rebuild_scene<W: std::io::Write + std::io::Seek>(
         .or(copy.report.log_time.map(|t| t.0))
         .unwrap_or(0);
     let start_time = crate::record::ns_to_time(start_ns);
-    let plan = crate::runs::record::RecordPlan {
-        end_time: start_time + duration,
-        frame_interval,
-        dense_start: None,
-        checkpoint_every: None,
-        progress: false,
-    };
-    let mut msg: pb::Scene = crate::runs::record::scene_message(&w, &plan);
+    let mut msg: pb::Scene =
+        crate::sim::scene_message::scene_message(&w, start_time + duration, frame_interval);
     msg.start_time = start_time;
     msg.start_step = ck
         .step

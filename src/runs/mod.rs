@@ -1,7 +1,8 @@
-//! Making logs: the recording loop that streams a run into a log
-//! ([`record`]), and the paper slope's preparation into a packed log
-//! ([`prepare`]). Where a run starts is [`crate::start`], above the replay of
-//! logs (it resumes from their checkpoints).
+//! Making logs: where a run starts, from a scene file, a preset or a log's
+//! checkpoint ([`start`]); the recording loop that streams a run into a log
+//! ([`record`]); and the paper slope's preparation into a packed log
+//! ([`prepare`]).
 
 pub mod prepare;
 pub mod record;
+pub mod start;

@@ -224,6 +224,10 @@ pub fn paper_scene(
 pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let g = opts.geometry;
     g.check()?;
+    let world_options = WorldOptions {
+        threads: opts.threads,
+        ..WorldOptions::default()
+    };
     // Phase 1: rain into the box, the right wall at the future toe.
     let shift = opts.crest_x - paper::CREST_X;
     let toe = opts.crest_x + 0.080;
@@ -249,13 +253,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         count: opts.rain_count,
     }];
     let scene = Scene::resolve(rain)?;
-    let mut w = World::new(
-        scene,
-        WorldOptions {
-            threads: opts.threads,
-            ..WorldOptions::default()
-        },
-    )?;
+    let mut w = World::new(scene, world_options)?;
     run_phase(&mut w, opts.rain_time, "rain and settle", opts.progress)?;
     let mut steps = w.step;
     let ke_rain = w.kinetic_energy;
@@ -313,13 +311,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         b.t_bond = opts.settle_time;
     }
     let scene = Scene::resolve(raw.clone())?;
-    let mut w = World::new(
-        scene,
-        WorldOptions {
-            threads: opts.threads,
-            ..WorldOptions::default()
-        },
-    )?;
+    let mut w = World::new(scene, world_options)?;
     run_phase(
         &mut w,
         opts.settle_time,

@@ -3,9 +3,10 @@
 //! [`Sink`]. A run that stops (error, Ctrl-C) still finishes the log with
 //! everything recorded so far and the reason in its `slope.run` metadata.
 
-use crate::record::{pb, RunOutcome, RunStatus, Sink, Topic, CODE_VERSION, SCHEMA_VERSION};
+use crate::record::{pb, RunOutcome, RunStatus, Sink, Topic};
 use crate::sim::bonds::BreakMode;
 use crate::sim::neighbor_list::{ContactEventKind, PLATE_BODY};
+use crate::sim::scene_message::scene_message;
 use crate::sim::World;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -44,96 +45,6 @@ pub struct RunReport {
     pub bytes: u64,
     /// How it ended.
     pub outcome: RunOutcome,
-}
-
-/// The `/dem/scene` message of a world.
-pub fn scene_message(w: &World, plan: &RecordPlan) -> pb::Scene {
-    let s = &w.scene;
-    let logged = w.limits.logged();
-    pb::Scene {
-        schema_version: SCHEMA_VERSION,
-        code_version: CODE_VERSION.to_string(),
-        name: s.name.clone(),
-        scene_toml: s.to_toml(),
-        seed: s.run.seed,
-        dt: logged.dt,
-        dt_rayleigh: logged.rayleigh,
-        dt_bond: logged.bond,
-        dt_critical: logged.critical,
-        gravity_x: s.gravity[0],
-        gravity_y: s.gravity[1],
-        duration: plan.end_time,
-        frame_interval: plan.frame_interval,
-        start_step: w.step,
-        start_time: w.time,
-        radius: w.p.radius.clone(),
-        mass: w.p.mass.clone(),
-        material: w.p.material.iter().map(|m| *m as u32).collect(),
-        materials: s
-            .materials
-            .iter()
-            .map(|m| pb::Material {
-                name: m.name.clone(),
-                density: m.density,
-                youngs_modulus: m.youngs_modulus,
-                poisson_ratio: m.poisson_ratio,
-            })
-            .collect(),
-        walls: s
-            .walls
-            .iter()
-            .map(|wl| pb::Wall {
-                name: wl.name.clone(),
-                x0: wl.from[0],
-                y0: wl.from[1],
-                x1: wl.to[0],
-                y1: wl.to[1],
-                material: wl.material as u32,
-            })
-            .collect(),
-        plate: s.plate.as_ref().map(|p| pb::Plate {
-            width: p.width,
-            height: p.height,
-            x_center0: p.bottom_center[0],
-            y_bottom0: p.bottom_center[1],
-            velocity_x: p.velocity[0],
-            velocity_y: p.velocity[1],
-            t_start: p.t_start,
-            t_stop: p.t_stop,
-            material: p.material as u32,
-        }),
-        regions: s
-            .regions
-            .iter()
-            .map(|r| pb::Region {
-                name: r.name.clone(),
-                x_min: r.x[0],
-                x_max: r.x[1],
-                y_min: r.y[0],
-                y_max: r.y[1],
-            })
-            .collect(),
-        monitors: s
-            .monitors
-            .iter()
-            .map(|m| pb::MonitorPoint {
-                name: m.name.clone(),
-                x: m.position[0],
-                y: m.position[1],
-                radius: m.radius,
-            })
-            .collect(),
-        bonds: s.bonds.map(|b| pb::BondModel {
-            normal_stiffness: b.normal_stiffness,
-            shear_stiffness: b.shear_stiffness,
-            normal_strength: b.normal_strength,
-            shear_strength: b.shear_strength,
-            bond_radius: b.bond_radius,
-            contact_radius_ratio: b.contact_radius_ratio,
-            t_bond: b.t_bond,
-            damping_ratio: b.damping_ratio,
-        }),
-    }
 }
 
 /// Rough size of a log with `frames` frames of the default layout (5 floats
@@ -345,7 +256,7 @@ fn record_inner(
     report: &mut RunReport,
     on_progress: &mut dyn FnMut(&World),
 ) -> anyhow::Result<RunOutcome> {
-    sink.scene(&scene_message(w, plan))?;
+    sink.scene(&scene_message(w, plan.end_time, plan.frame_interval))?;
     let dt = w.dt();
     let first_step = w.step;
     let total_steps = ((plan.end_time - w.time) / dt).round().max(0.0) as u64;

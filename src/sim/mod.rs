@@ -27,6 +27,7 @@ pub mod particles;
 mod partition;
 pub mod phase_times;
 pub mod reduce;
+pub mod scene_message;
 pub mod snapshot;
 pub mod team;
 pub mod timestep;

@@ -131,7 +131,7 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
         };
         match job {
             Job::Prepare { out: path, .. } => {
-                if let Err(e) = crate::start::read_checkpoint(path, None) {
+                if let Err(e) = crate::runs::start::read_checkpoint(path, None) {
                     out.missing.push(lack(format!(
                         "the packing does not read: {}",
                         crate::error_chain::describe(&e)

@@ -148,7 +148,7 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
         source,
     })?;
     if let Some(p) = &o.from {
-        crate::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
+        crate::runs::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
             path: p.display().to_string(),
             source: e.into(),
         })?;

@@ -6,7 +6,7 @@
 
 use super::row::{paper_angle, RunRow};
 use super::summary::ConditionSummary;
-use crate::plot::charts::{line_plot, Mark, Series};
+use crate::plot::charts::{line_plot, title, Mark, Series};
 use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};
 use crate::plot::{Axes, Rect};
 
@@ -36,16 +36,11 @@ pub fn angles_svg(summaries: &[ConditionSummary], rows: &[RunRow]) -> String {
         (-0.5, 3.5),
         (0.0, 90.0),
     );
-    let ts = TextStyle {
-        size: 14.0,
-        anchor: TextAnchor::Middle,
-        ..Default::default()
-    };
-    doc.text(
+    title(
+        &mut doc,
         left + w / 2.0,
         25.0,
         "Slip angle at formation, every packing with a face slip, against the paper",
-        &ts,
     );
     let n = summaries.len().max(1) as f64;
     let red = Color(220, 30, 30);

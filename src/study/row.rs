@@ -109,6 +109,26 @@ pub struct RunRow {
 }
 
 impl RunRow {
+    /// A complete soil run for tests: a face slip at `angle_deg`, else a punching.
+    #[cfg(test)]
+    pub(crate) fn test_run(
+        seed: u64,
+        position: &str,
+        duration_s: f64,
+        angle_deg: Option<f64>,
+    ) -> RunRow {
+        let mut r = RunRow::new("soil", Some(seed), position, 0.0, duration_s);
+        r.run_status = "complete".into();
+        let class = if angle_deg.is_some() {
+            "face slip"
+        } else {
+            "punching"
+        };
+        r.class = Some(class.into());
+        r.angle_deg = angle_deg;
+        r
+    }
+
     /// An empty row before any stage ran.
     pub fn new(
         condition: &str,

@@ -136,7 +136,7 @@ pub fn ensure_packing_of(
     seed: u64,
     geometry: crate::runs::prepare::PackingGeometry,
 ) -> anyhow::Result<()> {
-    if path.exists() && crate::start::read_checkpoint(path, None).is_ok() {
+    if path.exists() && crate::runs::start::read_checkpoint(path, None).is_ok() {
         return Ok(());
     }
     if let Some(dir) = path.parent() {
@@ -163,7 +163,7 @@ pub fn unloaded_world(
     scale_stiffness: bool,
     dt_fraction: f64,
 ) -> anyhow::Result<World> {
-    let ck = crate::start::read_checkpoint(packed, None)?;
+    let ck = crate::runs::start::read_checkpoint(packed, None)?;
     let mut raw: RawScene = crate::config::parse_toml(
         &ck.scene_toml,
         &format!("{} (checkpoint scene)", packed.display()),

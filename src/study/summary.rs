@@ -591,17 +591,7 @@ mod tests {
     use super::*;
 
     fn row(seed: u64, pos: &str, angle: Option<f64>) -> RunRow {
-        let mut r = RunRow::new("soil", Some(seed), pos, 0.0, 0.3);
-        r.run_status = "complete".into();
-        r.class = Some(
-            if angle.is_some() {
-                "face slip"
-            } else {
-                "punching"
-            }
-            .into(),
-        );
-        r.angle_deg = angle;
+        let mut r = RunRow::test_run(seed, pos, 0.3, angle);
         r.formed_s = angle.map(|_| 0.1);
         r
     }

@@ -11,6 +11,7 @@ use super::row::to_csv;
 use super::sweep::{Sweep, SweepRow};
 use super::sweep_stats::{Kind, LevelSummary, LevelTable, PackingOrder, StatRow};
 use super::StudyError;
+use crate::plot::charts::title;
 use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};
 use crate::plot::{Axes, Rect};
 use std::path::Path;
@@ -295,16 +296,11 @@ pub fn scatter_svg(t: &LevelTable) -> String {
         (-0.5, n as f64 - 0.5),
         (0.0, 1.1 * max),
     );
-    let ts = TextStyle {
-        size: 14.0,
-        anchor: TextAnchor::Middle,
-        ..Default::default()
-    };
-    doc.text(
+    title(
+        &mut doc,
         left + w / 2.0,
         25.0,
         "Between-packing sd of the slip angle, per position and level",
-        &ts,
     );
     let positions = ["A", "B", "C", "D"];
     for (k, l) in t.levels.iter().enumerate() {
@@ -380,16 +376,11 @@ pub fn pareto_svg(t: &LevelTable) -> String {
         (x0, x1),
         (y0 - pad, y1 + pad),
     );
-    let ts = TextStyle {
-        size: 14.0,
-        anchor: TextAnchor::Middle,
-        ..Default::default()
-    };
-    doc.text(
+    title(
+        &mut doc,
         left + w / 2.0,
         25.0,
         "Wall time against the change of A − C from the reference (95 %)",
-        &ts,
     );
     doc.line(
         left,

@@ -322,9 +322,9 @@ pub struct PackingOrder {
 
 /// [`PackingOrder`] of a packed log, `None` if it does not read.
 pub fn order_of(path: &std::path::Path, seed: u64) -> Option<PackingOrder> {
-    let ck = crate::start::read_checkpoint(path, None).ok()?;
+    let ck = crate::runs::start::read_checkpoint(path, None).ok()?;
     let raw: crate::config::RawScene = crate::config::parse_toml(&ck.scene_toml, "packing").ok()?;
-    let r = crate::start::list_radii(&raw, ck.x.len());
+    let r = crate::runs::start::list_radii(&raw, ck.x.len());
     if r.is_empty() {
         return None;
     }
@@ -377,17 +377,7 @@ mod tests {
     }
 
     fn row(level: &str, seed: u64, p: &str, angle: Option<f64>) -> SweepRow {
-        let mut r = RunRow::new("soil", Some(seed), p, 0.0, 0.5);
-        r.run_status = "complete".into();
-        r.class = Some(
-            if angle.is_some() {
-                "face slip"
-            } else {
-                "punching"
-            }
-            .into(),
-        );
-        r.angle_deg = angle;
+        let r = RunRow::test_run(seed, p, 0.5, angle);
         SweepRow {
             level: level.into(),
             factor: level.into(),

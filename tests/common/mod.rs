@@ -73,7 +73,7 @@ pub fn state_bits(w: &World) -> Vec<u64> {
 /// crest at B, moving down at `speed_m_s` (m/s), restored with `opts`.
 pub fn packed_slope_under_plate(speed_m_s: f64, opts: slope::sim::WorldOptions) -> World {
     use slope::config::{parse_toml, Scene};
-    use slope::start::read_checkpoint;
+    use slope::runs::start::read_checkpoint;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("recordings/paper-packed/packed.mcap");
     let ck = read_checkpoint(&path, None).unwrap();
