@@ -205,8 +205,9 @@ fn random_fill(
     }
     let nx = ((x1 - x0) / cell).ceil().max(1.0) as usize;
     let ny = ((y1 - y0) / cell).ceil().max(1.0) as usize;
+    // A grid that grows as grains are placed (geom::grid::Bins is built once
+    // from a finished set of points).
     let mut grid: Vec<Vec<usize>> = vec![Vec::new(); nx * ny];
-    let start = out.len();
     let mut placed = 0;
     let max_tries = 1000 * count.max(1);
     let mut tries = 0;
@@ -247,6 +248,5 @@ fn random_fill(
             placed += 1;
         }
     }
-    let _ = start;
     Ok(())
 }
