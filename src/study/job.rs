@@ -326,7 +326,8 @@ fn h0_levels(log: &Log, at: f64) -> anyhow::Result<(Option<usize>, Option<usize>
     Ok((Some(count(NodeRule::All)?), Some(count(NodeRule::Loaded)?)))
 }
 
-/// Runs one job: records (unless its log is already complete), reads the
+/// Runs one job: records its log (a study skips a job whose row and log are
+/// already there; this records again), reads the
 /// kinematics and the topology, and writes `row.json`. A stage that fails is
 /// noted in the row; the row is always written.
 pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
