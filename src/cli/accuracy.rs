@@ -4,7 +4,7 @@
 use crate::accuracy::{self, AccuracyOptions};
 use std::path::PathBuf;
 
-/// `slope-sim study accuracy` options.
+/// `slope-sim study trajectory` options.
 #[derive(Debug, Clone, clap::Args)]
 pub struct AccuracyArgs {
     /// Packed slope to load (from `slope-sim prepare`).
