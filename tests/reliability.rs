@@ -529,8 +529,10 @@ fn sigterm_leaves_a_log_that_resumes_to_the_frames_of_a_straight_run() {
 
 /// The acceptance run of issue 23 on the paper slope at B: SIGTERM at 5 s of
 /// wall time, resume to the planned end, compare with a straight run frame
-/// for frame. About a minute of CPU: `cargo test --release --test
-/// reliability -- --ignored sigterm_at_5s`.
+/// for frame. 0.2 s of loading take about 17 s on a quiet core, so the signal
+/// lands mid-run on any machine up to three times faster. About a minute of
+/// CPU, so `.ci/run` runs it apart: `cargo test --release --test reliability
+/// -- --ignored sigterm_at_5s`.
 #[test]
 #[ignore = "a minute of CPU on the paper slope"]
 fn sigterm_at_5s_on_the_paper_slope_resumes_to_a_straight_run() {
@@ -540,7 +542,7 @@ fn sigterm_at_5s_on_the_paper_slope_resumes_to_a_straight_run() {
         let mut c = sim();
         c.args(["record", "--from"])
             .arg(&packed)
-            .args(["--load-position", "B", "--duration", "20ms", "-q", "--out"])
+            .args(["--load-position", "B", "--duration", "200ms", "-q", "--out"])
             .arg(out);
         c
     };
@@ -558,8 +560,8 @@ fn sigterm_at_5s_on_the_paper_slope_resumes_to_a_straight_run() {
         String::from_utf8_lossy(&out.stderr)
     );
     let (_, t_cut) = Log::open(&cut).unwrap().time_range_s();
-    eprintln!("cut at t = {t_cut} s of 0.02 s");
-    assert!(t_cut < 0.02);
+    eprintln!("cut at t = {t_cut} s of 0.2 s");
+    assert!(t_cut < 0.2);
     let rest = dir.path().join("rest.mcap");
     let (code, text) = resume(&cut, "end", &rest);
     assert_eq!(code, Some(0), "{text}");
