@@ -370,7 +370,9 @@ pub mod paper {
             LOADING_DT_FRACTION
         }
 
-        /// Applies the condition to a paper scene: bonds and damping.
+        /// Applies the condition to a paper scene: bonds, damping and the
+        /// loading step (a fraction of the limits that the resolved scene
+        /// then gives).
         pub fn apply(self, raw: &mut crate::config::raw::RawScene) {
             if let Some(b) = raw.bonds.as_mut() {
                 b.normal_strength *= self.strength_scale();
@@ -379,6 +381,8 @@ pub mod paper {
                 b.shear_stiffness *= self.stiffness_scale();
             }
             raw.run.local_damping = self.local_damping();
+            raw.run.dt = None;
+            raw.run.dt_fraction = Some(self.dt_fraction());
         }
     }
 

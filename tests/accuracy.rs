@@ -9,7 +9,7 @@ fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
     let _ = std::fs::remove_dir_all(&out);
     let args = AccuracyOptions {
         from: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("recordings/paper-packed/packed.mcap"),
-        load_position: "B".into(),
+        load_x_m: slope::presets::paper::load_position("B").unwrap(),
         duration: "5ms".into(),
         finest: 0.1,
         out: out.clone(),
@@ -63,7 +63,7 @@ fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
 fn unknown_variant_names_the_known_ones() {
     let args = AccuracyOptions {
         from: PathBuf::from("recordings/paper-packed/packed.mcap"),
-        load_position: "B".into(),
+        load_x_m: slope::presets::paper::load_position("B").unwrap(),
         duration: "1ms".into(),
         finest: 0.05,
         out: std::env::temp_dir().join("slope-accuracy-unknown"),

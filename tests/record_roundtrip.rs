@@ -450,7 +450,7 @@ impl Sink for Tee<'_> {
 #[test]
 fn a_real_bonded_run_reads_back_frame_by_frame() {
     use slope::runs::record::{record, RecordPlan};
-    use slope::runs::start::{start_world, Source};
+    use slope::runs::start::{start_world, RunSetup, Source};
     use slope::sim::WorldOptions;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let src = Source {
@@ -460,7 +460,12 @@ fn a_real_bonded_run_reads_back_frame_by_frame() {
         at: None,
     };
     // The committed packing's first bond breaks at B at 12.7 ms.
-    let mut w = start_world(&src, Some("B"), Some(0.016), WorldOptions::default(), false).unwrap();
+    let setup = RunSetup {
+        load_x_m: slope::presets::paper::load_position("B"),
+        duration_s: Some(0.016),
+        ..RunSetup::default()
+    };
+    let mut w = start_world(&src, &setup, WorldOptions::default(), false).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let (lean_path, full_path) = (dir.path().join("lean.mcap"), dir.path().join("full.mcap"));
     let lean_opts = McapOptions::default();

@@ -18,10 +18,10 @@ use crate::analysis::network::{self, ForceThreshold, Links, NetworkOptions, Node
 use crate::analysis::region::Region;
 use crate::kinematics::pipeline::{self, KinematicsOptions};
 use crate::presets::paper;
-use crate::record::{McapOptions, McapSink, Topic};
+use crate::record::{McapOptions, Topic};
 use crate::replay::{Log, Window};
-use crate::runs::record::{self as run, RecordPlan};
-use crate::runs::start::{start_world_edited, LoadCase, Source};
+use crate::runs::recording::{record_run, Hooks, RecordingOptions, Start};
+use crate::runs::start::{RunSetup, Source};
 use crate::sim::WorldOptions;
 use crate::units::parse_time;
 use anyhow::Context;
@@ -36,8 +36,8 @@ use variant::{Defaults, Variant};
 pub struct AccuracyOptions {
     /// Packed slope to load (from `slope-sim prepare`).
     pub from: PathBuf,
-    /// Plate position: A, B, C, D or an x such as -62.5mm.
-    pub load_position: String,
+    /// Plate centre x, m.
+    pub load_x_m: f64,
     /// Simulated time of each run.
     pub duration: String,
     /// dt fraction of the reference run (the finest step).
@@ -166,15 +166,12 @@ pub fn run(a: &AccuracyOptions) -> anyhow::Result<Vec<Row>> {
     Ok(rows)
 }
 
-/// E* of the soil-soil contact of the packed slope.
+/// E* of the soil-soil contact of the packed slope, Pa.
 fn hertz_e_star(a: &AccuracyOptions) -> anyhow::Result<f64> {
-    let w = build_world(
-        a,
-        &Variant::DtFraction(a.finest),
-        &Defaults::default(),
-        1e-3,
-    )?;
-    Ok(w.scene.pairs.get(0, 0).e_star)
+    let ck = crate::runs::start::read_checkpoint(&a.from, None)?;
+    let raw = crate::config::parse_toml(&ck.scene_toml, &a.from.display().to_string())?;
+    let scene = crate::config::Scene::resolve(raw)?;
+    Ok(scene.pairs.get(0, 0).e_star)
 }
 
 fn source(a: &AccuracyOptions) -> Source {
@@ -184,34 +181,6 @@ fn source(a: &AccuracyOptions) -> Source {
         from: Some(a.from.clone()),
         at: None,
     }
-}
-
-fn build_world(
-    a: &AccuracyOptions,
-    v: &Variant,
-    d: &Defaults,
-    duration: f64,
-) -> anyhow::Result<crate::sim::World> {
-    let opts = WorldOptions {
-        threads: v.threads(d),
-        ..WorldOptions::default()
-    };
-    let dd = *d;
-    let vv = v.clone();
-    let mut w = start_world_edited(
-        &source(a),
-        LoadCase {
-            position: Some(&a.load_position),
-            plate: crate::presets::paper::PlateShape::PAPER,
-            condition: crate::presets::paper::Condition::Literal,
-        },
-        Some(duration),
-        opts,
-        false,
-        &move |raw| vv.edit_scene(raw, &dd),
-    )?;
-    w.set_dt_fraction(v.dt_fraction(d), false)?;
-    Ok(w)
 }
 
 /// Record one variant (or reuse its log) and read back what the study compares.
@@ -243,24 +212,45 @@ fn run_one(
         };
         return Ok(m);
     }
-    let mut w = build_world(a, v, d, duration)?;
-    let mut sink = McapSink::create(&log_path, McapOptions::default())?;
-    let plan = RecordPlan {
-        end_time: w.time + duration,
-        frame_interval: v.frame_interval(d),
-        dense_start: None,
-        checkpoint_every: None,
-        progress: false,
-    };
-    let stop = AtomicBool::new(false);
+    let dd = *d;
+    let vv = v.clone();
+    let edit = move |raw: &mut crate::config::RawScene| vv.edit_scene(raw, &dd);
+    let src = source(a);
     let t0 = std::time::Instant::now();
-    let (steps, outcome) = match run::record(&mut w, &mut sink, &plan, &stop) {
-        Ok(r) => (r.steps, "complete".to_string()),
-        // The log is finished up to the failure; score what it holds.
-        Err(e) => (
-            w.step,
-            format!("stopped: {}", crate::error_chain::describe(&e)),
-        ),
+    let recorded = record_run(
+        RecordingOptions {
+            start: Start::Source(
+                &src,
+                RunSetup {
+                    load_x_m: Some(a.load_x_m),
+                    condition: paper::Condition::Literal,
+                    dt_fraction: Some(v.dt_fraction(d)),
+                    duration_s: Some(duration),
+                    frame_interval_s: Some(v.frame_interval(d)),
+                    model_edit: Some(&edit),
+                    ..RunSetup::default()
+                },
+            ),
+            world: WorldOptions {
+                threads: v.threads(d),
+                ..WorldOptions::default()
+            },
+            until: None,
+            dense_start: None,
+            checkpoint_every: None,
+            out: log_path.clone(),
+            log: McapOptions::default(),
+            progress: false,
+            phase_timing: false,
+        },
+        Hooks::default(),
+        &AtomicBool::new(false),
+    )?;
+    // A failed run's log is finished up to the failure; score what it holds.
+    let steps = recorded.report.steps;
+    let outcome = match &recorded.error {
+        None => "complete".to_string(),
+        Some(e) => format!("stopped: {}", crate::error_chain::describe(e)),
     };
     let wall_s = t0.elapsed().as_secs_f64();
     let mut m = read_back(&log_path, &kin_dir, smooth)?;

@@ -102,12 +102,12 @@ pub fn write(out: &Path, a: &AccuracyOptions, rows: &[Row]) -> anyhow::Result<()
 
     let (dt, skin) = recommend(rows);
     let mut md = format!(
-        "Accuracy study: `slope-sim study accuracy --from {} --load-position {} --duration {} --finest {}`.\n\
+        "Trajectory study: `slope-sim study trajectory --from {} --load-position {}mm --duration {} --finest {}`.\n\
          Reference: the first row (finest dt). Errors are against it (relative L2; E's y-velocity smoothed over {} and raw); the integrator is velocity Verlet (the only one).\n\n\
          | knob | value | wall (s) | E vy err (smoothed) | E vy err (raw) | plate F err | plate F err before 1st break | breaks | break shift (ms) | slip (°) | H1 bottleneck | outcome |\n\
          |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
         a.from.display(),
-        a.load_position,
+        a.load_x_m * 1e3,
         a.duration,
         a.finest,
         a.smooth

@@ -42,10 +42,10 @@ pub struct AccuracyArgs {
 
 impl AccuracyArgs {
     /// The study's options.
-    pub fn options(&self) -> AccuracyOptions {
-        AccuracyOptions {
+    pub fn options(&self) -> anyhow::Result<AccuracyOptions> {
+        Ok(AccuracyOptions {
             from: self.from.clone(),
-            load_position: self.load_position.clone(),
+            load_x_m: super::sim::parse_load_position(&self.load_position)?,
             duration: self.duration.clone(),
             finest: self.finest,
             out: self.out.clone(),
@@ -53,13 +53,13 @@ impl AccuracyArgs {
             smooth: self.smooth.clone(),
             reuse: self.reuse,
             quiet: self.quiet,
-        }
+        })
     }
 }
 
 /// `slope-sim study trajectory`: runs the study, then prints its table.
 pub fn trajectory(a: &AccuracyArgs) -> anyhow::Result<()> {
-    accuracy::run(&a.options()).map(|rows| {
+    accuracy::run(&a.options()?).map(|rows| {
         if let Ok(md) = std::fs::read_to_string(a.out.join("accuracy.md")) {
             print!("{md}");
         }

@@ -117,11 +117,12 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<ExitCode> {
                 .map(|e| format!(": {e}"))
                 .unwrap_or_default();
             println!(
-                "  run       {}{err} ({} steps, {} s wall, slope {}, schema v{})",
+                "  run       {}{err} ({} steps, {} s wall, slope {}, commit {}, schema v{})",
                 get("status"),
                 get("steps"),
                 get("wall_time_s"),
                 get("code_version"),
+                get("commit"),
                 get("schema_version")
             );
         }

@@ -1,16 +1,16 @@
-//! The `slope-sim record` and `slope-sim prepare` commands: their arguments,
-//! overrides, the log sink, Ctrl-C, and a summary line; where a run starts is
-//! [`crate::runs::start`].
+//! The `slope-sim record` and `slope-sim prepare` commands: their arguments
+//! turned into the library's recording options, Ctrl-C, and the set-up and
+//! summary lines; the recording itself is [`crate::runs::recording`].
 
 use crate::presets::{paper, paper::Condition};
 use crate::record::{McapOptions, McapSink, Sink, Topic, TopicSet};
-use crate::replay::Log;
 use crate::runs::prepare::{self, PrepareOptions};
 use crate::runs::record::{self as run, RecordPlan};
-use crate::runs::start::{start_world_edited, LoadCase, Source};
-use crate::sim::WorldOptions;
+use crate::runs::recording::{self, Hooks, RecordingOptions, SinkLayer, Start, Until};
+use crate::runs::start::{RunSetup, Source};
+use crate::sim::{World, WorldOptions};
 use crate::units::{parse_length, parse_time};
-use anyhow::{bail, Context};
+use anyhow::bail;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -216,139 +216,17 @@ pub fn capped_threads(requested: usize) -> usize {
     requested
 }
 
-/// Refuses an output path that is one of the inputs (it would be truncated
-/// before it is read).
-fn refuse_overwriting_input(out: &std::path::Path, src: &SourceArgs) -> anyhow::Result<()> {
-    let Ok(out_abs) = out.canonicalize() else {
-        return Ok(()); // no such file yet
-    };
-    for input in [&src.from, &src.scene].into_iter().flatten() {
-        if input.canonicalize().is_ok_and(|i| i == out_abs) {
-            bail!(
-                "--out {} is the input of the run; give another output path (the input would be overwritten before it is read)",
-                out.display()
-            );
-        }
+/// `--load-position`: A, B, C, D or an x such as -62.5mm, in m.
+pub fn parse_load_position(text: &str) -> anyhow::Result<f64> {
+    if let Some(x) = paper::load_position(text) {
+        return Ok(x);
     }
-    Ok(())
+    parse_length(text).map_err(|e| anyhow::anyhow!("--load-position: {e}; or one of A, B, C, D"))
 }
 
-/// Free bytes on the filesystem that holds `path` (`None` if unknown).
-fn free_bytes(path: &std::path::Path) -> Option<u64> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => std::path::Path::new("."),
-    };
-    let c = std::ffi::CString::new(dir.as_os_str().as_encoded_bytes()).ok()?;
-    let mut st = std::mem::MaybeUninit::<libc::statvfs>::uninit();
-    // SAFETY: `c` is a valid NUL-terminated path and `st` a writable statvfs.
-    let rc = unsafe { libc::statvfs(c.as_ptr(), st.as_mut_ptr()) };
-    if rc != 0 {
-        return None;
-    }
-    // SAFETY: statvfs returned 0, so it filled `st`.
-    let st = unsafe { st.assume_init() };
-    // The field types differ between platforms (u32 on some).
-    #[allow(clippy::unnecessary_cast)]
-    let (blocks, size) = (st.f_bavail as u64, st.f_frsize as u64);
-    Some(blocks.saturating_mul(size))
-}
-
-/// The run's end time for `--until T|end` on a `--from` log, and the frame
-/// grid (origin, interval) of that log.
-fn until_plan(from: &std::path::Path, until: &str) -> anyhow::Result<(f64, f64, f64)> {
-    let log = Log::open(from).with_context(|| format!("cannot resume from {}", from.display()))?;
-    let s = log.scene();
-    let end = if until == "end" {
-        s.duration
-    } else {
-        parse_time(until).map_err(|e| anyhow::anyhow!("--until: {e}, or `end`"))?
-    };
-    Ok((end, s.start_time, s.frame_interval))
-}
-
-/// `slope-sim record`; the exit code is 128 + the signal when a signal stopped the run.
-pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
-    // First: a signal during the set-up then stops the run at its start.
-    let interrupt = crate::signals::install();
-    args.viz.check()?;
-    let topics: TopicSet = args
-        .topics
-        .parse()
-        .map_err(|e| anyhow::anyhow!("--topics: {e}"))?;
-    let frame_interval = match args.frame_interval.as_deref() {
-        None => None,
-        Some("step") => Some(0.0),
-        Some(t) => Some(positive_time("--frame-interval", t)?),
-    };
-    let duration = args
-        .duration
-        .as_deref()
-        .map(|t| positive_time("--duration", t))
-        .transpose()?;
-    let checkpoint_every = args
-        .checkpoint_every
-        .as_deref()
-        .map(|t| positive_time("--checkpoint-every", t))
-        .transpose()?;
-    refuse_overwriting_input(&args.out, &args.source)?;
-    let until = match (&args.until, &args.source.from) {
-        (Some(u), Some(from)) => Some(until_plan(from, u)?),
-        _ => None,
-    };
-    let opts = WorldOptions {
-        threads: capped_threads(args.threads),
-        force_dt: args.force,
-        contact_events: args.contact_events && topics.contains(Topic::Events),
-        ..WorldOptions::default()
-    };
-    let mut w = start_world_edited(
-        &args.source.to_source(),
-        LoadCase {
-            position: args.load_position.as_deref(),
-            plate: paper::PlateShape::PAPER,
-            condition: args.condition,
-        },
-        duration,
-        opts,
-        !args.quiet,
-        &|_| {},
-    )?;
-    if w.p.is_empty() {
-        bail!("the scene has no particles: nothing to simulate; add a [[particles]] group");
-    }
-    if w.p.len() == 1 {
-        eprintln!("note: the scene has one particle, so there are no particle contacts (walls and the plate still act)");
-    }
-    if let Some(a) = args.local_damping {
-        w.set_local_damping(a)
-            .map_err(|e| anyhow::anyhow!("--local-damping: {e}"))?;
-    }
-    if let Some(z) = args.bond_damping {
-        w.set_bond_damping(z)
-            .map_err(|e| anyhow::anyhow!("--bond-damping: {e}"))?;
-    }
-    if let Some(f) = args.dt_fraction {
-        w.set_dt_fraction(f, args.force)
-            .map_err(|e| anyhow::anyhow!("--dt-fraction: {e}"))?;
-    }
-    let (end_time, frame_origin, frame_interval) = match until {
-        Some((end, origin, log_interval)) => {
-            if end <= w.time {
-                bail!(
-                    "--until {}: the checkpoint is already at t = {:.6} s; give a later time",
-                    args.until.as_deref().unwrap_or(""),
-                    w.time
-                );
-            }
-            (end, origin, frame_interval.unwrap_or(log_interval))
-        }
-        None => (
-            w.time + duration.unwrap_or(w.scene.run.duration),
-            w.time,
-            frame_interval.unwrap_or(w.scene.run.frame_interval),
-        ),
-    };
+/// The run's set-up line: particles, bonds, damping and the time step with
+/// the limits it is a fraction of.
+fn print_setup(w: &World, plan: &RecordPlan, out: &std::path::Path, log: &McapOptions) {
     let l = w.limits;
     let mut damping = String::new();
     if w.scene.run.local_damping > 0.0 {
@@ -356,6 +234,9 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
     }
     if let Some(b) = w.scene.bonds.filter(|b| b.damping_ratio > 0.0) {
         damping += &format!(", bond damping ratio {}", b.damping_ratio);
+    }
+    if w.p.len() == 1 {
+        eprintln!("note: the scene has one particle, so there are no particle contacts (walls and the plate still act)");
     }
     eprintln!(
         "scene `{}`: {} particles, {} bonds{damping}, dt = {:.4e} s ({:.3} of the critical step {:.4e} s; Rayleigh {:.4e} s, bond {:.4e} s{}), t = {:.4} → {:.4} s",
@@ -373,83 +254,125 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
             String::new()
         },
         w.time,
-        end_time
+        plan.end_time
     );
-    let mopts = McapOptions {
+    let frames = recording::planned_frames(w, plan);
+    let estimate = run::estimate_bytes(w, 1, &log.topics) as f64 * frames;
+    eprintln!(
+        "recording {} frames to {} (about {:.0} MB)",
+        frames as u64,
+        out.display(),
+        estimate / 1e6
+    );
+}
+
+/// The viewer topics (`--viz-every`, `--live`) layered over the log.
+impl SinkLayer for super::viz::RecordVizArgs {
+    fn wrap<'a>(&self, log: &'a mut McapSink) -> anyhow::Result<Box<dyn Sink + 'a>> {
+        Ok(Box::new(self.sink(log)?))
+    }
+}
+
+/// `slope-sim record`; the exit code is 128 + the signal when a signal stopped the run.
+pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
+    // First: a signal during the set-up then stops the run at its start.
+    let interrupt = crate::signals::install();
+    args.viz.check()?;
+    let topics: TopicSet = args
+        .topics
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--topics: {e}"))?;
+    let frame_interval_s = match args.frame_interval.as_deref() {
+        None => None,
+        Some("step") => Some(0.0),
+        Some(t) => Some(positive_time("--frame-interval", t)?),
+    };
+    let duration_s = args
+        .duration
+        .as_deref()
+        .map(|t| positive_time("--duration", t))
+        .transpose()?;
+    let checkpoint_every = args
+        .checkpoint_every
+        .as_deref()
+        .map(|t| positive_time("--checkpoint-every", t))
+        .transpose()?;
+    let until = args.until.as_deref().map(Until::parse).transpose()?;
+    let load_x_m = args
+        .load_position
+        .as_deref()
+        .map(parse_load_position)
+        .transpose()?;
+    let source = args.source.to_source();
+    let log = McapOptions {
         topics,
         full_frames: args.full_frames,
         ..args.encoding.apply(McapOptions::default())
     };
-    let span = end_time - w.time;
-    let frames = if frame_interval > 0.0 {
-        span / frame_interval + 1.0
-    } else {
-        span / w.dt() + 1.0
-    };
-    let estimate = run::estimate_bytes(&w, 1, &topics) as f64 * frames;
-    if let Some(free) = free_bytes(&args.out) {
-        if estimate > free as f64 {
-            bail!(
-                "the log would need about {:.3e} MB ({frames:.3e} frames over {span} s of simulated time), but only {:.0} MB are free for {}; shorten --duration, raise --frame-interval or record fewer --topics",
-                estimate / 1e6,
-                free as f64 / 1e6,
-                args.out.display()
-            );
-        }
-    }
-    let mut sink = McapSink::create(&args.out, mopts)?;
-    eprintln!(
-        "recording {} frames to {} (about {:.0} MB)",
-        frames as u64,
-        args.out.display(),
-        estimate / 1e6
-    );
-    let plan = RecordPlan {
-        end_time,
-        frame_interval,
+    let mut on_start = |w: &World, plan: &RecordPlan| print_setup(w, plan, &args.out, &log);
+    let options = RecordingOptions {
+        start: Start::Source(
+            &source,
+            RunSetup {
+                load_x_m,
+                condition: args.condition,
+                dt_fraction: args.dt_fraction,
+                local_damping: args.local_damping,
+                bond_damping: args.bond_damping,
+                duration_s,
+                frame_interval_s,
+                ..RunSetup::default()
+            },
+        ),
+        world: WorldOptions {
+            threads: capped_threads(args.threads),
+            force_dt: args.force,
+            contact_events: args.contact_events && topics.contains(Topic::Events),
+            ..WorldOptions::default()
+        },
+        phase_timing: args.phases,
+        until,
         dense_start: None,
         checkpoint_every,
+        out: args.out.clone(),
+        log: log.clone(),
         progress: !args.quiet,
     };
-    let mut viz = args.viz.sink(&mut sink)?;
-    w.set_phase_timing(args.phases);
-    let report = run::record_on_grid(
-        &mut w,
-        &mut viz as &mut dyn Sink,
-        &plan,
-        frame_origin,
+    let recorded = recording::record_run(
+        options,
+        Hooks {
+            layer: Some(&args.viz),
+            on_start: Some(&mut on_start),
+            on_progress: None,
+        },
         interrupt.flag(),
-    );
-    if let (Some(p), Ok(r)) = (w.phase_times(), &report) {
+    )?;
+    let (w, r) = recorded.into_result(|| format!("the run stopped; {} holds everything recorded up to the failure (status `failed` in its metadata)", args.out.display()))?;
+    if let Some(p) = w.phase_times() {
         print_run_phases(p, w.threads(), r.wall_s);
     }
-    match report {
-        Ok(r) => {
+    eprintln!(
+        "{}: {} steps in {:.1} s ({:.2} M particle-steps/s), {} frames, {} events, {} bonds broken, {:.1} MB → {}",
+        r.outcome.as_str(),
+        r.steps,
+        r.wall_s,
+        r.steps as f64 * w.p.len() as f64 / r.wall_s.max(1e-9) / 1e6,
+        r.frames,
+        r.events,
+        r.bonds_broken,
+        r.bytes as f64 / 1e6,
+        args.out.display()
+    );
+    match interrupt.exit_code() {
+        Some(code) if r.outcome == crate::record::RunOutcome::Interrupted => {
             eprintln!(
-                "{}: {} steps in {:.1} s ({:.2} M particle-steps/s), {} frames, {} events, {} bonds broken, {:.1} MB → {}",
-                r.outcome.as_str(),
-                r.steps,
-                r.wall_s,
-                r.steps as f64 * w.p.len() as f64 / r.wall_s.max(1e-9) / 1e6,
-                r.frames,
-                r.events,
-                r.bonds_broken,
-                r.bytes as f64 / 1e6,
+                "stopped by signal {}: resume with `slope-sim record --from {} --until end --out NEXT.mcap`",
+                interrupt.signal().unwrap_or(0),
                 args.out.display()
             );
-            match interrupt.exit_code() {
-                Some(code) if r.outcome == crate::record::RunOutcome::Interrupted => {
-                    eprintln!(
-                        "stopped by signal {}: resume with `slope-sim record --from {} --until end --out NEXT.mcap`",
-                        interrupt.signal().unwrap_or(0),
-                        args.out.display()
-                    );
-                    Ok(std::process::ExitCode::from(code))
-                }
-                _ => Ok(std::process::ExitCode::SUCCESS),
-            }
+            Ok(std::process::ExitCode::from(code))
         }
-        Err(e) => Err(e.context(format!("the run stopped; {} holds everything recorded up to the failure (status `failed` in its metadata)", args.out.display()))),
+        _ => Ok(std::process::ExitCode::SUCCESS),
     }
 }
 

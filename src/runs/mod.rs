@@ -1,8 +1,10 @@
 //! Making logs: where a run starts, from a scene file, a preset or a log's
-//! checkpoint ([`start`]); the recording loop that streams a run into a log
-//! ([`record`]); and the paper slope's preparation into a packed log
-//! ([`prepare`]).
+//! checkpoint, and what it changes in its scene ([`start`]); the one entry
+//! point that records a run ([`recording`]); the recording loop that streams
+//! a run into a log ([`record`]); and the paper slope's preparation into a
+//! packed log ([`prepare`]).
 
 pub mod prepare;
 pub mod record;
+pub mod recording;
 pub mod start;

@@ -364,19 +364,29 @@ pub struct Packed {
 /// Prepares the paper's slope and writes it to `out` as a packed log: the
 /// scene, one frame and the checkpoint every load position starts from.
 pub fn write_packed(opts: &PrepareOptions, out: &std::path::Path) -> anyhow::Result<Packed> {
-    use crate::record::{McapOptions, McapSink, Sink};
+    use crate::runs::recording::{record_run, Hooks, RecordingOptions, Start};
     let prep = prepare_paper(opts)?;
-    let mut w = prep.world;
-    let mut sink = McapSink::create(out, McapOptions::default())?;
-    let plan = crate::runs::record::RecordPlan {
-        end_time: 0.0,
-        frame_interval: 0.0,
-        dense_start: None,
-        checkpoint_every: None,
-        progress: false,
-    };
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let r = crate::runs::record::record(&mut w, &mut sink as &mut dyn Sink, &plan, &stop)?;
+    let recorded = record_run(
+        RecordingOptions {
+            // The scene, one frame and the checkpoint.
+            start: Start::World {
+                world: Box::new(prep.world),
+                duration_s: 0.0,
+                frame_interval_s: 0.0,
+            },
+            world: crate::sim::WorldOptions::default(), // the world is built
+            until: None,
+            dense_start: None,
+            checkpoint_every: None,
+            out: out.to_path_buf(),
+            log: crate::record::McapOptions::default(),
+            progress: false,
+            phase_timing: false,
+        },
+        Hooks::default(),
+        &std::sync::atomic::AtomicBool::new(false),
+    )?;
+    let (w, r) = recorded.into_result(|| format!("cannot write {}", out.display()))?;
     Ok(Packed {
         particles: w.p.len(),
         bonds: w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),

@@ -160,7 +160,9 @@ fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::Re
 }
 
 /// Step `w` to `plan.end_time`, recording into `sink`. The sink is always
-/// finished, also when the run fails or `stop` is raised (Ctrl-C).
+/// finished, also when the run fails or `stop` is raised (Ctrl-C). The
+/// library records through [`super::recording::record_run`]; this is the
+/// loop alone, for tests and benches that bring their own world and sink.
 pub fn record(
     w: &mut World,
     sink: &mut dyn Sink,
@@ -170,21 +172,7 @@ pub fn record(
     record_with_progress(w, sink, plan, stop, &mut |_| {})
 }
 
-/// [`record`] whose frames fall on the grid `grid_origin + k * plan.frame_interval`
-/// instead of one that starts at the world's time: a run resumed from a
-/// checkpoint taken between frames goes on with the frames of the original run.
-pub fn record_on_grid(
-    w: &mut World,
-    sink: &mut dyn Sink,
-    plan: &RecordPlan,
-    grid_origin: f64,
-    stop: &AtomicBool,
-) -> anyhow::Result<RunReport> {
-    record_and_finish(w, sink, plan, Some(grid_origin), stop, &mut |_| {})
-}
-
-/// [`record`] that also calls `on_progress` with the world every 512 steps,
-/// for a caller that draws its own progress display (`slope-sim study`).
+/// [`record`] that also calls `on_progress` with the world every 512 steps.
 pub fn record_with_progress(
     w: &mut World,
     sink: &mut dyn Sink,
@@ -192,17 +180,25 @@ pub fn record_with_progress(
     stop: &AtomicBool,
     on_progress: &mut dyn FnMut(&World),
 ) -> anyhow::Result<RunReport> {
-    record_and_finish(w, sink, plan, None, stop, on_progress)
+    match record_from(w, sink, plan, None, stop, on_progress) {
+        (report, None) => Ok(report),
+        (_, Some(e)) => Err(e),
+    }
 }
 
-fn record_and_finish(
+/// The recording loop: frames on the grid `grid_origin + k *
+/// plan.frame_interval` when given (a run resumed from a checkpoint taken
+/// between frames goes on with the frames of the original run), else on
+/// one that starts at the world's time. Returns what it did and, for a run
+/// that failed, why; the sink is finished either way.
+pub fn record_from(
     w: &mut World,
     sink: &mut dyn Sink,
     plan: &RecordPlan,
     grid_origin: Option<f64>,
     stop: &AtomicBool,
     on_progress: &mut dyn FnMut(&World),
-) -> anyhow::Result<RunReport> {
+) -> (RunReport, Option<anyhow::Error>) {
     let t0 = Instant::now();
     let start_step = w.step;
     let broken0 = w.bonds.as_ref().map(|b| b.broken).unwrap_or(0);
@@ -227,12 +223,7 @@ fn record_and_finish(
     let mut status = RunStatus::new(outcome.clone());
     status.wall_time_s = report.wall_s;
     status.steps = report.steps;
-    status
-        .extra
-        .insert("threads".into(), w.threads().to_string());
-    status
-        .extra
-        .insert("end_time_s".into(), format!("{}", w.time));
+    status.extra.extend(provenance(w));
     // A failed step leaves the state at the step before; record it for a restart.
     if !matches!(outcome, RunOutcome::Failed(_)) && sink.wants(Topic::Checkpoint) {
         let _ = sink.checkpoint(&w.checkpoint());
@@ -240,11 +231,35 @@ fn record_and_finish(
     let finished = sink.finish(&status);
     report.bytes = sink.bytes_written();
     report.outcome = outcome;
-    match (result, finished) {
-        (Err(e), _) => Err(e),
-        (Ok(_), Err(e)) => Err(e.into()),
-        (Ok(_), Ok(())) => Ok(report),
-    }
+    let error = match (result, finished) {
+        (Err(e), _) => Some(e),
+        (Ok(_), Err(e)) => {
+            report.outcome = RunOutcome::Failed(e.to_string());
+            Some(e.into())
+        }
+        (Ok(_), Ok(())) => None,
+    };
+    (report, error)
+}
+
+/// What the run metadata says of how the run was made: the commit, the
+/// threads, where it ended, and the time-step limits it used, s.
+fn provenance(w: &World) -> Vec<(String, String)> {
+    let l = &w.limits;
+    let bond = if l.bond.is_finite() { l.bond } else { 0.0 };
+    [
+        ("commit", crate::build_info::GIT_COMMIT.to_string()),
+        ("threads", w.threads().to_string()),
+        ("end_time_s", format!("{}", w.time)),
+        ("dt_s", format!("{:e}", l.dt)),
+        ("dt_fraction", format!("{}", l.fraction())),
+        ("dt_rayleigh_s", format!("{:e}", l.rayleigh)),
+        ("dt_bond_s", format!("{bond:e}")),
+        ("dt_critical_s", format!("{:e}", l.critical)),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
 }
 
 fn record_inner(

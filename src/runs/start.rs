@@ -12,7 +12,7 @@ use crate::record::{pb, Topic};
 use crate::replay::{Log, Window};
 use crate::runs::prepare::{self, PrepareOptions};
 use crate::sim::{World, WorldOptions};
-use crate::units::{parse_length, parse_time};
+use crate::units::parse_time;
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 
@@ -107,62 +107,165 @@ pub fn list_radii(raw: &RawScene, n: usize) -> Vec<f64> {
     }
 }
 
-pub(crate) fn load_x(text: &str) -> anyhow::Result<f64> {
-    if let Some(x) = paper::load_position(text) {
-        return Ok(x);
-    }
-    parse_length(text).map_err(|e| anyhow::anyhow!("--load-position: {e}; or one of A, B, C, D"))
+/// What a run changes in the scene it starts from. Each field is applied
+/// once, to the raw scene, before it is resolved ([`RunSetup::apply`]), so
+/// the resolved scene, the limits computed from it and the log all say the
+/// same; nothing is patched afterwards.
+#[derive(Clone, Copy)]
+pub struct RunSetup<'a> {
+    /// Where the plate loads the paper slope: its centre x, m (`None`: the
+    /// scene's own plate; the `paper` preset then loads at B).
+    pub load_x_m: Option<f64>,
+    /// The plate's width and speed, with a load position.
+    pub plate: paper::PlateShape,
+    /// The condition of a loaded paper slope (with a load position, or the
+    /// `paper` preset): its bonds, local damping and time step.
+    pub condition: Condition,
+    /// dt as a fraction of the run's own stability limit (`None`: the
+    /// condition's with a load position, else the scene's).
+    pub dt_fraction: Option<f64>,
+    /// Cundall local damping alpha (`None`: the condition's or the scene's).
+    pub local_damping: Option<f64>,
+    /// Bond dashpot ratio (`None`: the scene's).
+    pub bond_damping: Option<f64>,
+    /// Simulated time to run, s (`None`: the scene's).
+    pub duration_s: Option<f64>,
+    /// Simulated time between frames, s, 0 = every step (`None`: the scene's).
+    pub frame_interval_s: Option<f64>,
+    /// A study's changes to the model (a sweep level, a trajectory knob),
+    /// applied after the condition and before the overrides above.
+    pub model_edit: Option<&'a dyn Fn(&mut RawScene)>,
 }
 
-/// Build the world the command starts from.
-pub fn start_world(
-    src: &Source,
-    load: Option<&str>,
-    duration: Option<f64>,
-    opts: WorldOptions,
-    progress: bool,
-) -> anyhow::Result<World> {
-    start_world_edited(
-        src,
-        LoadCase {
-            position: load,
+impl Default for RunSetup<'_> {
+    fn default() -> Self {
+        RunSetup {
+            load_x_m: None,
             plate: paper::PlateShape::PAPER,
             condition: Condition::Literal,
-        },
-        duration,
-        opts,
-        progress,
-        &|_| {},
-    )
+            dt_fraction: None,
+            local_damping: None,
+            bond_damping: None,
+            duration_s: None,
+            frame_interval_s: None,
+            model_edit: None,
+        }
+    }
 }
 
-/// What loads the paper scene: the plate's position (`None`: the scene's
-/// own plate), its shape, and the condition.
-#[derive(Debug, Clone, Copy)]
-pub struct LoadCase<'a> {
-    /// `--load-position`: A-D or an x.
-    pub position: Option<&'a str>,
-    /// The plate's width and speed.
-    pub plate: paper::PlateShape,
-    /// The condition applied with a position.
-    pub condition: Condition,
+impl std::fmt::Debug for RunSetup<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunSetup")
+            .field("load_x_m", &self.load_x_m)
+            .field("plate", &self.plate)
+            .field("condition", &self.condition)
+            .field("dt_fraction", &self.dt_fraction)
+            .field("local_damping", &self.local_damping)
+            .field("bond_damping", &self.bond_damping)
+            .field("duration_s", &self.duration_s)
+            .field("frame_interval_s", &self.frame_interval_s)
+            .field("model_edit", &self.model_edit.is_some())
+            .finish()
+    }
 }
 
-/// [`start_world`] with a last edit of the scene (from any source) before it
-/// is resolved (the accuracy study varies the skin and the normal law this way).
-pub fn start_world_edited(
+impl RunSetup<'_> {
+    /// Checks the overrides; the message names the flag and its range.
+    pub fn check(&self) -> anyhow::Result<()> {
+        if let Some(f) = self.dt_fraction {
+            if !(f.is_finite() && f > 0.0) {
+                bail!("--dt-fraction {f} must be a number > 0 (0.7 is the loading default; above 1 needs --force)");
+            }
+        }
+        if let Some(a) = self.local_damping {
+            if !(a.is_finite() && (0.0..1.0).contains(&a)) {
+                bail!("--local-damping {a} must be in [0, 1) (Cundall's alpha; PFC uses 0.7)");
+            }
+        }
+        if let Some(z) = self.bond_damping {
+            if !(z.is_finite() && (0.0..1.0).contains(&z)) {
+                bail!("--bond-damping {z} must be in [0, 1) (fraction of critical damping)");
+            }
+        }
+        for (flag, v) in [
+            ("--duration", self.duration_s),
+            ("--frame-interval", self.frame_interval_s),
+        ] {
+            if let Some(t) = v {
+                if !(t.is_finite() && t >= 0.0) || (flag == "--duration" && t == 0.0) {
+                    bail!("{flag} {t} s must be a finite time > 0");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Applies the setup to `raw`, whose particles are at `positions`
+    /// ((x, y, r), m): the plate and the condition (with a load position,
+    /// or `loaded`), the model edit, then each override.
+    pub fn apply(
+        &self,
+        raw: &mut RawScene,
+        positions: &[(f64, f64, f64)],
+        loaded: bool,
+    ) -> anyhow::Result<()> {
+        if let Some(x) = self.load_x_m {
+            raw.plate = Some(plate_for(positions, x, self.plate)?);
+        }
+        if self.load_x_m.is_some() || loaded {
+            self.condition.apply(raw);
+        }
+        if let Some(edit) = self.model_edit {
+            edit(raw);
+        }
+        if let Some(f) = self.dt_fraction {
+            raw.run.dt = None;
+            raw.run.dt_fraction = Some(f);
+        }
+        if let Some(a) = self.local_damping {
+            raw.run.local_damping = a;
+        }
+        if let Some(z) = self.bond_damping {
+            let b = raw
+                .bonds
+                .as_mut()
+                .context("--bond-damping needs a bonded scene (this one has no [bonds])")?;
+            b.damping_ratio = z;
+        }
+        if let Some(d) = self.duration_s {
+            raw.run.duration = d;
+        }
+        if let Some(i) = self.frame_interval_s {
+            raw.run.frame_interval = i;
+        }
+        Ok(())
+    }
+}
+
+/// The particles of a checkpoint as (x, y, r), m.
+fn checkpoint_positions(raw: &RawScene, ck: &pb::Checkpoint) -> Vec<(f64, f64, f64)> {
+    let radii = list_radii(raw, ck.x.len());
+    (0..ck.x.len())
+        .map(|k| {
+            (
+                ck.x[k],
+                ck.y[k],
+                radii.get(k).copied().unwrap_or(paper::RADIUS),
+            )
+        })
+        .collect()
+}
+
+/// Build the world a run starts from: `src` with `setup` applied to its raw
+/// scene, resolved, and restored or built. A restored world's time-step
+/// limits are its own scene's (`World::restore`).
+pub fn start_world(
     src: &Source,
-    case: LoadCase,
-    duration: Option<f64>,
+    setup: &RunSetup,
     opts: WorldOptions,
     progress: bool,
-    edit: &dyn Fn(&mut RawScene),
 ) -> anyhow::Result<World> {
-    let LoadCase {
-        position: load,
-        plate,
-        condition,
-    } = case;
+    setup.check()?;
     if src.at.is_some() && src.from.is_none() {
         bail!("--at picks a checkpoint of the --from log; give --from LOG, or drop --at");
     }
@@ -178,46 +281,20 @@ pub fn start_world_edited(
             &ck.scene_toml,
             &format!("{} (checkpoint scene)", path.display()),
         )?;
-        if let Some(l) = load {
-            let x = load_x(l)?;
-            let radii = list_radii(&raw, ck.x.len());
-            let pos: Vec<(f64, f64, f64)> = (0..ck.x.len())
-                .map(|k| {
-                    (
-                        ck.x[k],
-                        ck.y[k],
-                        radii.get(k).copied().unwrap_or(paper::RADIUS),
-                    )
-                })
-                .collect();
-            raw.plate = Some(plate_for(&pos, x, plate)?);
-            condition.apply(&mut raw);
-        }
-        if let Some(d) = duration {
-            raw.run.duration = d;
-        }
-        edit(&mut raw);
-        let scene = Scene::resolve(raw)?;
-        let mut w = World::restore(scene, &ck, opts)?;
-        if load.is_some() {
-            w.set_dt_fraction(condition.dt_fraction(), opts.force_dt)?;
-        }
-        return Ok(w);
+        let positions = checkpoint_positions(&raw, &ck);
+        setup.apply(&mut raw, &positions, false)?;
+        return Ok(World::restore(Scene::resolve(raw)?, &ck, opts)?);
     }
     if let Some(path) = &src.scene {
+        if setup.load_x_m.is_some() {
+            bail!("--load-position applies to the paper slope (--preset paper or --from a prepared log); put a [plate] in the scene file instead");
+        }
         let mut raw = config::load(path)?.raw;
         if raw.particles.is_empty() {
             bail!("scene file {} defines no particles: add a [[particles]] group (recordings/scenes/plate-on-pile.toml is an example)", path.display());
         }
-        if let Some(d) = duration {
-            raw.run.duration = d;
-        }
-        edit(&mut raw);
-        let scene = Scene::resolve(raw)?;
-        if load.is_some() {
-            bail!("--load-position applies to the paper slope (--preset paper or --from a prepared log); put a [plate] in the scene file instead");
-        }
-        return Ok(World::new(scene, opts)?);
+        setup.apply(&mut raw, &[], false)?;
+        return Ok(World::new(Scene::resolve(raw)?, opts)?);
     }
     match src.preset.as_deref().unwrap_or("paper") {
         "paper" => {
@@ -226,46 +303,28 @@ pub fn start_world_edited(
                 progress,
                 ..PrepareOptions::default()
             })?;
-            let mut w = prep.world;
+            let w = prep.world;
             let ck = w.checkpoint();
             let mut raw = w.scene.raw.clone();
-            let pos: Vec<(f64, f64, f64)> = (0..w.p.len())
+            let positions: Vec<(f64, f64, f64)> = (0..w.p.len())
                 .map(|k| (w.p.pos[k].x, w.p.pos[k].y, w.p.radius[k]))
                 .collect();
-            raw.plate = Some(plate_for(&pos, load_x(load.unwrap_or("B"))?, plate)?);
-            condition.apply(&mut raw);
-            if let Some(d) = duration {
-                raw.run.duration = d;
-            }
-            edit(&mut raw);
-            w = World::restore(Scene::resolve(raw)?, &ck, opts)?;
-            w.set_dt_fraction(condition.dt_fraction(), opts.force_dt)?;
-            Ok(w)
+            // Without a position the preset loads at B, the paper's Fig. 2 case.
+            let setup = RunSetup {
+                load_x_m: Some(setup.load_x_m.unwrap_or(paper::LOAD_POSITIONS[1].1)),
+                ..*setup
+            };
+            setup.apply(&mut raw, &positions, true)?;
+            Ok(World::restore(Scene::resolve(raw)?, &ck, opts)?)
         }
         "liggghts-slope" => {
-            let mut raw = presets::liggghts_slope();
-            if let Some(d) = duration {
-                raw.run.duration = d;
+            if setup.load_x_m.is_some() {
+                bail!("--load-position applies to the paper slope (--preset paper or --from a prepared log); liggghts-slope has its own loading");
             }
-            edit(&mut raw);
+            let mut raw = presets::liggghts_slope();
+            setup.apply(&mut raw, &[], false)?;
             Ok(World::new(Scene::resolve(raw)?, opts)?)
         }
         other => bail!("unknown preset `{other}`; known: paper, liggghts-slope"),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn load_position_is_a_letter_or_a_length() {
-        assert!((load_x("-62.5mm").unwrap() + 0.0625).abs() < 1e-15);
-        assert_eq!(load_x("b").unwrap(), -0.0625);
-        let err = load_x("E").unwrap_err().to_string();
-        assert!(
-            err.contains("--load-position") && err.contains("A, B, C, D"),
-            "{err}"
-        );
     }
 }

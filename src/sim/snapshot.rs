@@ -8,7 +8,6 @@ use super::bonds::BondSet;
 use super::contact::kernels::hertz_energy;
 use super::contact::ContactHistory;
 use super::neighbor_list::PLATE_BODY;
-use super::timestep::LoggedLimits;
 use super::world::{World, WorldOptions};
 use super::SimError;
 use crate::config::{NormalLaw, Scene};
@@ -368,17 +367,7 @@ impl World {
         }
         w.step = c.step;
         w.time = c.time;
-        if c.dt > 0.0 {
-            w.limits = w.limits.with_logged(LoggedLimits {
-                dt: c.dt,
-                rayleigh: c.dt_rayleigh,
-                bond: c.dt_bond,
-                critical: c.dt_critical,
-            });
-            if !opts.force_dt {
-                w.limits.check()?;
-            }
-        }
+        w.limits = w.restored_limits(c)?;
         // The contact outputs (what the first frame records: forces, overlaps,
         // plate force) are not state: evaluate them once without touching the
         // history, the bonds or the forces that the next step starts from.

@@ -62,26 +62,64 @@ impl TimeStepLimits {
         }
     }
 
-    /// These limits with the step, Rayleigh and bond limits of a log; the
-    /// critical step is recomputed from its parts, with this run's spring
-    /// limit and local damping (a resumed run may damp otherwise than the run
-    /// that wrote the log).
-    pub fn with_logged(&self, logged: LoggedLimits) -> TimeStepLimits {
-        let bond = if logged.bond > 0.0 {
-            logged.bond
-        } else {
-            f64::INFINITY
-        };
-        let mut limits = TimeStepLimits {
+    /// The limits a run logged, going on: its step, Rayleigh, bond and
+    /// critical figures as logged, with this run's spring limit and damping
+    /// factor (the same, when the scene is the same).
+    pub fn continued(&self, logged: LoggedLimits) -> TimeStepLimits {
+        TimeStepLimits {
             rayleigh: logged.rayleigh,
             spring: self.spring,
-            bond,
+            bond: if logged.bond > 0.0 {
+                logged.bond
+            } else {
+                f64::INFINITY
+            },
             damping: self.damping,
             critical: logged.critical,
             dt: logged.dt,
-        };
-        limits.update_critical();
-        limits
+        }
+    }
+}
+
+/// Everything in a scene that the limits and the chosen step depend on,
+/// besides the particles' positions and the bond graph: two scenes with the
+/// same inputs give the same limits for the same state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitInputs {
+    radius: Vec<f64>,
+    material: Vec<u16>,
+    /// (density, shear modulus, Poisson ratio) of each material.
+    elastic: Vec<(f64, f64, f64)>,
+    normal: NormalLaw,
+    /// (Sn, St, R_B, damping ratio): what the bond springs are made of.
+    bonds: Option<(f64, f64, f64, f64)>,
+    local_damping: f64,
+    time_step: TimeStep,
+}
+
+impl LimitInputs {
+    /// The inputs of `scene`.
+    pub fn of(scene: &Scene) -> LimitInputs {
+        LimitInputs {
+            radius: scene.particles.radius.clone(),
+            material: scene.particles.material.clone(),
+            elastic: scene
+                .materials
+                .iter()
+                .map(|m| (m.density, m.shear_modulus, m.poisson_ratio))
+                .collect(),
+            normal: scene.model.normal,
+            bonds: scene.bonds.map(|b| {
+                (
+                    b.normal_stiffness,
+                    b.shear_stiffness,
+                    b.bond_radius,
+                    b.damping_ratio,
+                )
+            }),
+            local_damping: scene.run.local_damping,
+            time_step: scene.run.time_step,
+        }
     }
 }
 

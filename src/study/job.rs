@@ -12,12 +12,14 @@ use crate::analysis::levels::levels;
 use crate::analysis::network::{self, NetworkOptions, NodeRule, RegionFrame};
 use crate::analysis::region::Region;
 use crate::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
+use crate::config::RawScene;
 use crate::kinematics::pipeline::{self, KinematicsOptions};
 use crate::presets::paper::{self, Condition};
-use crate::record::{McapOptions, McapSink, RunOutcome, Sink, Topic};
+use crate::record::{McapOptions, RunOutcome, Topic};
 use crate::replay::{Log, Window};
-use crate::runs::record::{self as run, RecordPlan};
-use crate::runs::start::{start_world_edited, LoadCase, Source};
+use crate::runs::recording::{record_run, Hooks, RecordingOptions, Start};
+use crate::runs::start::{RunSetup, Source};
+use crate::sim::timestep::TimeStepLimits;
 use crate::sim::WorldOptions;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
@@ -232,51 +234,43 @@ impl RunJob {
     }
 }
 
-/// Records the run's log.
-fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunOutcome> {
+/// Records the run's log; the limits it ran with.
+fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<(RunOutcome, TimeStepLimits)> {
     let src = Source {
         scene: None,
         preset: None,
         from: Some(j.packing.clone()),
         at: None,
     };
-    let wopts = WorldOptions {
-        threads: 1,
-        ..WorldOptions::default()
-    };
     j.variant.check().map_err(anyhow::Error::msg)?;
-    let condition = j.condition()?;
-    let mut w = start_world_edited(
-        &src,
-        LoadCase {
-            position: Some(&j.position),
-            plate: j.variant.plate(),
-            condition,
-        },
-        Some(j.duration_s),
-        wopts,
-        false,
-        &|raw| j.variant.apply(raw),
-    )?;
-    if let Some(f) = j.variant.dt_fraction {
-        w.set_dt_fraction(f, false)?;
-    }
-    let end_time = w.time + j.duration_s;
-    let mut sink = McapSink::create(
-        j.log(),
-        McapOptions {
-            topics: RUN_TOPICS.parse().map_err(anyhow::Error::msg)?,
-            ..McapOptions::default()
-        },
-    )?;
-    let plan = RecordPlan {
-        end_time,
-        frame_interval: j.frame_interval_s,
-        dense_start: (j.frame_interval_s > DENSE_START.0).then_some(DENSE_START),
-        checkpoint_every: None,
-        progress: false,
+    let edit = |raw: &mut RawScene| j.variant.edit_model(raw);
+    let setup = RunSetup {
+        duration_s: Some(j.duration_s),
+        frame_interval_s: Some(j.frame_interval_s),
+        ..j.variant.setup(j.condition()?, j.x_m()?, &edit)
     };
-    Ok(run::record(&mut w, &mut sink as &mut dyn Sink, &plan, stop)?.outcome)
+    let recorded = record_run(
+        RecordingOptions {
+            start: Start::Source(&src, setup),
+            world: WorldOptions {
+                threads: 1,
+                ..WorldOptions::default()
+            },
+            until: None,
+            dense_start: (j.frame_interval_s > DENSE_START.0).then_some(DENSE_START),
+            checkpoint_every: None,
+            out: j.log(),
+            log: McapOptions {
+                topics: RUN_TOPICS.parse().map_err(anyhow::Error::msg)?,
+                ..McapOptions::default()
+            },
+            progress: false,
+            phase_timing: false,
+        },
+        Hooks::default(),
+        stop,
+    )?;
+    Ok((recorded.report.outcome, recorded.world.limits))
 }
 
 /// H0 levels of the frame nearest `at` (if the run reaches it) under both node rules.
@@ -336,9 +330,16 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
     std::fs::create_dir_all(&j.dir)
         .with_context(|| format!("cannot create {}", j.dir.display()))?;
     let mut row = RunRow::new(&j.condition, j.seed, &j.position, x_m, j.duration_s);
+    row.commit = crate::build_info::GIT_COMMIT.to_string();
     match record(j, stop) {
-        Ok(RunOutcome::Complete) => row.run_status = "complete".into(),
-        Ok(o) => row.run_status = o.as_str().to_string(),
+        Ok((outcome, limits)) => {
+            row.run_status = match outcome {
+                RunOutcome::Complete => "complete".into(),
+                RunOutcome::Failed(why) => format!("failed: {why}"),
+                o => o.as_str().to_string(),
+            };
+            row.fill_limits(&limits);
+        }
         Err(e) => row.run_status = format!("failed: {}", crate::error_chain::describe(&e)),
     }
     let log_path = j.log();

@@ -106,6 +106,20 @@ pub struct RunRow {
 
     /// Stages that failed, with their errors.
     pub problems: Vec<String>,
+
+    /// The commit the run was made with (`slope-sim --version`).
+    #[serde(default)]
+    pub commit: String,
+    /// The time step taken, s.
+    pub dt_s: Option<f64>,
+    /// dt as a fraction of the critical step.
+    pub dt_fraction: Option<f64>,
+    /// The critical step: the smaller of the Rayleigh and bond limits, times local damping's factor, s.
+    pub dt_critical_s: Option<f64>,
+    /// The Rayleigh step of the run's scene, s.
+    pub dt_rayleigh_s: Option<f64>,
+    /// The bond graph's limit of the run's scene and restored bonds, s (`None` without bonds).
+    pub dt_bond_s: Option<f64>,
 }
 
 impl RunRow {
@@ -194,6 +208,15 @@ impl RunRow {
         self.peak_plate_force_n = j["plate"]["peak_force_y_n"].as_f64();
     }
 
+    /// The time-step limits the run took.
+    pub fn fill_limits(&mut self, l: &crate::sim::timestep::TimeStepLimits) {
+        self.dt_s = Some(l.dt);
+        self.dt_fraction = Some(l.fraction());
+        self.dt_critical_s = Some(l.critical);
+        self.dt_rayleigh_s = Some(l.rayleigh);
+        self.dt_bond_s = l.bond.is_finite().then_some(l.bond);
+    }
+
     /// The lead of the warning over the slip's formation.
     pub fn update_lead(&mut self) {
         self.lead_s = match (self.formed_s, self.warning_s) {
@@ -204,7 +227,7 @@ impl RunRow {
 }
 
 /// The CSV header of [`to_csv`].
-pub const CSV_HEADER: &str = "condition,seed,position,x_m,run_status,duration_s,bonds_broken,peak_plate_force_n,class,formed_s,angle_deg,angle_1d_deg,angle_3d_deg,exit_on,final_angle_deg,paper_angle_deg,bond_line_deg,bond_line_onset_deg,e_grains,e_left_at_end,e_frames_without_grains,e_up_s,e_up_m_s,e_down_s,e_down_m_s,e_smoothing_s,e_disc_empty_frames,h0_levels_all,h0_levels_loaded,h1_beyond_preload,h1_beyond_at_formation,failure_onset_s,baseline_frames,warning_s,warning_indicators,warning_note,lead_s,problems";
+pub const CSV_HEADER: &str = "condition,seed,position,x_m,run_status,duration_s,bonds_broken,peak_plate_force_n,class,formed_s,angle_deg,angle_1d_deg,angle_3d_deg,exit_on,final_angle_deg,paper_angle_deg,bond_line_deg,bond_line_onset_deg,e_grains,e_left_at_end,e_frames_without_grains,e_up_s,e_up_m_s,e_down_s,e_down_m_s,e_smoothing_s,e_disc_empty_frames,h0_levels_all,h0_levels_loaded,h1_beyond_preload,h1_beyond_at_formation,failure_onset_s,baseline_frames,warning_s,warning_indicators,warning_note,lead_s,problems,dt_s,dt_fraction,dt_critical_s,dt_rayleigh_s,dt_bond_s,commit";
 
 fn field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
@@ -262,6 +285,12 @@ pub fn to_csv(rows: &[RunRow]) -> String {
             opt(&r.warning_note),
             opt(&r.lead_s),
             r.problems.join("; "),
+            opt(&r.dt_s),
+            opt(&r.dt_fraction),
+            opt(&r.dt_critical_s),
+            opt(&r.dt_rayleigh_s),
+            opt(&r.dt_bond_s),
+            r.commit.clone(),
         ];
         let line: Vec<String> = cells.iter().map(|c| field(c)).collect();
         let _ = writeln!(s, "{}", line.join(","));

@@ -11,11 +11,12 @@
 //! A run stops as soon as it fails a criterion that cannot recover (too many
 //! bonds broken, a grain more than 1 d away).
 
-use crate::config::{raw::RawScene, Scene};
+use crate::config::raw::RawScene;
 use crate::kinematics::profile::SlopeProfile;
 use crate::presets::paper;
-use crate::record::{McapOptions, McapSink, RunOutcome, Sink};
-use crate::runs::record::{self as run, RecordPlan};
+use crate::record::{McapOptions, RunOutcome};
+use crate::runs::recording::{record_run, Hooks, RecordingOptions, Start};
+use crate::runs::start::{RunSetup, Source};
 use crate::sim::{World, WorldOptions};
 use anyhow::Context;
 use serde::Serialize;
@@ -101,6 +102,10 @@ pub struct StandingRow {
     pub kinetic_energy_j: f64,
     /// Time step, s.
     pub dt_s: f64,
+    /// The critical step it is a fraction of, s.
+    pub dt_critical_s: f64,
+    /// The commit the run was made with.
+    pub commit: String,
     /// How the run ended (`complete`, or why not).
     pub status: String,
     /// Wall time, s.
@@ -154,45 +159,21 @@ pub fn ensure_packing_of(
     Ok(())
 }
 
-/// The unloaded world of a packing with both bond strengths × `scale` (and
-/// both stiffnesses with `scale_stiffness`), no local damping, dt at
-/// `dt_fraction` of its own limit.
-pub fn unloaded_world(
-    packed: &Path,
-    scale: f64,
-    scale_stiffness: bool,
-    dt_fraction: f64,
-) -> anyhow::Result<World> {
-    let ck = crate::runs::start::read_checkpoint(packed, None)?;
-    let mut raw: RawScene = crate::config::parse_toml(
-        &ck.scene_toml,
-        &format!("{} (checkpoint scene)", packed.display()),
-    )?;
-    let b = raw.bonds.as_mut().with_context(|| {
-        format!(
-            "{} is not bonded; give a packing from `slope-sim prepare`",
-            packed.display()
-        )
-    })?;
-    b.normal_strength *= scale;
-    b.shear_strength *= scale;
-    if scale_stiffness {
-        b.normal_stiffness *= scale;
-        b.shear_stiffness *= scale;
+/// The scene edit of a standing run: both bond strengths × `scale` (and
+/// both stiffnesses with `scale_stiffness`), no plate. The packing's scene
+/// must be bonded.
+fn unloaded_edit(scale: f64, scale_stiffness: bool) -> impl Fn(&mut RawScene) {
+    move |raw: &mut RawScene| {
+        if let Some(b) = raw.bonds.as_mut() {
+            b.normal_strength *= scale;
+            b.shear_strength *= scale;
+            if scale_stiffness {
+                b.normal_stiffness *= scale;
+                b.shear_stiffness *= scale;
+            }
+        }
+        raw.plate = None;
     }
-    raw.run.local_damping = 0.0;
-    raw.plate = None;
-    let scene = Scene::resolve(raw)?;
-    let mut w = World::restore(
-        scene,
-        &ck,
-        WorldOptions {
-            threads: 1,
-            ..WorldOptions::default()
-        },
-    )?;
-    w.set_dt_fraction(dt_fraction, false)?;
-    Ok(w)
 }
 
 /// Runs one packing at one factor into `log` and measures the criteria.
@@ -204,10 +185,19 @@ pub fn standing_run(
     log: &Path,
 ) -> anyhow::Result<StandingRow> {
     let started = std::time::Instant::now();
-    let mut w = unloaded_world(packed, scale, o.scale_stiffness, o.dt_fraction)?;
-    let start: Vec<[f64; 2]> = w.p.pos.iter().map(|p| [p.x, p.y]).collect();
-    let radius = w.p.radius.clone();
-    let bonds = w.bonds.as_ref().map_or(0, |b| b.len());
+    // The criteria are measured from the packing as it was checkpointed.
+    let ck = crate::runs::start::read_checkpoint(packed, None)?;
+    if !ck.bonds_created {
+        anyhow::bail!(
+            "{} is not bonded; give a packing from `slope-sim prepare`",
+            packed.display()
+        );
+    }
+    let start: Vec<[f64; 2]> = ck.x.iter().zip(&ck.y).map(|(&x, &y)| [x, y]).collect();
+    let raw = crate::config::parse_toml(&ck.scene_toml, &packed.display().to_string())?;
+    let mut radius = crate::runs::start::list_radii(&raw, start.len());
+    radius.resize(start.len(), paper::RADIUS);
+    let bonds = ck.bond_i.len();
     let profile = SlopeProfile::new(&start, &radius).context("the packing has no particles")?;
     let d = profile.d;
     let crest: Vec<usize> = (0..start.len())
@@ -216,29 +206,10 @@ pub fn standing_run(
                 <= CREST_RADIUS_D * d
         })
         .collect();
-    if let Some(dir) = log.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    let mut sink = McapSink::create(
-        log,
-        McapOptions {
-            topics: "particles,stats,events,checkpoint"
-                .parse()
-                .map_err(anyhow::Error::msg)?,
-            ..McapOptions::default()
-        },
-    )?;
-    let plan = RecordPlan {
-        end_time: w.time + o.duration,
-        frame_interval: 0.01,
-        dense_start: None,
-        checkpoint_every: None,
-        progress: false,
-    };
     // A run that has already failed a criterion that cannot recover (more
     // bonds broken than allowed, a grain more than 1 d away) stops there.
     let stop = AtomicBool::new(false);
-    let broken0 = w.bonds.as_ref().map_or(0, |b| b.broken);
+    let broken0 = ck.bonds_broken as u64;
     let mut failed_at: Option<f64> = None;
     let mut check = |w: &World| {
         let broken = w.bonds.as_ref().map_or(0, |b| b.broken) - broken0;
@@ -252,13 +223,54 @@ pub fn standing_run(
             stop.store(true, Ordering::SeqCst);
         }
     };
-    let report =
-        run::record_with_progress(&mut w, &mut sink as &mut dyn Sink, &plan, &stop, &mut check);
-    let status = match (&report, failed_at) {
-        (Ok(_), Some(t)) => format!("stopped at {t:.4} s: failed"),
-        (Ok(r), None) if r.outcome == RunOutcome::Complete => "complete".to_string(),
-        (Ok(r), None) => r.outcome.as_str().to_string(),
-        (Err(e), _) => format!("failed: {}", crate::error_chain::describe(e)),
+    let edit = unloaded_edit(scale, o.scale_stiffness);
+    let src = Source {
+        from: Some(packed.to_path_buf()),
+        ..Source::default()
+    };
+    let recorded = record_run(
+        RecordingOptions {
+            start: Start::Source(
+                &src,
+                RunSetup {
+                    // The soil condition's dissipation: none but the contacts'.
+                    local_damping: Some(0.0),
+                    dt_fraction: Some(o.dt_fraction),
+                    duration_s: Some(o.duration),
+                    frame_interval_s: Some(0.01),
+                    model_edit: Some(&edit),
+                    ..RunSetup::default()
+                },
+            ),
+            world: WorldOptions {
+                threads: 1,
+                ..WorldOptions::default()
+            },
+            until: None,
+            dense_start: None,
+            checkpoint_every: None,
+            out: log.to_path_buf(),
+            log: McapOptions {
+                topics: "particles,stats,events,checkpoint"
+                    .parse()
+                    .map_err(anyhow::Error::msg)?,
+                ..McapOptions::default()
+            },
+            progress: false,
+            phase_timing: false,
+        },
+        Hooks {
+            on_progress: Some(&mut check),
+            ..Hooks::default()
+        },
+        &stop,
+    )?;
+    let w = &recorded.world;
+    let status = match (&recorded.report.outcome, failed_at) {
+        (RunOutcome::Failed(why), _) => format!("failed: {why}"),
+        (_, Some(t)) => format!("stopped at {t:.4} s: failed"),
+        (RunOutcome::Complete, None) => "complete".to_string(),
+        (o, None) => o.as_str().to_string(),
     };
     let moved = |k: usize| (w.p.pos[k].x - start[k][0]).hypot(w.p.pos[k].y - start[k][1]) / d;
     let max_move_d = (0..start.len()).map(moved).fold(0.0, f64::max);
@@ -266,7 +278,7 @@ pub fn standing_run(
         .filter(|&k| moved(k) > LEFT_SLOPE_D)
         .count();
     let crest_move_d = crest.iter().map(|&k| moved(k)).fold(0.0, f64::max);
-    let bonds_broken = report.as_ref().map_or(0, |r| r.bonds_broken);
+    let bonds_broken = recorded.report.bonds_broken;
     let stands = status == "complete"
         && grains_left == 0
         && (bonds_broken as f64) <= MAX_BROKEN_FRACTION * bonds as f64
@@ -283,6 +295,8 @@ pub fn standing_run(
         crest_move_d,
         kinetic_energy_j: w.kinetic_energy,
         dt_s: w.dt(),
+        dt_critical_s: w.limits.critical,
+        commit: crate::build_info::GIT_COMMIT.to_string(),
         status,
         wall_s: started.elapsed().as_secs_f64(),
     })
@@ -328,12 +342,12 @@ pub fn verdict(rows: &[StandingRow], scales: &[f64]) -> SoilRuleVerdict {
 /// The rows as CSV.
 pub fn rows_csv(rows: &[StandingRow]) -> String {
     let mut s = String::from(
-        "seed,scale,stands,max_move_d,grains_left,bonds,bonds_broken,crest_grains,crest_move_d,kinetic_energy_j,dt_s,status,wall_s\n",
+        "seed,scale,stands,max_move_d,grains_left,bonds,bonds_broken,crest_grains,crest_move_d,kinetic_energy_j,dt_s,dt_critical_s,status,wall_s,commit\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "{},{:e},{},{:.6},{},{},{},{},{:.6},{:e},{:e},{},{:.1}",
+            "{},{:e},{},{:.6},{},{},{},{},{:.6},{:e},{:e},{:e},{},{:.1},{}",
             r.seed,
             r.scale,
             r.stands,
@@ -345,8 +359,10 @@ pub fn rows_csv(rows: &[StandingRow]) -> String {
             r.crest_move_d,
             r.kinetic_energy_j,
             r.dt_s,
+            r.dt_critical_s,
             r.status,
-            r.wall_s
+            r.wall_s,
+            r.commit
         );
     }
     s
@@ -523,6 +539,8 @@ mod tests {
             crest_move_d: 0.0,
             kinetic_energy_j: 0.0,
             dt_s: 1e-6,
+            dt_critical_s: 1.4e-6,
+            commit: "0123456789ab".into(),
             status: "complete".into(),
             wall_s: 0.0,
         }

@@ -6,6 +6,7 @@
 use crate::config::raw::{RawNormal, RawRolling, RawScene};
 use crate::presets::paper::{self, Condition, PlateShape};
 use crate::runs::prepare::PackingGeometry;
+use crate::runs::start::RunSetup;
 use serde::{Deserialize, Serialize};
 
 /// The contact force at which the Hooke level's stiffness matches Hertz's
@@ -110,11 +111,30 @@ impl Variant {
         self.dt_fraction.unwrap_or(c.dt_fraction())
     }
 
-    /// Applies the model changes to a scene the condition was applied to.
-    pub fn apply(&self, raw: &mut RawScene) {
-        if let Some(a) = self.local_damping {
-            raw.run.local_damping = a;
+    /// The run's setup at the plate centre `x_m` (m) under `c`: this
+    /// variant's plate, step and damping, with `edit` (the caller's closure
+    /// over [`Variant::edit_model`]) as its model edit.
+    pub fn setup<'a>(
+        &self,
+        c: Condition,
+        x_m: f64,
+        edit: &'a dyn Fn(&mut RawScene),
+    ) -> RunSetup<'a> {
+        RunSetup {
+            load_x_m: Some(x_m),
+            plate: self.plate(),
+            condition: c,
+            dt_fraction: self.dt_fraction,
+            local_damping: self.local_damping,
+            model_edit: Some(edit),
+            ..RunSetup::default()
         }
+    }
+
+    /// Applies the model changes (bond strengths, normal law, rolling) to a
+    /// scene the condition was applied to; the plate, step and damping go
+    /// through [`Variant::setup`].
+    pub fn edit_model(&self, raw: &mut RawScene) {
         if let (Some(f), Some(b)) = (self.bond_strength_factor, raw.bonds.as_mut()) {
             b.normal_strength *= f;
             b.shear_strength *= f;
@@ -152,7 +172,10 @@ impl Variant {
     pub fn model_parts(&self, c: Condition) -> String {
         let mut raw = crate::presets::paper_base();
         c.apply(&mut raw);
-        self.apply(&mut raw);
+        self.edit_model(&mut raw);
+        if let Some(a) = self.local_damping {
+            raw.run.local_damping = a;
+        }
         let normal = match raw.contact.normal {
             RawNormal::Hertz => "Hertz".to_string(),
             RawNormal::Hooke { stiffness } => format!("Hooke {stiffness:.3e} N/m"),
@@ -252,7 +275,7 @@ mod tests {
             let mut a = crate::presets::paper_base();
             c.apply(&mut a);
             let mut b = a.clone();
-            Variant::default().apply(&mut b);
+            Variant::default().edit_model(&mut b);
             assert_eq!(a, b);
         }
     }
@@ -269,8 +292,12 @@ mod tests {
             ..Variant::default()
         };
         let mut raw = base.clone();
-        v.apply(&mut raw);
-        assert_eq!(raw.run.local_damping, 0.1);
+        v.edit_model(&mut raw);
+        assert_eq!(raw.run.local_damping, base.run.local_damping);
+        let edit = |_: &mut RawScene| {};
+        let setup = v.setup(Condition::Soil, -0.0625, &edit);
+        assert_eq!(setup.local_damping, Some(0.1));
+        assert_eq!(setup.dt_fraction, None);
         let (b0, b1) = (base.bonds.as_ref().unwrap(), raw.bonds.as_ref().unwrap());
         assert_eq!(b1.normal_strength, 3.0 * b0.normal_strength);
         assert_eq!(b1.shear_strength, 3.0 * b0.shear_strength);

@@ -72,6 +72,16 @@ pub fn state_bits(w: &World) -> Vec<u64> {
 /// The committed packed paper slope with a 10 mm steel plate just above the
 /// crest at B, moving down at `speed_m_s` (m/s), restored with `opts`.
 pub fn packed_slope_under_plate(speed_m_s: f64, opts: slope::sim::WorldOptions) -> World {
+    packed_slope_under_plate_with(speed_m_s, opts, |_| {}).unwrap()
+}
+
+/// [`packed_slope_under_plate`] with `edit` applied to its raw scene before
+/// it is resolved; the restore's error when the edited scene is refused.
+pub fn packed_slope_under_plate_with(
+    speed_m_s: f64,
+    opts: slope::sim::WorldOptions,
+    edit: impl Fn(&mut slope::config::RawScene),
+) -> Result<World, slope::sim::SimError> {
     use slope::config::{parse_toml, Scene};
     use slope::runs::start::read_checkpoint;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -89,7 +99,8 @@ pub fn packed_slope_under_plate(speed_m_s: f64, opts: slope::sim::WorldOptions) 
         t_start: 0.0,
         t_stop: 1.0,
     });
-    World::restore(Scene::resolve(raw).unwrap(), &ck, opts).unwrap()
+    edit(&mut raw);
+    World::restore(Scene::resolve(raw).unwrap(), &ck, opts)
 }
 
 /// The rows of the Markdown table in `text` whose header line starts with

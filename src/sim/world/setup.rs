@@ -1,15 +1,16 @@
 //! Building a world (particles, lists, the first force evaluation, the
-//! bonds at t_BOND) and changing its time step and damping on the way.
+//! bonds at t_BOND) and the time-step limits of a restored one.
 
 use super::{EnergyLedger, PlateState, World, WorldOptions};
 use crate::config::Scene;
 use crate::geom::grid::CellGrid;
+use crate::record::pb;
 use crate::sim::bonds::{critical_step, BondConstants, BondSet};
 use crate::sim::neighbor_list::{PairList, WallPairList};
 use crate::sim::particles::Particles;
 use crate::sim::partition::Partition;
 use crate::sim::team::Team;
-use crate::sim::timestep::{self, TimeStepLimits};
+use crate::sim::timestep::{self, LimitInputs, LoggedLimits, TimeStepLimits};
 use crate::sim::SimError;
 use nalgebra::Vector2;
 
@@ -142,86 +143,50 @@ impl World {
         Ok(())
     }
 
-    /// Use dt = fraction x the critical step from now on (refused above the limit unless `force`).
-    pub fn set_dt_fraction(&mut self, fraction: f64, force: bool) -> Result<(), SimError> {
-        if !(fraction.is_finite() && fraction > 0.0) {
-            return Err(SimError::Setup(format!(
-                "dt fraction {fraction} must be a number > 0"
-            )));
-        }
-        let limits = TimeStepLimits {
-            dt: fraction * self.limits.critical,
-            ..self.limits
-        };
-        if !force {
-            limits.check()?;
-        }
-        self.limits = limits;
-        self.scene.raw.run.dt = None;
-        self.scene.raw.run.dt_fraction = Some(fraction);
-        self.scene.run.time_step = crate::config::TimeStep::Fraction(fraction);
-        Ok(())
-    }
-
-    /// Change Cundall's local damping coefficient (e.g. on a resumed log).
-    pub fn set_local_damping(&mut self, alpha: f64) -> Result<(), SimError> {
-        if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
-            return Err(SimError::Setup(format!(
-                "local damping {alpha} must be in [0, 1) (Cundall's alpha; PFC uses 0.7)"
-            )));
-        }
-        if alpha == self.scene.run.local_damping {
-            return Ok(());
-        }
-        self.scene.run.local_damping = alpha;
-        self.scene.raw.run.local_damping = alpha;
-        // Damping lowers the stability limit: a dt given as a fraction keeps
-        // its fraction, an absolute one must still be below the limit.
-        let l = &mut self.limits;
-        l.damping = timestep::local_damping_factor(alpha);
-        l.update_critical();
-        match self.scene.run.time_step {
-            crate::config::TimeStep::Fraction(f) => l.dt = f * l.critical,
-            crate::config::TimeStep::Absolute(_) => {
-                if !self.opts.force_dt {
-                    l.check()?;
-                }
+    /// The bond graph's stability limit for the current bonds and positions
+    /// (infinite without bonds).
+    pub fn bond_limit(&self) -> f64 {
+        match (&self.bonds, &self.bond_constants) {
+            (Some(b), Some(c)) => {
+                let p = &self.p;
+                critical_step(b, c, &p.pos, &p.radius, &p.mass, &p.inertia)
             }
+            _ => f64::INFINITY,
         }
-        Ok(())
     }
 
-    /// Change the bond dashpot ratio (e.g. on a resumed log). The bond limit is
-    /// recomputed on the current bond graph and dt keeps its fraction of the
-    /// critical step; the same ratio as now changes nothing.
-    pub fn set_bond_damping(&mut self, zeta: f64) -> Result<(), SimError> {
-        if !(zeta.is_finite() && (0.0..1.0).contains(&zeta)) {
-            return Err(SimError::Setup(format!(
-                "bond damping ratio {zeta} must be in [0, 1) (fraction of critical damping)"
-            )));
-        }
-        let (Some(c), Some(raw)) = (self.bond_constants.as_mut(), self.scene.raw.bonds.as_mut())
-        else {
-            return Err(SimError::Setup(
-                "bond damping needs a bonded scene (this one has no [bonds])".into(),
-            ));
+    /// The limits of a world restored from `c`, computed from its own scene
+    /// and restored bonds. A checkpoint of a scene with the same limit inputs
+    /// ([`LimitInputs`]) is this run going on: it keeps the step it logged,
+    /// so a resumed run is bit-identical to one that never stopped, and that
+    /// step must be stable for the restored state. Any other scene (a
+    /// condition, damping or step applied to a packing) takes its own limits;
+    /// the checkpoint's serve only as the check.
+    pub(crate) fn restored_limits(&self, c: &pb::Checkpoint) -> Result<TimeStepLimits, SimError> {
+        let fresh = timestep::choose(&self.scene, self.bond_limit(), true)?;
+        let own_scene = crate::config::parse_toml(&c.scene_toml, "checkpoint scene")
+            .ok()
+            .and_then(|raw| Scene::resolve(raw).ok());
+        let continues = c.dt > 0.0
+            && own_scene.is_some_and(|own| LimitInputs::of(&own) == LimitInputs::of(&self.scene));
+        let limits = if continues {
+            fresh.continued(LoggedLimits {
+                dt: c.dt,
+                rayleigh: c.dt_rayleigh,
+                bond: c.dt_bond,
+                critical: c.dt_critical,
+            })
+        } else {
+            fresh
         };
-        if c.damping_ratio == zeta {
-            return Ok(());
+        if !self.opts.force_dt {
+            // The step taken against the limits of the state it now steps.
+            TimeStepLimits {
+                dt: limits.dt,
+                ..fresh
+            }
+            .check()?;
         }
-        c.damping_ratio = zeta;
-        raw.damping_ratio = zeta;
-        if let Some(b) = self.scene.bonds.as_mut() {
-            b.damping_ratio = zeta;
-        }
-        if let Some(bonds) = &self.bonds {
-            let p = &self.p;
-            let l = &mut self.limits;
-            let fraction = l.fraction();
-            l.bond = critical_step(bonds, c, &p.pos, &p.radius, &p.mass, &p.inertia);
-            l.update_critical();
-            l.dt = fraction * l.critical;
-        }
-        Ok(())
+        Ok(limits)
     }
 }
