@@ -14,6 +14,8 @@
 //! - [`stats`]: means, bootstrap and Wilson intervals, binomial tails,
 //!   Spearman with a permutation test, Kolmogorov–Smirnov.
 //! - [`summary`]: per-condition statistics and the claims table with its verdict rules.
+//! - [`claims`]: the v2 claims table, each claim against a declared null or
+//!   control; [`nulls`]: its geometric nulls; [`hypothesis`]: its tests and Holm's adjustment.
 //! - [`report`], [`html`], [`figures`]: the files and the page.
 //! - [`variant`]: what a sweep changes around a condition (model, loading, packing geometry).
 //! - [`sweep`], [`sweep_stats`], [`sweep_report`], [`sweep_run`]: one-at-a-time levels around
@@ -23,13 +25,16 @@
 //!
 //! The subcommands' arguments are in `crate::cli::study`.
 
+pub mod claims;
 pub mod cluster;
 pub mod collect;
 pub mod ensemble;
 mod error;
 pub mod figures;
 pub mod html;
+pub mod hypothesis;
 pub mod job;
+pub mod nulls;
 pub mod options;
 pub mod report;
 pub mod row;
