@@ -398,6 +398,9 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
                     .and_then(|i| i.dims.get(1))
                     .map(|d| d.death_gt_cut);
                 row.h1_beyond_at_formation = row.formed_s.and_then(beyond);
+                row.h1_beyond_5ms = on_grid(t0, t1, crate::study::claims::H1_GRID_S)
+                    .filter_map(beyond)
+                    .collect();
             }
             Err(e) => row.problems.push(format!("analysis failed: {e}")),
         }
@@ -414,6 +417,12 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
     std::fs::write(j.row_path(), text)
         .with_context(|| format!("cannot write {}", j.row_path().display()))?;
     Ok(row)
+}
+
+/// The times t0, t0 + step, ... up to t1 (within half a step), s.
+fn on_grid(t0: f64, t1: f64, step: f64) -> impl Iterator<Item = f64> {
+    let n = ((t1 - t0) / step + 0.5).floor().max(0.0) as usize;
+    (0..=n).map(move |k| t0 + k as f64 * step)
 }
 
 /// Runs a prepare job (one thread), unless a readable packing is there.

@@ -76,7 +76,10 @@ impl SlipGeometry {
                 self.crest[0] + u * (self.toe[0] - self.crest[0]),
                 self.crest[1] + u * (self.toe[1] - self.crest[1]),
             ],
-            ExitKind::Floor => [self.edge[0] + u * (self.toe[0] - self.edge[0]), self.exit[1]],
+            ExitKind::Floor => [
+                self.edge[0] + u * (self.toe[0] - self.edge[0]),
+                self.exit[1],
+            ],
         }
     }
 }
@@ -105,7 +108,11 @@ pub fn exit_held_difference(x: &SlipGeometry, y: &SlipGeometry) -> f64 {
 /// own support, [`TEST_DRAWS`] times (`seed`). Returns the null's mean and
 /// the two-sided Monte Carlo p of a mean at least as far from it as
 /// `observed_mean`. `None` for no runs.
-pub fn uniform_exit_null(runs: &[SlipGeometry], observed_mean: f64, seed: u64) -> Option<(f64, f64)> {
+pub fn uniform_exit_null(
+    runs: &[SlipGeometry],
+    observed_mean: f64,
+    seed: u64,
+) -> Option<(f64, f64)> {
     if runs.is_empty() {
         return None;
     }
@@ -183,9 +190,7 @@ mod tests {
             .sum::<f64>()
             / 1e4;
         let near_crest = g.support_point(0.02);
-        let runs: Vec<SlipGeometry> = (0..10)
-            .map(|_| slope(ExitKind::Face, near_crest))
-            .collect();
+        let runs: Vec<SlipGeometry> = (0..10).map(|_| slope(ExitKind::Face, near_crest)).collect();
         let observed = chord_deg(g.edge, near_crest, 1.0);
         let (centre, p) = uniform_exit_null(&runs, observed, 5).unwrap();
         assert!((centre - integral).abs() < 0.1, "{centre} vs {integral}");

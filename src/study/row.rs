@@ -91,6 +91,10 @@ pub struct RunRow {
     pub h1_beyond_preload: Option<usize>,
     /// The same at the frame nearest the slip's formation.
     pub h1_beyond_at_formation: Option<usize>,
+    /// The same every 5 ms from the first frame (the frame nearest each
+    /// grid time), for the v2 table's control at a matched time.
+    #[serde(default)]
+    pub h1_beyond_5ms: Vec<usize>,
     /// When the slope starts to fail (end of the warning's baseline), s.
     pub failure_onset_s: Option<f64>,
     /// Baseline frames of the early warning.
@@ -227,7 +231,7 @@ impl RunRow {
 }
 
 /// The CSV header of [`to_csv`].
-pub const CSV_HEADER: &str = "condition,seed,position,x_m,run_status,duration_s,bonds_broken,peak_plate_force_n,class,formed_s,angle_deg,angle_1d_deg,angle_3d_deg,exit_on,final_angle_deg,paper_angle_deg,bond_line_deg,bond_line_onset_deg,e_grains,e_left_at_end,e_frames_without_grains,e_up_s,e_up_m_s,e_down_s,e_down_m_s,e_smoothing_s,e_disc_empty_frames,h0_levels_all,h0_levels_loaded,h1_beyond_preload,h1_beyond_at_formation,failure_onset_s,baseline_frames,warning_s,warning_indicators,warning_note,lead_s,problems,dt_s,dt_fraction,dt_critical_s,dt_rayleigh_s,dt_bond_s,commit";
+pub const CSV_HEADER: &str = "condition,seed,position,x_m,run_status,duration_s,bonds_broken,peak_plate_force_n,class,formed_s,angle_deg,angle_1d_deg,angle_3d_deg,exit_on,final_angle_deg,paper_angle_deg,bond_line_deg,bond_line_onset_deg,e_grains,e_left_at_end,e_frames_without_grains,e_up_s,e_up_m_s,e_down_s,e_down_m_s,e_smoothing_s,e_disc_empty_frames,h0_levels_all,h0_levels_loaded,h1_beyond_preload,h1_beyond_at_formation,failure_onset_s,baseline_frames,warning_s,warning_indicators,warning_note,lead_s,problems,dt_s,dt_fraction,dt_critical_s,dt_rayleigh_s,dt_bond_s,commit,h1_beyond_5ms";
 
 fn field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
@@ -291,6 +295,11 @@ pub fn to_csv(rows: &[RunRow]) -> String {
             opt(&r.dt_rayleigh_s),
             opt(&r.dt_bond_s),
             r.commit.clone(),
+            r.h1_beyond_5ms
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(";"),
         ];
         let line: Vec<String> = cells.iter().map(|c| field(c)).collect();
         let _ = writeln!(s, "{}", line.join(","));

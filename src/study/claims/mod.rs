@@ -214,10 +214,9 @@ fn pending(
 
 /// A stable seed per claim, so a table is the same bytes every time.
 fn seed_of(condition: &str, id: &str) -> u64 {
-    condition
-        .bytes()
-        .chain(id.bytes())
-        .fold(NULL_SEED, |h, b| h.wrapping_mul(1_000_003).wrapping_add(b as u64))
+    condition.bytes().chain(id.bytes()).fold(NULL_SEED, |h, b| {
+        h.wrapping_mul(1_000_003).wrapping_add(b as u64)
+    })
 }
 
 fn interval_text(v: &[f64], ci: Option<(f64, f64)>, unit: &str) -> String {
@@ -276,7 +275,10 @@ fn angle_claim(c: &str, runs: &[&RunFacts], position: &str, kind: ExitKind) -> O
     Some(pending(
         c,
         &id,
-        &format!("slip angle {paper}° at {position} ({} exits)", kind.as_str()),
+        &format!(
+            "slip angle {paper}° at {position} ({} exits)",
+            kind.as_str()
+        ),
         "N2: exit uniform on its support",
         measured,
         vec![("mean against N2", null.map(|(_, p)| p))],
@@ -321,7 +323,10 @@ fn no_slip_claim(c: &str, runs: &[&RunFacts]) -> Pending {
 /// many pairs of mixed kinds were left out.
 fn fall_pairs<'a>(runs: &[&'a RunFacts]) -> (Vec<(&'a RunFacts, &'a RunFacts)>, usize) {
     let mut by_seed: BTreeMap<u64, (Option<&RunFacts>, Option<&RunFacts>)> = BTreeMap::new();
-    for r in runs.iter().filter(|r| r.face_slip && r.angle_deg.is_some() && r.geometry.is_some()) {
+    for r in runs
+        .iter()
+        .filter(|r| r.face_slip && r.angle_deg.is_some() && r.geometry.is_some())
+    {
         let e = by_seed.entry(r.seed).or_default();
         match r.position.as_str() {
             "A" => e.0 = Some(r),
@@ -360,7 +365,9 @@ fn fall_claims(c: &str, runs: &[&RunFacts]) -> [Pending; 2] {
     let s3a = seed_of(c, "3a");
     let ci = bootstrap_mean_ci(&diff, s3a);
     let (matched, excluded) = equivalence(ci, PAPER_FALL_DEG, MARGIN_DEG);
-    let p_mech = enough.then(|| sign_flip_p(&mech, Tail::Both, s3a)).flatten();
+    let p_mech = enough
+        .then(|| sign_flip_p(&mech, Tail::Both, s3a))
+        .flatten();
     let a = pending(
         c,
         "3a",
@@ -393,7 +400,9 @@ fn fall_claims(c: &str, runs: &[&RunFacts]) -> [Pending; 2] {
         format!("C − A {}", interval_text(&depth, ci_b, " d")),
         vec![(
             "C − A > 0",
-            enough_b.then(|| sign_flip_p(&depth, Tail::Greater, s3b)).flatten(),
+            enough_b
+                .then(|| sign_flip_p(&depth, Tail::Greater, s3b))
+                .flatten(),
         )],
         Rule::Directed {
             enough: enough_b,
@@ -513,10 +522,15 @@ fn h1_claims(c: &str, runs: &[&RunFacts]) -> [Pending; 2] {
         "7b",
         "H1 bars beyond ε = 1.5 lie on the slip surface",
         "null: as many edges drawn at random from the network",
-        format!("bars' distance minus random {}", interval_text(&place, ci_b, " d")),
+        format!(
+            "bars' distance minus random {}",
+            interval_text(&place, ci_b, " d")
+        ),
         vec![(
             "nearer than random",
-            enough_b.then(|| sign_flip_p(&place, Tail::Less, s7b)).flatten(),
+            enough_b
+                .then(|| sign_flip_p(&place, Tail::Less, s7b))
+                .flatten(),
         )],
         Rule::Directed {
             enough: enough_b,
@@ -690,8 +704,16 @@ fn order_and_level_claims(s: &ConditionSummary) -> Vec<Pending> {
     let c = s.condition.as_str();
     let mut out = Vec::new();
     for (id, claim, t) in [
-        ("4", "E's upward peak comes later from A to C", &s.e_up_later),
-        ("5", "E's downward peak is weaker from A to C", &s.e_down_weaker),
+        (
+            "4",
+            "E's upward peak comes later from A to C",
+            &s.e_up_later,
+        ),
+        (
+            "5",
+            "E's downward peak is weaker from A to C",
+            &s.e_down_weaker,
+        ),
     ] {
         let enough = t.as_ref().is_some_and(|t| t.ordered.n >= MIN_N);
         out.push(pending(
@@ -706,7 +728,10 @@ fn order_and_level_claims(s: &ConditionSummary) -> Vec<Pending> {
                 )
             }),
             vec![
-                ("order against 1/6", t.as_ref().filter(|_| enough).map(|t| t.p)),
+                (
+                    "order against 1/6",
+                    t.as_ref().filter(|_| enough).map(|t| t.p),
+                ),
                 (
                     "reverse order against 1/6",
                     t.as_ref().filter(|_| enough).map(|t| t.p_reversed),

@@ -21,7 +21,10 @@ fn edge(position: &str) -> [f64; 2] {
 /// A face-slip run at `position` whose exit lies at fraction `u` of the face.
 fn slip(seed: u64, position: &str, u: f64, formed_s: f64, warning_s: Option<f64>) -> RunFacts {
     let t = toe();
-    let exit = [CREST[0] + u * (t[0] - CREST[0]), CREST[1] + u * (t[1] - CREST[1])];
+    let exit = [
+        CREST[0] + u * (t[0] - CREST[0]),
+        CREST[1] + u * (t[1] - CREST[1]),
+    ];
     let g = SlipGeometry {
         edge: edge(position),
         exit,
@@ -79,7 +82,9 @@ fn summary(condition: &str) -> ConditionSummary {
 }
 
 fn verdict_of<'a>(t: &'a [ClaimV2], id: &str) -> &'a ClaimV2 {
-    t.iter().find(|c| c.id == id).unwrap_or_else(|| panic!("no claim {id}"))
+    t.iter()
+        .find(|c| c.id == id)
+        .unwrap_or_else(|| panic!("no claim {id}"))
 }
 
 #[test]
@@ -104,7 +109,10 @@ fn the_rules_by_hand() {
     let ps = |v: [f64; 4]| v.map(Some);
     assert_eq!(w.decide(&ps([0.01, 0.01, 0.01, 1.0])), Verdict::Reproduced);
     assert_eq!(w.decide(&ps([0.01, 0.2, 0.01, 1.0])), Verdict::NotResolved);
-    assert_eq!(w.decide(&ps([0.01, 0.9, 0.01, 0.01])), Verdict::Contradicted);
+    assert_eq!(
+        w.decide(&ps([0.01, 0.9, 0.01, 0.01])),
+        Verdict::Contradicted
+    );
     assert_eq!(
         w.decide(&[Some(0.01), None, Some(0.01), None]),
         Verdict::NotResolved
@@ -125,9 +133,9 @@ fn the_rules_by_hand() {
 fn geometry_only() -> Vec<RunFacts> {
     let mut rng = SplitMix64::new(9);
     let mut runs = vec![];
-    for seed in 1..=15 {
+    for seed in 1..=15u64 {
         for p in ["A", "B", "C", "D"] {
-            if p == "D" && seed % 3 == 0 {
+            if p == "D" && seed.is_multiple_of(3) {
                 runs.push(control(seed, p, Some(7.4e-3)));
             } else {
                 let formed = 0.01 + 0.3 * rng.uniform();
@@ -187,7 +195,7 @@ fn a_warning_that_knows_the_slip_beats_its_controls() {
     let mut runs = vec![];
     for seed in 1..=16u64 {
         for (k, p) in ["A", "B", "C"].into_iter().enumerate() {
-            if (seed + k as u64) % 4 == 0 {
+            if (seed + k as u64).is_multiple_of(4) {
                 // controls: no warning at all
                 runs.push(control(seed, p, None));
             } else {
