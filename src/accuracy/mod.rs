@@ -63,6 +63,8 @@ pub struct AccuracyOptions {
 pub struct Measured {
     /// Wall time of the simulation, s.
     pub wall_s: f64,
+    /// The time step the run took, s (from its log).
+    pub dt_s: f64,
     /// Steps taken.
     pub steps: u64,
     /// "complete" or the reason it stopped.
@@ -321,6 +323,7 @@ fn read_back(log_path: &Path, kin_dir: &Path, smooth: f64) -> anyhow::Result<Mea
         .next()
         .context("the last frame is missing")??;
     let scene = log.scene();
+    let dt_s = scene.dt;
     let region = Region::resolve("slope-top", scene)?;
     let net = network::build(
         &frame,
@@ -343,6 +346,7 @@ fn read_back(log_path: &Path, kin_dir: &Path, smooth: f64) -> anyhow::Result<Mea
         h1: bars.dims.get(1).cloned().unwrap_or_default(),
         last_frame_s: frame.time,
         mean_force_n: force_weighted_mean(&frame),
+        dt_s,
         ..Measured::default()
     })
 }

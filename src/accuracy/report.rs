@@ -75,27 +75,31 @@ pub fn recommend(rows: &[Row]) -> (Option<f64>, Option<f64>) {
 /// Write accuracy.csv, accuracy.md and pareto.svg into `out`.
 pub fn write(out: &Path, a: &AccuracyOptions, rows: &[Row]) -> anyhow::Result<()> {
     let mut csv = String::from(
-        "variant,knob,value,outcome,wall_s,steps,monitor_vy_smoothed_rel_l2,monitor_vy_raw_rel_l2,plate_force_rel_l2,plate_force_pre_break_rel_l2,bond_breaks,break_time_shift_s,slip_deg,slip_error_deg,h1_bottleneck,last_frame_s\n",
+        "variant,knob,value,outcome,wall_s,steps,dt_s,monitor_vy_smoothed_rel_l2,monitor_vy_raw_rel_l2,plate_force_rel_l2,plate_force_pre_break_rel_l2,bond_breaks,break_time_shift_s,slip_deg,slip_error_deg,h1_bottleneck,last_frame_s,commit\n",
     );
+    // Errors at full precision: a converging error reads as its digits, not 0.000000.
+    let full = |v: Option<f64>| v.map_or_else(|| "–".into(), |x| format!("{x:e}"));
     for r in rows {
         csv += &format!(
-            "{},{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{:.6}\n",
+            "{},{},{},{},{:.3},{},{:e},{},{},{},{},{},{},{},{},{},{:.6},{}\n",
             r.variant.name(),
             r.variant.knob(),
             r.variant.value(),
             r.m.outcome.replace(',', ";").lines().next().unwrap_or(""),
             r.m.wall_s,
             r.m.steps,
-            opt(r.err_monitor, 6),
-            opt(r.err_monitor_raw, 6),
-            opt(r.err_plate, 6),
-            opt(r.err_plate_pre_break, 6),
+            r.m.dt_s,
+            full(r.err_monitor),
+            full(r.err_monitor_raw),
+            full(r.err_plate),
+            full(r.err_plate_pre_break),
             r.m.breaks.len(),
-            opt(r.break_shift_s, 6),
+            full(r.break_shift_s),
             opt(r.m.slip_deg, 2),
             opt(r.err_slip_deg, 2),
-            opt(Some(r.h1_bottleneck).filter(|b| b.is_finite()), 6),
-            r.m.last_frame_s
+            full(Some(r.h1_bottleneck).filter(|b| b.is_finite())),
+            r.m.last_frame_s,
+            crate::build_info::GIT_COMMIT
         );
     }
     std::fs::write(out.join("accuracy.csv"), csv).context("cannot write accuracy.csv")?;
