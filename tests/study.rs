@@ -5,6 +5,8 @@
 //! summary's statistics and claims, and is resumed without running again;
 //! the errors a user meets first.
 
+mod common;
+
 use slope::presets::paper::Condition;
 use slope::study::ensemble::run_study;
 use slope::study::options::{parse_positions, StudyOptions};
@@ -18,19 +20,7 @@ fn packed() -> PathBuf {
 }
 
 fn options(out: &Path, positions: &str) -> StudyOptions {
-    StudyOptions {
-        conditions: Condition::ALL.to_vec(),
-        seeds: None,
-        from: Some(packed()),
-        positions: parse_positions(positions).unwrap(),
-        duration: 4e-3,
-        frame_interval: 0.5e-3,
-        smooth: 1e-3,
-        out: out.to_path_buf(),
-        jobs: 2,
-        progress: false,
-        command: "test".into(),
-    }
+    common::tiny_study(out, positions)
 }
 
 fn read_json(p: &Path) -> serde_json::Value {

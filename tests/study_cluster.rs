@@ -6,15 +6,17 @@
 //! listed with its rerun command and held by no statistic. `tools/slurm_ci.sh`
 //! runs the same through a real `sbatch`.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_slope-sim")
 }
 
-fn packed() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/paper-packed/packed.mcap")
+fn packed() -> std::path::PathBuf {
+    common::packed_slope()
 }
 
 const STUDY: [&str; 10] = [
@@ -204,7 +206,9 @@ fn emitted_jobs_collect_into_the_local_summary() {
         s["summaries"][0]["runs"], 1,
         "the summary counts only the run it has"
     );
-    assert!(read(&emit.join("summary.md")).starts_with("Missing: 1 of 2 planned runs"));
+    let md = read(&emit.join("summary.md"));
+    assert!(md.starts_with("Partial: 1 of 2 runs"), "{md}");
+    assert!(md.contains("\nMissing: 1 of 2 planned runs"), "{md}");
     assert!(read(&emit.join("index.html")).contains("Missing runs"));
 }
 
@@ -225,31 +229,7 @@ fn collect_of_a_plain_directory_says_what_to_do() {
 #[test]
 fn an_emitted_sweep_collects_to_the_local_rows() {
     let tmp = tempfile::tempdir().unwrap();
-    // One packing, shared: the committed one stands for seed 1's.
-    let packings = tmp.path().join("packings");
-    std::fs::create_dir_all(packings.join("paper")).unwrap();
-    std::fs::copy(packed(), packings.join("paper/seed-1.mcap")).unwrap();
-    let spec = tmp.path().join("spec.toml");
-    std::fs::write(
-        &spec,
-        r#"
-title = "two levels"
-condition = "soil"
-seeds = "1"
-positions = ["B"]
-duration = "3ms"
-frame_interval = "0.5ms"
-smooth = "1ms"
-[base]
-name = "base"
-factor = "base"
-[[levels]]
-name = "damping-0.1"
-factor = "local damping"
-variant = { local_damping = 0.1 }
-"#,
-    )
-    .unwrap();
+    let (spec, packings) = common::tiny_sweep(tmp.path(), "");
     let (s, p) = (spec.to_str().unwrap(), packings.to_str().unwrap());
     let local = tmp.path().join("local");
     ok(&slope(&[

@@ -7,8 +7,9 @@ Every planned run has a complete row; the levels pair on the same packings
 (the same psi6 for the same seed wherever the geometry is the base's); every
 level is in levels.json with an interval wherever it has two or more pairs;
 a level that changes the model changes some run (a level that changes
-nothing would be a silent no-op); the figures are SVG; with a rule, its pick
-is a level.
+nothing would be a silent no-op); the figures are SVG; walls.json has a wall
+time for every level; with a rule, its pick (walls.json) is a level that
+passes it (levels.json) and no passing level is faster.
 """
 import csv
 import json
@@ -63,8 +64,20 @@ def main(d, spec_path):
                 problems.append(f"{l['level']} {st['statistic']}: {st['paired_n']} pairs and no interval")
             if st["n"] >= 1 and st["mean"] is None:
                 problems.append(f"{l['level']} {st['statistic']}: values and no mean")
-    if "rule" in spec and table["pick"] not in names:
-        problems.append(f"the rule's pick {table['pick']!r} is not a level")
+    walls = json.loads((d / "walls.json").read_text())
+    wall = {w["level"]: w["wall_s"] for w in walls["levels"]}
+    if list(wall) != names:
+        problems.append(f"walls.json has {list(wall)}")
+    for n, w in wall.items():
+        if w is None or not w > 0:
+            problems.append(f"level {n}: wall time {w}")
+    if "rule" in spec:
+        passing = [l["level"] for l in table["levels"] if l["rule"] and l["rule"][0]]
+        pick = walls["pick"]
+        if pick not in passing:
+            problems.append(f"the rule's pick {pick!r} is not a level that passes ({passing})")
+        elif any(wall[n] is not None and wall[n] < wall[pick] for n in passing):
+            problems.append(f"the pick {pick!r} is not the fastest passing level ({wall})")
     figures = ["effects.svg", "scatter.svg"] + (["pareto.svg"] if "rule" in spec else [])
     for f in figures:
         if not (d / f).exists():

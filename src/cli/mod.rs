@@ -4,7 +4,9 @@
 //! each subcommand to its function here.
 //!
 //! - [`sim`]: `slope-sim record` and `slope-sim prepare`.
-//! - [`study`]: `slope-sim study paper|sensitivity|accuracy|soil-rule|job|collect`.
+//! - [`study`]: `slope-sim study paper|sensitivity|accuracy|job|collect`.
+//! - [`soil_rule`]: `slope-sim study soil-rule`.
+//! - [`records`]: the flags of every study's records (`--records`, `--deadline`, ...).
 //! - [`accuracy`]: `slope-sim study trajectory`.
 //! - [`mod@bench`]: `slope-sim bench`.
 //! - [`replay`]: `slope-topo info|verify|recover`.
@@ -19,8 +21,10 @@ pub mod analyze;
 pub mod bench;
 pub mod export;
 pub mod kinematics;
+pub mod records;
 pub mod replay;
 pub mod sim;
+pub mod soil_rule;
 pub mod study;
 pub mod topo;
 pub mod viz;

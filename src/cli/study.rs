@@ -9,11 +9,15 @@ use crate::study::collect;
 use crate::study::ensemble::{plan, run_study, StudyReport};
 use crate::study::job::{run_job, RunJob};
 use crate::study::options::{parse_positions, parse_seeds, StudyOptions};
+use crate::study::records::{self, RunKey};
 use crate::study::spec::{PaperSpec, StudySpec, SweepEmitted};
-use crate::study::variant::Variant;
+use crate::study::variant::{PackingSpec, Variant};
 use crate::study::{self, StudyError};
 use crate::units::parse_time;
 use std::path::PathBuf;
+
+pub use super::records::RecordsArgs;
+pub use super::soil_rule::{run_soil_rule, SoilRuleArgs};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -61,6 +65,9 @@ pub struct StudyArgs {
     /// Hand the jobs to a scheduler instead of running them.
     #[command(flatten)]
     pub emit: EmitArgs,
+    /// The records, the deadline, stale records.
+    #[command(flatten)]
+    pub records: RecordsArgs,
 }
 
 /// `--emit-jobs DIR` and the scheduler's settings (any study's jobs).
@@ -138,6 +145,9 @@ pub struct CollectArgs {
     /// Print only the jobs that lack a result, not the summary.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Summarize records that another engine made with this binary's; the summary says so.
+    #[arg(long)]
+    pub accept_mixed: bool,
 }
 
 /// Arguments of `slope-sim study job`: one run of a study (the command its
@@ -173,6 +183,25 @@ pub struct JobArgs {
     /// dt_fraction, normal (hertz|hooke), rolling (none|a|c)).
     #[arg(long, value_parser = parse_variant)]
     pub variant: Option<Variant>,
+    /// The geometry of the seed's packing as JSON, where not the paper scene's, e.g.
+    /// '{"face_angle_deg":45.0}' (part of the job's record key).
+    #[arg(long, value_parser = parse_geometry)]
+    pub geometry: Option<PackingSpec>,
+    /// Write the job's record here when it finishes (with its wall time beside it in
+    /// `….wall.json`), as a study's runner does.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Keep E's velocity curve in the record (a study of one packing draws it).
+    #[arg(long, requires = "record")]
+    pub e_curve: bool,
+}
+
+fn parse_geometry(text: &str) -> Result<PackingSpec, String> {
+    let g: PackingSpec = serde_json::from_str(text).map_err(|e| {
+        format!("`{text}` is not a packing geometry: {e}; write e.g. '{{\"face_angle_deg\":45.0}}'")
+    })?;
+    g.geometry().check().map_err(|e| e.to_string())?;
+    Ok(g)
 }
 
 fn parse_variant(text: &str) -> Result<Variant, String> {
@@ -183,7 +212,7 @@ fn parse_variant(text: &str) -> Result<Variant, String> {
     Ok(v)
 }
 
-fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
+pub(super) fn time(option: &'static str, text: &str) -> Result<f64, StudyError> {
     parse_time(text).map_err(|reason| StudyError::BadOption {
         option,
         text: text.to_string(),
@@ -247,6 +276,7 @@ pub fn options(a: &StudyArgs, command: String) -> Result<StudyOptions, StudyErro
         jobs: a.jobs.unwrap_or(cores).max(1),
         progress: !a.quiet,
         command,
+        records: a.records.options(),
     };
     o.validate()?;
     Ok(o)
@@ -275,6 +305,11 @@ fn absolute(p: &std::path::Path, create: bool) -> anyhow::Result<PathBuf> {
 fn emit_paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
     let mut o = options(a, command)?;
     o.out = absolute(&o.out, true)?;
+    o.records.dir = a
+        .records
+        .emitted()?
+        .map(|r| absolute(r, true))
+        .transpose()?;
     if let Some(p) = &o.from {
         crate::runs::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
             path: p.display().to_string(),
@@ -308,7 +343,7 @@ fn say_emitted(e: &cluster::Emitted, dir: &std::path::Path) {
 /// `slope-sim study collect DIR`: the report of the jobs' results; fails
 /// (after writing it) when a job lacks a result or failed.
 pub fn run_collect(a: &CollectArgs) -> anyhow::Result<()> {
-    let c = collect::collect(&a.dir)?;
+    let c = collect::collect(&a.dir, a.accept_mixed)?;
     eprint!("{}", c.describe());
     if !a.quiet {
         // A paper study's summary, or a sweep's table.
@@ -349,12 +384,23 @@ pub fn run(a: &StudyArgs, command: String) -> anyhow::Result<StudyReport> {
             print!("{md}");
         }
         println!(
-            "{} runs ({} run now) in {:.1} s; wrote {}",
+            "{} of {} runs ({} run now) in {:.1} s; wrote {} and the records in {}",
             report.rows.len(),
+            report.planned,
             report.ran,
             report.wall_s,
-            opts.out.join("index.html").display()
+            opts.out.join("index.html").display(),
+            opts.records_dir().join("rows").display()
         );
+    }
+    if report.deadline_reached {
+        eprintln!(
+            "the deadline passed: {} of {} runs have a record; commit {} and run the same command again to go on",
+            report.rows.len(),
+            report.planned,
+            opts.records_dir().display()
+        );
+        return Ok(report);
     }
     if report.interrupted {
         anyhow::bail!(
@@ -415,6 +461,17 @@ pub struct SweepArgs {
     /// No progress bar and no table on standard output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// The records, the deadline, stale records.
+    #[command(flatten)]
+    pub records: RecordsArgs,
+}
+
+/// This process's command line, each argument quoted where a shell needs it.
+pub fn command_line() -> String {
+    std::env::args()
+        .map(|a| crate::study::job::shell_quote(&a))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Runs a sweep and prints its table.
@@ -431,8 +488,14 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
         s.packings = p.clone();
     }
     if a.emit.emit_jobs.is_some() {
+        s.records.dir = a
+            .records
+            .emitted()?
+            .map(|r| absolute(r, true))
+            .transpose()?;
         return emit_sweep(a, s);
     }
+    s.records = a.records.options();
     let out = s.out.clone();
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -443,19 +506,39 @@ pub fn run_sweep(a: &SweepArgs) -> anyhow::Result<()> {
         let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
     }
     let started = std::time::Instant::now();
-    let rep = study::sweep_run::run_sweep(&s, a.jobs.unwrap_or(cores).max(1), !a.quiet, &stop)?;
+    let rep = study::sweep_run::run_sweep(
+        &s,
+        a.jobs.unwrap_or(cores).max(1),
+        !a.quiet,
+        &stop,
+        &command_line(),
+    )?;
     if !a.quiet {
         if let Ok(md) = std::fs::read_to_string(out.join("levels.md")) {
             print!("{}", md.split("\n## Every statistic").next().unwrap_or(&md));
         }
     }
     eprintln!(
-        "{} runs ({} ran now) in {:.0} s wall; wrote {}",
+        "{} of {} runs ({} ran now) in {:.0} s wall; wrote {} and the records in {}",
         rep.rows.len(),
+        rep.planned,
         rep.ran,
         started.elapsed().as_secs_f64(),
-        out.join("levels.md").display()
+        out.join("levels.md").display(),
+        s.records_dir().join("rows").display()
     );
+    if rep.interrupted {
+        anyhow::bail!(
+            "interrupted; the table of the runs finished so far is written (run the same command again to go on)"
+        );
+    }
+    if rep.deadline_reached {
+        eprintln!(
+            "the deadline passed: commit {} and run the same command again to go on",
+            s.records_dir().display()
+        );
+        return Ok(());
+    }
     let failed: Vec<String> = rep
         .rows
         .iter()
@@ -496,6 +579,7 @@ fn emit_sweep(a: &SweepArgs, mut s: study::sweep::Sweep) -> anyhow::Result<()> {
             spec: s.spec.clone(),
             out: s.out.clone(),
             packings: s.packings.clone(),
+            records: s.records.dir.clone(),
         })),
         &a.emit.options(s.out.clone())?,
     )?;
@@ -505,7 +589,8 @@ fn emit_sweep(a: &SweepArgs, mut s: study::sweep::Sweep) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Runs `slope-sim study job`: one run into its directory.
+/// Runs `slope-sim study job`: one run into its directory, and with
+/// `--record` its record (the engine fingerprint computed first).
 pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
     let j = RunJob {
         condition: a.condition.name().into(),
@@ -517,6 +602,9 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
         smooth_s: time("--smooth", &a.smooth)?,
         dir: a.dir.clone(),
         variant: a.variant.clone().unwrap_or_default(),
+        geometry: a.geometry.clone().unwrap_or_default(),
+        record: a.record.clone(),
+        e_curve: a.e_curve,
     };
     parse_positions(&j.position)?;
     let stop = Arc::new(AtomicBool::new(false));
@@ -524,9 +612,21 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
         let s = stop.clone();
         let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
     }
+    let keyed = match &j.record {
+        Some(_) => Some((
+            study::ensemble::fingerprint_in(&j.dir, false)?,
+            RunKey::of(&j)?,
+        )),
+        None => None,
+    };
     let t = std::time::Instant::now();
     let row = run_job(&j, &stop)?;
-    study::job::note_wall_s(&j, t.elapsed().as_secs_f64());
+    if let (Some(path), Some((engine, key))) = (&j.record, keyed) {
+        if records::is_result(&row) {
+            let rec = records::run_record(&j, key, &engine, row.clone());
+            records::write(path, &rec, t.elapsed().as_secs_f64())?;
+        }
+    }
     eprintln!(
         "{}: {} | {} | {}",
         j.dir.display(),
@@ -542,59 +642,6 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
             row.problems.join("; ")
         );
     }
-    Ok(())
-}
-
-/// Arguments of `slope-sim study soil-rule`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct SoilRuleArgs {
-    /// Rain seeds of the calibration packings (never the study's).
-    #[arg(long, default_value = "101..105")]
-    pub seeds: String,
-    /// Bond-strength factors, comma separated (default: the rule's grid).
-    #[arg(long, value_delimiter = ',')]
-    pub scales: Vec<f64>,
-    /// Simulated time unloaded.
-    #[arg(long, default_value = "0.5s")]
-    pub duration: String,
-    /// Runs at once, one thread each.
-    #[arg(long, default_value_t = 2)]
-    pub jobs: usize,
-    /// Scale the bond stiffnesses with the strengths (the `soil` condition's final form).
-    #[arg(long)]
-    pub scale_stiffness: bool,
-    /// Output directory (packings, logs, rows.csv, summary.md, summary.json).
-    #[arg(long, short)]
-    pub out: PathBuf,
-    /// No line per finished run.
-    #[arg(long, short)]
-    pub quiet: bool,
-}
-
-/// Runs `slope-sim study soil-rule` and prints its summary.
-pub fn run_soil_rule(a: &SoilRuleArgs) -> anyhow::Result<()> {
-    use crate::study::soil_rule::{self, SoilRuleOptions};
-    let seeds = parse_seeds(&a.seeds).map_err(|e| anyhow::anyhow!("--seeds: {e}"))?;
-    let scales = if a.scales.is_empty() {
-        soil_rule::GRID.to_vec()
-    } else {
-        a.scales.clone()
-    };
-    if let Some(bad) = scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-        anyhow::bail!("--scales: {bad} is not a factor > 0; write e.g. 1e-3,3e-4");
-    }
-    let o = SoilRuleOptions {
-        seeds,
-        scales,
-        duration: time("--duration", &a.duration)?,
-        out: a.out.clone(),
-        jobs: a.jobs.max(1),
-        scale_stiffness: a.scale_stiffness,
-        progress: !a.quiet,
-        ..SoilRuleOptions::default()
-    };
-    let (rows, v) = soil_rule::run(&o)?;
-    print!("{}", soil_rule::summary_markdown(&rows, &o, &v));
     Ok(())
 }
 
@@ -646,5 +693,18 @@ mod tests {
         assert!(parse_seeds("1,1").is_err() && parse_seeds("x").is_err());
         let e = parse(&["--slurm-partition", "main"]).unwrap_err();
         assert!(e.to_string().starts_with("--slurm-partition `main`"), "{e}");
+    }
+
+    #[test]
+    fn the_records_flags_reach_the_options() {
+        let o = parse(&["--deadline", "2h30m", "--records", "rec", "--accept-mixed"]).unwrap();
+        assert_eq!(
+            o.records.deadline,
+            Some(std::time::Duration::from_secs(9000))
+        );
+        assert_eq!(o.records.dir.as_deref(), Some(std::path::Path::new("rec")));
+        assert!(o.records.accept_mixed && !o.records.rerun_stale);
+        assert_eq!(o.records_dir(), std::path::Path::new("rec"));
+        assert_eq!(parse(&[]).unwrap().records_dir(), std::path::Path::new("x"));
     }
 }

@@ -1,14 +1,18 @@
 //! `slope-sim study collect DIR`: a study whose jobs ran elsewhere (a
 //! scheduler, or by hand) gathered into the same rows, summary, claims table
-//! and page as a local run. It runs nothing. Each job is checked: its row
-//! reads and is this job's (condition, packing, position, duration), its log
-//! opens with its chunks and index intact, its line in `jobs.txt` still
-//! gives its arguments, and its task log says how it ended. A job that is
-//! missing or failed is listed with the exact command that reruns it; the
-//! summary names the runs it lacks and no statistic holds them.
+//! and page as a local run. It runs no job (only the short canonical run of
+//! the engine fingerprint). Each job is checked: its record reads and is
+//! this job's (its key: condition, packing, position, times, variant), its
+//! line in `jobs.txt` still gives its arguments, and its task log says how
+//! it ended. A job that is missing or failed is listed with the exact
+//! command that reruns it; the summary names the runs it lacks and no
+//! statistic holds them. Records of another engine than this binary's are
+//! refused, unless mixed engines are accepted.
 
 use super::cluster::{ordered, Array, EmittedStudy, TaskLog, STUDY_FILE};
+use super::ensemble::fingerprint_in;
 use super::job::Job;
+use super::records::{self, describe_stale, Done, Found, Provenance, RunKey, RunResult, Stale};
 use super::report;
 use super::row::RunRow;
 use super::spec::StudySpec;
@@ -39,6 +43,8 @@ pub struct Collected {
     pub missing: Vec<Lacking>,
     /// Runs whose row is a failure (they are rows, as in a local run).
     pub failed: Vec<Lacking>,
+    /// Records of another engine (in the summary with `accept_mixed`).
+    pub stale: Vec<Stale>,
     /// The study's directory.
     pub dir: PathBuf,
 }
@@ -57,18 +63,11 @@ fn parse_json<T: serde::de::DeserializeOwned>(path: &Path, dir: &Path) -> Result
     })
 }
 
-/// Whether the row is the job's own (a row left by another study is not).
-fn row_belongs(r: &RunRow, j: &super::job::RunJob) -> bool {
-    r.condition == j.condition
-        && r.seed == j.seed
-        && r.position == j.position
-        && r.duration_s == j.duration_s
-}
-
 /// Checks every job of the study in `dir` and writes its report (rows.csv,
-/// summary.json, summary.md, angles.svg, index.html) from what the jobs
-/// left. Runs nothing; the same files give the same bytes.
-pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
+/// summary.json, summary.md, angles.svg, index.html) from the jobs'
+/// records. Runs no job; the same records give the same bytes.
+/// `accept_mixed`: summarize records of another engine too, saying so.
+pub fn collect(dir: &Path, accept_mixed: bool) -> Result<Collected, StudyError> {
     let dir = std::fs::canonicalize(dir).map_err(|e| StudyError::NotEmitted {
         dir: dir.display().to_string(),
         reason: format!("it does not open ({e})"),
@@ -97,15 +96,17 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
         .lines()
         .map(String::from)
         .collect();
+    let engine = fingerprint_in(&dir, false)?;
     let mut out = Collected {
         rows: Vec::new(),
         missing: Vec::new(),
         failed: Vec::new(),
+        stale: Vec::new(),
         dir: dir.clone(),
     };
     let mut lacking_runs = Vec::new();
-    // Each run's row by its directory, for a sweep's plan order.
-    let mut by_dir: std::collections::HashMap<PathBuf, RunRow> = Default::default();
+    // Each run's result by its directory, for the plan's order.
+    let mut by_dir: std::collections::HashMap<PathBuf, Done> = Default::default();
     for (k, (array, index, job)) in ordered(&jobs).into_iter().enumerate() {
         let command = job.command_line(&emitted.program);
         // The program may differ (moved binary); the arguments must not.
@@ -139,21 +140,37 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
                 }
             }
             Job::Run(r) => {
-                let checked = r.check_finished().and_then(|row| {
-                    if !row_belongs(&row, r) {
-                        Err(format!(
-                            "row.json is of another job ({} {:?} {} {} s)",
-                            row.condition, row.seed, row.position, row.duration_s
-                        ))
-                    } else if let Some(n) = &line_note {
-                        // Its output may not be this job's.
-                        Err(n.clone())
-                    } else {
-                        Ok(row)
-                    }
-                });
+                let checked = match (&r.record, &line_note) {
+                    // Its output may not be this job's.
+                    (_, Some(n)) => Err(n.clone()),
+                    (None, None) => Err(
+                        "the job writes no record (emitted by an older slope-sim; emit again)"
+                            .into(),
+                    ),
+                    (Some(path), None) => match RunKey::of(r) {
+                        Err(e) => Err(format!("its packing does not read: {e:#}")),
+                        Ok(key) => match records::look_up::<RunKey, RunResult>(path, &key, &engine)
+                        {
+                            Found::Fresh(rec) => Ok((rec, false)),
+                            Found::Stale(rec) => Ok((rec, true)),
+                            Found::Absent(why) => Err(why),
+                        },
+                    },
+                };
                 match checked {
-                    Ok(row) => {
+                    Ok((record, stale)) => {
+                        let path = r.record.clone().unwrap_or_default();
+                        if stale {
+                            out.stale.push(Stale {
+                                path: path.clone(),
+                                engine: record.engine.clone(),
+                                command: command.clone(),
+                            });
+                            if !accept_mixed {
+                                continue;
+                            }
+                        }
+                        let row = record.body.row.clone();
                         if !row.ok() {
                             out.failed.push(lack(format!(
                                 "the run did not run through: {}{}",
@@ -165,7 +182,13 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
                                 }
                             )));
                         }
-                        by_dir.insert(r.dir.clone(), row.clone());
+                        by_dir.insert(
+                            r.dir.clone(),
+                            Done {
+                                record,
+                                wall_s: records::wall_of(&path),
+                            },
+                        );
                         out.rows.push(row);
                     }
                     Err(why) => {
@@ -176,16 +199,34 @@ pub fn collect(dir: &Path) -> Result<Collected, StudyError> {
             }
         }
     }
+    if !out.stale.is_empty() && !accept_mixed {
+        return Err(StudyError::StaleRecords {
+            list: describe_stale(&out.stale, &engine),
+            hint: "each command above, on the cluster in its array's task; then collect again"
+                .into(),
+        });
+    }
+    let runs: Vec<&super::job::RunJob> = jobs.iter().filter_map(Job::as_run).collect();
+    let results: Vec<Option<Done>> = runs.iter().map(|r| by_dir.get(&r.dir).cloned()).collect();
+    let prov = Provenance::of(
+        runs.len(),
+        results.iter().flatten().map(|d| d.record.engine.as_str()),
+        &engine,
+    );
     match (&paper, &sweep) {
-        (Some(o), _) => report::write(o, &out.rows, &lacking_runs, false)?,
+        (Some(o), _) => {
+            let done: Vec<Done> = results.into_iter().flatten().collect();
+            report::write(o, &done, &lacking_runs, &prov, false)?;
+        }
         (None, Some(s)) => {
-            let rows = s
+            // The sweep's plan order is the manifest's.
+            let order: Vec<Option<Done>> = s
                 .plan()
                 .iter()
                 .filter_map(Job::as_run)
                 .map(|r| by_dir.get(&r.dir).cloned())
                 .collect();
-            super::sweep_run::write_report(s, rows)?;
+            super::sweep_run::write_report(s, order, &prov)?;
         }
         (None, None) => {}
     }
@@ -197,6 +238,14 @@ impl Collected {
     /// commands, then the `sbatch --array` lines that rerun them all.
     pub fn describe(&self) -> String {
         let mut s = String::new();
+        for x in &self.stale {
+            s.push_str(&format!(
+                "stale (another engine, accepted): {} (engine {})\n  rerun: {}\n",
+                x.path.display(),
+                x.engine,
+                x.command
+            ));
+        }
         for (what, list) in [("missing", &self.missing), ("failed", &self.failed)] {
             for l in list.iter() {
                 s.push_str(&format!(

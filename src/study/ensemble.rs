@@ -2,21 +2,29 @@
 //! one-thread job, `jobs` at a time. The plan is written as a manifest
 //! (`jobs.json`, and `jobs.txt` with one exact `slope-sim` command per job);
 //! the local runner executes the same jobs, so a local and a scheduled study
-//! cannot drift apart. A job whose row is written and whose log opens is not
-//! run again. Then every row is collected into one summary, the claims
-//! table and `index.html`.
+//! cannot drift apart. Every finished job writes its record
+//! ([`super::records`]); a job whose record is there is not run again, and
+//! its packing is not prepared. Then every record is gathered into one
+//! summary, the claims table and `index.html`.
 //!
-//! Layout of DIR: `packings/seed-N.mcap`, `runs/<condition>/seed-N/<P>/`
-//! (or `runs/<condition>/<P>/` for the one packing of `--from`),
-//! `rows.csv`, `summary.json`, `summary.md`, `angles.svg`, `index.html`.
+//! Layout of DIR (`--out`, the cache): `packings/seed-N.mcap`,
+//! `runs/<condition>/seed-N/<P>/` (or `runs/<condition>/<P>/` for the one
+//! packing of `--from`), `jobs.txt`, `jobs.json`, `index.html`, and the
+//! summary (`rows.csv`, `summary.json`, `summary.md`, `angles.svg`); the
+//! records dir (`--records`, default DIR) holds `rows/` and the summary.
 
-use super::job::{note_wall_s, run_job, run_prepare, Job, RunJob};
+use super::job::{run_job, run_prepare, Job, RunJob};
 use super::options::StudyOptions;
+use super::records::{
+    self, describe_stale, Done, Found, Gate, Provenance, RecordsOptions, RunKey, RunRecord,
+    RunResult, Stale,
+};
 use super::report;
 use super::row::RunRow;
 use super::variant::{PackingSpec, Variant};
 use super::StudyError;
 use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -57,6 +65,9 @@ pub fn plan(o: &StudyOptions) -> Vec<Job> {
                     smooth_s: o.smooth,
                     dir: o.run_dir(c, *s, &p.letter),
                     variant: Variant::default(),
+                    geometry: PackingSpec::default(),
+                    record: Some(o.record_path(c, *s, &p.letter)),
+                    e_curve: !o.ensemble(),
                 }));
             }
         }
@@ -88,14 +99,18 @@ pub fn write_manifest(dir: &Path, jobs: &[Job], program: &str) -> Result<(), Stu
 /// What a study did.
 #[derive(Debug, Clone)]
 pub struct StudyReport {
-    /// Every run's row, in plan order.
+    /// Every run's row that has a record, in plan order.
     pub rows: Vec<RunRow>,
-    /// Runs that ran now (the others were finished before).
+    /// Runs planned.
+    pub planned: usize,
+    /// Runs that ran now (the others had records).
     pub ran: usize,
     /// Wall time, s.
     pub wall_s: f64,
     /// Whether Ctrl-C stopped it.
     pub interrupted: bool,
+    /// Whether the deadline left runs unstarted.
+    pub deadline_reached: bool,
 }
 
 impl StudyReport {
@@ -112,7 +127,7 @@ fn bar(progress: bool, total: u64) -> ProgressBar {
     let b = ProgressBar::new(total);
     b.set_style(
         ProgressStyle::with_template(
-            "{spinner} study [{elapsed_precise}] {bar:30} {pos}/{len} jobs {msg} ETA {eta}",
+            "{spinner} study [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg} ETA {eta}",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
@@ -120,13 +135,13 @@ fn bar(progress: bool, total: u64) -> ProgressBar {
     b
 }
 
-/// Runs `f` on items `0..n`, `jobs` at a time, until `stop`.
-fn pool(n: usize, jobs: usize, stop: &AtomicBool, f: &(dyn Fn(usize) + Sync)) {
+/// Runs `f` on items `0..n`, `jobs` at a time, while the gate is open.
+pub fn pool(n: usize, jobs: usize, gate: &Gate, f: &(dyn Fn(usize) + Sync)) {
     let next = AtomicUsize::new(0);
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1).min(n) {
             s.spawn(|| loop {
-                if stop.load(Ordering::SeqCst) {
+                if !gate.open() {
                     break;
                 }
                 let k = next.fetch_add(1, Ordering::SeqCst);
@@ -139,7 +154,21 @@ fn pool(n: usize, jobs: usize, stop: &AtomicBool, f: &(dyn Fn(usize) + Sync)) {
     });
 }
 
-/// Plans, runs what is not finished, and writes the summary and report.
+/// The engine fingerprint of this binary, computed in `out/fingerprint`.
+pub fn fingerprint_in(out: &Path, progress: bool) -> Result<String, StudyError> {
+    let t = Instant::now();
+    let engine = super::fingerprint::engine_fingerprint(&out.join("fingerprint"))
+        .map_err(|e| StudyError::Fingerprint { source: e.into() })?;
+    if progress {
+        eprintln!(
+            "engine fingerprint {engine} ({:.1} s)",
+            t.elapsed().as_secs_f64()
+        );
+    }
+    Ok(engine)
+}
+
+/// Plans, runs what has no record, and writes the summary and report.
 pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, StudyError> {
     o.validate()?;
     let started = Instant::now();
@@ -153,62 +182,323 @@ pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, Stu
             source: e.into(),
         })?;
     }
+    let engine = fingerprint_in(&o.out, o.progress)?;
     let jobs = plan(o);
     write_manifest(&o.out, &jobs, "slope-sim")?;
-    let Executed { rows, ran, missing } = execute(&jobs, o.jobs, o.progress, stop)?;
+    let gate = Gate {
+        stop,
+        deadline: o.records.deadline.map(|d| started + d),
+    };
+    let ex = execute(
+        &jobs,
+        &Execution {
+            n_jobs: o.jobs,
+            progress: o.progress,
+            gate: &gate,
+            engine: &engine,
+            records: &o.records,
+        },
+    )?;
+    ex.refuse_stale(&engine, &o.records, &o.command)?;
     let interrupted = stop.load(Ordering::SeqCst);
-    let wall_s = started.elapsed().as_secs_f64();
-    report::write(o, &rows, &missing, interrupted)?;
+    let prov = ex.provenance(&engine);
+    report::write(o, &ex.done(), &ex.missing, &prov, interrupted)?;
     Ok(StudyReport {
-        rows,
-        ran,
-        wall_s,
+        rows: ex.done().iter().map(|d| d.row().clone()).collect(),
+        planned: ex.results.len(),
+        ran: ex.ran,
+        wall_s: started.elapsed().as_secs_f64(),
         interrupted,
+        deadline_reached: ex.deadline_reached,
     })
 }
 
-/// What [`execute`] ran.
-pub struct Executed {
-    /// Every run's row, in the jobs' order.
-    pub rows: Vec<RunRow>,
-    /// Runs that ran now (the others were finished before).
-    pub ran: usize,
-    /// The runs without a row (interrupted), by label.
-    pub missing: Vec<String>,
+/// How [`execute`] runs the jobs.
+pub struct Execution<'a> {
+    /// Jobs at once.
+    pub n_jobs: usize,
+    /// Progress bar and a line per job.
+    pub progress: bool,
+    /// Ctrl-C and the deadline.
+    pub gate: &'a Gate<'a>,
+    /// This binary's engine fingerprint.
+    pub engine: &'a str,
+    /// The records' options.
+    pub records: &'a RecordsOptions,
 }
 
-/// Runs the jobs, `n_jobs` at a time: the packings first (every run of a
-/// seed needs its packing), then every run that is not finished.
-pub fn execute(
-    jobs: &[Job],
-    n_jobs: usize,
-    progress: bool,
-    stop: &AtomicBool,
-) -> Result<Executed, StudyError> {
-    let pb = bar(progress, jobs.len() as u64);
+/// What [`execute`] found and ran.
+pub struct Executed {
+    /// Each planned run's result in the jobs' order: `None` for a run
+    /// without one, and for a stale record unless mixed engines are accepted.
+    pub results: Vec<Option<Done>>,
+    /// Runs that ran now (the others had records).
+    pub ran: usize,
+    /// The runs without a result, by label, with why.
+    pub missing: Vec<String>,
+    /// Records another engine made (in `results` only with `--accept-mixed`).
+    pub stale: Vec<Stale>,
+    /// Whether the deadline left runs unstarted.
+    pub deadline_reached: bool,
+}
+
+impl Executed {
+    /// The results there are, in plan order.
+    pub fn done(&self) -> Vec<Done> {
+        self.results.iter().flatten().cloned().collect()
+    }
+
+    /// The summary's provenance.
+    pub fn provenance(&self, engine: &str) -> Provenance {
+        Provenance::of(
+            self.results.len(),
+            self.results
+                .iter()
+                .flatten()
+                .map(|d| d.record.engine.as_str()),
+            engine,
+        )
+    }
+
+    /// Refuses a summary that would mix engines, unless mixed engines are
+    /// accepted: lists every stale record with the command that reruns it,
+    /// and `command --rerun-stale`, which reruns them all.
+    pub fn refuse_stale(
+        &self,
+        engine: &str,
+        o: &RecordsOptions,
+        command: &str,
+    ) -> Result<(), StudyError> {
+        if self.stale.is_empty() || o.accept_mixed {
+            return Ok(());
+        }
+        Err(StudyError::StaleRecords {
+            list: describe_stale(&self.stale, engine),
+            hint: format!("each command above, or them all with `{command} --rerun-stale`"),
+        })
+    }
+}
+
+/// A run's state before the jobs run.
+enum State {
+    /// Its result is in (a fresh record, or a stale one that is kept).
+    Have(Done),
+    /// Its record is stale and not run again.
+    Stale(Done),
+    /// To run, with its key.
+    Run(RunKey),
+    /// Cannot run: why.
+    Cannot(String),
+}
+
+fn done_of(path: &Path, record: RunRecord) -> Done {
+    Done {
+        record,
+        wall_s: records::wall_of(path),
+    }
+}
+
+/// Runs the jobs, `n_jobs` at a time: the packings of runs without a seed
+/// first (their keys read them), then every run's record is looked up, then
+/// the packings the runs to run need, then those runs. Each finished run
+/// writes its record and wall time; a run Ctrl-C cut or that did not start
+/// writes none.
+pub fn execute(jobs: &[Job], x: &Execution) -> Result<Executed, StudyError> {
+    let runs: Vec<&RunJob> = jobs.iter().filter_map(Job::as_run).collect();
+    let pb = bar(x.progress, runs.len() as u64);
     // A line above the bar; on stderr when the bar is not drawn (no
     // terminal, e.g. a log file or a scheduler), nothing without progress.
     let say = |line: String| {
-        if !progress {
+        if !x.progress {
         } else if pb.is_hidden() {
             eprintln!("{line}");
         } else {
             pb.println(line);
         }
     };
-    // Packings first: every run of a seed needs its packing.
-    let prepares: Vec<(u64, PathBuf, PackingSpec)> = jobs
+    let given: HashSet<&PathBuf> = runs
+        .iter()
+        .filter(|r| r.seed.is_none())
+        .map(|r| &r.packing)
+        .collect();
+    prepare(jobs, &given, x, &pb, &say)?;
+    let states: Vec<State> = runs
+        .iter()
+        .map(|j| {
+            let key = match RunKey::of(j) {
+                Ok(k) => k,
+                Err(e) => return State::Cannot(format!("its packing does not read: {e:#}")),
+            };
+            let Some(path) = &j.record else {
+                return State::Run(key);
+            };
+            match records::look_up::<RunKey, RunResult>(path, &key, x.engine) {
+                Found::Fresh(r) => State::Have(done_of(path, r)),
+                Found::Stale(r) if x.records.rerun_stale => {
+                    say(format!(
+                        "{}: its record is of engine {}; running again",
+                        Job::Run((*j).clone()).label(),
+                        r.engine
+                    ));
+                    State::Run(key)
+                }
+                Found::Stale(r) => State::Stale(done_of(path, r)),
+                Found::Absent(why) => {
+                    if why != "no record" {
+                        say(format!(
+                            "{}: {why}; running again",
+                            Job::Run((*j).clone()).label()
+                        ));
+                    }
+                    State::Run(key)
+                }
+            }
+        })
+        .collect();
+    let needed: HashSet<&PathBuf> = runs
+        .iter()
+        .zip(&states)
+        .filter(|(_, s)| matches!(s, State::Run(_)))
+        .map(|(r, _)| &r.packing)
+        .collect();
+    prepare(jobs, &needed, x, &pb, &say)?;
+    let to_run: Vec<usize> = (0..runs.len())
+        .filter(|&k| matches!(states[k], State::Run(_)))
+        .collect();
+    pb.inc((runs.len() - to_run.len()) as u64);
+    let outcome: Vec<Mutex<Option<Result<Done, String>>>> =
+        runs.iter().map(|_| Mutex::new(None)).collect();
+    let ran = AtomicUsize::new(0);
+    let write_errors: Mutex<Vec<StudyError>> = Mutex::new(Vec::new());
+    pool(to_run.len(), x.n_jobs, x.gate, &|i| {
+        let k = to_run[i];
+        let j = runs[k];
+        let State::Run(key) = &states[k] else { return };
+        let label = Job::Run(j.clone()).label();
+        pb.set_message(label.clone());
+        let t = Instant::now();
+        let result = match run_job(j, x.gate.stop) {
+            Ok(r) if records::is_result(&r) => {
+                ran.fetch_add(1, Ordering::SeqCst);
+                let rec = records::run_record(j, key.clone(), x.engine, r);
+                let wall_s = t.elapsed().as_secs_f64();
+                if let Some(path) = &j.record {
+                    if let Err(e) = records::write(path, &rec, wall_s) {
+                        write_errors
+                            .lock()
+                            .unwrap_or_else(|e| e.into_inner())
+                            .push(e);
+                    }
+                }
+                say(line(&label, &rec.body.row, wall_s));
+                Ok(Done {
+                    record: rec,
+                    wall_s: Some(wall_s),
+                })
+            }
+            Ok(r) => Err(format!("not run ({})", r.run_status)),
+            Err(e) => {
+                say(format!("{label}: did not start: {e:#}"));
+                Err(format!("did not start: {e:#}"))
+            }
+        };
+        if let Ok(mut slot) = outcome[k].lock() {
+            *slot = Some(result);
+        }
+        pb.inc(1);
+    });
+    pb.finish_and_clear();
+    if let Some(e) = write_errors
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .next()
+    {
+        return Err(e);
+    }
+    let left = x.gate.reason();
+    let mut ex = Executed {
+        results: Vec::with_capacity(runs.len()),
+        ran: ran.into_inner(),
+        missing: Vec::new(),
+        stale: Vec::new(),
+        deadline_reached: false,
+    };
+    for ((j, state), slot) in runs.iter().zip(states).zip(outcome) {
+        let label = Job::Run((*j).clone()).label();
+        let result = match state {
+            State::Have(d) => Some(d),
+            State::Stale(d) => {
+                ex.stale.push(Stale {
+                    path: j.record.clone().unwrap_or_default(),
+                    engine: d.record.engine.clone(),
+                    command: Job::Run((*j).clone()).command_line("slope-sim"),
+                });
+                x.records.accept_mixed.then_some(d)
+            }
+            State::Cannot(why) => {
+                ex.missing.push(format!("{label}: {why}"));
+                None
+            }
+            State::Run(_) => match slot.into_inner().ok().flatten() {
+                Some(Ok(d)) => Some(d),
+                Some(Err(why)) => {
+                    ex.missing.push(format!("{label}: {why}"));
+                    None
+                }
+                None => {
+                    ex.deadline_reached |= left == "deadline";
+                    ex.missing.push(format!("{label}: not run ({left})"));
+                    None
+                }
+            },
+        };
+        ex.results.push(result);
+    }
+    Ok(ex)
+}
+
+/// A finished run's line above the progress bar.
+fn line(label: &str, r: &RunRow, wall_s: f64) -> String {
+    format!(
+        "{label}: {} | {} | {}{} | {wall_s:.0} s",
+        r.run_status,
+        r.class.as_deref().unwrap_or("n/a"),
+        r.angle_deg.map_or("no face slip".into(), |a| format!(
+            "{a:.1}° at {:.3} s",
+            r.formed_s.unwrap_or(0.0)
+        )),
+        if r.problems.is_empty() {
+            String::new()
+        } else {
+            format!(" | {}", r.problems.join("; "))
+        },
+    )
+}
+
+/// Prepares the packings of `jobs` whose output is in `which`, unless one
+/// is there (every run of a seed needs its packing).
+fn prepare(
+    jobs: &[Job],
+    which: &HashSet<&PathBuf>,
+    x: &Execution,
+    pb: &ProgressBar,
+    say: &(dyn Fn(String) + Sync),
+) -> Result<(), StudyError> {
+    let prepares: Vec<(u64, &PathBuf, &PackingSpec)> = jobs
         .iter()
         .filter_map(|j| match j {
-            Job::Prepare { seed, out, packing } => Some((*seed, out.clone(), packing.clone())),
-            Job::Run(_) => None,
+            Job::Prepare { seed, out, packing } if which.contains(out) => {
+                Some((*seed, out, packing))
+            }
+            _ => None,
         })
         .collect();
     let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    pool(prepares.len(), n_jobs, stop, &|k| {
-        let (seed, out, packing) = &prepares[k];
+    pool(prepares.len(), x.n_jobs, x.gate, &|k| {
+        let (seed, out, packing) = prepares[k];
         let t = Instant::now();
-        match run_prepare(*seed, out, packing) {
+        match run_prepare(seed, out, packing) {
             Ok(()) => say(format!(
                 "packing of seed {seed} ready ({:.0} s)",
                 t.elapsed().as_secs_f64()
@@ -218,80 +508,39 @@ pub fn execute(
                 .unwrap_or_else(|e| e.into_inner())
                 .push(format!("seed {seed}: {e:#}")),
         }
-        pb.inc(1);
     });
-    if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
-        pb.finish_and_clear();
-        return Err(StudyError::Prepare {
-            source: e.clone().into(),
-        });
-    }
-    let runs: Vec<&RunJob> = jobs.iter().filter_map(Job::as_run).collect();
-    let rows: Vec<Mutex<Option<RunRow>>> = runs.iter().map(|_| Mutex::new(None)).collect();
-    let ran = AtomicUsize::new(0);
-    pool(runs.len(), n_jobs, stop, &|k| {
-        let j = runs[k];
-        let label = Job::Run(j.clone()).label();
-        let row = match j.finished_row() {
-            Some(r) => Some(r),
-            None => {
-                pb.set_message(label.clone());
-                let t = Instant::now();
-                match run_job(j, stop) {
-                    Ok(r) => {
-                        ran.fetch_add(1, Ordering::SeqCst);
-                        note_wall_s(j, t.elapsed().as_secs_f64());
-                        say(format!(
-                            "{label}: {} | {} | {}{} | {:.0} s",
-                            r.run_status,
-                            r.class.as_deref().unwrap_or("n/a"),
-                            r.angle_deg.map_or("no face slip".into(), |a| format!(
-                                "{a:.1}° at {:.3} s",
-                                r.formed_s.unwrap_or(0.0)
-                            )),
-                            if r.problems.is_empty() {
-                                String::new()
-                            } else {
-                                format!(" | {}", r.problems.join("; "))
-                            },
-                            t.elapsed().as_secs_f64()
-                        ));
-                        Some(r)
-                    }
-                    Err(e) => {
-                        say(format!("{label}: did not start: {e:#}"));
-                        let mut r =
-                            RunRow::new(&j.condition, j.seed, &j.position, 0.0, j.duration_s);
-                        r.run_status = format!("failed: {e:#}");
-                        Some(r)
-                    }
-                }
-            }
-        };
-        if let Ok(mut slot) = rows[k].lock() {
-            *slot = row;
+    match errors
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .first()
+    {
+        Some(e) => {
+            pb.finish_and_clear();
+            Err(StudyError::Prepare {
+                source: e.clone().into(),
+            })
         }
-        pb.inc(1);
-    });
-    pb.finish_and_clear();
-    let mut missing = Vec::new();
-    let rows: Vec<RunRow> = rows
-        .into_iter()
-        .zip(&runs)
-        .filter_map(|(m, j)| {
-            let row = m.into_inner().ok().flatten();
-            if row.is_none() {
-                missing.push(format!(
-                    "{}: not run (interrupted)",
-                    Job::Run((*j).clone()).label()
-                ));
-            }
-            row
-        })
-        .collect();
-    Ok(Executed {
-        rows,
-        ran: ran.into_inner(),
-        missing,
-    })
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_job_starts_after_the_deadline_and_the_running_one_finishes() {
+        let stop = AtomicBool::new(false);
+        let gate = Gate {
+            stop: &stop,
+            deadline: Some(Instant::now() + Duration::from_millis(1000)),
+        };
+        let (started, finished) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        pool(4, 1, &gate, &|_| {
+            started.fetch_add(1, Ordering::SeqCst);
+            std::thread::sleep(Duration::from_millis(1200));
+            finished.fetch_add(1, Ordering::SeqCst);
+        });
+        assert_eq!((started.into_inner(), finished.into_inner()), (1, 1));
+    }
 }

@@ -70,6 +70,21 @@ pub enum StudyError {
         #[source]
         source: Cause,
     },
+    /// The engine fingerprint's canonical run failed.
+    #[error("the engine fingerprint cannot be computed")]
+    Fingerprint {
+        /// Why.
+        #[source]
+        source: Cause,
+    },
+    /// Records of another engine, and mixed engines not accepted.
+    #[error("{list}the summary is not written: rerun the stale records ({hint}), or summarize them as they are with --accept-mixed (the summary then says so)")]
+    StaleRecords {
+        /// Each stale record with its rerun command.
+        list: String,
+        /// How to rerun them all.
+        hint: String,
+    },
     /// `study collect` of a directory that is not an emitted study.
     #[error("cannot collect {dir}: {reason}; a study's jobs are emitted with `slope-sim study paper ... --emit-jobs DIR`")]
     NotEmitted {

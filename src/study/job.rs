@@ -46,6 +46,7 @@ pub const RUN_TOPICS: &str = "particles,contacts,plate,stats,events";
 /// One job.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(clippy::large_enum_variant)] // a study plans hundreds of jobs, not millions
 pub enum Job {
     /// Prepare the packing of a rain seed into `out`.
     Prepare {
@@ -83,6 +84,16 @@ pub struct RunJob {
     /// Changes to the condition's model and loading (a sweep's level).
     #[serde(default, skip_serializing_if = "Variant::is_default")]
     pub variant: Variant,
+    /// The geometry of the seed's packing, where it is not the paper scene's
+    /// (part of the job's key: its packing is not run again from the path).
+    #[serde(default, skip_serializing_if = "PackingSpec::is_default")]
+    pub geometry: PackingSpec,
+    /// The record the job writes when it finishes (`super::records`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record: Option<PathBuf>,
+    /// Keep E's velocity curve in the record (a study of one packing draws it).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub e_curve: bool,
 }
 
 fn secs(s: f64) -> String {
@@ -134,6 +145,18 @@ impl Job {
                         "--variant".into(),
                         serde_json::to_string(&r.variant).unwrap_or_default(),
                     ]);
+                }
+                if !r.geometry.is_default() {
+                    v.extend([
+                        "--geometry".into(),
+                        serde_json::to_string(&r.geometry).unwrap_or_default(),
+                    ]);
+                }
+                if let Some(p) = &r.record {
+                    v.extend(["--record".into(), p.display().to_string()]);
+                }
+                if r.e_curve {
+                    v.push("--e-curve".into());
                 }
                 v
             }
@@ -191,31 +214,6 @@ impl RunJob {
     /// The run's row.
     pub fn row_path(&self) -> PathBuf {
         self.dir.join("row.json")
-    }
-
-    /// The row of a finished run: `row.json` exists, reads, and its log opens
-    /// (its chunks and index check out) with a complete or failed status
-    /// (a failed run is a result too; an interrupted one is not).
-    pub fn finished_row(&self) -> Option<RunRow> {
-        self.check_finished().ok()
-    }
-
-    /// [`RunJob::finished_row`], or why the run is not finished (for
-    /// `study collect`, which lists it with its rerun command).
-    pub fn check_finished(&self) -> Result<RunRow, String> {
-        let text = std::fs::read_to_string(self.row_path()).map_err(|e| match e.kind() {
-            std::io::ErrorKind::NotFound => {
-                "no row.json (the job did not run or did not finish)".to_string()
-            }
-            _ => format!("row.json does not read: {e}"),
-        })?;
-        let row: RunRow =
-            serde_json::from_str(&text).map_err(|e| format!("row.json does not parse: {e}"))?;
-        if row.run_status.starts_with("interrupted") || row.run_status == "not run" {
-            return Err(format!("the run is `{}`", row.run_status));
-        }
-        Log::open(self.log()).map_err(|e| format!("run.mcap does not open: {e}"))?;
-        Ok(row)
     }
 
     fn condition(&self) -> anyhow::Result<Condition> {
@@ -326,8 +324,8 @@ fn h0_levels(log: &Log, at: f64) -> anyhow::Result<(Option<usize>, Option<usize>
     Ok((Some(count(NodeRule::All)?), Some(count(NodeRule::Loaded)?)))
 }
 
-/// Runs one job: records its log (a study skips a job whose row and log are
-/// already there; this records again), reads the
+/// Runs one job: records its log (a study skips a job whose record is
+/// there, [`super::records`]; this records again), reads the
 /// kinematics and the topology, and writes `row.json`. A stage that fails is
 /// noted in the row; the row is always written.
 pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
@@ -418,22 +416,4 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
 /// Runs a prepare job (one thread), unless a readable packing is there.
 pub fn run_prepare(seed: u64, out: &Path, packing: &PackingSpec) -> anyhow::Result<()> {
     super::soil_rule::ensure_packing_of(out, seed, packing.geometry())
-}
-
-/// The wall time of a run, s, as its runner noted it in `wall.json` (kept
-/// apart from the row, so that rows stay the same bytes on every machine).
-pub fn wall_s(j: &RunJob) -> Option<f64> {
-    let text = std::fs::read_to_string(j.dir.join("wall.json")).ok()?;
-    serde_json::from_str::<serde_json::Value>(&text)
-        .ok()?
-        .get("wall_s")?
-        .as_f64()
-}
-
-/// Notes a run's wall time next to its row.
-pub fn note_wall_s(j: &RunJob, wall_s: f64) {
-    let _ = std::fs::write(
-        j.dir.join("wall.json"),
-        serde_json::json!({ "wall_s": wall_s }).to_string() + "\n",
-    );
 }

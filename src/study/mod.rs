@@ -10,6 +10,8 @@
 //! - [`spec`]: what an emitted study is (`study.json`), for `collect` to rebuild it.
 //! - [`collect`]: `study collect`: the report of jobs that ran elsewhere, and what they lack.
 //! - [`job`]: one job: prepare a packing, or record, read and reduce a run to its row.
+//! - [`records`]: each finished job's committed record, the resume from records, the deadline.
+//! - [`fingerprint`]: the engine fingerprint every record carries.
 //! - [`row`]: one run's readings; CSV.
 //! - [`stats`]: means, bootstrap and Wilson intervals, binomial tails,
 //!   Spearman with a permutation test, Kolmogorov–Smirnov.
@@ -28,9 +30,11 @@ pub mod collect;
 pub mod ensemble;
 mod error;
 pub mod figures;
+pub mod fingerprint;
 pub mod html;
 pub mod job;
 pub mod options;
+pub mod records;
 pub mod report;
 pub mod row;
 pub mod soil_rule;

@@ -1,6 +1,7 @@
 //! What a paper study runs ([`StudyOptions`]), and how the texts of its
 //! seeds and load positions parse (the command line's and a sweep spec's).
 
+use super::records::RecordsOptions;
 use super::StudyError;
 use crate::presets::paper::{self, Condition};
 use std::path::PathBuf;
@@ -107,6 +108,8 @@ pub struct StudyOptions {
     pub progress: bool,
     /// The command line, shown on the page.
     pub command: String,
+    /// Where the records go, the deadline, and how stale records are met.
+    pub records: RecordsOptions,
 }
 
 impl StudyOptions {
@@ -168,6 +171,26 @@ impl StudyOptions {
             (None, Some(p)) => p.clone(),
             (None, None) => self.out.join("packed.mcap"),
         }
+    }
+
+    /// Whether the study is an ensemble (two or more packings); else one
+    /// draw, whose report draws E's velocity at every position.
+    pub fn ensemble(&self) -> bool {
+        self.seeds.as_ref().is_some_and(|s| s.len() > 1)
+    }
+
+    /// The committed directory: the records and the summary.
+    pub fn records_dir(&self) -> &std::path::Path {
+        self.records.dir_or(&self.out)
+    }
+
+    /// The record of one run: `rows/<condition>/seed-N-P.json` (one packing: `P.json`).
+    pub fn record_path(&self, c: Condition, seed: Option<u64>, position: &str) -> PathBuf {
+        let name = match seed {
+            Some(s) => format!("seed-{s}-{position}.json"),
+            None => format!("{position}.json"),
+        };
+        self.records_dir().join("rows").join(c.name()).join(name)
     }
 
     /// The directory of one run.

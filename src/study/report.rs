@@ -1,13 +1,17 @@
-//! A study's outputs from its rows: `rows.csv`, `summary.json`,
-//! `summary.md`, `angles.svg` and `index.html`. The same rows give the same
-//! bytes: no wall time (the command prints it), no path of the machine in
-//! the rows or the summary, so a study collected from a scheduler's jobs
-//! writes the summary of the same study run locally, byte for byte, and
-//! collecting twice writes the same page.
+//! A study's outputs from its records: `rows.csv`, `summary.json`,
+//! `summary.md`, `angles.svg` (and for one packing E's velocity figures),
+//! the summary, and `index.html`. The same records give the same bytes: no
+//! wall time (the command prints it), no path of the machine in the rows or
+//! the summary, so a study collected from a scheduler's jobs writes the
+//! summary of the same study run locally, byte for byte, a study resumed
+//! from its records the summary of one run without a stop, and collecting
+//! twice writes the same page. The page links each run's own figures
+//! where its run directory (the cache) still holds them.
 
 use super::figures::{self, Curve};
 use super::html::{self, Figure, Link, Page, Section, Table};
 use super::options::StudyOptions;
+use super::records::{Done, Provenance};
 use super::row::{to_csv, RunRow};
 use super::summary::{self, ConditionSummary};
 use super::StudyError;
@@ -190,24 +194,29 @@ fn positions_table(c: &ConditionSummary) -> Table {
     }
 }
 
-/// Writes every output of the study in `o.out`. `missing`: the planned runs
-/// without a result (label and reason), which no statistic holds.
+/// Writes every output of the study: the summary (`rows.csv`,
+/// `summary.md`, `summary.json`, `angles.svg`, and for one packing the E
+/// velocity figures) into `o.out` and the records' directory, and
+/// `index.html` into `o.out`. `missing`: the planned runs without a result
+/// (label and reason), which no statistic holds.
 pub fn write(
     o: &StudyOptions,
-    rows: &[RunRow],
+    done: &[Done],
     missing: &[String],
+    prov: &Provenance,
     interrupted: bool,
 ) -> Result<(), StudyError> {
     let out = o.out.as_path();
+    let rows: Vec<RunRow> = done.iter().map(|d| d.row().clone()).collect();
+    let rows = rows.as_slice();
     let lacks = (!missing.is_empty()).then(|| {
         format!(
             "{} of {} planned runs have no result and are in no statistic: {}.",
             missing.len(),
-            missing.len() + rows.len(),
+            prov.planned,
             missing.join(" | ")
         )
     });
-    write_file(&out.join("rows.csv"), &to_csv(rows))?;
     let summaries: Vec<ConditionSummary> = o
         .conditions
         .iter()
@@ -216,8 +225,8 @@ pub fn write(
             summary::summarize(c.name(), &of)
         })
         .collect();
-    let ensemble = o.seeds.as_ref().is_some_and(|s| s.len() > 1);
-    let mut md = String::new();
+    let ensemble = o.ensemble();
+    let mut md = prov.markdown();
     if let Some(l) = &lacks {
         md.push_str(&format!("Missing: {l}\n\n"));
     }
@@ -225,30 +234,74 @@ pub fn write(
         md.push_str("One packing: every value is one draw of the packing, not a statistic. Run with --seeds for an ensemble.\n\n");
     }
     md.push_str(&summary::markdown(&summaries));
-    write_file(&out.join("summary.md"), &md)?;
-    write_file(
-        &out.join("summary.json"),
-        &(serde_json::to_string_pretty(&json!({
-            "study": "paper",
-            "conditions": o.conditions.iter().map(|c| c.name()).collect::<Vec<_>>(),
-            "seeds": o.seeds,
-            "positions": o.positions.iter().map(|p| &p.letter).collect::<Vec<_>>(),
-            "duration_s": o.duration,
-            "frame_interval_s": o.frame_interval,
-            "e_smoothing_s": o.smooth,
-            "one_draw": !ensemble,
-            "code_version": CODE_VERSION,
-            "interrupted": interrupted,
-            "missing": missing,
-            "summaries": summaries,
-        }))
-        .unwrap_or_default()
-            + "\n"),
-    )?;
-    write_file(
-        &out.join("angles.svg"),
-        &figures::angles_svg(&summaries, rows),
-    )?;
+    let summary_json = serde_json::to_string_pretty(&json!({
+        "study": "paper",
+        "conditions": o.conditions.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "seeds": o.seeds,
+        "positions": o.positions.iter().map(|p| &p.letter).collect::<Vec<_>>(),
+        "duration_s": o.duration,
+        "frame_interval_s": o.frame_interval,
+        "e_smoothing_s": o.smooth,
+        "one_draw": !ensemble,
+        "code_version": CODE_VERSION,
+        "records": prov.json(),
+        "interrupted": interrupted,
+        "missing": missing,
+        "summaries": summaries,
+    }))
+    .unwrap_or_default()
+        + "\n";
+    // E's curves at every position, per condition (one packing: the page's overview).
+    let mut e_figures = Vec::new();
+    if !ensemble {
+        for c in &o.conditions {
+            let curves: Vec<Curve> = done
+                .iter()
+                .filter(|d| d.row().condition == c.name())
+                .filter_map(|d| {
+                    let r = d.row();
+                    Some(Curve {
+                        position: r.position.clone(),
+                        points: d
+                            .record
+                            .body
+                            .e_curve
+                            .as_ref()?
+                            .iter()
+                            .map(|(t, v)| (*t, v.unwrap_or(f64::NAN)))
+                            .collect(),
+                        up: r.e_up_s.zip(r.e_up_m_s),
+                        down: r.e_down_s.zip(r.e_down_m_s),
+                    })
+                })
+                .collect();
+            if !curves.is_empty() {
+                e_figures.push((
+                    c.name(),
+                    format!("E_velocity_{}.svg", c.name()),
+                    figures::e_velocity_svg("E", &curves),
+                ));
+            }
+        }
+    }
+    let angles = figures::angles_svg(&summaries, rows);
+    let mut dirs = vec![out];
+    if o.records_dir() != out {
+        dirs.push(o.records_dir());
+    }
+    for dir in dirs {
+        std::fs::create_dir_all(dir).map_err(|source| StudyError::OutputDir {
+            path: dir.display().to_string(),
+            source,
+        })?;
+        write_file(&dir.join("rows.csv"), &to_csv(rows))?;
+        write_file(&dir.join("summary.md"), &md)?;
+        write_file(&dir.join("summary.json"), &summary_json)?;
+        write_file(&dir.join("angles.svg"), &angles)?;
+        for (_, name, svg) in &e_figures {
+            write_file(&dir.join(name), svg)?;
+        }
+    }
 
     let mut sections = Vec::new();
     if let Some(l) = lacks {
@@ -310,36 +363,11 @@ pub fn write(
         path: "angles.svg".into(),
         caption: "Slip angle at formation of every packing with a face slip, per position and condition, with the mean, its 95 % interval and the paper's angles".into(),
     }];
-    if !ensemble {
-        for c in &o.conditions {
-            let curves: Vec<Curve> = rows
-                .iter()
-                .filter(|r| r.condition == c.name())
-                .filter_map(|r| {
-                    let dir = o.run_dir(*c, r.seed, &r.position);
-                    let text =
-                        std::fs::read_to_string(dir.join("kinematics").join("monitor_E.csv"))
-                            .ok()?;
-                    Some(Curve {
-                        position: r.position.clone(),
-                        points: figures::read_monitor_csv(&text),
-                        up: r.e_up_s.zip(r.e_up_m_s),
-                        down: r.e_down_s.zip(r.e_down_m_s),
-                    })
-                })
-                .collect();
-            if !curves.is_empty() {
-                let name = format!("E_velocity_{}.svg", c.name());
-                write_file(&out.join(&name), &figures::e_velocity_svg("E", &curves))?;
-                overview.push(Figure {
-                    path: name,
-                    caption: format!(
-                        "E's tagged mean y-velocity at every position, `{}` (paper Fig. 4)",
-                        c.name()
-                    ),
-                });
-            }
-        }
+    for (c, name, _) in &e_figures {
+        overview.push(Figure {
+            path: name.clone(),
+            caption: format!("E's tagged mean y-velocity at every position, `{c}` (paper Fig. 4)"),
+        });
     }
     sections.push(Section {
         title: "Figures".into(),
@@ -471,6 +499,7 @@ pub fn write(
                 ),
             ),
             ("code version".into(), CODE_VERSION.to_string()),
+            ("records".into(), prov.page_line()),
         ]
         .into_iter()
         .chain(interrupted.then(|| {

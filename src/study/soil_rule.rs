@@ -10,7 +10,17 @@
 //! every grain within 1.5 d of the crest corner has moved less than 0.1 d.
 //! A run stops as soon as it fails a criterion that cannot recover (too many
 //! bonds broken, a grain more than 1 d away).
+//!
+//! Each finished run writes its record ([`super::records`]) into
+//! `rows/scale-S/seed-N.json` of the records' directory (`--records`,
+//! default the output directory); a run whose record is there is not run
+//! again, and its packing is not prepared.
 
+use super::ensemble::{fingerprint_in, pool};
+use super::records::{
+    self, describe_stale, Found, Gate, Provenance, Record, RecordsOptions, Stale,
+};
+use super::StudyError;
 use crate::config::{raw::RawScene, Scene};
 use crate::kinematics::profile::SlopeProfile;
 use crate::presets::paper;
@@ -18,10 +28,10 @@ use crate::record::{McapOptions, McapSink, RunOutcome, Sink};
 use crate::runs::record::{self as run, RecordPlan};
 use crate::sim::{World, WorldOptions};
 use anyhow::Context;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 /// The grid of the rule, strongest first.
@@ -59,6 +69,10 @@ pub struct SoilRuleOptions {
     pub jobs: usize,
     /// Print a line per finished run on stderr.
     pub progress: bool,
+    /// Where the records go, the deadline, and how stale records are met.
+    pub records: RecordsOptions,
+    /// The command line, for the rerun of stale records.
+    pub command: String,
 }
 
 impl Default for SoilRuleOptions {
@@ -72,12 +86,14 @@ impl Default for SoilRuleOptions {
             out: PathBuf::from("soil-rule"),
             jobs: 2,
             progress: true,
+            records: RecordsOptions::default(),
+            command: "slope-sim study soil-rule".into(),
         }
     }
 }
 
 /// One standing run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StandingRow {
     /// Rain seed of the packing.
     pub seed: u64,
@@ -103,9 +119,35 @@ pub struct StandingRow {
     pub dt_s: f64,
     /// How the run ended (`complete`, or why not).
     pub status: String,
-    /// Wall time, s.
+    /// Wall time, s (the machine's: kept beside the record, not in it).
+    #[serde(skip)]
     pub wall_s: f64,
 }
+
+/// What makes two standing runs the same job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StandingKey {
+    /// Rain seed of the packing.
+    pub seed: u64,
+    /// Bond-strength factor.
+    pub scale: f64,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Time step as a fraction of the limit.
+    pub dt_fraction: f64,
+    /// Stiffnesses scaled with the strengths.
+    pub scale_stiffness: bool,
+}
+
+/// A standing run's result in its record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Standing {
+    /// The row.
+    pub row: StandingRow,
+}
+
+/// A standing run's record.
+pub type StandingRecord = Record<StandingKey, Standing>;
 
 /// The rule's outcome.
 #[derive(Debug, Clone, Serialize)]
@@ -333,7 +375,7 @@ pub fn rows_csv(rows: &[StandingRow]) -> String {
     for r in rows {
         let _ = writeln!(
             s,
-            "{},{:e},{},{:.6},{},{},{},{},{:.6},{:e},{:e},{},{:.1}",
+            "{},{:e},{},{:.6},{},{},{},{},{:.6},{:e},{:e},{},{}",
             r.seed,
             r.scale,
             r.stands,
@@ -346,7 +388,11 @@ pub fn rows_csv(rows: &[StandingRow]) -> String {
             r.kinetic_energy_j,
             r.dt_s,
             r.status,
-            r.wall_s
+            if r.wall_s.is_finite() {
+                format!("{:.1}", r.wall_s)
+            } else {
+                String::new()
+            }
         );
     }
     s
@@ -417,29 +463,84 @@ pub fn summary_markdown(rows: &[StandingRow], o: &SoilRuleOptions, v: &SoilRuleV
     s
 }
 
-/// Runs the calibration (packings first, then every seed × factor) and
-/// writes `rows.csv`, `summary.md` and `summary.json` into `o.out`.
-pub fn run(o: &SoilRuleOptions) -> anyhow::Result<(Vec<StandingRow>, SoilRuleVerdict)> {
+/// The record of one standing run.
+fn record_path(o: &SoilRuleOptions, seed: u64, scale: f64) -> PathBuf {
+    o.records
+        .dir_or(&o.out)
+        .join("rows")
+        .join(format!("scale-{scale:e}"))
+        .join(format!("seed-{seed}.json"))
+}
+
+/// What [`run()`] found and ran.
+pub struct SoilRuleReport {
+    /// Every run with a record (and the stale ones with `--accept-mixed`), by seed and factor.
+    pub rows: Vec<StandingRow>,
+    /// The rule's outcome over them.
+    pub verdict: SoilRuleVerdict,
+    /// Runs planned.
+    pub planned: usize,
+    /// Runs that ran now.
+    pub ran: usize,
+    /// Whether the deadline left runs unstarted.
+    pub deadline_reached: bool,
+}
+
+/// Runs the calibration (the packings the runs without a record need,
+/// then every seed × factor without a record) and writes `rows.csv`,
+/// `summary.md` and `summary.json` into `o.out` and the records' directory.
+pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
+    let started = std::time::Instant::now();
     std::fs::create_dir_all(&o.out)
         .with_context(|| format!("cannot create {}", o.out.display()))?;
-    let jobs = o.jobs.max(1);
-    let pool = |n: usize, f: &(dyn Fn(usize) + Sync)| {
-        let next = AtomicUsize::new(0);
-        std::thread::scope(|s| {
-            for _ in 0..jobs.min(n) {
-                s.spawn(|| loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    if k >= n {
-                        break;
-                    }
-                    f(k);
-                });
-            }
-        });
+    let engine = fingerprint_in(&o.out, o.progress)?;
+    let stop = AtomicBool::new(false);
+    let gate = Gate {
+        stop: &stop,
+        deadline: o.records.deadline.map(|d| started + d),
     };
+    let cases: Vec<(u64, f64)> = o
+        .seeds
+        .iter()
+        .flat_map(|&s| o.scales.iter().map(move |&f| (s, f)))
+        .collect();
+    let key = |seed: u64, scale: f64| StandingKey {
+        seed,
+        scale,
+        duration_s: o.duration,
+        dt_fraction: o.dt_fraction,
+        scale_stiffness: o.scale_stiffness,
+    };
+    let mut have: Vec<Option<StandingRow>> = vec![None; cases.len()];
+    let mut stale = Vec::new();
+    let mut to_run = Vec::new();
+    for (k, &(seed, scale)) in cases.iter().enumerate() {
+        let path = record_path(o, seed, scale);
+        let with_wall = |r: StandingRecord| StandingRow {
+            wall_s: records::wall_of(&path).unwrap_or(f64::NAN),
+            ..r.body.row
+        };
+        match records::look_up::<StandingKey, Standing>(&path, &key(seed, scale), &engine) {
+            Found::Fresh(r) => have[k] = Some(with_wall(r)),
+            Found::Stale(_) if o.records.rerun_stale => to_run.push(k),
+            Found::Stale(r) => {
+                stale.push(Stale {
+                    path: path.clone(),
+                    engine: r.engine.clone(),
+                    command: format!("{} --rerun-stale", o.command),
+                });
+                if o.records.accept_mixed {
+                    have[k] = Some(with_wall(r));
+                }
+            }
+            Found::Absent(_) => to_run.push(k),
+        }
+    }
     let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    pool(o.seeds.len(), &|k| {
-        let seed = o.seeds[k];
+    let mut seeds: Vec<u64> = to_run.iter().map(|&k| cases[k].0).collect();
+    seeds.dedup();
+    pool(seeds.len(), o.jobs, &gate, &|k| {
+        let seed = seeds[k];
         if let Err(e) = ensure_packing(&packing_path(&o.out, seed), seed) {
             errors
                 .lock()
@@ -452,13 +553,9 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<(Vec<StandingRow>, SoilRuleVer
     if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
         anyhow::bail!("a calibration packing could not be prepared: {e}");
     }
-    let cases: Vec<(u64, f64)> = o
-        .seeds
-        .iter()
-        .flat_map(|&s| o.scales.iter().map(move |&f| (s, f)))
-        .collect();
-    let rows: Mutex<Vec<StandingRow>> = Mutex::new(Vec::new());
-    pool(cases.len(), &|k| {
+    let ran: Mutex<Vec<(usize, StandingRow)>> = Mutex::new(Vec::new());
+    pool(to_run.len(), o.jobs, &gate, &|i| {
+        let k = to_run[i];
         let (seed, scale) = cases[k];
         let log = o
             .out
@@ -477,7 +574,14 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<(Vec<StandingRow>, SoilRuleVer
                         r.wall_s
                     );
                 }
-                rows.lock().unwrap_or_else(|e| e.into_inner()).push(r);
+                let rec = Record::new(key(seed, scale), &engine, Standing { row: r.clone() });
+                if let Err(e) = records::write(&record_path(o, seed, scale), &rec, r.wall_s) {
+                    errors
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .push(e.to_string());
+                }
+                ran.lock().unwrap_or_else(|e| e.into_inner()).push((k, r));
             }
             Err(e) => errors
                 .lock()
@@ -486,24 +590,63 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<(Vec<StandingRow>, SoilRuleVer
         }
     });
     if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
-        anyhow::bail!("a standing run could not start: {e}");
+        anyhow::bail!("a standing run could not start or be recorded: {e}");
     }
-    let mut rows = rows.into_inner().unwrap_or_else(|e| e.into_inner());
+    let ran = ran.into_inner().unwrap_or_else(|e| e.into_inner());
+    let n_ran = ran.len();
+    for (k, r) in ran {
+        have[k] = Some(r);
+    }
+    if !stale.is_empty() && !o.records.accept_mixed {
+        return Err(StudyError::StaleRecords {
+            list: describe_stale(&stale, &engine),
+            hint: format!("them all with `{} --rerun-stale`", o.command),
+        }
+        .into());
+    }
+    let mut rows: Vec<StandingRow> = have.iter().flatten().cloned().collect();
     rows.sort_by(|a, b| a.seed.cmp(&b.seed).then(b.scale.total_cmp(&a.scale)));
+    let engines: Vec<String> = cases
+        .iter()
+        .zip(&have)
+        .filter(|(_, h)| h.is_some())
+        .map(|(&(seed, scale), _)| {
+            std::fs::read_to_string(record_path(o, seed, scale))
+                .ok()
+                .and_then(|t| serde_json::from_str::<StandingRecord>(&t).ok())
+                .map_or_else(|| engine.clone(), |r| r.engine)
+        })
+        .collect();
+    let prov = Provenance::of(cases.len(), engines.iter().map(String::as_str), &engine);
     let v = verdict(&rows, &o.scales);
-    std::fs::write(o.out.join("rows.csv"), rows_csv(&rows))?;
-    std::fs::write(o.out.join("summary.md"), summary_markdown(&rows, o, &v))?;
+    let md = prov.markdown() + &summary_markdown(&rows, o, &v);
     let json = serde_json::json!({
         "rule": "docs/paper-study.md, Conditions",
         "seeds": o.seeds, "scales": o.scales, "duration_s": o.duration, "dt_fraction": o.dt_fraction,
         "stiffness_scaled_with_strength": o.scale_stiffness,
+        "records": prov.json(),
         "verdict": v, "rows": rows,
     });
-    std::fs::write(
-        o.out.join("summary.json"),
-        serde_json::to_string_pretty(&json)? + "\n",
-    )?;
-    Ok((rows, v))
+    let mut dirs = vec![o.out.as_path()];
+    if o.records.dir_or(&o.out) != o.out {
+        dirs.push(o.records.dir_or(&o.out));
+    }
+    for d in dirs {
+        std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+        std::fs::write(d.join("rows.csv"), rows_csv(&rows))?;
+        std::fs::write(d.join("summary.md"), &md)?;
+        std::fs::write(
+            d.join("summary.json"),
+            serde_json::to_string_pretty(&json)? + "\n",
+        )?;
+    }
+    Ok(SoilRuleReport {
+        rows,
+        verdict: v,
+        planned: cases.len(),
+        ran: n_ran,
+        deadline_reached: gate.past_deadline() && prov.done < cases.len(),
+    })
 }
 
 #[cfg(test)]

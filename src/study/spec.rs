@@ -2,6 +2,7 @@
 //! paper study or a sweep, in the form `study collect` rebuilds the study from.
 
 use super::options::{parse_positions, StudyOptions};
+use super::records::RecordsOptions;
 use super::sweep::{Sweep, SweepSpec};
 use super::StudyError;
 use crate::presets::paper::Condition;
@@ -27,6 +28,9 @@ pub struct SweepEmitted {
     pub out: PathBuf,
     /// Its packings' directory.
     pub packings: PathBuf,
+    /// Its records' directory (`None`: the sweep's directory).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub records: Option<PathBuf>,
 }
 
 impl SweepEmitted {
@@ -34,6 +38,7 @@ impl SweepEmitted {
     pub fn sweep(&self) -> Result<Sweep, StudyError> {
         let mut s = Sweep::new(self.spec.clone(), self.out.clone())?;
         s.packings = self.packings.clone();
+        s.records.dir = self.records.clone();
         Ok(s)
     }
 }
@@ -59,6 +64,9 @@ pub struct PaperSpec {
     pub out: PathBuf,
     /// The command that emitted it (shown on the page).
     pub command: String,
+    /// Its records' directory (`None`: the study's directory).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub records: Option<PathBuf>,
 }
 
 impl PaperSpec {
@@ -74,6 +82,7 @@ impl PaperSpec {
             smooth_s: o.smooth,
             out: o.out.clone(),
             command: o.command.clone(),
+            records: o.records.dir.clone(),
         }
     }
 
@@ -102,6 +111,10 @@ impl PaperSpec {
             jobs: 1,
             progress: false,
             command: self.command.clone(),
+            records: RecordsOptions {
+                dir: self.records.clone(),
+                ..RecordsOptions::default()
+            },
         };
         o.validate()?;
         Ok(o)

@@ -4,12 +4,16 @@
 //! The spec is a committed TOML file; the plan is jobs like the paper
 //! study's (the same manifest, the same runner, resumable).
 //!
-//! Layout of DIR: `packings/<geometry>/seed-N.mcap`,
-//! `runs/<level>/seed-N/<P>/`, `jobs.json`, `jobs.txt`, `rows.csv`,
-//! `levels.csv`, `levels.md`, `levels.json`, `effects.svg`, `scatter.svg`.
+//! Layout of DIR (`--out`, the cache): `packings/<geometry>/seed-N.mcap`,
+//! `runs/<level>/seed-N/<P>/`, `jobs.json`, `jobs.txt`, and the summary:
+//! `rows.csv`, `packings.csv`, `levels.md`, `levels.json`, `effects.svg`,
+//! `scatter.svg`, `walls.md`, `walls.json` (and `pareto.svg` with a rule).
+//! The records dir (`--records`, default DIR) holds `rows/<level>/seed-N-P.json`
+//! ([`super::records`]) and the summary.
 
 use super::job::{Job, RunJob};
 use super::options::{parse_positions, parse_seeds};
+use super::records::RecordsOptions;
 use super::row::RunRow;
 use super::variant::{PackingSpec, Variant};
 use super::StudyError;
@@ -113,6 +117,8 @@ pub struct Sweep {
     /// Where the packings go (`<geometry>/seed-N.mcap`); default `out/packings`.
     /// Sweeps of the same seeds can share them.
     pub packings: PathBuf,
+    /// Where the records go, the deadline, and how stale records are met.
+    pub records: RecordsOptions,
 }
 
 fn bad(what: &str, reason: String) -> StudyError {
@@ -190,7 +196,13 @@ impl Sweep {
             seeds,
             packings: out.join("packings"),
             out,
+            records: RecordsOptions::default(),
         })
+    }
+
+    /// The committed directory: the records and the summary.
+    pub fn records_dir(&self) -> &Path {
+        self.records.dir_or(&self.out)
     }
 
     /// A copy of the spec in the output directory, beside its results.
@@ -250,6 +262,12 @@ impl Sweep {
                 .join(format!("seed-{seed}"))
                 .join(position.to_ascii_uppercase()),
             variant: l.variant.clone(),
+            geometry: l.packing.clone(),
+            record: Some(self.records_dir().join("rows").join(&l.name).join(format!(
+                "seed-{seed}-{}.json",
+                position.to_ascii_uppercase()
+            ))),
+            e_curve: false,
         }
     }
 

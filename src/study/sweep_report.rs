@@ -2,14 +2,16 @@
 //! ψ6), `packings.csv`, `levels.json`, `levels.md` (the table a user reads),
 //! `effects.svg` (each level's change against the base with its interval:
 //! A − C, and D's face-slip rate), `scatter.svg` (the between-packing angle sd
-//! per position and level) and `pareto.svg` (wall time against the change).
-//! The same rows give the same bytes, except `pareto.svg` and the wall
-//! column, which are the machine's.
+//! per position and level); and the machine's part: `walls.md` and
+//! `walls.json` (each level's wall time, the rule's pick) and `pareto.svg`
+//! (wall time against the change). The same records give the same bytes in
+//! every file but the machine's three.
 
 use super::figures::COLORS;
+use super::records::Provenance;
 use super::row::to_csv;
 use super::sweep::{Sweep, SweepRow};
-use super::sweep_stats::{Kind, LevelSummary, LevelTable, PackingOrder, StatRow};
+use super::sweep_stats::{Kind, LevelSummary, LevelTable, PackingOrder, StatRow, Walls};
 use super::StudyError;
 use crate::plot::charts::title;
 use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};
@@ -82,17 +84,26 @@ fn stat<'a>(l: &'a LevelSummary, name: &str) -> Option<&'a StatRow> {
     l.stats.iter().find(|s| s.statistic == name)
 }
 
+fn runs_cell(l: &LevelSummary) -> String {
+    if l.runs == l.planned {
+        format!("{} ({})", l.runs, l.failed)
+    } else {
+        format!("{} of {} ({})", l.runs, l.planned, l.failed)
+    }
+}
+
 /// `levels.md`: the headline table (angles, A − C, D's face-slip rate,
 /// pooled sd, each with its change against the base), then every statistic.
-pub fn levels_md(s: &Sweep, t: &LevelTable) -> String {
+pub fn levels_md(s: &Sweep, t: &LevelTable, prov: &Provenance) -> String {
     let mut md = format!(
-        "# {}\n\nCondition `{}`, packings of seeds {}, one-at-a-time around `{}`; every change is paired by packing, with its bootstrap 95 % interval (rates: Wilson's for the level).\n\n",
+        "# {}\n\n{}Condition `{}`, packings of seeds {}, one-at-a-time around `{}`; every change is paired by packing, with its bootstrap 95 % interval (rates: Wilson's for the level).\n\n",
         s.spec.title,
+        prov.markdown(),
         s.condition.name(),
         s.spec.seeds,
         s.spec.base.name
     );
-    md += "| level | factor | runs (failed) | A − C | change | D face slip | change | pooled angle sd | wall (core-s) |\n|---|---|---|---|---|---|---|---|---|\n";
+    md += "| level | factor | runs (failed) | A − C | change | D face slip | change | pooled angle sd |\n|---|---|---|---|---|---|---|---|\n";
     for l in &t.levels {
         let ac = stat(l, "A - C");
         let d = stat(l, "face slip D");
@@ -106,11 +117,10 @@ pub fn levels_md(s: &Sweep, t: &LevelTable) -> String {
             None => "–".into(),
         };
         md += &format!(
-            "| `{}` | {} | {} ({}) | {} | {} | {} | {} | {} | {} |\n",
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} |\n",
             l.level,
             l.factor,
-            l.runs,
-            l.failed,
+            runs_cell(l),
             ac.map_or("–".into(), |r| with_ci(Kind::Angle, r.mean, r.ci)),
             ac.map_or("–".into(), |r| with_ci(
                 Kind::Angle,
@@ -120,13 +130,11 @@ pub fn levels_md(s: &Sweep, t: &LevelTable) -> String {
             rate(d),
             d.map_or("–".into(), |r| with_ci(Kind::Rate, r.change, r.change_ci)),
             l.pooled_angle_sd.map_or("–".into(), |v| format!("{v:.1}°")),
-            l.wall_s.map_or("–".into(), |w| format!("{w:.0}")),
         );
     }
     if let Some(rule) = &t.rule {
         md += &format!(
-            "\nRule (declared in the spec): {rule}.\n\nPick: **{}**.\n\n| level | passes | why |\n|---|---|---|\n",
-            t.pick.as_deref().unwrap_or("none passes")
+            "\nRule (declared in the spec): {rule}. The pick, the fastest level that passes, is in `walls.md` with each level's wall time (the machine's).\n\n| level | passes | why |\n|---|---|---|\n"
         );
         for l in &t.levels {
             if let Some((ok, why)) = &l.rule {
@@ -157,6 +165,36 @@ pub fn levels_md(s: &Sweep, t: &LevelTable) -> String {
     md += "\n## Model parts of each level\n\n";
     for l in &t.levels {
         md += &format!("- `{}`: {}\n", l.level, l.model);
+    }
+    md
+}
+
+/// `walls.md`: each level's wall time on one core per run, and with a
+/// rule its pick, the fastest level that passes.
+pub fn walls_md(s: &Sweep, t: &LevelTable, w: &Walls, prov: &Provenance) -> String {
+    let mut md = format!(
+        "# {}: wall times\n\n{}The summed wall time of each level's runs, one core each, as the runs noted it on the machines that ran them.\n\n| level | runs | wall (core-s) | passes the rule |\n|---|---|---|---|\n",
+        s.spec.title,
+        prov.markdown()
+    );
+    for (l, lw) in t.levels.iter().zip(&w.levels) {
+        md += &format!(
+            "| `{}` | {} | {} | {} |\n",
+            l.level,
+            runs_cell(l),
+            lw.wall_s.map_or("–".into(), |w| format!("{w:.0}")),
+            match &l.rule {
+                Some((true, _)) => "yes",
+                Some((false, _)) => "no",
+                None => "–",
+            }
+        );
+    }
+    if t.rule.is_some() {
+        md += &format!(
+            "\nPick (the fastest level that passes the rule of `levels.md`): **{}**.\n",
+            w.pick.as_deref().unwrap_or("none passes")
+        );
     }
     md
 }
@@ -334,15 +372,16 @@ pub fn scatter_svg(t: &LevelTable) -> String {
 
 /// `pareto.svg`: each level's wall time (x, log) against its A − C change
 /// with the interval (y).
-pub fn pareto_svg(t: &LevelTable) -> String {
+pub fn pareto_svg(t: &LevelTable, w: &Walls) -> String {
     // (log10 wall, the level's bar)
     let pts: Vec<(f64, Bar)> = t
         .levels
         .iter()
-        .filter_map(|l| {
+        .zip(&w.levels)
+        .filter_map(|(l, lw)| {
             let s = stat(l, "A - C");
             Some((
-                l.wall_s?.max(1e-3).log10(),
+                lw.wall_s?.max(1e-3).log10(),
                 (
                     l.level.clone(),
                     s.and_then(|s| s.change),
@@ -411,25 +450,41 @@ pub fn pareto_svg(t: &LevelTable) -> String {
     doc.finish()
 }
 
-/// Writes every file of a sweep into its directory.
+/// Writes every file of a sweep's summary into `d`.
 pub fn write(
+    d: &Path,
     s: &Sweep,
     rows: &[SweepRow],
     t: &LevelTable,
+    w: &Walls,
     order: &[PackingOrder],
+    prov: &Provenance,
 ) -> Result<(), StudyError> {
-    let d = &s.out;
+    std::fs::create_dir_all(d).map_err(|source| StudyError::OutputDir {
+        path: d.display().to_string(),
+        source,
+    })?;
+    let json = |v: serde_json::Value| serde_json::to_string_pretty(&v).unwrap_or_default() + "\n";
     write_file(&d.join("rows.csv"), &rows_csv(rows))?;
     write_file(&d.join("packings.csv"), &packings_csv(order))?;
     write_file(
         &d.join("levels.json"),
-        &(serde_json::to_string_pretty(t).unwrap_or_default() + "\n"),
+        &json(serde_json::json!({
+            "records": prov.json(),
+            "levels": t.levels,
+            "rule": t.rule,
+        })),
     )?;
-    write_file(&d.join("levels.md"), &levels_md(s, t))?;
+    write_file(&d.join("levels.md"), &levels_md(s, t, prov))?;
     write_file(&d.join("effects.svg"), &effects_svg(t))?;
     write_file(&d.join("scatter.svg"), &scatter_svg(t))?;
+    write_file(&d.join("walls.md"), &walls_md(s, t, w, prov))?;
+    write_file(
+        &d.join("walls.json"),
+        &json(serde_json::to_value(w).unwrap_or_default()),
+    )?;
     if s.spec.rule.is_some() {
-        write_file(&d.join("pareto.svg"), &pareto_svg(t))?;
+        write_file(&d.join("pareto.svg"), &pareto_svg(t, w))?;
     }
     Ok(())
 }

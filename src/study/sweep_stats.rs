@@ -1,9 +1,11 @@
 //! A sweep's statistics per level: each statistic a user reports (the angle
 //! per position, A − C, the face-slip rates, the formation time, E's peak,
 //! H1 at formation) over the packings, with its interval, and its change
-//! against the base paired by packing; the pooled angle sd; the wall time;
-//! and, for an accuracy sweep, the recommendation rule's pick. Also the
-//! hexatic order ψ6 of each packing.
+//! against the base paired by packing; the pooled angle sd; for an accuracy
+//! sweep, whether each level passes the recommendation rule. Apart from
+//! them, the machine's part ([`Walls`]): each level's wall time and the
+//! rule's pick, the fastest level that passes. Also the hexatic order ψ6
+//! of each packing.
 
 use super::row::RunRow;
 use super::stats::{bootstrap_mean_ci, mean, sd, wilson};
@@ -61,12 +63,12 @@ pub struct LevelSummary {
     pub factor: String,
     /// The model parts it ran, in words.
     pub model: String,
-    /// Runs planned.
+    /// Runs with a result.
     pub runs: usize,
+    /// Runs planned.
+    pub planned: usize,
     /// Runs that did not run through.
     pub failed: usize,
-    /// Wall time of its runs on one core each, s (`None` if any is unknown).
-    pub wall_s: Option<f64>,
     /// sqrt of the mean over positions of the between-packing angle variance.
     pub pooled_angle_sd: Option<f64>,
     /// Every statistic.
@@ -75,14 +77,31 @@ pub struct LevelSummary {
     pub rule: Option<(bool, String)>,
 }
 
-/// Every level's statistics, and the rule's pick.
+/// Every level's statistics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LevelTable {
     /// In the spec's order, the base first.
     pub levels: Vec<LevelSummary>,
     /// The rule, in words.
     pub rule: Option<String>,
-    /// The fastest level that passes the rule.
+}
+
+/// One level's wall time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LevelWall {
+    /// Level name.
+    pub level: String,
+    /// Wall time of its runs on one core each, s (`None` if any is unknown).
+    pub wall_s: Option<f64>,
+}
+
+/// The machine's part of a sweep: each level's wall time, and with a rule
+/// its pick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Walls {
+    /// In the spec's order, the base first.
+    pub levels: Vec<LevelWall>,
+    /// The fastest level that passes the rule (`None`: no rule, or none passes).
     pub pick: Option<String>,
 }
 
@@ -150,8 +169,8 @@ fn packing_rows<'a>(rows: &'a [SweepRow], level: &str, seed: u64) -> Vec<&'a Run
         .collect()
 }
 
-/// Every level's statistics; `walls` holds each run's wall time in the rows' order.
-pub fn level_table(s: &Sweep, rows: &[SweepRow], walls: &[Option<f64>]) -> LevelTable {
+/// Every level's statistics.
+pub fn level_table(s: &Sweep, rows: &[SweepRow]) -> LevelTable {
     let base = &s.spec.base;
     let mut levels = Vec::new();
     for l in s.levels() {
@@ -189,41 +208,53 @@ pub fn level_table(s: &Sweep, rows: &[SweepRow], walls: &[Option<f64>]) -> Level
             .filter(|r| r.statistic.starts_with("angle "))
             .filter_map(|r| r.sd.map(|x| x * x))
             .collect();
-        let mine: Vec<usize> = (0..rows.len())
-            .filter(|&k| rows[k].level == l.name)
-            .collect();
-        let wall_s = mine
-            .iter()
-            .map(|&k| walls.get(k).copied().flatten())
-            .sum::<Option<f64>>();
+        let mine: Vec<&SweepRow> = rows.iter().filter(|r| r.level == l.name).collect();
         levels.push(LevelSummary {
             level: l.name.clone(),
             factor: l.factor.clone(),
             model: l.variant.model_parts(s.condition),
             runs: mine.len(),
-            failed: mine.iter().filter(|&&k| !rows[k].row.ok()).count(),
-            wall_s,
+            planned: s.seeds.len() * ps.len(),
+            failed: mine.iter().filter(|r| !r.row.ok()).count(),
             pooled_angle_sd: mean(&angle_vars).map(f64::sqrt),
             stats,
             rule: None,
         });
     }
-    let (rule, pick) = match &s.spec.rule {
-        Some(r) => {
-            for l in &mut levels {
-                l.rule = Some(passes(r, l, l.level == base.name));
-            }
-            let pick = levels
-                .iter()
-                .filter(|l| l.rule.as_ref().is_some_and(|x| x.0))
-                .filter_map(|l| Some((l.wall_s?, l.level.clone())))
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-                .map(|x| x.1);
-            (Some(rule_text(r)), pick)
+    let rule = s.spec.rule.as_ref().map(|r| {
+        for l in &mut levels {
+            l.rule = Some(passes(r, l, l.level == base.name));
         }
-        None => (None, None),
-    };
-    LevelTable { levels, rule, pick }
+        rule_text(r)
+    });
+    LevelTable { levels, rule }
+}
+
+/// Each level's wall time (the sum over its runs; `walls` holds each run's
+/// in the rows' order), and the rule's pick: the fastest level that passes.
+pub fn walls(t: &LevelTable, rows: &[SweepRow], walls: &[Option<f64>]) -> Walls {
+    let levels: Vec<LevelWall> = t
+        .levels
+        .iter()
+        .map(|l| LevelWall {
+            level: l.level.clone(),
+            wall_s: rows
+                .iter()
+                .zip(walls)
+                .filter(|(r, _)| r.level == l.level)
+                .map(|(_, w)| *w)
+                .sum::<Option<f64>>(),
+        })
+        .collect();
+    let pick = t
+        .levels
+        .iter()
+        .zip(&levels)
+        .filter(|(l, _)| l.rule.as_ref().is_some_and(|x| x.0))
+        .filter_map(|(l, w)| Some((w.wall_s?, l.level.clone())))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|x| x.1);
+    Walls { levels, pick }
 }
 
 fn width_of(r: &RuleSpec, k: Kind) -> f64 {
@@ -310,7 +341,7 @@ pub fn psi6(x: &[f64], y: &[f64], r: &[f64]) -> Vec<Option<f64>> {
 /// The order of one packing: mean |ψ6| and the fraction of grains above 0.9.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PackingOrder {
-    /// The packed log.
+    /// The packed log, relative to the sweep's packings (`<geometry>/seed-N.mcap`).
     pub packing: String,
     /// Rain seed.
     pub seed: u64,
@@ -318,34 +349,6 @@ pub struct PackingOrder {
     pub psi6_mean: f64,
     /// Fraction of them with |ψ6| > 0.9.
     pub psi6_above_0_9: f64,
-}
-
-/// [`PackingOrder`] of a packed log, `None` if it does not read.
-pub fn order_of(path: &std::path::Path, seed: u64) -> Option<PackingOrder> {
-    let ck = crate::runs::start::read_checkpoint(path, None).ok()?;
-    let raw: crate::config::RawScene = crate::config::parse_toml(&ck.scene_toml, "packing").ok()?;
-    let r = crate::runs::start::list_radii(&raw, ck.x.len());
-    if r.is_empty() {
-        return None;
-    }
-    let v: Vec<f64> = psi6(&ck.x, &ck.y, &r).into_iter().flatten().collect();
-    Some(PackingOrder {
-        packing: path.display().to_string(),
-        seed,
-        psi6_mean: mean(&v)?,
-        psi6_above_0_9: v.iter().filter(|p| **p > 0.9).count() as f64 / v.len() as f64,
-    })
-}
-
-/// The order of every packing of a sweep, in its plan's order.
-pub fn packing_order(s: &Sweep) -> Vec<PackingOrder> {
-    s.plan()
-        .iter()
-        .filter_map(|j| match j {
-            super::job::Job::Prepare { seed, out, .. } => order_of(out, *seed),
-            super::job::Job::Run(_) => None,
-        })
-        .collect()
 }
 
 #[cfg(test)]
@@ -427,8 +430,8 @@ variant = { plate_width_m = 0.02 }
                 if seed == 3 { None } else { Some(40.0) },
             ));
         }
-        let walls = vec![Some(1.0); rows.len()];
-        let t = level_table(&sweep(false), &rows, &walls);
+        let walls_s = vec![Some(1.0); rows.len()];
+        let t = level_table(&sweep(false), &rows);
         let wide = &t.levels[1];
         let ac = wide.stats.iter().find(|s| s.statistic == "A - C").unwrap();
         assert_eq!(ac.n, 2);
@@ -449,7 +452,8 @@ variant = { plate_width_m = 0.02 }
             .find(|s| s.statistic == "face slip C")
             .unwrap();
         assert_eq!((fs.n, fs.mean), (3, Some(2.0 / 3.0)));
-        assert_eq!(wide.wall_s, Some(6.0));
+        assert_eq!((wide.runs, wide.planned), (6, 6));
+        assert_eq!(walls(&t, &rows, &walls_s).levels[1].wall_s, Some(6.0));
         // the base against itself changes nothing
         let b = t.levels[0]
             .stats
@@ -468,18 +472,18 @@ variant = { plate_width_m = 0.02 }
             rows.push(row("wide", seed, "A", Some(63.0)));
             rows.push(row("wide", seed, "C", Some(40.0)));
         }
-        let mut walls = vec![Some(10.0); rows.len()];
+        let mut walls_s = vec![Some(10.0); rows.len()];
         for (k, r) in rows.iter().enumerate() {
             if r.level == "wide" {
-                walls[k] = Some(1.0);
+                walls_s[k] = Some(1.0);
             }
         }
-        let t = level_table(&sweep(true), &rows, &walls);
+        let t = level_table(&sweep(true), &rows);
         let (ok, why) = t.levels[1].rule.clone().unwrap();
         assert!(!ok);
         assert!(why.contains("excludes 0"), "{why}");
         // the slower reference is all that passes
-        assert_eq!(t.pick.as_deref(), Some("base"));
+        assert_eq!(walls(&t, &rows, &walls_s).pick.as_deref(), Some("base"));
         // the same level without the shift passes and, faster, is the pick
         for r in rows
             .iter_mut()
@@ -487,8 +491,11 @@ variant = { plate_width_m = 0.02 }
         {
             r.row.angle_deg = Some(60.0);
         }
-        let t = level_table(&sweep(true), &rows, &walls);
-        assert_eq!(t.pick.as_deref(), Some("wide"));
+        let t = level_table(&sweep(true), &rows);
+        assert_eq!(walls(&t, &rows, &walls_s).pick.as_deref(), Some("wide"));
+        // a level whose wall time is unknown is not picked
+        walls_s[rows.len() - 1] = None;
+        assert_eq!(walls(&t, &rows, &walls_s).pick.as_deref(), Some("base"));
     }
 
     #[test]

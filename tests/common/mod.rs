@@ -146,3 +146,61 @@ pub fn synthetic_log(dir: &std::path::Path, frames: usize) -> std::path::PathBuf
     .unwrap();
     path
 }
+
+/// The committed packed paper slope (`slope-sim prepare`'s output).
+pub fn packed_slope() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/paper-packed/packed.mcap")
+}
+
+/// A sweep of two levels (the base, local damping 0.1) on one packing at
+/// B for 3 ms, its spec written into `dir/spec.toml` with `extra` appended
+/// (e.g. a `[rule]`), and its packings in `dir/packings` (the committed
+/// packing stands for seed 1's). Returns (spec, packings).
+pub fn tiny_sweep(dir: &std::path::Path, extra: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let packings = dir.join("packings");
+    std::fs::create_dir_all(packings.join("paper")).unwrap();
+    std::fs::copy(packed_slope(), packings.join("paper/seed-1.mcap")).unwrap();
+    let spec = dir.join("spec.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            r#"
+title = "two levels"
+condition = "soil"
+seeds = "1"
+positions = ["B"]
+duration = "3ms"
+frame_interval = "0.5ms"
+smooth = "1ms"
+[base]
+name = "base"
+factor = "base"
+[[levels]]
+name = "damping-0.1"
+factor = "local damping"
+variant = {{ local_damping = 0.1 }}
+{extra}"#
+        ),
+    )
+    .unwrap();
+    (spec, packings)
+}
+
+/// A tiny paper study of the committed packing: both conditions at
+/// `positions`, 4 ms, frames every 0.5 ms, two jobs at once, into `out`.
+pub fn tiny_study(out: &std::path::Path, positions: &str) -> slope::study::options::StudyOptions {
+    slope::study::options::StudyOptions {
+        conditions: slope::presets::paper::Condition::ALL.to_vec(),
+        seeds: None,
+        from: Some(packed_slope()),
+        positions: slope::study::options::parse_positions(positions).unwrap(),
+        duration: 4e-3,
+        frame_interval: 0.5e-3,
+        smooth: 1e-3,
+        out: out.to_path_buf(),
+        jobs: 2,
+        progress: false,
+        command: "slope-sim study paper".into(),
+        records: Default::default(),
+    }
+}
