@@ -55,14 +55,6 @@ pub enum StudyError {
         #[source]
         source: Cause,
     },
-    /// Ctrl-C stopped the runs before every row was in.
-    #[error("stopped after {done} of {total} runs; run the same command again to go on (finished runs are kept)")]
-    Interrupted {
-        /// Rows in.
-        done: usize,
-        /// Runs planned.
-        total: usize,
-    },
     /// The preparation (natural accumulation) failed.
     #[error("preparing the paper's slope failed")]
     Prepare {
