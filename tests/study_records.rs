@@ -4,9 +4,10 @@
 //! gives the summary of the same study run without a stop, byte for byte,
 //! and the same records; a record of another engine is refused, accepted
 //! with `--accept-mixed` (the summary says so) and rerun with
-//! `--rerun-stale`; a sweep stopped by its deadline says "k of N runs" and,
-//! with its cache and its packings gone, rebuilds the same summary from its
-//! records without running anything.
+//! `--rerun-stale`; a sweep and the soil rule stopped by their deadline say
+//! "k of N runs" and, with their cache and packings gone, rebuild the same
+//! summary from their records without running anything; the engine
+//! fingerprint ignores the wall clock and sees a changed time step.
 
 mod common;
 
@@ -373,5 +374,57 @@ fn the_engine_fingerprint_is_the_runs_content_not_its_wall_clock() {
     assert!(
         !tmp.path().join("fp").exists(),
         "the scratch run is left behind"
+    );
+}
+
+#[test]
+fn the_soil_rule_resumes_from_its_records() {
+    use slope::study::soil_rule::{run, SoilRuleOptions};
+    let tmp = tempfile::tempdir().unwrap();
+    let (out, rec) = (tmp.path().join("out"), tmp.path().join("rec"));
+    let o = |deadline: Option<Duration>| SoilRuleOptions {
+        seeds: vec![101],
+        scales: vec![1e-2, 1e-3],
+        duration: 2e-3,
+        out: out.clone(),
+        jobs: 2,
+        progress: false,
+        records: RecordsOptions {
+            dir: Some(rec.clone()),
+            deadline,
+            ..RecordsOptions::default()
+        },
+        ..SoilRuleOptions::default()
+    };
+    // the committed packing stands for seed 101's
+    std::fs::create_dir_all(out.join("packings")).unwrap();
+    std::fs::copy(packed(), out.join("packings/seed-101.mcap")).unwrap();
+    let partial = run(&o(Some(Duration::ZERO))).unwrap();
+    assert_eq!(
+        (partial.ran, partial.rows.len(), partial.planned),
+        (0, 0, 2)
+    );
+    assert!(partial.deadline_reached);
+    assert!(text(&rec.join("summary.md")).starts_with("Partial: 0 of 2 runs"));
+    let whole = run(&o(None)).unwrap();
+    assert_eq!((whole.ran, whole.rows.len()), (2, 2));
+    assert!(!whole.deadline_reached);
+    assert!(rec.join("rows/scale-1e-3/seed-101.json").is_file());
+    let summary = (
+        read(&rec.join("summary.md")),
+        read(&rec.join("summary.json")),
+    );
+    // the cache and the packing gone: rebuilt from the records, nothing runs
+    std::fs::remove_dir_all(&out).unwrap();
+    let again = run(&o(None)).unwrap();
+    assert_eq!(again.ran, 0);
+    assert!(!out.join("packings").exists(), "a packing was prepared");
+    // the rows again, their wall times from beside the records
+    assert_eq!(again.rows, whole.rows);
+    assert!(
+        (
+            read(&rec.join("summary.md")),
+            read(&rec.join("summary.json"))
+        ) == summary
     );
 }
