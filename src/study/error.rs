@@ -55,20 +55,27 @@ pub enum StudyError {
         #[source]
         source: Cause,
     },
-    /// Ctrl-C stopped the runs before every row was in.
-    #[error("stopped after {done} of {total} runs; run the same command again to go on (finished runs are kept)")]
-    Interrupted {
-        /// Rows in.
-        done: usize,
-        /// Runs planned.
-        total: usize,
-    },
     /// The preparation (natural accumulation) failed.
     #[error("preparing the paper's slope failed")]
     Prepare {
         /// Why.
         #[source]
         source: Cause,
+    },
+    /// The engine fingerprint's canonical run failed.
+    #[error("the engine fingerprint cannot be computed")]
+    Fingerprint {
+        /// Why.
+        #[source]
+        source: Cause,
+    },
+    /// Records of another engine, and mixed engines not accepted.
+    #[error("{list}the summary is not written: rerun the stale records ({hint}), or summarize them as they are with --accept-mixed (the summary then says so)")]
+    StaleRecords {
+        /// Each stale record with its rerun command.
+        list: String,
+        /// How to rerun them all.
+        hint: String,
     },
     /// `study collect` of a directory that is not an emitted study.
     #[error("cannot collect {dir}: {reason}; a study's jobs are emitted with `slope-sim study paper ... --emit-jobs DIR`")]
