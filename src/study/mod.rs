@@ -17,7 +17,8 @@
 //!   Spearman with a permutation test, Kolmogorov–Smirnov.
 //! - [`summary`]: per-condition statistics and the claims table with its verdict rules.
 //! - [`claims`]: the v2 claims table, each claim against a declared null or
-//!   control; [`nulls`]: its geometric nulls; [`hypothesis`]: its tests and Holm's adjustment.
+//!   control; [`nulls`]: its geometric nulls; [`hypothesis`]: its tests and Holm's adjustment;
+//!   [`h1_place`]: where a run's H1 bars lie against its slip boundary.
 //! - [`report`], [`html`], [`figures`]: the files and the page.
 //! - [`variant`]: what a sweep changes around a condition (model, loading, packing geometry).
 //! - [`sweep`], [`sweep_stats`], [`sweep_report`], [`sweep_run`]: one-at-a-time levels around
@@ -34,6 +35,7 @@ pub mod ensemble;
 mod error;
 pub mod figures;
 pub mod fingerprint;
+pub mod h1_place;
 pub mod html;
 pub mod hypothesis;
 pub mod job;
