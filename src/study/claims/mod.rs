@@ -110,6 +110,9 @@ pub struct ClaimV2 {
     pub null: String,
     /// What was measured.
     pub measured: String,
+    /// The interval the rule judges (a mean's or difference's bootstrap
+    /// interval, a rate's Wilson interval), when it has one.
+    pub interval: Option<(f64, f64)>,
     /// Its tests.
     pub tests: Vec<TestP>,
     /// The verdict.
@@ -182,12 +185,18 @@ struct Pending {
     rule: Rule,
 }
 
+/// What a claim reads: its measured text and judged interval.
+struct Reading {
+    measured: String,
+    interval: Option<(f64, f64)>,
+}
+
 fn pending(
     condition: &str,
     id: &str,
     claim: &str,
     null: &str,
-    measured: String,
+    reading: Reading,
     tests: Vec<(&str, Option<f64>)>,
     rule: Rule,
 ) -> Pending {
@@ -197,7 +206,8 @@ fn pending(
             id: id.into(),
             claim: claim.into(),
             null: null.into(),
-            measured,
+            measured: reading.measured,
+            interval: reading.interval,
             tests: tests
                 .into_iter()
                 .map(|(n, p)| TestP {
@@ -280,7 +290,10 @@ fn angle_claim(c: &str, runs: &[&RunFacts], position: &str, kind: ExitKind) -> O
             kind.as_str()
         ),
         "N2: exit uniform on its support",
-        measured,
+        Reading {
+            measured,
+            interval: ci,
+        },
         vec![("mean against N2", null.map(|(_, p)| p))],
         Rule::Equivalence {
             enough,
@@ -310,7 +323,10 @@ fn no_slip_claim(c: &str, runs: &[&RunFacts]) -> Pending {
         "2",
         "no slip surface at D",
         "control: the face-slip rate at A–C",
-        measured,
+        Reading {
+            measured,
+            interval: w,
+        },
         vec![("D below A–C (Fisher)", p)],
         Rule::NoSlip {
             below_half: w.is_some_and(|(_, hi)| hi < 0.5),
@@ -373,11 +389,14 @@ fn fall_claims(c: &str, runs: &[&RunFacts]) -> [Pending; 2] {
         "3a",
         "the chord falls from A to C by 32°",
         "N1: exit held, plate moved",
-        format!(
-            "A − C {}; mechanical part {}; {mixed} pair(s) of mixed exit kinds left out",
-            interval_text(&diff, ci, "°"),
-            interval_text(&mech, bootstrap_mean_ci(&mech, s3a ^ 1), "°")
-        ),
+        Reading {
+            measured: format!(
+                "A − C {}; mechanical part {}; {mixed} pair(s) of mixed exit kinds left out",
+                interval_text(&diff, ci, "°"),
+                interval_text(&mech, bootstrap_mean_ci(&mech, s3a ^ 1), "°")
+            ),
+            interval: ci,
+        },
         vec![("mechanical part ≠ 0", p_mech)],
         Rule::Equivalence {
             enough,
@@ -397,7 +416,10 @@ fn fall_claims(c: &str, runs: &[&RunFacts]) -> [Pending; 2] {
         "3b",
         "the slip leaves deeper as the plate moves back (C − A exit depth > 0)",
         "N1: the exit depth does not follow the plate",
-        format!("C − A {}", interval_text(&depth, ci_b, " d")),
+        Reading {
+            measured: format!("C − A {}", interval_text(&depth, ci_b, " d")),
+            interval: ci_b,
+        },
         vec![(
             "C − A > 0",
             enough_b
@@ -491,12 +513,15 @@ fn h1_claims(c: &str, runs: &[&RunFacts]) -> [Pending; 2] {
         "7a",
         "H1 bars beyond ε = 1.5 rise as the slip forms",
         "control: runs without a face slip at the matched time",
-        format!(
-            "change in slip runs {}; in controls {}; difference {}",
-            interval_text(&slip, bootstrap_mean_ci(&slip, s7a ^ 1), ""),
-            interval_text(&control, bootstrap_mean_ci(&control, s7a ^ 2), ""),
-            ci.map_or("n/a".into(), |(lo, hi)| format!("[{lo:.1}, {hi:.1}]"))
-        ),
+        Reading {
+            measured: format!(
+                "change in slip runs {}; in controls {}; difference {}",
+                interval_text(&slip, bootstrap_mean_ci(&slip, s7a ^ 1), ""),
+                interval_text(&control, bootstrap_mean_ci(&control, s7a ^ 2), ""),
+                ci.map_or("n/a".into(), |(lo, hi)| format!("[{lo:.1}, {hi:.1}]"))
+            ),
+            interval: ci,
+        },
         vec![(
             "slip runs above controls",
             enough
@@ -522,10 +547,13 @@ fn h1_claims(c: &str, runs: &[&RunFacts]) -> [Pending; 2] {
         "7b",
         "H1 bars beyond ε = 1.5 lie on the slip surface",
         "null: as many edges drawn at random from the network",
-        format!(
-            "bars' distance minus random {}",
-            interval_text(&place, ci_b, " d")
-        ),
+        Reading {
+            measured: format!(
+                "bars' distance minus random {}",
+                interval_text(&place, ci_b, " d")
+            ),
+            interval: ci_b,
+        },
         vec![(
             "nearer than random",
             enough_b
@@ -680,7 +708,10 @@ fn warning_claim(c: &str, runs: &[&RunFacts]) -> Pending {
         "8",
         "the topology warns before the slip",
         "controls: false alarms in runs without a face slip; a clock fitted on the odd seeds; a permutation of timing",
-        measured,
+        Reading {
+            measured,
+            interval: None,
+        },
         vec![
             ("8a hits above false alarms (Fisher)", gate(p_a)),
             ("8b J above the clock's (even seeds)", gate(b.map(|x| x.1))),
@@ -721,12 +752,15 @@ fn order_and_level_claims(s: &ConditionSummary) -> Vec<Pending> {
             id,
             claim,
             "chance order (1/6)",
-            t.as_ref().map_or("n/a".into(), |t| {
-                format!(
-                    "in order {}/{}, reversed {}/{}",
-                    t.ordered.k, t.ordered.n, t.reversed.k, t.reversed.n
-                )
-            }),
+            Reading {
+                measured: t.as_ref().map_or("n/a".into(), |t| {
+                    format!(
+                        "in order {}/{}, reversed {}/{}",
+                        t.ordered.k, t.ordered.n, t.reversed.k, t.reversed.n
+                    )
+                }),
+                interval: None,
+            },
             vec![
                 (
                     "order against 1/6",
@@ -747,7 +781,10 @@ fn order_and_level_claims(s: &ConditionSummary) -> Vec<Pending> {
         "6",
         "H0 shows three levels at 0.2 s",
         "a rate of 1/2",
-        format!("{}/{} runs at A–C (nodes all)", h.k, h.n),
+        Reading {
+            measured: format!("{}/{} runs at A–C (nodes all)", h.k, h.n),
+            interval: h.ci,
+        },
         vec![(
             "rate above 1/2",
             enough.then(|| super::stats::binomial_upper_tail(h.k, h.n, 0.5)),
