@@ -58,9 +58,13 @@ fn print_summary(j: &Value, dir: &Path) {
     let m = &j["mechanism"];
     let reading = |r: &Value| {
         let class = r["class"].as_str().unwrap_or("n/a");
-        match r["angle_deg"].as_f64() {
-            Some(a) => format!("{class} at {a:.1}° (plate edge to exit)"),
-            None => class.to_string(),
+        match (r["angle_deg"].as_f64(), r["exit_depth_d"].as_f64()) {
+            (Some(a), Some(depth)) => format!(
+                "{class} at {a:.1}° (plate edge to exit; least squares {:.1}°), exit at the {} {depth:.1} d below the crest",
+                r["fit_angle_deg"].as_f64().unwrap_or(f64::NAN),
+                r["exit_kind"].as_str().unwrap_or("n/a"),
+            ),
+            _ => class.to_string(),
         }
     };
     if !m["final"].is_null() {
@@ -74,6 +78,19 @@ fn print_summary(j: &Value, dir: &Path) {
             reading(&m["at_formation"])
         ),
         None => println!("no face slip forms (the last frame does not read one)"),
+    }
+    let dv = &m["developed"];
+    if let (Some(t), Some(push)) = (dv["time_s"].as_f64(), dv["push_m"].as_f64()) {
+        let full = m["developed_push_m"].as_f64().unwrap_or(f64::NAN) * 1e3;
+        let when = if dv["reached"].as_bool() == Some(true) {
+            format!("developed (the plate pushed {full:.0} mm at {t:.4} s)")
+        } else {
+            format!(
+                "not developed: the run ends with the plate pushed {:.1} of {full:.0} mm; at its last frame ({t:.4} s)",
+                push * 1e3
+            )
+        };
+        println!("{when}: {}", reading(&dv["mechanism"]));
     }
     let e = &j["monitor"];
     if let Some(name) = e["name"].as_str() {

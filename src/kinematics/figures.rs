@@ -4,7 +4,7 @@
 //! with the fitted slip line.
 
 use super::bonds::{cumulative, BrokenBond, Mode};
-use super::mechanism::{ExitOn, Mechanism, MechanismClass, Reference};
+use super::mechanism::{ExitKind, Mechanism, MechanismClass, Reference};
 use super::plate::PlateSample;
 use super::slip::{Slip, SlipSurface};
 use super::velocity::{Field, MonitorSample, Peaks};
@@ -509,13 +509,11 @@ pub fn mechanism_label(m: &Mechanism) -> String {
     let deg = |v: Option<f64>| v.map_or("–".to_string(), |a| format!("{a:.1}°"));
     match m.class {
         MechanismClass::FaceSlip => format!(
-            "face slip {} (plate edge → exit through the {}); {} at 1 d, {} at 3 d",
+            "face slip {} (plate edge → exit at the {}, {} d below the crest); least squares {}; {} at 1 d, {} at 3 d",
             deg(m.angle_deg),
-            if m.exit_on == Some(ExitOn::Floor) {
-                "floor"
-            } else {
-                "face"
-            },
+            m.exit_kind.map_or("–", ExitKind::as_str),
+            m.exit_depth_d.map_or("–".to_string(), |v| format!("{v:.1}")),
+            deg(m.fit_angle_deg),
             deg(m.angle_shallow_deg),
             deg(m.angle_deep_deg)
         ),

@@ -1,6 +1,7 @@
 //! When the slip surface forms: the mechanism read at every frame, each on
 //! the displacement since the first frame, and the first frame from which
-//! every later frame reads a face slip.
+//! every later frame reads a face slip; and the reading at the developed
+//! instant, when the plate has pushed a declared distance.
 
 use super::mechanism::{
     detect, Mechanism, MechanismClass, MechanismOptions, PlateWindow, Reference,
@@ -18,6 +19,29 @@ pub struct MechanismSeries {
     pub last: Option<Mechanism>,
     /// The first frame from which every later frame reads a face slip.
     pub formed: Option<Formation>,
+    /// The reading when the plate has pushed [`DEVELOPED_PUSH_M`].
+    pub developed: Option<Developed>,
+}
+
+/// The plate's push at the developed instant, m: 10 mm, 0.4 of its 25 mm
+/// stroke (0.2 s at the paper's 0.05 m/s).
+pub const DEVELOPED_PUSH_M: f64 = 0.010;
+
+/// The reading at the developed instant: the first frame at which the plate
+/// has pushed [`DEVELOPED_PUSH_M`] since the first frame, or the last frame
+/// when the run ends before (`reached` false).
+#[derive(Debug, Clone, Serialize)]
+pub struct Developed {
+    /// Index of the frame.
+    pub frame: usize,
+    /// Its time, s.
+    pub time_s: f64,
+    /// The plate's push since the first frame, m.
+    pub push_m: f64,
+    /// Whether the plate had pushed the full distance by then.
+    pub reached: bool,
+    /// The reading at that frame.
+    pub mechanism: Mechanism,
 }
 
 /// The face slip when it formed.
@@ -54,11 +78,26 @@ pub fn read_series(
         time_s: frames[formed].0,
         mechanism: readings[formed].clone(),
     });
+    let push: Vec<f64> = frames
+        .iter()
+        .map(|(t, _)| plate_at(*t).displacement)
+        .collect();
+    let reached = push.iter().position(|&p| p >= DEVELOPED_PUSH_M);
+    let developed = reached
+        .or(readings.len().checked_sub(1))
+        .map(|k| Developed {
+            frame: k,
+            time_s: frames[k].0,
+            push_m: push[k],
+            reached: reached.is_some(),
+            mechanism: readings[k].clone(),
+        });
     MechanismSeries {
         times: frames.iter().map(|f| f.0).collect(),
         classes,
         last: readings.last().cloned(),
         formed,
+        developed,
     }
 }
 
@@ -105,7 +144,18 @@ mod tests {
             })
             .collect();
         let o = MechanismOptions::default();
+        // the plate pushes 4 mm per frame: 10 mm first at frame 3
+        let pushed = |t: f64| PlateWindow {
+            displacement: 4.0 * t,
+            ..plate.window(&reference)
+        };
+        let s = read_series(&reference, &frames, &pushed, &o);
+        let d = s.developed.as_ref().expect("developed");
+        assert_eq!((d.frame, d.reached, d.time_s), (3, true, 3e-3));
         let s = read_series(&reference, &frames, &|_| plate.window(&reference), &o);
+        // 5 mm at every frame: never 10 mm, so the last frame, flagged
+        let d = s.developed.as_ref().expect("developed");
+        assert_eq!((d.frame, d.reached, d.push_m), (5, false, 0.005));
         assert_eq!(s.classes[1], MechanismClass::FaceSlip);
         assert_eq!(s.classes[2], MechanismClass::None);
         let f = s.formed.expect("formed");

@@ -8,34 +8,45 @@
 //! over the window (from its first frame to its last), `U` the plate's
 //! displacement over the same window.
 //!
-//! 1. **Moving.** Each grain's displacement magnitude is replaced by the
-//!    median over the grain and its neighbours (grains whose centres were
-//!    within [`NEIGHBOUR_FACTOR`] (rᵢ + rⱼ) in the first frame), so one noisy
-//!    grain does not move a boundary. A grain *moves* when that median is at least
-//!    [`MechanismOptions::moving_fraction`] × U (half the plate's push).
-//! 2. **The block.** The moving grains connected, through neighbours, to
+//! 1. **Moving, at two levels.** A grain *moves at level τ* when it moved at
+//!    least τ and the component-wise median of its own and its neighbours'
+//!    displacements (grains whose centres were within [`NEIGHBOUR_FACTOR`]
+//!    (rᵢ + rⱼ) in the first frame) is at least τ/2, so one noisy grain does
+//!    not move a boundary. The first level is τ₁ = U/2
+//!    ([`MechanismOptions::moving_fraction`]). When it reads no face slip, a
+//!    second level τ₂ = max(U/8, 4 s) is read (a slower block beside a
+//!    faster one), s the field's grain-scale scatter (the standard deviation
+//!    that the median absolute difference of neighbours' displacement
+//!    components gives for independent Gaussian noise); none when τ₂ ≥ τ₁.
+//!    Its reading replaces the first only when it is a face slip.
+//! 2. **The block.** The grains that move, connected, through neighbours, to
 //!    the grains within 1.5 d of the plate's bottom face ("the soil moving
 //!    with the plate's push"), and one layer more: the grains at its rim that
-//!    moved at least `moving_fraction` × U themselves (a block's tip where it
-//!    meets the surface has few moving neighbours).
-//!    A grain that moves on its own elsewhere (a grain rolling down the face)
-//!    is not part of it.
-//! 3. **Where it comes out.** From each edge of the plate, walk along the
-//!    free surface (the highest grain of each 1 d column) away from the
-//!    plate, to the farthest surface grain that belongs to the block (the
-//!    block is connected through the slope, so a resting surface grain over
-//!    the thin tip of a shallow wedge does not end it). The face-side exit is
-//!    midway between that grain and the next surface grain or, when the
-//!    block reaches the floor layer, midway between the innermost floor grain
-//!    of the block and the next resting one (one resting grain between
-//!    moving ones along the floor is taken as noise). Points are read at the
-//!    grains' centres and the plate edge on the line through the top layer's
-//!    centres, so a line keeps the angle it has on the surface.
+//!    moved at least τ themselves (a block's tip where it meets the surface
+//!    has few moving neighbours). A grain that moves on its own elsewhere (a
+//!    grain rolling down the face) is not part of it.
+//! 3. **Where it comes out** ([`super::boundary`]). From each edge of the
+//!    plate, walk along the free surface (the highest grain of each 1 d
+//!    column) away from the plate, to the farthest surface grain that belongs
+//!    to the block (the block is connected through the slope, so a resting
+//!    surface grain over the thin tip of a shallow wedge does not end it).
+//!    The face-side exit is midway between that grain and the next surface
+//!    grain or, when the block reaches the floor layer, midway between the
+//!    innermost floor grain of the block and the next resting one (one
+//!    resting grain between moving ones along the floor is taken as noise).
+//!    Points are read at the grains' centres and the plate edge on the line
+//!    through the top layer's centres, so a line keeps the angle it has on
+//!    the surface. The exit's *kind* is `toe` within
+//!    [`MechanismOptions::toe_radius`] (2 d) of the toe point (the centre of
+//!    the floor layer's outermost grain), else `face` or `floor` as the walk
+//!    left the slope; its *depth* is its height below the crest, both at the
+//!    grains' centres.
 //! 4. **Localised.** A mechanism is a discontinuity, not a smooth decay: the
 //!    median neighbourhood displacement of the block's grains within 2
 //!    neighbour hops of the boundary must exceed that of the resting grains
 //!    within 2 hops by at least [`MechanismOptions::min_jump`] (half) of the
-//!    block's.
+//!    block's, on the face side of the plate for a face slip, and at the
+//!    second level on the whole boundary as well.
 //! 5. **Class** (first that holds):
 //!    - `face slip`: the face-side walk leaves the free surface at least 1 d
 //!      below the top, i.e. the surface runs from the plate's crest-side edge
@@ -49,18 +60,24 @@
 //!      soil is only squeezed directly below the loading plate");
 //!    - `none`: nothing moves with the plate, or its boundary is not
 //!      localised (an elastic field).
-//! 6. **Angle.** For a face slip, the angle to the horizontal of the line from
-//!    the plate's crest-side edge at the top surface to the exit point (the
-//!    paper's reading), and of the lines from the edge to where the traced
-//!    surface crosses 1 d and 3 d below the top. The traced surface is the
-//!    block's lower boundary between the edge and the exit: midpoints of the
-//!    block–rest neighbour pairs, binned by 1 d along the chord, the median
-//!    offset of each bin.
+//! 6. **Angles.** For a face slip, the angle to the horizontal of the line
+//!    from the plate's crest-side edge to the exit point (the chord, the
+//!    paper's reading); the inclination of the least-squares line through the
+//!    traced surface; and the lines from the edge to where the traced surface
+//!    crosses 1 d and 3 d below the top. The traced surface is the block's
+//!    lower boundary between the edge and the exit: the edge, the midpoints
+//!    of the block–rest neighbour pairs binned by 1 d along the chord (the
+//!    median offset of each bin), and the exit.
 //!
 //! The detector is validated on fields with a known answer
 //! ([`super::synthetic_field`], `tests/mechanism_validation.rs`), never on the
 //! run it measures.
 
+use super::boundary::{
+    angle_at_depth, boundary_points, chord_angle, edge_point, exit_depth_d, exit_kind, exit_of,
+    fit_angle, median, trace, walk, Bands,
+};
+pub use super::boundary::{ExitKind, ExitOn};
 use super::profile::SlopeProfile;
 use super::slip::neighbour_pairs;
 use serde::Serialize;
@@ -72,12 +89,44 @@ use std::collections::VecDeque;
 /// misses, but not the second shell (√3 ≈ 1.73).
 pub const NEIGHBOUR_FACTOR: f64 = 1.35;
 
+/// A rule of the reading changed or left out. Only the validation's mutant
+/// tests set one (`tests/mechanism_validation.rs`), to show that each rule
+/// decides at least one case with a known answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mutant {
+    /// Rule 1 without the neighbourhood: a grain moves on its own
+    /// displacement alone.
+    NoNeighbourhood,
+    /// Rule 2 without the rim layer.
+    NoRim,
+    /// Rule 3 without the floor walk: a block that reaches the floor leaves
+    /// where the surface walk ends.
+    NoFloorWalk,
+    /// Rule 4 left out: every block is localised.
+    NoJump,
+    /// Rule 5 without the dip toward the face: whichever walk runs farther
+    /// along the surface is read as the slip.
+    NoDip,
+    /// Rule 1 at the first level only.
+    OneLevel,
+    /// Rule 1's second level read whatever the grain-scale scatter.
+    NoScatterGuard,
+    /// Rule 4 at the second level on the face side's boundary only.
+    FaceSideOnly,
+}
+
 /// Thresholds of the reading, in units of d or of the plate's push.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MechanismOptions {
     /// A grain moves when its displacement is at least this fraction of the
-    /// plate's, and its neighbourhood's at least half that.
+    /// plate's, and its neighbourhood's at least half that: the first level.
     pub moving_fraction: f64,
+    /// The second level, a fraction of the plate's push, read when the first
+    /// finds no face slip: a slower block beside a faster one.
+    pub slow_fraction: f64,
+    /// The second level is at least this multiple of the field's grain-scale
+    /// scatter.
+    pub scatter_ratio: f64,
     /// Localisation: the jump across the boundary as a fraction of the
     /// block's displacement.
     pub min_jump: f64,
@@ -90,22 +139,32 @@ pub struct MechanismOptions {
     pub side_reach: f64,
     /// Depths below the top of the two near-surface angle readings, d.
     pub depths: [f64; 2],
-    /// The face slip must dip toward the face. Only the mutant test turns it
-    /// off, to show the validation depends on it.
-    pub dip_toward_face: bool,
+    /// An exit within this distance of the toe point is a toe exit, d.
+    pub toe_radius: f64,
+    /// A rule changed, for the mutant tests only.
+    pub mutant: Option<Mutant>,
 }
 
 impl Default for MechanismOptions {
     fn default() -> Self {
         MechanismOptions {
             moving_fraction: 0.5,
+            slow_fraction: 0.125,
+            scatter_ratio: 4.0,
             min_jump: 0.5,
             band_hops: 2,
             face_depth: 1.0,
             side_reach: 2.0,
             depths: [1.0, 3.0],
-            dip_toward_face: true,
+            toe_radius: 2.0,
+            mutant: None,
         }
+    }
+}
+
+impl MechanismOptions {
+    fn keeps(&self, m: Mutant) -> bool {
+        self.mutant != Some(m)
     }
 }
 
@@ -163,44 +222,48 @@ impl MechanismClass {
     }
 }
 
-/// Where a face slip leaves the slope.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum ExitOn {
-    /// Through the free surface (the face).
-    #[serde(rename = "face")]
-    Face,
-    /// Through the floor (the whole face moves).
-    #[serde(rename = "floor")]
-    Floor,
-}
-
 /// The reading of one window.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Mechanism {
     /// The class.
     pub class: MechanismClass,
     /// Face slip: the angle to the horizontal of the line from the plate's
-    /// crest-side edge to the exit point, degrees.
+    /// crest-side edge to the exit point (the chord), degrees.
     pub angle_deg: Option<f64>,
+    /// Face slip: the inclination of the least-squares line through the
+    /// traced surface ([`fit_angle`]), degrees.
+    pub fit_angle_deg: Option<f64>,
     /// Face slip: the angle of the line from the edge to where the surface
     /// crosses the first of [`MechanismOptions::depths`] (1 d), degrees.
     pub angle_shallow_deg: Option<f64>,
     /// The same at the second depth (3 d), degrees.
     pub angle_deep_deg: Option<f64>,
-    /// The plate's crest-side edge at the top surface, m.
+    /// The plate's crest-side edge on the line through the top layer's
+    /// centres, m: where the chord starts (the same at every frame).
     pub edge: [f64; 2],
     /// The exit point, m.
     pub exit: Option<[f64; 2]>,
-    /// Where the surface leaves the slope.
+    /// Where the walk left the slope: through the face or along the floor.
     pub exit_on: Option<ExitOn>,
+    /// The exit's kind: face, toe (within [`MechanismOptions::toe_radius`]
+    /// of the toe point) or floor.
+    pub exit_kind: Option<ExitKind>,
+    /// The exit's depth below the crest, d ([`exit_depth_d`]).
+    pub exit_depth_d: Option<f64>,
+    /// The mean particle diameter the depths are in, m.
+    pub d_m: f64,
     /// The traced surface from the edge to the exit, m.
     pub trace: Vec<[f64; 2]>,
     /// Grains in the block.
     pub block_grains: usize,
     /// The jump across the reported boundary, fraction of the block's displacement.
     pub jump: f64,
-    /// The displacement a grain needed to move, m.
+    /// The displacement a grain needed to move, m: the level the block was
+    /// read at.
     pub threshold_m: f64,
+    /// The field's grain-scale scatter, m (rule 1's guard on the second
+    /// level), when the first level read no face slip.
+    pub scatter_m: Option<f64>,
     /// Why this class, with the numbers.
     pub reason: String,
     /// Which grains are in the block.
@@ -251,276 +314,102 @@ impl Reference {
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
+/// Each grain's displacement over the window and its neighbourhood's.
+struct Displacements {
+    /// The displacement magnitude, m.
+    u: Vec<f64>,
+    /// The magnitude of the component-wise median over the grain and its
+    /// neighbours, m.
+    smoothed: Vec<f64>,
+    /// The displacement, m.
+    disp: Vec<[f64; 2]>,
 }
 
-/// How a walk along the free surface ended.
-#[derive(Debug, Clone, Copy)]
-enum WalkEnd {
-    /// At a resting surface grain, after the last moving one.
-    Rest { last: usize, rest: usize },
-    /// The surface ran out (the toe): the whole surface beyond moved.
-    Toe { last: usize },
-}
-
-/// A walk from a plate edge along the surface while the block holds it.
-struct Walk {
-    edge: [f64; 2],
-    side: f64,
-    run: usize,
-    end: Option<WalkEnd>,
-}
-
-fn walk(r: &Reference, block: &[bool], x_edge: f64, side: f64) -> Walk {
-    let p = &r.profile;
-    let edge = edge_point(r, x_edge);
-    // The farthest surface grain of the block, and the surface grain after
-    // it. The block is connected through the slope's interior, so a resting
-    // surface grain between the plate and that grain (the thin tip of a
-    // shallow wedge) does not end the block.
-    let cols = p.columns_beyond(x_edge, side);
-    let mut run = 0;
-    let mut end = None;
-    let mut last: Option<usize> = None;
-    for (i, &c) in cols.iter().enumerate() {
-        let Some(k) = p.top_grain[c] else { break };
-        if block[k] {
-            run = i + 1;
-            last = Some(k);
-            end = Some(WalkEnd::Toe { last: k });
-        } else if let Some(l) = last {
-            if matches!(end, Some(WalkEnd::Toe { .. })) {
-                end = Some(WalkEnd::Rest { last: l, rest: k });
-            }
-        }
-    }
-    Walk {
-        edge,
-        side,
-        run,
-        end,
-    }
-}
-
-fn centre(r: &Reference, k: usize) -> [f64; 2] {
-    r.pos[k]
-}
-
-/// The exit of a walk: the middle of [`exit_segment`]. The two grains lie a
-/// grain or more apart on a steep face; the validation on known fields
-/// measures what that costs the angle.
-fn exit_of(r: &Reference, block: &[bool], w: &Walk) -> Option<([f64; 2], ExitOn)> {
-    exit_segment(r, block, w).map(|(a, b, on)| ([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])], on))
-}
-
-/// Where a walk leaves the slope: between two grain centres, the last of the
-/// block and the first at rest, on the surface or, when the whole surface
-/// moved, on the floor layer.
-fn exit_segment(r: &Reference, block: &[bool], w: &Walk) -> Option<([f64; 2], [f64; 2], ExitOn)> {
-    let on_floor = |k: usize| r.pos[k][1] - r.radius[k] < r.profile.floor_y + 0.5 * r.profile.d;
-    match w.end? {
-        // A block that comes down to the floor layer has reached the toe.
-        WalkEnd::Rest { last, rest } if !on_floor(rest) => {
-            Some((centre(r, last), centre(r, rest), ExitOn::Face))
-        }
-        WalkEnd::Rest { last, .. } | WalkEnd::Toe { last } => {
-            // Along the floor layer from the toe inward while the block holds
-            // it (one resting grain is noise).
-            let beyond = |k: usize| w.side * (r.pos[k][0] - w.edge[0]);
-            let mut floor: Vec<usize> = (0..r.len())
-                .filter(|&k| on_floor(k) && beyond(k) > 0.0)
-                .collect();
-            floor.sort_by(|&a, &b| beyond(b).total_cmp(&beyond(a)));
-            let mut inner: Option<usize> = None;
-            let mut gap: Option<usize> = None;
-            let mut rest: Option<usize> = None;
-            for &k in &floor {
-                if block[k] {
-                    inner = Some(k);
-                    gap = None;
-                } else if inner.is_none() {
-                    continue;
-                } else if gap.is_none() {
-                    gap = Some(k);
+impl Displacements {
+    fn new(r: &Reference, current: &[[f64; 2]]) -> Displacements {
+        let n = r.len().min(current.len());
+        let disp: Vec<[f64; 2]> = (0..r.len())
+            .map(|k| {
+                let v = if k < n {
+                    [current[k][0] - r.pos[k][0], current[k][1] - r.pos[k][1]]
                 } else {
-                    rest = gap;
-                    break;
+                    [0.0, 0.0]
+                };
+                if v[0].is_finite() && v[1].is_finite() {
+                    v
+                } else {
+                    [0.0, 0.0]
                 }
+            })
+            .collect();
+        let u: Vec<f64> = disp.iter().map(|v| v[0].hypot(v[1])).collect();
+        // The neighbourhood's displacement: the component-wise median over the
+        // grain and its neighbours. A block moves together, so its grains keep
+        // their displacement; independent noise on resting grains averages out.
+        let smoothed: Vec<f64> = (0..r.len())
+            .map(|k| {
+                let around = || std::iter::once(k).chain(r.adj[k].iter().map(|&j| j as usize));
+                let mut x: Vec<f64> = around().map(|j| disp[j][0]).collect();
+                let mut y: Vec<f64> = around().map(|j| disp[j][1]).collect();
+                median(&mut x).hypot(median(&mut y))
+            })
+            .collect();
+        Displacements { u, smoothed, disp }
+    }
+
+    /// The grain-scale scatter, m: 1.4826 × the median absolute difference
+    /// of neighbours' displacement components, over √2 (the standard
+    /// deviation of independent Gaussian noise on each grain; a block that
+    /// moves together adds only the pairs across its boundary).
+    fn scatter(&self, r: &Reference) -> f64 {
+        let disp = &self.disp;
+        let mut differences: Vec<f64> = Vec::with_capacity(6 * r.len());
+        for i in 0..r.len() {
+            for j in r.adj[i].iter().map(|&j| j as usize).filter(|&j| j > i) {
+                differences.push((disp[i][0] - disp[j][0]).abs());
+                differences.push((disp[i][1] - disp[j][1]).abs());
             }
-            let rest = rest.or(gap);
-            let Some(inner) = inner else {
-                let c = centre(r, last);
-                return Some((c, c, ExitOn::Face));
-            };
-            let a = centre(r, inner);
-            let b = rest.map_or([w.edge[0], a[1]], |k| [r.pos[k][0], a[1]]);
-            Some((a, b, ExitOn::Floor))
+        }
+        let s = 1.4826 * median(&mut differences) / std::f64::consts::SQRT_2;
+        if s.is_finite() {
+            s
+        } else {
+            0.0
         }
     }
 }
 
-/// Grains within `hops` of the boundary of `block`, on each side, among
-/// those `keep` allows.
-fn bands(
-    r: &Reference,
-    block: &[bool],
-    hops: usize,
-    keep: &dyn Fn(usize) -> bool,
-) -> (Vec<usize>, Vec<usize>) {
-    let n = r.len();
-    let mut dist = vec![usize::MAX; n];
-    let mut q = VecDeque::new();
-    for k in 0..n {
-        if r.adj[k].iter().any(|&j| block[j as usize] != block[k]) {
-            dist[k] = 0;
-            q.push_back(k);
-        }
-    }
-    while let Some(k) = q.pop_front() {
-        if dist[k] + 1 >= hops {
-            continue;
-        }
-        for &j in &r.adj[k] {
-            let j = j as usize;
-            if block[j] == block[k] && dist[j] == usize::MAX {
-                dist[j] = dist[k] + 1;
-                q.push_back(j);
-            }
-        }
-    }
-    let (mut inner, mut outer) = (Vec::new(), Vec::new());
-    for k in 0..n {
-        if dist[k] != usize::MAX && keep(k) {
-            if block[k] {
-                inner.push(k);
-            } else {
-                outer.push(k);
-            }
-        }
-    }
-    (inner, outer)
-}
-
-/// The jump across the boundary: (block side − rest side) / block side, of
-/// the median neighbourhood displacements in the bands.
-fn jump(
-    r: &Reference,
-    s: &[f64],
-    block: &[bool],
-    hops: usize,
-    keep: &dyn Fn(usize) -> bool,
-) -> f64 {
-    let (inner, outer) = bands(r, block, hops, keep);
-    if inner.is_empty() {
-        return 0.0;
-    }
-    let mi = median(&mut inner.iter().map(|&k| s[k]).collect::<Vec<_>>());
-    let mo = if outer.is_empty() {
-        0.0
+/// The plate's two edges: (crest side, plateau side), m.
+fn plate_edges(r: &Reference, plate: PlateWindow) -> (f64, f64) {
+    if r.profile.face_side > 0.0 {
+        (plate.x_max, plate.x_min)
     } else {
-        median(&mut outer.iter().map(|&k| s[k]).collect::<Vec<_>>())
-    };
-    if mi > 0.0 {
-        (mi - mo) / mi
-    } else {
-        0.0
+        (plate.x_min, plate.x_max)
     }
 }
 
-/// A plate edge on the line through the top layer's centres (a radius
-/// below the top surface), where every point of the reading lies: surface
-/// and floor grains are read at their centres, so a line keeps the angle it
-/// has on the surface.
-fn edge_point(r: &Reference, x_edge: f64) -> [f64; 2] {
-    [x_edge, r.profile.top_at(x_edge) - 0.5 * r.profile.d]
-}
-
-/// Midpoints of the block–rest neighbour pairs on the `side` of `edge`.
-fn boundary_points(r: &Reference, block: &[bool], edge: [f64; 2], side: f64) -> Vec<[f64; 2]> {
-    let d = r.profile.d;
-    let mut out = Vec::new();
-    for i in 0..r.len() {
-        if !block[i] {
-            continue;
-        }
-        for &j in &r.adj[i] {
-            let j = j as usize;
-            if block[j] {
-                continue;
-            }
-            let m = [
-                0.5 * (r.pos[i][0] + r.pos[j][0]),
-                0.5 * (r.pos[i][1] + r.pos[j][1]),
-            ];
-            if side * (m[0] - edge[0]) >= -0.5 * d {
-                out.push(m);
-            }
-        }
+/// A reading with no mechanism yet, at the plate's crest-side edge.
+fn empty(r: &Reference, plate: PlateWindow) -> Mechanism {
+    Mechanism {
+        class: MechanismClass::None,
+        angle_deg: None,
+        fit_angle_deg: None,
+        angle_shallow_deg: None,
+        angle_deep_deg: None,
+        edge: edge_point(r, plate_edges(r, plate).0),
+        exit: None,
+        exit_on: None,
+        exit_kind: None,
+        exit_depth_d: None,
+        d_m: r.profile.d,
+        trace: vec![],
+        block_grains: 0,
+        jump: 0.0,
+        threshold_m: 0.0,
+        scatter_m: None,
+        reason: String::new(),
+        block: vec![false; r.len()],
     }
-    out
-}
-
-/// The block's lower boundary between `edge` and `exit`: the boundary
-/// points binned by 1 d along the chord, each bin's median offset.
-fn trace(r: &Reference, boundary: &[[f64; 2]], edge: [f64; 2], exit: [f64; 2]) -> Vec<[f64; 2]> {
-    let (dx, dy) = (exit[0] - edge[0], exit[1] - edge[1]);
-    let len = dx.hypot(dy);
-    if len <= 0.0 {
-        return vec![edge, exit];
-    }
-    let (tx, ty) = (dx / len, dy / len);
-    let d = r.profile.d;
-    let bins = (len / d).ceil().max(1.0) as usize;
-    let mut offsets: Vec<Vec<f64>> = vec![Vec::new(); bins];
-    for m in boundary {
-        let (px, py) = (m[0] - edge[0], m[1] - edge[1]);
-        let t = px * tx + py * ty;
-        if (0.0..len).contains(&t) {
-            offsets[((t / d) as usize).min(bins - 1)].push(-px * ty + py * tx);
-        }
-    }
-    let mut out = vec![edge];
-    for (b, o) in offsets.iter_mut().enumerate() {
-        if o.is_empty() {
-            continue;
-        }
-        let t = (b as f64 + 0.5) * d;
-        let off = median(o);
-        out.push([edge[0] + t * tx - off * ty, edge[1] + t * ty + off * tx]);
-    }
-    out.push(exit);
-    out
-}
-
-/// The angle to the horizontal of the line from `edge` to where `trace`
-/// first crosses `depth` below the edge, degrees (> 90 when it leans back).
-fn angle_at_depth(trace: &[[f64; 2]], edge: [f64; 2], depth: f64, side: f64) -> Option<f64> {
-    let y = edge[1] - depth;
-    trace.windows(2).find_map(|w| {
-        let (a, b) = (w[0], w[1]);
-        if (a[1] - y) * (b[1] - y) > 0.0 || a[1] == b[1] {
-            return None;
-        }
-        let f = (a[1] - y) / (a[1] - b[1]);
-        let x = a[0] + f * (b[0] - a[0]);
-        Some(depth.atan2(side * (x - edge[0])).to_degrees())
-    })
-}
-
-fn chord_angle(edge: [f64; 2], exit: [f64; 2], side: f64) -> f64 {
-    (edge[1] - exit[1])
-        .atan2(side * (exit[0] - edge[0]))
-        .to_degrees()
 }
 
 /// Reads the mechanism of the window from `reference` to `current` (m).
@@ -530,73 +419,61 @@ pub fn detect(
     plate: PlateWindow,
     o: &MechanismOptions,
 ) -> Mechanism {
-    let n = r.len().min(current.len());
-    let d = r.profile.d;
-    let sigma = r.profile.face_side;
-    let (x_face, x_plateau) = if sigma > 0.0 {
-        (plate.x_max, plate.x_min)
-    } else {
-        (plate.x_min, plate.x_max)
-    };
-    let edge = edge_point(r, x_face);
-    let mut out = Mechanism {
-        class: MechanismClass::None,
-        angle_deg: None,
-        angle_shallow_deg: None,
-        angle_deep_deg: None,
-        edge,
-        exit: None,
-        exit_on: None,
-        trace: vec![],
-        block_grains: 0,
-        jump: 0.0,
-        threshold_m: 0.0,
-        reason: String::new(),
-        block: vec![false; r.len()],
-    };
-    let disp: Vec<[f64; 2]> = (0..r.len())
-        .map(|k| {
-            let v = if k < n {
-                [current[k][0] - r.pos[k][0], current[k][1] - r.pos[k][1]]
-            } else {
-                [0.0, 0.0]
-            };
-            if v[0].is_finite() && v[1].is_finite() {
-                v
-            } else {
-                [0.0, 0.0]
-            }
-        })
-        .collect();
-    let u: Vec<f64> = disp.iter().map(|v| v[0].hypot(v[1])).collect();
-    // The neighbourhood's displacement: the component-wise median over the
-    // grain and its neighbours. A block moves together, so its grains keep
-    // their displacement; independent noise on resting grains averages out.
-    let smoothed: Vec<f64> = (0..r.len())
-        .map(|k| {
-            let around = || std::iter::once(k).chain(r.adj[k].iter().map(|&j| j as usize));
-            let mut x: Vec<f64> = around().map(|j| disp[j][0]).collect();
-            let mut y: Vec<f64> = around().map(|j| disp[j][1]).collect();
-            median(&mut x).hypot(median(&mut y))
-        })
-        .collect();
+    let f = Displacements::new(r, current);
     let scale = if plate.displacement > 0.0 {
         plate.displacement
     } else {
-        let mut v = smoothed.clone();
+        let mut v = f.smoothed.clone();
         v.sort_by(f64::total_cmp);
         v.get(v.len() * 95 / 100).copied().unwrap_or(0.0)
     };
-    if scale.partial_cmp(&(1e-9 * d)) != Some(std::cmp::Ordering::Greater) {
+    if scale.partial_cmp(&(1e-9 * r.profile.d)) != Some(std::cmp::Ordering::Greater) {
+        let mut out = empty(r, plate);
         out.reason = "nothing moved over the window".into();
         return out;
     }
-    let tau = o.moving_fraction * scale;
+    let first = read_at(r, &f, plate, o.moving_fraction * scale, scale, false, o);
+    if first.class == MechanismClass::FaceSlip || !o.keeps(Mutant::OneLevel) {
+        return first;
+    }
+    // A slower block beside a faster one: the second level, clear of the
+    // grain-scale scatter, and below the first.
+    let scatter = f.scatter(r);
+    let guard = if o.keeps(Mutant::NoScatterGuard) {
+        o.scatter_ratio * scatter
+    } else {
+        0.0
+    };
+    let tau = (o.slow_fraction * scale).max(guard);
+    let mut out = if tau < o.moving_fraction * scale {
+        let second = read_at(r, &f, plate, tau, scale, true, o);
+        if second.class == MechanismClass::FaceSlip {
+            second
+        } else {
+            first
+        }
+    } else {
+        first
+    };
+    out.scatter_m = Some(scatter);
+    out
+}
+
+/// The block of the grains that moved at least `tau` (rules 1 and 2).
+fn block_at(
+    r: &Reference,
+    f: &Displacements,
+    plate: PlateWindow,
+    tau: f64,
+    o: &MechanismOptions,
+) -> Vec<bool> {
+    let d = r.profile.d;
+    let (u, smoothed) = (&f.u, &f.smoothed);
     // A grain moves when it moved at least tau and its neighbourhood at least
     // half that: a thin tip of a block keeps its grains, a resting grain
     // thrown by noise does not join.
-    let moves = |k: usize| u[k] >= tau && smoothed[k] >= 0.5 * tau;
-    out.threshold_m = tau;
+    let neighbourhood = o.keeps(Mutant::NoNeighbourhood);
+    let moves = |k: usize| u[k] >= tau && (!neighbourhood || smoothed[k] >= 0.5 * tau);
     // The grains the plate pushes: those within 1.5 d of its bottom face (at
     // the highest top under the footprint), which includes the grains right
     // beside its corners that a sliding block drags along.
@@ -628,75 +505,103 @@ pub fn detect(
             }
         }
     }
-    // One layer more: the block's own grains at its rim (the tip where it
-    // meets the surface) moved with it but have few moving neighbours.
-    let rim: Vec<usize> = (0..r.len())
-        .filter(|&k| !block[k] && u[k] >= tau && r.adj[k].iter().any(|&j| block[j as usize]))
-        .collect();
-    for k in rim {
-        block[k] = true;
+    if o.keeps(Mutant::NoRim) {
+        // One layer more: the block's own grains at its rim (the tip where it
+        // meets the surface) moved with it but have few moving neighbours.
+        let rim: Vec<usize> = (0..r.len())
+            .filter(|&k| !block[k] && u[k] >= tau && r.adj[k].iter().any(|&j| block[j as usize]))
+            .collect();
+        for k in rim {
+            block[k] = true;
+        }
     }
+    block
+}
+
+/// The reading at one displacement level `tau` (m) of the plate's push
+/// `scale` (m): rules 2–6; at the `second` level a face slip's whole
+/// boundary must be localised, not only its face side.
+#[allow(clippy::too_many_arguments)]
+fn read_at(
+    r: &Reference,
+    f: &Displacements,
+    plate: PlateWindow,
+    tau: f64,
+    scale: f64,
+    second: bool,
+    o: &MechanismOptions,
+) -> Mechanism {
+    let d = r.profile.d;
+    let sigma = r.profile.face_side;
+    let (x_face, x_plateau) = plate_edges(r, plate);
+    let mut out = empty(r, plate);
+    out.threshold_m = tau;
+    let block = block_at(r, f, plate, tau, o);
     out.block_grains = block.iter().filter(|&&b| b).count();
     if out.block_grains == 0 {
         out.reason = format!(
-            "no grain under the plate moved {:.3} mm (half the plate's {:.3} mm)",
+            "no grain under the plate moved {:.3} mm ({:.2} of the plate's {:.3} mm)",
             tau * 1e3,
+            tau / scale,
             scale * 1e3
         );
         out.block = block;
         return out;
     }
+    let smoothed = &f.smoothed;
+    let floor_walk = o.keeps(Mutant::NoFloorWalk);
     let face = walk(r, &block, x_face, sigma);
     let plat = walk(r, &block, x_plateau, -sigma);
     let beyond = |side: f64, x0: f64| move |k: usize| side * (r.pos[k][0] - x0) > -0.5 * d;
-    let jump_face = jump(r, &smoothed, &block, o.band_hops, &beyond(sigma, x_face));
-    let jump_plat = jump(
-        r,
-        &smoothed,
-        &block,
-        o.band_hops,
-        &beyond(-sigma, x_plateau),
-    );
-    let jump_all = jump(r, &smoothed, &block, o.band_hops, &|_| true);
+    let localised = |j: f64| j >= o.min_jump || !o.keeps(Mutant::NoJump);
+    let bands = Bands::new(r, &block, o.band_hops);
+    let jump_face = bands.jump(smoothed, &block, &beyond(sigma, x_face));
+    let jump_plat = bands.jump(smoothed, &block, &beyond(-sigma, x_plateau));
+    let jump_all = bands.jump(smoothed, &block, &|_| true);
 
     // The candidate a face slip is read from: the face side's walk, or
     // (mutant only) whichever walk runs farther.
-    let candidate = if o.dip_toward_face || face.run >= plat.run {
+    let dip_rule = o.keeps(Mutant::NoDip);
+    let (w, jw) = if dip_rule || face.run >= plat.run {
         (&face, jump_face)
     } else {
         (&plat, jump_plat)
     };
-    let (w, jw) = candidate;
     if w.run > 0 {
-        if let Some((exit, on)) = exit_of(r, &block, w) {
-            let boundary = boundary_points(r, &block, w.edge, w.side);
+        if let Some((exit, on)) = exit_of(r, &block, w, floor_walk) {
             let dips =
                 exit[1] <= w.edge[1] - o.face_depth * d && w.side * (exit[0] - w.edge[0]) > 0.0;
-            if (dips || !o.dip_toward_face) && jw >= o.min_jump {
+            let whole = !second || !o.keeps(Mutant::FaceSideOnly) || localised(jump_all);
+            if (dips || !dip_rule) && localised(jw) && whole {
+                let boundary = boundary_points(r, &block, w.edge, w.side);
+                let kind = exit_kind(&r.profile, exit, on, o.toe_radius);
+                let depth = exit_depth_d(&r.profile, exit);
                 out.class = MechanismClass::FaceSlip;
                 out.edge = w.edge;
                 out.exit = Some(exit);
                 out.exit_on = Some(on);
+                out.exit_kind = Some(kind);
+                out.exit_depth_d = Some(depth);
                 out.angle_deg = Some(chord_angle(w.edge, exit, w.side).abs());
                 out.trace = trace(r, &boundary, w.edge, exit);
+                out.fit_angle_deg = fit_angle(&out.trace, w.side);
                 out.angle_shallow_deg = angle_at_depth(&out.trace, w.edge, o.depths[0] * d, w.side);
                 out.angle_deep_deg = angle_at_depth(&out.trace, w.edge, o.depths[1] * d, w.side);
                 out.jump = jw;
                 out.reason = format!(
-                    "the block ({} grains) leaves the slope through the {} at ({:.1}, {:.1}) mm, {:.1} d below the top; jump {:.2}",
+                    "the block ({} grains moving at least {:.2} of the plate's push) leaves the slope through the {} at ({:.1}, {:.1}) mm, {depth:.1} d below the crest; jump {jw:.2}",
                     out.block_grains,
-                    if on == ExitOn::Face { "face" } else { "floor" },
+                    tau / scale,
+                    kind.as_str(),
                     exit[0] * 1e3,
                     exit[1] * 1e3,
-                    (w.edge[1] - exit[1]) / d,
-                    jw
                 );
                 out.block = block;
                 return out;
             }
         }
     }
-    let face_note = match exit_of(r, &block, &face) {
+    let face_note = match exit_of(r, &block, &face, floor_walk) {
         Some((e, _)) if face.run > 0 => format!(
             "on the face side it comes out {:.1} d below the top ({:.1} d needed)",
             (face.edge[1] - e[1]) / d,
@@ -704,14 +609,14 @@ pub fn detect(
         ),
         _ => "nothing beside the plate on the face side moves with it".to_string(),
     };
-    if plat.run as f64 >= o.side_reach && jump_plat >= o.min_jump {
+    if plat.run as f64 >= o.side_reach && localised(jump_plat) {
         out.class = MechanismClass::PlateauSide;
         out.jump = jump_plat;
         out.reason = format!(
             "the block reaches {} d along the plateau away from the face; {face_note}; jump {:.2}",
             plat.run, jump_plat
         );
-    } else if jump_all >= o.min_jump {
+    } else if localised(jump_all) {
         out.class = MechanismClass::Punching;
         out.jump = jump_all;
         out.reason = format!(

@@ -5,14 +5,18 @@
 //!   fixed disc, and the upward and downward peaks of a series (Fig. 2, 3, 4).
 //! - [`tagged`]: the monitoring point E on the grains in its disc at the
 //!   start of loading (never empty; grains that leave the slope counted).
-//! - [`formation`]: the mechanism at every frame and when the face slip forms.
+//! - [`formation`]: the mechanism at every frame, when the face slip forms,
+//!   and the reading at the developed instant (the plate pushed 10 mm).
 //! - [`plate`]: the plate's force against its displacement.
 //! - [`bonds`]: broken bonds over time, by mode, and where they broke.
 //! - [`mechanism`]: the failure mechanism from the displacement field (the
 //!   paper's reading of its velocity contours): face slip, plateau side,
 //!   punching or none, and the slip surface's angle (63°/40°/31°/none at A–D).
-//! - [`profile`]: the slope's free surface, plateau, face side and crest.
-//! - [`synthetic_field`]: fields with a known mechanism, to validate the reading.
+//! - [`boundary`]: where the mechanism's block leaves the slope (exit point,
+//!   kind and depth), its traced surface and angles, the jump across it.
+//! - [`profile`]: the slope's free surface, plateau, face side, crest and toe.
+//! - [`synthetic_field`]: fields with a known mechanism, to validate the
+//!   reading (their boundary curves and known answers in `synthetic_shape`).
 //! - [`slip`]: the second, separately labelled reading: a line through the
 //!   broken bonds and separated pairs.
 //! - [`series`]: one pass over a log collecting all of the above.
@@ -20,6 +24,7 @@
 //! - [`figures`]: the SVG figures (the subcommand's arguments are in `crate::cli::kinematics`).
 
 pub mod bonds;
+pub mod boundary;
 mod error;
 pub mod figures;
 pub mod formation;
@@ -30,6 +35,7 @@ pub mod profile;
 pub mod series;
 pub mod slip;
 pub mod synthetic_field;
+mod synthetic_shape;
 pub mod tagged;
 pub mod velocity;
 

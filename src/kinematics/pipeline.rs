@@ -4,7 +4,7 @@
 //! a [`KinematicsOptions`].
 
 use super::figures;
-use super::formation::{read_series, MechanismSeries};
+use super::formation::{read_series, MechanismSeries, DEVELOPED_PUSH_M};
 use super::mechanism::{MechanismOptions, PlateWindow, Reference};
 use super::plate::{peak_force, PlateSample};
 use super::series::{collect, Series};
@@ -272,6 +272,11 @@ fn mechanism(
             figure("mechanism_formation.svg", f.frame, &f.mechanism, &field)?;
         }
     }
+    if let Some(dv) = &ms.developed {
+        if let Some(field) = field_at(log, dv.time_s) {
+            figure("mechanism_developed.svg", dv.frame, &dv.mechanism, &field)?;
+        }
+    }
     let counts: serde_json::Map<String, Value> = super::mechanism::MechanismClass::ALL
         .iter()
         .map(|c| {
@@ -285,6 +290,8 @@ fn mechanism(
         "final": ms.last,
         "formed_at_s": ms.formed.as_ref().map(|f| f.time_s),
         "at_formation": ms.formed.as_ref().map(|f| &f.mechanism),
+        "developed": ms.developed,
+        "developed_push_m": DEVELOPED_PUSH_M,
         "frames_by_class": counts,
         "rule": "src/kinematics/mechanism.rs (docs/paper-study.md, Readings)",
     }))

@@ -25,9 +25,26 @@ pub struct SlopeProfile {
     pub crest: [f64; 2],
     /// The floor: the lowest grain bottom (y − r), m.
     pub floor_y: f64,
+    /// The toe point, the face–floor corner at the grains' centres: the
+    /// centre of the floor layer's outermost grain toward the face (the
+    /// floor layer: grains whose bottom lies within half a grain of the
+    /// floor), m.
+    pub toe: [f64; 2],
+}
+
+/// Whether a grain whose bottom is at `bottom` lies in the floor layer: its
+/// bottom within half a grain of the floor.
+fn in_floor_layer(bottom: f64, floor_y: f64, d: f64) -> bool {
+    bottom < floor_y + 0.5 * d
 }
 
 impl SlopeProfile {
+    /// Whether a grain at `centre` with `radius` lies in the floor layer
+    /// (its bottom within half a grain of the floor).
+    pub fn on_floor(&self, centre: [f64; 2], radius: f64) -> bool {
+        in_floor_layer(centre[1] - radius, self.floor_y, self.d)
+    }
+
     /// The profile of `pos` (m) with radii `radius` (m); `None` without
     /// particles.
     pub fn new(pos: &[[f64; 2]], radius: &[f64]) -> Option<SlopeProfile> {
@@ -113,6 +130,10 @@ impl SlopeProfile {
         }
         let k = top_grain[crest_col].unwrap_or(0);
         let crest = [pos[k][0] + face_side * radius[k], plateau_y];
+        let toe = (0..n)
+            .filter(|&k| in_floor_layer(pos[k][1] - radius[k], floor_y, d))
+            .max_by(|&a, &b| (face_side * pos[a][0]).total_cmp(&(face_side * pos[b][0])))
+            .map_or([crest[0], floor_y], |k| pos[k]);
         Some(SlopeProfile {
             d,
             x0: x_min,
@@ -122,6 +143,7 @@ impl SlopeProfile {
             face_side,
             crest,
             floor_y,
+            toe,
         })
     }
 
@@ -206,6 +228,17 @@ mod tests {
                 p.crest
             );
             assert!(p.floor_y.abs() < 1e-12);
+            // the toe: the outermost grain of the bottom row
+            let outer = pos
+                .iter()
+                .filter(|q| (q[1] - 1.5e-3).abs() < 1e-9)
+                .map(|q| sign * q[0])
+                .fold(f64::MIN, f64::max);
+            assert!(
+                (sign * p.toe[0] - outer).abs() < 1e-12 && (p.toe[1] - 1.5e-3).abs() < 1e-12,
+                "toe {:?}",
+                p.toe
+            );
             // columns beyond the crest fall
             let beyond = p.columns_beyond(p.crest[0], p.face_side);
             assert!(p.top[beyond[5]] < p.plateau_y - 5e-3);

@@ -335,6 +335,15 @@ fn inliers(line: &Line, cands: &[Candidate], band: f64, gap: f64) -> (Vec<usize>
 
 /// Weighted total least squares: the principal axis of the points.
 fn tls(points: impl Iterator<Item = ([f64; 2], f64)> + Clone) -> Option<Line> {
+    principal_axis(points).map(|(c, t)| Line::oriented(c, t))
+}
+
+/// The weighted centroid of `points` (point, weight) and the unit direction
+/// of their principal axis (the weighted total-least-squares line);
+/// `None` without weight.
+pub(super) fn principal_axis(
+    points: impl Iterator<Item = ([f64; 2], f64)> + Clone,
+) -> Option<([f64; 2], [f64; 2])> {
     let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
     for (p, w) in points.clone() {
         sw += w;
@@ -353,7 +362,7 @@ fn tls(points: impl Iterator<Item = ([f64; 2], f64)> + Clone) -> Option<Line> {
         xy += w * dx * dy;
     }
     let th = 0.5 * (2.0 * xy).atan2(xx - yy);
-    Some(Line::oriented(c, [th.cos(), th.sin()]))
+    Some((c, [th.cos(), th.sin()]))
 }
 
 /// The displacement jump across `line` over `[s0, s1]`: (along, opening,

@@ -1,14 +1,26 @@
 //! Displacement fields with a known answer, prescribed on a real packing, to
-//! validate the mechanism reading ([`super::mechanism`]): a rigid block
-//! sliding along a plane at a known angle, a punch under the plate, a smooth
-//! elastic field, and a block heaving on the plateau side.
+//! validate the mechanism reading ([`super::mechanism`]).
 //!
-//! Each field moves the grains by `U` (the plate's push) in the block, 0
-//! elsewhere, then adds independent Gaussian noise of standard deviation
-//! `noise · U` to both components of every grain's displacement, block and
-//! rest alike.
+//! A face-side mechanism is a block above a boundary curve from the plate's
+//! crest-side edge (`synthetic_shape`): a plane, a circular arc, a
+//! vertical drop that curves toward the face, a thin slab along the face;
+//! the block's grains slide along the curve. The grains under the plate go
+//! down with it. Mechanisms without a face-side boundary: a punch under the
+//! plate, a smooth elastic field, a block heaving on the plateau side.
+//! Mixed fields combine them: a bearing failure with a face slip, and a slow
+//! block beside a fast punch.
+//!
+//! Each field moves its grains by `U` (the plate's push; a slow block by a
+//! stated fraction of it), 0 elsewhere, then adds independent Gaussian noise
+//! of standard deviation `noise · U` to both components of every grain's
+//! displacement, block and rest alike. A field with a face-side boundary
+//! carries its known answer ([`Known`]): the exit point, its kind, its depth
+//! and both angles, computed from the curve by the reading's own
+//! definitions.
 
-use super::mechanism::{PlateWindow, Reference};
+use super::boundary::{exit_depth_d, exit_kind, ExitKind, ExitOn};
+use super::mechanism::{MechanismOptions, PlateWindow, Reference};
+use super::synthetic_shape::{curve, exit_along, known_trace, region, thinnest_d, Curve};
 use crate::geom::rng::SplitMix64;
 
 /// A prescribed field.
@@ -17,10 +29,59 @@ pub enum FieldKind {
     /// Grains above a plane through the plate's crest-side edge, dipping
     /// toward the face at `angle_deg`, slide down it; the grains under the
     /// plate (and within a grain of its crest-side corner) down to 3 d go down
-    /// with the plate.
+    /// with the plate. A plane steeper than the line from the edge to the toe
+    /// comes out through the floor.
     Block {
         /// Angle of the plane to the horizontal, degrees.
         angle_deg: f64,
+    },
+    /// A circular arc from the edge to the face point `exit_depth_d` below
+    /// the crest, sagging below its chord by `sag` of the chord's length.
+    Arc {
+        /// Depth of the exit below the crest, d.
+        exit_depth_d: f64,
+        /// Sagitta over chord length.
+        sag: f64,
+    },
+    /// Straight down from the edge for `vertical_d`, then a circular arc of
+    /// radius `radius_d` tangent to the drop, turning toward the face, then
+    /// level, until it comes out.
+    VerticalThenArc {
+        /// Length of the vertical drop, d.
+        vertical_d: f64,
+        /// Radius of the arc, d.
+        radius_d: f64,
+    },
+    /// A slab of `thickness_d` along the face: down from the edge to the
+    /// slab's base (the face line moved in by the thickness), along it, and
+    /// out to the face at `exit_depth_d` below the crest (through the floor
+    /// when the base reaches the floor first).
+    Slab {
+        /// Thickness normal to the face, d.
+        thickness_d: f64,
+        /// Depth below the crest at which the slab's lower end comes out, d.
+        exit_depth_d: f64,
+    },
+    /// A bearing failure and a face slip at once: the grains under the plate
+    /// down to 3 d go down, a passive wedge heaves on the plateau side at
+    /// `heave_deg` ([`FieldKind::PlateauHeave`]), and a block slides on the
+    /// face side along a plane at `angle_deg` ([`FieldKind::Block`]).
+    BearingAndFace {
+        /// The face-side plane, degrees.
+        angle_deg: f64,
+        /// The plateau-side plane, degrees.
+        heave_deg: f64,
+    },
+    /// A fast punch (the grains under the plate down to `punch_depth_d` go
+    /// down by U) beside a slow block above a plane at `angle_deg` from the
+    /// edge, sliding down it by `speed` × U.
+    SlowBlock {
+        /// The plane, degrees.
+        angle_deg: f64,
+        /// The block's displacement as a fraction of the plate's.
+        speed: f64,
+        /// Depth of the punched column, d.
+        punch_depth_d: f64,
     },
     /// Only the grains under the plate, down to `depth_d` diameters, move down.
     Punch {
@@ -41,6 +102,35 @@ pub enum FieldKind {
         /// Angle of the plane to the horizontal, degrees.
         angle_deg: f64,
     },
+}
+
+impl FieldKind {
+    /// The face-side boundary curve of the kind, if it has one.
+    fn curve(self) -> Option<Curve> {
+        Some(match self {
+            FieldKind::Block { angle_deg }
+            | FieldKind::BearingAndFace { angle_deg, .. }
+            | FieldKind::SlowBlock { angle_deg, .. } => Curve::Plane { angle_deg },
+            FieldKind::Arc { exit_depth_d, sag } => Curve::Arc { exit_depth_d, sag },
+            FieldKind::VerticalThenArc {
+                vertical_d,
+                radius_d,
+            } => Curve::VerticalThenArc {
+                vertical_d,
+                radius_d,
+            },
+            FieldKind::Slab {
+                thickness_d,
+                exit_depth_d,
+            } => Curve::Slab {
+                thickness_d,
+                exit_depth_d,
+            },
+            FieldKind::Punch { .. }
+            | FieldKind::Elastic { .. }
+            | FieldKind::PlateauHeave { .. } => return None,
+        })
+    }
 }
 
 /// Where the plate sits and how far it pushed.
@@ -75,6 +165,44 @@ fn gauss(rng: &mut SplitMix64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
+/// The known answer of a field with a face-side boundary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Known {
+    /// The plate's crest-side edge, where the boundary starts, m.
+    pub edge: [f64; 2],
+    /// Where the boundary comes out, m: on the line through the surface
+    /// grains' centres, or on the floor layer's centres.
+    pub exit: [f64; 2],
+    /// Through the face or along the floor.
+    pub exit_on: ExitOn,
+    /// The exit's kind under the reading's toe radius.
+    pub exit_kind: ExitKind,
+    /// The exit's depth below the crest, d.
+    pub exit_depth_d: f64,
+    /// The chord from the edge to the exit, degrees.
+    pub angle_deg: f64,
+    /// The least-squares line through the curve's trace (sampled as the
+    /// reading samples its traced surface), degrees.
+    pub fit_angle_deg: f64,
+    /// The boundary from the edge to the exit, m.
+    pub boundary: Vec<[f64; 2]>,
+    /// How thick the block is at its thinnest short of its exit, d
+    /// ([`Known::resolvable`]).
+    pub thinnest_d: f64,
+}
+
+impl Known {
+    /// Whether 3 mm grains can show this block: the centre of every surface
+    /// grain from the crest to 3 d before the exit, and the crest corner,
+    /// lie at least 1 d above the boundary (a thinner layer leaves a grain in
+    /// its middle with fewer than half its neighbours in the block, so the
+    /// neighbourhood median cannot hold it), and the exit lies at least half
+    /// a grain beyond the face rule's 1 d below the crest.
+    pub fn resolvable(&self) -> bool {
+        self.thinnest_d >= 1.0 && self.exit_depth_d >= 1.5
+    }
+}
+
 /// A prescribed field on a packing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {
@@ -82,24 +210,8 @@ pub struct Field {
     pub current: Vec<[f64; 2]>,
     /// Which grains the field moves by at least half the push, before the noise.
     pub moving: Vec<bool>,
-}
-
-impl Field {
-    /// How far below the top at the plate's crest-side edge the lowest
-    /// moving surface grain's top lies, m: how deep the prescribed block
-    /// reaches the free surface (0 when no surface grain moves).
-    pub fn surface_depth(&self, r: &Reference, plate: FieldPlate) -> f64 {
-        let p = &r.profile;
-        let w = plate.window(r);
-        let edge = if p.face_side > 0.0 { w.x_max } else { w.x_min };
-        let top = p.top_at(edge);
-        p.columns_beyond(edge, p.face_side)
-            .into_iter()
-            .filter_map(|c| p.top_grain[c])
-            .filter(|&k| self.moving[k])
-            .map(|k| top - (r.pos[k][1] + r.radius[k]))
-            .fold(0.0, f64::max)
-    }
+    /// The answer, for a field with a face-side boundary that comes out.
+    pub known: Option<Known>,
 }
 
 /// The field of `kind` on `r`'s grains.
@@ -112,61 +224,109 @@ pub fn field(r: &Reference, kind: FieldKind, plate: FieldPlate, noise: f64, seed
     } else {
         (w.x_min, w.x_max)
     };
+    // the face-side boundary, the block above it, and the answer
+    let face = kind.curve().map(|c| {
+        let pts = curve(r, c, x_face);
+        let exit = exit_along(r, &pts);
+        let inside = exit.as_ref().map(|e| region(r, &e.boundary, e.exit, e.on));
+        (pts, exit, inside)
+    });
+    let known = face.as_ref().and_then(|(_, e, _)| e.as_ref()).map(|e| {
+        let (angle_deg, fit_angle_deg) = known_trace(r, &e.boundary, e.exit);
+        Known {
+            edge: e.boundary[0],
+            exit: e.exit,
+            exit_on: e.on,
+            exit_kind: exit_kind(p, e.exit, e.on, MechanismOptions::default().toe_radius),
+            exit_depth_d: exit_depth_d(p, e.exit),
+            angle_deg,
+            fit_angle_deg,
+            boundary: e.boundary.clone(),
+            thinnest_d: thinnest_d(r, &e.boundary, e.exit),
+        }
+    });
+    // the block slides along the boundary: the direction of the curve at its
+    // nearest sample
+    let slide = |k: usize| -> Option<[f64; 2]> {
+        let (pts, _, inside) = face.as_ref()?;
+        let poly = inside.as_ref()?;
+        if !poly.contains(r.pos[k]) {
+            return None;
+        }
+        let near = (0..pts.len() - 1).min_by(|&a, &b| {
+            let da = (pts[a][0] - r.pos[k][0]).hypot(pts[a][1] - r.pos[k][1]);
+            let db = (pts[b][0] - r.pos[k][0]).hypot(pts[b][1] - r.pos[k][1]);
+            da.total_cmp(&db)
+        })?;
+        let (a, b) = (pts[near], pts[near + 1]);
+        let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+        (l > 0.0).then(|| [(b[0] - a[0]) / l, (b[1] - a[1]) / l])
+    };
     // the grains under the plate, and those within a grain of its corner on
     // `side` (the side the block moves to), which a block that starts at the
     // corner drags along
-    let under = |k: usize, side: f64| {
+    let under = |k: usize, side: f64, depth_d: f64| {
         let x = r.pos[k][0];
         let (lo, hi) = if side > 0.0 {
             (w.x_min, w.x_max + d)
         } else {
             (w.x_min - d, w.x_max)
         };
-        x >= lo && x <= hi && r.pos[k][1] >= p.top_at(x) - 3.0 * d
+        x >= lo && x <= hi && r.pos[k][1] >= p.top_at(x) - depth_d * d
     };
-    // Above the plane through the top layer's centres at x0 (a grain radius
-    // below the top), dipping at `angle` toward `side`. Read on the grains'
-    // tops, as the reading does, it is the plane through the top at x0.
-    let above = |k: usize, x0: f64, side: f64, angle: f64| {
-        let y0 = p.top_at(x0) - 0.5 * d;
-        let a = angle.to_radians();
-        let (tx, ty) = (side * a.cos(), -a.sin());
-        let (dx, dy) = (r.pos[k][0] - x0, r.pos[k][1] - y0);
-        // the normal pointing up
-        side * (tx * dy - ty * dx) > 0.0 && side * dx > 0.0
+    let heave = |k: usize, angle_deg: f64| {
+        let a = angle_deg.to_radians();
+        let (x0, y0) = (x_plateau, p.top_at(x_plateau) - 3.0 * d);
+        // distance away from the plate, and height above the zone's bottom
+        let (away, up) = (-sigma * (r.pos[k][0] - x0), r.pos[k][1] - y0);
+        (away > 0.0 && up > away * a.tan()).then(|| [-sigma * a.cos() * push, a.sin() * push])
+    };
+    let column = |k: usize, depth_d: f64| {
+        let x = r.pos[k][0];
+        x >= w.x_min && x <= w.x_max && r.pos[k][1] >= p.top_at(x) - depth_d * d
     };
     let mut rng = SplitMix64::new(seed);
     let mut moving = vec![false; r.len()];
+    let down = [0.0, -push];
     let current = (0..r.len())
         .map(|k| {
+            let scaled = |t: [f64; 2], s: f64| [t[0] * s * push, t[1] * s * push];
             let u: [f64; 2] = match kind {
-                FieldKind::Block { angle_deg } => {
-                    let a = angle_deg.to_radians();
-                    if above(k, x_face, sigma, angle_deg) {
-                        [sigma * a.cos() * push, -a.sin() * push]
-                    } else if under(k, sigma) {
-                        [0.0, -push]
-                    } else {
-                        [0.0, 0.0]
+                FieldKind::Block { .. }
+                | FieldKind::Arc { .. }
+                | FieldKind::VerticalThenArc { .. }
+                | FieldKind::Slab { .. } => match slide(k) {
+                    Some(t) => scaled(t, 1.0),
+                    None if under(k, sigma, 3.0) => down,
+                    None => [0.0, 0.0],
+                },
+                FieldKind::BearingAndFace { heave_deg, .. } => {
+                    match (slide(k), heave(k, heave_deg)) {
+                        (Some(t), _) => scaled(t, 1.0),
+                        (None, Some(h)) => h,
+                        _ if under(k, sigma, 3.0) => down,
+                        _ => [0.0, 0.0],
                     }
                 }
-                FieldKind::PlateauHeave { angle_deg } => {
-                    let a = angle_deg.to_radians();
-                    let (x0, y0) = (x_plateau, p.top_at(x_plateau) - 3.0 * d);
-                    // distance away from the plate, and height above the zone's bottom
-                    let (away, up) = (-sigma * (r.pos[k][0] - x0), r.pos[k][1] - y0);
-                    if away > 0.0 && up > away * a.tan() {
-                        [-sigma * a.cos() * push, a.sin() * push]
-                    } else if under(k, -sigma) {
-                        [0.0, -push]
+                FieldKind::SlowBlock {
+                    speed,
+                    punch_depth_d,
+                    ..
+                } => {
+                    if column(k, punch_depth_d) {
+                        down
                     } else {
-                        [0.0, 0.0]
+                        slide(k).map_or([0.0, 0.0], |t| scaled(t, speed))
                     }
                 }
+                FieldKind::PlateauHeave { angle_deg } => match heave(k, angle_deg) {
+                    Some(h) => h,
+                    None if under(k, -sigma, 3.0) => down,
+                    None => [0.0, 0.0],
+                },
                 FieldKind::Punch { depth_d } => {
-                    let x = r.pos[k][0];
-                    if x >= w.x_min && x <= w.x_max && r.pos[k][1] >= p.top_at(x) - depth_d * d {
-                        [0.0, -push]
+                    if column(k, depth_d) {
+                        down
                     } else {
                         [0.0, 0.0]
                     }
@@ -192,5 +352,9 @@ pub fn field(r: &Reference, kind: FieldKind, plate: FieldPlate, noise: f64, seed
             [r.pos[k][0] + u[0] + nx, r.pos[k][1] + u[1] + ny]
         })
         .collect();
-    Field { current, moving }
+    Field {
+        current,
+        moving,
+        known,
+    }
 }

@@ -54,10 +54,46 @@ pub struct RunRow {
     pub angle_1d_deg: Option<f64>,
     /// The same at 3 d, degrees.
     pub angle_3d_deg: Option<f64>,
-    /// Where the surface leaves the slope at formation: `face` or `floor`.
+    /// Where the walk left the slope at formation: `face` or `floor` (kept
+    /// beside `exit_kind`, which refines it with the toe).
     pub exit_on: Option<String>,
     /// The slip angle at the last frame, degrees.
     pub final_angle_deg: Option<f64>,
+    /// The exit point at formation, x, mm.
+    pub exit_x_mm: Option<f64>,
+    /// The exit point at formation, y, mm.
+    pub exit_y_mm: Option<f64>,
+    /// The exit's kind at formation: `face`, `toe` (within 2 d of the toe
+    /// point) or `floor`.
+    pub exit_kind: Option<String>,
+    /// The exit's depth below the crest at formation, in the reading's grain
+    /// diameters d (both at the grains' centres).
+    pub exit_depth_d: Option<f64>,
+    /// The plate's crest-side edge, where the chord starts, x, mm.
+    pub plate_edge_x_mm: Option<f64>,
+    /// The same, y (on the line through the top layer's centres), mm.
+    pub plate_edge_y_mm: Option<f64>,
+    /// The least-squares line through the traced surface at formation, to the
+    /// horizontal, degrees.
+    pub fit_angle_deg: Option<f64>,
+    /// The developed instant: the first frame at which the plate has pushed
+    /// 10 mm, or the last frame when the run ends before, s.
+    pub developed_s: Option<f64>,
+    /// The plate's push at the developed instant, mm.
+    pub developed_push_mm: Option<f64>,
+    /// Whether the plate had pushed 10 mm by the developed instant (false: it
+    /// is the run's last frame).
+    pub developed_reached: Option<bool>,
+    /// The mechanism at the developed instant.
+    pub developed_class: Option<String>,
+    /// The chord angle at the developed instant, degrees.
+    pub developed_angle_deg: Option<f64>,
+    /// The least-squares angle at the developed instant, degrees.
+    pub developed_fit_angle_deg: Option<f64>,
+    /// The exit's kind at the developed instant.
+    pub developed_exit_kind: Option<String>,
+    /// The exit's depth below the crest at the developed instant, d.
+    pub developed_exit_depth_d: Option<f64>,
 
     /// The broken-bond line at the last frame (the second reading), degrees.
     pub bond_line_deg: Option<f64>,
@@ -174,6 +210,25 @@ impl RunRow {
         self.angle_1d_deg = f["angle_shallow_deg"].as_f64();
         self.angle_3d_deg = f["angle_deep_deg"].as_f64();
         self.exit_on = f["exit_on"].as_str().map(String::from);
+        self.exit_x_mm = f["exit"][0].as_f64().map(|x| x * 1e3);
+        self.exit_y_mm = f["exit"][1].as_f64().map(|y| y * 1e3);
+        self.exit_kind = f["exit_kind"].as_str().map(String::from);
+        self.exit_depth_d = f["exit_depth_d"].as_f64();
+        self.fit_angle_deg = f["fit_angle_deg"].as_f64();
+        // the edge is the same at every frame
+        let edge = &m["final"]["edge"];
+        self.plate_edge_x_mm = edge[0].as_f64().map(|x| x * 1e3);
+        self.plate_edge_y_mm = edge[1].as_f64().map(|y| y * 1e3);
+        let dv = &m["developed"];
+        let dm = &dv["mechanism"];
+        self.developed_s = dv["time_s"].as_f64();
+        self.developed_push_mm = dv["push_m"].as_f64().map(|p| p * 1e3);
+        self.developed_reached = dv["reached"].as_bool();
+        self.developed_class = dm["class"].as_str().map(String::from);
+        self.developed_angle_deg = dm["angle_deg"].as_f64();
+        self.developed_fit_angle_deg = dm["fit_angle_deg"].as_f64();
+        self.developed_exit_kind = dm["exit_kind"].as_str().map(String::from);
+        self.developed_exit_depth_d = dm["exit_depth_d"].as_f64();
         let bl = &j["bond_line"];
         self.bond_line_deg = bl["final"]["angle_deg"].as_f64();
         self.bond_line_onset_deg = bl["onset"]["angle_deg"].as_f64();
@@ -204,7 +259,7 @@ impl RunRow {
 }
 
 /// The CSV header of [`to_csv`].
-pub const CSV_HEADER: &str = "condition,seed,position,x_m,run_status,duration_s,bonds_broken,peak_plate_force_n,class,formed_s,angle_deg,angle_1d_deg,angle_3d_deg,exit_on,final_angle_deg,paper_angle_deg,bond_line_deg,bond_line_onset_deg,e_grains,e_left_at_end,e_frames_without_grains,e_up_s,e_up_m_s,e_down_s,e_down_m_s,e_smoothing_s,e_disc_empty_frames,h0_levels_all,h0_levels_loaded,h1_beyond_preload,h1_beyond_at_formation,failure_onset_s,baseline_frames,warning_s,warning_indicators,warning_note,lead_s,problems";
+pub const CSV_HEADER: &str = "condition,seed,position,x_m,run_status,duration_s,bonds_broken,peak_plate_force_n,class,formed_s,angle_deg,angle_1d_deg,angle_3d_deg,exit_on,final_angle_deg,exit_x_mm,exit_y_mm,exit_kind,exit_depth_d,plate_edge_x_mm,plate_edge_y_mm,fit_angle_deg,developed_s,developed_push_mm,developed_reached,developed_class,developed_angle_deg,developed_fit_angle_deg,developed_exit_kind,developed_exit_depth_d,paper_angle_deg,bond_line_deg,bond_line_onset_deg,e_grains,e_left_at_end,e_frames_without_grains,e_up_s,e_up_m_s,e_down_s,e_down_m_s,e_smoothing_s,e_disc_empty_frames,h0_levels_all,h0_levels_loaded,h1_beyond_preload,h1_beyond_at_formation,failure_onset_s,baseline_frames,warning_s,warning_indicators,warning_note,lead_s,problems";
 
 fn field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
@@ -239,6 +294,21 @@ pub fn to_csv(rows: &[RunRow]) -> String {
             opt(&r.angle_3d_deg),
             opt(&r.exit_on),
             opt(&r.final_angle_deg),
+            opt(&r.exit_x_mm),
+            opt(&r.exit_y_mm),
+            opt(&r.exit_kind),
+            opt(&r.exit_depth_d),
+            opt(&r.plate_edge_x_mm),
+            opt(&r.plate_edge_y_mm),
+            opt(&r.fit_angle_deg),
+            opt(&r.developed_s),
+            opt(&r.developed_push_mm),
+            opt(&r.developed_reached),
+            opt(&r.developed_class),
+            opt(&r.developed_angle_deg),
+            opt(&r.developed_fit_angle_deg),
+            opt(&r.developed_exit_kind),
+            opt(&r.developed_exit_depth_d),
             opt(&r.paper_angle_deg()),
             opt(&r.bond_line_deg),
             opt(&r.bond_line_onset_deg),
@@ -279,9 +349,12 @@ mod tests {
         let mut r = RunRow::new("soil", Some(3), "B", -0.0625, 0.3);
         r.fill_kinematics(&json!({
             "mechanism": {
-                "final": {"class": "face slip", "angle_deg": 44.0},
+                "final": {"class": "face slip", "angle_deg": 44.0, "edge": [-0.0575, 0.0905]},
                 "formed_at_s": 0.12,
-                "at_formation": {"angle_deg": 41.5, "angle_shallow_deg": 60.0, "angle_deep_deg": 50.0, "exit_on": "face"}
+                "at_formation": {"angle_deg": 41.5, "angle_shallow_deg": 60.0, "angle_deep_deg": 50.0, "exit_on": "face",
+                    "exit": [-0.026, 0.0625], "exit_kind": "face", "exit_depth_d": 9.25, "fit_angle_deg": 38.5},
+                "developed": {"time_s": 0.2, "push_m": 0.01, "reached": true,
+                    "mechanism": {"class": "face slip", "angle_deg": 43.0, "fit_angle_deg": 40.0, "exit_kind": "toe", "exit_depth_d": 29.5}}
             },
             "bond_line": {"final": {"angle_deg": 70.0}, "onset": {"no_slip_surface": true}},
             "monitor": {"smoothing_window_s": 0.005, "tagged": {"grains": 9, "left_at_end": 1, "frames_without_grains": 0,
@@ -299,6 +372,38 @@ mod tests {
             (Some(41.5), Some(44.0), None)
         );
         assert!((r.lead_s.unwrap() - 0.02).abs() < 1e-12);
+        assert_eq!(
+            (r.exit_kind.as_deref(), r.exit_depth_d, r.fit_angle_deg),
+            (Some("face"), Some(9.25), Some(38.5))
+        );
+        let mm = |v: Option<f64>| v.map(|x| (x * 1e6).round() / 1e6);
+        assert_eq!(
+            [
+                r.exit_x_mm,
+                r.exit_y_mm,
+                r.plate_edge_x_mm,
+                r.plate_edge_y_mm
+            ]
+            .map(mm),
+            [Some(-26.0), Some(62.5), Some(-57.5), Some(90.5)]
+        );
+        assert_eq!(
+            (
+                r.developed_s,
+                r.developed_reached,
+                r.developed_class.as_deref(),
+                r.developed_exit_kind.as_deref()
+            ),
+            (Some(0.2), Some(true), Some("face slip"), Some("toe"))
+        );
+        assert_eq!(
+            (
+                r.developed_angle_deg,
+                r.developed_fit_angle_deg,
+                r.developed_exit_depth_d
+            ),
+            (Some(43.0), Some(40.0), Some(29.5))
+        );
         let csv = to_csv(&[r.clone()]);
         let line = csv.lines().nth(1).unwrap();
         assert_eq!(
@@ -306,7 +411,7 @@ mod tests {
             CSV_HEADER.split(',').count(),
             "{line}"
         );
-        assert!(line.starts_with("soil,3,B,-0.0625,complete,0.3,17,0.4,face slip,0.12,41.5,60,50,face,44,40,70,,9,1,0,"), "{line}");
+        assert!(line.starts_with("soil,3,B,-0.0625,complete,0.3,17,0.4,face slip,0.12,41.5,60,50,face,44,-26,62.5,face,9.25,-57.5,90.5,38.5,0.2,10,true,face slip,43,40,toe,29.5,40,70,,9,1,0,"), "{line}");
         // a row survives row.json
         let back: RunRow = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back, r);
