@@ -445,8 +445,28 @@ fn the_subcommand_on_a_recorded_log() {
         "{}",
         j["mechanism"]
     );
+    // the developed instant: the first frame with the plate 10 mm down, else
+    // the last frame, flagged
+    let m = &j["mechanism"];
+    assert_eq!(m["developed_push_m"].as_f64(), Some(0.010));
+    let dv = &m["developed"];
+    let push = dv["push_m"].as_f64().unwrap();
+    assert_eq!(dv["reached"].as_bool(), Some(push >= 0.010), "{dv}");
+    if push < 0.010 {
+        let t = dv["time_s"].as_f64().unwrap();
+        assert!(
+            (t - t_end).abs() < 1e-6,
+            "developed at {t} s, last frame {t_end} s"
+        );
+    }
+    assert!(dv["mechanism"]["class"].is_string());
+    // the plate edge is where every chord starts, on the top layer's centres
+    let edge = &m["final"]["edge"];
+    assert!(edge[0].is_f64() && edge[1].is_f64(), "{edge}");
     for f in [
         "kinematics.json",
+        "mechanism_final.svg",
+        "mechanism_developed.svg",
         "monitor_E.csv",
         "monitor_E.svg",
         "plate.csv",

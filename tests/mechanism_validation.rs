@@ -34,7 +34,7 @@ const POSITIONS: [(&str, f64); 4] = [
 const WIDTH: f64 = 0.010;
 /// What a case must read to pass: the class, the exit kind, and the exit
 /// within 2 d of the known one (the exit is read midway between two grains,
-/// which lie up to 2.4 d apart along the committed packing's face).
+/// which lie up to 2.6 d apart along the committed packing's face).
 const EXIT_TOL_D: f64 = 2.0;
 /// The median error of the least-squares angle over a family, at most.
 const FIT_TOL_DEG: f64 = 3.0;
@@ -357,14 +357,14 @@ fn shape_cases(r: &Reference, noise: f64, slow_noise: f64) -> Vec<Case> {
     out
 }
 
-/// The resolvable cases read with `o`, and how many were left out as
-/// thinner than a grain.
+/// The resolvable cases read with `o`, and those left out as thinner than
+/// a grain (one line per shape and position).
 fn read_cases<'a>(
     r: &Reference,
     cases: &'a [Case],
     o: &MechanismOptions,
-) -> (Vec<Outcome<'a>>, usize) {
-    let mut thin = 0;
+) -> (Vec<Outcome<'a>>, Vec<String>) {
+    let mut thin = Vec::new();
     let mut out = Vec::new();
     for c in cases {
         let f = field(r, c.kind, c.plate, c.noise, c.seed);
@@ -375,7 +375,13 @@ fn read_cases<'a>(
             )
         });
         if !known.resolvable() {
-            thin += 1;
+            let line = format!(
+                "{} at {} {:?}: thinnest {:.2} d, exit {:.1} d below the crest",
+                c.family, c.position, c.kind, known.thinnest_d, known.exit_depth_d
+            );
+            if !thin.contains(&line) {
+                thin.push(line);
+            }
             continue;
         }
         let read = detect(r, &f.current, c.plate.window(r), o);
@@ -410,7 +416,7 @@ fn families(outcomes: &[Outcome]) -> Vec<&'static str> {
 }
 
 /// The docs' validation table row of each family.
-fn table(outcomes: &[Outcome], thin: usize) -> String {
+fn table(outcomes: &[Outcome], thin: &[String]) -> String {
     let mut s = String::new();
     for fam in families(outcomes) {
         let of: Vec<&Outcome> = outcomes.iter().filter(|o| o.case.family == fam).collect();
@@ -419,10 +425,11 @@ fn table(outcomes: &[Outcome], thin: usize) -> String {
         let (cm, cx) = spread(read.iter().filter_map(|o| o.chord_error()));
         let (fm, fx) = spread(read.iter().filter_map(|o| o.fit_error()));
         let (dm, dx) = spread(read.iter().filter_map(|o| o.depth_error()));
+        let (em, ex) = spread(read.iter().filter_map(|o| o.exit_error_d()));
         let kinds: Vec<ExitKind> = of.iter().map(|o| o.known.exit_kind).collect();
         let count = |k: ExitKind| kinds.iter().filter(|&&x| x == k).count();
         s += &format!(
-            "| {fam} | {:.0} % | {} (face {}, toe {}, floor {}) | {} | {} | {cm:.2}° / {cx:.2}° | {fm:.2}° / {fx:.2}° | {dm:.2} / {dx:.2} |\n",
+            "| {fam} | {:.0} % | {} (face {}, toe {}, floor {}) | {} | {} | {cm:.2}° / {cx:.2}° | {fm:.2}° / {fx:.2}° | {dm:.2} / {dx:.2} | {em:.2} / {ex:.2} |\n",
             noise * 100.0,
             of.len(),
             count(ExitKind::Face),
@@ -432,7 +439,25 @@ fn table(outcomes: &[Outcome], thin: usize) -> String {
             read.iter().filter(|o| o.kind_right()).count(),
         );
     }
-    s + &format!("left out as thinner than a grain: {thin} cases\n")
+    // the near-plate descriptor: the line to where the trace crosses 1 d
+    let mut shallow: Vec<f64> = outcomes
+        .iter()
+        .filter_map(|o| o.read.angle_shallow_deg)
+        .collect();
+    shallow.sort_by(f64::total_cmp);
+    if let (Some(lo), Some(hi)) = (shallow.first(), shallow.last()) {
+        s += &format!(
+            "1 d descriptor over the face slips: median {:.1}°, 10th–90th percentile {:.1}–{:.1}°, range {lo:.1}–{hi:.1}°\n",
+            shallow[shallow.len() / 2],
+            shallow[shallow.len() / 10],
+            shallow[shallow.len() * 9 / 10]
+        );
+    }
+    s + &format!(
+        "left out as thinner than a grain ({} shapes, each at {SEEDS} seeds):\n{}\n",
+        thin.len(),
+        thin.join("\n")
+    )
 }
 
 #[test]
@@ -442,7 +467,7 @@ fn shapes_the_runs_show_read_their_class_exit_and_angles() {
     for (noise, slow_noise) in [(0.10, 0.02), (0.30, 0.10)] {
         let cases = shape_cases(&r, noise, slow_noise);
         let (outcomes, thin) = read_cases(&r, &cases, &o);
-        eprintln!("{}", table(&outcomes, thin));
+        eprintln!("{}", table(&outcomes, &thin));
         let failing: Vec<String> = outcomes
             .iter()
             .filter(|o| !o.passes())
@@ -526,8 +551,8 @@ fn elastic_face_slips(r: &Reference, noise: f64, o: &MechanismOptions) -> usize 
 /// The second level's guard, by the cases: a smooth field read at a level
 /// near the grain-scale scatter looks localised (the grains that pass are
 /// those the noise lifted, the ones that fail those it lowered), so the
-/// second level stays at least 4 scatters up; below that, the elastic
-/// fields read as face slips.
+/// second level stays at least 4 scatters up; at 2 and 3 scatters the
+/// elastic fields read as face slips.
 #[test]
 fn smooth_fields_are_no_slip_at_the_second_level() {
     let r = reference();
@@ -535,15 +560,19 @@ fn smooth_fields_are_no_slip_at_the_second_level() {
     for noise in [0.02, 0.05, 0.10] {
         let o = MechanismOptions::default();
         assert_eq!(elastic_face_slips(&r, noise, &o), 0, "noise {noise}");
-        // the second level forced to 2 scatters
-        let low = MechanismOptions {
-            slow_fraction: 2.0 * noise,
-            scatter_ratio: 0.0,
-            ..MechanismOptions::default()
+        let at = |scatters: f64| {
+            let o = MechanismOptions {
+                slow_fraction: scatters * noise,
+                scatter_ratio: 0.0,
+                ..MechanismOptions::default()
+            };
+            elastic_face_slips(&r, noise, &o)
         };
-        let k = elastic_face_slips(&r, noise, &low);
-        eprintln!("noise {noise}: {k} of {n} elastic fields read as face slips at 2 scatters");
-        assert!(k > 0, "noise {noise}: 2 scatters did not mislead");
+        let (two, three) = (at(2.0), at(3.0));
+        eprintln!(
+            "noise {noise}: elastic fields read as face slips at the second level of 2 scatters {two}, of 3 scatters {three}, of the reading's (max(U/8, 4 scatters)) 0, of {n}"
+        );
+        assert!(two > 0, "noise {noise}: 2 scatters did not mislead");
     }
 }
 
