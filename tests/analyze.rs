@@ -138,6 +138,64 @@ fn force_filtration_on_a_known_graph() {
 }
 
 #[test]
+fn located_bars_name_particles_on_a_known_graph() {
+    use slope::analysis::places::placed;
+    // the 4-cycle of particles 10..13 with forces 4, 2, 1, 1: the loop closes
+    // at the last weakest link, 10-13 (both links at −0.5; the later in the
+    // engine's order), and a chord 10-12 of force 3 fills it at −1.5
+    let mut net = Network {
+        ids: vec![10, 11, 12, 13],
+        pos: vec![[0.0, 0.0], [0.002, 0.0], [0.002, 0.002], [0.0, 0.002]],
+        radius: vec![0.001; 4],
+        strongest: vec![4.0, 4.0, 3.0, 1.0],
+        edges: vec![
+            (0, 1, 4.0),
+            (1, 2, 2.0),
+            (2, 3, 1.0),
+            (0, 3, 1.0),
+            (0, 2, 3.0),
+        ],
+        cut: 0.0,
+        region_particles: 4,
+    };
+    let o = FiltrationOptions {
+        kind: Filtration::Force,
+        max_dim: 1,
+        threshold: 3.0,
+    };
+    let l = filtration::located(&net, &o).unwrap();
+    assert_eq!(l.barcode, filtration::barcode(&net, &o).unwrap());
+    assert!(
+        l.h1.is_empty(),
+        "the chord enters before the loop closes (−1.5 < −0.5)"
+    );
+    net.edges.pop();
+    net.strongest = vec![4.0, 4.0, 2.0, 1.0];
+    let p = placed(&filtration::located(&net, &o).unwrap().h1, &net);
+    assert_eq!(p.len(), 1);
+    let b = &p[0];
+    assert_eq!((b.bar.birth, b.bar.death), (-0.5, None));
+    assert!(
+        b.bar.birth_edge == [12, 13] || b.bar.birth_edge == [10, 13],
+        "{b:?}"
+    );
+    assert_eq!(b.bar.cycle.len(), 4);
+    assert!(b.bar.cycle.iter().all(|i| (10..14).contains(i)));
+    // the birth edge's midpoint, mm
+    let [u, v] = b.bar.birth_edge.map(|i| net.pos[(i - 10) as usize]);
+    assert_eq!(
+        b.birth_midpoint_mm,
+        [0.5e3 * (u[0] + v[0]), 0.5e3 * (u[1] + v[1])]
+    );
+    // Rips of the square, diameter 2 mm: born at ε 1 on a side, dies at √2 on a diagonal
+    let l = filtration::located(&net, &FiltrationOptions::default()).unwrap();
+    let b = &placed(&l.h1, &net)[0];
+    assert!((b.bar.death.unwrap() - 2f64.sqrt()).abs() < 1e-12);
+    let [p0, p1] = b.bar.death_edge.unwrap();
+    assert!(p1 - p0 == 2, "a diagonal: 10-12 or 11-13, got {p0}-{p1}");
+}
+
+#[test]
 fn indicators_on_known_diagrams() {
     let bars = vec![
         Bar::new(0.0, 1.0),
@@ -319,6 +377,38 @@ fn end_to_end_on_a_small_log() {
         frames[0]["dim0"].as_array().unwrap().len(),
         r.series[0].dims[0].bars
     );
+    // every frame's H1 bars located: the bars of dim1, at particles of the
+    // frame (the birth edge's length in mean diameters is the birth, Rips)
+    let logged = slope::replay::Log::open(&log).unwrap();
+    let parts: Vec<Frame> = logged
+        .frames(slope::replay::Window::ALL)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let mut located = 0;
+    for (f, frame) in frames.iter().zip(&parts) {
+        let h1 = f["h1_bars"].as_array().unwrap();
+        let dim1 = f["dim1"].as_array().unwrap();
+        assert_eq!(h1.len(), dim1.len());
+        let d = f["mean_diameter_mm"].as_f64().unwrap() * 1e-3;
+        for (b, bar) in h1.iter().zip(dim1) {
+            assert_eq!((&b["birth"], &b["death"]), (&bar[0], &bar[1]));
+            let [i, j] = [0, 1].map(|k| b["birth_edge"][k].as_u64().unwrap() as usize);
+            let (p, q) = (&frame.particles, [i, j]);
+            let at = |k: usize| [p.x[q[k]] as f64, p.y[q[k]] as f64];
+            let len = (at(0)[0] - at(1)[0]).hypot(at(0)[1] - at(1)[1]) / d;
+            let birth = b["birth"].as_f64().unwrap();
+            assert!(
+                (len - birth).abs() < 1e-9 * birth.max(1.0),
+                "{len} vs {birth}"
+            );
+            let mid = [0, 1].map(|c| b["birth_midpoint_mm"][c].as_f64().unwrap());
+            assert!((mid[0] - 0.5e3 * (at(0)[0] + at(1)[0])).abs() < 1e-9);
+            assert!((mid[1] - 0.5e3 * (at(0)[1] + at(1)[1])).abs() < 1e-9);
+            located += 1;
+        }
+    }
+    assert!(located > 0, "the synthetic frames have loops");
     let csv = std::fs::read_to_string(dir.path().join("out/indicators.csv")).unwrap();
     assert_eq!(csv.lines().count(), 13);
     // --window at one time, --every

@@ -169,3 +169,106 @@ fn compare_rule_detects_differences() {
     assert!(compare(&a, &c).is_err());
     assert!(compare(&a, &d).is_err(), "infinite count");
 }
+
+/// The located H1 bars against GUDHI's `flag_persistence_generators`
+/// (`tests/data/ph/*.gudhi-gen.json`, tools/gen_ph_refs.py). Where every edge
+/// value is distinct the pairing is unique and the (birth edge, death edge)
+/// pairs must be GUDHI's exactly; with ties, the bars (values) must match and
+/// the edges are not compared (they are not unique; tools/compare_generators.py
+/// checks each against its values).
+#[test]
+fn located_bars_match_gudhi_generators() {
+    use slope::topo::{flag, FilteredGraph};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ph");
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+    let table = |name: &str| parse_table(&read(name), name).unwrap();
+    let mut cases: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            Some(
+                p.file_name()?
+                    .to_str()?
+                    .strip_suffix(".gudhi-gen.json")?
+                    .to_string(),
+            )
+        })
+        .collect();
+    cases.sort();
+    let mut unique = 0;
+    let mut failures = Vec::new();
+    for name in &cases {
+        let r: serde_json::Value =
+            serde_json::from_str(&read(&format!("{name}.gudhi-gen.json"))).unwrap();
+        let max_dim = r["max_dim"].as_u64().unwrap() as usize;
+        let threshold = r["threshold"].as_f64();
+        let located = if r["input"] == "points" {
+            let t = table(&format!("{name}.points.csv"));
+            let pts: Vec<[f64; 2]> = t.values.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+            rips::barcodes_located(&pts, &RipsOptions { max_dim, threshold }).unwrap()
+        } else {
+            let e = table(&format!("{name}.edges.csv"));
+            let g = FilteredGraph {
+                vertex_birth: table(&format!("{name}.births.csv")).values,
+                edges: e
+                    .values
+                    .chunks_exact(3)
+                    .map(|c| (c[0] as u32, c[1] as u32, c[2]))
+                    .collect(),
+            };
+            flag::barcodes_located(&g, max_dim).unwrap()
+        };
+        if let Err(e) = compare(&Barcode::from_json(&r).unwrap(), &located.barcode) {
+            failures.push(format!("{name}: bars: {e}"));
+        }
+        let edges = |key: &str| -> Vec<Vec<u32>> {
+            let mut v: Vec<Vec<u32>> = r[key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| {
+                    x.as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|i| i.as_u64().unwrap() as u32)
+                        .collect()
+                })
+                .collect();
+            v.sort();
+            v
+        };
+        let (fin, ess) = (edges("finite"), edges("essential"));
+        let mut our_fin: Vec<Vec<u32>> = vec![];
+        let mut our_ess: Vec<Vec<u32>> = vec![];
+        for b in &located.h1 {
+            match b.death_edge {
+                Some(d) => our_fin.push([b.birth_edge, d].concat()),
+                None => our_ess.push(b.birth_edge.to_vec()),
+            }
+        }
+        our_fin.sort();
+        our_ess.sort();
+        if (our_fin.len(), our_ess.len()) != (fin.len(), ess.len()) {
+            failures.push(format!(
+                "{name}: {} finite and {} infinite located bars, GUDHI {} and {}",
+                our_fin.len(),
+                our_ess.len(),
+                fin.len(),
+                ess.len()
+            ));
+        } else if r["unique"] == true {
+            unique += 1;
+            if our_fin != fin || our_ess != ess {
+                failures.push(format!(
+                    "{name}: unique pairing, but the edges differ from GUDHI's"
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        unique >= 6 && cases.len() >= 12,
+        "{unique} unique of {} cases",
+        cases.len()
+    );
+}

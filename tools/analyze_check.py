@@ -12,7 +12,12 @@ empty, fills in the pairs of schema-v2 bond frames from their key frame
 network of several frames with the rule of src/analysis/network.rs, computes
 the barcodes with GUDHI (Z/2, `persistence_dim_max=True`) and compares them
 with OUTDIR/barcodes.json using tools/compare_barcodes.py's rule (rtol 1e-6).
-Node and edge counts must agree exactly.
+Node and edge counts must agree exactly. Each frame's located H1 bars
+(`h1_bars`) are checked against the same complex: the birth edge and death
+triangle of each bar have its values, the midpoint is the birth edge's, and
+where every edge value is distinct (Rips on recorded positions) the (birth
+edge, death edge) pairs equal GUDHI's flag_persistence_generators, as
+particle ids.
 
 Distances: for up to K consecutive pairs of analysed frames, the bottleneck
 and 1-Wasserstein distances (L-infinity ground metric) of the H0 and H1
@@ -196,13 +201,15 @@ def network(fr, radius, region, links, cut_spec, members=None, nodes="loaded"):
 
 
 def barcode_rips(pos, rad, threshold, max_dim):
+    """(barcode, simplex tree or None, {(u, v): value} of its edges, node indices)."""
     import gudhi
 
     if len(pos) == 0:
-        return {k: [] for k in range(max_dim + 1)}
+        return {k: [] for k in range(max_dim + 1)}, None, {}
     pts = pos / (2.0 * rad.mean())
     st = gudhi.RipsComplex(points=pts, max_edge_length=threshold).create_simplex_tree(max_dimension=max_dim + 1)
-    return intervals(st, max_dim)
+    values = {tuple(s): f for s, f in st.get_skeleton(1) if len(s) == 2}
+    return intervals(st, max_dim), st, values
 
 
 def barcode_force(strongest, edges, max_dim):
@@ -215,7 +222,58 @@ def barcode_force(strongest, edges, max_dim):
     for u, v, f in edges:
         st.insert([u, v], filtration=-f / mean)
     st.expansion(max_dim + 1)
-    return intervals(st, max_dim)
+    values = {tuple(s): f for s, f in st.get_skeleton(1) if len(s) == 2}
+    return intervals(st, max_dim), st, values
+
+
+def check_located(st, values, ids, pos, fr):
+    """The frame's h1_bars against GUDHI's flag_persistence_generators on the same
+    complex (node k is particle ids[k]): the bars of dim1 in order, each birth
+    edge's and death triangle's value the bar's, the birth midpoint the mean of
+    the two centres; where every edge value is distinct (the pairing is unique,
+    src/topo/located.rs) also the (birth edge, death edge) pairs exactly.
+    Returns (ok, note)."""
+    bars = fr.get("h1_bars")
+    if bars is None:
+        return False, "no h1_bars in barcodes.json"
+    dim1 = [(b, d) for b, d in fr.get("dim1", [])]
+    if [(b["birth"], b["death"]) for b in bars] != dim1:
+        return False, "h1_bars are not the bars of dim1"
+    node = {v: k for k, v in enumerate(ids)}
+    val = lambda a, b: values.get((min(node[a], node[b]), max(node[a], node[b])))
+    tol = lambda x, y: abs(x - y) <= 1e-9 * max(1.0, abs(x), abs(y))
+    for b in bars:
+        u, v = b["birth_edge"]
+        if val(u, v) is None or not tol(val(u, v), b["birth"]):
+            return False, f"birth edge {u}-{v} has value {val(u, v)}, not {b['birth']}"
+        if b["death"] is not None:
+            x, y, z = b["death_triangle"]
+            sides = [val(x, y), val(x, z), val(y, z)]
+            if None in sides or not tol(max(sides), b["death"]):
+                return False, f"death triangle {x}-{y}-{z} has sides {sides}, not the death {b['death']}"
+        mid = (pos[node[u]] + pos[node[v]]) * 0.5e3
+        if np.abs(mid - np.array(b["birth_midpoint_mm"])).max() > 1e-9:
+            return False, f"birth midpoint {b['birth_midpoint_mm']} is not {mid.tolist()}"
+    if st is None:
+        return True, "no complex"
+    _, regular, _, essential = st.flag_persistence_generators()
+    pid = lambda k: ids[k]
+    fin, ess = [], []
+    if len(regular) >= 1:
+        for b0, b1, d0, d1 in np.asarray(regular[0]).tolist():
+            bv, dv = values[(min(b0, b1), max(b0, b1))], values[(min(d0, d1), max(d0, d1))]
+            if dv - bv > 1e-9 * max(1.0, abs(dv)):
+                fin.append(sorted([pid(b0), pid(b1)]) + sorted([pid(d0), pid(d1)]))
+    if len(essential) >= 1:
+        ess = [sorted([pid(e0), pid(e1)]) for e0, e1 in np.asarray(essential[0]).tolist()]
+    unique = len(set(values.values())) == len(values)
+    if not unique:
+        return True, f"{len(bars)} located bars, values checked (tied edge values: edges not unique)"
+    ours_f = sorted(sorted(b["birth_edge"]) + sorted(b["death_edge"]) for b in bars if b["death"] is not None)
+    ours_e = sorted(sorted(b["birth_edge"]) for b in bars if b["death"] is None)
+    if (ours_f, ours_e) != (sorted(fin), sorted(ess)):
+        return False, f"{len(ours_f)}+{len(ours_e)} located bars, GUDHI {len(fin)}+{len(ess)}: birth/death edges differ"
+    return True, f"{len(bars)} located bars: birth and death edges equal GUDHI's generators (distinct values)"
 
 
 def intervals(st, max_dim):
@@ -318,14 +376,18 @@ def main():
                   f"slope-topo {fr['nodes']}/{fr['edges']}")
             ok = False
         if sm["filtration"] == "rips":
-            ref = barcode_rips(pos, rad, sm["threshold"], sm["max_dim"])
+            ref, st, values = barcode_rips(pos, rad, sm["threshold"], sm["max_dim"])
         else:
-            ref = barcode_force(strongest, edges, sm["max_dim"])
+            ref, st, values = barcode_force(strongest, edges, sm["max_dim"])
         cand = {int(key[3:]): [(b, math.inf if d is None else d) for b, d in v]
                 for key, v in fr.items() if key.startswith("dim")}
         same, reps = compare_barcodes.compare(ref, cand, rtol=a.rtol)
         print(f"t={fr['time']:.6f} s ({len(ids)} nodes): {compare_barcodes.summary(same, reps)}")
         ok = ok and same
+        if sm["max_dim"] >= 1:
+            located, note = check_located(st, values, ids, pos, fr)
+            print(f"t={fr['time']:.6f} s H1 places: {'MATCH' if located else 'MISMATCH'} {note}")
+            ok = ok and located
     if sm.get("distances", True):
         ok = check_distances(frames, os.path.join(a.outdir, "indicators.csv"), a.pairs, a.rtol) and ok
     print("analyze_check: " + ("MATCH" if ok else "MISMATCH") + f" on {len(chosen)} frames")

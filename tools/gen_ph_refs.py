@@ -10,6 +10,17 @@ OUT/<case>.gudhi.json  ({"dim0": [[b, d|null], ...], ..., "threshold": t|null,
 Noise bars of length <= 1e-9*max(1,|death|) are dropped. A few cases are
 cross-checked against ripser.py (f32, rtol 1e-6) and Z/11 against Z/2.
 
+Located H1 bars: for the cases of GEN_CASES (point clouds of at most 320
+points, and two filtered graphs written as OUT/<case>.edges.csv with
+OUT/<case>.births.csv) also OUT/<case>.gudhi-gen.json, GUDHI's
+SimplexTree.flag_persistence_generators() for H1: {"input": "points"|"edges",
+"threshold", "max_dim", "n", "unique", "finite": [[b0, b1, d0, d1], ...]
+(birth edge, death edge), "essential": [[b0, b1], ...], "dim0", "dim1"}.
+"unique" says whether every edge of the complex has its own value: only then
+is the pairing, hence each bar's birth and death edge, the same for every
+engine (src/topo/located.rs); tools/compare_generators.py compares edges
+exactly there and values elsewhere.
+
 Usage: tools/gen_ph_refs.py [OUT_DIR]   (default tests/data/ph)
 """
 import json
@@ -79,6 +90,112 @@ def cases():
     c["packing2500"] = (dense_packing(2500, seed=3), 3.0, 1)
     c["packing1000_t1.5"] = (dense_packing(1000, seed=4), 1.5, 1)
     return c
+
+
+# Cases whose H1 bars are located against GUDHI: distinct edge values first,
+# then ties (lattices, regular rings, duplicate points, rounded graph values).
+GEN_CASES = [
+    "random_full", "random_t_small", "random300", "circle100", "dim2_random", "packing300", "graph_distinct",
+    "square_lattice_t1", "square_lattice10", "tri_lattice15", "krings", "duplicates", "dim2_rings", "graph_ties",
+]
+
+
+def random_graph(seed, n=120, radius=0.16, ties=False):
+    """A geometric graph on random points with random edge values in [-3, 0]
+    and vertex births (the force filtration's shape: -f/<f>, negative values).
+    Distinct: births below every edge, so no edge is raised to a birth. With
+    ties: births among the edges' values (edges raised to them tie) and every
+    value rounded to a quarter."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(0, 1, (n, 2))
+    births = -rng.uniform(1.0, 3.0, n) if ties else -rng.uniform(3.05, 4.0, n)
+    edges = []
+    for i in range(n):
+        for j in range(i):
+            if np.hypot(*(x[i] - x[j])) <= radius:
+                edges.append((j, i, -rng.uniform(0.0, 3.0)))
+    if ties:
+        births = np.round(births * 4) / 4
+        edges = [(u, v, round(w * 4) / 4) for u, v, w in edges]
+    return births, edges
+
+
+def graph_cases():
+    return {"graph_distinct": (random_graph(11), None, 1), "graph_ties": (random_graph(12, ties=True), None, 1)}
+
+
+def edge_values(pts, t):
+    """{(i, j): d} for i < j with d <= t (t None: every pair), d as the engine
+    computes it: sqrt(dx*dx + dy*dy) in f64 (src/topo/neighbors.rs dist2d)."""
+    out = {}
+    n = len(pts)
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = math.sqrt(sum((float(a) - float(b)) * (float(a) - float(b)) for a, b in zip(pts[i], pts[j])))
+            if t is None or d <= t:
+                out[(i, j)] = d
+    return out
+
+
+def graph_values(births, edges):
+    """{(i, j): value} of a filtered graph, each edge raised to its vertices' births."""
+    return {(min(u, v), max(u, v)): max(w, births[u], births[v]) for u, v, w in edges}
+
+
+def gudhi_generators(st, max_dim, values):
+    """H1 of st (persistence computed) as {finite, essential}, noise pairs dropped."""
+    _, regular, _, essential = st.flag_persistence_generators()
+    val = lambda a, b: values[(min(a, b), max(a, b))]
+    fin = []
+    if len(regular) >= 1:
+        for b0, b1, d0, d1 in np.asarray(regular[0]).tolist():
+            b, d = val(b0, b1), val(d0, d1)
+            if d - b > 1e-9 * max(1.0, abs(d)):
+                fin.append(sorted([b0, b1]) + sorted([d0, d1]))
+    ess = [sorted(e) for e in np.asarray(essential[0]).tolist()] if len(essential) >= 1 else []
+    return {"finite": sorted(fin), "essential": sorted(ess)}
+
+
+def write_generators(out, name, kind, data, t, max_dim):
+    """Writes OUT/<name>.gudhi-gen.json (and the graph's CSVs for an edges case)."""
+    import gudhi
+
+    if kind == "points":
+        pts = data
+        values = edge_values(pts, t)
+        kw = {} if t is None else {"max_edge_length": t}
+        st = gudhi.RipsComplex(points=pts, **kw).create_simplex_tree(max_dimension=max_dim + 1)
+        n = len(pts)
+    else:
+        births, edges = data
+        values = graph_values(births, edges)
+        with open(os.path.join(out, f"{name}.edges.csv"), "w") as f:
+            f.write("u,v,value\n")
+            for u, v, w in edges:
+                f.write(f"{u},{v},{float(w)!r}\n")
+        with open(os.path.join(out, f"{name}.births.csv"), "w") as f:
+            f.write("birth\n")
+            for b in births:
+                f.write(f"{float(b)!r}\n")
+        st = gudhi.SimplexTree()
+        for i, b in enumerate(births):
+            st.insert([i], float(b))
+        for (u, v), w in values.items():
+            st.insert([u, v], float(w))
+        st.expansion(max_dim + 1)
+        n = len(births)
+    st.compute_persistence(homology_coeff_field=2, persistence_dim_max=True)
+    doc = gudhi_generators(st, max_dim, values)
+    doc.update({f"dim{k}": clean(st.persistence_intervals_in_dimension(k).tolist()) for k in range(max_dim + 1)})
+    # the generators are H1's: as many as its finite and infinite bars
+    fin = sum(1 for _, d in doc["dim1"] if d is not None)
+    if (len(doc["finite"]), len(doc["essential"])) != (fin, len(doc["dim1"]) - fin):
+        raise SystemExit(f"{name}: {len(doc['finite'])}+{len(doc['essential'])} generators for {fin} finite of {len(doc['dim1'])} H1 bars")
+    unique = len(set(values.values())) == len(values)
+    doc.update({"input": kind, "threshold": t, "max_dim": max_dim, "n": n, "unique": unique})
+    with open(os.path.join(out, f"{name}.gudhi-gen.json"), "w") as f:
+        json.dump(doc, f, separators=(",", ":"))
+    return doc
 
 
 def clean(bars):
@@ -152,7 +269,13 @@ def main():
                 )
                 notes.append("Z/11 " + ("ok" if ok11 else "MISMATCH"))
                 failures += not ok11
+        if name in GEN_CASES:
+            g = write_generators(out, name, "points", pts, t, max_dim)
+            notes.append(f"generators: {len(g['finite'])} finite, {len(g['essential'])} essential, unique={g['unique']}")
         print(f"{name}: n={len(pts)} t={t} max_dim={max_dim}: {summary} {' '.join(notes)}")
+    for name, (data, t, max_dim) in graph_cases().items():
+        g = write_generators(out, name, "edges", data, t, max_dim)
+        print(f"{name}: n={g['n']} edges: generators: {len(g['finite'])} finite, {len(g['essential'])} essential, unique={g['unique']}")
     return 1 if failures else 0
 
 

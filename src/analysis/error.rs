@@ -46,6 +46,14 @@ pub enum AnalysisError {
     /// The window holds no recorded frame.
     #[error(transparent)]
     NoFrames(crate::replay::window::SelectError),
+    /// An `analyze` output that cannot be read back.
+    #[error("cannot read the analysis {path}: {reason}; give the barcodes.json (or its directory) that slope-topo analyze wrote")]
+    ReadResults {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// Writing an output failed.
     #[error("cannot write {path}: {source}; check that the --out directory is writable")]
     Write {

@@ -6,6 +6,7 @@ use super::indicators::{Grid, Indicators};
 use super::network::Network;
 use super::region::Region;
 use crate::plot::{viridis, Axes, Color, Document, Rect, Style, TextAnchor, TextStyle};
+use crate::topo::LocatedBar;
 
 fn title(doc: &mut Document, x: f64, s: &str) {
     let ts = TextStyle {
@@ -84,13 +85,31 @@ pub fn betti_heatmap(series: &[Indicators], grid: &Grid, eps_label: &str) -> Str
     doc.finish()
 }
 
+/// Located H1 bars drawn over a network figure (vertex ids = node indices).
+pub struct H1Overlay<'a> {
+    /// The bars to draw.
+    pub bars: &'a [&'a LocatedBar],
+    /// Which bars these are, in words (the caption).
+    pub rule: &'a str,
+}
+
+/// The colour of a located bar's cycle (the figure's and the viewer's).
+pub const H1_CYCLE: Color = Color(0x1f, 0x9e, 0xd8);
+/// The colour of a located bar's birth edge.
+pub const H1_BIRTH_EDGE: Color = Color(0xe0, 0x1b, 0x84);
+/// The colour of a located bar's death triangle.
+pub const H1_DEATH_TRIANGLE: Color = Color(0xf5, 0x8b, 0x27);
+
 /// The network over the region's particles: grey discs, links as lines with
-/// width ∝ force, the region's frame in red.
+/// width ∝ force, the region's frame in red, and the located H1 bars of
+/// `h1`: each bar's cycle (blue), birth edge (magenta) and death triangle
+/// (orange).
 pub fn network_svg(
     net: &Network,
     particles: &[([f64; 2], f64)],
     region: &Region,
     label: &str,
+    h1: &H1Overlay<'_>,
 ) -> String {
     let xs = particles
         .iter()
@@ -124,7 +143,7 @@ pub fn network_svg(
     let pw = w - 40.0;
     let ph = pw * (y1 - y0) / (x1 - x0);
     let ph = ph.clamp(100.0, 1400.0);
-    let mut doc = Document::new(w, ph + 60.0);
+    let mut doc = Document::new(w, ph + 76.0);
     title(&mut doc, w / 2.0, label);
     let ax = Axes::new(
         Rect {
@@ -161,6 +180,27 @@ pub fn network_svg(
             &Style::stroke(Color::BLACK, width.max(0.3)),
         );
     }
+    let at = |k: u32| {
+        let p = net.pos[k as usize];
+        (ax.px(p[0]), ax.py(p[1]))
+    };
+    let lw = dpx.clamp(1.0, 6.0);
+    for b in h1.bars {
+        if let Some(t) = b.death_triangle {
+            let pts: Vec<(f64, f64)> = [t[0], t[1], t[2], t[0]].into_iter().map(at).collect();
+            let st = Style {
+                fill: Some(H1_DEATH_TRIANGLE),
+                opacity: 0.55,
+                ..Style::stroke(H1_DEATH_TRIANGLE, 0.5 * lw)
+            };
+            doc.polyline(&pts, &st);
+        }
+        let mut pts: Vec<(f64, f64)> = b.cycle.iter().map(|&k| at(k)).collect();
+        pts.extend(pts.first().copied());
+        doc.polyline(&pts, &Style::stroke(H1_CYCLE, 0.6 * lw));
+        let (p, q) = (at(b.birth_edge[0]), at(b.birth_edge[1]));
+        doc.line(p.0, p.1, q.0, q.1, &Style::stroke(H1_BIRTH_EDGE, 1.2 * lw));
+    }
     if region.x_min.is_finite() {
         let (rx0, rx1, ry0, ry1) = (
             ax.px(region.x_min),
@@ -189,6 +229,16 @@ pub fn network_svg(
             net.edges.len(),
             fmax,
             region.name
+        ),
+        &ts,
+    );
+    doc.text(
+        24.0,
+        ph + 68.0,
+        &format!(
+            "{} {}: cycle (blue), birth edge (magenta), death triangle (orange)",
+            h1.bars.len(),
+            h1.rule
         ),
         &ts,
     );

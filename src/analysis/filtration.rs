@@ -10,7 +10,7 @@
 //!   strongest link (so a value of −2 means "links twice the mean force").
 
 use super::network::Network;
-use crate::topo::{self, Barcode, FilteredGraph, RipsOptions, TopoError};
+use crate::topo::{self, Barcode, FilteredGraph, Located, RipsOptions, TopoError};
 
 /// Which filtration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -89,13 +89,22 @@ pub fn force_graph(net: &Network) -> FilteredGraph {
 /// one infinite H0 bar for a single node, nothing for none.
 pub fn barcode(net: &Network, o: &FiltrationOptions) -> Result<Barcode, TopoError> {
     match o.kind {
-        Filtration::Rips => topo::rips::barcodes(
-            &scaled_points(net),
-            &RipsOptions {
-                max_dim: o.max_dim,
-                threshold: Some(o.threshold),
-            },
-        ),
+        Filtration::Rips => topo::rips::barcodes(&scaled_points(net), &rips_options(o)),
         Filtration::Force => topo::flag::barcodes(&force_graph(net), o.max_dim),
+    }
+}
+
+/// [`barcode`] with the H1 bars located; vertex ids are node indices.
+pub fn located(net: &Network, o: &FiltrationOptions) -> Result<Located, TopoError> {
+    match o.kind {
+        Filtration::Rips => topo::rips::barcodes_located(&scaled_points(net), &rips_options(o)),
+        Filtration::Force => topo::flag::barcodes_located(&force_graph(net), o.max_dim),
+    }
+}
+
+fn rips_options(o: &FiltrationOptions) -> RipsOptions {
+    RipsOptions {
+        max_dim: o.max_dim,
+        threshold: Some(o.threshold),
     }
 }

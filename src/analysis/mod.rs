@@ -5,6 +5,7 @@
 //! - [`network`]: the force-chain network of one frame over the region.
 //! - [`filtration`]: `rips` (node centres, ε in mean diameters) or `force`
 //!   (flag complex by decreasing normal force) → a barcode.
+//! - [`places`]: where the H1 bars lie, in particle ids and mm (`h1_bars`).
 //! - [`distance`]: exact bottleneck and 1-Wasserstein distances between diagrams.
 //! - [`indicators`]: per-frame summaries (counts, total persistence, entropy,
 //!   Betti curves, distance to the previous frame).
@@ -25,6 +26,7 @@ pub mod indicators;
 pub mod levels;
 pub mod network;
 mod network_simplex;
+pub mod places;
 pub mod region;
 pub mod run;
 pub mod warning;

@@ -7,13 +7,14 @@ use super::baseline;
 use super::filtration::{self, FiltrationOptions};
 use super::indicators::{self, Grid, Indicators};
 use super::network::{self, ForceThreshold, Links, Network, NetworkOptions, NodeRule, RegionFrame};
+use super::places::{self, H1Filter};
 use super::region::Region;
 use super::warning::{self, Warning, WarningRule};
 use super::{figures, AnalysisError};
 use crate::plot::barcode::{barcode_svg, BarcodePlot};
 use crate::record::{time_to_ns, Topic};
 use crate::replay::{Frame, Log, Window};
-use crate::topo::Barcode;
+use crate::topo::{Barcode, LocatedBar};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 use std::collections::HashSet;
@@ -55,6 +56,8 @@ pub struct AnalyzeOptions {
     pub nodes: NodeRule,
     /// Whether the region follows its particles.
     pub region_frame: RegionFrame,
+    /// Which located H1 bars the network figures draw.
+    pub h1_drawn: H1Filter,
 }
 
 impl Default for AnalyzeOptions {
@@ -74,6 +77,10 @@ impl Default for AnalyzeOptions {
             distances: true,
             nodes: NodeRule::Loaded,
             region_frame: RegionFrame::Material,
+            h1_drawn: H1Filter {
+                beyond: Some(indicators::H1_CUT),
+                min_persistence: 0.0,
+            },
         }
     }
 }
@@ -114,6 +121,8 @@ struct Done {
     json: String,
     net: Network,
     barcode: Barcode,
+    /// The located H1 bars (node indices), for the network figure.
+    h1: Vec<LocatedBar>,
     plot: bool,
     particles: Vec<([f64; 2], f64)>,
 }
@@ -416,7 +425,7 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
                 .par_iter()
                 .map(|f| {
                     let net = network::build(f, radius, &net_opts);
-                    let barcode = filtration::barcode(&net, &fo).map_err(|source| {
+                    let located = filtration::located(&net, &fo).map_err(|source| {
                         AnalysisError::Topo {
                             time: f.time,
                             source,
@@ -444,15 +453,28 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
                     // the frame's barcodes.json entry, built here in parallel
                     let mut obj = json!({"time": f.time, "step": f.step, "nodes": net.len(), "region_particles": net.region_particles, "edges": net.edges.len(),
                         "mean_diameter_mm": net.mean_diameter() * 1e3});
-                    if let (Value::Object(m), Value::Object(b)) = (&mut obj, barcode.to_json()) {
+                    if let (Value::Object(m), Value::Object(b)) =
+                        (&mut obj, located.barcode.to_json())
+                    {
                         m.extend(b);
                     }
+                    // the located bars written straight to text (through a
+                    // `Value` they cost more than the barcode itself)
+                    let mut json = obj.to_string();
+                    json.pop();
+                    json.push_str(",\"h1_bars\":");
+                    json.push_str(
+                        &serde_json::to_string(&places::placed(&located.h1, &net))
+                            .unwrap_or_else(|_| "[]".into()),
+                    );
+                    json.push('}');
                     Ok(Done {
                         time: f.time,
                         step: f.step,
-                        json: obj.to_string(),
+                        json,
                         net,
-                        barcode,
+                        barcode: located.barcode,
+                        h1: if plot { located.h1 } else { Vec::new() },
                         plot,
                         particles,
                     })
@@ -532,11 +554,16 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             opts.out.join(format!("barcode_{ms:05}ms.svg")),
             &svg,
         )?);
+        let drawn: Vec<&LocatedBar> = d.h1.iter().filter(|b| opts.h1_drawn.keeps(b)).collect();
         let svg = figures::network_svg(
             &d.net,
             &d.particles,
             &region,
             &format!("Force-chain network at {tag}"),
+            &figures::H1Overlay {
+                bars: &drawn,
+                rule: &opts.h1_drawn.describe(),
+            },
         );
         files.push(write_file(
             opts.out.join(format!("network_{ms:05}ms.svg")),
@@ -599,6 +626,8 @@ pub fn analyze(log_path: &Path, opts: &AnalyzeOptions) -> Result<Report, Analysi
             "rule": "baseline: the frames before the slope starts to fail (the first bond break more than `away_d` diameters from the plate, or the plate force at `force_fraction` of its peak, whichever first; fewer than 5 frames: no baseline); the warning: the first frame after the baseline from which an indicator stays above its baseline median + k*s for `persist` frames, s = 1.4826*MAD of the baseline's frame-to-frame changes / sqrt(2), floored at 1 bar or 0.01 diameters; watched: h0_mean_death, h0_sd_death, h1_death_gt_1.5, h1_len_gt_1.5 (src/analysis/warning.rs, src/analysis/baseline.rs)",
         },
         "distances": opts.distances,
+        "h1_bars": "each frame of barcodes.json lists its H1 bars located (h1_bars: birth, death, birth_edge and death_triangle and death_edge as particle ids, cycle, birth_midpoint_mm; src/topo/located.rs, src/analysis/places.rs)",
+        "network_figures_draw": opts.h1_drawn.describe(),
         "log_status": log.run_status().and_then(|m| m.get("status")),
         "log_note": log_status,
         "plotted_times": plotted,

@@ -3,7 +3,9 @@
 
 use crate::analysis::baseline::BaselineRule;
 use crate::analysis::filtration::{Filtration, FiltrationOptions};
+use crate::analysis::indicators::H1_CUT;
 use crate::analysis::network::{ForceThreshold, Links, NodeRule, RegionFrame};
+use crate::analysis::places::H1Filter;
 use crate::analysis::run::{analyze, AnalyzeOptions, WindowSpec};
 use crate::analysis::warning::WarningRule;
 use crate::analysis::AnalysisError;
@@ -90,9 +92,42 @@ pub struct AnalyzeArgs {
     /// Skip the bottleneck/W1 distances to the previous frame (their columns stay empty).
     #[arg(long)]
     pub no_distances: bool,
+    /// The network figures draw the located H1 bars dying beyond this value (default: 1.5, the study's ε, with `rips`; no cut with `force`).
+    #[arg(long, allow_negative_numbers = true)]
+    pub h1_beyond: Option<f64>,
+    /// The network figures draw the located H1 bars at least this long (death − birth).
+    #[arg(long, default_value_t = 0.0)]
+    pub h1_min_persistence: f64,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// The located bars the figures draw: `--h1-beyond` (its default by
+/// filtration) and `--h1-min-persistence`, checked.
+pub fn h1_filter(
+    beyond: Option<f64>,
+    min_persistence: f64,
+    default_beyond: Option<f64>,
+) -> Result<H1Filter, AnalysisError> {
+    if let Some(b) = beyond.filter(|b| !b.is_finite()) {
+        return Err(AnalysisError::BadOption {
+            option: "--h1-beyond",
+            text: b.to_string(),
+            reason: "must be a finite filtration value, e.g. 1.5".into(),
+        });
+    }
+    if !(min_persistence.is_finite() && min_persistence >= 0.0) {
+        return Err(AnalysisError::BadOption {
+            option: "--h1-min-persistence",
+            text: min_persistence.to_string(),
+            reason: "must be a length ≥ 0 in the filtration's units, e.g. 0.5".into(),
+        });
+    }
+    Ok(H1Filter {
+        beyond: beyond.or(default_beyond),
+        min_persistence,
+    })
 }
 
 /// Runs `analyze` and prints a short report on stdout.
@@ -125,6 +160,8 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
             reason: "must lie in (0, 1], e.g. 0.5".into(),
         });
     }
+    let default_beyond = (a.filtration == Filtration::Rips).then_some(H1_CUT);
+    let h1_drawn = h1_filter(a.h1_beyond, a.h1_min_persistence, default_beyond)?;
     let opts = AnalyzeOptions {
         window: a.window,
         every: a.every,
@@ -151,6 +188,7 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
         batch: a.batch,
         progress: !a.quiet,
         distances: !a.no_distances,
+        h1_drawn,
     };
     let r = analyze(&a.log, &opts)?;
     let sparse = r.series.iter().filter(|s| s.nodes < 2).count();

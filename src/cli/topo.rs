@@ -2,6 +2,7 @@
 //! graph read from CSV ([`crate::topo::table`] says what CSV means here).
 
 use crate::topo::barcode::{Barcode, JavaPlex};
+use crate::topo::located::Located;
 use crate::topo::rips::{self, RipsOptions};
 use crate::topo::table::read_table;
 use crate::topo::{self, TopoError};
@@ -58,6 +59,10 @@ pub struct PhArgs {
     /// Time the computation K times (after one warm-up) and report on stderr.
     #[arg(long, value_name = "K")]
     pub bench_repeat: Option<usize>,
+    /// Also locate each H1 bar: its birth edge, death triangle, death edge and a
+    /// cycle through the birth edge, as 0-based input row ids (JSON `h1_bars`, or the text listing).
+    #[arg(long, conflicts_with = "javaplex")]
+    pub generators: bool,
 }
 
 fn parse_javaplex(s: &str) -> Result<JavaPlex, String> {
@@ -95,18 +100,34 @@ impl Input {
             Input::Points2d(p) => rips::barcodes(p, opts),
             Input::PointsNd(c, d) => rips::barcodes_nd(c, *d, opts),
             Input::Matrix(n, d) => rips::barcodes_distance_matrix(*n, d, opts),
-            Input::Graph(g) => {
-                if let Some(t) = opts.threshold {
-                    if t.is_nan() || t < 0.0 {
-                        return Err(TopoError::NegativeThreshold(t));
-                    }
-                    let mut cut = g.clone();
-                    cut.edges.retain(|e| e.2 <= t);
-                    return topo::flag::barcodes(&cut, opts.max_dim);
-                }
-                topo::flag::barcodes(g, opts.max_dim)
-            }
+            Input::Graph(g) => topo::flag::barcodes(&Self::cut(g, opts)?, opts.max_dim),
         }
+    }
+
+    /// [`Input::compute`] with the H1 bars located.
+    fn locate(&self, opts: &RipsOptions) -> Result<Located, TopoError> {
+        let graph = match self {
+            Input::Points2d(p) => rips::graph_2d(p, opts)?,
+            Input::PointsNd(c, d) => rips::graph_nd(c, *d, opts)?,
+            Input::Matrix(n, d) => rips::graph_distance_matrix(*n, d, opts)?,
+            Input::Graph(g) => {
+                return topo::flag::barcodes_located(&Self::cut(g, opts)?, opts.max_dim)
+            }
+        };
+        Ok(topo::located::locate(&graph, opts.max_dim))
+    }
+
+    /// A graph's edges with value ≤ the threshold, if one is given.
+    fn cut(g: &topo::FilteredGraph, opts: &RipsOptions) -> Result<topo::FilteredGraph, TopoError> {
+        let Some(t) = opts.threshold else {
+            return Ok(g.clone());
+        };
+        if t.is_nan() || t < 0.0 {
+            return Err(TopoError::NegativeThreshold(t));
+        }
+        let mut cut = g.clone();
+        cut.edges.retain(|e| e.2 <= t);
+        Ok(cut)
     }
 }
 
@@ -228,17 +249,26 @@ pub fn run(args: &PhArgs) -> Result<()> {
         .or(args.edges.as_ref())
         .map(|p| p.display().to_string())
         .unwrap_or_default();
-    let mut barcode = input
-        .compute(&opts)
-        .with_context(|| format!("computing barcodes of {src}"))?;
+    if args.generators && args.format == Format::Csv {
+        anyhow::bail!("--generators: the CSV table has no columns for the bars' places; use --format json or text");
+    }
+    let context = || format!("computing barcodes of {src}");
+    let (mut barcode, located) = if args.generators {
+        let l = input.locate(&opts).with_context(context)?;
+        (l.barcode, Some(l.h1))
+    } else {
+        (input.compute(&opts).with_context(context)?, None)
+    };
     if let Some(k) = args.bench_repeat {
         let mut ms: Vec<f64> = (0..k.max(1))
             .map(|_| {
                 let t0 = Instant::now();
-                let b = input.compute(&opts);
-                let dt = t0.elapsed().as_secs_f64() * 1e3;
-                std::hint::black_box(b).ok();
-                dt
+                if args.generators {
+                    std::hint::black_box(input.locate(&opts)).ok();
+                } else {
+                    std::hint::black_box(input.compute(&opts)).ok();
+                }
+                t0.elapsed().as_secs_f64() * 1e3
             })
             .collect();
         ms.sort_by(f64::total_cmp);
@@ -252,10 +282,16 @@ pub fn run(args: &PhArgs) -> Result<()> {
     if let Some(q) = args.javaplex {
         barcode = barcode.javaplex(q);
     }
-    let text = match args.format {
-        Format::Json => barcode.to_json().to_string() + "\n",
-        Format::Csv => barcode.to_csv(),
-        Format::Text => barcode.to_text(),
+    let text = match (args.format, &located) {
+        (Format::Json, None) => barcode.to_json().to_string() + "\n",
+        (Format::Json, Some(h1)) => {
+            let mut j = barcode.to_json();
+            j["h1_bars"] = serde_json::to_value(h1)?;
+            j.to_string() + "\n"
+        }
+        (Format::Csv, _) => barcode.to_csv(),
+        (Format::Text, None) => barcode.to_text(),
+        (Format::Text, Some(h1)) => barcode.to_text() + &topo::located::to_text(h1),
     };
     match &args.out {
         Some(p) => {

@@ -33,6 +33,13 @@ impl Bar {
         self.death - self.birth
     }
 
+    /// The order of a cleaned barcode: by birth, then death.
+    pub fn order(a: &Bar, b: &Bar) -> std::cmp::Ordering {
+        a.birth
+            .total_cmp(&b.birth)
+            .then(a.death.total_cmp(&b.death))
+    }
+
     /// Zero length up to f64 noise: `death − birth ≤ 1e-9·max(1, |death|)`.
     pub fn is_noise(&self) -> bool {
         !self.is_infinite() && self.length() <= NOISE_RTOL * self.death.abs().max(1.0)
@@ -62,15 +69,12 @@ impl Barcode {
         self.dims.len().saturating_sub(1)
     }
 
-    /// Drops noise bars and sorts each dimension by (birth, death).
+    /// Drops noise bars and sorts each dimension by (birth, death) (a stable
+    /// sort: equal bars keep the engine's order).
     pub fn cleaned(mut self) -> Self {
         for bars in &mut self.dims {
             bars.retain(|b| !b.is_noise());
-            bars.sort_by(|a, b| {
-                a.birth
-                    .total_cmp(&b.birth)
-                    .then(a.death.total_cmp(&b.death))
-            });
+            bars.sort_by(Bar::order);
         }
         self
     }

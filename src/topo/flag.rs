@@ -6,6 +6,7 @@
 //! `−|f_n|`; negative values are fine.
 
 use super::barcode::Barcode;
+use super::located::{self, Located};
 use super::neighbors::NeighborGraph;
 use super::{reduce, TopoError};
 
@@ -72,11 +73,20 @@ impl FilteredGraph {
 
 /// Barcodes of the flag complex of `graph` in dimensions `0..=max_dim` (≤ 2).
 pub fn barcodes(graph: &FilteredGraph, max_dim: usize) -> Result<Barcode, TopoError> {
+    Ok(reduce::compute(&checked_graph(graph, max_dim)?, max_dim).cleaned())
+}
+
+/// [`barcodes`] with the H1 bars located ([`located`](super::located)).
+pub fn barcodes_located(graph: &FilteredGraph, max_dim: usize) -> Result<Located, TopoError> {
+    Ok(located::locate(&checked_graph(graph, max_dim)?, max_dim))
+}
+
+fn checked_graph(graph: &FilteredGraph, max_dim: usize) -> Result<NeighborGraph, TopoError> {
     if max_dim > 2 {
         return Err(TopoError::MaxDim(max_dim));
     }
     reduce::check_size(graph.vertex_birth.len(), max_dim)?;
-    Ok(reduce::compute(&graph.neighbor_graph()?, max_dim).cleaned())
+    graph.neighbor_graph()
 }
 
 #[cfg(test)]

@@ -19,6 +19,10 @@
 //!    ([`neighbors`]); only V is stored.
 //! 8. **Apparent and emergent pairs**: zero-persistence pairs found by local tests.
 //!
+//! On request ([`located`]) each H1 bar also gets its birth edge, death
+//! triangle and death edge, recorded from the reduction's columns and pivots at
+//! one push per bar; the plain path records nothing.
+//!
 //! Values are f64 throughout. [`reduce_naive`] is the textbook boundary-matrix
 //! reduction, the test oracle. [`barcode`] holds the output type, its JSON form and
 //! JavaPlex quantisation; [`table`] reads the CSV tables of `slope-topo ph`
@@ -27,6 +31,7 @@
 pub mod barcode;
 pub mod binomial;
 pub mod flag;
+pub mod located;
 pub mod neighbors;
 pub mod reduce;
 pub mod reduce_naive;
@@ -36,6 +41,7 @@ pub mod union_find;
 
 pub use barcode::{Bar, Barcode, JavaPlex};
 pub use flag::FilteredGraph;
+pub use located::{Located, LocatedBar};
 pub use rips::RipsOptions;
 
 /// Errors of the persistence engine and its inputs.

@@ -20,6 +20,9 @@ pub struct NeighborGraph {
     pub(crate) nbr: Vec<u32>,
     /// Edge values parallel to `nbr`.
     pub(crate) value: Vec<f64>,
+    /// The caller's id of each vertex when the graph renumbered them
+    /// ([`NeighborGraph::from_points_2d`]); empty: vertex `u` is the caller's `u`.
+    pub(crate) labels: Vec<u32>,
 }
 
 impl NeighborGraph {
@@ -31,6 +34,12 @@ impl NeighborGraph {
     /// Number of (undirected) edges.
     pub fn num_edges(&self) -> usize {
         self.nbr.len() / 2
+    }
+
+    /// The caller's id of vertex `u` (the input point's index).
+    #[inline]
+    pub fn label(&self, u: u32) -> u32 {
+        self.labels.get(u as usize).copied().unwrap_or(u)
     }
 
     /// Neighbours of `u` and their edge values.
@@ -102,6 +111,7 @@ impl NeighborGraph {
             offsets: new_off,
             nbr,
             value,
+            labels: Vec::new(),
         }
     }
 
@@ -127,6 +137,7 @@ impl NeighborGraph {
             offsets,
             nbr,
             value,
+            labels: Vec::new(),
         }
     }
 
@@ -158,6 +169,7 @@ impl NeighborGraph {
             offsets,
             nbr,
             value,
+            labels: Vec::new(),
         }
     }
 
@@ -230,6 +242,7 @@ impl NeighborGraph {
             offsets,
             nbr,
             value,
+            labels: bins.items().to_vec(),
         })
     }
 }

@@ -405,6 +405,22 @@ pub fn check_size(n: usize, max_dim: usize) -> Result<(), super::TopoError> {
 /// (`max_dim ≤ 2`). Bars of zero length are not emitted; noise bars are left to
 /// [`Barcode::cleaned`].
 pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
+    run(g, max_dim, None)
+}
+
+/// The simplices of the H1 bars: for the k-th bar of `dims[1]` (before
+/// cleaning), its birth edge's index and, when it dies, its death triangle's.
+pub type H1Pairs = Vec<(Index, Option<Index>)>;
+
+/// [`compute`], and where each H1 bar is born and dies (`max_dim ≥ 1`). The
+/// bars are the same; recording the pairs costs one push per H1 bar.
+pub fn compute_located(g: &NeighborGraph, max_dim: usize) -> (Barcode, H1Pairs) {
+    let mut pairs = H1Pairs::new();
+    let b = run(g, max_dim, Some(&mut pairs));
+    (b, pairs)
+}
+
+fn run(g: &NeighborGraph, max_dim: usize, h1: Option<&mut H1Pairs>) -> Barcode {
     let max_dim = max_dim.min(2);
     let n = g.num_vertices();
     let mut out = Barcode::empty(max_dim);
@@ -423,10 +439,10 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
     e.apparent_tri = apparent_tri;
     let columns = e.dim0(&edges, max_dim >= 1, &mut out.dims[0]);
     if max_dim >= 1 {
-        let pivots = e.compute_pairs(1, &columns, &mut out.dims[1]);
+        let pivots = e.compute_pairs(1, &columns, &mut out.dims[1], h1);
         if max_dim >= 2 {
             let tri = e.assemble_triangles(&edges, &pivots);
-            e.compute_pairs(2, &tri, &mut out.dims[2]);
+            e.compute_pairs(2, &tri, &mut out.dims[2], None);
         }
     }
     out
@@ -672,8 +688,15 @@ impl Engine<'_> {
     }
 
     /// Reduces the columns (dimension `dim`, reverse filtration order); emits the H_dim
-    /// bars and returns the pivot map (for clearing the next dimension).
-    fn compute_pairs(&mut self, dim: usize, columns: &[Key], bars: &mut Vec<Bar>) -> PivotMap {
+    /// bars (and, with `located`, each bar's column and pivot simplex) and returns
+    /// the pivot map (for clearing the next dimension).
+    fn compute_pairs(
+        &mut self,
+        dim: usize,
+        columns: &[Key],
+        bars: &mut Vec<Bar>,
+        mut located: Option<&mut H1Pairs>,
+    ) -> PivotMap {
         let mut pivots = PivotMap::with_capacity(columns.len());
         let mut v_off: Vec<u32> = Vec::with_capacity(columns.len() + 1);
         let mut v_entries: Vec<Key> = Vec::new();
@@ -686,6 +709,9 @@ impl Engine<'_> {
             loop {
                 let Some(p) = pivot else {
                     bars.push(Bar::new(birth, f64::INFINITY));
+                    if let Some(l) = located.as_deref_mut() {
+                        l.push((key_index(col), None));
+                    }
                     break;
                 };
                 let pidx = key_index(p);
@@ -711,6 +737,9 @@ impl Engine<'_> {
                     let death = key_value(p);
                     if death > birth {
                         bars.push(Bar::new(birth, death));
+                        if let Some(l) = located.as_deref_mut() {
+                            l.push((key_index(col), Some(pidx)));
+                        }
                     }
                     pivots.insert(pidx, ci as u32);
                     // keep V's column: the added simplices, cancelled mod 2

@@ -8,6 +8,31 @@ use super::neighbors::NeighborGraph;
 /// Barcodes of the flag complex of `g` in dimensions `0..=max_dim`, built from all
 /// cliques up to dimension `max_dim + 1`. Meant for small inputs.
 pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
+    let mut out = Barcode::empty(max_dim);
+    for p in pairs(g, max_dim) {
+        let d = p.death.as_ref().map_or(f64::INFINITY, |x| x.0);
+        if d > p.birth.0 {
+            out.dims[p.dim].push(Bar::new(p.birth.0, d));
+        }
+    }
+    out
+}
+
+/// A persistence pair of the reduction: (value, vertices) of the simplex that
+/// creates a class and of the one that kills it (`None`: it never dies).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pair {
+    /// Homology dimension.
+    pub dim: usize,
+    /// The creator.
+    pub birth: (f64, Vec<u32>),
+    /// The killer.
+    pub death: Option<(f64, Vec<u32>)>,
+}
+
+/// Every persistence pair in dimensions `0..=max_dim`, zero-length ones
+/// included, in the order of the creators' filtration positions.
+pub fn pairs(g: &NeighborGraph, max_dim: usize) -> Vec<Pair> {
     let n = g.num_vertices() as u32;
     // (value, dim, vertices)
     let mut simplices: Vec<(f64, usize, Vec<u32>)> = Vec::new();
@@ -77,7 +102,7 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
         .collect();
     let mut low_owner: Vec<Option<usize>> = vec![None; simplices.len()];
     let mut paired = vec![false; simplices.len()];
-    let mut out = Barcode::empty(max_dim);
+    let mut killer: Vec<Option<usize>> = vec![None; simplices.len()];
     for j in 0..columns.len() {
         while let Some(&low) = columns[j].last() {
             match low_owner[low] {
@@ -92,18 +117,18 @@ pub fn compute(g: &NeighborGraph, max_dim: usize) -> Barcode {
             low_owner[low] = Some(j);
             paired[low] = true;
             paired[j] = true;
-            let (b, d, dim) = (simplices[low].0, simplices[j].0, simplices[low].1);
-            if dim <= max_dim && d > b {
-                out.dims[dim].push(Bar::new(b, d));
-            }
+            killer[low] = Some(j);
         }
     }
-    for (i, s) in simplices.iter().enumerate() {
-        if !paired[i] && s.1 <= max_dim {
-            out.dims[s.1].push(Bar::new(s.0, f64::INFINITY));
-        }
-    }
-    out
+    let simplex = |i: usize| (simplices[i].0, simplices[i].2.clone());
+    (0..simplices.len())
+        .filter(|&i| simplices[i].1 <= max_dim && (killer[i].is_some() || !paired[i]))
+        .map(|i| Pair {
+            dim: simplices[i].1,
+            birth: simplex(i),
+            death: killer[i].map(simplex),
+        })
+        .collect()
 }
 
 fn sym_diff(a: &[usize], b: &[usize]) -> Vec<usize> {

@@ -6,6 +6,7 @@
 //! §5.5) at a fraction of the cost.
 
 use super::barcode::Barcode;
+use super::located::{self, Located};
 use super::neighbors::{dist2d, euclid, NeighborGraph};
 use super::{reduce, TopoError};
 
@@ -62,6 +63,12 @@ pub fn barcodes(points: &[[f64; 2]], opts: &RipsOptions) -> Result<Barcode, Topo
     Ok(reduce::compute(&graph_2d(points, opts)?, opts.max_dim).cleaned())
 }
 
+/// [`barcodes`] with the H1 bars located ([`located`](super::located)); vertex
+/// ids are indices into `points`.
+pub fn barcodes_located(points: &[[f64; 2]], opts: &RipsOptions) -> Result<Located, TopoError> {
+    Ok(located::locate(&graph_2d(points, opts)?, opts.max_dim))
+}
+
 /// The sparse 1-skeleton used by [`barcodes`] (vertices renumbered in grid order).
 pub fn graph_2d(points: &[[f64; 2]], opts: &RipsOptions) -> Result<NeighborGraph, TopoError> {
     opts.validate(points.len())?;
@@ -76,13 +83,22 @@ pub fn graph_2d(points: &[[f64; 2]], opts: &RipsOptions) -> Result<NeighborGraph
 /// Barcodes of the Rips filtration of points in any dimension (`coords` row-major,
 /// `dim` coordinates per point); brute-force neighbour search.
 pub fn barcodes_nd(coords: &[f64], dim: usize, opts: &RipsOptions) -> Result<Barcode, TopoError> {
+    Ok(reduce::compute(&graph_nd(coords, dim, opts)?, opts.max_dim).cleaned())
+}
+
+/// The 1-skeleton used by [`barcodes_nd`] (2D points go through [`graph_2d`]).
+pub fn graph_nd(
+    coords: &[f64],
+    dim: usize,
+    opts: &RipsOptions,
+) -> Result<NeighborGraph, TopoError> {
     opts.validate(coords.len().checked_div(dim).unwrap_or(0))?;
     if dim == 0 {
-        return Ok(Barcode::empty(opts.max_dim));
+        return Ok(NeighborGraph::from_edges(&[], &[]));
     }
     if dim == 2 {
         let pts: Vec<[f64; 2]> = coords.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-        return barcodes(&pts, opts);
+        return graph_2d(&pts, opts);
     }
     check_finite(coords, dim)?;
     let n = coords.len().checked_div(dim).unwrap_or(0);
@@ -91,8 +107,7 @@ pub fn barcodes_nd(coords: &[f64], dim: usize, opts: &RipsOptions) -> Result<Bar
         Some(t) => t,
         None => enclosing_radius(n, |i, j| euclid(p(i), p(j))),
     };
-    let g = NeighborGraph::from_points_brute(coords, dim.max(1), t);
-    Ok(reduce::compute(&g, opts.max_dim).cleaned())
+    Ok(NeighborGraph::from_points_brute(coords, dim.max(1), t))
 }
 
 /// Barcodes of the Rips filtration of a full `n × n` distance matrix (row-major).
@@ -102,6 +117,15 @@ pub fn barcodes_distance_matrix(
     d: &[f64],
     opts: &RipsOptions,
 ) -> Result<Barcode, TopoError> {
+    Ok(reduce::compute(&graph_distance_matrix(n, d, opts)?, opts.max_dim).cleaned())
+}
+
+/// The 1-skeleton used by [`barcodes_distance_matrix`].
+pub fn graph_distance_matrix(
+    n: usize,
+    d: &[f64],
+    opts: &RipsOptions,
+) -> Result<NeighborGraph, TopoError> {
     opts.validate(n)?;
     if d.len() != n * n {
         return Err(TopoError::NotSquare {
@@ -135,8 +159,7 @@ pub fn barcodes_distance_matrix(
         Some(t) => t,
         None => enclosing_radius(n, |i, j| d[i * n + j].max(d[i * n + i]).max(d[j * n + j])),
     };
-    let g = NeighborGraph::from_distance_matrix(n, d, t);
-    Ok(reduce::compute(&g, opts.max_dim).cleaned())
+    Ok(NeighborGraph::from_distance_matrix(n, d, t))
 }
 
 /// Barcodes of many clouds (e.g. the frames of a run): one engine per cloud,
