@@ -76,7 +76,7 @@ pub fn barcodes(graph: &FilteredGraph, max_dim: usize) -> Result<Barcode, TopoEr
     Ok(reduce::compute(&checked_graph(graph, max_dim)?, max_dim).cleaned())
 }
 
-/// [`barcodes`] with the H1 bars located ([`located`](super::located)).
+/// [`barcodes`] with the H1 bars located ([`located`]).
 pub fn barcodes_located(graph: &FilteredGraph, max_dim: usize) -> Result<Located, TopoError> {
     Ok(located::locate(&checked_graph(graph, max_dim)?, max_dim))
 }

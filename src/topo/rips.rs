@@ -63,7 +63,7 @@ pub fn barcodes(points: &[[f64; 2]], opts: &RipsOptions) -> Result<Barcode, Topo
     Ok(reduce::compute(&graph_2d(points, opts)?, opts.max_dim).cleaned())
 }
 
-/// [`barcodes`] with the H1 bars located ([`located`](super::located)); vertex
+/// [`barcodes`] with the H1 bars located ([`located`]); vertex
 /// ids are indices into `points`.
 pub fn barcodes_located(points: &[[f64; 2]], opts: &RipsOptions) -> Result<Located, TopoError> {
     Ok(located::locate(&graph_2d(points, opts)?, opts.max_dim))
