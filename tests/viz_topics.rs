@@ -90,11 +90,15 @@ fn recorded_and_exported_viewer_topics_are_the_same_bytes() {
         &exported,
         &["--every", "2", "--layout-out", &path(&exported_layout)],
     );
-    assert_eq!(
-        std::fs::read_to_string(&recorded_layout).unwrap(),
-        std::fs::read_to_string(&exported_layout).unwrap(),
-        "the layout of a log is the same recorded and exported"
-    );
+    // The same layout but for the camera: a recording fits its first frame
+    // (and the plate's path), an export the material over its window.
+    let read = |p: &Path| -> serde_json::Value {
+        let mut l: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        l["configById"]["3D!slope"]["cameraState"] = serde_json::Value::Null;
+        l
+    };
+    assert_eq!(read(&recorded_layout), read(&exported_layout));
     let (a, b, c) = (messages(&with), messages(&plain), messages(&exported));
     // 5 frames (0, 0.5, ..., 2 ms): viewer topics at frames 0, 2, 4.
     let viz = [
@@ -102,6 +106,9 @@ fn recorded_and_exported_viewer_topics_are_the_same_bytes() {
         "/viz/particles",
         "/viz/force_chains",
         "/viz/broken_bonds",
+        "/viz/monitor",
+        "/viz/monitor_tagged",
+        "/viz/slip",
         "/viz/plate",
     ];
     for t in viz {
@@ -130,6 +137,10 @@ fn recorded_and_exported_viewer_topics_are_the_same_bytes() {
     assert_eq!(log.metadata()["slope.viz"]["every"], "2");
 }
 
+/// The camera of `tools/slope-layout.json`: centre x and height, m.
+const CAMERA_X: f64 = -0.0733;
+const CAMERA_DISTANCE: f64 = 0.2019;
+
 /// How `tools/slope-layout.json` is made (docs/viewer.md).
 const REGENERATE_LAYOUT: &str = "slope-sim record --from recordings/paper-packed/packed.mcap --load-position B --duration 2ms --frame-interval 0.5ms --viz-every 2 --layout-out tools/slope-layout.json --out /tmp/layout.mcap -q";
 
@@ -152,11 +163,12 @@ fn the_shipped_layout_is_the_one_the_paper_preset_gives() {
         made == shipped,
         "tools/slope-layout.json differs {first_difference} from the layout of the paper preset; regenerate it with\n  {REGENERATE_LAYOUT}"
     );
-    // The fitted camera: the paper box, x = -165 ... 205 mm, 5 % a side in a square panel.
+    // The fitted camera: the slope's grains and the plate, x = -165 ... 18 mm
+    // (the box's walls reach 205 mm), 5 % a side in a square panel.
     let l: serde_json::Value = serde_json::from_str(&made).unwrap();
     let c = &l["configById"]["3D!slope"]["cameraState"];
-    assert_eq!(c["targetOffset"][0], 0.02, "{c}");
-    assert_eq!(c["distance"], 0.4071, "{c}");
+    assert_eq!(c["targetOffset"][0], CAMERA_X, "{c}");
+    assert_eq!(c["distance"], CAMERA_DISTANCE, "{c}");
 }
 
 #[test]
@@ -338,4 +350,242 @@ fn export_errors_are_clear() {
         &["--viz-every", "1", "--layout-out", "/nonexistent/l.json"],
         "the directory /nonexistent does not exist",
     );
+}
+
+/// The highest z any primitive of an entity reaches, and the lowest.
+fn z_range(e: &foxglove::messages::SceneEntity) -> (f64, f64) {
+    let mut z: Vec<f64> = Vec::new();
+    for s in &e.spheres {
+        let (p, d) = (s.pose.unwrap().position.unwrap().z, s.size.unwrap().z);
+        z.extend([p - d / 2.0, p + d / 2.0]);
+    }
+    for c in &e.cubes {
+        let (p, d) = (c.pose.unwrap().position.unwrap().z, c.size.unwrap().z);
+        z.extend([p - d / 2.0, p + d / 2.0]);
+    }
+    z.extend(e.lines.iter().flat_map(|l| l.points.iter().map(|p| p.z)));
+    z.extend(e.texts.iter().map(|t| t.pose.unwrap().position.unwrap().z));
+    let lo = z.iter().copied().fold(f64::INFINITY, f64::min);
+    (lo, z.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+}
+
+#[test]
+fn the_plate_is_drawn_above_every_marker() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("b.mcap");
+    export(
+        &repo("recordings/paper-b-short/run.mcap"),
+        &out,
+        &["--every", "1"],
+    );
+    let m = messages(&out);
+    let lowest_plate = m["/viz/plate"]
+        .iter()
+        .map(|(_, d)| z_range(&SceneUpdate::decode(d.as_slice()).unwrap().entities[0]).0)
+        .fold(f64::INFINITY, f64::min);
+    let mut below = 0;
+    for (topic, msgs) in &m {
+        if !topic.starts_with("/viz/") || topic == "/viz/plate" || topic == "/viz/monitor_tagged" {
+            continue;
+        }
+        for (t, d) in msgs {
+            let top = z_range(&SceneUpdate::decode(d.as_slice()).unwrap().entities[0]).1;
+            assert!(
+                top < lowest_plate,
+                "{topic} @ {t}: z {top} above the plate's bottom {lowest_plate}"
+            );
+            below += 1;
+        }
+    }
+    assert!(below > 40, "{below} messages checked");
+}
+
+/// `slope-topo analyze LOG --out DIR EXTRA...`, which must succeed.
+fn analyze(log: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "analyze",
+        log.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ];
+    args.extend_from_slice(extra);
+    ok(&run(env!("CARGO_BIN_EXE_slope-topo"), &args));
+}
+
+#[test]
+fn h1_bars_are_drawn_at_every_frame_the_analysis_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = repo("recordings/paper-b-short/run.mcap");
+    let ana = dir.path().join("ana");
+    analyze(&input, &ana, &[]);
+    let out = dir.path().join("h1.mcap");
+    let a = ana.to_str().unwrap();
+    export(
+        &input,
+        &out,
+        &[
+            "--every",
+            "2",
+            "--analysis",
+            a,
+            "--h1-min-persistence",
+            "0.3",
+        ],
+    );
+    let bj: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ana.join("barcodes.json")).unwrap()).unwrap();
+    let analysed = bj["frames"].as_array().unwrap();
+    let m = messages(&out);
+    // every frame the analysis read (11), not only the drawn ones (6)
+    assert_eq!(
+        (m["/viz/h1"].len(), m["/viz/particles"].len()),
+        (analysed.len(), 6)
+    );
+    let log = Log::open(&input).unwrap();
+    let frames: Vec<_> = log
+        .frames(slope::replay::Window::ALL)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let mut drawn = 0;
+    for ((t, d), (f, frame)) in m["/viz/h1"].iter().zip(analysed.iter().zip(&frames)) {
+        assert_eq!(*t, slope::record::time_to_ns(frame.time).unwrap());
+        let e = &SceneUpdate::decode(d.as_slice()).unwrap().entities[0];
+        let bars: Vec<&serde_json::Value> = f["h1_bars"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|b| {
+                b["death"]
+                    .as_f64()
+                    .is_none_or(|d| d - b["birth"].as_f64().unwrap() >= 0.3)
+            })
+            .collect();
+        assert_eq!(e.lines.len(), 3 * bars.len(), "three lines a bar");
+        for (k, b) in bars.iter().enumerate() {
+            let ids: Vec<usize> = b["cycle"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|i| i.as_u64().unwrap() as usize)
+                .collect();
+            let pts = &e.lines[3 * k].points;
+            assert_eq!(pts.len(), ids.len());
+            for (p, &i) in pts.iter().zip(&ids) {
+                assert_eq!(
+                    (p.x, p.y),
+                    (frame.particles.x[i] as f64, frame.particles.y[i] as f64)
+                );
+            }
+            drawn += 1;
+        }
+    }
+    assert!(drawn > 10, "{drawn} bars drawn");
+    let meta = Log::open(&out).unwrap().metadata()["slope.viz"].clone();
+    assert_eq!(meta["h1_min_persistence"], "0.3");
+    // an analysis of another log, and one made before the bars were located
+    let mut other = bj.clone();
+    other["frames"][0]["time"] = serde_json::json!(0.0123);
+    let bad = dir.path().join("other.json");
+    std::fs::write(&bad, other.to_string()).unwrap();
+    let mut old = bj.clone();
+    for f in old["frames"].as_array_mut().unwrap() {
+        f.as_object_mut().unwrap().remove("h1_bars");
+    }
+    let stale = dir.path().join("old.json");
+    std::fs::write(&stale, old.to_string()).unwrap();
+    for (file, want) in [
+        (&bad, "is no frame of the log"),
+        (&stale, "run slope-topo analyze again"),
+    ] {
+        let r = run(
+            env!("CARGO_BIN_EXE_slope-topo"),
+            &[
+                "export-viz",
+                input.to_str().unwrap(),
+                dir.path().join("x.mcap").to_str().unwrap(),
+                "--analysis",
+                file.to_str().unwrap(),
+            ],
+        );
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            !r.status.success() && err.contains(want) && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+}
+
+/// The readings topics say what `slope-topo kinematics` reads: the slip
+/// surface at the final frame (a face slip forms at about 9 ms in the soil
+/// condition at A from the committed packing) and the tagged monitor's mean.
+#[test]
+fn slip_and_monitor_topics_are_the_kinematics_readings() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("a.mcap");
+    let packed = repo("recordings/paper-packed/packed.mcap");
+    let rec = [
+        "record",
+        "--from",
+        packed.to_str().unwrap(),
+        "--load-position",
+        "A",
+        "--condition",
+        "soil",
+        "--duration",
+        "12ms",
+        "--frame-interval",
+        "1ms",
+        "-q",
+        "--out",
+        log.to_str().unwrap(),
+    ];
+    ok(&run(env!("CARGO_BIN_EXE_slope-sim"), &rec));
+    let kin = dir.path().join("kin");
+    ok(&run(
+        env!("CARGO_BIN_EXE_slope-topo"),
+        &[
+            "kinematics",
+            log.to_str().unwrap(),
+            "--out",
+            kin.to_str().unwrap(),
+            "-q",
+        ],
+    ));
+    let out = dir.path().join("v.mcap");
+    export(&log, &out, &["--every", "1"]);
+    let k: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(kin.join("kinematics.json")).unwrap())
+            .unwrap();
+    let m = messages(&out);
+    let last = m["/viz/slip"].last().unwrap();
+    let e = &SceneUpdate::decode(last.1.as_slice()).unwrap().entities[0];
+    let f = &k["mechanism"]["final"];
+    assert_eq!(f["class"], "face slip", "{f}");
+    let trace: Vec<[f64; 2]> = serde_json::from_value(f["trace"].clone()).unwrap();
+    let drawn: Vec<[f64; 2]> = e.lines[0].points.iter().map(|p| [p.x, p.y]).collect();
+    assert!(trace.len() >= 2);
+    assert_eq!(drawn, trace, "the traced line strip is the reading's trace");
+    let angle = format!("{:.1}°", f["angle_deg"].as_f64().unwrap());
+    assert!(
+        e.texts[0].text.starts_with("face slip") && e.texts[0].text.contains(&angle),
+        "{}",
+        e.texts[0].text
+    );
+    // the tagged mean: monitor_E.csv's column, frame by frame
+    let csv = std::fs::read_to_string(kin.join("monitor_E.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let tagged = &m["/viz/monitor_tagged"];
+    assert_eq!(tagged.len(), rows.len());
+    for ((_, d), row) in tagged.iter().zip(&rows) {
+        let j: serde_json::Value = serde_json::from_slice(d).unwrap();
+        let want: Option<f64> = (!row[1].is_empty()).then(|| row[1].parse().unwrap());
+        assert_eq!(j["vy_m_s"].as_f64(), want, "{row:?}");
+        assert_eq!(j["in_slope"].to_string(), row[2]);
+    }
 }

@@ -1,10 +1,11 @@
 //! `slope-topo export-viz`: a copy of a log with the viewer topics added.
 
+use super::analyze::h1_filter;
 use crate::analysis::network::ForceThreshold;
 use crate::analysis::run::WindowSpec;
 use crate::record::McapSink;
 use crate::viz::builder::VizOptions;
-use crate::viz::export::{export_viz, ExportOptions};
+use crate::viz::export::{export_viz, ExportOptions, H1Source};
 use crate::viz::{self, LiveView, VizError, VizSink, DEFAULT_EVERY};
 use std::path::PathBuf;
 
@@ -27,9 +28,18 @@ pub struct ExportVizArgs {
     /// Speed at the top of the colour map, m/s (default: the plate's speed).
     #[arg(long)]
     pub speed_max: Option<f64>,
-    /// Also write a viewer layout whose camera is fitted to the log's scene (docs/viewer.md).
+    /// Also write a viewer layout whose camera is fitted to the material over the window (docs/viewer.md).
     #[arg(long, value_name = "FILE")]
     pub layout_out: Option<PathBuf>,
+    /// Draw the located H1 bars of this `slope-topo analyze` output (its directory or barcodes.json) on /viz/h1, at the frames it read.
+    #[arg(long, value_name = "DIR")]
+    pub analysis: Option<PathBuf>,
+    /// With --analysis: draw the bars at least this long (death − birth, the filtration's units: mean diameters for `rips`).
+    #[arg(long, default_value_t = 0.5, requires = "analysis")]
+    pub h1_min_persistence: f64,
+    /// With --analysis: draw only the finite bars dying beyond this value (the study's ε = 1.5 for `rips`).
+    #[arg(long, allow_negative_numbers = true, requires = "analysis")]
+    pub h1_beyond: Option<f64>,
 }
 
 /// Runs `export-viz` and prints what it wrote.
@@ -42,6 +52,14 @@ pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
     if let Some(p) = &a.layout_out {
         viz::layout::check_path(p).map_err(VizError::Option)?;
     }
+    let h1 = match &a.analysis {
+        Some(dir) => Some(H1Source {
+            analysis: dir.clone(),
+            filter: h1_filter(a.h1_beyond, a.h1_min_persistence, None)
+                .map_err(|e| VizError::Option(e.to_string()))?,
+        }),
+        None => None,
+    };
     let opts = ExportOptions {
         every: a.every,
         window: a.window,
@@ -50,6 +68,7 @@ pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
             speed_max: a.speed_max,
         },
         layout_out: a.layout_out.clone(),
+        h1,
     };
     let r = export_viz(&a.input, &a.output, &opts)?;
     let added = r.output_bytes as f64 / r.input_bytes.max(1) as f64 - 1.0;
@@ -74,7 +93,10 @@ pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
         r.input_bytes as f64 / 1e6
     );
     if let Some(p) = &a.layout_out {
-        println!("layout fitted to the scene → {}", p.display());
+        println!(
+            "layout fitted to the material over the window → {}",
+            p.display()
+        );
     }
     Ok(())
 }

@@ -63,6 +63,11 @@ pub struct Report {
     pub files: Vec<String>,
 }
 
+/// The monitoring point read when none is named: `E`, else the first.
+pub fn default_monitor(monitors: &[pb::MonitorPoint]) -> Option<&pb::MonitorPoint> {
+    monitors.iter().find(|m| m.name == "E").or(monitors.first())
+}
+
 /// Picks the monitoring point: `name` if given, else `E`, else the first.
 pub fn find_monitor<'a>(
     log: &'a Log,
@@ -84,7 +89,7 @@ pub fn find_monitor<'a>(
                 },
             }
         }),
-        None => Ok(ms.iter().find(|m| m.name == "E").or(ms.first())),
+        None => Ok(default_monitor(ms)),
     }
 }
 
@@ -172,8 +177,9 @@ fn peaks_json(pk: &Peaks) -> Value {
 }
 
 /// The plate over the window from the first frame to `t`: its footprint at
-/// the start and how far it has moved down since.
-fn plate_window(scene: &pb::Scene, plate: &[PlateSample], t: f64) -> Option<PlateWindow> {
+/// the start and how far it has moved down since (`plate`: its samples, the
+/// first frame's first; the one nearest `t` is read).
+pub fn plate_window(scene: &pb::Scene, plate: &[PlateSample], t: f64) -> Option<PlateWindow> {
     let pl = scene.plate.as_ref()?;
     let at = |t: f64| {
         plate

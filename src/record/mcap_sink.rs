@@ -229,7 +229,8 @@ impl McapSink {
 
     /// Writes one message on a topic outside the slope contract (the viewer
     /// topics `/viz/*` of [`crate::viz`]), with the schema `(name, encoding,
-    /// data)`, added with its channel on the topic's first message. `data` is
+    /// data)`, added with its channel on the topic's first message (message
+    /// encoding: the schema's, `json` for a `jsonschema`). `data` is
     /// written as is: its producer checks its values. Foreign messages never
     /// end a chunk, so they stay next to the frame they were made from.
     pub fn write_foreign(
@@ -252,8 +253,14 @@ impl McapSink {
                 let id = w
                     .add_schema(schema.0, schema.1, schema.2)
                     .map_err(mcap_err)?;
+                // a JSON Schema describes messages encoded as JSON
+                let encoding = if schema.1 == "jsonschema" {
+                    "json"
+                } else {
+                    schema.1
+                };
                 let ch = w
-                    .add_channel(id, topic, schema.1, &BTreeMap::new())
+                    .add_channel(id, topic, encoding, &BTreeMap::new())
                     .map_err(mcap_err)?;
                 (ch, 0)
             }

@@ -3,13 +3,21 @@
 //! geometry of the scene, and the bonds broken so far.
 
 use super::entities::{self, BrokenBond};
-use super::primitives::timestamp;
+use super::primitives::{timestamp, Heights};
+use super::readings;
 use super::topic::{VizTopic, CHILD_FRAME_ID, FRAME_ID};
 use crate::analysis::network::{self, ForceThreshold, Links, NetworkOptions, NodeRule};
+use crate::analysis::places::PlacedBar;
 use crate::analysis::region::Region;
+use crate::kinematics::mechanism::{detect, MechanismOptions, Reference};
+use crate::kinematics::pipeline::{default_monitor, plate_window};
+use crate::kinematics::plate::PlateSample;
+use crate::kinematics::tagged::Tag;
 use crate::record::{pb, time_to_ns, RecordError};
 use crate::replay::Frame;
-use foxglove::messages::{FrameTransform, FrameTransforms, Quaternion, SceneUpdate, Vector3};
+use foxglove::messages::{
+    FrameTransform, FrameTransforms, Quaternion, SceneEntity, SceneUpdate, Vector3,
+};
 use prost::Message as _;
 
 /// Speed at the top of the colour map when the scene has no moving plate, m/s.
@@ -55,6 +63,19 @@ pub struct VizBuilder {
     speed_max: f64,
     threshold: ForceThreshold,
     breaks: Vec<BrokenBond>,
+    readings: Option<Readings>,
+}
+
+/// What the readings topics need of the log's first frame ([`VizBuilder::start`]).
+#[derive(Debug, Clone)]
+struct Readings {
+    /// The scene (for the plate's footprint).
+    scene: pb::Scene,
+    /// The monitor's tagged grains, when the scene has a monitor.
+    tag: Option<Tag>,
+    /// The mechanism's reference and the plate at the first frame, when the
+    /// scene has a plate.
+    mechanism: Option<(Reference, PlateSample)>,
 }
 
 impl VizBuilder {
@@ -73,7 +94,33 @@ impl VizBuilder {
             speed_max: opts.speed_max.or(plate_speed).unwrap_or(DEFAULT_SPEED_MAX),
             threshold: opts.threshold,
             breaks: Vec::new(),
+            readings: None,
         }
+    }
+
+    /// Reads the log's first frame for the readings topics: E's tagged
+    /// grains (the monitor `kinematics` reads) and the slip reading's
+    /// reference, as `slope-topo kinematics` takes them. Without it, frames
+    /// get no `/viz/monitor`, `/viz/monitor_tagged` or `/viz/slip`.
+    pub fn start(&mut self, scene: &pb::Scene, first: &Frame) {
+        let tag = default_monitor(&scene.monitors).map(|m| Tag::new(&first.particles, m));
+        let p = &first.particles;
+        let pos: Vec<[f64; 2]> =
+            p.x.iter()
+                .zip(&p.y)
+                .map(|(&x, &y)| [x as f64, y as f64])
+                .collect();
+        let mechanism = match (&scene.plate, &first.plate) {
+            (Some(_), Some(f)) => {
+                Reference::new(&pos, &scene.radius).map(|r| (r, PlateSample::from(f)))
+            }
+            _ => None,
+        };
+        self.readings = Some(Readings {
+            scene: scene.clone(),
+            tag,
+            mechanism,
+        });
     }
 
     /// Notes an event: a broken bond gets a marker from now on.
@@ -92,10 +139,33 @@ impl VizBuilder {
         self.breaks.len()
     }
 
-    /// The viewer messages of `frame`, in [`VizTopic::ALL`] order (`/viz/plate`
-    /// only with a plate), log time = the frame's time. The inputs must have
-    /// passed [`crate::record::finite`]; the outputs are checked again.
-    pub fn build(&self, frame: &Frame) -> Result<Vec<VizMessage>, RecordError> {
+    /// `/viz/h1` of `frame`: the located bars `bars` of an analysis of it.
+    pub fn h1(&self, frame: &Frame, bars: &[&PlacedBar]) -> Result<VizMessage, RecordError> {
+        let bad_time = || RecordError::Viewer {
+            topic: VizTopic::H1.name().into(),
+            reason: format!(
+                "frame at step {} has time {} s, not a log time",
+                frame.step, frame.time
+            ),
+        };
+        let log_time = time_to_ns(frame.time).ok_or_else(bad_time)?;
+        let ts = timestamp(log_time).ok_or_else(bad_time)?;
+        let h = Heights::new(self.r_max);
+        let e = readings::h1(bars, &frame.particles, 2.0 * self.r_max, &h, ts);
+        scene_message(VizTopic::H1, log_time, e)
+    }
+
+    /// The viewer messages of `frame`, in [`VizTopic::ALL`] order, log time =
+    /// the frame's time: `/viz/monitor` and `/viz/monitor_tagged` with a
+    /// monitor, `/viz/slip` and `/viz/plate` with a plate (the first three
+    /// after [`VizBuilder::start`]), `/viz/h1` when given its bars. The
+    /// inputs must have passed [`crate::record::finite`]; the outputs are
+    /// checked again.
+    pub fn build(
+        &self,
+        frame: &Frame,
+        h1: Option<&[&PlacedBar]>,
+    ) -> Result<Vec<VizMessage>, RecordError> {
         let bad_time = |topic: VizTopic| RecordError::Viewer {
             topic: topic.name().into(),
             reason: format!(
@@ -125,20 +195,12 @@ impl VizBuilder {
             log_time,
             data: tf.encode_to_vec(),
         });
-        let mut scene = |topic: VizTopic, entity| -> Result<(), RecordError> {
-            let u = SceneUpdate {
-                deletions: Vec::new(),
-                entities: vec![entity],
-            };
-            super::finite::scene_update(topic.name(), log_time, &u)?;
-            out.push(VizMessage {
-                topic,
-                log_time,
-                data: u.encode_to_vec(),
-            });
+        let scene = |out: &mut Vec<VizMessage>, topic, entity| -> Result<(), RecordError> {
+            out.push(scene_message(topic, log_time, entity)?);
             Ok(())
         };
         scene(
+            &mut out,
             VizTopic::Particles,
             entities::particles(&frame.particles, &self.radius, self.speed_max, ts),
         )?;
@@ -161,19 +223,77 @@ impl VizBuilder {
             net.mean_force()
         };
         let d = 2.0 * self.r_max;
+        let h = Heights::new(self.r_max);
         scene(
+            &mut out,
             VizTopic::ForceChains,
-            entities::force_chains(&net, reference, 1.2 * self.r_max, ts),
+            entities::force_chains(&net, reference, h.chains(), ts),
         )?;
         scene(
+            &mut out,
             VizTopic::BrokenBonds,
-            entities::broken_bonds(&self.breaks, 0.6 * d, 1.4 * self.r_max, ts),
+            entities::broken_bonds(&self.breaks, 0.6 * d, h.broken_bonds(), ts),
         )?;
+        if let Some(r) = &self.readings {
+            if let Some(tag) = &r.tag {
+                let mut s = tag.sample(&frame.particles, &self.radius);
+                s.time = frame.time;
+                let e = readings::monitor(tag, &s, &frame.particles, &self.radius, &h, ts);
+                scene(&mut out, VizTopic::Monitor, e)?;
+                out.push(VizMessage {
+                    topic: VizTopic::MonitorTagged,
+                    log_time,
+                    data: readings::tagged_json(tag, &s),
+                });
+            }
+            if let (None, Some(f)) = (&r.mechanism, &frame.plate) {
+                // a plate but no reading: say so where the plate is
+                let e = readings::no_slip([f.x_center, f.y_bottom], &h, ts);
+                scene(&mut out, VizTopic::Slip, e)?;
+            }
+            if let Some((reference, first)) = &r.mechanism {
+                let pos: Vec<[f64; 2]> = frame
+                    .particles
+                    .x
+                    .iter()
+                    .zip(&frame.particles.y)
+                    .map(|(&x, &y)| [x as f64, y as f64])
+                    .collect();
+                let now = frame.plate.as_ref().map_or(*first, PlateSample::from);
+                let window = plate_window(&r.scene, &[*first, now], frame.time);
+                if let Some(w) = window {
+                    let m = detect(reference, &pos, w, &MechanismOptions::default());
+                    scene(&mut out, VizTopic::Slip, readings::slip(&m, d, &h, ts))?;
+                }
+            }
+        }
+        if let Some(bars) = h1 {
+            out.push(self.h1(frame, bars)?);
+        }
         if let (Some(f), Some(g)) = (&frame.plate, &self.plate) {
-            scene(VizTopic::Plate, entities::plate(f, g, d, ts))?;
+            let plate = entities::plate(f, g, d, h.plate_bottom(), ts);
+            scene(&mut out, VizTopic::Plate, plate)?;
         }
         Ok(out)
     }
+}
+
+/// The checked, encoded `SceneUpdate` of one entity on `topic`.
+pub(super) fn scene_message(
+    topic: VizTopic,
+    log_time: u64,
+    entity: SceneEntity,
+) -> Result<VizMessage, RecordError> {
+    let u = SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![entity],
+    };
+    super::finite::scene_update(topic.name(), log_time, &u)?;
+    Ok(VizMessage {
+        topic,
+        log_time,
+        data: u.encode_to_vec(),
+    })
 }
 
 #[cfg(test)]
@@ -217,7 +337,7 @@ mod tests {
             ..Default::default()
         });
         assert_eq!(b.broken_bonds(), 1, "only bond breaks get markers");
-        let msgs = b.build(&frame(0.0)).unwrap();
+        let msgs = b.build(&frame(0.0), None).unwrap();
         let topics: Vec<_> = msgs.iter().map(|m| m.topic).collect();
         assert_eq!(
             topics,
@@ -244,7 +364,7 @@ mod tests {
             ..Default::default()
         };
         let b = VizBuilder::new(&scene, VizOptions::default());
-        let e = b.build(&frame(0.0)).unwrap_err().to_string();
+        let e = b.build(&frame(0.0), None).unwrap_err().to_string();
         assert!(
             e.contains("/viz/particles") && e.contains("spheres[0]"),
             "{e}"
@@ -253,6 +373,9 @@ mod tests {
             time: -1.0,
             ..frame(0.0)
         };
-        assert!(b.build(&late).is_err(), "negative time is no log time");
+        assert!(
+            b.build(&late, None).is_err(),
+            "negative time is no log time"
+        );
     }
 }

@@ -134,11 +134,22 @@ pub fn broken_bonds(breaks: &[BrokenBond], size: f64, z: f64, ts: Timestamp) -> 
 }
 
 /// The plate as a grey box: bottom face centred at the frame's position,
-/// the scene's width and height, `depth` m thick along z.
-pub fn plate(f: &pb::PlateFrame, geometry: &pb::Plate, depth: f64, ts: Timestamp) -> SceneEntity {
+/// the scene's width and height, `depth` m thick along z from `z0` up (above
+/// every other primitive, [`super::primitives::Heights::plate_bottom`]).
+pub fn plate(
+    f: &pb::PlateFrame,
+    geometry: &pb::Plate,
+    depth: f64,
+    z0: f64,
+    ts: Timestamp,
+) -> SceneEntity {
     let mut e = entity(VizTopic::Plate, ts);
     e.cubes.push(CubePrimitive {
-        pose: Some(pose_at(f.x_center, f.y_bottom + 0.5 * geometry.height, 0.0)),
+        pose: Some(pose_at(
+            f.x_center,
+            f.y_bottom + 0.5 * geometry.height,
+            z0 + 0.5 * depth,
+        )),
         size: Some(Vector3 {
             x: geometry.width,
             y: geometry.height,

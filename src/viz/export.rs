@@ -11,7 +11,9 @@
 
 use super::builder::{VizBuilder, VizMessage, VizOptions};
 use super::error::VizError;
+use super::layout::Material;
 use super::topic::VizTopic;
+use crate::analysis::places::{self, H1Filter, PlacedBar};
 use crate::analysis::run::WindowSpec;
 use crate::record::{bond_set, finite, pb, Record, Topic, CODE_VERSION};
 use crate::replay::{Frames, Log, Window};
@@ -37,6 +39,18 @@ pub struct ExportOptions {
     pub viz: VizOptions,
     /// Where to write the log's viewer layout ([`super::layout`]), if anywhere.
     pub layout_out: Option<PathBuf>,
+    /// The located H1 bars to draw on `/viz/h1`, if any.
+    pub h1: Option<H1Source>,
+}
+
+/// `/viz/h1`: the located bars of an `analyze` output, those `filter` keeps,
+/// drawn at every frame the analysis read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct H1Source {
+    /// The analysis: its directory or its `barcodes.json`.
+    pub analysis: PathBuf,
+    /// Which bars are drawn.
+    pub filter: H1Filter,
 }
 
 /// What `export_viz` wrote.
@@ -67,6 +81,12 @@ struct Drawn {
     events: VecDeque<(u64, pb::Event)>,
     queue: VecDeque<VizMessage>,
     frames_drawn: u64,
+    /// The bars drawn on `/viz/h1`, by the log time of their frame.
+    h1: HashMap<u64, Vec<PlacedBar>>,
+    /// The material over the window's frames, for the layout's camera.
+    material: Material,
+    radius: Vec<f64>,
+    plate: Option<pb::Plate>,
 }
 
 impl Drawn {
@@ -79,7 +99,18 @@ impl Drawn {
             let frame = frame?;
             let k = self.seen;
             self.seen += 1;
+            self.material.add_particles(&frame.particles, &self.radius);
+            if let (Some(f), Some(g)) = (&frame.plate, &self.plate) {
+                self.material.add_plate(g, f.x_center, f.y_bottom);
+            }
+            let t = crate::record::time_to_ns(frame.time).unwrap_or(u64::MAX);
+            let bars: Option<Vec<&PlacedBar>> = self.h1.get(&t).map(|b| b.iter().collect());
             if !k.is_multiple_of(self.every) {
+                // a frame the analysis read, not drawn: its bars only
+                if let Some(bars) = &bars {
+                    finite::particles(&frame.particles)?;
+                    self.queue.push_back(self.builder.h1(&frame, bars)?);
+                }
                 continue;
             }
             finite::particles(&frame.particles)?;
@@ -89,14 +120,14 @@ impl Drawn {
             if let Some(p) = &frame.plate {
                 finite::plate(p)?;
             }
-            let t = crate::record::time_to_ns(frame.time).unwrap_or(u64::MAX);
             while self.events.front().is_some_and(|(et, _)| *et <= t) {
                 if let Some((_, e)) = self.events.pop_front() {
                     finite::event(&e)?;
                     self.builder.note_event(&e);
                 }
             }
-            self.queue.extend(self.builder.build(&frame)?);
+            self.queue
+                .extend(self.builder.build(&frame, bars.as_deref())?);
             self.frames_drawn += 1;
         }
         Ok(self.queue.front().map(|m| m.log_time))
@@ -234,7 +265,12 @@ impl Copy {
                     .map_err(self.err())?;
                 let id = self
                     .out
-                    .add_channel(sid, m.topic.name(), &s.encoding, &BTreeMap::new())
+                    .add_channel(
+                        sid,
+                        m.topic.name(),
+                        m.topic.message_encoding(),
+                        &BTreeMap::new(),
+                    )
                     .map_err(self.err())?;
                 self.viz_channels.insert(m.topic, id);
                 id
@@ -301,14 +337,27 @@ pub fn export_viz(
             }
         }
     }
+    let mut builder = VizBuilder::new(log.scene(), opts.viz);
+    // The readings topics read the log's first frame, as `kinematics` does.
+    if let Some(first) = log.frames(Window::ALL)?.next().transpose()? {
+        builder.start(log.scene(), &first);
+    }
+    let h1 = match &opts.h1 {
+        Some(src) => h1_bars(&log, src)?,
+        None => HashMap::new(),
+    };
     let mut drawn = Drawn {
         frames: log.frames(win)?,
         every: opts.every,
         seen: 0,
-        builder: VizBuilder::new(log.scene(), opts.viz),
+        builder,
         events,
         queue: VecDeque::new(),
         frames_drawn: 0,
+        h1,
+        material: Material::default(),
+        radius: log.scene().radius.clone(),
+        plate: log.scene().plate,
     };
     let io_out = |source| VizError::Io {
         what: "writing",
@@ -450,6 +499,20 @@ pub fn export_viz(
             ("frames".into(), report.frames.to_string()),
         ]),
     });
+    if let (Some(src), Some(m)) = (&opts.h1, metadata.last_mut()) {
+        m.metadata.extend([
+            ("h1_analysis".into(), src.analysis.display().to_string()),
+            ("h1_drawn".into(), src.filter.describe()),
+            (
+                "h1_beyond".into(),
+                src.filter.beyond.map_or("none".into(), |b| b.to_string()),
+            ),
+            (
+                "h1_min_persistence".into(),
+                src.filter.min_persistence.to_string(),
+            ),
+        ]);
+    }
     for m in &metadata {
         copy.out.write_metadata(m).map_err(copy.err())?;
     }
@@ -458,26 +521,58 @@ pub fn export_viz(
     std::io::Write::flush(&mut w).map_err(io_out)?;
     report.output_bytes = std::fs::metadata(output).map_err(io_out)?.len();
     if let Some(path) = &opts.layout_out {
-        write_layout(&log, path)?;
+        let extent = drawn.material.extent();
+        let text = super::layout::layout_text(log.scene(), &extent, opts.h1.is_some());
+        std::fs::write(path, text).map_err(|source| VizError::Io {
+            what: "writing",
+            path: path.display().to_string(),
+            source,
+        })?;
     }
     Ok(report)
 }
 
-/// Writes the viewer layout of `log` to `path`: fitted to its scene and its
-/// first frame, whatever the window, as `slope-sim record --layout-out` does.
-fn write_layout(log: &Log, path: &Path) -> Result<(), VizError> {
-    let first = log.frames(Window::ALL)?.next().transpose()?;
-    let Some(first) = first else {
-        return Err(VizError::Option(format!(
-            "--layout-out {}: {} has no frame to fit the camera to",
-            path.display(),
+/// The bars of `src` that its filter keeps, by the log time of their frame;
+/// refused when the analysis is not of `log` (a frame it read is not one of
+/// the log's, or a particle id past the log's particles).
+fn h1_bars(log: &Log, src: &H1Source) -> Result<HashMap<u64, Vec<PlacedBar>>, VizError> {
+    let a =
+        places::read(&src.analysis).map_err(|e| VizError::Option(format!("--analysis: {e}")))?;
+    let frames: std::collections::HashSet<u64> =
+        log.frame_times(Topic::Particles)?.into_iter().collect();
+    let n = log.scene().radius.len() as u32;
+    let not_of_log = |why: String| {
+        VizError::Option(format!(
+            "--analysis {}: {why}; analyse this log (slope-topo analyze {} --out DIR) and give DIR",
+            src.analysis.display(),
             log.path().display()
-        )));
+        ))
     };
-    let text = super::layout::layout_text(log.scene(), &first.particles, first.plate.as_ref());
-    std::fs::write(path, text).map_err(|source| VizError::Io {
-        what: "writing",
-        path: path.display().to_string(),
-        source,
-    })
+    let mut out = HashMap::new();
+    for f in a.frames {
+        let t = crate::record::time_to_ns(f.time).unwrap_or(u64::MAX);
+        if !frames.contains(&t) {
+            return Err(not_of_log(format!(
+                "its frame at {} s is no frame of the log",
+                f.time
+            )));
+        }
+        let bars: Vec<PlacedBar> = f
+            .h1_bars
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|b| src.filter.keeps(&b.bar))
+            .collect();
+        if let Some(b) = bars
+            .iter()
+            .find(|b| b.bar.cycle.iter().chain(&b.bar.birth_edge).any(|&k| k >= n))
+        {
+            return Err(not_of_log(format!(
+                "a bar at {} s names particle {:?}, but the log has {n} particles",
+                f.time, b.bar.birth_edge
+            )));
+        }
+        out.insert(t, bars);
+    }
+    Ok(out)
 }

@@ -99,6 +99,12 @@ impl Check<'_> {
                 self.color(&what, &Some(*c))?;
             }
         }
+        for (k, t) in e.texts.iter().enumerate() {
+            let what = || format!("{}.texts[{k}]", e.id);
+            self.pose(&what, &t.pose)?;
+            self.value(&|| format!("{}.font_size", what()), t.font_size)?;
+            self.color(&what, &t.color)?;
+        }
         Ok(())
     }
 }

@@ -1,14 +1,16 @@
 //! The viewer layout of a log (Foxglove / Lichtblick layout JSON): a
 //! top-down orthographic 3D panel on the viewer topics with its camera fitted
-//! to the log's own scene, and Plot panels of `/dem/stats`.
+//! to the material, its frame axes hidden, and Plot panels of `/dem/stats`
+//! and the tagged monitor, their legends above the plots.
 //!
-//! The camera holds the [`SceneExtent`] of the log: every wall from its
-//! leftmost to its rightmost point and from its lowest point up to the top
-//! of what is in the box (the particles of the first frame and the plate over
-//! its whole path). Walls rising above the contents are cut there: the paper's
-//! side walls are 400 mm tall around a 92 mm slope. The view is centred on
-//! the extent and adds [`MARGIN`] of it on each side along the axis that
-//! fills the panel.
+//! The camera holds the [`SceneExtent`] of the material: every particle (its
+//! disc) and the plate, over the frames the view shows. `export-viz` knows
+//! them: the frames of its window. A recording writes its layout at its first
+//! frame, when only that frame is known: its particles, and the plate over
+//! its whole planned path. The walls are left out: the paper's box runs
+//! 370 mm along a 205 mm slope and its floor run-out held most of the view.
+//! The view is centred on the extent and adds [`MARGIN`] of it on each side
+//! along the axis that fills the panel.
 //!
 //! An orthographic Foxglove camera shows `distance` m vertically and
 //! `distance` × the panel's width / height horizontally, centred on
@@ -16,6 +18,8 @@
 //! height; a wider panel shows more on the sides, a narrower one cuts them.
 //! `tools/viewer-contract/contract.mjs` checks a layout against a log.
 
+use super::topic::VizTopic;
+use crate::kinematics::pipeline::default_monitor;
 use crate::record::pb;
 use serde_json::{json, Value};
 use std::path::Path;
@@ -50,11 +54,12 @@ pub struct SceneExtent {
     pub y_max: f64,
 }
 
-/// A box that grows by points, ignoring non-finite ones.
-#[derive(Debug, Clone, Copy)]
-struct Bounds(Option<SceneExtent>);
+/// The box of the material seen so far: particles and plate, grown frame by
+/// frame, ignoring non-finite numbers.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Material(Option<SceneExtent>);
 
-impl Bounds {
+impl Material {
     fn add(&mut self, x: f64, y: f64) {
         if !(x.is_finite() && y.is_finite()) {
             return;
@@ -79,6 +84,30 @@ impl Bounds {
         self.add(x0, y0);
         self.add(x1, y1);
     }
+
+    /// Adds every particle of `p` as its disc (radii from the scene).
+    pub fn add_particles(&mut self, p: &pb::ParticleFrame, radius: &[f64]) {
+        for (k, (&x, &y)) in p.x.iter().zip(&p.y).enumerate() {
+            let r = radius.get(k).copied().unwrap_or(0.0);
+            let (x, y) = (x as f64, y as f64);
+            self.add_box(x - r, x + r, y - r, y + r);
+        }
+    }
+
+    /// Adds the plate `g` with its bottom face centred at `(x, y)`.
+    pub fn add_plate(&mut self, g: &pb::Plate, x: f64, y: f64) {
+        self.add_box(x - 0.5 * g.width, x + 0.5 * g.width, y, y + g.height);
+    }
+
+    /// The box, or a 0.1 m square at the origin when nothing was added.
+    pub fn extent(&self) -> SceneExtent {
+        self.0.unwrap_or(SceneExtent {
+            x_min: -0.05,
+            x_max: 0.05,
+            y_min: -0.05,
+            y_max: 0.05,
+        })
+    }
 }
 
 /// The plate's bottom-centre at time `t`: it moves at the scene's velocity
@@ -91,20 +120,17 @@ fn plate_at(plate: &pb::Plate, at: (f64, f64), t_at: f64, t: f64) -> (f64, f64) 
 }
 
 impl SceneExtent {
-    /// The extent of a log from its scene and its first frame (`particles`,
-    /// and `plate` for where the plate is then; without it, the scene's
-    /// initial plate position at its start time).
-    pub fn of(
+    /// What a recording knows at its first frame: the particles of that
+    /// frame, and the plate from where `plate` (the first frame's plate;
+    /// without it, the scene's initial position at its start time) puts it
+    /// over its path to the run's end.
+    pub fn at_start(
         scene: &pb::Scene,
         particles: &pb::ParticleFrame,
         plate: Option<&pb::PlateFrame>,
     ) -> SceneExtent {
-        let mut contents = Bounds(None);
-        for (k, (&x, &y)) in particles.x.iter().zip(&particles.y).enumerate() {
-            let r = scene.radius.get(k).copied().unwrap_or(0.0);
-            let (x, y) = (x as f64, y as f64);
-            contents.add_box(x - r, x + r, y - r, y + r);
-        }
+        let mut m = Material::default();
+        m.add_particles(particles, &scene.radius);
         if let Some(g) = &scene.plate {
             let (at, t_at) = match plate {
                 Some(f) => ((f.x_center, f.y_bottom), f.time),
@@ -113,22 +139,10 @@ impl SceneExtent {
             // A straight path: its two ends bound every position between.
             for t in [t_at, scene.duration.max(t_at)] {
                 let (x, y) = plate_at(g, at, t_at, t);
-                contents.add_box(x - 0.5 * g.width, x + 0.5 * g.width, y, y + g.height);
+                m.add_plate(g, x, y);
             }
         }
-        let mut all = contents;
-        let top = contents.0.map(|c| c.y_max);
-        for w in &scene.walls {
-            for (x, y) in [(w.x0, w.y0), (w.x1, w.y1)] {
-                all.add(x, top.map_or(y, |t| y.min(t)));
-            }
-        }
-        all.0.unwrap_or(SceneExtent {
-            x_min: -0.05,
-            x_max: 0.05,
-            y_min: -0.05,
-            y_max: 0.05,
-        })
+        m.extent()
     }
 }
 
@@ -172,13 +186,14 @@ impl Camera {
     }
 }
 
-/// A Plot panel of `/dem/stats` paths: (field path, label).
+/// A Plot panel of message paths (`/topic.field`, label), its legend above
+/// the plot (a floating legend covers the curves).
 fn plot(title: &str, paths: &[(String, String)], show_line: bool) -> Value {
     let paths: Vec<Value> = paths
         .iter()
         .map(|(path, label)| {
             json!({
-                "value": format!("/dem/stats.{path}"),
+                "value": path,
                 "enabled": true,
                 "timestampMethod": "receiveTime",
                 "label": label,
@@ -192,7 +207,7 @@ fn plot(title: &str, paths: &[(String, String)], show_line: bool) -> Value {
         "showXAxisLabels": true,
         "showYAxisLabels": true,
         "showLegend": true,
-        "legendDisplay": "floating",
+        "legendDisplay": "top",
         "showPlotValuesInLegend": true,
         "isSynced": true,
         "xAxisVal": "timestamp",
@@ -213,23 +228,38 @@ fn column(ids: &[&str]) -> Value {
     }
 }
 
-/// The layout of a log of `scene` whose first frame is `particles` (and
-/// `plate`): the 3D panel fitted to its [`SceneExtent`], and Plots of the
-/// kinetic energy, the intact bonds and each monitor's mean y-velocity
-/// (points, so that a frame with an empty disc is a gap) and count.
-pub fn layout(
-    scene: &pb::Scene,
-    particles: &pb::ParticleFrame,
-    plate: Option<&pb::PlateFrame>,
-) -> Value {
-    let cam = Camera::fit(&SceneExtent::of(scene, particles, plate));
-    let mut topics = serde_json::Map::new();
-    for t in ["/viz/particles", "/viz/force_chains", "/viz/broken_bonds"] {
-        topics.insert(t.into(), json!({ "visible": true }));
+/// The 3D panel's topics for a log of `scene`: the drawing, the monitor and
+/// the slip reading where the scene has a monitor and a plate, and the H1
+/// bars when `h1` (an export with an analysis).
+pub fn scene_topics(scene: &pb::Scene, h1: bool) -> Vec<&'static str> {
+    let mut t = vec!["/viz/particles", "/viz/force_chains", "/viz/broken_bonds"];
+    if !scene.monitors.is_empty() {
+        t.push("/viz/monitor");
     }
     if scene.plate.is_some() {
-        topics.insert("/viz/plate".into(), json!({ "visible": true }));
+        t.push("/viz/slip");
     }
+    if h1 {
+        t.push("/viz/h1");
+    }
+    if scene.plate.is_some() {
+        t.push("/viz/plate");
+    }
+    t
+}
+
+/// The layout of a log of `scene`: the 3D panel fitted to `extent` (the
+/// material, [`SceneExtent`]) with its frame axes hidden and `/viz/h1` when
+/// `h1`, and Plots of the kinetic energy, the intact bonds, and the
+/// monitor: the tagged grains' mean y-velocity beside the fixed disc's
+/// (points, so that an empty disc is a gap), and how many grains each holds.
+pub fn layout(scene: &pb::Scene, extent: &SceneExtent, h1: bool) -> Value {
+    let cam = Camera::fit(extent);
+    let mut topics = serde_json::Map::new();
+    for t in scene_topics(scene, h1) {
+        topics.insert(t.into(), json!({ "visible": true }));
+    }
+    let hidden = json!({ "visible": false });
     let mut panels = serde_json::Map::new();
     panels.insert(
         "3D!slope".into(),
@@ -250,13 +280,19 @@ pub fn layout(
             "followMode": "follow-pose",
             "scene": {
                 "backgroundColor": "#202020",
-                "transforms": { "showLabel": false, "axisScale": 0.3 },
+                "transforms": { "showLabel": false },
+            },
+            // no frame axes: at the world origin they covered the toe
+            "transforms": {
+                format!("frame:{}", super::FRAME_ID): hidden,
+                format!("frame:{}", super::topic::CHILD_FRAME_ID): hidden,
             },
             "topics": topics,
             "layers": {},
         }),
     );
-    let one = |path: &str, label: &str| [(path.to_string(), label.to_string())];
+    let stats = |path: &str| format!("/dem/stats.{path}");
+    let one = |path: &str, label: &str| [(stats(path), label.to_string())];
     panels.insert(
         "Plot!energy".into(),
         plot(
@@ -273,45 +309,50 @@ pub fn layout(
         );
         plots.push("Plot!bonds");
     }
-    if !scene.monitors.is_empty() {
-        let names: Vec<&str> = scene.monitors.iter().map(|m| m.name.as_str()).collect();
+    if let Some(m) = default_monitor(&scene.monitors) {
+        let k = scene
+            .monitors
+            .iter()
+            .position(|x| x.name == m.name)
+            .unwrap_or(0);
         // Logs of schema v1-v2 hold the monitors in parallel arrays, 0 for an empty disc.
         let legacy = (1..=2).contains(&scene.schema_version);
-        let each = |field: &str, unit: &str| -> Vec<(String, String)> {
-            names
-                .iter()
-                .enumerate()
-                .map(|(k, n)| {
-                    let path = if legacy {
-                        format!("monitor_{field}[{k}]")
-                    } else {
-                        format!("monitors[{k}].{field}")
-                    };
-                    (path, format!("{n} {field}{unit}"))
-                })
-                .collect()
+        let disc = |field: &str| {
+            stats(&if legacy {
+                format!("monitor_{field}[{k}]")
+            } else {
+                format!("monitors[{k}].{field}")
+            })
         };
         let empty = if legacy {
-            "0 where the disc is empty (older log)"
+            "0 where it is empty (older log)"
         } else {
-            "a gap where the disc is empty"
+            "a gap where it is empty"
         };
+        let tagged = |field: &str| format!("{}.{field}", VizTopic::MonitorTagged.name());
+        let n = &m.name;
         panels.insert(
             "Plot!monitor".into(),
             plot(
-                &format!(
-                    "Monitoring point {}: mean y-velocity (m/s), {empty}",
-                    names.join(", ")
-                ),
-                &each("vy", " (m/s)"),
+                &format!("{n}: mean y-velocity (m/s) of the tagged grains and of the fixed disc ({empty})"),
+                &[
+                    (tagged("vy_m_s"), format!("{n} tagged grains vy (m/s)")),
+                    (disc("vy"), format!("{n} fixed disc vy (m/s)")),
+                ],
                 false,
             ),
         );
         panels.insert(
             "Plot!monitor_count".into(),
             plot(
-                &format!("Monitoring point {}: grains in the disc", names.join(", ")),
-                &each("count", ""),
+                &format!("{n}: grains of the tagged set in the slope, and in the fixed disc"),
+                &[
+                    (
+                        tagged("in_slope"),
+                        format!("{n} tagged grains in the slope"),
+                    ),
+                    (disc("count"), format!("{n} fixed disc grains")),
+                ],
                 true,
             ),
         );
@@ -332,12 +373,8 @@ pub fn layout(
 }
 
 /// The layout as written to a file: pretty JSON and a final newline.
-pub fn layout_text(
-    scene: &pb::Scene,
-    particles: &pb::ParticleFrame,
-    plate: Option<&pb::PlateFrame>,
-) -> String {
-    let mut s = serde_json::to_string_pretty(&layout(scene, particles, plate))
+pub fn layout_text(scene: &pb::Scene, extent: &SceneExtent, h1: bool) -> String {
+    let mut s = serde_json::to_string_pretty(&layout(scene, extent, h1))
         .unwrap_or_else(|_| String::from("{}"));
     s.push('\n');
     s
@@ -415,11 +452,12 @@ mod tests {
     }
 
     #[test]
-    fn the_extent_is_the_walls_cut_at_the_top_of_the_contents() {
+    fn the_extent_is_the_material_not_the_walls() {
         let (s, p) = scene();
-        let e = SceneExtent::of(&s, &p, None);
-        // The plate starts with its top at 0.06 and moves 0.02 down until t_stop.
-        assert_eq!((e.x_min, e.x_max, e.y_min), (-0.1, 0.2, 0.0));
+        let e = SceneExtent::at_start(&s, &p, None);
+        // The grains' discs; the plate starts with its top at 0.06 and moves
+        // 0.02 down until t_stop; the 0.4 m walls are left out.
+        assert_eq!((e.x_min, e.x_max, e.y_min), (-0.015625, 0.140625, 0.015625));
         assert!((e.y_max - 0.06).abs() < 1e-15, "{e:?}");
         // Where the first plate frame says the plate is wins over the scene's start.
         let f = pb::PlateFrame {
@@ -427,19 +465,28 @@ mod tests {
             time: 0.5,
             ..Default::default()
         };
-        let e = SceneExtent::of(&s, &p, Some(&f));
+        let e = SceneExtent::at_start(&s, &p, Some(&f));
         assert!((e.y_max - 0.11).abs() < 1e-15, "held since t_stop: {e:?}");
         // A plate moving up: its path's end counts.
         let mut up = s.clone();
         up.plate.as_mut().unwrap().velocity_y = 0.5;
-        let e = SceneExtent::of(&up, &p, None);
+        let e = SceneExtent::at_start(&up, &p, None);
         assert!((e.y_max - 0.16).abs() < 1e-12, "{e:?}");
+        // Over frames: every frame's grains count.
+        let mut m = Material::default();
+        m.add_particles(&p, &s.radius);
+        let moved = pb::ParticleFrame {
+            x: vec![0.25, 0.125],
+            ..p.clone()
+        };
+        m.add_particles(&moved, &s.radius);
+        assert_eq!(m.extent().x_max, 0.265625);
     }
 
     #[test]
     fn the_camera_holds_the_extent_with_the_margin_on_the_filling_axis() {
         let (s, p) = scene();
-        let e = SceneExtent::of(&s, &p, None);
+        let e = SceneExtent::at_start(&s, &p, None);
         let c = Camera::fit(&e);
         let half_w = 0.5 * c.distance * PANEL_ASPECT;
         let (left, right) = (e.x_min - (c.x - half_w), c.x + half_w - e.x_max);
@@ -476,30 +523,40 @@ mod tests {
     #[test]
     fn panels_follow_the_scene() {
         let (mut s, p) = scene();
-        let l = layout(&s, &p, None);
-        assert!(l["configById"]["3D!slope"]["topics"]["/viz/plate"].is_object());
+        let e = SceneExtent::at_start(&s, &p, None);
+        let l = layout(&s, &e, false);
+        let d3 = &l["configById"]["3D!slope"];
+        assert!(d3["topics"]["/viz/plate"].is_object() && d3["topics"]["/viz/slip"].is_object());
+        assert!(
+            d3["topics"].get("/viz/h1").is_none()
+                && layout(&s, &e, true)["configById"]["3D!slope"]["topics"]["/viz/h1"].is_object()
+        );
+        assert_eq!(d3["transforms"]["frame:world"]["visible"], false, "no axes");
         assert!(
             l["configById"].get("Plot!monitor").is_none(),
             "no monitor, no plot"
         );
+        assert_eq!(l["configById"]["Plot!energy"]["legendDisplay"], "top");
         assert_eq!(l["layout"]["second"], "Plot!energy");
         s.monitors = vec![pb::MonitorPoint {
             name: "E".into(),
             ..Default::default()
         }];
         s.plate = None;
-        let l = layout(&s, &p, None);
-        let m = &l["configById"]["Plot!monitor"]["paths"][0];
-        assert_eq!(m["value"], "/dem/stats.monitors[0].vy");
-        assert_eq!(m["showLine"], false, "points: an empty disc is a gap");
-        assert!(l["configById"]["3D!slope"]["topics"]
-            .get("/viz/plate")
-            .is_none());
+        let l = layout(&s, &e, false);
+        let m = &l["configById"]["Plot!monitor"]["paths"];
+        assert_eq!(m[0]["value"], "/viz/monitor_tagged.vy_m_s");
+        assert_eq!(m[0]["label"], "E tagged grains vy (m/s)");
+        assert_eq!(m[1]["value"], "/dem/stats.monitors[0].vy");
+        assert_eq!(m[1]["showLine"], false, "points: an empty disc is a gap");
+        let topics = &l["configById"]["3D!slope"]["topics"];
+        assert!(topics.get("/viz/plate").is_none() && topics["/viz/monitor"].is_object());
         s.schema_version = 2;
-        let l = layout(&s, &p, None);
-        let m = &l["configById"]["Plot!monitor_count"]["paths"][0];
+        let l = layout(&s, &e, false);
+        let m = &l["configById"]["Plot!monitor_count"]["paths"];
+        assert_eq!(m[0]["value"], "/viz/monitor_tagged.in_slope");
         assert_eq!(
-            m["value"], "/dem/stats.monitor_count[0]",
+            m[1]["value"], "/dem/stats.monitor_count[0]",
             "older logs: their arrays"
         );
         assert_eq!(l["layout"]["second"]["second"]["first"], "Plot!monitor");

@@ -52,7 +52,7 @@ mod server {
                 let s = t.schema();
                 let ch = context
                     .channel_builder(t.name())
-                    .message_encoding(s.encoding.clone())
+                    .message_encoding(t.message_encoding())
                     .schema(s)
                     .build_raw()
                     .map_err(|e| format!("live channel {}: {e}", t.name()))?;

@@ -50,6 +50,49 @@ pub fn quantized_viridis(value: f64, max: f64, levels: u32) -> Color {
     rgb(crate::plot::viridis(q))
 }
 
+/// The heights (z, m) of what is drawn, bottom to top, in units of the
+/// largest particle radius `r`: a top-down view stacks them in this order,
+/// and the plate, last, lies above every marker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heights {
+    r: f64,
+}
+
+impl Heights {
+    /// The stack for particles of largest radius `r_max`, m.
+    pub fn new(r_max: f64) -> Heights {
+        Heights { r: r_max }
+    }
+    /// The force chains (the spheres reach `r`).
+    pub fn chains(&self) -> f64 {
+        1.2 * self.r
+    }
+    /// The centres of the broken-bond markers (1.2 `r` across: their tops at 2 `r`).
+    pub fn broken_bonds(&self) -> f64 {
+        1.4 * self.r
+    }
+    /// The monitor's rings.
+    pub fn monitor(&self) -> f64 {
+        2.2 * self.r
+    }
+    /// The located H1 bars.
+    pub fn h1(&self) -> f64 {
+        2.4 * self.r
+    }
+    /// The slip surface, its chord and exit (markers up to 2.8 `r`).
+    pub fn slip(&self) -> f64 {
+        2.6 * self.r
+    }
+    /// Text labels.
+    pub fn labels(&self) -> f64 {
+        2.9 * self.r
+    }
+    /// The plate's bottom face: above everything else.
+    pub fn plate_bottom(&self) -> f64 {
+        3.2 * self.r
+    }
+}
+
 /// The scene entity of `topic` at `log_time`: frame `world`, the topic's
 /// stable id, no lifetime (it lasts until the next frame replaces it).
 pub fn entity(topic: VizTopic, ts: Timestamp) -> SceneEntity {

@@ -3,6 +3,7 @@
 //! and writes the run's viewer layout once its first frame is known.
 
 use super::builder::{VizBuilder, VizMessage, VizOptions};
+use super::layout::SceneExtent;
 use super::live::LiveView;
 use crate::record::{pb, McapSink, RecordError, RunStatus, Sink, Topic};
 use crate::replay::Frame;
@@ -43,6 +44,9 @@ pub struct VizSink<S> {
     every: u64,
     live: Option<LiveView>,
     builder: Option<VizBuilder>,
+    scene: Option<pb::Scene>,
+    /// The first frame, until the readings topics have read it.
+    first: Option<Frame>,
     pending: Option<Frame>,
     frames: u64,
     viz_frames: u64,
@@ -68,6 +72,8 @@ impl<S: Sink + VizOut> VizSink<S> {
             every,
             live,
             builder: None,
+            scene: None,
+            first: None,
             pending: None,
             frames: 0,
             viz_frames: 0,
@@ -116,6 +122,19 @@ impl<S: Sink + VizOut> VizSink<S> {
     }
 }
 
+/// A frame of `f`'s particles, the rest to be filled in as it arrives.
+fn particles_only(f: &pb::ParticleFrame) -> Frame {
+    Frame {
+        step: f.step,
+        time: f.time,
+        particles: f.clone(),
+        contacts: None,
+        bonds: None,
+        plate: None,
+        stats: None,
+    }
+}
+
 impl<S: Sink + VizOut> Sink for VizSink<S> {
     fn wants(&self, topic: Topic) -> bool {
         self.inner.wants(topic)
@@ -130,6 +149,7 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
         self.inner.scene(s)?;
         if self.active() {
             self.builder = Some(VizBuilder::new(s, self.opts));
+            self.scene = Some(s.clone());
         }
         if let Some(l) = self.layout.as_mut() {
             l.scene = Some(s.clone());
@@ -142,17 +162,12 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
         if let Some(l) = self.first_frame_layout() {
             l.particles = Some(f.clone());
         }
+        if self.builder.is_some() && self.frames == 0 {
+            self.first = Some(particles_only(f));
+        }
         if self.builder.is_some() && (self.file_due() || self.live_due()) {
             crate::record::finite::particles(f)?;
-            self.pending = Some(Frame {
-                step: f.step,
-                time: f.time,
-                particles: f.clone(),
-                contacts: None,
-                bonds: None,
-                plate: None,
-                stats: None,
-            });
+            self.pending = Some(particles_only(f));
         }
         Ok(())
     }
@@ -171,6 +186,9 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
         self.inner.plate(f)?;
         if let Some(l) = self.first_frame_layout() {
             l.plate = Some(*f);
+        }
+        if let Some(p) = self.first.as_mut().filter(|p| p.step == f.step) {
+            p.plate = Some(*f);
         }
         if let Some(p) = self.pending.as_mut().filter(|p| p.step == f.step) {
             crate::record::finite::plate(f)?;
@@ -203,7 +221,8 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
         self.inner.end_frame()?;
         if let Some(l) = self.first_frame_layout() {
             if let (Some(scene), Some(particles)) = (&l.scene, &l.particles) {
-                let text = super::layout::layout_text(scene, particles, l.plate.as_ref());
+                let extent = SceneExtent::at_start(scene, particles, l.plate.as_ref());
+                let text = super::layout::layout_text(scene, &extent, false);
                 std::fs::write(&l.path, text).map_err(|source| RecordError::Layout {
                     path: l.path.clone(),
                     source,
@@ -211,12 +230,17 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
             }
             self.layout = None;
         }
+        if let (Some(first), Some(scene), Some(b)) =
+            (self.first.take(), &self.scene, self.builder.as_mut())
+        {
+            b.start(scene, &first);
+        }
         let (file, live) = (self.file_due(), self.live_due());
         self.frames += 1;
         let (Some(frame), Some(b)) = (self.pending.take(), self.builder.as_ref()) else {
             return Ok(());
         };
-        let msgs = b.build(&frame)?;
+        let msgs = b.build(&frame, None)?;
         if file {
             for m in &msgs {
                 self.inner.write_viz(m)?;

@@ -3,8 +3,9 @@
 // viewers (Foxglove, Lichtblick) are built on: @mcap/core for the file and
 // protobufjs for the messages, decoded only from the schemas in the file.
 //
-// Usage: node contract.mjs [--self-test] [--layout LAYOUT.json] FILE.mcap [FILE.mcap ...]
-//        (a --layout applies to the files after it; --self-test: each rule must catch a broken copy)
+// Usage: node contract.mjs [--self-test] [--layout LAYOUT.json] [--kinematics DIR] [--analysis DIR] FILE.mcap [FILE.mcap ...]
+//        (a --layout, --kinematics or --analysis applies to the files after it; --self-test: each
+//        rule must catch a broken copy)
 //
 // Rules checked on every file:
 //  - the viewer topics exist with schema foxglove.SceneUpdate (/viz/*) or
@@ -17,28 +18,42 @@
 //    particle of /dem/scene;
 //  - log times increase: strictly per viewer topic, and never decrease in file order;
 //  - /dem/stats has no fake zero: a monitor whose disc is empty has no mean (schema v3
-//    omits it; a v1-v2 log's 0 beside a count of 0 is reported);
+//    omits it; a v1-v2 log's 0 beside a count of 0 is reported); nor /viz/monitor_tagged
+//    (JSON): a mean exactly where tagged grains are in the slope;
+//  - with --kinematics (a `slope-topo kinematics` output of the same log) and --analysis
+//    (an `analyze` output of it): the readings topics say what those outputs say
+//    (readings.mjs: /viz/slip = the trace, /viz/monitor_tagged = monitor_<name>.csv,
+//    /viz/h1 = the located bars, made of edges of the analysed network);
 //  - with --layout: the 3D panel's topics exist; every Plot path resolves to a finite
 //    number in every message of its topic, or to nothing where its field is optional
 //    (a gap in the plot); and the camera (top-down, orthographic, in frame `world`) holds
-//    the scene in a panel PANEL_ASPECT wide per unit of height, with at most MAX_MARGIN
-//    of it on each side along the axis it fills. The scene is every wall of /dem/scene,
-//    cut at the top of what is drawn (every sphere of /viz/particles and cube of
-//    /viz/plate in the file), plus that drawing (src/viz/layout.rs fits it).
+//    the material in a panel PANEL_ASPECT wide per unit of height, with at most MAX_MARGIN
+//    of it on each side along the axis it fills. The material is what is drawn: every
+//    sphere of /viz/particles and cube of /viz/plate in the file (src/viz/layout.rs fits
+//    it; the walls are left out). The 3D panel hides the frame axes of every /tf frame,
+//    no Plot legend floats over its curves, and nothing its topics draw lies above the
+//    plate.
 // Prints one line per file and rule, and a closing "N passed, N failed" line; exit 1 on a failure.
 import { open, readFile } from "node:fs/promises";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { loadDecompressHandlers } from "@mcap/support";
 import protobuf from "protobufjs";
 import descriptor from "protobufjs/ext/descriptor/index.js";
+import { abovePlateProblems, h1Problems, monitorProblems as taggedProblems, readAnalysis, readKinematics, slipProblems } from "./readings.mjs";
 
 const VIZ_SCHEMAS = {
   "/viz/particles": "foxglove.SceneUpdate",
   "/viz/force_chains": "foxglove.SceneUpdate",
   "/viz/broken_bonds": "foxglove.SceneUpdate",
+  "/viz/monitor": "foxglove.SceneUpdate",
+  "/viz/monitor_tagged": "slope.TaggedMonitor",
+  "/viz/slip": "foxglove.SceneUpdate",
+  "/viz/h1": "foxglove.SceneUpdate",
   "/viz/plate": "foxglove.SceneUpdate",
   "/tf": "foxglove.FrameTransforms",
 };
+// Topics whose messages are JSON with a JSON Schema (the rest are protobuf).
+const JSON_TOPICS = new Set(["/viz/monitor_tagged"]);
 const REQUIRED = ["/viz/particles", "/viz/force_chains", "/viz/broken_bonds", "/tf"];
 const FRAME_ID = "world";
 const LINE_LIST = 2;
@@ -66,6 +81,12 @@ export function messageProblems(topic, logTime, msg, ids) {
     else if (v && typeof v === "object" && !(v instanceof Uint8Array)) for (const [k, x] of Object.entries(v)) finite(x, `${path}.${k}`);
   };
   finite(msg, "msg");
+  if (JSON_TOPICS.has(topic)) {
+    // the tagged mean: present exactly when a tagged grain is in the slope
+    const has = msg.vy_m_s !== undefined;
+    if (has !== msg.in_slope > 0) out.push(`${where}: mean ${msg.vy_m_s} with ${msg.in_slope} tagged grains in the slope`);
+    return out;
+  }
   if (topic === "/tf") {
     if (!msg.transforms.length) out.push(`${where}: no transform`);
     for (const t of msg.transforms) {
@@ -93,6 +114,12 @@ export function messageProblems(topic, logTime, msg, ids) {
 // protobufjs type `type`: { value, optional } (optional: the last field is proto3
 // `optional`, absent when unset), or { error } when the path names no field of the type.
 function resolve(type, obj, fieldPath) {
+  if (type?.jsonSchema) {
+    // a JSON message: the field must be a property of its schema; absent when not required
+    const props = type.jsonSchema.properties ?? {};
+    if (!(fieldPath in props)) return { error: `no property \`${fieldPath}\` in ${type.jsonSchema.title}` };
+    return { value: obj?.[fieldPath], optional: !(type.jsonSchema.required ?? []).includes(fieldPath) };
+  }
   let v = obj;
   let t = type;
   let optional = false;
@@ -109,9 +136,9 @@ function resolve(type, obj, fieldPath) {
   return { value: v, optional };
 }
 
-// The scene the layout's camera must hold: the walls of /dem/scene, cut at the top of
-// what is drawn, and the drawing (spheres of /viz/particles, cubes of /viz/plate).
-export function sceneExtent(scene, messages) {
+// The material the layout's camera must hold: what is drawn (spheres of
+// /viz/particles, cubes of /viz/plate).
+export function sceneExtent(messages) {
   const drawn = { x0: Infinity, x1: -Infinity, y0: Infinity, y1: -Infinity };
   const add = (b, x, y) => {
     b.x0 = Math.min(b.x0, x);
@@ -128,10 +155,37 @@ export function sceneExtent(scene, messages) {
         add(drawn, x + p.size.x / 2, y + p.size.y / 2);
       }
   }
-  const all = { ...drawn };
-  const top = Number.isFinite(drawn.y1) ? drawn.y1 : Infinity;
-  for (const w of scene?.walls ?? []) for (const [x, y] of [[w.x0, w.y0], [w.x1, w.y1]]) add(all, x, Math.min(y, top));
-  return Number.isFinite(all.x0) ? all : null;
+  return Number.isFinite(drawn.x0) ? drawn : null;
+}
+
+// The box of the walls of /dem/scene, cut at the top of `e` (what a camera fitted to
+// the container holds; the self-test shows the rule refuses it).
+export function wallExtent(scene, e) {
+  const all = { ...e };
+  for (const w of scene?.walls ?? [])
+    for (const [x, y] of [[w.x0, w.y0], [w.x1, w.y1]]) {
+      const yc = Math.min(y, e.y1);
+      all.x0 = Math.min(all.x0, x);
+      all.x1 = Math.max(all.x1, x);
+      all.y0 = Math.min(all.y0, yc);
+      all.y1 = Math.max(all.y1, yc);
+    }
+  return all;
+}
+
+// Every problem of the layout's drawing rules: the frame axes of every /tf frame
+// hidden, no floating Plot legend.
+export function drawingProblems(layout, frameIds) {
+  const out = [];
+  for (const [id, cfg] of Object.entries(layout.configById ?? {})) {
+    if (id.startsWith("3D!")) {
+      for (const f of frameIds)
+        if (cfg.transforms?.[`frame:${f}`]?.visible !== false) out.push(`${id}: the axes of frame \`${f}\` are shown (transforms["frame:${f}"].visible is not false)`);
+    }
+    if (id.startsWith("Plot!") && cfg.showLegend !== false && (cfg.legendDisplay ?? "floating") === "floating")
+      out.push(`${id}: its legend floats over the curves (legendDisplay "floating")`);
+  }
+  return out;
 }
 
 // Every problem of the 3D panel's camera for a scene of extent `e` (sceneExtent).
@@ -202,13 +256,19 @@ async function readAll(file) {
   const decompressHandlers = await loadDecompressHandlers();
   const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
   const types = new Map();
-  for (const [id, s] of reader.schemasById) if (s.encoding === "protobuf") types.set(id, typeOf(s));
+  for (const [id, s] of reader.schemasById) {
+    if (s.encoding === "protobuf") types.set(id, typeOf(s));
+    if (s.encoding === "jsonschema") types.set(id, { jsonSchema: JSON.parse(new TextDecoder().decode(s.data)) });
+  }
   const messages = [];
   for await (const m of reader.readMessages({ validateCrcs: true })) {
     const ch = reader.channelsById.get(m.channelId);
     const t = types.get(ch.schemaId);
-    messages.push({ topic: ch.topic, logTime: m.logTime, type: t, obj: t ? t.toObject(t.decode(m.data), TO_OBJECT) : null });
+    const obj = !t ? null : t.jsonSchema ? JSON.parse(new TextDecoder().decode(m.data)) : t.toObject(t.decode(m.data), TO_OBJECT);
+    messages.push({ topic: ch.topic, logTime: m.logTime, type: t, obj });
   }
+  const meta = {};
+  for await (const r of reader.readMetadata({ name: "slope.viz" })) Object.assign(meta, Object.fromEntries(r.metadata));
   await fh.close();
   // File order, through the streaming reader (what a viewer's linear fallback sees).
   const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
@@ -219,24 +279,32 @@ async function readAll(file) {
     if (r.type === "Channel") channels.set(r.id, r.topic);
     if (r.type === "Message") fileOrder.push({ topic: channels.get(r.channelId), logTime: r.logTime });
   }
-  return { reader, messages, fileOrder };
+  return { reader, messages, fileOrder, meta };
 }
 
-async function checkFile(file, layout, record) {
-  const { reader, messages, fileOrder } = await readAll(file);
+async function checkFile(file, opts, record) {
+  const { layout, kinematics, analysis } = opts;
+  const { reader, messages, fileOrder, meta } = await readAll(file);
   const byTopic = new Map();
   for (const ch of reader.channelsById.values()) byTopic.set(ch.topic, ch);
   // schemas and encodings
   const schemaProblems = [];
-  const required = [...REQUIRED, ...(byTopic.has("/dem/plate") ? ["/viz/plate"] : [])];
+  const scene0 = messages.find((m) => m.topic === "/dem/scene")?.obj;
+  const required = [
+    ...REQUIRED,
+    ...(byTopic.has("/dem/plate") ? ["/viz/plate", "/viz/slip"] : []),
+    ...(scene0?.monitors?.length ? ["/viz/monitor", "/viz/monitor_tagged"] : []),
+    ...(analysis ? ["/viz/h1"] : []),
+  ];
   for (const t of required) if (!byTopic.has(t)) schemaProblems.push(`missing topic ${t}`);
   for (const [topic, want] of Object.entries(VIZ_SCHEMAS)) {
     const ch = byTopic.get(topic);
     if (!ch) continue;
     const s = reader.schemasById.get(ch.schemaId);
     if (s?.name !== want) schemaProblems.push(`${topic}: schema \`${s?.name}\`, expected \`${want}\``);
-    if (s?.encoding !== "protobuf" || ch.messageEncoding !== "protobuf")
-      schemaProblems.push(`${topic}: encodings ${s?.encoding}/${ch.messageEncoding}, expected protobuf/protobuf`);
+    const [se, me] = JSON_TOPICS.has(topic) ? ["jsonschema", "json"] : ["protobuf", "protobuf"];
+    if (s?.encoding !== se || ch.messageEncoding !== me)
+      schemaProblems.push(`${topic}: encodings ${s?.encoding}/${ch.messageEncoding}, expected ${se}/${me}`);
   }
   record(file, "schema names and encodings", schemaProblems);
   // per-message rules
@@ -248,7 +316,7 @@ async function checkFile(file, layout, record) {
     if (!(m.topic in VIZ_SCHEMAS)) continue;
     vizCount++;
     msgProblems.push(...messageProblems(m.topic, m.logTime, m.obj, ids));
-    if (m.topic !== "/tf" && !ids.has(m.topic)) ids.set(m.topic, new Set(m.obj.entities.map((e) => e.id)));
+    if (m.topic !== "/tf" && !JSON_TOPICS.has(m.topic) && !ids.has(m.topic)) ids.set(m.topic, new Set(m.obj.entities.map((e) => e.id)));
     if (m.topic === "/viz/particles" && scene) {
       const n = m.obj.entities.reduce((a, e) => a + e.spheres.length, 0);
       if (n !== scene.radius.length) msgProblems.push(`/viz/particles @ ${m.logTime}: ${n} spheres for ${scene.radius.length} particles`);
@@ -272,8 +340,25 @@ async function checkFile(file, layout, record) {
   record(file, "increasing log times", timeProblems.slice(0, 20));
   const stats = messages.filter((m) => m.topic === "/dem/stats");
   record(file, `no monitor mean for an empty disc (${stats.length} /dem/stats messages)`, stats.flatMap((m) => monitorProblems(m.logTime, m.obj)));
+  // readings
+  let k = null;
+  let a = null;
+  if (kinematics) {
+    k = await readKinematics(kinematics);
+    const sp = slipProblems(messages, k);
+    record(file, `/viz/slip = the kinematics trace of the same frame (${sp.compared} frames with a trace, ${kinematics})`, sp.problems);
+    if (k.name) {
+      const mp = taggedProblems(messages, k);
+      record(file, `/viz/monitor_tagged = monitor_${k.name}.csv's tagged mean (${mp.compared} frames)`, mp.problems);
+    }
+  }
+  if (analysis) {
+    a = await readAnalysis(analysis);
+    const hp = h1Problems(messages, a, meta);
+    record(file, `/viz/h1 = the located bars of ${analysis}, made of edges of the analysed network (${hp.compared} frames, ${hp.edges} edges)`, hp.problems);
+  }
   // layout
-  const extent = sceneExtent(scene, messages);
+  const extent = sceneExtent(messages);
   if (layout) {
     const lp = [];
     for (const t of sceneTopics(layout)) if (!byTopic.has(t)) lp.push(`3D panel topic ${t} is not in the file`);
@@ -297,13 +382,132 @@ async function checkFile(file, layout, record) {
       }
     }
     record(file, `layout: 3D topics present, Plot fields numeric or gaps (${plotPaths(layout).length} paths)`, lp);
-    record(file, `layout: the camera holds the scene, at most ${100 * MAX_MARGIN} % margin a side`, extent ? cameraProblems(layout, extent) : ["no walls or drawing to fit"]);
+    record(file, `layout: the camera holds the material, at most ${100 * MAX_MARGIN} % margin a side`, extent ? cameraProblems(layout, extent) : ["no drawing to fit"]);
+    record(file, "layout: frame axes hidden, no floating legend", drawingProblems(layout, frameIds(messages)));
+    record(file, "layout: the 3D panel draws nothing above the plate", abovePlateProblems(messages, sceneTopics(layout)));
   }
-  return { messages, extent };
+  return { messages, extent, scene: scene0, meta, k, a };
+}
+
+// The frame ids /tf names (parents and children).
+function frameIds(messages) {
+  const ids = new Set();
+  for (const m of messages) if (m.topic === "/tf") for (const t of m.obj.transforms) [t.parent_frame_id, t.child_frame_id].forEach((f) => ids.add(f));
+  return [...ids];
+}
+
+// Replaces, in a copy of `messages`, the first message of `topic` at `logTime`
+// (any time when null) by `f` of a clone of it.
+function mutated(messages, topic, f, logTime = null) {
+  const k = messages.findIndex((m) => m.topic === topic && (logTime === null || m.logTime === logTime));
+  if (k < 0) return null;
+  const copy = messages.slice();
+  copy[k] = { ...messages[k], obj: structuredClone(messages[k].obj) };
+  return f(copy[k].obj) === false ? null : copy;
+}
+
+// The readings and drawing rules against broken copies.
+function selfTestReadings({ messages, extent, scene, meta, k, a }, layout, record) {
+  const expect = (name, found, bad) =>
+    record("self-test", `${name}: ${bad ? "caught" : "clean"}`, found.length > 0 === bad ? [] : [bad ? "not caught" : found.join("; ")]);
+  const tagged = messages.find((m) => m.topic === "/viz/monitor_tagged" && m.obj.in_slope > 0);
+  if (tagged) {
+    const zero = structuredClone(tagged.obj);
+    Object.assign(zero, { in_slope: 0, left: zero.grains, vy_m_s: 0 });
+    const gone = structuredClone(tagged.obj);
+    delete gone.vy_m_s;
+    expect("tagged mean as fitted", messageProblems(tagged.topic, tagged.logTime, tagged.obj, new Map()), false);
+    expect("a tagged 0 without grains in the slope", messageProblems(tagged.topic, tagged.logTime, zero, new Map()), true);
+    expect("no tagged mean with grains in the slope", messageProblems(tagged.topic, tagged.logTime, gone, new Map()), true);
+  }
+  if (k) {
+    const sp = slipProblems(messages, k);
+    const at = [k.json.time_range_s[1], k.json.mechanism?.formed_at_s].filter((t) => t !== null && t !== undefined);
+    const slipAt = messages.find((m) => m.topic === "/viz/slip" && at.some((t) => BigInt(Math.round(t * 1e9)) === m.logTime) && m.obj.entities[0].lines.length);
+    if (slipAt) {
+      expect("/viz/slip as exported", sp.problems, false);
+      const moved = mutated(messages, "/viz/slip", (o) => (o.entities[0].lines[0].points[1].x += 1e-6), slipAt.logTime);
+      expect("a slip trace point moved 1 µm", slipProblems(moved, k).problems, true);
+      const angle = mutated(messages, "/viz/slip", (o) => (o.entities[0].texts[0].text = o.entities[0].texts[0].text.replace(/\d+\.\d°/, "1.0°")), slipAt.logTime);
+      expect("a slip label with another angle", slipProblems(angle, k).problems, true);
+    }
+    const m = messages.find((x) => x.topic === "/viz/monitor_tagged" && x.obj.vy_m_s !== undefined && x.obj.vy_m_s !== 0);
+    if (m) {
+      const off = mutated(messages, "/viz/monitor_tagged", (o) => (o.vy_m_s *= 1 + 1e-12), m.logTime);
+      expect("a tagged mean off by 1e-12", taggedProblems(off, k).problems, true);
+      const disc = mutated(messages, "/viz/monitor_tagged", (o) => (o.in_slope += 1), m.logTime);
+      expect("a tagged count off by one", taggedProblems(disc, k).problems, true);
+    }
+  }
+  if (a) {
+    expect("/viz/h1 as exported", h1Problems(messages, a, meta).problems, false);
+    const h = messages.find((m) => m.topic === "/viz/h1" && m.obj.entities[0].lines.length >= 3);
+    const p = h && messages.find((m) => m.topic === "/dem/particles" && m.logTime === h.logTime)?.obj;
+    if (h && p) {
+      // a cycle point moved to the next particle's centre
+      const shifted = mutated(messages, "/viz/h1", (o) => {
+        const q = o.entities[0].lines[0].points[0];
+        const i = p.x.findIndex((x, j) => x === q.x && p.y[j] === q.y);
+        Object.assign(q, { x: p.x[(i + 1) % p.x.length], y: p.y[(i + 1) % p.x.length] });
+      }, h.logTime);
+      expect("a cycle point at another particle", h1Problems(shifted, a, meta).problems, true);
+      const dropped = mutated(messages, "/viz/h1", (o) => o.entities[0].lines.splice(-3, 3), h.logTime);
+      expect("a bar left out", h1Problems(dropped, a, meta).problems, true);
+      // a loop through particle centres, but across a pair that is no edge of the network
+      const a2 = structuredClone(a);
+      const f2 = a2.frames.find((f) => BigInt(Math.round(f.time * 1e9)) === h.logTime);
+      const kept = f2.h1_bars.filter((b) => keepsForSelfTest(meta, b));
+      const far = p.x.findIndex((x) => Math.abs(x - p.x[kept[0].cycle[1]]) > 0.05);
+      if (far >= 0) {
+        kept[0].cycle[1] = far;
+        const moved = mutated(messages, "/viz/h1", (o) => Object.assign(o.entities[0].lines[0].points[1], { x: p.x[far], y: p.y[far] }), h.logTime);
+        expect("a loop through a pair that is no edge", h1Problems(moved, a2, meta).problems, true);
+      }
+    }
+  }
+  if (layout) {
+    const axes = structuredClone(layout);
+    for (const [id, cfg] of Object.entries(axes.configById)) if (id.startsWith("3D!")) delete cfg.transforms;
+    expect("frame axes shown", drawingProblems(axes, frameIds(messages)), true);
+    const floating = structuredClone(layout);
+    for (const [id, cfg] of Object.entries(floating.configById)) if (id.startsWith("Plot!")) cfg.legendDisplay = "floating";
+    expect("a floating legend", drawingProblems(floating, frameIds(messages)), true);
+    const topics = sceneTopics(layout);
+    expect("nothing above the plate", abovePlateProblems(messages, topics), false);
+    // the plate as it was drawn before: centred on z = 0, under the bond markers
+    const low = mutated(messages, "/viz/plate", (o) => o.entities[0].cubes.forEach((c) => (c.pose.position.z = 0)));
+    if (low) expect("the plate at z = 0", abovePlateProblems(low, topics), true);
+    if (extent && scene?.walls?.length) {
+      const walls = wallExtent(scene, extent);
+      if (walls.x1 - walls.x0 > 1.4 * (extent.x1 - extent.x0)) {
+        const fit = fitCamera(walls);
+        const l = structuredClone(layout);
+        const [, cfg] = Object.entries(l.configById).find(([id]) => id.startsWith("3D!"));
+        Object.assign(cfg.cameraState, { targetOffset: [fit.x, fit.y, 0], distance: fit.distance });
+        expect("camera fitted to the container's walls", cameraProblems(l, extent), true);
+      }
+    }
+  }
+}
+
+// The camera src/viz/layout.rs would fit to `e` (5 % margin, no rounding).
+function fitCamera(e) {
+  const [w, h] = [e.x1 - e.x0, e.y1 - e.y0];
+  const [x, y] = [(e.x0 + e.x1) / 2, (e.y0 + e.y1) / 2];
+  return { x, y, distance: Math.max((1.1 * w) / PANEL_ASPECT, 1.1 * h) };
+}
+
+// The bars the file's metadata selects (readings.mjs's rule, for picking a mutant).
+function keepsForSelfTest(meta, b) {
+  const beyond = meta.h1_beyond === "none" ? null : Number(meta.h1_beyond);
+  if (beyond !== null && !(b.death !== null && b.death > beyond)) return false;
+  return (b.death === null ? Infinity : b.death - b.birth) >= Number(meta.h1_min_persistence);
 }
 
 // Each rule must catch a broken copy of a real message or layout.
-function selfTest({ messages, extent }, layout, record) {
+function selfTest(checked, layout, record) {
+  selfTestReadings(checked, layout, record);
+  const { messages, extent } = checked;
   const first = (topic, has = () => true) => {
     const m = messages.find((x) => x.topic === topic && has(x.obj)) ?? messages.find((x) => x.topic === topic);
     return m && { topic: m.topic, logTime: m.logTime, obj: structuredClone(m.obj) };
@@ -370,16 +574,18 @@ function selfTest({ messages, extent }, layout, record) {
 }
 
 const args = process.argv.slice(2);
-let layout = null;
+const opts = { layout: null, kinematics: null, analysis: null };
 let self = false;
-const files = []; // [file, layout]
+const files = []; // [file, opts]
 for (let k = 0; k < args.length; k++) {
-  if (args[k] === "--layout") layout = JSON.parse(await readFile(args[++k], "utf8"));
+  if (args[k] === "--layout") opts.layout = JSON.parse(await readFile(args[++k], "utf8"));
+  else if (args[k] === "--kinematics") opts.kinematics = args[++k];
+  else if (args[k] === "--analysis") opts.analysis = args[++k];
   else if (args[k] === "--self-test") self = true;
-  else files.push([args[k], layout]);
+  else files.push([args[k], { ...opts }]);
 }
 if (!files.length) {
-  console.error("usage: node contract.mjs [--self-test] [--layout LAYOUT.json] FILE.mcap ... [--layout OTHER.json FILE.mcap ...]");
+  console.error("usage: node contract.mjs [--self-test] [--layout LAYOUT.json] [--kinematics DIR] [--analysis DIR] FILE.mcap ... [--layout OTHER.json FILE.mcap ...]");
   process.exit(2);
 }
 let passed = 0;
@@ -394,12 +600,12 @@ const record = (file, rule, problems) => {
     console.log(`ok   ${file}: ${rule}`);
   }
 };
-for (const [f, l] of files) {
+for (const [f, o] of files) {
   try {
-    const checked = await checkFile(f, l, record);
-    if (self) selfTest(checked, l, record);
+    const checked = await checkFile(f, o, record);
+    if (self) selfTest(checked, o.layout, record);
   } catch (e) {
-    record(f, "readable by @mcap/core with CRCs", [String(e)]);
+    record(f, "readable by @mcap/core with CRCs", [String(e?.stack ?? e)]);
   }
 }
 console.log(`contract: ${passed} passed, ${failed} failed`);
