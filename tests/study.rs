@@ -190,8 +190,18 @@ fn tiny_ensemble_writes_statistics_and_claims_and_resumes() {
         // two packings are fewer than a verdict needs
         assert_eq!(v["verdict"], "not resolved", "{v}");
     }
+    let v2 = s["claims_v2"].as_array().expect("the v2 claims table");
+    let ids: Vec<&str> = v2.iter().map(|c| c["id"].as_str().unwrap()).collect();
+    for id in ["2", "3a", "3b", "4", "5", "6", "7a", "7b", "8"] {
+        assert!(ids.contains(&id), "claim {id} in {ids:?}");
+    }
+    for c in v2 {
+        // two packings are fewer than a verdict needs
+        assert_eq!(c["verdict"], "not resolved", "{c}");
+        assert!(c["null"].as_str().is_some_and(|n| !n.is_empty()), "{c}");
+    }
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    assert!(md.starts_with("| claim | soil |"), "{md}");
+    assert!(md.starts_with("## Claims table v2"), "{md}");
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(
         html.contains("The paper&#39;s claims") || html.contains("The paper's claims"),

@@ -5,9 +5,11 @@
 //! `slope-sim study job …` ([`Job::argv`] renders that command, and the
 //! command parses back to the same job).
 
+use super::h1_place;
 use super::row::RunRow;
 use super::variant::{PackingSpec, Variant};
 use crate::analysis::filtration::{self, FiltrationOptions};
+use crate::analysis::indicators::H1_CUT;
 use crate::analysis::levels::levels;
 use crate::analysis::network::{self, NetworkOptions, NodeRule, RegionFrame};
 use crate::analysis::region::Region;
@@ -16,7 +18,7 @@ use crate::config::RawScene;
 use crate::kinematics::pipeline::{self, KinematicsOptions};
 use crate::presets::paper::{self, Condition};
 use crate::record::{McapOptions, RunOutcome, Topic};
-use crate::replay::{Log, Window};
+use crate::replay::{Frame, Log, Window};
 use crate::runs::recording::{record_run, Hooks, RecordingOptions, Start};
 use crate::runs::start::{RunSetup, Source};
 use crate::sim::timestep::TimeStepLimits;
@@ -271,24 +273,25 @@ fn record(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<(RunOutcome, TimeStep
     Ok((recorded.report.outcome, recorded.world.limits))
 }
 
-/// H0 levels of the frame nearest `at` (if the run reaches it) under both node rules.
-fn h0_levels(log: &Log, at: f64) -> anyhow::Result<(Option<usize>, Option<usize>)> {
+/// The frame nearest `at` (if the run reaches it), with the slope-top
+/// region and its material members (the region's grains in the first
+/// frame), as the study's analysis reads it.
+fn frame_near(log: &Log, at: f64) -> anyhow::Result<Option<(Frame, Vec<bool>, Region)>> {
     let times = log.frame_times(Topic::Particles)?;
     let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
-        return Ok((None, None));
+        return Ok(None);
     };
     let ns = crate::record::time_to_ns(at).unwrap_or(u64::MAX);
     if ns > last + (last - first) / times.len().max(1) as u64 {
-        return Ok((None, None));
+        return Ok(None);
     }
     let near = *times
         .iter()
         .min_by_key(|t| t.abs_diff(ns))
         .unwrap_or(&first);
-    let scene = log.scene();
-    let region = Region::resolve("slope-top", scene)?;
-    let mut frames = log.frames(Window::ALL)?;
-    let first_frame = frames
+    let region = Region::resolve("slope-top", log.scene())?;
+    let first_frame = log
+        .frames(Window::ALL)?
         .next()
         .transpose()?
         .context("the log has no frames")?;
@@ -300,14 +303,33 @@ fn h0_levels(log: &Log, at: f64) -> anyhow::Result<(Option<usize>, Option<usize>
         })?
         .next()
         .transpose()?
-        .context("the frame at the levels' time is missing")?;
+        .context("a frame the readings ask for is missing")?;
+    Ok(Some((frame, members, region)))
+}
+
+/// The slope-top network of `frame` with `nodes`.
+fn slope_top_network(
+    log: &Log,
+    frame: &Frame,
+    members: &[bool],
+    region: &Region,
+    nodes: NodeRule,
+) -> network::Network {
+    let o = NetworkOptions {
+        nodes,
+        members: Some(members.to_vec()),
+        ..NetworkOptions::space(region.clone())
+    };
+    network::build(frame, &log.scene().radius, &o)
+}
+
+/// H0 levels of the frame nearest `at` (if the run reaches it) under both node rules.
+fn h0_levels(log: &Log, at: f64) -> anyhow::Result<(Option<usize>, Option<usize>)> {
+    let Some((frame, members, region)) = frame_near(log, at)? else {
+        return Ok((None, None));
+    };
     let count = |nodes: NodeRule| -> anyhow::Result<usize> {
-        let o = NetworkOptions {
-            nodes,
-            members: Some(members.clone()),
-            ..NetworkOptions::space(region.clone())
-        };
-        let net = network::build(&frame, &scene.radius, &o);
+        let net = slope_top_network(log, &frame, &members, &region, nodes);
         let bars = filtration::barcode(&net, &FiltrationOptions::default())?;
         let deaths: Vec<f64> = bars
             .dims
@@ -316,6 +338,61 @@ fn h0_levels(log: &Log, at: f64) -> anyhow::Result<(Option<usize>, Option<usize>
         Ok(levels(&deaths).len())
     };
     Ok((Some(count(NodeRule::All)?), Some(count(NodeRule::Loaded)?)))
+}
+
+/// Rule 7b's reading at the analysed frame nearest the slip's formation:
+/// the H1 bars dying beyond ε = 1.5 (their count), their birth edges' mean
+/// distance to the traced boundary and that of as many random edges of the
+/// analysed network, d. `None` without a formation or a traced boundary.
+fn h1_place(
+    log: &Log,
+    analysis: &Path,
+    kinematics: &serde_json::Value,
+) -> anyhow::Result<Option<(usize, Option<(f64, f64)>)>> {
+    let m = &kinematics["mechanism"];
+    let (Some(formed), Some(trace), Some(d_m)) = (
+        m["formed_at_s"].as_f64(),
+        m["at_formation"]["trace"].as_array(),
+        m["at_formation"]["d_m"].as_f64(),
+    ) else {
+        return Ok(None);
+    };
+    let boundary_mm: Vec<[f64; 2]> = trace
+        .iter()
+        .filter_map(|p| Some([p[0].as_f64()? * 1e3, p[1].as_f64()? * 1e3]))
+        .collect();
+    let bars = crate::analysis::places::read(analysis)?;
+    let Some(at) = bars
+        .frames
+        .iter()
+        .min_by(|a, b| (a.time - formed).abs().total_cmp(&(b.time - formed).abs()))
+    else {
+        return Ok(None);
+    };
+    let beyond: Vec<[f64; 2]> = at
+        .h1_bars
+        .iter()
+        .flatten()
+        .filter(|b| b.bar.death.is_some_and(|d| d > H1_CUT))
+        .map(|b| b.birth_midpoint_mm)
+        .collect();
+    let Some((frame, members, region)) = frame_near(log, at.time)? else {
+        return Ok(None);
+    };
+    let net = slope_top_network(log, &frame, &members, &region, NodeRule::Loaded);
+    let edges_mm: Vec<[f64; 2]> = net
+        .edges
+        .iter()
+        .map(|&(u, v, _)| {
+            let (a, b) = (net.pos[u as usize], net.pos[v as usize]);
+            [0.5e3 * (a[0] + b[0]), 0.5e3 * (a[1] + b[1])]
+        })
+        .collect();
+    let seed = (formed * 1e9) as u64;
+    Ok(Some((
+        beyond.len(),
+        h1_place::bars_against_random(&beyond, &edges_mm, &boundary_mm, d_m * 1e3, seed),
+    )))
 }
 
 /// Runs one job: records its log (a study skips a job whose record is
@@ -362,10 +439,16 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
             smooth: Some(j.smooth_s),
             ..KinematicsOptions::new(&log_path, j.dir.join("kinematics"))
         };
-        match pipeline::run(&ko) {
-            Ok(rep) => row.fill_kinematics(&rep.json),
-            Err(e) => row.problems.push(format!("kinematics failed: {e}")),
-        }
+        let kinematics = match pipeline::run(&ko) {
+            Ok(rep) => {
+                row.fill_kinematics(&rep.json);
+                Some(rep.json)
+            }
+            Err(e) => {
+                row.problems.push(format!("kinematics failed: {e}"));
+                None
+            }
+        };
         let ao = AnalyzeOptions {
             window: WindowSpec::Range(0.0, 1e9),
             out: j.dir.join("analysis"),
@@ -401,6 +484,16 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
                     .collect();
             }
             Err(e) => row.problems.push(format!("analysis failed: {e}")),
+        }
+        if let Some(k) = &kinematics {
+            match h1_place(log, &j.dir.join("analysis"), k) {
+                Ok(Some((n, place))) => {
+                    row.h1_place_n = Some(n);
+                    (row.h1_place_mean_d, row.h1_place_random_mean_d) = place.unzip();
+                }
+                Ok(None) => {}
+                Err(e) => row.problems.push(format!("H1 place failed: {e:#}")),
+            }
         }
         match h0_levels(log, t0 + LEVELS_AT_S) {
             Ok((all, loaded)) => {

@@ -8,6 +8,7 @@
 //! twice writes the same page. The page links each run's own figures
 //! where its run directory (the cache) still holds them.
 
+use super::claims::{self, RunFacts};
 use super::figures::{self, Curve};
 use super::html::{self, Figure, Link, Page, Section, Table};
 use super::options::StudyOptions;
@@ -124,28 +125,40 @@ fn runs_table(rows: &[RunRow]) -> Table {
     }
 }
 
-fn claims_table(s: &[ConditionSummary]) -> Table {
-    let mut t = Table {
-        headers: std::iter::once("the paper's claim".to_string())
-            .chain(
-                s.iter()
-                    .map(|c| format!("{} ({} packings)", c.condition, c.packings)),
-            )
+fn claims_table(table: &[claims::ClaimV2]) -> Table {
+    Table {
+        headers: [
+            "condition",
+            "the paper's claim",
+            "null or control",
+            "measured",
+            "p (Holm)",
+            "verdict",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: table
+            .iter()
+            .map(|c| {
+                let ps: Vec<String> = c
+                    .tests
+                    .iter()
+                    .map(|t| match (t.p, t.p_holm) {
+                        (Some(p), Some(h)) => format!("{}: {p:.3} ({h:.3})", t.name),
+                        _ => format!("{}: n/a", t.name),
+                    })
+                    .collect();
+                vec![
+                    c.condition.clone(),
+                    c.claim.clone(),
+                    c.null.clone(),
+                    c.measured.clone(),
+                    ps.join("; "),
+                    c.verdict.as_str().to_uppercase(),
+                ]
+            })
             .collect(),
-        rows: vec![],
-    };
-    if let Some(first) = s.first() {
-        for (k, c) in first.claims.iter().enumerate() {
-            let mut row = vec![c.claim.clone()];
-            for x in s {
-                row.push(x.claims.get(k).map_or("n/a".into(), |c| {
-                    format!("{}: {}", c.verdict.as_str().to_uppercase(), c.measured)
-                }));
-            }
-            t.rows.push(row);
-        }
     }
-    t
 }
 
 fn positions_table(c: &ConditionSummary) -> Table {
@@ -233,6 +246,19 @@ pub fn write(
     if !ensemble {
         md.push_str("One packing: every value is one draw of the packing, not a statistic. Run with --seeds for an ensemble.\n\n");
     }
+    let claims_v2 = ensemble.then(|| {
+        let facts: Vec<(&ConditionSummary, Vec<RunFacts>)> = summaries
+            .iter()
+            .map(|s| {
+                let of = rows.iter().filter(|r| r.condition == s.condition);
+                (s, of.map(RunFacts::of).collect())
+            })
+            .collect();
+        claims::table(&facts)
+    });
+    if let Some(t) = &claims_v2 {
+        md.push_str(&claims::markdown(t));
+    }
     md.push_str(&summary::markdown(&summaries));
     let summary_json = serde_json::to_string_pretty(&json!({
         "study": "paper",
@@ -248,6 +274,7 @@ pub fn write(
         "interrupted": interrupted,
         "missing": missing,
         "summaries": summaries,
+        "claims_v2": claims_v2,
     }))
     .unwrap_or_default()
         + "\n";
@@ -314,13 +341,13 @@ pub fn write(
             ..Default::default()
         });
     }
-    if ensemble {
+    if let Some(table) = &claims_v2 {
         sections.push(Section {
             title: "The paper's claims".into(),
             text: vec![
-                "Each claim of Zhang et al. against the ensemble, per condition, with the measured value, its 95 % interval, and the verdict of the rule stated in docs/paper-study.md (Verdicts), fixed before the runs.".into(),
+                "Each claim of Zhang et al. against the ensemble, per condition: its declared null or control, the measured value with its 95 % interval, each test's p and its Holm-adjusted p over the whole table, and the verdict of the rule stated in docs/paper-study.md (Claims table v2), fixed before the runs.".into(),
             ],
-            tables: vec![claims_table(&summaries)],
+            tables: vec![claims_table(table)],
             ..Default::default()
         });
     } else {

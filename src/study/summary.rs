@@ -521,27 +521,6 @@ pub fn markdown(summaries: &[ConditionSummary]) -> String {
     if summaries.is_empty() {
         return "No rows.\n".into();
     }
-    let _ = writeln!(
-        s,
-        "| claim | {} |",
-        summaries
-            .iter()
-            .map(|c| c.condition.as_str())
-            .collect::<Vec<_>>()
-            .join(" | ")
-    );
-    let _ = writeln!(s, "|---|{}", "---|".repeat(summaries.len()));
-    for (k, c) in summaries[0].claims.iter().enumerate() {
-        let cells: Vec<String> = summaries
-            .iter()
-            .map(|x| {
-                x.claims.get(k).map_or("n/a".into(), |c| {
-                    format!("**{}**: {}", c.verdict.as_str(), c.measured)
-                })
-            })
-            .collect();
-        let _ = writeln!(s, "| {} | {} |", c.claim, cells.join(" | "));
-    }
     for c in summaries {
         let _ = writeln!(
             s,

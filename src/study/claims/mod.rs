@@ -5,7 +5,7 @@
 
 use super::hypothesis::{fisher_greater, holm, sign_flip_p, spearman_p, two_sample_p, Tail};
 use super::nulls::{chord_deg, exit_held_difference, uniform_exit_null, ExitKind, SlipGeometry};
-use super::row::paper_angle;
+use super::row::{paper_angle, RunRow};
 use super::stats::{bootstrap_mean_ci, mean, wilson, BOOTSTRAP_RESAMPLES};
 use super::summary::{ConditionSummary, MIN_N};
 use crate::geom::rng::SplitMix64;
@@ -54,6 +54,33 @@ pub struct RunFacts {
 impl RunFacts {
     fn kind(&self) -> Option<ExitKind> {
         self.geometry.map(|g| g.kind)
+    }
+
+    /// What a study row gives the table.
+    pub fn of(r: &RunRow) -> RunFacts {
+        let point = |x: Option<f64>, y: Option<f64>| Some([x?, y?]);
+        let geometry = (|| {
+            Some(SlipGeometry {
+                edge: point(r.plate_edge_x_mm, r.plate_edge_y_mm)?,
+                exit: point(r.exit_x_mm, r.exit_y_mm)?,
+                kind: ExitKind::parse(r.exit_kind.as_deref()?)?,
+                crest: point(r.crest_x_mm, r.crest_y_mm)?,
+                toe: point(r.toe_x_mm, r.toe_y_mm)?,
+            })
+        })();
+        RunFacts {
+            seed: r.seed.unwrap_or(0),
+            position: r.position.clone(),
+            complete: r.ok(),
+            face_slip: r.face_slip(),
+            angle_deg: r.angle_deg,
+            geometry,
+            exit_depth_d: r.exit_depth_d,
+            formed_s: r.formed_s,
+            warning_s: r.warning_s,
+            h1_grid: r.h1_beyond_5ms.clone(),
+            h1_place_d: r.h1_place_mean_d.zip(r.h1_place_random_mean_d),
+        }
     }
 }
 
@@ -832,6 +859,35 @@ pub fn table(conditions: &[(&ConditionSummary, Vec<RunFacts>)]) -> Vec<ClaimV2> 
             p.claim
         })
         .collect()
+}
+
+/// The v2 table as Markdown: one line per claim and condition, with its
+/// null or control, what was measured, and each test's raw and adjusted p.
+pub fn markdown(table: &[ClaimV2]) -> String {
+    let mut s = String::from(
+        "## Claims table v2 (docs/paper-study.md, Claims table v2)\n\n| condition | claim | null or control | measured | p (Holm) | verdict |\n|---|---|---|---|---|---|\n",
+    );
+    for c in table {
+        let ps: Vec<String> = c
+            .tests
+            .iter()
+            .map(|t| match (t.p, t.p_holm) {
+                (Some(p), Some(h)) => format!("{}: {p:.3} ({h:.3})", t.name),
+                _ => format!("{}: n/a", t.name),
+            })
+            .collect();
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | **{}** |\n",
+            c.condition,
+            c.claim,
+            c.null,
+            c.measured,
+            ps.join("; "),
+            c.verdict.as_str()
+        ));
+    }
+    s.push('\n');
+    s
 }
 
 /// The chord of a run recomputed from its geometry, degrees (a row's
