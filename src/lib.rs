@@ -9,9 +9,9 @@
 //! Crate map, from the bottom up: a module uses only the modules above it
 //! in this list (`tests/architecture.rs` holds the code to it; docs/design.md,
 //! Source layout).
-//! - [`units`], [`error_chain`], [`signals`], [`build_info`], [`geom`]: quantities
-//!   with units, error text, Ctrl-C, the version line; one cell grid, the seedable
-//!   generators and segment geometry.
+//! - [`units`], [`error_chain`], [`signals`], [`build_info`], [`files`], [`geom`]: quantities
+//!   with units, error text, Ctrl-C, the version line, output files that name their
+//!   path in errors; one cell grid, the seedable generators and segment geometry.
 //! - [`config`]: scene files (TOML) → a resolved, validated [`config::Scene`].
 //! - [`record`]: the log's protobuf types (`schemas/`) and the sinks that write them.
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
@@ -41,6 +41,7 @@ pub mod cli;
 pub mod config;
 pub mod error_chain;
 pub mod export;
+pub mod files;
 pub mod geom;
 pub mod kinematics;
 pub mod plot;

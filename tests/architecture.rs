@@ -9,7 +9,14 @@ use std::path::{Path, PathBuf};
 /// the modules before it. Two modules on one line are peers that use
 /// neither each other.
 const LAYERS: &[&[&str]] = &[
-    &["units", "error_chain", "signals", "build_info", "geom"],
+    &[
+        "units",
+        "error_chain",
+        "signals",
+        "build_info",
+        "files",
+        "geom",
+    ],
     &["config", "record", "topo"],
     &["presets", "plot", "sim"],
     &["verification", "bench"],

@@ -310,7 +310,8 @@ fn read_back(log_path: &Path, kin_dir: &Path, smooth: f64) -> anyhow::Result<Mea
         .map(|r| r[0])
         .collect();
     breaks.sort_by(f64::total_cmp);
-    let slip_deg = k.json["slip"]["angle_deg"].as_f64();
+    // The study's angle: the slip's chord when it forms.
+    let slip_deg = k.json["mechanism"]["at_formation"]["angle_deg"].as_f64();
 
     let log = Log::open(log_path)?;
     let times = log.frame_times(Topic::Particles)?;

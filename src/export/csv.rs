@@ -7,7 +7,8 @@
 //! log's values exactly; `t` is written the same way in every table, so
 //! tables join on it.
 
-use super::{ExportError, FrameView, FrameWriter, OutFile};
+use super::{ExportError, FrameView, FrameWriter};
+use crate::files::OutFile;
 use crate::kinematics::bonds::BrokenBond;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -68,7 +69,7 @@ impl FrameWriter for Tables {
                 l.force_t
             );
         }
-        self.links.put(self.line.as_bytes())
+        Ok(self.links.put(self.line.as_bytes())?)
     }
 
     fn finish(self: Box<Self>, all_broken: &[BrokenBond]) -> Result<Vec<PathBuf>, ExportError> {

@@ -107,10 +107,7 @@ pub fn export(log_path: &Path, opts: &ExportOptions) -> Result<ExportReport, Exp
     let wanted: HashSet<u64> = selected.iter().copied().collect();
     let (first_ns, last_ns) = (selected[0], selected[selected.len() - 1]);
     let broken = broken_bonds(&log, last_ns)?;
-    std::fs::create_dir_all(&opts.out).map_err(|source| ExportError::Write {
-        path: opts.out.display().to_string(),
-        source,
-    })?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| crate::files::FileError::new(&opts.out, e))?;
     let mut writer: Box<dyn FrameWriter> = match opts.format {
         ExportFormat::Vtk => Box::new(vtk::VtkSeries::create(&opts.out, log.scene())?),
         ExportFormat::Csv => Box::new(csv::Tables::create(&opts.out)?),
@@ -169,42 +166,4 @@ fn progress_bar(show: bool, frames: usize) -> indicatif::ProgressBar {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     b
-}
-
-/// A buffered output file that names itself in its errors.
-struct OutFile {
-    path: PathBuf,
-    w: std::io::BufWriter<std::fs::File>,
-}
-
-impl OutFile {
-    fn create(path: PathBuf) -> Result<OutFile, ExportError> {
-        let f = std::fs::File::create(&path).map_err(|source| ExportError::Write {
-            path: path.display().to_string(),
-            source,
-        })?;
-        Ok(OutFile {
-            path,
-            w: std::io::BufWriter::with_capacity(1 << 16, f),
-        })
-    }
-
-    fn put(&mut self, bytes: &[u8]) -> Result<(), ExportError> {
-        use std::io::Write;
-        self.w
-            .write_all(bytes)
-            .map_err(|source| ExportError::Write {
-                path: self.path.display().to_string(),
-                source,
-            })
-    }
-
-    fn finish(mut self) -> Result<PathBuf, ExportError> {
-        use std::io::Write;
-        self.w.flush().map_err(|source| ExportError::Write {
-            path: self.path.display().to_string(),
-            source,
-        })?;
-        Ok(self.path)
-    }
 }

@@ -16,7 +16,8 @@
 //! data) or NaN (float cell data).
 
 use super::links::{Link, LinkKind};
-use super::{ExportError, FrameView, FrameWriter, OutFile};
+use super::{ExportError, FrameView, FrameWriter};
+use crate::files::OutFile;
 use crate::kinematics::bonds::{BrokenBond, Mode};
 use crate::record::pb;
 use base64::Engine as _;

@@ -1,0 +1,89 @@
+//! Output files that name their path in every error: [`OutFile`], a
+//! buffered file, and [`FileError`], the error each module's error enum
+//! wraps (`#[error(transparent)] File(#[from] FileError)`), so the path and
+//! the cause are said the same way everywhere.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Creating, writing or finishing a file failed.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {}: {source}; check that its directory exists and is writable", path.display())]
+pub struct FileError {
+    /// The file.
+    pub path: PathBuf,
+    /// The I/O error.
+    #[source]
+    pub source: std::io::Error,
+}
+
+impl FileError {
+    /// The error of `source` on `path`.
+    pub fn new(path: impl AsRef<Path>, source: std::io::Error) -> FileError {
+        FileError {
+            path: path.as_ref().to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// A buffered output file that names itself in its errors.
+pub struct OutFile {
+    path: PathBuf,
+    w: std::io::BufWriter<std::fs::File>,
+}
+
+impl OutFile {
+    /// Creates (truncates) `path`.
+    pub fn create(path: impl AsRef<Path>) -> Result<OutFile, FileError> {
+        let path = path.as_ref().to_path_buf();
+        let f = std::fs::File::create(&path).map_err(|e| FileError::new(&path, e))?;
+        Ok(OutFile {
+            path,
+            w: std::io::BufWriter::with_capacity(1 << 16, f),
+        })
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends `bytes`.
+    pub fn put(&mut self, bytes: &[u8]) -> Result<(), FileError> {
+        self.w
+            .write_all(bytes)
+            .map_err(|e| FileError::new(&self.path, e))
+    }
+
+    /// Flushes and closes the file; its path.
+    pub fn finish(mut self) -> Result<PathBuf, FileError> {
+        self.w.flush().map_err(|e| FileError::new(&self.path, e))?;
+        Ok(self.path)
+    }
+
+    /// The buffered writer, for encoders that take one (MCAP).
+    pub fn writer(&mut self) -> &mut std::io::BufWriter<std::fs::File> {
+        &mut self.w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("no-such-dir").join("x.csv");
+        let e = OutFile::create(&missing).err().unwrap().to_string();
+        assert!(
+            e.contains("no-such-dir/x.csv") && e.contains("writable"),
+            "{e}"
+        );
+        let mut f = OutFile::create(dir.path().join("a.txt")).unwrap();
+        f.put(b"abc").unwrap();
+        let p = f.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(p).unwrap(), "abc");
+    }
+}
