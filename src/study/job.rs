@@ -348,7 +348,7 @@ fn h1_place(
     log: &Log,
     analysis: &Path,
     kinematics: &serde_json::Value,
-) -> anyhow::Result<Option<(usize, Option<(f64, f64)>)>> {
+) -> anyhow::Result<Option<H1Place>> {
     let m = &kinematics["mechanism"];
     let (Some(formed), Some(trace), Some(d_m)) = (
         m["formed_at_s"].as_f64(),
@@ -389,10 +389,18 @@ fn h1_place(
         })
         .collect();
     let seed = (formed * 1e9) as u64;
-    Ok(Some((
-        beyond.len(),
-        h1_place::bars_against_random(&beyond, &edges_mm, &boundary_mm, d_m * 1e3, seed),
-    )))
+    Ok(Some(H1Place {
+        bars: beyond.len(),
+        mean_d: h1_place::bars_against_random(&beyond, &edges_mm, &boundary_mm, d_m * 1e3, seed),
+    }))
+}
+
+/// Rule 7b's reading at one frame: how many bars, and (when there are
+/// enough network edges to compare) their mean distance to the boundary
+/// and that of as many random edges, d.
+struct H1Place {
+    bars: usize,
+    mean_d: Option<(f64, f64)>,
 }
 
 /// Runs one job: records its log (a study skips a job whose record is
@@ -487,9 +495,9 @@ pub fn run_job(j: &RunJob, stop: &AtomicBool) -> anyhow::Result<RunRow> {
         }
         if let Some(k) = &kinematics {
             match h1_place(log, &j.dir.join("analysis"), k) {
-                Ok(Some((n, place))) => {
-                    row.h1_place_n = Some(n);
-                    (row.h1_place_mean_d, row.h1_place_random_mean_d) = place.unzip();
+                Ok(Some(place)) => {
+                    row.h1_place_n = Some(place.bars);
+                    (row.h1_place_mean_d, row.h1_place_random_mean_d) = place.mean_d.unzip();
                 }
                 Ok(None) => {}
                 Err(e) => row.problems.push(format!("H1 place failed: {e:#}")),

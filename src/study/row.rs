@@ -438,6 +438,7 @@ mod tests {
         let mut r = RunRow::new("soil", Some(3), "B", -0.0625, 0.3);
         r.fill_kinematics(&json!({
             "mechanism": {
+                "face": {"crest": [-0.04, 0.0905], "toe": [0.02, 0.0], "d_m": 0.003},
                 "final": {"class": "face slip", "angle_deg": 44.0, "edge": [-0.0575, 0.0905]},
                 "formed_at_s": 0.12,
                 "at_formation": {"angle_deg": 41.5, "angle_shallow_deg": 60.0, "angle_deep_deg": 50.0, "exit_on": "face",
@@ -471,10 +472,23 @@ mod tests {
                 r.exit_x_mm,
                 r.exit_y_mm,
                 r.plate_edge_x_mm,
-                r.plate_edge_y_mm
+                r.plate_edge_y_mm,
+                r.crest_x_mm,
+                r.crest_y_mm,
+                r.toe_x_mm,
+                r.toe_y_mm
             ]
             .map(mm),
-            [Some(-26.0), Some(62.5), Some(-57.5), Some(90.5)]
+            [
+                Some(-26.0),
+                Some(62.5),
+                Some(-57.5),
+                Some(90.5),
+                Some(-40.0),
+                Some(90.5),
+                Some(20.0),
+                Some(0.0)
+            ]
         );
         assert_eq!(
             (
@@ -500,7 +514,7 @@ mod tests {
             csv_header().split(',').count(),
             "{line}"
         );
-        assert!(line.starts_with("soil,3,B,-0.0625,complete,0.3,17,0.4,face slip,0.12,41.5,60,50,face,44,-26,62.5,face,9.25,-57.5,90.5,38.5,0.2,10,true,face slip,43,40,toe,29.5,40,70,,9,1,0,"), "{line}");
+        assert!(line.starts_with("soil,3,B,-0.0625,complete,0.3,17,0.4,face slip,0.12,41.5,60,50,face,44,-26,62.5,face,9.25,-57.5,90.5,-40,90.5,20,0,38.5,0.2,10,true,face slip,43,40,toe,29.5,40,70,,9,1,0,"), "{line}");
         // a row survives row.json
         let back: RunRow = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back, r);
