@@ -1,6 +1,6 @@
 """Recompute the v2 claims table of an ensemble from its rows, independently.
 
-usage: check_claims.py DIR
+usage: check_claims.py DIR [--self-test]
 
 DIR holds `rows.csv` and `summary.json` (`claims_v2`) as `slope-sim study
 paper` writes them. The rules are docs/paper-study.md, "Claims table v2";
@@ -19,6 +19,7 @@ Exit 1 on any mismatch, listing each.
 """
 
 import argparse
+import copy
 import csv
 import itertools
 import json
@@ -354,15 +355,12 @@ def mc_close(p_got, p_want):
     return abs(p_got - p_want) <= 5 * sd + 2e-3
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("dir", type=pathlib.Path)
-    a = ap.parse_args()
-    rows = list(csv.DictReader(open(a.dir / "rows.csv", newline="")))
-    summary = json.load(open(a.dir / "summary.json"))
-    table = summary.get("claims_v2")
-    if table is None:
-        sys.exit(f"{a.dir}/summary.json has no claims_v2 table")
+def check(name, rows, table, quiet=False):
+    """Recomputes `table` from `rows`; returns the mismatches (and prints
+    what it did unless `quiet`)."""
+    problems.clear()
+    notes.clear()
+    say = (lambda *_: None) if quiet else print
     rng = np.random.default_rng(20261224)
 
     # Each judged interval: the summary's must match numpy's percentile
@@ -430,13 +428,88 @@ def main():
         for cid in claims:
             if cid not in exp:
                 fail(f"{cond} {cid}: in the summary, not given by the rules")
-        print(f"{a.dir} {cond}: {len(exp)} v2 claims recomputed from {len(runs)} rows")
+        say(f"{name} {cond}: {len(exp)} v2 claims recomputed from {len(runs)} rows")
     for n in notes:
-        print(f"NOTE {n}")
-    if problems:
-        print("\n".join(f"MISMATCH {p}" for p in problems))
+        say(f"NOTE {n}")
+    return list(problems)
+
+
+def mutants(table):
+    """Damaged copies of a v2 table, each of which the check must refuse."""
+    out = []
+
+    def mutant(name, edit):
+        t = copy.deepcopy(table)
+        if edit(t) is not False:
+            out.append((name, t))
+
+    other = {"reproduced": "not resolved", "not resolved": "contradicted", "contradicted": "reproduced",
+             "set by geometry": "reproduced"}
+
+    def flip(t):
+        t[0]["verdict"] = other.get(t[0]["verdict"], "reproduced")
+
+    def first_test(t):
+        return next(((c, x) for c in t for x in c["tests"] if x["p"] is not None), (None, None))
+
+    def halve_p(t):
+        c, x = first_test(t)
+        if x is None:
+            return False
+        x["p"] = x["p"] * 0.5 if x["p"] > 1e-6 else 0.5
+
+    def holm(t):
+        c, x = first_test(t)
+        if x is None:
+            return False
+        x["p_holm"] = min(1.0, x["p_holm"] * 0.5 + 0.01) if x["p_holm"] < 0.98 else 0.5
+
+    def drop(t):
+        t.pop()
+
+    def extra(t):
+        c = copy.deepcopy(t[0])
+        c["id"] = "99"
+        t.append(c)
+
+    def no_test(t):
+        c, x = first_test(t)
+        if x is None:
+            return False
+        x["p"] = None
+
+    for name, edit in [("a flipped verdict", flip), ("a halved raw p", halve_p), ("a wrong Holm p", holm),
+                       ("a missing claim", drop), ("a claim the rules do not give", extra),
+                       ("a p-value left out", no_test)]:
+        mutant(name, edit)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir", type=pathlib.Path)
+    ap.add_argument("--self-test", action="store_true",
+                    help="also check that damaged copies of the table are refused")
+    a = ap.parse_args()
+    rows = list(csv.DictReader(open(a.dir / "rows.csv", newline="")))
+    summary = json.load(open(a.dir / "summary.json"))
+    table = summary.get("claims_v2")
+    if table is None:
+        sys.exit(f"{a.dir}/summary.json has no claims_v2 table")
+    found = check(a.dir, rows, table)
+    if found:
+        print("\n".join(f"MISMATCH {p}" for p in found))
         sys.exit(1)
     print(f"{a.dir}: the v2 table's p-values, Holm adjustment and verdicts agree with the rows")
+    if a.self_test:
+        missed = []
+        for name, t in mutants(table):
+            caught = check(a.dir, rows, t, quiet=True)
+            print(f"self-test: {name}: {'refused' if caught else 'MISSED'}" + (f" ({caught[0]})" if caught else ""))
+            if not caught:
+                missed.append(name)
+        if missed:
+            sys.exit(f"the check let {len(missed)} damaged table(s) through: {', '.join(missed)}")
 
 
 if __name__ == "__main__":
