@@ -1,7 +1,7 @@
 //! The v2 claims table (docs/paper-study.md, "Claims table v2"): every
 //! claim of the paper judged against a declared null or control, with its
 //! raw and Holm-adjusted p-values. The rules are written once, here, in
-//! [`Rule::decide`] and the functions that build each claim.
+//! `Rule::decide` and the functions that build each claim.
 
 use super::hypothesis::{fisher_greater, holm, sign_flip_p, spearman_p, two_sample_p, Tail};
 use super::nulls::{chord_deg, exit_held_difference, uniform_exit_null, ExitKind, SlipGeometry};
