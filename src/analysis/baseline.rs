@@ -12,6 +12,7 @@
 //! Fewer than [`MIN_BASELINE`](super::warning::MIN_BASELINE) frames before it
 //! is "no baseline", never a lead time.
 
+use super::AnalysisError;
 use crate::record::{pb, Record, Topic};
 use crate::replay::{Log, ReplayError, Window};
 use serde::Serialize;
@@ -24,6 +25,27 @@ pub struct BaselineRule {
     pub away_d: f64,
     /// The plate force that ends the baseline, as a fraction of its peak.
     pub force_fraction: f64,
+}
+
+impl BaselineRule {
+    /// A distance ≥ 0 and a fraction in (0, 1].
+    pub fn validate(&self) -> Result<(), AnalysisError> {
+        if !(self.away_d.is_finite() && self.away_d >= 0.0) {
+            return Err(AnalysisError::BadOption {
+                option: "--warn-break-away",
+                text: self.away_d.to_string(),
+                reason: "must be a distance ≥ 0 in mean diameters, e.g. 2".into(),
+            });
+        }
+        if !(0.0 < self.force_fraction && self.force_fraction <= 1.0) {
+            return Err(AnalysisError::BadOption {
+                option: "--warn-force-fraction",
+                text: self.force_fraction.to_string(),
+                reason: "must lie in (0, 1], e.g. 0.5".into(),
+            });
+        }
+        Ok(())
+    }
 }
 
 impl Default for BaselineRule {

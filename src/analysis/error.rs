@@ -55,13 +55,8 @@ pub enum AnalysisError {
         reason: String,
     },
     /// Writing an output failed.
-    #[error("cannot write {path}: {source}; check that the --out directory is writable")]
-    Write {
-        /// The file.
-        path: String,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
 }
 
 impl From<crate::replay::window::SelectError> for AnalysisError {

@@ -10,6 +10,7 @@
 //!   strongest link (so a value of −2 means "links twice the mean force").
 
 use super::network::Network;
+use super::AnalysisError;
 use crate::topo::{self, Barcode, FilteredGraph, Located, RipsOptions, TopoError};
 
 /// Which filtration.
@@ -41,6 +42,27 @@ pub struct FiltrationOptions {
     pub max_dim: usize,
     /// Rips threshold in mean diameters.
     pub threshold: f64,
+}
+
+impl FiltrationOptions {
+    /// A positive threshold and a dimension the engine computes (0–2).
+    pub fn validate(&self) -> Result<(), AnalysisError> {
+        if !(self.threshold.is_finite() && self.threshold > 0.0) {
+            return Err(AnalysisError::BadOption {
+                option: "--threshold",
+                text: self.threshold.to_string(),
+                reason: "must be a positive number of diameters, e.g. 3".into(),
+            });
+        }
+        if self.max_dim > 2 {
+            return Err(AnalysisError::BadOption {
+                option: "--max-dim",
+                text: self.max_dim.to_string(),
+                reason: "use 0, 1 or 2".into(),
+            });
+        }
+        Ok(())
+    }
 }
 
 impl Default for FiltrationOptions {

@@ -13,7 +13,8 @@
 //! - [`levels`]: how many separate groups an H0 barcode's deaths form (Fig. 6).
 //! - [`warning`]: the early-warning rule over the indicator time series.
 //! - [`figures`]: SVG figures (barcodes, Betti heat map, network, time series).
-//! - [`run`]: streaming, parallel analysis of a window into an output directory.
+//! - [`run`]: streaming, parallel analysis of a window into an output directory,
+//!   asked for by an [`AnalyzeOptions`](run::AnalyzeOptions) that checks itself.
 //!
 //! The `analyze` subcommand's arguments are in `crate::cli::analyze`.
 
@@ -26,6 +27,7 @@ pub mod indicators;
 pub mod levels;
 pub mod network;
 mod network_simplex;
+mod options;
 pub mod places;
 pub mod region;
 pub mod run;

@@ -50,6 +50,25 @@ impl H1Filter {
         min_persistence: 0.0,
     };
 
+    /// A finite cut and a length ≥ 0.
+    pub fn validate(&self) -> Result<(), AnalysisError> {
+        if let Some(b) = self.beyond.filter(|b| !b.is_finite()) {
+            return Err(AnalysisError::BadOption {
+                option: "--h1-beyond",
+                text: b.to_string(),
+                reason: "must be a finite filtration value, e.g. 1.5".into(),
+            });
+        }
+        if !(self.min_persistence.is_finite() && self.min_persistence >= 0.0) {
+            return Err(AnalysisError::BadOption {
+                option: "--h1-min-persistence",
+                text: self.min_persistence.to_string(),
+                reason: "must be a length ≥ 0 in the filtration's units, e.g. 0.5".into(),
+            });
+        }
+        Ok(())
+    }
+
     /// Whether `b` is drawn.
     pub fn keeps(&self, b: &LocatedBar) -> bool {
         let dies_beyond = match (self.beyond, b.death) {

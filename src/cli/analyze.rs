@@ -103,65 +103,10 @@ pub struct AnalyzeArgs {
     pub quiet: bool,
 }
 
-/// The located bars the figures draw: `--h1-beyond` (its default by
-/// filtration) and `--h1-min-persistence`, checked.
-pub fn h1_filter(
-    beyond: Option<f64>,
-    min_persistence: f64,
-    default_beyond: Option<f64>,
-) -> Result<H1Filter, AnalysisError> {
-    if let Some(b) = beyond.filter(|b| !b.is_finite()) {
-        return Err(AnalysisError::BadOption {
-            option: "--h1-beyond",
-            text: b.to_string(),
-            reason: "must be a finite filtration value, e.g. 1.5".into(),
-        });
-    }
-    if !(min_persistence.is_finite() && min_persistence >= 0.0) {
-        return Err(AnalysisError::BadOption {
-            option: "--h1-min-persistence",
-            text: min_persistence.to_string(),
-            reason: "must be a length ≥ 0 in the filtration's units, e.g. 0.5".into(),
-        });
-    }
-    Ok(H1Filter {
-        beyond: beyond.or(default_beyond),
-        min_persistence,
-    })
-}
-
-/// Runs `analyze` and prints a short report on stdout.
+/// Runs `analyze` (which checks the options) and prints a short report on stdout.
 pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
-    if !(a.threshold.is_finite() && a.threshold > 0.0) {
-        return Err(AnalysisError::BadOption {
-            option: "--threshold",
-            text: a.threshold.to_string(),
-            reason: "must be a positive number of diameters, e.g. 3".into(),
-        });
-    }
-    if a.max_dim > 2 {
-        return Err(AnalysisError::BadOption {
-            option: "--max-dim",
-            text: a.max_dim.to_string(),
-            reason: "use 0, 1 or 2".into(),
-        });
-    }
-    if !(a.warn_break_away.is_finite() && a.warn_break_away >= 0.0) {
-        return Err(AnalysisError::BadOption {
-            option: "--warn-break-away",
-            text: a.warn_break_away.to_string(),
-            reason: "must be a distance ≥ 0 in mean diameters, e.g. 2".into(),
-        });
-    }
-    if !(0.0 < a.warn_force_fraction && a.warn_force_fraction <= 1.0) {
-        return Err(AnalysisError::BadOption {
-            option: "--warn-force-fraction",
-            text: a.warn_force_fraction.to_string(),
-            reason: "must lie in (0, 1], e.g. 0.5".into(),
-        });
-    }
+    // the figures' default cut is the study's ε, which only `rips` measures
     let default_beyond = (a.filtration == Filtration::Rips).then_some(H1_CUT);
-    let h1_drawn = h1_filter(a.h1_beyond, a.h1_min_persistence, default_beyond)?;
     let opts = AnalyzeOptions {
         window: a.window,
         every: a.every,
@@ -188,7 +133,10 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), AnalysisError> {
         batch: a.batch,
         progress: !a.quiet,
         distances: !a.no_distances,
-        h1_drawn,
+        h1_drawn: H1Filter {
+            beyond: a.h1_beyond.or(default_beyond),
+            min_persistence: a.h1_min_persistence,
+        },
     };
     let r = analyze(&a.log, &opts)?;
     let sparse = r.series.iter().filter(|s| s.nodes < 2).count();

@@ -1,7 +1,7 @@
 //! `slope-topo export-viz`: a copy of a log with the viewer topics added.
 
-use super::analyze::h1_filter;
 use crate::analysis::network::ForceThreshold;
+use crate::analysis::places::H1Filter;
 use crate::analysis::run::WindowSpec;
 use crate::record::McapSink;
 use crate::viz::builder::VizOptions;
@@ -42,24 +42,15 @@ pub struct ExportVizArgs {
     pub h1_beyond: Option<f64>,
 }
 
-/// Runs `export-viz` and prints what it wrote.
+/// Runs `export-viz` (which checks the options) and prints what it wrote.
 pub fn run(a: &ExportVizArgs) -> Result<(), VizError> {
-    if let Some(v) = a.speed_max.filter(|v| !(v.is_finite() && *v > 0.0)) {
-        return Err(VizError::Option(format!(
-            "--speed-max {v}: must be a speed > 0 in m/s, e.g. 0.05"
-        )));
-    }
-    if let Some(p) = &a.layout_out {
-        viz::layout::check_path(p).map_err(VizError::Option)?;
-    }
-    let h1 = match &a.analysis {
-        Some(dir) => Some(H1Source {
-            analysis: dir.clone(),
-            filter: h1_filter(a.h1_beyond, a.h1_min_persistence, None)
-                .map_err(|e| VizError::Option(e.to_string()))?,
-        }),
-        None => None,
-    };
+    let h1 = a.analysis.as_ref().map(|dir| H1Source {
+        analysis: dir.clone(),
+        filter: H1Filter {
+            beyond: a.h1_beyond,
+            min_persistence: a.h1_min_persistence,
+        },
+    });
     let opts = ExportOptions {
         every: a.every,
         window: a.window,

@@ -31,11 +31,6 @@ pub enum KinematicsError {
         expected: usize,
     },
     /// An output file could not be written.
-    #[error("cannot write {path}: {source}")]
-    Write {
-        /// The output path.
-        path: String,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
 }

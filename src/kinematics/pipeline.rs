@@ -8,10 +8,11 @@ use super::formation::{read_series, MechanismSeries, DEVELOPED_PUSH_M};
 use super::mechanism::{MechanismOptions, PlateWindow, Reference};
 use super::plate::{peak_force, PlateSample};
 use super::series::{collect, Series};
-use super::slip::{detect, formation_time, onset, Slip, SlipInput, SlipOptions};
+use super::slip::{detect, formation_time, onset, Slip, SlipInput, SlipOptions, SlipSurface};
 use super::tagged::MIN_TAGGED;
 use super::velocity::{peaks, smooth, Peaks};
 use super::KinematicsError;
+use crate::files::OutFile;
 use crate::record::{pb, Topic};
 use crate::replay::{Log, Window};
 use serde_json::{json, Value};
@@ -142,19 +143,21 @@ pub fn choose_times(frame_times: &[f64], times: &[f64]) -> (Vec<Chosen>, Vec<f64
     (chosen, skipped)
 }
 
-fn write(
-    dir: &Path,
-    name: &str,
-    text: &str,
-    files: &mut Vec<String>,
-) -> Result<(), KinematicsError> {
-    let path = dir.join(name);
-    std::fs::write(&path, text).map_err(|source| KinematicsError::Write {
-        path: path.display().to_string(),
-        source,
-    })?;
-    files.push(name.to_string());
-    Ok(())
+/// The output directory and the files written to it, in order.
+struct OutDir<'a> {
+    dir: &'a Path,
+    files: Vec<String>,
+}
+
+impl OutDir<'_> {
+    /// Writes `text` to `name` in the directory.
+    fn write(&mut self, name: &str, text: &str) -> Result<(), KinematicsError> {
+        let mut f = OutFile::create(self.dir.join(name))?;
+        f.put(text.as_bytes())?;
+        f.finish()?;
+        self.files.push(name.to_string());
+        Ok(())
+    }
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -181,12 +184,7 @@ fn peaks_json(pk: &Peaks) -> Value {
 /// first frame's first; the one nearest `t` is read).
 pub fn plate_window(scene: &pb::Scene, plate: &[PlateSample], t: f64) -> Option<PlateWindow> {
     let pl = scene.plate.as_ref()?;
-    let at = |t: f64| {
-        plate
-            .iter()
-            .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
-            .map(|p| p.displacement)
-    };
+    let at = |t: f64| plate_near(plate, t).map(|p| p.displacement);
     let first = plate.first().map(|p| p.time).unwrap_or(0.0);
     let push = match (at(first), at(t)) {
         (Some(a), Some(b)) => (b - a).max(0.0),
@@ -223,9 +221,8 @@ fn mechanism(
     s: &Series,
     scene: &pb::Scene,
     o: &MechanismOptions,
-    dir: &Path,
     extent: figures::Extent,
-    files: &mut Vec<String>,
+    out: &mut OutDir,
 ) -> Result<Value, KinematicsError> {
     let Some(reference) = s
         .positions
@@ -239,20 +236,9 @@ fn mechanism(
             json!({"reason": "the scene has no plate: the mechanism is read relative to the plate's push"}),
         );
     };
-    let frames: Vec<(f64, &[[f64; 2]])> = s
-        .times
-        .iter()
-        .zip(&s.positions)
-        .map(|(t, p)| (*t, p.as_slice()))
-        .collect();
+    let frames = frame_list(s);
     let plate_at = |t: f64| plate_window(scene, &s.plate, t).unwrap_or(window0);
     let ms: MechanismSeries = read_series(&reference, &frames, &plate_at, o);
-    let plate_sample = |t: f64| {
-        s.plate
-            .iter()
-            .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
-            .copied()
-    };
     let mut figure =
         |name: &str, k: usize, m: &super::mechanism::Mechanism, field: &super::velocity::Field| {
             let t = s.times[k];
@@ -265,10 +251,10 @@ fn mechanism(
                 },
                 m,
                 scene,
-                plate_sample(t).as_ref(),
+                plate_near(&s.plate, t).as_ref(),
                 extent,
             );
-            write(dir, name, &svg, files)
+            out.write(name, &svg)
         };
     if let (Some(m), Some(field)) = (&ms.last, &s.last) {
         figure("mechanism_final.svg", s.times.len() - 1, m, field)?;
@@ -305,31 +291,105 @@ fn mechanism(
     }))
 }
 
-/// Runs the kinematics of `o.log` into `o.out`.
+/// Runs the kinematics of `o.log` into `o.out`: the frames, the mechanism
+/// (the primary reading), the bond line (the second), the figures at the
+/// chosen times, the monitor, the plate and the broken bonds, then
+/// `kinematics.json`.
 pub fn run(o: &KinematicsOptions) -> Result<Report, KinematicsError> {
     let log = Log::open(&o.log)?;
     // fails early, naming the recorded topics, when there are no particle frames
     drop(log.frames(Window::ALL)?);
     let monitor = find_monitor(&log, o.monitor.as_deref())?;
-    let frame_times: Vec<f64> = log
-        .frame_times(Topic::Particles)?
-        .into_iter()
-        .map(crate::record::ns_to_time)
-        .collect();
-    let (chosen, skipped) = choose_times(&frame_times, &o.times);
-    let (t0, t1) = (
-        frame_times.first().copied().unwrap_or(0.0),
-        frame_times.last().copied().unwrap_or(0.0),
-    );
-    for t in &skipped {
-        eprintln!("warning: t = {t} s is outside the log's frames [{t0} s, {t1} s]; skipped");
+    let times = FigureTimes::of(&log, &o.times)?;
+    std::fs::create_dir_all(&o.out).map_err(|e| crate::files::FileError::new(&o.out, e))?;
+    let s = read(&log, monitor, &times, o.progress)?;
+    let scene = log.scene();
+    let mut out = OutDir {
+        dir: o.out.as_path(),
+        files: Vec::new(),
+    };
+    let e = {
+        let first: Vec<&[[f64; 2]]> = s.positions.first().map(Vec::as_slice).into_iter().collect();
+        figures::extent(&first, scene)
+    };
+    let mechanism_json = mechanism(&log, &s, scene, &o.mechanism, e, &mut out)?;
+    let line = bond_line(&s, scene);
+    let used = snapshots(&times.chosen, &s, scene, e, &mut out)?;
+    let monitor_json = match monitor {
+        Some(m) => monitor_reading(m, &s, o.smooth, &mut out)?,
+        None => Value::Null,
+    };
+    let plate_json = plate(&s, &mut out)?;
+    let bonds_json = bonds(&s, scene, &line, times.range, e, &mut out)?;
+    let (t0, t1) = times.range;
+    let json = json!({
+        "log": o.log.display().to_string(),
+        "frames": s.times.len(),
+        "time_range_s": [t0, t1],
+        "times": {"used": used, "skipped_s": times.skipped},
+        "mechanism": mechanism_json,
+        "monitor": monitor_json,
+        "plate": plate_json,
+        "bonds": bonds_json,
+        "bond_line": line.json(t1),
+    });
+    let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
+    out.write("kinematics.json", &text)?;
+    Ok(Report {
+        json,
+        files: out.files,
+    })
+}
+
+/// The log's frame times and the frames the velocity figures show.
+struct FigureTimes {
+    /// Particle frame times, s.
+    frames: Vec<f64>,
+    /// The requested times resolved to frames.
+    chosen: Vec<Chosen>,
+    /// Requested times outside the frames, s.
+    skipped: Vec<f64>,
+    /// First and last frame times, s.
+    range: (f64, f64),
+}
+
+impl FigureTimes {
+    /// The frames nearest `requested` (a warning for each one outside the log).
+    fn of(log: &Log, requested: &[f64]) -> Result<FigureTimes, KinematicsError> {
+        let frames: Vec<f64> = log
+            .frame_times(Topic::Particles)?
+            .into_iter()
+            .map(crate::record::ns_to_time)
+            .collect();
+        let (chosen, skipped) = choose_times(&frames, requested);
+        let range = (
+            frames.first().copied().unwrap_or(0.0),
+            frames.last().copied().unwrap_or(0.0),
+        );
+        for t in &skipped {
+            eprintln!(
+                "warning: t = {t} s is outside the log's frames [{} s, {} s]; skipped",
+                range.0, range.1
+            );
+        }
+        Ok(FigureTimes {
+            frames,
+            chosen,
+            skipped,
+            range,
+        })
     }
-    std::fs::create_dir_all(&o.out).map_err(|source| KinematicsError::Write {
-        path: o.out.display().to_string(),
-        source,
-    })?;
-    let bar = o.progress.then(|| {
-        let b = indicatif::ProgressBar::new(frame_times.len() as u64);
+}
+
+/// Every frame of the log read once into a [`Series`], with a progress bar.
+fn read(
+    log: &Log,
+    monitor: Option<&pb::MonitorPoint>,
+    times: &FigureTimes,
+    progress: bool,
+) -> Result<Series, KinematicsError> {
+    let bar = progress.then(|| {
+        let b = indicatif::ProgressBar::new(times.frames.len() as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "reading frames {bar:30} {pos}/{len} ETA {eta}",
@@ -338,8 +398,8 @@ pub fn run(o: &KinematicsOptions) -> Result<Report, KinematicsError> {
         );
         b
     });
-    let frames: Vec<usize> = chosen.iter().map(|c| c.frame).collect();
-    let s = collect(&log, monitor, &frames, |k, _| {
+    let frames: Vec<usize> = times.chosen.iter().map(|c| c.frame).collect();
+    let s = collect(log, monitor, &frames, |k, _| {
         if let Some(b) = &bar {
             if k % 10 == 0 {
                 b.set_position(k);
@@ -349,30 +409,60 @@ pub fn run(o: &KinematicsOptions) -> Result<Report, KinematicsError> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let scene = log.scene();
-    let mut files = Vec::new();
-    let dir = o.out.as_path();
-    let e = {
-        let first: Vec<&[[f64; 2]]> = s.positions.first().map(Vec::as_slice).into_iter().collect();
-        figures::extent(&first, scene)
-    };
+    Ok(s)
+}
 
-    // The mechanism from the displacement field (the primary reading).
-    let mechanism_json = mechanism(&log, &s, scene, &o.mechanism, dir, e, &mut files)?;
+/// The particle frames as `(time, centres)`.
+fn frame_list(s: &Series) -> Vec<(f64, &[[f64; 2]])> {
+    s.times
+        .iter()
+        .zip(&s.positions)
+        .map(|(t, p)| (*t, p.as_slice()))
+        .collect()
+}
 
-    // The broken-bond line at the last frame, then when it formed (the second reading).
+/// The plate sample nearest `t`.
+fn plate_near(plate: &[PlateSample], t: f64) -> Option<PlateSample> {
+    plate
+        .iter()
+        .min_by(|x, y| (x.time - t).abs().total_cmp(&(y.time - t).abs()))
+        .copied()
+}
+
+/// The second reading: the broken-bond line at the last frame and when it
+/// formed, and the first frame that reads a line.
+struct BondLine {
+    last: Slip,
+    onset: Option<SlipSurface>,
+}
+
+impl BondLine {
+    /// Its part of `kinematics.json` (`t1`: the last frame's time, s).
+    fn json(&self, t1: f64) -> Value {
+        let last = match &self.last {
+            Slip::Surface(sf) => serde_json::to_value(sf).unwrap_or(Value::Null),
+            Slip::None { reason } => json!({"no_slip_surface": true, "reason": reason}),
+        };
+        json!({
+            "final": last,
+            "evaluated_at_s": t1,
+            "onset": self.onset.as_ref().map_or_else(
+                || json!({"no_slip_surface": true, "reason": "no frame of the log has a bond line"}),
+                |sf| serde_json::to_value(sf).unwrap_or(Value::Null),
+            ),
+            "rule": "src/kinematics/slip.rs: a line through broken bonds and separated pairs (a second reading)",
+        })
+    }
+}
+
+fn bond_line(s: &Series, scene: &pb::Scene) -> BondLine {
     let opts = SlipOptions::default();
     let footprint = scene
         .plate
         .as_ref()
         .map(|p| (p.x_center0 - p.width / 2.0, p.x_center0 + p.width / 2.0));
-    let fr: Vec<(f64, &[[f64; 2]])> = s
-        .times
-        .iter()
-        .zip(&s.positions)
-        .map(|(t, p)| (*t, p.as_slice()))
-        .collect();
-    let slip = match (s.positions.first(), s.positions.last()) {
+    let fr = frame_list(s);
+    let last = match (s.positions.first(), s.positions.last()) {
         (Some(first), Some(last)) => {
             let inp = SlipInput {
                 reference: first,
@@ -391,7 +481,7 @@ pub fn run(o: &KinematicsOptions) -> Result<Report, KinematicsError> {
             reason: "the log has no particle frames".into(),
         },
     };
-    let bond_onset = s.positions.first().and_then(|first| {
+    let onset = s.positions.first().and_then(|first| {
         let mut bonds = s.bonds.clone();
         bonds.sort_by(|x, y| x.time.total_cmp(&y.time));
         let inp = SlipInput {
@@ -403,153 +493,158 @@ pub fn run(o: &KinematicsOptions) -> Result<Report, KinematicsError> {
         };
         onset(&inp, &fr, fr.len().div_ceil(100), &opts)
     });
+    BondLine { last, onset }
+}
 
-    let plate_at = |t: f64| -> Option<PlateSample> {
-        s.plate
-            .iter()
-            .min_by(|x, y| (x.time - t).abs().total_cmp(&(y.time - t).abs()))
-            .copied()
-    };
+/// The velocity and speed figures at the chosen frames; their entries of
+/// `times.used`.
+fn snapshots(
+    chosen: &[Chosen],
+    s: &Series,
+    scene: &pb::Scene,
+    e: figures::Extent,
+    out: &mut OutDir,
+) -> Result<Vec<Value>, KinematicsError> {
     let mut used = Vec::new();
     for (c, f) in chosen.iter().zip(&s.snapshots) {
-        let pl = plate_at(f.time);
+        let pl = plate_near(&s.plate, f.time);
         let (v, sp) = (
             format!("velocity_{}.svg", tag(f.time)),
             format!("speed_{}.svg", tag(f.time)),
         );
-        write(
-            dir,
-            &v,
-            &figures::velocity_svg(f, scene, pl.as_ref(), e),
-            &mut files,
-        )?;
-        write(
-            dir,
-            &sp,
-            &figures::speed_svg(f, scene, pl.as_ref(), e),
-            &mut files,
-        )?;
+        out.write(&v, &figures::velocity_svg(f, scene, pl.as_ref(), e))?;
+        out.write(&sp, &figures::speed_svg(f, scene, pl.as_ref(), e))?;
         used.push(json!({"requested_s": c.requested, "frame_s": c.time, "max_speed_m_s": f.max_speed(), "figures": [v, sp]}));
     }
+    Ok(used)
+}
 
-    // Monitor: the tagged grains (the reading), and the fixed disc beside it.
-    let mut monitor_json = Value::Null;
-    if let Some(m) = monitor {
-        let tagged: Vec<(f64, f64)> = s
-            .tagged
-            .iter()
-            .map(|x| (x.time, x.vy.unwrap_or(f64::NAN)))
-            .collect();
-        let disc: Vec<(f64, f64)> = s
-            .monitor
-            .iter()
-            .map(|x| (x.time, x.vy.unwrap_or(f64::NAN)))
-            .collect();
-        let window = o.smooth.filter(|w| *w > 0.0);
-        let sm = window.map(|w| (smooth(&tagged, w), w));
-        let pk = sm.as_ref().map_or_else(
-            || peaks(tagged.iter().copied()),
-            |(v, _)| peaks(v.iter().copied()),
+/// The monitor: the tagged grains (the reading), and the fixed disc beside
+/// it; `monitor_<name>.csv` and `.svg`.
+fn monitor_reading(
+    m: &pb::MonitorPoint,
+    s: &Series,
+    smooth_s: Option<f64>,
+    out: &mut OutDir,
+) -> Result<Value, KinematicsError> {
+    let tagged: Vec<(f64, f64)> = s
+        .tagged
+        .iter()
+        .map(|x| (x.time, x.vy.unwrap_or(f64::NAN)))
+        .collect();
+    let disc: Vec<(f64, f64)> = s
+        .monitor
+        .iter()
+        .map(|x| (x.time, x.vy.unwrap_or(f64::NAN)))
+        .collect();
+    let window = smooth_s.filter(|w| *w > 0.0);
+    let sm = window.map(|w| (smooth(&tagged, w), w));
+    let pk = sm.as_ref().map_or_else(
+        || peaks(tagged.iter().copied()),
+        |(v, _)| peaks(v.iter().copied()),
+    );
+    let pk_disc = match window {
+        Some(w) => peaks(smooth(&disc, w)),
+        None => peaks(disc.iter().copied()),
+    };
+    let mut csv = String::from(
+        "time_s,tagged_vy_m_s,tagged_in_slope,tagged_left,tagged_vy_smoothed_m_s,disc_vy_m_s,disc_count,disc_vx_m_s,stats_vy_m_s\n",
+    );
+    for (k, (t, x)) in s.tagged.iter().zip(&s.monitor).enumerate() {
+        let smv = sm
+            .as_ref()
+            .and_then(|(v, _)| v.get(k))
+            .map(|p| p.1)
+            .filter(|v| v.is_finite());
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{}",
+            t.time,
+            opt(t.vy),
+            t.in_slope,
+            t.left,
+            opt(smv),
+            opt(x.vy),
+            x.count,
+            opt(x.vx),
+            opt(x.stats_vy)
         );
-        let pk_disc = match window {
-            Some(w) => peaks(smooth(&disc, w)),
-            None => peaks(disc.iter().copied()),
-        };
-        let mut csv = String::from(
-            "time_s,tagged_vy_m_s,tagged_in_slope,tagged_left,tagged_vy_smoothed_m_s,disc_vy_m_s,disc_count,disc_vx_m_s,stats_vy_m_s\n",
+    }
+    out.write(&format!("monitor_{}.csv", m.name), &csv)?;
+    let tagged_samples: Vec<super::velocity::MonitorSample> = s
+        .tagged
+        .iter()
+        .map(|t| super::velocity::MonitorSample {
+            time: t.time,
+            vx: None,
+            vy: t.vy,
+            count: t.in_slope,
+            stats_vy: None,
+        })
+        .collect();
+    out.write(
+        &format!("monitor_{}.svg", m.name),
+        &figures::monitor_svg(
+            &format!("{} (tagged grains)", m.name),
+            &tagged_samples,
+            &pk,
+            sm.as_ref().map(|(v, w)| (v.as_slice(), *w)),
+        ),
+    )?;
+    let grains = s.tag.as_ref().map_or(0, |t| t.ids.len());
+    Ok(json!({
+        "name": m.name, "x_m": m.x, "y_m": m.y, "radius_m": m.radius,
+        "smoothing_window_s": window,
+        "tagged": {
+            "grains": grains,
+            "ids": s.tag.as_ref().map(|t| &t.ids),
+            "enough": grains >= MIN_TAGGED,
+            "frames_without_grains": s.tagged.iter().filter(|x| x.in_slope == 0).count(),
+            "most_left": s.tagged.iter().map(|x| x.left).max().unwrap_or(0),
+            "left_at_end": s.tagged.last().map(|x| x.left),
+            "peaks": peaks_json(&pk),
+        },
+        "disc": {
+            "frames_without_particles": s.monitor.iter().filter(|x| x.count == 0).count(),
+            "mean_count": s.monitor.iter().map(|x| x.count as f64).sum::<f64>() / s.monitor.len().max(1) as f64,
+            "peaks": peaks_json(&pk_disc),
+        },
+    }))
+}
+
+/// The plate: `plate.csv`, `plate_force.svg` and its peak force.
+fn plate(s: &Series, out: &mut OutDir) -> Result<Value, KinematicsError> {
+    if s.plate.is_empty() {
+        return Ok(Value::Null);
+    }
+    let mut csv = String::from("time_s,displacement_m,x_center_m,y_bottom_m,force_x_n,force_y_n\n");
+    for p in &s.plate {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{}",
+            p.time, p.displacement, p.x_center, p.y_bottom, p.force_x, p.force_y
         );
-        for (k, (t, x)) in s.tagged.iter().zip(&s.monitor).enumerate() {
-            let smv = sm
-                .as_ref()
-                .and_then(|(v, _)| v.get(k))
-                .map(|p| p.1)
-                .filter(|v| v.is_finite());
-            let _ = writeln!(
-                csv,
-                "{},{},{},{},{},{},{},{},{}",
-                t.time,
-                opt(t.vy),
-                t.in_slope,
-                t.left,
-                opt(smv),
-                opt(x.vy),
-                x.count,
-                opt(x.vx),
-                opt(x.stats_vy)
-            );
-        }
-        write(dir, &format!("monitor_{}.csv", m.name), &csv, &mut files)?;
-        let tagged_samples: Vec<super::velocity::MonitorSample> = s
-            .tagged
-            .iter()
-            .map(|t| super::velocity::MonitorSample {
-                time: t.time,
-                vx: None,
-                vy: t.vy,
-                count: t.in_slope,
-                stats_vy: None,
-            })
-            .collect();
-        write(
-            dir,
-            &format!("monitor_{}.svg", m.name),
-            &figures::monitor_svg(
-                &format!("{} (tagged grains)", m.name),
-                &tagged_samples,
-                &pk,
-                sm.as_ref().map(|(v, w)| (v.as_slice(), *w)),
-            ),
-            &mut files,
-        )?;
-        let grains = s.tag.as_ref().map_or(0, |t| t.ids.len());
-        monitor_json = json!({
-            "name": m.name, "x_m": m.x, "y_m": m.y, "radius_m": m.radius,
-            "smoothing_window_s": window,
-            "tagged": {
-                "grains": grains,
-                "ids": s.tag.as_ref().map(|t| &t.ids),
-                "enough": grains >= MIN_TAGGED,
-                "frames_without_grains": s.tagged.iter().filter(|x| x.in_slope == 0).count(),
-                "most_left": s.tagged.iter().map(|x| x.left).max().unwrap_or(0),
-                "left_at_end": s.tagged.last().map(|x| x.left),
-                "peaks": peaks_json(&pk),
-            },
-            "disc": {
-                "frames_without_particles": s.monitor.iter().filter(|x| x.count == 0).count(),
-                "mean_count": s.monitor.iter().map(|x| x.count as f64).sum::<f64>() / s.monitor.len().max(1) as f64,
-                "peaks": peaks_json(&pk_disc),
-            },
-        });
     }
+    out.write("plate.csv", &csv)?;
+    out.write("plate_force.svg", &figures::plate_svg(&s.plate))?;
+    let pk = peak_force(&s.plate);
+    Ok(json!({
+        "final_displacement_m": s.plate.last().map(|p| p.displacement),
+        "peak_force_y_n": pk.map(|p| p.force_y), "peak_at_displacement_m": pk.map(|p| p.displacement), "peak_at_s": pk.map(|p| p.time),
+    }))
+}
 
-    // Plate
-    let mut plate_json = Value::Null;
-    if !s.plate.is_empty() {
-        let mut csv =
-            String::from("time_s,displacement_m,x_center_m,y_bottom_m,force_x_n,force_y_n\n");
-        for p in &s.plate {
-            let _ = writeln!(
-                csv,
-                "{},{},{},{},{},{}",
-                p.time, p.displacement, p.x_center, p.y_bottom, p.force_x, p.force_y
-            );
-        }
-        write(dir, "plate.csv", &csv, &mut files)?;
-        write(
-            dir,
-            "plate_force.svg",
-            &figures::plate_svg(&s.plate),
-            &mut files,
-        )?;
-        let pk = peak_force(&s.plate);
-        plate_json = json!({
-            "final_displacement_m": s.plate.last().map(|p| p.displacement),
-            "peak_force_y_n": pk.map(|p| p.force_y), "peak_at_displacement_m": pk.map(|p| p.displacement), "peak_at_s": pk.map(|p| p.time),
-        });
-    }
-
-    // Bonds
-    let (inl_b, formed) = match &slip {
+/// The broken bonds: `bonds_broken.csv` (which lie on the bond line), their
+/// time and map figures, and their counts.
+fn bonds(
+    s: &Series,
+    scene: &pb::Scene,
+    line: &BondLine,
+    range: (f64, f64),
+    e: figures::Extent,
+    out: &mut OutDir,
+) -> Result<Value, KinematicsError> {
+    let (inl_b, formed) = match &line.last {
         Slip::Surface(sf) => (
             sf.bond_inliers
                 .iter()
@@ -578,59 +673,29 @@ pub fn run(o: &KinematicsOptions) -> Result<Report, KinematicsError> {
             inl_b.contains(&k) as u8
         );
     }
-    write(dir, "bonds_broken.csv", &csv, &mut files)?;
-    write(
-        dir,
+    out.write("bonds_broken.csv", &csv)?;
+    out.write(
         "bonds_broken_time.svg",
-        &figures::bonds_time_svg(&s.bonds, (t0, t1), formed),
-        &mut files,
+        &figures::bonds_time_svg(&s.bonds, range, formed),
     )?;
     if let Some(last) = &s.last {
-        write(
-            dir,
+        out.write(
             "bonds_broken_map.svg",
             &figures::bond_map_svg(
                 last,
                 &s.bonds,
-                &slip,
-                bond_onset.as_ref(),
+                &line.last,
+                line.onset.as_ref(),
                 scene,
-                (t0, t1),
+                range,
                 e,
             ),
-            &mut files,
         )?;
     }
     let count = |m: super::bonds::Mode| s.bonds.iter().filter(|b| b.mode == m).count();
-    let bonds_json = json!({
+    Ok(json!({
         "broken": s.bonds.len(), "tension": count(super::bonds::Mode::Tension), "shear": count(super::bonds::Mode::Shear),
         "first_s": s.bonds.first().map(|b| b.time), "last_s": s.bonds.last().map(|b| b.time),
         "bonded_scene": scene.bonds.is_some(),
-    });
-    let slip_json = match &slip {
-        Slip::Surface(sf) => serde_json::to_value(sf).unwrap_or(Value::Null),
-        Slip::None { reason } => json!({"no_slip_surface": true, "reason": reason}),
-    };
-    let json = json!({
-        "log": o.log.display().to_string(),
-        "frames": s.times.len(),
-        "time_range_s": [t0, t1],
-        "times": {"used": used, "skipped_s": skipped},
-        "mechanism": mechanism_json,
-        "monitor": monitor_json,
-        "plate": plate_json,
-        "bonds": bonds_json,
-        "bond_line": {
-            "final": slip_json,
-            "evaluated_at_s": t1,
-            "onset": bond_onset.as_ref().map_or_else(
-                || json!({"no_slip_surface": true, "reason": "no frame of the log has a bond line"}),
-                |sf| serde_json::to_value(sf).unwrap_or(Value::Null),
-            ),
-            "rule": "src/kinematics/slip.rs: a line through broken bonds and separated pairs (a second reading)",
-        },
-    });
-    let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
-    write(dir, "kinematics.json", &text, &mut files)?;
-    Ok(Report { json, files })
+    }))
 }

@@ -43,6 +43,30 @@ pub struct ExportOptions {
     pub h1: Option<H1Source>,
 }
 
+impl ExportOptions {
+    /// A positive speed scale, a layout path that can be written, a valid
+    /// bar filter and a frame step of at least 1; the error names the option.
+    pub fn validate(&self) -> Result<(), VizError> {
+        if let Some(v) = self.viz.speed_max.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(VizError::Option(format!(
+                "--speed-max {v}: must be a speed > 0 in m/s, e.g. 0.05"
+            )));
+        }
+        if let Some(p) = &self.layout_out {
+            super::layout::check_path(p).map_err(VizError::Option)?;
+        }
+        if let Some(h) = &self.h1 {
+            h.filter
+                .validate()
+                .map_err(|e| VizError::Option(e.to_string()))?;
+        }
+        if self.every == 0 {
+            return Err(VizError::Option("--every must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
 /// `/viz/h1`: the located bars of an `analyze` output, those `filter` keeps,
 /// drawn at every frame the analysis read.
 #[derive(Debug, Clone, PartialEq)]
@@ -302,9 +326,7 @@ pub fn export_viz(
 ) -> Result<ExportReport, VizError> {
     let (input, output) = (input.as_ref(), output.as_ref());
     let (in_path, out_path) = (input.display().to_string(), output.display().to_string());
-    if opts.every == 0 {
-        return Err(VizError::Option("--every must be at least 1".into()));
-    }
+    opts.validate()?;
     let log = Log::open(input)?;
     if let (Ok(a), Ok(b)) = (input.canonicalize(), output.canonicalize()) {
         if a == b {
