@@ -111,34 +111,7 @@ pub fn network_svg(
     label: &str,
     h1: &H1Overlay<'_>,
 ) -> String {
-    let xs = particles
-        .iter()
-        .map(|p| p.0[0])
-        .chain(net.pos.iter().map(|p| p[0]));
-    let ys = particles
-        .iter()
-        .map(|p| p.0[1])
-        .chain(net.pos.iter().map(|p| p[1]));
-    let fin = |v: f64, d: f64| if v.is_finite() { v } else { d };
-    let (mut x0, mut x1) = xs
-        .clone()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    let (mut y0, mut y1) = ys
-        .clone()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    x0 = fin(region.x_min, x0).max(x0 - 0.01).min(x0);
-    x1 = fin(region.x_max, x1).min(x1 + 0.01).max(x1);
-    y0 = fin(region.y_min, y0).max(y0 - 0.01).min(y0);
-    y1 = fin(region.y_max, y1).min(y1 + 0.01).max(y1);
-    if !(x1 > x0 && y1 > y0) {
-        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
-    }
-    let pad = 0.03 * (x1 - x0).max(y1 - y0);
-    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let (x0, x1, y0, y1) = network_bounds(net, particles, region);
     let w = 820.0;
     let pw = w - 40.0;
     let ph = pw * (y1 - y0) / (x1 - x0);
@@ -184,23 +157,7 @@ pub fn network_svg(
         let p = net.pos[k as usize];
         (ax.px(p[0]), ax.py(p[1]))
     };
-    let lw = dpx.clamp(1.0, 6.0);
-    for b in h1.bars {
-        if let Some(t) = b.death_triangle {
-            let pts: Vec<(f64, f64)> = [t[0], t[1], t[2], t[0]].into_iter().map(at).collect();
-            let st = Style {
-                fill: Some(H1_DEATH_TRIANGLE),
-                opacity: 0.55,
-                ..Style::stroke(H1_DEATH_TRIANGLE, 0.5 * lw)
-            };
-            doc.polyline(&pts, &st);
-        }
-        let mut pts: Vec<(f64, f64)> = b.cycle.iter().map(|&k| at(k)).collect();
-        pts.extend(pts.first().copied());
-        doc.polyline(&pts, &Style::stroke(H1_CYCLE, 0.6 * lw));
-        let (p, q) = (at(b.birth_edge[0]), at(b.birth_edge[1]));
-        doc.line(p.0, p.1, q.0, q.1, &Style::stroke(H1_BIRTH_EDGE, 1.2 * lw));
-    }
+    draw_h1(&mut doc, h1, at, dpx.clamp(1.0, 6.0));
     if region.x_min.is_finite() {
         let (rx0, rx1, ry0, ry1) = (
             ax.px(region.x_min),
@@ -243,6 +200,64 @@ pub fn network_svg(
         &ts,
     );
     doc.finish()
+}
+
+/// The network figure's drawn box, m: the particles' and nodes' extent,
+/// within 1 cm of the region, padded by 3 %.
+fn network_bounds(
+    net: &Network,
+    particles: &[([f64; 2], f64)],
+    region: &Region,
+) -> (f64, f64, f64, f64) {
+    let xs = particles
+        .iter()
+        .map(|p| p.0[0])
+        .chain(net.pos.iter().map(|p| p[0]));
+    let ys = particles
+        .iter()
+        .map(|p| p.0[1])
+        .chain(net.pos.iter().map(|p| p[1]));
+    let fin = |v: f64, d: f64| if v.is_finite() { v } else { d };
+    let (mut x0, mut x1) = xs
+        .clone()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let (mut y0, mut y1) = ys
+        .clone()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    x0 = fin(region.x_min, x0).max(x0 - 0.01).min(x0);
+    x1 = fin(region.x_max, x1).min(x1 + 0.01).max(x1);
+    y0 = fin(region.y_min, y0).max(y0 - 0.01).min(y0);
+    y1 = fin(region.y_max, y1).min(y1 + 0.01).max(y1);
+    if !(x1 > x0 && y1 > y0) {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = 0.03 * (x1 - x0).max(y1 - y0);
+    (x0 - pad, x1 + pad, y0 - pad, y1 + pad)
+}
+
+/// The network figure's located bars: each one's death triangle, cycle and
+/// birth edge (`at`: a node's pixel position; `lw`: the line width).
+fn draw_h1(doc: &mut Document, h1: &H1Overlay<'_>, at: impl Fn(u32) -> (f64, f64), lw: f64) {
+    for b in h1.bars {
+        if let Some(t) = b.death_triangle {
+            let pts: Vec<(f64, f64)> = [t[0], t[1], t[2], t[0]].into_iter().map(&at).collect();
+            let st = Style {
+                fill: Some(H1_DEATH_TRIANGLE),
+                opacity: 0.55,
+                ..Style::stroke(H1_DEATH_TRIANGLE, 0.5 * lw)
+            };
+            doc.polyline(&pts, &st);
+        }
+        let mut pts: Vec<(f64, f64)> = b.cycle.iter().map(|&k| at(k)).collect();
+        pts.extend(pts.first().copied());
+        doc.polyline(&pts, &Style::stroke(H1_CYCLE, 0.6 * lw));
+        let (p, q) = (at(b.birth_edge[0]), at(b.birth_edge[1]));
+        doc.line(p.0, p.1, q.0, q.1, &Style::stroke(H1_BIRTH_EDGE, 1.2 * lw));
+    }
 }
 
 /// One time-series panel: its label and how to read the value off a frame.

@@ -431,6 +431,12 @@ pub fn bond_map_svg(
         t_range.1,
         "break time (s)",
     );
+    bond_map_legend(&mut doc, &a);
+    finish(doc, &a)
+}
+
+/// The bond map's key: tension and shear marks, the two surfaces' lines.
+fn bond_map_legend(doc: &mut Document, a: &Axes) {
     let ts = TextStyle {
         size: 10.5,
         ..Default::default()
@@ -468,7 +474,6 @@ pub fn bond_map_svg(
         },
     );
     doc.text(LEFT + 360.0, y, "at onset", &ts);
-    finish(doc, &a)
 }
 
 /// Draws the traced surface, the chord from the plate edge to the exit and
