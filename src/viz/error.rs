@@ -38,6 +38,9 @@ pub enum VizError {
         /// The error.
         source: mcap::McapError,
     },
+    /// Writing an output file failed.
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
     /// A bad option.
     #[error("{0}")]
     Option(String),

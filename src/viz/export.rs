@@ -15,6 +15,7 @@ use super::layout::Material;
 use super::topic::VizTopic;
 use crate::analysis::places::{self, H1Filter, PlacedBar};
 use crate::analysis::run::WindowSpec;
+use crate::files::{FileError, OutFile};
 use crate::record::{bond_set, finite, pb, Record, Topic, CODE_VERSION};
 use crate::replay::{Frames, Log, Window};
 use mcap::records::{op, MessageHeader, Metadata, Record as McapRecord};
@@ -214,8 +215,8 @@ impl WindowCut {
 }
 
 /// The output file being written: channels and schemas mapped from the input.
-struct Copy {
-    out: mcap::Writer<BufWriter<File>>,
+struct Copy<'w> {
+    out: mcap::Writer<&'w mut BufWriter<File>>,
     path: String,
     schemas: HashMap<u16, (String, String, Vec<u8>)>,
     channels: HashMap<u16, mcap::records::Channel>,
@@ -224,7 +225,32 @@ struct Copy {
     sequences: BTreeMap<VizTopic, u32>,
 }
 
-impl Copy {
+impl<'w> Copy<'w> {
+    /// An MCAP writer on `file`, the output at `path`.
+    fn create(file: &'w mut OutFile, path: &Path) -> Result<Copy<'w>, VizError> {
+        let path = path.display().to_string();
+        let out = crate::record::copy_write_options()
+            .library(format!(
+                "slope {CODE_VERSION} export-viz (mcap {})",
+                mcap::VERSION
+            ))
+            .create(file.writer())
+            .map_err(|source| VizError::Mcap {
+                what: "writing",
+                path: path.clone(),
+                source,
+            })?;
+        Ok(Copy {
+            out,
+            path,
+            schemas: HashMap::new(),
+            channels: HashMap::new(),
+            channel_map: HashMap::new(),
+            viz_channels: BTreeMap::new(),
+            sequences: BTreeMap::new(),
+        })
+    }
+
     fn err(&self) -> impl Fn(mcap::McapError) -> VizError + '_ {
         |source| VizError::Mcap {
             what: "writing",
@@ -316,6 +342,83 @@ impl Copy {
                 source,
             })
     }
+
+    /// Writes the viewer messages of `drawn` due before `before` (all of
+    /// them: `None`).
+    fn viz_until(
+        &mut self,
+        drawn: &mut Drawn,
+        before: Option<u64>,
+        report: &mut ExportReport,
+    ) -> Result<(), VizError> {
+        while drawn
+            .peek_time()?
+            .is_some_and(|t| before.is_none_or(|b| t < b))
+        {
+            if let Some(m) = drawn.queue.pop_front() {
+                self.viz(&m)?;
+                report.viz_messages += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// The attachments and metadata of the input, then the viewer topics'
+    /// metadata record; closes the MCAP.
+    fn finish(mut self, kept: Kept, opts: &ExportOptions, frames: u64) -> Result<(), VizError> {
+        let Kept {
+            mut metadata,
+            attachments,
+        } = kept;
+        // Metadata and attachments last: written earlier they would end a chunk.
+        for a in &attachments {
+            self.out.attach(a).map_err(self.err())?;
+        }
+        metadata.push(viz_metadata(opts, frames));
+        for m in &metadata {
+            self.out.write_metadata(m).map_err(self.err())?;
+        }
+        self.out.finish().map_err(self.err())?;
+        Ok(())
+    }
+}
+
+/// The input's metadata and attachments, written after the messages.
+#[derive(Default)]
+struct Kept {
+    metadata: Vec<Metadata>,
+    attachments: Vec<Attachment<'static>>,
+}
+
+/// The [`VIZ_METADATA`] record: how the viewer topics were made.
+fn viz_metadata(opts: &ExportOptions, frames: u64) -> Metadata {
+    let mut m = Metadata {
+        name: VIZ_METADATA.into(),
+        metadata: BTreeMap::from([
+            (
+                "made_by".into(),
+                format!("slope-topo export-viz ({CODE_VERSION})"),
+            ),
+            ("every".into(), opts.every.to_string()),
+            ("window".into(), opts.window.to_string()),
+            ("frames".into(), frames.to_string()),
+        ]),
+    };
+    if let Some(src) = &opts.h1 {
+        m.metadata.extend([
+            ("h1_analysis".into(), src.analysis.display().to_string()),
+            ("h1_drawn".into(), src.filter.describe()),
+            (
+                "h1_beyond".into(),
+                src.filter.beyond.map_or("none".into(), |b| b.to_string()),
+            ),
+            (
+                "h1_min_persistence".into(),
+                src.filter.min_persistence.to_string(),
+            ),
+        ]);
+    }
+    m
 }
 
 /// Copies `input` to `output` with the viewer topics of the frames `opts` selects.
@@ -325,15 +428,54 @@ pub fn export_viz(
     opts: &ExportOptions,
 ) -> Result<ExportReport, VizError> {
     let (input, output) = (input.as_ref(), output.as_ref());
-    let (in_path, out_path) = (input.display().to_string(), output.display().to_string());
     opts.validate()?;
     let log = Log::open(input)?;
+    let win = checked_window(&log, input, output, opts)?;
+    let mut drawn = Drawn::new(&log, win, opts)?;
+    let mut file = OutFile::create(output)?;
+    let mut copy = Copy::create(&mut file, output)?;
+    let mut report = ExportReport {
+        input_bytes: log.file_size(),
+        ..Default::default()
+    };
+    let cut = WindowCut {
+        window: win,
+        keyed_bonds: log.scene().schema_version >= 2,
+        held_key: None,
+    };
+    let kept = copy_records(input, cut, &mut copy, &mut drawn, &mut report)?;
+    copy.viz_until(&mut drawn, None, &mut report)?;
+    report.frames = drawn.frames_drawn;
+    copy.finish(kept, opts, report.frames)?;
+    file.finish()?;
+    report.output_bytes = std::fs::metadata(output)
+        .map_err(|e| FileError::new(output, e))?
+        .len();
+    if let Some(path) = &opts.layout_out {
+        let extent = drawn.material.extent();
+        let text = super::layout::layout_text(log.scene(), &extent, opts.h1.is_some());
+        let mut f = OutFile::create(path)?;
+        f.put(text.as_bytes())?;
+        f.finish()?;
+    }
+    Ok(report)
+}
+
+/// The window of `opts`, refused when it holds no frame or the output is
+/// the input.
+fn checked_window(
+    log: &Log,
+    input: &Path,
+    output: &Path,
+    opts: &ExportOptions,
+) -> Result<Window, VizError> {
+    let in_path = input.display().to_string();
     if let (Ok(a), Ok(b)) = (input.canonicalize(), output.canonicalize()) {
         if a == b {
             return Err(VizError::SameFile { path: in_path });
         }
     }
-    let win = window(&log, opts.window)?;
+    let win = window(log, opts.window)?;
     let frames_in_window = log
         .frame_times(Topic::Particles)?
         .into_iter()
@@ -348,95 +490,78 @@ pub fn export_viz(
             end,
         });
     }
-    let mut events = VecDeque::new();
-    if log.message_count(Topic::Events) > 0 {
-        let mut it = log.messages(Window::ALL, &[Topic::Events])?;
-        while let Some(m) = it.next_stamped() {
-            if let (t, Record::Event(e)) = m? {
-                if e.kind == pb::EventKind::BondBroken as i32 {
-                    events.push_back((t, e));
+    Ok(win)
+}
+
+impl Drawn {
+    /// The window's frames of `log` to draw, with the log's bond-break
+    /// events and the bars of `opts.h1`.
+    fn new(log: &Log, win: Window, opts: &ExportOptions) -> Result<Drawn, VizError> {
+        let mut events = VecDeque::new();
+        if log.message_count(Topic::Events) > 0 {
+            let mut it = log.messages(Window::ALL, &[Topic::Events])?;
+            while let Some(m) = it.next_stamped() {
+                if let (t, Record::Event(e)) = m? {
+                    if e.kind == pb::EventKind::BondBroken as i32 {
+                        events.push_back((t, e));
+                    }
                 }
             }
         }
+        let mut builder = VizBuilder::new(log.scene(), opts.viz);
+        // The readings topics read the log's first frame, as `kinematics` does.
+        if let Some(first) = log.frames(Window::ALL)?.next().transpose()? {
+            builder.start(log.scene(), &first);
+        }
+        let h1 = match &opts.h1 {
+            Some(src) => h1_bars(log, src)?,
+            None => HashMap::new(),
+        };
+        Ok(Drawn {
+            frames: log.frames(win)?,
+            every: opts.every,
+            seen: 0,
+            builder,
+            events,
+            queue: VecDeque::new(),
+            frames_drawn: 0,
+            h1,
+            material: Material::default(),
+            radius: log.scene().radius.clone(),
+            plate: log.scene().plate,
+        })
     }
-    let mut builder = VizBuilder::new(log.scene(), opts.viz);
-    // The readings topics read the log's first frame, as `kinematics` does.
-    if let Some(first) = log.frames(Window::ALL)?.next().transpose()? {
-        builder.start(log.scene(), &first);
-    }
-    let h1 = match &opts.h1 {
-        Some(src) => h1_bars(&log, src)?,
-        None => HashMap::new(),
-    };
-    let mut drawn = Drawn {
-        frames: log.frames(win)?,
-        every: opts.every,
-        seen: 0,
-        builder,
-        events,
-        queue: VecDeque::new(),
-        frames_drawn: 0,
-        h1,
-        material: Material::default(),
-        radius: log.scene().radius.clone(),
-        plate: log.scene().plate,
-    };
-    let io_out = |source| VizError::Io {
-        what: "writing",
-        path: out_path.clone(),
-        source,
-    };
-    let file = File::create(output).map_err(io_out)?;
-    let out = crate::record::copy_write_options()
-        .library(format!(
-            "slope {CODE_VERSION} export-viz (mcap {})",
-            mcap::VERSION
-        ))
-        .create(BufWriter::new(file))
-        .map_err(|source| VizError::Mcap {
-            what: "writing",
-            path: out_path.clone(),
-            source,
-        })?;
-    let mut copy = Copy {
-        out,
-        path: out_path.clone(),
-        schemas: HashMap::new(),
-        channels: HashMap::new(),
-        channel_map: HashMap::new(),
-        viz_channels: BTreeMap::new(),
-        sequences: BTreeMap::new(),
-    };
-    let mut report = ExportReport {
-        input_bytes: log.file_size(),
-        ..Default::default()
-    };
-    let mut metadata: Vec<Metadata> = Vec::new();
-    let mut attachments: Vec<Attachment<'static>> = Vec::new();
+}
+
+/// Reads the input's records in file order and copies those `cut` keeps,
+/// each after the viewer messages of the frames before it; viewer topics
+/// of the input are dropped. Returns the metadata and attachments, which
+/// are written last.
+fn copy_records(
+    input: &Path,
+    mut cut: WindowCut,
+    copy: &mut Copy,
+    drawn: &mut Drawn,
+    report: &mut ExportReport,
+) -> Result<Kept, VizError> {
+    let in_path = input.display().to_string();
     let read_err = |source| VizError::Mcap {
         what: "reading",
         path: in_path.clone(),
         source,
     };
-    let mut file = File::open(input).map_err(|source| VizError::Io {
+    let io_err = |source| VizError::Io {
         what: "reading",
         path: in_path.clone(),
         source,
-    })?;
-    let mut cut = WindowCut {
-        window: win,
-        keyed_bonds: log.scene().schema_version >= 2,
-        held_key: None,
     };
+    let mut file = File::open(input).map_err(io_err)?;
+    let mut kept = Kept::default();
     let mut reader = LinearReader::new();
     while let Some(event) = reader.next_event() {
         match event.map_err(read_err)? {
             LinearReadEvent::ReadRequest(n) => {
-                let got = file.read(reader.insert(n)).map_err(|source| VizError::Io {
-                    what: "reading",
-                    path: in_path.clone(),
-                    source,
-                })?;
+                let got = file.read(reader.insert(n)).map_err(io_err)?;
                 reader.notify_read(got);
             }
             LinearReadEvent::Record { opcode, data } => {
@@ -452,106 +577,59 @@ pub fn export_viz(
                         copy.channels.insert(c.id, c);
                     }
                     McapRecord::Message { header, data } => {
-                        let is_viz = copy
-                            .channels
-                            .get(&header.channel_id)
-                            .is_some_and(|c| VizTopic::from_mcap_name(&c.topic).is_some());
-                        if is_viz {
-                            report.replaced += 1;
-                            continue;
-                        }
-                        let topic = copy
-                            .channels
-                            .get(&header.channel_id)
-                            .and_then(|c| Topic::from_mcap_name(&c.topic));
-                        if !cut.keeps(topic, &header, &data) {
-                            report.outside_window += 1;
-                            continue;
-                        }
-                        if let Some((key_header, key)) = cut.due_key(topic) {
-                            if copy.message(key_header, &key)? {
-                                report.outside_window -= 1;
-                                report.copied += 1;
-                            }
-                        }
-                        // Viewer messages of frames before this message go first.
-                        while drawn.peek_time()?.is_some_and(|t| t < header.log_time) {
-                            if let Some(m) = drawn.queue.pop_front() {
-                                copy.viz(&m)?;
-                                report.viz_messages += 1;
-                            }
-                        }
-                        if copy.message(header, &data)? {
-                            report.copied += 1;
-                        }
+                        copy_message(header, &data, &mut cut, copy, drawn, report)?;
                     }
-                    McapRecord::Metadata(m) if m.name != VIZ_METADATA => metadata.push(m),
-                    McapRecord::Attachment { header, data, .. } => attachments.push(Attachment {
-                        log_time: header.log_time,
-                        create_time: header.create_time,
-                        name: header.name,
-                        media_type: header.media_type,
-                        data: std::borrow::Cow::Owned(data.into_owned()),
-                    }),
+                    McapRecord::Metadata(m) if m.name != VIZ_METADATA => kept.metadata.push(m),
+                    McapRecord::Attachment { header, data, .. } => {
+                        kept.attachments.push(Attachment {
+                            log_time: header.log_time,
+                            create_time: header.create_time,
+                            name: header.name,
+                            media_type: header.media_type,
+                            data: std::borrow::Cow::Owned(data.into_owned()),
+                        })
+                    }
                     _ => {}
                 }
             }
         }
     }
-    while drawn.peek_time()?.is_some() {
-        if let Some(m) = drawn.queue.pop_front() {
-            copy.viz(&m)?;
-            report.viz_messages += 1;
+    Ok(kept)
+}
+
+/// One message of the input: dropped (a viewer topic), left out (outside
+/// the window), or copied after the held bond key frame and the viewer
+/// messages due before it.
+fn copy_message(
+    header: MessageHeader,
+    data: &[u8],
+    cut: &mut WindowCut,
+    copy: &mut Copy,
+    drawn: &mut Drawn,
+    report: &mut ExportReport,
+) -> Result<(), VizError> {
+    let channel = copy.channels.get(&header.channel_id);
+    if channel.is_some_and(|c| VizTopic::from_mcap_name(&c.topic).is_some()) {
+        report.replaced += 1;
+        return Ok(());
+    }
+    let topic = channel.and_then(|c| Topic::from_mcap_name(&c.topic));
+    if !cut.keeps(topic, &header, data) {
+        report.outside_window += 1;
+        return Ok(());
+    }
+    if let Some((key_header, key)) = cut.due_key(topic) {
+        if copy.message(key_header, &key)? {
+            report.outside_window -= 1;
+            report.copied += 1;
         }
     }
-    report.frames = drawn.frames_drawn;
-    // Metadata and attachments last: written earlier they would end a chunk.
-    for a in &attachments {
-        copy.out.attach(a).map_err(copy.err())?;
+    // Viewer messages of frames before this message go first.
+    copy.viz_until(drawn, Some(header.log_time), report)?;
+    if copy.message(header, data)? {
+        report.copied += 1;
     }
-    metadata.push(Metadata {
-        name: VIZ_METADATA.into(),
-        metadata: BTreeMap::from([
-            (
-                "made_by".into(),
-                format!("slope-topo export-viz ({CODE_VERSION})"),
-            ),
-            ("every".into(), opts.every.to_string()),
-            ("window".into(), opts.window.to_string()),
-            ("frames".into(), report.frames.to_string()),
-        ]),
-    });
-    if let (Some(src), Some(m)) = (&opts.h1, metadata.last_mut()) {
-        m.metadata.extend([
-            ("h1_analysis".into(), src.analysis.display().to_string()),
-            ("h1_drawn".into(), src.filter.describe()),
-            (
-                "h1_beyond".into(),
-                src.filter.beyond.map_or("none".into(), |b| b.to_string()),
-            ),
-            (
-                "h1_min_persistence".into(),
-                src.filter.min_persistence.to_string(),
-            ),
-        ]);
-    }
-    for m in &metadata {
-        copy.out.write_metadata(m).map_err(copy.err())?;
-    }
-    copy.out.finish().map_err(copy.err())?;
-    let mut w = copy.out.into_inner();
-    std::io::Write::flush(&mut w).map_err(io_out)?;
-    report.output_bytes = std::fs::metadata(output).map_err(io_out)?.len();
-    if let Some(path) = &opts.layout_out {
-        let extent = drawn.material.extent();
-        let text = super::layout::layout_text(log.scene(), &extent, opts.h1.is_some());
-        std::fs::write(path, text).map_err(|source| VizError::Io {
-            what: "writing",
-            path: path.display().to_string(),
-            source,
-        })?;
-    }
-    Ok(report)
+    Ok(())
 }
 
 /// The bars of `src` that its filter keeps, by the log time of their frame;
