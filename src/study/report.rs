@@ -219,7 +219,6 @@ pub fn write(
     prov: &Provenance,
     interrupted: bool,
 ) -> Result<(), StudyError> {
-    let out = o.out.as_path();
     let rows: Vec<RunRow> = done.iter().map(|d| d.row().clone()).collect();
     let rows = rows.as_slice();
     let lacks = (!missing.is_empty()).then(|| {
@@ -238,15 +237,7 @@ pub fn write(
             summary::summarize(c.name(), &of)
         })
         .collect();
-    let ensemble = o.ensemble();
-    let mut md = prov.markdown();
-    if let Some(l) = &lacks {
-        md.push_str(&format!("Missing: {l}\n\n"));
-    }
-    if !ensemble {
-        md.push_str("One packing: every value is one draw of the packing, not a statistic. Run with --seeds for an ensemble.\n\n");
-    }
-    let claims_v2 = ensemble.then(|| {
+    let claims_v2 = o.ensemble().then(|| {
         let facts: Vec<(&ConditionSummary, Vec<RunFacts>)> = summaries
             .iter()
             .map(|s| {
@@ -256,10 +247,95 @@ pub fn write(
             .collect();
         claims::table(&facts)
     });
-    if let Some(t) = &claims_v2 {
+    let e_figures = if o.ensemble() {
+        Vec::new()
+    } else {
+        e_figures(o, done)
+    };
+    let s = Summary {
+        rows,
+        lacks: lacks.as_deref(),
+        summaries: &summaries,
+        claims_v2: claims_v2.as_ref(),
+        e_figures: &e_figures,
+    };
+    write_summary(o, &s, missing, prov, interrupted)?;
+    let page = Page {
+        title: "slope: the paper's load positions A–D (Zhang et al.)".into(),
+        meta: page_meta(o, prov, interrupted),
+        sections: sections(o, &s),
+    };
+    write_file(&o.out.join("index.html"), &html::index_html(&page))
+}
+
+/// What the summary files and the page are made of.
+struct Summary<'a> {
+    rows: &'a [RunRow],
+    /// The runs without a result, in words.
+    lacks: Option<&'a str>,
+    summaries: &'a [ConditionSummary],
+    /// The claims table (an ensemble only).
+    claims_v2: Option<&'a Vec<claims::ClaimV2>>,
+    /// `(condition, file name, svg)` of E's curves (one packing only).
+    e_figures: &'a [(&'static str, String, String)],
+}
+
+/// E's curves at every position, per condition (one packing: the page's overview).
+fn e_figures(o: &StudyOptions, done: &[Done]) -> Vec<(&'static str, String, String)> {
+    let mut e_figures = Vec::new();
+    for c in &o.conditions {
+        let curves: Vec<Curve> = done
+            .iter()
+            .filter(|d| d.row().condition == c.name())
+            .filter_map(|d| {
+                let r = d.row();
+                Some(Curve {
+                    position: r.position.clone(),
+                    points: d
+                        .record
+                        .body
+                        .e_curve
+                        .as_ref()?
+                        .iter()
+                        .map(|(t, v)| (*t, v.unwrap_or(f64::NAN)))
+                        .collect(),
+                    up: r.e_up_s.zip(r.e_up_m_s),
+                    down: r.e_down_s.zip(r.e_down_m_s),
+                })
+            })
+            .collect();
+        if !curves.is_empty() {
+            e_figures.push((
+                c.name(),
+                format!("E_velocity_{}.svg", c.name()),
+                figures::e_velocity_svg("E", &curves),
+            ));
+        }
+    }
+    e_figures
+}
+
+/// `rows.csv`, `summary.md`, `summary.json`, `angles.svg` and E's figures,
+/// into the output directory and the records' directory.
+fn write_summary(
+    o: &StudyOptions,
+    s: &Summary,
+    missing: &[String],
+    prov: &Provenance,
+    interrupted: bool,
+) -> Result<(), StudyError> {
+    let ensemble = o.ensemble();
+    let mut md = prov.markdown();
+    if let Some(l) = s.lacks {
+        md.push_str(&format!("Missing: {l}\n\n"));
+    }
+    if !ensemble {
+        md.push_str("One packing: every value is one draw of the packing, not a statistic. Run with --seeds for an ensemble.\n\n");
+    }
+    if let Some(t) = s.claims_v2 {
         md.push_str(&claims::markdown(t));
     }
-    md.push_str(&summary::markdown(&summaries));
+    md.push_str(&summary::markdown(s.summaries));
     let summary_json = serde_json::to_string_pretty(&json!({
         "study": "paper",
         "conditions": o.conditions.iter().map(|c| c.name()).collect::<Vec<_>>(),
@@ -273,45 +349,13 @@ pub fn write(
         "records": prov.json(),
         "interrupted": interrupted,
         "missing": missing,
-        "summaries": summaries,
-        "claims_v2": claims_v2,
+        "summaries": s.summaries,
+        "claims_v2": s.claims_v2,
     }))
     .unwrap_or_default()
         + "\n";
-    // E's curves at every position, per condition (one packing: the page's overview).
-    let mut e_figures = Vec::new();
-    if !ensemble {
-        for c in &o.conditions {
-            let curves: Vec<Curve> = done
-                .iter()
-                .filter(|d| d.row().condition == c.name())
-                .filter_map(|d| {
-                    let r = d.row();
-                    Some(Curve {
-                        position: r.position.clone(),
-                        points: d
-                            .record
-                            .body
-                            .e_curve
-                            .as_ref()?
-                            .iter()
-                            .map(|(t, v)| (*t, v.unwrap_or(f64::NAN)))
-                            .collect(),
-                        up: r.e_up_s.zip(r.e_up_m_s),
-                        down: r.e_down_s.zip(r.e_down_m_s),
-                    })
-                })
-                .collect();
-            if !curves.is_empty() {
-                e_figures.push((
-                    c.name(),
-                    format!("E_velocity_{}.svg", c.name()),
-                    figures::e_velocity_svg("E", &curves),
-                ));
-            }
-        }
-    }
-    let angles = figures::angles_svg(&summaries, rows);
+    let angles = figures::angles_svg(s.summaries, s.rows);
+    let out = o.out.as_path();
     let mut dirs = vec![out];
     if o.records_dir() != out {
         dirs.push(o.records_dir());
@@ -321,27 +365,32 @@ pub fn write(
             path: dir.display().to_string(),
             source,
         })?;
-        write_file(&dir.join("rows.csv"), &to_csv(rows))?;
+        write_file(&dir.join("rows.csv"), &to_csv(s.rows))?;
         write_file(&dir.join("summary.md"), &md)?;
         write_file(&dir.join("summary.json"), &summary_json)?;
         write_file(&dir.join("angles.svg"), &angles)?;
-        for (_, name, svg) in &e_figures {
+        for (_, name, svg) in s.e_figures {
             write_file(&dir.join(name), svg)?;
         }
     }
+    Ok(())
+}
 
+/// The page's sections: missing runs, the claims (or the one-packing
+/// note), each condition, the figures, every run's table, and each run.
+fn sections(o: &StudyOptions, s: &Summary) -> Vec<Section> {
     let mut sections = Vec::new();
-    if let Some(l) = lacks {
+    if let Some(l) = s.lacks {
         sections.push(Section {
             title: "Missing runs".into(),
             text: vec![
-                l,
+                l.to_string(),
                 "`slope-sim study collect DIR` lists the command that reruns each.".into(),
             ],
             ..Default::default()
         });
     }
-    if let Some(table) = &claims_v2 {
+    if let Some(table) = s.claims_v2 {
         sections.push(Section {
             title: "The paper's claims".into(),
             text: vec![
@@ -357,40 +406,12 @@ pub fn write(
             ..Default::default()
         });
     }
-    for c in &summaries {
-        let mut text = vec![];
-        for (k, d) in &c.differences {
-            if let (Some(m), Some((lo, hi))) = (d.mean, d.ci) {
-                text.push(format!(
-                    "Paired per packing, {k}: {m:+.1}° [{lo:+.1}, {hi:+.1}] (n = {}).",
-                    d.n
-                ));
-            }
-        }
-        if let Some((d, p)) = c.ks_uniform {
-            text.push(format!("Pooled angles against a uniform spread on 0–90°: Kolmogorov–Smirnov D = {d:.3}, p = {p:.3}."));
-        }
-        if !c.failed.is_empty() {
-            text.push(format!(
-                "Runs that did not run through: {}.",
-                c.failed.join(" | ")
-            ));
-        }
-        sections.push(Section {
-            title: format!(
-                "Condition `{}`: {} runs, {} packing(s)",
-                c.condition, c.runs, c.packings
-            ),
-            text,
-            tables: vec![positions_table(c)],
-            ..Default::default()
-        });
-    }
+    sections.extend(s.summaries.iter().map(condition_section));
     let mut overview = vec![Figure {
         path: "angles.svg".into(),
         caption: "Slip angle at formation of every packing with a face slip, per position and condition, with the mean, its 95 % interval and the paper's angles".into(),
     }];
-    for (c, name, _) in &e_figures {
+    for (c, name, _) in s.e_figures {
         overview.push(Figure {
             path: name.clone(),
             caption: format!("E's tagged mean y-velocity at every position, `{c}` (paper Fig. 4)"),
@@ -411,132 +432,169 @@ pub fn write(
     sections.push(Section {
         title: "Every run".into(),
         text: vec!["The slip angle is read from the displacement field (the boundary between the block moving with the plate's push and the soil at rest, from the plate's crest-side edge to where it leaves the slope; docs/paper-study.md, Readings), at the frame it forms; the bond line is the second, separately labelled reading. E is the mean y-velocity of the grains tagged in its disc at the start of loading. The lead is the slip's formation minus the warning's trigger (positive: the warning came first).".into()],
-        tables: vec![runs_table(rows)],
+        tables: vec![runs_table(s.rows)],
         ..Default::default()
     });
-    for r in rows {
-        let Ok(c) = crate::presets::paper::Condition::parse(&r.condition) else {
-            continue;
-        };
-        let dir = o.run_dir(c, r.seed, &r.position);
-        let kin = dir.join("kinematics");
-        let an = dir.join("analysis");
-        let mut figs = Vec::new();
-        let names: Vec<String> = if ensemble {
-            vec![
-                "mechanism_formation.svg".into(),
-                "mechanism_final.svg".into(),
-            ]
-        } else {
-            svgs(&kin)
-        };
-        for n in names {
-            let p = kin.join(&n);
-            if p.is_file() {
-                figs.push(Figure {
-                    path: rel(out, &p),
-                    caption: format!(
-                        "{} {} {}: {}",
-                        r.condition,
-                        r.seed.map_or("".into(), |s| format!("seed {s}")),
-                        r.position,
-                        n.trim_end_matches(".svg").replace('_', " ")
-                    ),
-                });
-            }
+    sections.extend(s.rows.iter().filter_map(|r| run_section(o, r)));
+    sections
+}
+
+/// A condition's section: its paired differences, spread test and failed
+/// runs, and its positions' table.
+fn condition_section(c: &ConditionSummary) -> Section {
+    let mut text = vec![];
+    for (k, d) in &c.differences {
+        if let (Some(m), Some((lo, hi))) = (d.mean, d.ci) {
+            text.push(format!(
+                "Paired per packing, {k}: {m:+.1}° [{lo:+.1}, {hi:+.1}] (n = {}).",
+                d.n
+            ));
         }
-        if !ensemble {
-            for n in svgs(&an) {
-                figs.push(Figure {
-                    path: rel(out, &an.join(&n)),
-                    caption: format!(
-                        "{} {}: {}",
-                        r.condition,
-                        r.position,
-                        n.trim_end_matches(".svg").replace('_', " ")
-                    ),
-                });
-            }
-        }
-        let links = [
-            "run.mcap",
-            "row.json",
-            "kinematics/kinematics.json",
-            "analysis/summary.json",
-        ]
-        .iter()
-        .filter(|f| dir.join(f).is_file())
-        .map(|f| Link {
-            path: rel(out, &dir.join(f)),
-            label: f.to_string(),
-        })
-        .collect();
-        sections.push(Section {
-            title: format!(
-                "{} {}{} (x = {:.1} mm)",
-                r.condition,
-                r.seed.map_or(String::new(), |s| format!("seed {s}, ")),
-                r.position,
-                r.x_m * 1e3
-            ),
-            text: vec![format!("Recording: {}.", r.run_status)],
-            links,
-            figures: figs,
-            ..Default::default()
-        });
     }
-    let page = Page {
-        title: "slope: the paper's load positions A–D (Zhang et al.)".into(),
-        meta: vec![
-            ("command".into(), o.command.clone()),
-            (
-                "conditions".into(),
-                o.conditions
-                    .iter()
-                    .map(|c| c.name())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            ),
-            (
-                "packings".into(),
-                match &o.seeds {
-                    Some(s) => format!(
-                        "{} (rain seeds {})",
-                        s.len(),
-                        s.iter()
-                            .map(|x| x.to_string())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                    None => o
-                        .from
-                        .as_ref()
-                        .map_or("one, prepared with seed 1".into(), |p| {
-                            format!("one, {}", p.display())
-                        }),
-                },
-            ),
-            (
-                "loading".into(),
-                format!(
-                    "{} s per run, frames every {} ms, E's peaks on a {} ms moving average",
-                    o.duration,
-                    o.frame_interval * 1e3,
-                    o.smooth * 1e3
-                ),
-            ),
-            ("code version".into(), CODE_VERSION.to_string()),
-            ("records".into(), prov.page_line()),
+    if let Some((d, p)) = c.ks_uniform {
+        text.push(format!("Pooled angles against a uniform spread on 0–90°: Kolmogorov–Smirnov D = {d:.3}, p = {p:.3}."));
+    }
+    if !c.failed.is_empty() {
+        text.push(format!(
+            "Runs that did not run through: {}.",
+            c.failed.join(" | ")
+        ));
+    }
+    Section {
+        title: format!(
+            "Condition `{}`: {} runs, {} packing(s)",
+            c.condition, c.runs, c.packings
+        ),
+        text,
+        tables: vec![positions_table(c)],
+        ..Default::default()
+    }
+}
+
+/// A run's section: its figures and files where its run directory still
+/// holds them (`None`: a row of an unknown condition).
+fn run_section(o: &StudyOptions, r: &RunRow) -> Option<Section> {
+    let c = crate::presets::paper::Condition::parse(&r.condition).ok()?;
+    let out = o.out.as_path();
+    let ensemble = o.ensemble();
+    let dir = o.run_dir(c, r.seed, &r.position);
+    let kin = dir.join("kinematics");
+    let an = dir.join("analysis");
+    let mut figs = Vec::new();
+    let names: Vec<String> = if ensemble {
+        vec![
+            "mechanism_formation.svg".into(),
+            "mechanism_final.svg".into(),
         ]
-        .into_iter()
-        .chain(interrupted.then(|| {
-            (
-                "interrupted".into(),
-                "Ctrl-C: the runs finished so far".into(),
-            )
-        }))
-        .collect(),
-        sections,
+    } else {
+        svgs(&kin)
     };
-    write_file(&out.join("index.html"), &html::index_html(&page))
+    for n in names {
+        let p = kin.join(&n);
+        if p.is_file() {
+            figs.push(Figure {
+                path: rel(out, &p),
+                caption: format!(
+                    "{} {} {}: {}",
+                    r.condition,
+                    r.seed.map_or("".into(), |s| format!("seed {s}")),
+                    r.position,
+                    n.trim_end_matches(".svg").replace('_', " ")
+                ),
+            });
+        }
+    }
+    if !ensemble {
+        for n in svgs(&an) {
+            figs.push(Figure {
+                path: rel(out, &an.join(&n)),
+                caption: format!(
+                    "{} {}: {}",
+                    r.condition,
+                    r.position,
+                    n.trim_end_matches(".svg").replace('_', " ")
+                ),
+            });
+        }
+    }
+    let links = [
+        "run.mcap",
+        "row.json",
+        "kinematics/kinematics.json",
+        "analysis/summary.json",
+    ]
+    .iter()
+    .filter(|f| dir.join(f).is_file())
+    .map(|f| Link {
+        path: rel(out, &dir.join(f)),
+        label: f.to_string(),
+    })
+    .collect();
+    Some(Section {
+        title: format!(
+            "{} {}{} (x = {:.1} mm)",
+            r.condition,
+            r.seed.map_or(String::new(), |s| format!("seed {s}, ")),
+            r.position,
+            r.x_m * 1e3
+        ),
+        text: vec![format!("Recording: {}.", r.run_status)],
+        links,
+        figures: figs,
+        ..Default::default()
+    })
+}
+
+/// The page's header lines: the command, conditions, packings, loading,
+/// code version and records (and an interruption).
+fn page_meta(o: &StudyOptions, prov: &Provenance, interrupted: bool) -> Vec<(String, String)> {
+    vec![
+        ("command".into(), o.command.clone()),
+        (
+            "conditions".into(),
+            o.conditions
+                .iter()
+                .map(|c| c.name())
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        (
+            "packings".into(),
+            match &o.seeds {
+                Some(s) => format!(
+                    "{} (rain seeds {})",
+                    s.len(),
+                    s.iter()
+                        .map(|x| x.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                None => o
+                    .from
+                    .as_ref()
+                    .map_or("one, prepared with seed 1".into(), |p| {
+                        format!("one, {}", p.display())
+                    }),
+            },
+        ),
+        (
+            "loading".into(),
+            format!(
+                "{} s per run, frames every {} ms, E's peaks on a {} ms moving average",
+                o.duration,
+                o.frame_interval * 1e3,
+                o.smooth * 1e3
+            ),
+        ),
+        ("code version".into(), CODE_VERSION.to_string()),
+        ("records".into(), prov.page_line()),
+    ]
+    .into_iter()
+    .chain(interrupted.then(|| {
+        (
+            "interrupted".into(),
+            "Ctrl-C: the runs finished so far".into(),
+        )
+    }))
+    .collect()
 }
