@@ -20,7 +20,9 @@
 
 use super::boundary::{exit_depth_d, exit_kind, ExitKind, ExitOn};
 use super::mechanism::{MechanismOptions, PlateWindow, Reference};
-use super::synthetic_shape::{curve, exit_along, known_trace, region, thinnest_d, Curve};
+use super::synthetic_shape::{
+    curve, exit_along, known_trace, region, thinnest_d, Curve, Exit, Polygon,
+};
 use crate::geom::rng::SplitMix64;
 
 /// A prescribed field.
@@ -214,6 +216,39 @@ pub struct Field {
     pub known: Option<Known>,
 }
 
+/// The answer a field with the face-side boundary `e` must be read as.
+fn known_answer(r: &Reference, e: &Exit) -> Known {
+    let p = &r.profile;
+    let (angle_deg, fit_angle_deg) = known_trace(r, &e.boundary, e.exit);
+    Known {
+        edge: e.boundary[0],
+        exit: e.exit,
+        exit_on: e.on,
+        exit_kind: exit_kind(p, e.exit, e.on, MechanismOptions::default().toe_radius),
+        exit_depth_d: exit_depth_d(p, e.exit),
+        angle_deg,
+        fit_angle_deg,
+        boundary: e.boundary.clone(),
+        thinnest_d: thinnest_d(r, &e.boundary, e.exit),
+    }
+}
+
+/// The block slides along the boundary `pts`: at `q` inside the block
+/// `inside`, the unit direction of the curve at its nearest sample.
+fn slide_direction(q: [f64; 2], pts: &[[f64; 2]], inside: &Polygon) -> Option<[f64; 2]> {
+    if !inside.contains(q) {
+        return None;
+    }
+    let near = (0..pts.len() - 1).min_by(|&a, &b| {
+        let da = (pts[a][0] - q[0]).hypot(pts[a][1] - q[1]);
+        let db = (pts[b][0] - q[0]).hypot(pts[b][1] - q[1]);
+        da.total_cmp(&db)
+    })?;
+    let (a, b) = (pts[near], pts[near + 1]);
+    let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+    (l > 0.0).then(|| [(b[0] - a[0]) / l, (b[1] - a[1]) / l])
+}
+
 /// The field of `kind` on `r`'s grains.
 pub fn field(r: &Reference, kind: FieldKind, plate: FieldPlate, noise: f64, seed: u64) -> Field {
     let p = &r.profile;
@@ -231,36 +266,13 @@ pub fn field(r: &Reference, kind: FieldKind, plate: FieldPlate, noise: f64, seed
         let inside = exit.as_ref().map(|e| region(r, &e.boundary, e.exit, e.on));
         (pts, exit, inside)
     });
-    let known = face.as_ref().and_then(|(_, e, _)| e.as_ref()).map(|e| {
-        let (angle_deg, fit_angle_deg) = known_trace(r, &e.boundary, e.exit);
-        Known {
-            edge: e.boundary[0],
-            exit: e.exit,
-            exit_on: e.on,
-            exit_kind: exit_kind(p, e.exit, e.on, MechanismOptions::default().toe_radius),
-            exit_depth_d: exit_depth_d(p, e.exit),
-            angle_deg,
-            fit_angle_deg,
-            boundary: e.boundary.clone(),
-            thinnest_d: thinnest_d(r, &e.boundary, e.exit),
-        }
-    });
-    // the block slides along the boundary: the direction of the curve at its
-    // nearest sample
+    let known = face
+        .as_ref()
+        .and_then(|(_, e, _)| e.as_ref())
+        .map(|e| known_answer(r, e));
     let slide = |k: usize| -> Option<[f64; 2]> {
         let (pts, _, inside) = face.as_ref()?;
-        let poly = inside.as_ref()?;
-        if !poly.contains(r.pos[k]) {
-            return None;
-        }
-        let near = (0..pts.len() - 1).min_by(|&a, &b| {
-            let da = (pts[a][0] - r.pos[k][0]).hypot(pts[a][1] - r.pos[k][1]);
-            let db = (pts[b][0] - r.pos[k][0]).hypot(pts[b][1] - r.pos[k][1]);
-            da.total_cmp(&db)
-        })?;
-        let (a, b) = (pts[near], pts[near + 1]);
-        let l = (b[0] - a[0]).hypot(b[1] - a[1]);
-        (l > 0.0).then(|| [(b[0] - a[0]) / l, (b[1] - a[1]) / l])
+        slide_direction(r.pos[k], pts, inside.as_ref()?)
     };
     // the grains under the plate, and those within a grain of its corner on
     // `side` (the side the block moves to), which a block that starts at the
