@@ -208,3 +208,245 @@ fn files_stay_readable_whole() {
         "files over {MAX_LINES} lines (split them, or list them in LONG_FILES with why): {long:?}"
     );
 }
+
+/// The longest function body allowed, in lines from its opening brace's
+/// line to its closing brace's.
+const MAX_FN_LINES: usize = 120;
+
+/// Functions allowed over [`MAX_FN_LINES`] (`file::name`, every function of
+/// that name in the file), each with why it stays long.
+const LONG_FNS: &[(&str, &str)] = &[
+    ("sim/world/force_pass.rs::force_pass", "the step's parallel force region, one closure per team member over disjoint slices; pending split with the World state/workspace split (issue 35)"),
+    ("replay/log/open.rs::open_with", "pending split into named phases (issue 35)"),
+    ("replay/verify.rs::verify", "pending split into named phases (issue 35)"),
+    ("replay/recover.rs::recover_into", "pending split into named phases (issue 35)"),
+    ("study/collect.rs::collect", "pending split into named phases (issue 35)"),
+    ("config/resolve.rs::resolve", "one check per scene field in the file's order; pending split by section (issue 35)"),
+    ("study/soil_rule.rs::run", "pending split into named phases (issue 35)"),
+    ("study/ensemble.rs::execute", "pending split into named phases (issue 35)"),
+    ("config/generate.rs::add_group", "pending split (issue 35)"),
+    ("analysis/network_simplex.rs::update_tree", "LEMON's updateTreeStructure, one tree update of the network simplex, kept whole to be read against it line by line"),
+    ("export/vtk.rs::polydata", "pending split (issue 35)"),
+    ("study/summary.rs::summarize", "pending split into named phases (issue 35)"),
+    ("study/summary.rs::claims", "the paper's claims in order, each a numbered block with its verdict rule; pending split (issue 35)"),
+    ("runs/prepare.rs::prepare_paper", "pending split into named phases (issue 35)"),
+    ("plot/charts.rs::line_plot", "pending split (issue 35)"),
+];
+
+/// `text` with the contents of comments, strings and character literals
+/// blanked to spaces (newlines kept), so that only code braces remain.
+fn code_only(text: &str) -> Vec<char> {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = c.clone();
+    let blank = |out: &mut Vec<char>, from: usize, to: usize| {
+        for x in &mut out[from..to.min(c.len())] {
+            if *x != '\n' {
+                *x = ' ';
+            }
+        }
+    };
+    let ident = |k: usize| k < c.len() && (c[k].is_alphanumeric() || c[k] == '_');
+    let mut i = 0;
+    while i < c.len() {
+        let start = i;
+        if c[i] == '/' && c.get(i + 1) == Some(&'/') {
+            while i < c.len() && c[i] != '\n' {
+                i += 1;
+            }
+            blank(&mut out, start, i);
+        } else if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+            // block comments nest
+            let mut depth = 0usize;
+            while i < c.len() {
+                if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+                    depth += 1;
+                    i += 2;
+                } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
+                    depth -= 1;
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+            blank(&mut out, start, i);
+        } else if c[i] == 'r'
+            && !(i > 0 && ident(i - 1) && !(c[i - 1] == 'b' && !(i > 1 && ident(i - 2))))
+            && matches!(c.get(i + 1), Some('"' | '#'))
+        {
+            // a raw string r"…", r#"…"# (also br…): ends at `"` and as many `#`
+            let mut j = i + 1;
+            while c.get(j) == Some(&'#') {
+                j += 1;
+            }
+            if c.get(j) != Some(&'"') {
+                i += 1; // `r#ident`
+                continue;
+            }
+            let hashes = j - i - 1;
+            j += 1;
+            while j < c.len() && !(c[j] == '"' && (1..=hashes).all(|h| c.get(j + h) == Some(&'#')))
+            {
+                j += 1;
+            }
+            i = j + 1 + hashes;
+            blank(&mut out, start + 1, i);
+        } else if c[i] == '"' {
+            i += 1;
+            while i < c.len() && c[i] != '"' {
+                i += if c[i] == '\\' { 2 } else { 1 };
+            }
+            i += 1;
+            blank(&mut out, start + 1, i - 1);
+        } else if c[i] == '\'' {
+            // a character literal ('x', '\n', '\u{7b}'), or a lifetime ('a)
+            if c.get(i + 1) == Some(&'\\') {
+                let mut j = i + 3; // past the escaped character, which may be `'`
+                while j < c.len() && c[j] != '\'' {
+                    j += 1;
+                }
+                i = j + 1;
+                blank(&mut out, start + 1, i - 1);
+            } else if c.get(i + 2) == Some(&'\'') {
+                i += 3;
+                blank(&mut out, start + 1, i - 1);
+            } else {
+                i += 1;
+            }
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+/// `(name, body lines)` of every `fn` with a body in `text`, in order
+/// (nested functions too; declarations without a body are skipped).
+fn fn_lengths(text: &str) -> Vec<(String, usize)> {
+    let c = code_only(text);
+    let is_ident = |x: char| x.is_alphanumeric() || x == '_';
+    let line_at = |k: usize| c[..k].iter().filter(|&&x| x == '\n').count();
+    let mut out = vec![];
+    let mut i = 0;
+    while i + 2 <= c.len() {
+        let word = c[i] == 'f'
+            && c[i + 1] == 'n'
+            && !(i > 0 && is_ident(c[i - 1]))
+            && !c.get(i + 2).is_some_and(|&x| is_ident(x));
+        if !word {
+            i += 1;
+            continue;
+        }
+        let mut j = i + 2;
+        while j < c.len() && c[j].is_whitespace() {
+            j += 1;
+        }
+        let name: String = c[j..].iter().take_while(|&&x| is_ident(x)).collect();
+        if name.is_empty() || !name.starts_with(|x: char| x.is_alphabetic() || x == '_') {
+            i += 2; // a `fn(…)` pointer type, or a macro's `fn $name`
+            continue;
+        }
+        // the body's `{`, or the `;` of a declaration, outside () and []
+        let mut depth = 0i64;
+        let mut open = None;
+        while j < c.len() {
+            match c[j] {
+                '(' | '[' => depth += 1,
+                ')' | ']' => depth -= 1,
+                '{' if depth == 0 => {
+                    open = Some(j);
+                    break;
+                }
+                ';' if depth == 0 => break,
+                _ => {}
+            }
+            j += 1;
+        }
+        if let Some(open) = open {
+            let mut depth = 0usize;
+            let mut close = open;
+            for (k, &x) in c.iter().enumerate().skip(open) {
+                match x {
+                    '{' => depth += 1,
+                    '}' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            close = k;
+                            break;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            out.push((name, line_at(close) - line_at(open) + 1));
+        }
+        i += 2;
+    }
+    out
+}
+
+#[test]
+fn the_function_measure_counts_body_lines_past_strings_and_comments() {
+    let long_body: String = (0..128).map(|k| format!("    let x{k} = {k};\n")).collect();
+    let src = format!(
+        "/// fn in_a_doc() {{\n\
+         fn short<'a>(s: &'a str, f: fn(u8) -> u8, a: [u8; 2]) -> &'a str {{\n\
+         \x20   let open = \"{{{{ {{\"; let c = '{{'; let e = '\\''; let u = '\\u{{7b}}'; let q = \"\\\"{{\";\n\
+         \x20   /* }} /* nested }} */ still a comment }} */ // }}}}\n\
+         \x20   let r = r#\"}}\"\"}}\"#; if a[0] > 0 {{ {{ }} }}\n\
+         \x20   s\n\
+         }}\n\
+         trait T {{ fn declared(&self) -> u8; }}\n\
+         fn long() {{\n\
+         {long_body}\
+         \x20   fn inner() {{ let _ = \"}}\"; }}\n\
+         }}\n"
+    );
+    assert_eq!(
+        fn_lengths(&src),
+        [
+            ("short".to_string(), 6),
+            ("long".to_string(), 131),
+            ("inner".to_string(), 1)
+        ]
+    );
+}
+
+#[test]
+fn functions_stay_readable_whole() {
+    let mut files = vec![];
+    rust_files(&src(), &mut files);
+    files.sort();
+    let mut long = vec![];
+    let mut seen = std::collections::BTreeSet::new();
+    for f in files {
+        let rel = f.strip_prefix(src()).unwrap().display().to_string();
+        for (name, n) in fn_lengths(&std::fs::read_to_string(&f).unwrap()) {
+            let key = format!("{rel}::{name}");
+            if n <= MAX_FN_LINES {
+                continue;
+            }
+            if LONG_FNS.iter().any(|(k, _)| *k == key) {
+                seen.insert(key);
+            } else {
+                long.push(format!("src/{key}: {n} lines"));
+            }
+        }
+    }
+    let stale: Vec<&str> = LONG_FNS
+        .iter()
+        .map(|(k, _)| *k)
+        .filter(|k| !seen.contains(*k))
+        .collect();
+    assert!(
+        long.is_empty(),
+        "functions over {MAX_FN_LINES} lines (split them into named phases, or list them in LONG_FNS with why):\n{}",
+        long.join("\n")
+    );
+    assert!(
+        stale.is_empty(),
+        "LONG_FNS lists functions that are no longer over {MAX_FN_LINES} lines (or no longer exist); remove them: {stale:?}"
+    );
+}
