@@ -320,11 +320,48 @@ fn a_sweep_past_its_deadline_is_partial_and_rebuilds_from_its_records_alone() {
 
 #[test]
 fn the_engine_fingerprint_is_the_runs_content_not_its_wall_clock() {
-    use slope::record::{Record, Topic};
-    use slope::replay::{Log, Window};
+    use slope::replay::Log;
     use slope::study::fingerprint::{digest_log, engine_fingerprint, CANONICAL_DURATION_S};
     use slope::study::job::{run_job, RunJob};
     let tmp = tempfile::tempdir().unwrap();
+    // The blanking, on logs that differ in known fields only: the
+    // wall-clock rate and the code version leave the digest alone, a
+    // physical field changes it. (A real run's rate is a matter of the
+    // machine's speed: it can be 0 in every frame of a short run.)
+    let synthetic = |name: &str, rate: f64, version: &str, ke_scale: f64| {
+        use slope::record::synthetic::{Synthetic, SyntheticRun};
+        use slope::record::{McapOptions, McapSink, RunStatus, Sink};
+        let syn = Synthetic::new(SyntheticRun {
+            particles: 40,
+            frames: 4,
+            events_per_frame: 1,
+            ..Default::default()
+        });
+        let path = tmp.path().join(name);
+        let mut sink = McapSink::create(&path, McapOptions::default()).unwrap();
+        let mut scene = syn.scene();
+        scene.code_version = version.into();
+        sink.scene(&scene).unwrap();
+        for k in 0..4 {
+            sink.particles(&syn.particles(k)).unwrap();
+            let mut st = syn.stats(k);
+            st.steps_per_second = rate;
+            st.kinetic_energy *= ke_scale;
+            sink.stats(&st).unwrap();
+            for e in syn.events(k) {
+                sink.event(&e).unwrap();
+            }
+        }
+        sink.finish(&RunStatus::complete(2000, 1.0)).unwrap();
+        digest_log(&Log::open(&path).unwrap()).unwrap()
+    };
+    let base = synthetic("s0.mcap", 1e4, "slope 0.1.0 (commit a)", 1.0);
+    assert_eq!(base, synthetic("s1.mcap", 3.7e5, "slope 0.1.0 (commit b)", 1.0));
+    assert_ne!(
+        base,
+        synthetic("s2.mcap", 1e4, "slope 0.1.0 (commit a)", 1.0 + 1e-12),
+        "a physical field changed, the same digest"
+    );
     let job = |name: &str, dt_fraction: Option<f64>| RunJob {
         condition: "soil".into(),
         seed: None,
@@ -347,24 +384,7 @@ fn the_engine_fingerprint_is_the_runs_content_not_its_wall_clock() {
     for j in [&a, &b, &c] {
         assert_eq!(run_job(j, &stop).unwrap().run_status, "complete");
     }
-    let rates = |j: &RunJob| -> Vec<f64> {
-        Log::open(j.log())
-            .unwrap()
-            .messages(Window::ALL, &[Topic::Stats])
-            .unwrap()
-            .map(|r| match r.unwrap() {
-                Record::Stats(s) => s.steps_per_second,
-                _ => unreachable!(),
-            })
-            .collect()
-    };
-    // the two runs of the same job differ in their wall-clock rates only
-    assert!(rates(&a).iter().filter(|r| **r > 0.0).count() > 5);
-    assert_ne!(
-        rates(&a),
-        rates(&b),
-        "the wall clock left no trace to blank"
-    );
+    // the same job twice, the same digest; another time step, another
     let digest = |j: &RunJob| digest_log(&Log::open(j.log()).unwrap()).unwrap();
     assert_eq!(digest(&a), digest(&b));
     assert_ne!(digest(&a), digest(&c), "another time step, the same digest");
