@@ -7,9 +7,9 @@
 use super::bonds::BondSet;
 use super::contact::kernels::hertz_energy;
 use super::contact::ContactHistory;
+use super::error::SimError;
 use super::neighbor_list::PLATE_BODY;
 use super::world::{World, WorldOptions};
-use super::SimError;
 use crate::config::{NormalLaw, Scene};
 use crate::record::pb;
 use nalgebra::Vector2;

@@ -6,12 +6,12 @@ use crate::config::Scene;
 use crate::geom::grid::CellGrid;
 use crate::record::pb;
 use crate::sim::bonds::{critical_step, BondConstants, BondSet};
+use crate::sim::error::SimError;
 use crate::sim::neighbor_list::{PairList, WallPairList};
 use crate::sim::particles::Particles;
 use crate::sim::partition::Partition;
 use crate::sim::team::Team;
 use crate::sim::timestep::{self, LimitInputs, LoggedLimits, TimeStepLimits};
-use crate::sim::SimError;
 use nalgebra::Vector2;
 
 impl World {

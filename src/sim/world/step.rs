@@ -3,9 +3,9 @@
 //! half kick → watchdog; and the first half kick on a team.
 
 use super::World;
+use crate::sim::error::SimError;
 use crate::sim::integrate::kick_drift;
 use crate::sim::team::{part, Split, Team};
-use crate::sim::SimError;
 use nalgebra::Vector2;
 
 impl World {

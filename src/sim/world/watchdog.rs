@@ -3,8 +3,8 @@
 //! runaway test.
 
 use super::World;
+use crate::sim::error::SimError;
 use crate::sim::neighbor_list::PLATE_BODY;
-use crate::sim::SimError;
 use nalgebra::Vector2;
 
 impl World {
