@@ -116,9 +116,7 @@ impl Variant {
 /// contact force at its last frame), so both laws give the same overlap at the
 /// load the force chains carry.
 pub fn matched_hooke(e_star: f64, r_eff: f64, force_n: f64) -> f64 {
-    // F = 4/3 E* sqrt(R) delta^1.5
-    let delta = (3.0 * force_n / (4.0 * e_star * r_eff.sqrt())).powf(2.0 / 3.0);
-    force_n / delta
+    crate::sim::contact::kernels::hertz_secant_stiffness(e_star, r_eff, force_n)
 }
 
 /// The default plan: dt fractions from `finest` to the stability limit,

@@ -7,6 +7,20 @@ pub fn hertz_normal_force(e_star: f64, r_eff: f64, delta: f64) -> f64 {
     4.0 / 3.0 * e_star * (r_eff * delta).sqrt() * delta
 }
 
+/// The overlap at which a Hertz contact carries `force_n`, the inverse of
+/// [`hertz_normal_force`]: `delta = (3 F / (4 E* sqrt(R*)))^(2/3)`.
+#[inline]
+pub fn hertz_overlap(e_star: f64, r_eff: f64, force_n: f64) -> f64 {
+    (3.0 * force_n / (4.0 * e_star * r_eff.sqrt())).powf(2.0 / 3.0)
+}
+
+/// Secant stiffness `F / delta` of a Hertz contact carrying `force_n`: the
+/// linear spring that gives the Hertz overlap at that force.
+#[inline]
+pub fn hertz_secant_stiffness(e_star: f64, r_eff: f64, force_n: f64) -> f64 {
+    force_n / hertz_overlap(e_star, r_eff, force_n)
+}
+
 /// Hertz tangent stiffness `S_n = dF/d delta = 2 E* sqrt(R* delta)`.
 #[inline]
 pub fn hertz_normal_stiffness(e_star: f64, r_eff: f64, delta: f64) -> f64 {
@@ -90,6 +104,16 @@ mod tests {
         // Energy is the integral of the force.
         let num_f = (hertz_energy(e, r, 1e-6 + h) - hertz_energy(e, r, 1e-6 - h)) / (2.0 * h);
         assert!((num_f / f1 - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn hertz_overlap_inverts_the_hertz_force() {
+        let (e, r) = (7e8, 7.5e-4);
+        for delta in [1e-9, 3e-7, 2e-5] {
+            let f = hertz_normal_force(e, r, delta);
+            assert!((hertz_overlap(e, r, f) / delta - 1.0).abs() < 1e-12);
+            assert!((hertz_secant_stiffness(e, r, f) * delta / f - 1.0).abs() < 1e-12);
+        }
     }
 
     #[test]
