@@ -95,8 +95,8 @@ fn tiny_scenes_on_more_threads_than_blocks() {
                 "{n} particles, {threads} threads"
             );
             assert_eq!(
-                a.kinetic_energy.to_bits(),
-                b.kinetic_energy.to_bits(),
+                a.last.kinetic_energy.to_bits(),
+                b.last.kinetic_energy.to_bits(),
                 "{n} particles"
             );
         }

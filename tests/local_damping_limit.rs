@@ -31,7 +31,7 @@ fn the_limit_includes_local_damping_and_holds_on_both_sides() {
     assert!((l.critical - l.bond.min(l.rayleigh) * l.damping).abs() < 1e-20);
     assert!((l.fraction() - 0.95).abs() < 1e-12);
     w.run_steps(1500).expect("0.95 of the damped limit runs");
-    assert!(w.kinetic_energy < 1e-4, "KE {}", w.kinetic_energy);
+    assert!(w.last.kinetic_energy < 1e-4, "KE {}", w.last.kinetic_energy);
     // 1.25 x the lowered limit = 0.96 x the undamped one: refused ...
     let e = loaded_slope(1.25, false).err().expect("refused");
     assert!(e.to_string().contains("for local damping"), "{e}");

@@ -51,9 +51,9 @@ fn prepared_slope_is_complete_settled_and_bonded() {
     let w = World::restore(scene, &ck, WorldOptions::default()).unwrap();
     // Settled: below 1e-5 J in all (a 3 mm grain at 2.7 cm/s; the whole slope ~ 6e-4 J at 1 cm/s each).
     assert!(
-        w.kinetic_energy < 1e-5,
+        w.last.kinetic_energy < 1e-5,
         "kinetic energy {}",
-        w.kinetic_energy
+        w.last.kinetic_energy
     );
     let bonds = w.bonds.as_ref().expect("bonded");
     assert!(

@@ -256,7 +256,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let mut w = World::new(scene, world_options)?;
     run_phase(&mut w, opts.rain_time, "rain and settle", opts.progress)?;
     let mut steps = w.step;
-    let ke_rain = w.kinetic_energy;
+    let ke_rain = w.last.kinetic_energy;
 
     // Phase 2: carve. The smallest crest height that keeps at least COUNT centres,
     // then drop the extra particles nearest the cut surface.
@@ -331,7 +331,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     w.scene = Scene::resolve(raw)?;
     w.time = 0.0;
     w.step = 0;
-    let ke = w.kinetic_energy;
+    let ke = w.last.kinetic_energy;
     if opts.progress {
         eprintln!("kinetic energy: {ke_rain:.2e} J after the rain, {ke:.2e} J at bonding");
     }

@@ -101,17 +101,17 @@ fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::Re
         return Ok(0);
     }
     let mut n = 0;
-    if w.bonds_created_now > 0 {
+    if w.last.bonds_created_now > 0 {
         sink.event(&pb::Event {
             step: w.step,
             time: w.time,
             kind: pb::EventKind::BondsCreated as i32,
-            i: w.bonds_created_now as u32,
+            i: w.last.bonds_created_now as u32,
             ..Default::default()
         })?;
         n += 1;
     }
-    for e in &w.events {
+    for e in &w.last.events {
         let partner = if !e.rigid {
             pb::PartnerKind::Particle
         } else if e.j == PLATE_BODY {
@@ -136,7 +136,7 @@ fn write_events(w: &World, sink: &mut dyn Sink) -> Result<u64, crate::record::Re
         })?;
         n += 1;
     }
-    for b in &w.bond_breaks {
+    for b in &w.last.bond_breaks {
         sink.event(&pb::Event {
             step: w.step,
             time: w.time,

@@ -9,8 +9,8 @@ use crate::record::{pb, CODE_VERSION, SCHEMA_VERSION};
 /// The `/dem/scene` message of a world whose run ends at `end_time_s` with
 /// frames every `frame_interval_s`.
 pub fn scene_message(w: &World, end_time_s: f64, frame_interval_s: f64) -> pb::Scene {
-    let s = &w.scene;
-    let logged = w.limits.logged();
+    let s = &w.state.scene;
+    let logged = w.state.limits.logged();
     pb::Scene {
         schema_version: SCHEMA_VERSION,
         code_version: CODE_VERSION.to_string(),
@@ -25,11 +25,11 @@ pub fn scene_message(w: &World, end_time_s: f64, frame_interval_s: f64) -> pb::S
         gravity_y: s.gravity[1],
         duration: end_time_s,
         frame_interval: frame_interval_s,
-        start_step: w.step,
-        start_time: w.time,
-        radius: w.p.radius.clone(),
-        mass: w.p.mass.clone(),
-        material: w.p.material.iter().map(|m| *m as u32).collect(),
+        start_step: w.state.step,
+        start_time: w.state.time,
+        radius: w.state.p.radius.clone(),
+        mass: w.state.p.mass.clone(),
+        material: w.state.p.material.iter().map(|m| *m as u32).collect(),
         materials: s
             .materials
             .iter()

@@ -335,7 +335,7 @@ pub fn standing_run(
         bonds_broken,
         crest_grains: crest.len(),
         crest_move_d,
-        kinetic_energy_j: w.kinetic_energy,
+        kinetic_energy_j: w.last.kinetic_energy,
         dt_s: w.dt(),
         dt_critical_s: w.limits.critical,
         commit: crate::build_info::GIT_COMMIT.to_string(),

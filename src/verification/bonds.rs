@@ -61,7 +61,7 @@ fn driven_pair(
     let mut last = (0.0, 0.0, 0.0);
     for _ in 0..max_steps {
         w.step().expect("bond step");
-        if let Some(b) = w.bond_breaks.first() {
+        if let Some(b) = w.last.bond_breaks.first() {
             return Some((last, b.mode));
         }
         let bs = w.bonds.as_ref().expect("bonds exist");

@@ -7,7 +7,7 @@ pub mod kernels;
 
 use crate::config::raw::CoulombBasis;
 use crate::config::{ContactModel, NormalLaw, PairCoefficients, RollingLaw};
-use crate::sim::lanes::{self, Lane, LANES};
+use crate::sim::lanes::{Lane, LANES};
 use kernels::*;
 
 /// History of one contact pair, carried across neighbour-list rebuilds.
@@ -157,7 +157,7 @@ pub fn contact_forces(
     }
 }
 
-/// A batch of contacts for [`contact_law`], one array per quantity (see
+/// A batch of contacts for [`contact_law_lanes`], one array per quantity (see
 /// [`crate::sim::lanes`]): each lane's [`ContactGeometry`],
 /// [`PairCoefficients`] and history in, its [`ContactForces`] out.
 #[derive(Debug, Clone)]
@@ -311,16 +311,19 @@ impl ContactLanes {
     }
 }
 
-lanes::dispatch! {
-    /// [`contact_forces`] on every lane of a batch, slot by slot: the same
-    /// arithmetic in the same order, so the same bits (a test checks it),
-    /// with each slot's branches turned into selects so that a slot is one
-    /// vector loop.
+#[cfg(test)]
+crate::sim::lanes::dispatch! {
+    /// [`contact_law_lanes`] on its own, dispatched: the copy the lane test
+    /// compares with the baseline one (the engine inlines the body into the
+    /// pair kernel).
     pub fn contact_law => contact_law_lanes(model: &ContactModel, dt: f64, l: &mut ContactLanes)
 }
 
-/// The body of [`contact_law`], to inline into another dispatched lane
-/// kernel (a pair kernel that computes the geometry first).
+/// [`contact_forces`] on every lane of a batch, slot by slot: the same
+/// arithmetic in the same order, so the same bits (a test checks it), with
+/// each slot's branches turned into selects so that a slot is one vector
+/// loop. Inlined into a dispatched lane kernel (the pair kernel, which
+/// computes the geometry first).
 #[inline(always)]
 pub(crate) fn contact_law_lanes(model: &ContactModel, dt: f64, l: &mut ContactLanes) {
     // Normal slot.

@@ -35,11 +35,11 @@ impl World {
     /// `kick = (h, g)`, every member gives its particles the second half
     /// kick. Returns the kinetic energy after the kick (0 without).
     pub(super) fn force_pass(&mut self, kick: Option<(f64, Vector2<f64>)>) -> f64 {
-        let want_out = self.outputs_every_step || self.outputs_requested;
-        self.outputs_requested = false;
-        self.outputs_fresh = want_out;
-        self.events.clear();
-        self.bond_breaks.clear();
+        let want_out = self.output.every_step || self.output.requested;
+        self.output.requested = false;
+        self.output.fresh = want_out;
+        self.last.events.clear();
+        self.last.bond_breaks.clear();
         let want_events = self.opts.contact_events;
         let team = self.team.clone();
         let size = team.as_ref().map(|t| t.size()).unwrap_or(1);
@@ -47,30 +47,30 @@ impl World {
             Some(t) => t.run(job),
             None => job(0),
         };
-        if let (Some(b), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
-            b.ensure_dashpots(c, &bond_inputs(ParticleView::of(&self.p), 0.0, None));
+        if let (Some(b), Some(c)) = (self.state.bonds.as_mut(), self.bond_constants.as_ref()) {
+            b.ensure_dashpots(c, &bond_inputs(ParticleView::of(&self.state.p), 0.0, None));
         }
         self.update_partition(size);
-        let n = self.p.len();
+        let n = self.state.p.len();
         let shared = self.particles_share(n);
         let alike = shared.alike;
-        let nb = self.bonds.as_ref().map(|b| b.len()).unwrap_or(0);
+        let nb = self.state.bonds.as_ref().map(|b| b.len()).unwrap_or(0);
         let bonded = nb > 0 && self.bond_constants.is_some();
 
         // Phase 1: contacts, walls, bonds and damping, per member; on a team
         // also the second half kick (members read the velocity copy).
-        if size > 1 && !self.velocity_copy_fresh {
-            self.velocity_copy.clone_from(&self.p.vel);
-            self.spin_copy.clone_from(&self.p.omega);
+        if size > 1 && !self.scratch.velocity_copy_fresh {
+            self.scratch.velocity_copy.clone_from(&self.state.p.vel);
+            self.scratch.spin_copy.clone_from(&self.state.p.omega);
         }
-        self.velocity_copy_fresh = false;
+        self.scratch.velocity_copy_fresh = false;
         let fused = size > 1 && kick.is_some();
-        let mut force = std::mem::take(&mut self.p.force);
-        let mut torque = std::mem::take(&mut self.p.torque);
+        let mut force = std::mem::take(&mut self.state.p.force);
+        let mut torque = std::mem::take(&mut self.state.p.torque);
         let (mut vel_live, mut omega_live) = if fused {
             (
-                std::mem::take(&mut self.p.vel),
-                std::mem::take(&mut self.p.omega),
+                std::mem::take(&mut self.state.p.vel),
+                std::mem::take(&mut self.state.p.omega),
             )
         } else {
             (Vec::new(), Vec::new())
@@ -80,10 +80,10 @@ impl World {
         let results: Vec<std::sync::Mutex<PartResult>> =
             (0..size).map(|_| Default::default()).collect();
         {
-            let part = &self.partition;
-            let p = &self.p;
+            let part = &self.scratch.partition;
+            let p = &self.state.p;
             let (vel, omega) = if size > 1 {
-                (&self.velocity_copy[..], &self.spin_copy[..])
+                (&self.scratch.velocity_copy[..], &self.scratch.spin_copy[..])
             } else {
                 (&p.vel[..], &p.omega[..])
             };
@@ -94,14 +94,14 @@ impl World {
             };
             let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
             let inputs = bond_inputs(view, self.bond_dt(), alike.map(|a| a.radius));
-            let uniform = shared.material.map(|m| self.scene.pairs.get(m, m));
+            let uniform = shared.material.map(|m| self.state.scene.pairs.get(m, m));
             let ctx = ForceCtx {
                 p: view,
-                model: &self.scene.model,
-                pairs: &self.scene.pairs,
+                model: &self.state.scene.model,
+                pairs: &self.state.scene.pairs,
                 uniform,
                 alike,
-                dt: self.limits.dt,
+                dt: self.state.limits.dt,
             };
             let ranges = || part.particles.iter().cloned();
             let kick_cols = fused.then(|| {
@@ -115,22 +115,23 @@ impl World {
                 )
             });
             let plate_box = self.plate_box();
-            let (scene, plate) = (&self.scene, self.plate.as_ref());
+            let (scene, plate) = (&self.state.scene, self.state.plate.as_ref());
             let plate_vel = plate.map(|s| s.velocity).unwrap_or_else(Vector2::zeros);
             let g = Vector2::new(scene.gravity[0], scene.gravity[1]);
             let alpha = scene.run.local_damping;
             let force = Split::new(&mut force, part.particles.iter().cloned());
             let torque = Split::new(&mut torque, part.particles.iter().cloned());
-            let cross = Split::new(&mut self.cross, (0..size).map(|m| m..m + 1));
-            let (pi, pj) = (&self.pairs.i, &self.pairs.j);
-            let hist = Split::new(&mut self.pairs.hist, part.rows.iter().cloned());
-            let out = want_out.then(|| Split::new(&mut self.pairs.out, part.rows.iter().cloned()));
-            let wp = &mut self.wall_pairs;
+            let cross = Split::new(&mut self.scratch.cross, (0..size).map(|m| m..m + 1));
+            let (pi, pj) = (&self.state.pairs.i, &self.state.pairs.j);
+            let hist = Split::new(&mut self.state.pairs.hist, part.rows.iter().cloned());
+            let out =
+                want_out.then(|| Split::new(&mut self.state.pairs.out, part.rows.iter().cloned()));
+            let wp = &mut self.state.wall_pairs;
             let (wi, wb) = (&wp.i, &wp.body);
             let wall_hist = Split::new(&mut wp.hist, part.walls.iter().cloned());
             let wall_out = Split::new(&mut wp.out, part.walls.iter().cloned());
             let (criterion, constants) = (self.opts.break_criterion, self.bond_constants.as_ref());
-            let (bond_cols, bond_state) = match self.bonds.as_mut().filter(|_| bonded) {
+            let (bond_cols, bond_state) = match self.state.bonds.as_mut().filter(|_| bonded) {
                 Some(b) => (
                     Some((&b.i[..], &b.j[..], &b.dashpot.0[..])),
                     Some((
@@ -229,11 +230,11 @@ impl World {
                 *results[m].lock().unwrap_or_else(|e| e.into_inner()) = r;
             });
         }
-        self.p.force = force;
-        self.p.torque = torque;
+        self.state.p.force = force;
+        self.state.p.torque = torque;
         if fused {
-            self.p.vel = vel_live;
-            self.p.omega = omega_live;
+            self.state.p.vel = vel_live;
+            self.state.p.omega = omega_live;
         }
         let broke = self.merge_parts(results, kick.is_some());
         self.sum_plate_force();
@@ -246,7 +247,7 @@ impl World {
             return block_ke.iter().sum();
         }
         // One member: the second half kick after the pass.
-        let p = &mut self.p;
+        let p = &mut self.state.p;
         second_half_kick(
             (&mut p.vel, &mut p.omega),
             (&p.force, &p.torque),
@@ -260,16 +261,16 @@ impl World {
     /// What all particles share (found once: particles never change size,
     /// mass or material).
     fn particles_share(&mut self, n: usize) -> Shared {
-        match self.shared {
+        match self.scratch.shared {
             Some((count, s)) if count == n => s,
             _ => {
-                let p = &self.p;
+                let p = &self.state.p;
                 let material = p.material.first().copied();
                 let s = Shared {
                     alike: Alike::of(&p.radius, &p.mass, &p.inertia),
                     material: material.filter(|&m| p.material.iter().all(|&x| x == m)),
                 };
-                self.shared = Some((n, s));
+                self.scratch.shared = Some((n, s));
                 s
             }
         }
@@ -292,16 +293,16 @@ impl World {
             let r = r.into_inner().unwrap_or_else(|e| e.into_inner());
             seconds.push(r.seconds);
             max_ratio = max_ratio.max(r.max_ratio);
-            self.events.extend(r.events);
+            self.last.events.extend(r.events);
             wall_events.extend(r.wall_events);
             broke.extend(r.broke);
         }
-        self.events.extend(wall_events);
-        self.max_overlap_ratio = max_ratio;
+        self.last.events.extend(wall_events);
+        self.last.max_overlap_ratio = max_ratio;
         self.learn_balance(&seconds);
         // Only the passes of steps (not `compute_forces`), so the parts
         // stay per step.
-        if let (Some(t), true) = (self.timing.as_mut(), of_step) {
+        if let (Some(t), true) = (self.output.timing.as_mut(), of_step) {
             t.add_members(&seconds);
         }
         broke
@@ -309,8 +310,8 @@ impl World {
 
     /// Force of the particles on the plate, summed in contact order.
     fn sum_plate_force(&mut self) {
-        if let Some(st) = &mut self.plate {
-            let wp = &self.wall_pairs;
+        if let Some(st) = &mut self.state.plate {
+            let wp = &self.state.wall_pairs;
             let mut f = Vector2::zeros();
             for k in 0..wp.i.len() {
                 if wp.body[k] == PLATE_BODY && wp.out[k].overlap > 0.0 {
@@ -325,9 +326,11 @@ impl World {
     fn finish_bonds(&mut self, broke: &[(usize, BondOut)]) {
         if !broke.is_empty() {
             // Break events read only positions and radii.
-            let inputs = bond_inputs(ParticleView::of(&self.p), self.bond_dt(), None);
-            if let (Some(bonds), Some(c)) = (self.bonds.as_mut(), self.bond_constants.as_ref()) {
-                bonds.finish(c, &inputs, broke, &mut self.bond_breaks);
+            let inputs = bond_inputs(ParticleView::of(&self.state.p), self.bond_dt(), None);
+            if let (Some(bonds), Some(c)) =
+                (self.state.bonds.as_mut(), self.bond_constants.as_ref())
+            {
+                bonds.finish(c, &inputs, broke, &mut self.last.bond_breaks);
             }
         }
     }
@@ -337,30 +340,30 @@ impl World {
     /// shared machine should not swing it).
     fn learn_balance(&mut self, seconds: &[f64]) {
         let size = seconds.len();
-        if size < 2 || self.partition.weight.len() != size {
+        if size < 2 || self.scratch.partition.weight.len() != size {
             return;
         }
         // Seconds per unit of weight of each member, and the shares that equalise them.
         let speed: Vec<f64> = (0..size)
-            .map(|m| self.partition.weight[m].max(1) as f64 / seconds[m].max(1e-9))
+            .map(|m| self.scratch.partition.weight[m].max(1) as f64 / seconds[m].max(1e-9))
             .collect();
         let total: f64 = speed.iter().sum();
-        for (b, v) in self.balance.iter_mut().zip(&speed) {
+        for (b, v) in self.scratch.balance.iter_mut().zip(&speed) {
             let ideal = (v / total).clamp(0.25 / size as f64, 1.75 / size as f64);
             *b = 0.9 * *b + 0.1 * ideal;
         }
-        let sum: f64 = self.balance.iter().sum();
-        self.balance.iter_mut().for_each(|b| *b /= sum);
+        let sum: f64 = self.scratch.balance.iter().sum();
+        self.scratch.balance.iter_mut().for_each(|b| *b /= sum);
     }
 
     /// The step the bonds integrate over: 0 at the step they form, so they
     /// start stress-free where they form (no increment for the motion of the
     /// step that brought the particles there).
     fn bond_dt(&self) -> f64 {
-        if self.bonds_created_now > 0 {
+        if self.last.bonds_created_now > 0 {
             0.0
         } else {
-            self.limits.dt
+            self.state.limits.dt
         }
     }
 
@@ -368,43 +371,46 @@ impl World {
     /// when the lists or the team changed), and copy the state of the cross
     /// contacts and bonds for the members that evaluate them a second time.
     fn update_partition(&mut self, size: usize) {
-        let n = self.p.len();
+        let n = self.state.p.len();
         let bonds = self
+            .state
             .bonds
             .as_ref()
             .filter(|_| self.bond_constants.is_some());
         let key = (
-            self.list_generation,
+            self.scratch.list_generation,
             bonds.map(|b| (b.len(), b.broken)).unwrap_or((0, 0)),
             n,
             size,
         );
-        if self.balance.len() != size {
-            self.balance = vec![1.0 / size as f64; size];
+        if self.scratch.balance.len() != size {
+            self.scratch.balance = vec![1.0 / size as f64; size];
         }
-        self.partition.age += 1;
-        let drifted = self.partition.age >= 64
+        self.scratch.partition.age += 1;
+        let drifted = self.scratch.partition.age >= 64
             && self
+                .scratch
                 .balance
                 .iter()
-                .zip(&self.partition.shares)
+                .zip(&self.scratch.partition.shares)
                 .any(|(a, b)| (a - b).abs() > 0.01);
-        if self.partition.key != Some(key) || drifted {
-            self.partition = Partition::build(
+        if self.scratch.partition.key != Some(key) || drifted {
+            self.scratch.partition = Partition::build(
                 n,
-                &self.balance,
-                (&self.pairs.i, &self.pairs.hist),
-                &self.wall_pairs.i,
+                &self.scratch.balance,
+                (&self.state.pairs.i, &self.state.pairs.hist),
+                &self.state.wall_pairs.i,
                 bonds.map(|b| (&b.i[..], &b.j[..])),
             );
-            self.partition.key = Some(key);
-            self.cross = self
-                .partition
-                .cross_lists(&self.pairs.i, &self.pairs.j, bonds);
+            self.scratch.partition.key = Some(key);
+            self.scratch.cross =
+                self.scratch
+                    .partition
+                    .cross_lists(&self.state.pairs.i, &self.state.pairs.j, bonds);
         }
-        for x in &mut self.cross {
+        for x in &mut self.scratch.cross {
             for (q, &k) in x.slots.iter().enumerate() {
-                x.hist[q] = self.pairs.hist[k];
+                x.hist[q] = self.state.pairs.hist[k];
             }
             if let Some(b) = bonds {
                 for (q, &k) in x.bond_slots.iter().enumerate() {

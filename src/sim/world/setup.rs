@@ -1,15 +1,15 @@
 //! Building a world (particles, lists, the first force evaluation, the
 //! bonds at t_BOND) and the time-step limits of a restored one.
 
-use super::{EnergyLedger, PlateState, World, WorldOptions};
+use super::{
+    EnergyLedger, OutputFlags, PlateState, RunState, StepReport, Workspace, World, WorldOptions,
+};
 use crate::config::Scene;
-use crate::geom::grid::CellGrid;
 use crate::record::pb;
 use crate::sim::bonds::{critical_step, BondConstants, BondSet};
 use crate::sim::error::SimError;
 use crate::sim::neighbor_list::{PairList, WallPairList};
 use crate::sim::particles::Particles;
-use crate::sim::partition::Partition;
 use crate::sim::team::Team;
 use crate::sim::timestep::{self, LimitInputs, LoggedLimits, TimeStepLimits};
 use nalgebra::Vector2;
@@ -18,10 +18,15 @@ impl World {
     /// Build a world at t = 0 from a scene.
     pub fn new(scene: Scene, opts: WorldOptions) -> Result<World, SimError> {
         let mut w = World::new_unbonded(scene, opts)?;
-        if w.scene.bonds.map(|b| b.t_bond <= 0.0).unwrap_or(false) {
+        if w.state
+            .scene
+            .bonds
+            .map(|b| b.t_bond <= 0.0)
+            .unwrap_or(false)
+        {
             w.create_bonds()?;
             w.compute_forces();
-            w.events.clear();
+            w.last.events.clear();
         }
         Ok(w)
     }
@@ -52,59 +57,45 @@ impl World {
         } else {
             None
         };
+        let bond_constants = scene.bonds.as_ref().map(BondConstants::new);
         let mut w = World {
             start_pos: p.pos.clone(),
-            neighbor_ref: p.pos.clone(),
-            p,
-            pairs: PairList::default(),
-            wall_pairs: WallPairList::default(),
-            plate,
-            step: 0,
-            time: 0.0,
-            limits,
-            events: Vec::new(),
-            bonds: None,
-            bond_constants: scene.bonds.as_ref().map(BondConstants::new),
-            bond_breaks: Vec::new(),
-            bonds_created_now: 0,
-            max_overlap_ratio: 0.0,
-            kinetic_energy: 0.0,
-            ledger: EnergyLedger::default(),
-            rebuilds: 0,
-            plate_ref: Vector2::zeros(),
+            state: RunState {
+                neighbor_ref: p.pos.clone(),
+                p,
+                pairs: PairList::default(),
+                wall_pairs: WallPairList::default(),
+                plate,
+                step: 0,
+                time: 0.0,
+                limits,
+                bonds: None,
+                ledger: EnergyLedger::default(),
+                rebuilds: 0,
+                plate_ref: Vector2::zeros(),
+                scene,
+            },
+            last: StepReport::default(),
+            bond_constants,
+            output: OutputFlags::default(),
+            scratch: Workspace::default(),
             skin,
             r_max,
-            grid: CellGrid::default(),
-            scratch_i: Vec::new(),
-            scratch_j: Vec::new(),
             team,
             opts,
-            scene,
-            partition: Partition::default(),
-            cross: Vec::new(),
-            balance: Vec::new(),
-            list_generation: 0,
-            velocity_copy: Vec::new(),
-            spin_copy: Vec::new(),
-            velocity_copy_fresh: false,
-            timing: None,
-            outputs_every_step: true,
-            outputs_requested: false,
-            outputs_fresh: false,
-            shared: None,
         };
         w.rebuild_neighbors();
         w.compute_forces();
-        w.events.clear();
-        w.kinetic_energy = w.p.kinetic_energy();
-        w.ledger.kinetic0 = w.kinetic_energy;
-        w.ledger.stored0 = w.contact_energy();
+        w.last.events.clear();
+        w.last.kinetic_energy = w.state.p.kinetic_energy();
+        w.state.ledger.kinetic0 = w.last.kinetic_energy;
+        w.state.ledger.stored0 = w.contact_energy();
         Ok(w)
     }
 
     /// Move the plate to `bottom_center` and let it follow its velocity on [t_start, t_stop).
     pub fn place_plate(&mut self, bottom_center: Vector2<f64>, t_start: f64, t_stop: f64) {
-        if let (Some(pl), Some(st)) = (self.scene.plate.as_mut(), self.plate.as_mut()) {
+        if let (Some(pl), Some(st)) = (self.state.scene.plate.as_mut(), self.state.plate.as_mut()) {
             pl.bottom_center = [bottom_center.x, bottom_center.y];
             pl.t_start = t_start;
             pl.t_stop = t_stop;
@@ -117,38 +108,42 @@ impl World {
     /// The critical step is recomputed from the bond graph and dt follows it
     /// when it is given as a fraction (or is refused when absolute and too large).
     pub fn create_bonds(&mut self) -> Result<(), SimError> {
-        let (Some(params), Some(consts)) = (self.scene.bonds, self.bond_constants) else {
+        let (Some(params), Some(consts)) = (self.state.scene.bonds, self.bond_constants) else {
             return Ok(());
         };
         let margin = (params.contact_radius_ratio - 1.0) * 2.0 * self.r_max;
-        let candidates =
-            crate::geom::grid::all_pairs_within(&self.p.pos, &self.p.radius, margin, self.r_max);
+        let candidates = crate::geom::grid::all_pairs_within(
+            &self.state.p.pos,
+            &self.state.p.radius,
+            margin,
+            self.r_max,
+        );
         let set = BondSet::create(
-            &self.p.pos,
-            &self.p.radius,
+            &self.state.p.pos,
+            &self.state.p.radius,
             &candidates,
             params.contact_radius_ratio,
         );
         let dt_bond = critical_step(
             &set,
             &consts,
-            &self.p.pos,
-            &self.p.radius,
-            &self.p.mass,
-            &self.p.inertia,
+            &self.state.p.pos,
+            &self.state.p.radius,
+            &self.state.p.mass,
+            &self.state.p.inertia,
         );
-        self.limits = timestep::choose(&self.scene, dt_bond, self.opts.force_dt)?;
-        self.bonds_created_now = set.len();
-        self.bonds = Some(set);
+        self.state.limits = timestep::choose(&self.state.scene, dt_bond, self.opts.force_dt)?;
+        self.last.bonds_created_now = set.len();
+        self.state.bonds = Some(set);
         Ok(())
     }
 
     /// The bond graph's stability limit for the current bonds and positions
     /// (infinite without bonds).
     pub fn bond_limit(&self) -> f64 {
-        match (&self.bonds, &self.bond_constants) {
+        match (&self.state.bonds, &self.bond_constants) {
             (Some(b), Some(c)) => {
-                let p = &self.p;
+                let p = &self.state.p;
                 critical_step(b, c, &p.pos, &p.radius, &p.mass, &p.inertia)
             }
             _ => f64::INFINITY,
@@ -163,12 +158,13 @@ impl World {
     /// condition, damping or step applied to a packing) takes its own limits;
     /// the checkpoint's serve only as the check.
     pub(crate) fn restored_limits(&self, c: &pb::Checkpoint) -> Result<TimeStepLimits, SimError> {
-        let fresh = timestep::choose(&self.scene, self.bond_limit(), true)?;
+        let fresh = timestep::choose(&self.state.scene, self.bond_limit(), true)?;
         let own_scene = crate::config::parse_toml(&c.scene_toml, "checkpoint scene")
             .ok()
             .and_then(|raw| Scene::resolve(raw).ok());
         let continues = c.dt > 0.0
-            && own_scene.is_some_and(|own| LimitInputs::of(&own) == LimitInputs::of(&self.scene));
+            && own_scene
+                .is_some_and(|own| LimitInputs::of(&own) == LimitInputs::of(&self.state.scene));
         let limits = if continues {
             fresh.continued(LoggedLimits {
                 dt: c.dt,

@@ -11,62 +11,66 @@ use nalgebra::Vector2;
 impl World {
     /// Advance one step.
     pub fn step(&mut self) -> Result<(), SimError> {
-        let dt = self.limits.dt;
-        let g = Vector2::new(self.scene.gravity[0], self.scene.gravity[1]);
+        let dt = self.state.limits.dt;
+        let g = Vector2::new(self.state.scene.gravity[0], self.state.scene.gravity[1]);
         let clock = std::time::Instant::now;
-        let t_start = self.timing.is_some().then(clock);
+        let t_start = self.output.timing.is_some().then(clock);
         // Half kick + drift; track the largest displacement since the last rebuild.
         let max_disp2 = match self.team.clone() {
             Some(team) => self.kick_drift_team(&team, dt, g),
             None => {
-                let p = &mut self.p;
+                let p = &mut self.state.p;
                 kick_drift(
                     (&mut p.vel, &mut p.pos, &mut p.omega, &mut p.theta),
                     (&p.force, &p.torque),
                     (&p.inv_mass, &p.inv_inertia),
-                    &self.neighbor_ref,
+                    &self.state.neighbor_ref,
                     (dt, g),
                 )
             }
         };
         // Plate: prescribed velocity over this step.
         let mut plate_moved = 0.0;
-        if let (Some(pl), Some(st)) = (self.scene.plate.as_ref(), self.plate.as_mut()) {
-            let v = pl.velocity_at(self.time);
+        if let (Some(pl), Some(st)) = (self.state.scene.plate.as_ref(), self.state.plate.as_mut()) {
+            let v = pl.velocity_at(self.state.time);
             st.velocity = Vector2::new(v[0], v[1]);
             st.bottom_center += dt * st.velocity;
             st.displacement += dt * st.velocity.norm();
-            plate_moved = (st.bottom_center - self.plate_ref).norm();
+            plate_moved = (st.bottom_center - self.state.plate_ref).norm();
         }
         let t_kick = t_start.map(|_| clock());
         if max_disp2.sqrt() + plate_moved > 0.5 * self.skin {
             self.rebuild_neighbors();
         }
         let t_rebuild = t_start.map(|_| clock());
-        self.bonds_created_now = 0;
-        if self.bonds.is_none() {
-            if let Some(b) = self.scene.bonds {
-                if self.time + 0.5 * dt >= b.t_bond {
+        self.last.bonds_created_now = 0;
+        if self.state.bonds.is_none() {
+            if let Some(b) = self.state.scene.bonds {
+                if self.state.time + 0.5 * dt >= b.t_bond {
                     if let Err(e) = self.create_bonds() {
-                        self.velocity_copy_fresh = false;
+                        self.scratch.velocity_copy_fresh = false;
                         return Err(e);
                     }
                 }
             }
         }
         // Forces, then the second half kick.
-        self.kinetic_energy = self.force_pass(Some((0.5 * dt, g)));
+        self.last.kinetic_energy = self.force_pass(Some((0.5 * dt, g)));
         let t_force = t_start.map(|_| clock());
-        if let Some(st) = &self.plate {
+        if let Some(st) = &self.state.plate {
             // Work of the plate on the particles: -F_on_plate . v dt.
-            self.ledger.plate_work -= st.force.dot(&st.velocity) * dt;
+            self.state.ledger.plate_work -= st.force.dot(&st.velocity) * dt;
         }
-        self.step += 1;
-        self.time += dt;
+        self.state.step += 1;
+        self.state.time += dt;
         let verdict = self.watchdog();
-        if let (Some(t), Some(t0), Some(t1), Some(t2), Some(t3)) =
-            (self.timing.as_mut(), t_start, t_kick, t_rebuild, t_force)
-        {
+        if let (Some(t), Some(t0), Some(t1), Some(t2), Some(t3)) = (
+            self.output.timing.as_mut(),
+            t_start,
+            t_kick,
+            t_rebuild,
+            t_force,
+        ) {
             t.add_step([t0, t1, t2, t3, clock()]);
         }
         verdict
@@ -75,8 +79,8 @@ impl World {
     /// The first half kick and drift on the team: each member moves its part.
     fn kick_drift_team(&mut self, team: &Team, dt: f64, g: Vector2<f64>) -> f64 {
         let size = team.size();
-        let n = self.p.len();
-        let p = &mut self.p;
+        let n = self.state.p.len();
+        let p = &mut self.state.p;
         let (force, inv_mass, torque, inv_inertia) =
             (&p.force, &p.inv_mass, &p.torque, &p.inv_inertia);
         // Each member kicks the particles whose forces it computed (and
@@ -85,7 +89,7 @@ impl World {
         // about 10 ns per cache line here (a team with all the work on one
         // member spent 74-88 us on a 58 us force phase while the other
         // member kicked half the particles, 65-77 us when it kicked none).
-        let owned = &self.partition.particles;
+        let owned = &self.scratch.partition.particles;
         let follows = owned.len() == size && owned.last().map(|r| r.end) == Some(n);
         let ranges = || {
             (0..size).map(move |m| {
@@ -101,11 +105,11 @@ impl World {
         let omega = Split::new(&mut p.omega, ranges());
         let theta = Split::new(&mut p.theta, ranges());
         // The copy the force pass reads (see ParticleView).
-        self.velocity_copy.resize(n, Vector2::zeros());
-        self.spin_copy.resize(n, 0.0);
-        let vel_copy = Split::new(&mut self.velocity_copy, ranges());
-        let spin_copy = Split::new(&mut self.spin_copy, ranges());
-        let reference = &self.neighbor_ref;
+        self.scratch.velocity_copy.resize(n, Vector2::zeros());
+        self.scratch.spin_copy.resize(n, 0.0);
+        let vel_copy = Split::new(&mut self.scratch.velocity_copy, ranges());
+        let spin_copy = Split::new(&mut self.scratch.spin_copy, ranges());
+        let reference = &self.state.neighbor_ref;
         let disp: Vec<std::sync::Mutex<f64>> = (0..size).map(|_| Default::default()).collect();
         team.run(&|m| {
             let (s, v) = vel.take(m);
@@ -124,7 +128,7 @@ impl World {
             spin_copy.take(m).1.copy_from_slice(w);
             *disp[m].lock().unwrap_or_else(|e| e.into_inner()) = d2;
         });
-        self.velocity_copy_fresh = true;
+        self.scratch.velocity_copy_fresh = true;
         disp.into_iter()
             .map(|d| d.into_inner().unwrap_or_else(|e| e.into_inner()))
             .fold(0.0, f64::max)
