@@ -18,11 +18,13 @@
 //! - [`presets`]: the built-in scenes; the paper's Tab. 1 and Tab. 2, once.
 //! - [`plot`]: hand-written SVG figures (axes, colour maps, barcodes).
 //! - [`sim`]: the planar DEM engine (spheres with 3 DOF, Hertz–Mindlin slots, walls, plate).
+//! - [`replay`]: reading logs back: frames, windows, integrity, recovery (beside
+//!   [`sim`]: it knows the log, not the engine).
 //! - [`verification`]: the built-in verification suite (Chung & Ooi 2011 and more).
 //! - [`mod@bench`]: the particle-steps benchmark of `slope-sim bench`.
-//! - [`replay`]: reading logs back: frames, windows, integrity, recovery.
 //! - [`runs`]: where a run starts (scene, preset or a log's checkpoint), the
-//!   recording loop into a log, and the paper slope's preparation.
+//!   recording loop into a log, the paper slope's preparation, and recovery
+//!   with a lost scene rebuilt from a checkpoint.
 //! - [`kinematics`]: velocity fields, the monitoring point, broken bonds and the slip surface.
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`export`]: a log's frames as VTK PolyData (ParaView) or long CSV tables (pandas) (`slope-topo export`).

@@ -12,7 +12,8 @@
 //! these are refused as damaged before a length is read; a damaged read
 //! (`--allow-damaged`) and `recover` still parse them.
 use slope::record::Topic;
-use slope::replay::{recover, verify, Log, OpenOptions, Window};
+use slope::replay::{verify, Log, OpenOptions, Window};
+use slope::runs::recover;
 use std::path::Path;
 
 #[test]

@@ -8,7 +8,8 @@ mod common;
 use mcap::records::ChunkIndex;
 use proptest::prelude::*;
 use slope::record::{McapOptions, McapSink, Record, Topic};
-use slope::replay::{recover, verify, Log, OpenOptions, ReplayError, Window};
+use slope::replay::{verify, Log, OpenOptions, ReplayError, Window};
+use slope::runs::recover;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 

@@ -5,7 +5,8 @@ mod common;
 
 use slope::record::synthetic::{Synthetic, SyntheticRun};
 use slope::record::{McapOptions, McapSink, Record, Sink, Topic};
-use slope::replay::{recover, verify, Log, ReplayError, Window};
+use slope::replay::{verify, Log, ReplayError, Window};
+use slope::runs::recover;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -6,7 +6,8 @@
 
 use libfuzzer_sys::fuzz_target;
 use slope::record::Topic;
-use slope::replay::{recover, verify, Log, Window};
+use slope::replay::{verify, Log, Window};
+use slope::runs::recover;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 

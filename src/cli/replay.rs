@@ -189,7 +189,7 @@ pub fn verify(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
 
 /// Recovers a log and reports what was saved.
 pub fn recover(args: &RecoverArgs) -> anyhow::Result<ExitCode> {
-    let report = replay::recover(&args.input, &args.output).with_context(|| {
+    let report = crate::runs::recover(&args.input, &args.output).with_context(|| {
         format!(
             "recovering {} into {}",
             args.input.display(),

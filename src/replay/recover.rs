@@ -3,7 +3,8 @@
 //! A damaged chunk is skipped and the pass goes on after it; the time spans
 //! lost are reported and recorded in a [`DAMAGE_METADATA`] record, so that
 //! `verify` never passes the result as clean. A lost scene is rebuilt from
-//! the last intact checkpoint.
+//! the last intact checkpoint by the [`SceneRebuild`] the caller hands in
+//! (the engine's, which restores a world, is in `runs::recover`).
 
 use super::scan::{scan, ChunkFound, Place, Stop, StopKind, Visitor};
 use super::ReplayError;
@@ -13,6 +14,11 @@ use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+
+/// Builds the `/dem/scene` message of a run from one of its checkpoints,
+/// for a run that started at the given time (s), or says why it cannot:
+/// what [`recover`] writes for a log whose scene was lost.
+pub type SceneRebuild<'a> = &'a dyn Fn(&pb::Checkpoint, f64) -> Result<pb::Scene, String>;
 
 /// Name of the metadata record of a log rebuilt from a damaged one: `source`
 /// (the input), `lost` (the parts skipped, with their log-time spans).
@@ -235,6 +241,7 @@ impl<W: std::io::Write + std::io::Seek> Visitor for Copy<W> {
 pub fn recover(
     input: impl AsRef<Path>,
     output: impl AsRef<Path>,
+    rebuild: SceneRebuild,
 ) -> Result<RecoverReport, ReplayError> {
     let (input, output) = (input.as_ref(), output.as_ref());
     let in_display = input.display().to_string();
@@ -251,7 +258,7 @@ pub fn recover(
     let mut partial = output.as_os_str().to_owned();
     partial.push(".partial");
     let partial = PathBuf::from(partial);
-    let result = recover_into(input, &in_display, input_size, &partial);
+    let result = recover_into(input, &in_display, input_size, &partial, rebuild);
     match result {
         Ok(report) => {
             std::fs::rename(&partial, output)
@@ -270,6 +277,7 @@ fn recover_into(
     in_display: &str,
     input_size: u64,
     output: &Path,
+    rebuild: SceneRebuild,
 ) -> Result<RecoverReport, ReplayError> {
     let out_display = output.display().to_string();
     let write_err = |source| ReplayError::Write {
@@ -356,9 +364,11 @@ fn recover_into(
         });
     }
     if !copy.report.topics.contains_key(Topic::Scene.name()) {
-        rebuild_scene(&mut copy, summary.as_ref()).map_err(|why| ReplayError::NothingSaved {
-            path: in_display.to_string(),
-            why,
+        rebuild_scene(&mut copy, summary.as_ref(), rebuild).map_err(|why| {
+            ReplayError::NothingSaved {
+                path: in_display.to_string(),
+                why,
+            }
         })?;
     }
     copy.report.bytes_used = match &end.stop {
@@ -486,11 +496,12 @@ fn lost_parts(
         .collect()
 }
 
-/// Writes a `/dem/scene` rebuilt from the last checkpoint saved (its scene
-/// TOML and state), for a log whose scene chunk was lost.
+/// Writes a `/dem/scene` rebuilt by `rebuild` from the last checkpoint
+/// saved, for a log whose scene chunk was lost.
 fn rebuild_scene<W: std::io::Write + std::io::Seek>(
     copy: &mut Copy<W>,
     summary: Option<&mcap::Summary>,
+    rebuild: SceneRebuild,
 ) -> Result<(), String> {
     let no_scene = "no /dem/scene message survived";
     let Some(bytes) = copy.last_checkpoint.take() else {
@@ -507,25 +518,13 @@ fn rebuild_scene<W: std::io::Write + std::io::Seek>(
             ))
         }
     };
-    let scene = crate::config::parse_toml(&ck.scene_toml, "the checkpoint's scene")
-        .and_then(crate::config::Scene::resolve)
-        .map_err(|e| format!("{no_scene} and the checkpoint's scene does not resolve: {e}"))?;
-    let duration = scene.run.duration;
-    let frame_interval = scene.run.frame_interval;
-    let w = crate::sim::World::restore(scene, &ck, crate::sim::WorldOptions::default())
-        .map_err(|e| format!("{no_scene} and the checkpoint does not restore: {e}"))?;
     // The run started at the first log time of the input, when its summary tells.
     let start_ns = summary
         .and_then(|s| s.stats.as_ref().map(|s| s.message_start_time))
         .or(copy.report.log_time.map(|t| t.0))
         .unwrap_or(0);
-    let start_time = crate::record::ns_to_time(start_ns);
-    let mut msg: pb::Scene =
-        crate::sim::scene_message::scene_message(&w, start_time + duration, frame_interval);
-    msg.start_time = start_time;
-    msg.start_step = ck
-        .step
-        .saturating_sub(((ck.time - start_time) / w.dt()).round().max(0.0) as u64);
+    let msg = rebuild(&ck, crate::record::ns_to_time(start_ns))
+        .map_err(|e| format!("{no_scene} and {e}"))?;
     let channel = match copy
         .channels
         .values()
