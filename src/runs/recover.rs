@@ -1,4 +1,4 @@
-//! `slope-topo recover` with the engine: [`crate::replay::recover`] copies
+//! `slope-topo recover` with the engine: [`crate::replay::recover()`] copies
 //! what a damaged log still holds, and a log whose `/dem/scene` was lost gets
 //! it back from its last intact checkpoint, restored into a world here.
 
@@ -9,7 +9,7 @@ use crate::sim::{World, WorldOptions};
 use std::path::Path;
 
 /// Rebuilds a cut or damaged log into a valid, finished one
-/// ([`crate::replay::recover`]), its scene rebuilt by
+/// ([`crate::replay::recover()`]), its scene rebuilt by
 /// [`scene_from_checkpoint`] when it was lost.
 pub fn recover(
     input: impl AsRef<Path>,

@@ -157,7 +157,7 @@ pub fn contact_forces(
     }
 }
 
-/// A batch of contacts for [`contact_law_lanes`], one array per quantity (see
+/// A batch of contacts for `contact_law_lanes`, one array per quantity (see
 /// [`crate::sim::lanes`]): each lane's [`ContactGeometry`],
 /// [`PairCoefficients`] and history in, its [`ContactForces`] out.
 #[derive(Debug, Clone)]

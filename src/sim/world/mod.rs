@@ -85,8 +85,8 @@ pub struct EnergyLedger {
 }
 
 /// A run: its [`RunState`], what the last step produced ([`StepReport`]),
-/// which outputs to write ([`OutputFlags`]), the buffers a step reuses
-/// ([`Workspace`]), and what is fixed when the world is built (bond
+/// which outputs to write (`OutputFlags`), the buffers a step reuses
+/// (`Workspace`), and what is fixed when the world is built (bond
 /// constants, skin, threads, options).
 ///
 /// The state's fields read directly on a world (`world.p`, `world.time`):
