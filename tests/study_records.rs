@@ -356,7 +356,10 @@ fn the_engine_fingerprint_is_the_runs_content_not_its_wall_clock() {
         digest_log(&Log::open(&path).unwrap()).unwrap()
     };
     let base = synthetic("s0.mcap", 1e4, "slope 0.1.0 (commit a)", 1.0);
-    assert_eq!(base, synthetic("s1.mcap", 3.7e5, "slope 0.1.0 (commit b)", 1.0));
+    assert_eq!(
+        base,
+        synthetic("s1.mcap", 3.7e5, "slope 0.1.0 (commit b)", 1.0)
+    );
     assert_ne!(
         base,
         synthetic("s2.mcap", 1e4, "slope 0.1.0 (commit a)", 1.0 + 1e-12),
