@@ -132,6 +132,84 @@ fn every_module_is_in_the_layer_table() {
     );
 }
 
+/// The layer table as docs/design.md (Source layout) writes it: each row
+/// `| k | `m`, `m` | … |`.
+fn design_layers(text: &str) -> Vec<(usize, Vec<String>)> {
+    text.lines()
+        .filter_map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            let k = cells.get(1)?.parse::<usize>().ok()?;
+            let mods = cells
+                .get(2)?
+                .split(',')
+                .map(|m| m.trim().trim_matches('`').to_string())
+                .collect();
+            Some((k, mods))
+        })
+        .collect()
+}
+
+/// The crate map of src/lib.rs: the modules each bullet opens with (the
+/// links before its first colon), in the map's order.
+fn crate_map(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .filter_map(|l| l.strip_prefix("//! - "))
+        .map(|b| {
+            let head = b.split(':').next().unwrap_or("");
+            head.split("[`")
+                .skip(1)
+                .filter_map(|x| x.split('`').next())
+                .map(|m| m.trim_start_matches("mod@").to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// The layer table is written once, in [`LAYERS`]: docs/design.md's table
+/// must be the same rows, and lib.rs's crate map must name every module
+/// once, from the bottom up.
+#[test]
+fn the_layer_table_is_written_once() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let design = design_layers(&std::fs::read_to_string(root.join("docs/design.md")).unwrap());
+    let want: Vec<(usize, Vec<String>)> = LAYERS
+        .iter()
+        .enumerate()
+        .map(|(k, l)| (k, l.iter().map(|m| m.to_string()).collect()))
+        .collect();
+    assert_eq!(design, want, "docs/design.md's layer table differs from LAYERS");
+    let map = crate_map(&std::fs::read_to_string(src().join("lib.rs")).unwrap());
+    let layer = layers();
+    let named: Vec<&String> = map.iter().flatten().collect();
+    let mut seen = std::collections::BTreeSet::new();
+    for m in &named {
+        assert!(layer.contains_key(m.as_str()), "lib.rs's crate map names {m}, which LAYERS lacks");
+        assert!(seen.insert(m.as_str()), "lib.rs's crate map names {m} twice");
+    }
+    for m in layer.keys() {
+        assert!(seen.contains(m), "lib.rs's crate map leaves out {m}");
+    }
+    let order: Vec<usize> = named.iter().map(|m| layer[m.as_str()]).collect();
+    assert!(
+        order.windows(2).all(|w| w[0] <= w[1]),
+        "lib.rs's crate map is not from the bottom up: {named:?}"
+    );
+}
+
+#[test]
+fn the_layer_readers_read_known_text() {
+    let design = "| layer | modules | what |\n|---|---|---|\n| 0 | `a`, `b` | x, y |\n| 1 | `c` | z |\n";
+    assert_eq!(
+        design_layers(design),
+        vec![(0, vec!["a".into(), "b".into()]), (1, vec!["c".into()])]
+    );
+    let lib = "//! intro\n//! - [`a`], [`mod@b`]: things: more\n//!   [`d`] on a follow-on line\n//! - [`c`]: see [`a`]\n";
+    assert_eq!(
+        crate_map(lib),
+        vec![vec!["a".to_string(), "b".into()], vec!["c".into()]]
+    );
+}
+
 #[test]
 fn modules_import_only_downward() {
     let layer = layers();
