@@ -177,14 +177,23 @@ fn the_layer_table_is_written_once() {
         .enumerate()
         .map(|(k, l)| (k, l.iter().map(|m| m.to_string()).collect()))
         .collect();
-    assert_eq!(design, want, "docs/design.md's layer table differs from LAYERS");
+    assert_eq!(
+        design, want,
+        "docs/design.md's layer table differs from LAYERS"
+    );
     let map = crate_map(&std::fs::read_to_string(src().join("lib.rs")).unwrap());
     let layer = layers();
     let named: Vec<&String> = map.iter().flatten().collect();
     let mut seen = std::collections::BTreeSet::new();
     for m in &named {
-        assert!(layer.contains_key(m.as_str()), "lib.rs's crate map names {m}, which LAYERS lacks");
-        assert!(seen.insert(m.as_str()), "lib.rs's crate map names {m} twice");
+        assert!(
+            layer.contains_key(m.as_str()),
+            "lib.rs's crate map names {m}, which LAYERS lacks"
+        );
+        assert!(
+            seen.insert(m.as_str()),
+            "lib.rs's crate map names {m} twice"
+        );
     }
     for m in layer.keys() {
         assert!(seen.contains(m), "lib.rs's crate map leaves out {m}");
@@ -198,7 +207,8 @@ fn the_layer_table_is_written_once() {
 
 #[test]
 fn the_layer_readers_read_known_text() {
-    let design = "| layer | modules | what |\n|---|---|---|\n| 0 | `a`, `b` | x, y |\n| 1 | `c` | z |\n";
+    let design =
+        "| layer | modules | what |\n|---|---|---|\n| 0 | `a`, `b` | x, y |\n| 1 | `c` | z |\n";
     assert_eq!(
         design_layers(design),
         vec![(0, vec!["a".into(), "b".into()]), (1, vec!["c".into()])]
