@@ -226,7 +226,8 @@ fn interval_panel(doc: &mut Document, r: Rect, title: &str, xlabel: &str, items:
         .fold(0.0f64, f64::max);
     let pad = 0.1 * (hi - lo).max(1e-9);
     let n = items.len().max(1) as f64;
-    let a = Axes::new(r, (lo - pad, hi + pad), (n, 0.0));
+    // Rows from the top in the given order: row k's centre at n − k − ½.
+    let a = Axes::new(r, (lo - pad, hi + pad), (0.0, n));
     let ts = TextStyle {
         size: 13.0,
         anchor: TextAnchor::Middle,
@@ -246,7 +247,7 @@ fn interval_panel(doc: &mut Document, r: Rect, title: &str, xlabel: &str, items:
         ..Default::default()
     };
     for (k, (name, m, ci)) in items.iter().enumerate() {
-        let y = a.py(k as f64 + 0.5);
+        let y = a.py(n - k as f64 - 0.5);
         doc.text(r.x - 6.0, y + 4.0, name, &ls);
         if let Some((l, h)) = ci {
             let c = if *l > 0.0 || *h < 0.0 {
@@ -487,4 +488,61 @@ pub fn write(
         write_file(&d.join("pareto.svg"), &pareto_svg(t, w))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::sweep_stats::StatRow;
+
+    fn level(name: &str, change: f64) -> LevelSummary {
+        let stat = |statistic: &str| StatRow {
+            statistic: statistic.into(),
+            kind: Kind::Angle,
+            n: 8,
+            mean: Some(change),
+            ci: Some((change - 1.0, change + 1.0)),
+            sd: Some(1.0),
+            paired_n: 8,
+            change: Some(change),
+            change_ci: Some((change - 1.0, change + 1.0)),
+        };
+        LevelSummary {
+            level: name.into(),
+            factor: "f".into(),
+            model: String::new(),
+            runs: 8,
+            planned: 8,
+            failed: 0,
+            pooled_angle_sd: None,
+            stats: vec![stat("A - C"), stat("face slip D")],
+            rule: None,
+        }
+    }
+
+    #[test]
+    fn the_effects_rows_lie_in_their_panel_from_the_top_in_order() {
+        let names = ["first", "second", "third", "fourth"];
+        let mut levels = vec![level("base", 0.0)];
+        levels.extend(names.iter().enumerate().map(|(k, n)| level(n, k as f64)));
+        let svg = effects_svg(&LevelTable { levels, rule: None });
+        let panel = (40.0, 40.0 + 28.0 * names.len() as f64);
+        let ys: Vec<f64> = names
+            .iter()
+            .map(|n| {
+                let end = svg.find(&format!(">{n}</text>")).unwrap();
+                let start = svg[..end].rfind("<text").unwrap();
+                let tag = &svg[start..end];
+                let y = tag.split("y=\"").nth(1).unwrap().split('"').next().unwrap();
+                y.parse::<f64>().unwrap()
+            })
+            .collect();
+        for (n, y) in names.iter().zip(&ys) {
+            assert!(
+                *y > panel.0 && *y < panel.1 + 4.0,
+                "{n} drawn at y = {y}, outside its panel {panel:?}"
+            );
+        }
+        assert!(ys.windows(2).all(|w| w[0] < w[1]), "not in order: {ys:?}");
+    }
 }
