@@ -237,6 +237,44 @@ def frame_layout(topic, obj, keys, problems):
         problems.append(f"{where}: {len(bits)}-byte bitmap, {intact} intact of {n}, {values} values")
 
 
+class JsonDecoderFactory:
+    """Decodes `json` messages whose schema is a JSON Schema, checking each
+    against the schema's required keys and property types. JSON has no NaN
+    or infinity, so those tokens are problems, not numbers."""
+
+    TYPES = {"number": (int, float), "integer": (int,), "string": (str,), "boolean": (bool,),
+             "object": (dict,), "array": (list,)}
+
+    def __init__(self, problems):
+        self.problems = problems
+
+    def decoder_for(self, message_encoding, schema):
+        if message_encoding != "json" or schema is None or schema.encoding != "jsonschema":
+            return None
+        spec = json.loads(schema.data)
+
+        def refuse(token):
+            raise ValueError(f"{schema.name}: {token} is not a JSON number")
+
+        def decode(data):
+            obj = json.loads(data, parse_constant=refuse)
+            for key in spec.get("required", []):
+                if key not in obj:
+                    self.problems.append(f"{schema.name}: required key {key!r} missing")
+            for key, v in obj.items():
+                want = self.TYPES.get(spec.get("properties", {}).get(key, {}).get("type"))
+                if want and (not isinstance(v, want) or (isinstance(v, bool) and bool not in want)):
+                    self.problems.append(f"{schema.name}: {key} = {v!r} is not {spec['properties'][key]['type']}")
+            return obj
+
+        return decode
+
+
+def fields_of(obj):
+    """A decoded message's fields: a protobuf message's set fields, or a JSON object."""
+    return dict(obj) if isinstance(obj, dict) else {fd.name: v for fd, v in obj.ListFields()}
+
+
 def decode(path, topics, window, require_plain, problems) -> dict:
     from mcap_protobuf.decoder import DecoderFactory
 
@@ -245,7 +283,7 @@ def decode(path, topics, window, require_plain, problems) -> dict:
     if window:
         kw = dict(starting_at=window[0], ending_before=window[1])
     with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        reader = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory(problems)])
         try:
             for schema, channel, msg, obj in reader.iter_decoded_messages(topics=topics or None, **kw):
                 n += 1
@@ -258,7 +296,7 @@ def decode(path, topics, window, require_plain, problems) -> dict:
                     if n_particles is not None:
                         full_arrays(channel.topic, obj, n_particles, keys, require_plain, problems)
                 if channel.topic not in first:
-                    fields = {fd.name: v for fd, v in obj.ListFields()}
+                    fields = fields_of(obj)
                     short = {
                         k: (f"<{len(v)} items>" if hasattr(v, "__len__") and not isinstance(v, str) else v)
                         for k, v in fields.items()
