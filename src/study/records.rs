@@ -610,7 +610,22 @@ mod tests {
         // the same record writes the same bytes; the wall time is beside it
         write(&path, &rec, 99.0).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), bytes);
-        assert!(!String::from_utf8(bytes).unwrap().contains("99"));
+        // (read as numbers: the record's commit hash may hold the digits "99")
+        fn numbers(v: &serde_json::Value, out: &mut Vec<f64>) {
+            match v {
+                serde_json::Value::Number(n) => out.extend(n.as_f64()),
+                serde_json::Value::Array(a) => a.iter().for_each(|x| numbers(x, out)),
+                serde_json::Value::Object(o) => o.values().for_each(|x| numbers(x, out)),
+                _ => {}
+            }
+        }
+        let mut found = vec![];
+        numbers(&serde_json::from_slice(&bytes).unwrap(), &mut found);
+        assert!(found.contains(&41.25), "the reader sees the row's angle");
+        assert!(
+            !found.contains(&99.0) && !found.contains(&12.5),
+            "a wall time in the record"
+        );
         assert_eq!(wall_of(&path), Some(99.0));
         assert_eq!(
             wall_path(&path),
