@@ -140,20 +140,12 @@ fn claims_table(table: &[claims::ClaimV2]) -> Table {
         rows: table
             .iter()
             .map(|c| {
-                let ps: Vec<String> = c
-                    .tests
-                    .iter()
-                    .map(|t| match (t.p, t.p_holm) {
-                        (Some(p), Some(h)) => format!("{}: {p:.3} ({h:.3})", t.name),
-                        _ => format!("{}: n/a", t.name),
-                    })
-                    .collect();
                 vec![
                     c.condition.clone(),
                     c.claim.clone(),
                     c.null.clone(),
                     c.measured.clone(),
-                    ps.join("; "),
+                    c.tests_text(),
                     c.verdict.as_str().to_uppercase(),
                 ]
             })

@@ -128,6 +128,21 @@ pub struct TestP {
     pub p_holm: Option<f64>,
 }
 
+impl ClaimV2 {
+    /// Its tests as the table prints them: `name: p (Holm p)`, `; `-joined.
+    pub fn tests_text(&self) -> String {
+        let ps: Vec<String> = self
+            .tests
+            .iter()
+            .map(|t| match (t.p, t.p_holm) {
+                (Some(p), Some(h)) => format!("{}: {p:.3} ({h:.3})", t.name),
+                _ => format!("{}: n/a", t.name),
+            })
+            .collect();
+        ps.join("; ")
+    }
+}
+
 /// One row of the v2 table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClaimV2 {
@@ -711,21 +726,13 @@ pub fn markdown(table: &[ClaimV2]) -> String {
         "## Claims table v2 (docs/paper-study.md, Claims table v2)\n\n| condition | claim | null or control | measured | p (Holm) | verdict |\n|---|---|---|---|---|---|\n",
     );
     for c in table {
-        let ps: Vec<String> = c
-            .tests
-            .iter()
-            .map(|t| match (t.p, t.p_holm) {
-                (Some(p), Some(h)) => format!("{}: {p:.3} ({h:.3})", t.name),
-                _ => format!("{}: n/a", t.name),
-            })
-            .collect();
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | **{}** |\n",
             c.condition,
             c.claim,
             c.null,
             c.measured,
-            ps.join("; "),
+            c.tests_text(),
             c.verdict.as_str()
         ));
     }
