@@ -1,7 +1,7 @@
 //! A sweep's files: `rows.csv` (every run, with its level and its packing's
 //! ψ6), `packings.csv`, `levels.json`, `levels.md` (the table a user reads),
-//! `effects.svg` (each level's change against the base with its interval:
-//! A − C, and D's face-slip rate), `scatter.svg` (the between-packing angle sd
+//! `effects.svg` (the tornado of each level's change against the base with
+//! its interval: A − C, C − A exit depth and D's face-slip rate), `scatter.svg` (the between-packing angle sd
 //! per position and level); and the machine's part: `walls.md` and
 //! `walls.json` (each level's wall time, the rule's pick) and `pareto.svg`
 //! (wall time against the change). The same records give the same bytes in
@@ -57,6 +57,7 @@ fn unit(k: Kind) -> &'static str {
         Kind::Time => " s",
         Kind::Velocity => " m/s",
         Kind::Count => "",
+        Kind::Depth => " d",
     }
 }
 
@@ -67,6 +68,7 @@ fn num(k: Kind, v: f64) -> String {
         Kind::Time => format!("{v:.4}"),
         Kind::Velocity => format!("{v:.4}"),
         Kind::Count => format!("{v:.1}"),
+        Kind::Depth => format!("{v:.1}"),
     }
 }
 
@@ -82,6 +84,10 @@ fn with_ci(k: Kind, m: Option<f64>, ci: Option<(f64, f64)>) -> String {
 
 fn stat<'a>(l: &'a LevelSummary, name: &str) -> Option<&'a StatRow> {
     l.stats.iter().find(|s| s.statistic == name)
+}
+
+fn reported<'a>(l: &'a LevelSummary, name: &str) -> Option<&'a StatRow> {
+    l.reported.iter().find(|s| s.statistic == name)
 }
 
 fn runs_cell(l: &LevelSummary) -> String {
@@ -103,9 +109,10 @@ pub fn levels_md(s: &Sweep, t: &LevelTable, prov: &Provenance) -> String {
         s.spec.seeds,
         s.spec.base.name
     );
-    md += "| level | factor | runs (failed) | A − C | change | D face slip | change | pooled angle sd |\n|---|---|---|---|---|---|---|---|\n";
+    md += "| level | factor | runs (failed) | A − C | change | C − A exit depth | change | D face slip | change | pooled angle sd | ψ6 |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for l in &t.levels {
         let ac = stat(l, "A - C");
+        let depth = reported(l, "C - A exit depth");
         let d = stat(l, "face slip D");
         let rate = |r: Option<&StatRow>| match r {
             Some(r) => format!(
@@ -116,20 +123,24 @@ pub fn levels_md(s: &Sweep, t: &LevelTable, prov: &Provenance) -> String {
             ),
             None => "–".into(),
         };
+        let mean_and_change = |r: Option<&StatRow>| match r {
+            Some(r) => (
+                with_ci(r.kind, r.mean, r.ci),
+                with_ci(r.kind, r.change, r.change_ci),
+            ),
+            None => ("–".into(), "–".into()),
+        };
+        let (ac_mean, ac_change) = mean_and_change(ac);
+        let (depth_mean, depth_change) = mean_and_change(depth);
         md += &format!(
-            "| `{}` | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| `{}` | {} | {} | {ac_mean} | {ac_change} | {depth_mean} | {depth_change} | {} | {} | {} | {} |\n",
             l.level,
             l.factor,
             runs_cell(l),
-            ac.map_or("–".into(), |r| with_ci(Kind::Angle, r.mean, r.ci)),
-            ac.map_or("–".into(), |r| with_ci(
-                Kind::Angle,
-                r.change,
-                r.change_ci
-            )),
             rate(d),
             d.map_or("–".into(), |r| with_ci(Kind::Rate, r.change, r.change_ci)),
             l.pooled_angle_sd.map_or("–".into(), |v| format!("{v:.1}°")),
+            l.psi6_mean.map_or("–".into(), |v| format!("{v:.3}")),
         );
     }
     if let Some(rule) = &t.rule {
@@ -147,9 +158,23 @@ pub fn levels_md(s: &Sweep, t: &LevelTable, prov: &Provenance) -> String {
             }
         }
     }
-    md += "\n## Every statistic\n\n| level | statistic | n | mean [95 %] | sd | pairs | change [95 %] |\n|---|---|---|---|---|---|---|\n";
+    md += "\n## Every statistic\n\n";
+    md += &stats_table(t, |l| &l.stats);
+    md += &reported_md(t);
+    md += "\n## Model parts of each level\n\n";
     for l in &t.levels {
-        for r in &l.stats {
+        md += &format!("- `{}`: {}\n", l.level, l.model);
+    }
+    md
+}
+
+/// The statistics table of one list: a row per level and statistic.
+fn stats_table(t: &LevelTable, list: impl Fn(&LevelSummary) -> &[StatRow]) -> String {
+    let mut md = String::from(
+        "| level | statistic | n | mean [95 %] | sd | pairs | change [95 %] |\n|---|---|---|---|---|---|---|\n",
+    );
+    for l in &t.levels {
+        for r in list(l) {
             md += &format!(
                 "| `{}` | {} | {} | {} | {} | {} | {} |\n",
                 l.level,
@@ -162,9 +187,33 @@ pub fn levels_md(s: &Sweep, t: &LevelTable, prov: &Provenance) -> String {
             );
         }
     }
-    md += "\n## Model parts of each level\n\n";
+    md
+}
+
+/// The part of `levels.md` reported beside the rule's statistics: exit
+/// depths and angles by exit kind, then the class counts.
+fn reported_md(t: &LevelTable) -> String {
+    let mut md = String::from(
+        "\n## Reported beside them, in no rule\n\nThe exit depth below the crest (face slips; C − A paired within a packing over face slips of one exit kind at both), and the angle by exit kind (docs/paper-study.md, Sensitivity).\n\n",
+    );
+    md += &stats_table(t, |l| &l.reported);
+    md += "\n## Classes\n\nRuns of each class at the last frame, face slips by their exit kind at formation.\n\n| level | position | runs of each class |\n|---|---|---|\n";
     for l in &t.levels {
-        md += &format!("- `{}`: {}\n", l.level, l.model);
+        let mut positions: Vec<&str> = Vec::new();
+        for c in &l.classes {
+            if !positions.contains(&c.position.as_str()) {
+                positions.push(&c.position);
+            }
+        }
+        for p in positions {
+            let cells: Vec<String> = l
+                .classes
+                .iter()
+                .filter(|c| c.position == p)
+                .map(|c| format!("{} {}", c.class, c.runs))
+                .collect();
+            md += &format!("| `{}` | {p} | {} |\n", l.level, cells.join(", "));
+        }
     }
     md
 }
@@ -265,50 +314,54 @@ fn interval_panel(doc: &mut Document, r: Rect, title: &str, xlabel: &str, items:
     a.x_axis(doc, xlabel);
 }
 
-/// `effects.svg`: each level's change against the base, A − C (left) and
-/// D's face-slip rate (right); red where the interval excludes 0.
+/// `effects.svg`: the tornado of each level's change against the base, a
+/// row per level: A − C, C − A exit depth (which the geometry does not set)
+/// and D's face-slip rate; red where the interval excludes 0.
 pub fn effects_svg(t: &LevelTable) -> String {
     let levels: Vec<&LevelSummary> = t.levels.iter().skip(1).collect();
     let h = 28.0 * levels.len().max(1) as f64;
-    let (left, w) = (200.0, 380.0);
-    let mut doc = Document::new(left + 2.0 * w + 260.0, h + 110.0);
-    let items = |name: &str| -> Vec<Bar> {
-        levels
-            .iter()
-            .map(|l| {
-                let s = stat(l, name);
-                (
-                    l.level.clone(),
-                    s.and_then(|s| s.change),
-                    s.and_then(|s| s.change_ci),
-                )
-            })
-            .collect()
-    };
-    interval_panel(
-        &mut doc,
-        Rect {
-            x: left,
+    let (left, w, gap) = (200.0, 330.0, 200.0);
+    let mut doc = Document::new(left + 3.0 * w + 2.0 * gap + 60.0, h + 110.0);
+    let items =
+        |find: for<'a> fn(&'a LevelSummary, &str) -> Option<&'a StatRow>, name: &str| -> Vec<Bar> {
+            levels
+                .iter()
+                .map(|l| {
+                    let s = find(l, name);
+                    (
+                        l.level.clone(),
+                        s.and_then(|s| s.change),
+                        s.and_then(|s| s.change_ci),
+                    )
+                })
+                .collect()
+        };
+    let panels: [(&str, &str, Vec<Bar>); 3] = [
+        (
+            "change of A − C against the base (95 %)",
+            "degrees",
+            items(stat, "A - C"),
+        ),
+        (
+            "change of C − A exit depth (95 %)",
+            "grain diameters d",
+            items(reported, "C - A exit depth"),
+        ),
+        (
+            "change of D's face-slip rate (95 %)",
+            "rate",
+            items(stat, "face slip D"),
+        ),
+    ];
+    for (k, (title, xlabel, bars)) in panels.iter().enumerate() {
+        let r = Rect {
+            x: left + k as f64 * (w + gap),
             y: 40.0,
             w,
             h,
-        },
-        "change of A − C against the base (95 %)",
-        "degrees",
-        &items("A - C"),
-    );
-    interval_panel(
-        &mut doc,
-        Rect {
-            x: left + w + 220.0,
-            y: 40.0,
-            w,
-            h,
-        },
-        "change of D's face-slip rate (95 %)",
-        "rate",
-        &items("face slip D"),
-    );
+        };
+        interval_panel(&mut doc, r, title, xlabel, bars);
+    }
     doc.finish()
 }
 
@@ -516,6 +569,9 @@ mod tests {
             failed: 0,
             pooled_angle_sd: None,
             stats: vec![stat("A - C"), stat("face slip D")],
+            reported: vec![stat("C - A exit depth")],
+            classes: Vec::new(),
+            psi6_mean: None,
             rule: None,
         }
     }

@@ -2,7 +2,9 @@
 //! per position, A − C, the face-slip rates, the formation time, E's peak,
 //! H1 at formation) over the packings, with its interval, and its change
 //! against the base paired by packing; the pooled angle sd; for an accuracy
-//! sweep, whether each level passes the recommendation rule. Apart from
+//! sweep, whether each level passes the recommendation rule. Reported
+//! beside them and never part of a rule: the exit depth, angles by exit
+//! kind, class counts and ψ6 (docs/paper-study.md, Sensitivity). Apart from
 //! them, the machine's part ([`Walls`]): each level's wall time and the
 //! rule's pick, the fastest level that passes. Also the hexatic order ψ6
 //! of each packing.
@@ -29,6 +31,8 @@ pub enum Kind {
     Velocity,
     /// A count.
     Count,
+    /// A depth in grain diameters d (reported only, never in a rule).
+    Depth,
 }
 
 /// One statistic at one level.
@@ -73,8 +77,30 @@ pub struct LevelSummary {
     pub pooled_angle_sd: Option<f64>,
     /// Every statistic.
     pub stats: Vec<StatRow>,
+    /// Reported beside the statistics, in no rule: exit depths, C − A exit
+    /// depth, angles by exit kind.
+    #[serde(default)]
+    pub reported: Vec<StatRow>,
+    /// Runs of each class (face slips by exit kind) at each position.
+    #[serde(default)]
+    pub classes: Vec<ClassCount>,
+    /// Mean over the level's packings of their mean |ψ6|.
+    #[serde(default)]
+    pub psi6_mean: Option<f64>,
     /// With a rule: whether every statistic passes it, and the first that does not.
     pub rule: Option<(bool, String)>,
+}
+
+/// How many runs of one level read one class at one position.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ClassCount {
+    /// `A`–`D`.
+    pub position: String,
+    /// The class at the last frame; a face slip with its exit kind at
+    /// formation (`face slip, toe`); `did not run through` for a failed run.
+    pub class: String,
+    /// Runs.
+    pub runs: usize,
 }
 
 /// Every level's statistics.
@@ -161,6 +187,134 @@ fn statistics(ps: &[String]) -> Vec<(String, Kind, Reading)> {
     v
 }
 
+fn face_slip_at<'a>(rows: &[&'a RunRow], p: &str) -> Option<&'a RunRow> {
+    at(rows, p).filter(|r| r.face_slip())
+}
+
+/// Exit kinds a face slip's exit is read as (`ExitKind`'s names).
+const EXIT_KINDS: [&str; 3] = ["face", "toe", "floor"];
+
+/// The statistics reported beside [`statistics`] and in no rule
+/// (docs/paper-study.md, Sensitivity): the exit depth at each position,
+/// C − A exit depth paired within a packing over face slips of one exit kind
+/// at both (as claim 3b pairs them), and the angle by exit kind.
+fn reported_statistics(ps: &[String]) -> Vec<(String, Kind, Reading)> {
+    let mut v: Vec<(String, Kind, Reading)> = Vec::new();
+    for p in ps {
+        let p1 = p.clone();
+        v.push((
+            format!("exit depth {p}"),
+            Kind::Depth,
+            Box::new(move |r| face_slip_at(r, &p1)?.exit_depth_d),
+        ));
+    }
+    if ps.iter().any(|p| p == "A") && ps.iter().any(|p| p == "C") {
+        v.push((
+            "C - A exit depth".into(),
+            Kind::Depth,
+            Box::new(|r| {
+                let (a, c) = (face_slip_at(r, "A")?, face_slip_at(r, "C")?);
+                if a.exit_kind.is_none() || a.exit_kind != c.exit_kind {
+                    return None;
+                }
+                Some(c.exit_depth_d? - a.exit_depth_d?)
+            }),
+        ));
+    }
+    for kind in EXIT_KINDS {
+        for p in ps {
+            let p1 = p.clone();
+            v.push((
+                format!("angle {p} by {kind}"),
+                Kind::Angle,
+                Box::new(move |r| {
+                    face_slip_at(r, &p1)
+                        .filter(|x| x.exit_kind.as_deref() == Some(kind))?
+                        .angle_deg
+                }),
+            ));
+        }
+    }
+    v
+}
+
+/// The class of one run as counted (face slips by exit kind).
+fn class_of(r: &RunRow) -> String {
+    if !r.ok() {
+        return "did not run through".into();
+    }
+    match (r.class.as_deref(), r.exit_kind.as_deref()) {
+        (Some("face slip"), Some(k)) => format!("face slip, {k}"),
+        (Some(c), _) => c.to_string(),
+        (None, _) => "unread".into(),
+    }
+}
+
+/// Runs of each class at each position of one level, positions in the
+/// level's order and classes by name.
+fn class_counts(rows: &[&SweepRow], ps: &[String]) -> Vec<ClassCount> {
+    let mut out = Vec::new();
+    for p in ps {
+        let mut by: std::collections::BTreeMap<String, usize> = Default::default();
+        for r in rows.iter().filter(|r| &r.row.position == p) {
+            *by.entry(class_of(&r.row)).or_default() += 1;
+        }
+        out.extend(by.into_iter().map(|(class, runs)| ClassCount {
+            position: p.clone(),
+            class,
+            runs,
+        }));
+    }
+    out
+}
+
+/// The mean over a level's packings of their mean |ψ6| (one value per seed).
+fn level_psi6(rows: &[&SweepRow]) -> Option<f64> {
+    let mut by_seed: std::collections::BTreeMap<u64, f64> = Default::default();
+    for r in rows {
+        if let (Some(seed), Some(v)) = (r.row.seed, r.psi6_mean) {
+            by_seed.entry(seed).or_insert(v);
+        }
+    }
+    mean(&by_seed.into_values().collect::<Vec<_>>())
+}
+
+/// One statistic of one level: its values over the sweep's packings, and
+/// its change against the base paired by packing.
+fn stat_row(
+    s: &Sweep,
+    rows: &[SweepRow],
+    level: &str,
+    (statistic, kind, read): (String, Kind, Reading),
+) -> StatRow {
+    let base = &s.spec.base.name;
+    let vals: Vec<(u64, f64)> = s
+        .seeds
+        .iter()
+        .filter_map(|&seed| Some((seed, read(&packing_rows(rows, level, seed))?)))
+        .collect();
+    let xs: Vec<f64> = vals.iter().map(|v| v.1).collect();
+    let pairs: Vec<f64> = vals
+        .iter()
+        .filter_map(|(seed, x)| Some(x - read(&packing_rows(rows, base, *seed))?))
+        .collect();
+    let ci = match kind {
+        Kind::Rate => wilson(xs.iter().filter(|x| **x > 0.5).count(), xs.len()),
+        _ => bootstrap_mean_ci(&xs, BOOT_SEED),
+    };
+    StatRow {
+        statistic,
+        kind,
+        n: xs.len(),
+        mean: mean(&xs),
+        ci,
+        sd: sd(&xs),
+        paired_n: pairs.len(),
+        change: mean(&pairs),
+        change_ci: bootstrap_mean_ci(&pairs, BOOT_SEED),
+    }
+}
+
 /// The rows of one level and seed.
 fn packing_rows<'a>(rows: &'a [SweepRow], level: &str, seed: u64) -> Vec<&'a RunRow> {
     rows.iter()
@@ -175,34 +329,14 @@ pub fn level_table(s: &Sweep, rows: &[SweepRow]) -> LevelTable {
     let mut levels = Vec::new();
     for l in s.levels() {
         let ps = s.positions_of(l);
-        let mut stats = Vec::new();
-        for (name, kind, read) in statistics(ps) {
-            let vals: Vec<(u64, f64)> = s
-                .seeds
-                .iter()
-                .filter_map(|&seed| Some((seed, read(&packing_rows(rows, &l.name, seed))?)))
-                .collect();
-            let xs: Vec<f64> = vals.iter().map(|v| v.1).collect();
-            let pairs: Vec<f64> = vals
-                .iter()
-                .filter_map(|(seed, x)| Some(x - read(&packing_rows(rows, &base.name, *seed))?))
-                .collect();
-            let ci = match kind {
-                Kind::Rate => wilson(xs.iter().filter(|x| **x > 0.5).count(), xs.len()),
-                _ => bootstrap_mean_ci(&xs, BOOT_SEED),
-            };
-            stats.push(StatRow {
-                statistic: name,
-                kind,
-                n: xs.len(),
-                mean: mean(&xs),
-                ci,
-                sd: sd(&xs),
-                paired_n: pairs.len(),
-                change: mean(&pairs),
-                change_ci: bootstrap_mean_ci(&pairs, BOOT_SEED),
-            });
-        }
+        let stats: Vec<StatRow> = statistics(ps)
+            .into_iter()
+            .map(|st| stat_row(s, rows, &l.name, st))
+            .collect();
+        let reported: Vec<StatRow> = reported_statistics(ps)
+            .into_iter()
+            .map(|st| stat_row(s, rows, &l.name, st))
+            .collect();
         let angle_vars: Vec<f64> = stats
             .iter()
             .filter(|r| r.statistic.starts_with("angle "))
@@ -218,6 +352,9 @@ pub fn level_table(s: &Sweep, rows: &[SweepRow]) -> LevelTable {
             failed: mine.iter().filter(|r| !r.row.ok()).count(),
             pooled_angle_sd: mean(&angle_vars).map(f64::sqrt),
             stats,
+            reported,
+            classes: class_counts(&mine, ps),
+            psi6_mean: level_psi6(&mine),
             rule: None,
         });
     }
@@ -264,6 +401,8 @@ fn width_of(r: &RuleSpec, k: Kind) -> f64 {
         Kind::Time => r.time_width_s,
         Kind::Velocity => r.velocity_width_m_s,
         Kind::Count => r.count_width,
+        // Reported statistics are in no rule; a depth never reaches here.
+        Kind::Depth => f64::INFINITY,
     }
 }
 
@@ -496,6 +635,63 @@ variant = { plate_width_m = 0.02 }
         // a level whose wall time is unknown is not picked
         walls_s[rows.len() - 1] = None;
         assert_eq!(walls(&t, &rows, &walls_s).pick.as_deref(), Some("base"));
+    }
+
+    /// A face slip at `p` leaving by `kind` at `depth` d.
+    fn slip(level: &str, seed: u64, p: &str, angle: f64, kind: &str, depth: f64) -> SweepRow {
+        let mut r = row(level, seed, p, Some(angle));
+        r.row.exit_kind = Some(kind.into());
+        r.row.exit_depth_d = Some(depth);
+        r.psi6_mean = Some(0.5 + 0.1 * seed as f64);
+        r
+    }
+
+    #[test]
+    fn the_exit_depth_is_reported_paired_by_kind_and_stays_out_of_the_rule() {
+        // The level moves every exit 3 d deeper at C and leaves the angles
+        // alone: the rule still passes, and C − A exit depth changes by 3.
+        let mut rows = Vec::new();
+        for seed in [1u64, 2, 3] {
+            let d = seed as f64;
+            rows.push(slip("base", seed, "A", 60.0, "face", 5.0 + d));
+            rows.push(slip("wide", seed, "A", 60.0, "face", 5.0 + d));
+            // seed 3 at C leaves by the floor: a mixed pair, left out of C − A
+            let kind = if seed == 3 { "floor" } else { "face" };
+            rows.push(slip("base", seed, "C", 40.0, kind, 9.0 + d));
+            rows.push(slip("wide", seed, "C", 40.0, kind, 12.0 + d));
+        }
+        let t = level_table(&sweep(true), &rows);
+        let wide = &t.levels[1];
+        assert_eq!(
+            wide.rule.as_ref().map(|r| r.0),
+            Some(true),
+            "{:?}",
+            wide.rule
+        );
+        let find = |name: &str| wide.reported.iter().find(|s| s.statistic == name).unwrap();
+        let ca = find("C - A exit depth");
+        assert_eq!((ca.n, ca.mean, ca.paired_n), (2, Some(7.0), 2));
+        assert_eq!((ca.change, ca.change_ci), (Some(3.0), Some((3.0, 3.0))));
+        assert_eq!(find("exit depth C").mean, Some(12.0 + 2.0));
+        let face = find("angle C by face");
+        let floor = find("angle C by floor");
+        assert_eq!((face.n, floor.n, floor.mean), (2, 1, Some(40.0)));
+        assert_eq!(find("angle A by toe").n, 0);
+        assert!(wide.stats.iter().all(|s| s.kind != Kind::Depth));
+        let classes: Vec<(&str, &str, usize)> = wide
+            .classes
+            .iter()
+            .map(|c| (c.position.as_str(), c.class.as_str(), c.runs))
+            .collect();
+        assert_eq!(
+            classes,
+            [
+                ("A", "face slip, face", 3),
+                ("C", "face slip, face", 2),
+                ("C", "face slip, floor", 1)
+            ]
+        );
+        assert!((wide.psi6_mean.unwrap() - 0.7).abs() < 1e-12);
     }
 
     #[test]
