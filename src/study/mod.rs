@@ -35,6 +35,7 @@ pub mod ensemble;
 mod error;
 pub mod figures;
 pub mod fingerprint;
+pub mod floor_rule;
 pub mod h1_place;
 pub mod html;
 pub mod hypothesis;

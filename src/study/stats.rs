@@ -29,7 +29,8 @@ pub fn se(v: &[f64]) -> Option<f64> {
     Some(sd(v)? / (v.len() as f64).sqrt())
 }
 
-fn quantile(sorted: &[f64], q: f64) -> f64 {
+/// The `q` quantile of sorted values, linear between neighbours.
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
     let pos = q * (sorted.len() - 1) as f64;
     let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
     sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])

@@ -11,6 +11,7 @@
 //! The records dir (`--records`, default DIR) holds `rows/<level>/seed-N-P.json`
 //! ([`super::records`]) and the summary.
 
+use super::floor_rule::FloorRuleSpec;
 use super::job::{Job, RunJob};
 use super::options::{parse_positions, parse_seeds};
 use super::records::RecordsOptions;
@@ -93,6 +94,9 @@ pub struct SweepSpec {
     /// The recommendation rule (accuracy sweeps).
     #[serde(default)]
     pub rule: Option<RuleSpec>,
+    /// Accuracy rule v2, against a noise floor (`floor.md`).
+    #[serde(default)]
+    pub floor_rule: Option<FloorRuleSpec>,
 }
 
 fn default_frame_interval() -> String {
@@ -190,6 +194,16 @@ impl Sweep {
             )?;
         }
         seconds("smooth", &spec.smooth)?;
+        if let Some(r) = &spec.floor_rule {
+            r.check(&names, &spec.base.name)
+                .map_err(|e| bad("floor_rule", e))?;
+            if spec.rule.is_none() {
+                return Err(bad(
+                    "floor_rule",
+                    "it measures changes in the widths of [rule]: add the [rule] table".into(),
+                ));
+            }
+        }
         Ok(Sweep {
             spec,
             condition,

@@ -4,10 +4,12 @@
 //! its interval: A − C, C − A exit depth and D's face-slip rate), `scatter.svg` (the between-packing angle sd
 //! per position and level); and the machine's part: `walls.md` and
 //! `walls.json` (each level's wall time, the rule's pick) and `pareto.svg`
-//! (wall time against the change). The same records give the same bytes in
+//! (wall time against the change); with accuracy rule v2, `floor.md` and
+//! `floor.json`. The same records give the same bytes in
 //! every file but the machine's three.
 
 use super::figures::COLORS;
+use super::floor_rule::{floor_md, FloorTable};
 use super::records::Provenance;
 use super::row::to_csv;
 use super::sweep::{Sweep, SweepRow};
@@ -504,16 +506,29 @@ pub fn pareto_svg(t: &LevelTable, w: &Walls) -> String {
     doc.finish()
 }
 
+/// What a sweep's summary is made of.
+pub struct Summary<'a> {
+    /// Every run's row with a record.
+    pub rows: &'a [SweepRow],
+    /// The statistics per level.
+    pub table: &'a LevelTable,
+    /// The wall times and the v1 rule's pick.
+    pub walls: &'a Walls,
+    /// Accuracy rule v2's reading, with such a rule.
+    pub floor: Option<&'a FloorTable>,
+    /// Each packing's order.
+    pub order: &'a [PackingOrder],
+}
+
 /// Writes every file of a sweep's summary into `d`.
-pub fn write(
-    d: &Path,
-    s: &Sweep,
-    rows: &[SweepRow],
-    t: &LevelTable,
-    w: &Walls,
-    order: &[PackingOrder],
-    prov: &Provenance,
-) -> Result<(), StudyError> {
+pub fn write(d: &Path, s: &Sweep, sum: &Summary, prov: &Provenance) -> Result<(), StudyError> {
+    let Summary {
+        rows,
+        table: t,
+        walls: w,
+        floor,
+        order,
+    } = *sum;
     std::fs::create_dir_all(d).map_err(|source| StudyError::OutputDir {
         path: d.display().to_string(),
         source,
@@ -539,6 +554,16 @@ pub fn write(
     )?;
     if s.spec.rule.is_some() {
         write_file(&d.join("pareto.svg"), &pareto_svg(t, w))?;
+    }
+    if let Some(f) = floor {
+        write_file(
+            &d.join("floor.md"),
+            &format!("# {}\n\n{}{}", s.spec.title, prov.markdown(), floor_md(f)),
+        )?;
+        write_file(
+            &d.join("floor.json"),
+            &json(serde_json::json!({ "records": prov.json(), "floor_rule": f })),
+        )?;
     }
     Ok(())
 }

@@ -7,7 +7,7 @@ use super::job::{Job, RunJob};
 use super::records::{Done, Gate, Provenance};
 use super::sweep::{Sweep, SweepRow};
 use super::sweep_stats::PackingOrder;
-use super::{sweep_report, sweep_stats, StudyError};
+use super::{floor_rule, sweep_report, sweep_stats, StudyError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -118,12 +118,23 @@ pub fn write_report(
     }
     let table = sweep_stats::level_table(s, &sweep_rows);
     let walls = sweep_stats::walls(&table, &sweep_rows, &walls);
+    let floor = match (&s.spec.floor_rule, &s.spec.rule) {
+        (Some(f), Some(widths)) => Some(floor_rule::judge(s, f, widths, &sweep_rows)),
+        _ => None,
+    };
     let mut dirs = vec![s.out.as_path()];
     if s.records_dir() != s.out {
         dirs.push(s.records_dir());
     }
+    let summary = sweep_report::Summary {
+        rows: &sweep_rows,
+        table: &table,
+        walls: &walls,
+        floor: floor.as_ref(),
+        order: &order,
+    };
     for d in dirs {
-        sweep_report::write(d, s, &sweep_rows, &table, &walls, &order, prov)?;
+        sweep_report::write(d, s, &summary, prov)?;
     }
     Ok((sweep_rows, table))
 }

@@ -146,7 +146,7 @@ fn angle(rows: &[&RunRow], p: &str) -> Option<f64> {
 }
 
 /// The statistics of positions `ps`: name, kind, reading of one packing's rows.
-fn statistics(ps: &[String]) -> Vec<(String, Kind, Reading)> {
+pub(super) fn statistics(ps: &[String]) -> Vec<(String, Kind, Reading)> {
     let mut v: Vec<(String, Kind, Reading)> = Vec::new();
     for p in ps {
         let p1 = p.clone();
@@ -316,7 +316,7 @@ fn stat_row(
 }
 
 /// The rows of one level and seed.
-fn packing_rows<'a>(rows: &'a [SweepRow], level: &str, seed: u64) -> Vec<&'a RunRow> {
+pub(super) fn packing_rows<'a>(rows: &'a [SweepRow], level: &str, seed: u64) -> Vec<&'a RunRow> {
     rows.iter()
         .filter(|r| r.level == level && r.row.seed == Some(seed))
         .map(|r| &r.row)
@@ -394,7 +394,8 @@ pub fn walls(t: &LevelTable, rows: &[SweepRow], walls: &[Option<f64>]) -> Walls 
     Walls { levels, pick }
 }
 
-fn width_of(r: &RuleSpec, k: Kind) -> f64 {
+/// The width the v1 rule allows a statistic of kind `k`.
+pub(super) fn width_of(r: &RuleSpec, k: Kind) -> f64 {
     match k {
         Kind::Angle => r.angle_width_deg,
         Kind::Rate => r.rate_width,
