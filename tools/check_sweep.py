@@ -12,7 +12,9 @@ time for every level; with a rule, its pick (walls.json) is a level that
 passes it (levels.json) and no passing level is faster. The statistics
 reported beside the rule's (exit depths, C - A exit depth, angles by exit
 kind, class counts, psi6) are recomputed here from rows.csv, apart from the
-Rust code, and must equal levels.json's.
+Rust code, and must equal levels.json's. With a floor_rule (accuracy rule
+v2), each level's excess and steps in floor.json are recomputed here too,
+and its pick must be the passing candidate with the fewest steps.
 """
 import csv
 import json
@@ -108,6 +110,103 @@ def check_reported(rows, by, spec, seeds, levels, table, problems):
             problems.append(f"{l['name']}: psi6 {got.get('psi6_mean')}, the rows give {mean(list(psi.values()))}")
 
 
+WIDTH_KEY = {"angle": "angle_width_deg", "rate": "rate_width", "time": "time_width_s",
+             "velocity": "velocity_width_m_s", "count": "count_width"}
+
+
+def rule_values(by, level, seeds, positions):
+    """(statistic, kind) -> {seed: value} of the v1 rule's statistics, from the rows alone."""
+    def ok(s, p):
+        r = by.get((level, str(s), p))
+        return r if r is not None and r["run_status"] == "complete" and not r["problems"] else None
+
+    def angle(s, p):
+        r = ok(s, p)
+        return num(r["angle_deg"]) if r and r["class"] == "face slip" else None
+
+    out = {}
+    for p in positions:
+        out[(f"angle {p}", "angle")] = {s: angle(s, p) for s in seeds}
+    if "A" in positions and "C" in positions:
+        out[("A - C", "angle")] = {
+            s: angle(s, "A") - angle(s, "C") for s in seeds if angle(s, "A") is not None and angle(s, "C") is not None
+        }
+    cols = [("face slip", "rate", None), ("formed", "time", "formed_s"), ("E up time", "time", "e_up_s"),
+            ("E up", "velocity", "e_up_m_s"), ("H1 at formation", "count", "h1_beyond_at_formation")]
+    for name, kind, col in cols:
+        for p in positions:
+            v = {}
+            for s in seeds:
+                r = ok(s, p)
+                if r is None:
+                    continue
+                v[s] = (1.0 if r["class"] == "face slip" else 0.0) if col is None else num(r[col])
+            out[(f"{name} {p}", kind)] = v
+    return {k: {s: x for s, x in v.items() if x is not None} for k, v in out.items()}
+
+
+def check_floor(d, rows, by, spec, seeds, levels, problems):
+    fr = spec.get("floor_rule")
+    path = d / "floor.json"
+    if fr is None:
+        if path.exists():
+            problems.append("floor.json without a floor_rule in the spec")
+        return
+    if not path.exists():
+        problems.append("the spec has a floor_rule and floor.json is missing")
+        return
+    got = json.loads(path.read_text())["floor_rule"]
+    base = spec["base"]["name"]
+    ps = spec["base"].get("positions", spec["positions"])
+    ref = rule_values(by, base, seeds, ps)
+
+    def changes(level):
+        v = rule_values(by, level, seeds, ps)
+        return {k: {s: x - ref[k][s] for s, x in v[k].items() if s in ref[k]} for k in v}
+
+    floor = changes(fr["floor"])
+
+    def steps(level):
+        rs = [r for r in rows if r["level"] == level]
+        if any(num(r["dt_s"]) in (None, 0.0) for r in rs):
+            return None
+        return sum(round(num(r["duration_s"]) / num(r["dt_s"])) for r in rs)
+
+    verdicts = {v["level"]: v for v in got["levels"]}
+    expect = [l["name"] for l in levels if l["name"] not in (base, fr["floor"])]
+    if list(verdicts) != expect:
+        problems.append(f"floor.json judges {list(verdicts)}, expected {expect}")
+        return
+    for name in expect:
+        lv, v = changes(name), verdicts[name]
+        used = [k for k in lv if len(lv[k]) >= fr["min_pairs"] and len(floor[k]) >= fr["min_pairs"]]
+        ms = lambda c: sum(x * x for x in c.values()) / len(c)
+        w2 = lambda k: spec["rule"][WIDTH_KEY[k[1]]] ** 2
+        den = sum(ms(floor[k]) / w2(k) for k in used)
+        excess = sum(ms(lv[k]) / w2(k) for k in used) / den if den > 0 else None
+        if v["statistics"] != len(used):
+            problems.append(f"floor.json {name}: {v['statistics']} statistics, the rows give {len(used)}")
+        if (excess is None) != (v["excess"] is None) or (excess is not None and abs(excess - v["excess"]) > 1e-9 * max(1, excess)):
+            problems.append(f"floor.json {name}: excess {v['excess']}, the rows give {excess}")
+        if v["steps"] != steps(name):
+            problems.append(f"floor.json {name}: steps {v['steps']}, the rows give {steps(name)}")
+        upper = v["excess_upper"]
+        if v["passes"] != (upper is not None and upper < fr["excess_max"]
+                           and all(r["run_status"] == "complete" and not r["problems"] for r in rows if r["level"] == name)):
+            problems.append(f"floor.json {name}: passes = {v['passes']} with upper bound {upper}")
+    null_passes = verdicts[fr["null"]]["passes"]
+    if got["null_passes"] != null_passes:
+        problems.append(f"floor.json: null_passes {got['null_passes']}, its verdict says {null_passes}")
+    # Ties go to the first in the spec's order, the base last.
+    candidates = [(verdicts[n]["steps"], i, n) for i, n in enumerate(expect)
+                  if n != fr["null"] and verdicts[n]["passes"] and verdicts[n]["steps"] is not None]
+    if steps(base) is not None:
+        candidates.append((steps(base), len(expect), base))
+    pick = min(candidates)[2] if null_passes and candidates else None
+    if got["pick"] != pick:
+        problems.append(f"floor.json: pick {got['pick']!r}, the verdicts give {pick!r}")
+
+
 def main(d, spec_path):
     d = Path(d)
     spec = tomllib.loads(Path(spec_path).read_text())
@@ -148,6 +247,7 @@ def main(d, spec_path):
             if st["n"] >= 1 and st["mean"] is None:
                 problems.append(f"{l['level']} {st['statistic']}: values and no mean")
     check_reported(rows, by, spec, seeds, levels, table, problems)
+    check_floor(d, rows, by, spec, seeds, levels, problems)
     walls = json.loads((d / "walls.json").read_text())
     wall = {w["level"]: w["wall_s"] for w in walls["levels"]}
     if list(wall) != names:
