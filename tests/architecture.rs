@@ -304,20 +304,9 @@ const MAX_FN_LINES: usize = 120;
 /// that name in the file), each with why it stays long.
 const LONG_FNS: &[(&str, &str)] = &[
     ("sim/world/force_pass.rs::force_pass", "the step's parallel force region, one closure per team member over disjoint slices; pending split with the World state/workspace split (issue 35)"),
-    ("replay/log/open.rs::open_with", "pending split into named phases (issue 35)"),
-    ("replay/verify.rs::verify", "pending split into named phases (issue 35)"),
-    ("replay/recover.rs::recover_into", "pending split into named phases (issue 35)"),
-    ("study/collect.rs::collect", "pending split into named phases (issue 35)"),
-    ("config/resolve.rs::resolve", "one check per scene field in the file's order; pending split by section (issue 35)"),
-    ("study/soil_rule.rs::run", "pending split into named phases (issue 35)"),
-    ("study/ensemble.rs::execute", "pending split into named phases (issue 35)"),
-    ("config/generate.rs::add_group", "pending split (issue 35)"),
     ("analysis/network_simplex.rs::update_tree", "LEMON's updateTreeStructure, one tree update of the network simplex, kept whole to be read against it line by line"),
-    ("export/vtk.rs::polydata", "pending split (issue 35)"),
     ("study/summary.rs::summarize", "pending split into named phases (issue 35)"),
     ("study/summary.rs::claims", "the paper's claims in order, each a numbered block with its verdict rule; pending split (issue 35)"),
-    ("runs/prepare.rs::prepare_paper", "pending split into named phases (issue 35)"),
-    ("plot/charts.rs::line_plot", "pending split (issue 35)"),
 ];
 
 /// `text` with the contents of comments, strings and character literals

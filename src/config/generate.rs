@@ -28,6 +28,7 @@ fn check_count(
     }
 }
 
+/// Appends particle group `g` to `out`, after checking it.
 pub(super) fn add_group(
     out: &mut ParticleSpec,
     group: &RawParticles,
@@ -36,74 +37,35 @@ pub(super) fn add_group(
     rng: &mut Rng,
 ) -> Result<(), ConfigError> {
     let key = format!("particles[{g}]");
+    let (RawParticles::List { material, .. }
+    | RawParticles::HexLattice { material, .. }
+    | RawParticles::RandomFill { material, .. }) = group;
+    let m = mat_id(&format!("{key}.material"), material)?;
     match group {
         RawParticles::List {
-            material,
             radius,
             radii,
             positions,
             velocities,
             omegas,
+            ..
         } => {
-            let m = mat_id(&format!("{key}.material"), material)?;
             let n = positions.len();
-            let rs: Vec<f64> = match (radius, radii) {
-                (Some(r), None) => vec![*r; n],
-                (None, Some(rs)) if rs.len() == n => rs.clone(),
-                (None, Some(rs)) => {
-                    return Err(ConfigError::invalid(
-                        format!("{key}.radii"),
-                        format!("{} values", rs.len()),
-                        format!("needs one radius per position ({n})"),
-                    ))
-                }
-                _ => {
-                    return Err(ConfigError::invalid(
-                        key.to_string(),
-                        "radius",
-                        "give exactly one of `radius` or `radii` (m)",
-                    ))
-                }
-            };
-            for (k, r) in rs.iter().enumerate() {
-                check_pos(&format!("{key}.radius[{k}]"), *r, "m")?;
-            }
+            let rs = list_radii(&key, *radius, radii.as_ref(), n)?;
             for (k, p) in positions.iter().enumerate() {
                 check_finite2(&format!("{key}.positions[{k}]"), *p)?;
             }
-            let vs = match velocities {
-                None => vec![[0.0; 2]; n],
-                Some(v) if v.len() == n => v.clone(),
-                Some(v) => {
-                    return Err(ConfigError::invalid(
-                        format!("{key}.velocities"),
-                        format!("{} values", v.len()),
-                        format!("needs one per position ({n})"),
-                    ))
-                }
-            };
+            let vs = one_per_position(&format!("{key}.velocities"), velocities, n, [0.0; 2])?;
             for (k, v) in vs.iter().enumerate() {
                 check_finite2(&format!("{key}.velocities[{k}]"), *v)?;
             }
-            let ws = match omegas {
-                None => vec![0.0; n],
-                Some(w) if w.len() == n => w.clone(),
-                Some(w) => {
-                    return Err(ConfigError::invalid(
-                        format!("{key}.omegas"),
-                        format!("{} values", w.len()),
-                        format!("needs one per position ({n})"),
-                    ))
-                }
-            };
-            for (k, w) in ws.iter().enumerate() {
-                if !w.is_finite() {
-                    return Err(ConfigError::invalid(
-                        format!("{key}.omegas[{k}]"),
-                        w,
-                        "must be finite (rad/s)",
-                    ));
-                }
+            let ws = one_per_position(&format!("{key}.omegas"), omegas, n, 0.0)?;
+            if let Some((k, w)) = ws.iter().enumerate().find(|(_, w)| !w.is_finite()) {
+                return Err(ConfigError::invalid(
+                    format!("{key}.omegas[{k}]"),
+                    w,
+                    "must be finite (rad/s)",
+                ));
             }
             for k in 0..n {
                 out.position.push(positions[k]);
@@ -114,14 +76,13 @@ pub(super) fn add_group(
             }
         }
         RawParticles::HexLattice {
-            material,
             radius,
             spacing,
             origin,
             columns,
             rows,
+            ..
         } => {
-            let m = mat_id(&format!("{key}.material"), material)?;
             check_count(
                 format!("{key}.columns x rows"),
                 format!("{columns} x {rows}"),
@@ -131,58 +92,128 @@ pub(super) fn add_group(
             check_pos(&format!("{key}.radius"), *radius, "m")?;
             check_pos(&format!("{key}.spacing"), *spacing, "m")?;
             check_finite2(&format!("{key}.origin"), *origin)?;
-            let dy = spacing * 3f64.sqrt() / 2.0;
-            for row in 0..*rows {
-                let x0 = origin[0] + if row % 2 == 1 { 0.5 * spacing } else { 0.0 };
-                for col in 0..*columns {
-                    out.position
-                        .push([x0 + col as f64 * spacing, origin[1] + row as f64 * dy]);
-                    out.velocity.push([0.0; 2]);
-                    out.omega.push(0.0);
-                    out.radius.push(*radius);
-                    out.material.push(m);
-                }
-            }
+            hex_lattice(out, m, *radius, *spacing, *origin, (*columns, *rows));
         }
         RawParticles::RandomFill {
-            material,
             radius,
             radius_max,
             region,
             count,
+            ..
         } => {
-            let m = mat_id(&format!("{key}.material"), material)?;
             check_count(
                 format!("{key}.count"),
                 count.to_string(),
                 Some(*count),
                 out.len(),
             )?;
-            check_pos(&format!("{key}.radius"), *radius, "m")?;
-            let rmax = radius_max.unwrap_or(*radius);
-            if !(rmax.is_finite() && rmax >= *radius) {
-                return Err(ConfigError::invalid(
-                    format!("{key}.radius_max"),
-                    rmax,
-                    "must be ≥ radius (m)",
-                ));
-            }
-            let [x0, y0, x1, y1] = *region;
-            if !(region.iter().all(|v| v.is_finite())
-                && x1 - x0 > 2.0 * rmax
-                && y1 - y0 > 2.0 * rmax)
-            {
-                return Err(ConfigError::invalid(
-                    format!("{key}.region"),
-                    format!("{region:?}"),
-                    "needs [x_min, y_min, x_max, y_max] larger than one particle",
-                ));
-            }
+            let rmax = fill_radius_max(&key, *radius, *radius_max, region)?;
             random_fill(out, m, *radius, rmax, *region, *count, rng)
                 .map_err(|placed| ConfigError::invalid(format!("{key}.count"), count, format!("only {placed} particles fit in the region by random placement; enlarge `region` or lower `count`")))?;
         }
     }
     Ok(())
+}
+
+/// A list's radii: `radius` for every position, or `radii`, one per position.
+fn list_radii(
+    key: &str,
+    radius: Option<f64>,
+    radii: Option<&Vec<f64>>,
+    n: usize,
+) -> Result<Vec<f64>, ConfigError> {
+    let rs: Vec<f64> = match (radius, radii) {
+        (Some(r), None) => vec![r; n],
+        (None, Some(rs)) if rs.len() == n => rs.clone(),
+        (None, Some(rs)) => {
+            return Err(ConfigError::invalid(
+                format!("{key}.radii"),
+                format!("{} values", rs.len()),
+                format!("needs one radius per position ({n})"),
+            ))
+        }
+        _ => {
+            return Err(ConfigError::invalid(
+                key.to_string(),
+                "radius",
+                "give exactly one of `radius` or `radii` (m)",
+            ))
+        }
+    };
+    for (k, r) in rs.iter().enumerate() {
+        check_pos(&format!("{key}.radius[{k}]"), *r, "m")?;
+    }
+    Ok(rs)
+}
+
+/// An optional per-particle list of a list group (`field` names it):
+/// `default` for every position when absent, else one value per position.
+fn one_per_position<T: Clone>(
+    field: &str,
+    given: &Option<Vec<T>>,
+    n: usize,
+    default: T,
+) -> Result<Vec<T>, ConfigError> {
+    match given {
+        None => Ok(vec![default; n]),
+        Some(v) if v.len() == n => Ok(v.clone()),
+        Some(v) => Err(ConfigError::invalid(
+            field.to_string(),
+            format!("{} values", v.len()),
+            format!("needs one per position ({n})"),
+        )),
+    }
+}
+
+/// A hexagonal lattice of `columns × rows` at rest, odd rows shifted by half
+/// a spacing.
+fn hex_lattice(
+    out: &mut ParticleSpec,
+    m: u16,
+    radius: f64,
+    spacing: f64,
+    origin: [f64; 2],
+    (columns, rows): (usize, usize),
+) {
+    let dy = spacing * 3f64.sqrt() / 2.0;
+    for row in 0..rows {
+        let x0 = origin[0] + if row % 2 == 1 { 0.5 * spacing } else { 0.0 };
+        for col in 0..columns {
+            out.position
+                .push([x0 + col as f64 * spacing, origin[1] + row as f64 * dy]);
+            out.velocity.push([0.0; 2]);
+            out.omega.push(0.0);
+            out.radius.push(radius);
+            out.material.push(m);
+        }
+    }
+}
+
+/// Checks a random fill's radii and region; its largest radius.
+fn fill_radius_max(
+    key: &str,
+    radius: f64,
+    radius_max: Option<f64>,
+    region: &[f64; 4],
+) -> Result<f64, ConfigError> {
+    check_pos(&format!("{key}.radius"), radius, "m")?;
+    let rmax = radius_max.unwrap_or(radius);
+    if !(rmax.is_finite() && rmax >= radius) {
+        return Err(ConfigError::invalid(
+            format!("{key}.radius_max"),
+            rmax,
+            "must be ≥ radius (m)",
+        ));
+    }
+    let [x0, y0, x1, y1] = *region;
+    if !(region.iter().all(|v| v.is_finite()) && x1 - x0 > 2.0 * rmax && y1 - y0 > 2.0 * rmax) {
+        return Err(ConfigError::invalid(
+            format!("{key}.region"),
+            format!("{region:?}"),
+            "needs [x_min, y_min, x_max, y_max] larger than one particle",
+        ));
+    }
+    Ok(rmax)
 }
 
 /// Random sequential addition on a grid; `Err(placed)` when it cannot fit all.

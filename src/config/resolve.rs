@@ -9,14 +9,17 @@ use super::check::{
 use super::generate::add_group;
 use super::model::*;
 use super::raw::{
-    CoulombBasis, RawContact, RawDamping, RawMaterial, RawNormal, RawRolling, RawRun, RawScene,
-    RawTangential,
+    CoulombBasis, RawBonds, RawContact, RawDamping, RawMaterial, RawMonitor, RawNormal,
+    RawParticles, RawPlate, RawRegion, RawRolling, RawRun, RawScene, RawTangential, RawWall,
 };
 use super::ConfigError;
 use crate::geom::rng::Rng;
 
+/// Looks up a material's index by name; `key` names the field in errors.
+type MatId<'a> = dyn Fn(&str, &str) -> Result<u16, ConfigError> + 'a;
+
 impl Scene {
-    /// Validate and resolve.
+    /// Validate and resolve, section by section in the file's order.
     pub fn resolve(raw: RawScene) -> Result<Scene, ConfigError> {
         check_finite2("gravity", raw.gravity)?;
         let run = resolve_run(&raw.run)?;
@@ -37,132 +40,17 @@ impl Scene {
         };
         let model = resolve_model(&raw.contact)?;
         let pairs = resolve_pairs(&raw, &materials, &mat_id)?;
-
-        let mut particles = ParticleSpec::default();
-        let mut rng = Rng::new(run.seed);
-        for (g, group) in raw.particles.iter().enumerate() {
-            add_group(&mut particles, group, g, &mat_id, &mut rng)?;
-        }
-        for (k, m) in particles.material.iter().enumerate() {
-            if materials[*m as usize].youngs_modulus.is_infinite() {
-                return Err(ConfigError::invalid(
-                    format!("particle {k}.material"),
-                    format!("\"{}\"", materials[*m as usize].name),
-                    "a particle material must have a finite Young's modulus (inf is for walls)",
-                ));
-            }
-        }
-        let mut walls = Vec::new();
-        for (w, rw) in raw.walls.iter().enumerate() {
-            let key = format!("walls[{w}]");
-            check_finite2(&format!("{key}.from"), rw.from)?;
-            check_finite2(&format!("{key}.to"), rw.to)?;
-            if rw.from == rw.to {
-                return Err(ConfigError::invalid(
-                    format!("{key}.to"),
-                    format!("{:?}", rw.to),
-                    "must differ from `from` (a wall is a segment)",
-                ));
-            }
-            walls.push(Wall {
-                name: if rw.name.is_empty() {
-                    format!("wall{w}")
-                } else {
-                    rw.name.clone()
-                },
-                from: rw.from,
-                to: rw.to,
-                material: mat_id(&format!("{key}.material"), &rw.material)?,
-            });
-        }
+        let particles = resolve_particles(&raw.particles, run.seed, &materials, &mat_id)?;
+        let walls = resolve_walls(&raw.walls, &mat_id)?;
         check_particles_caught(&particles, &walls, raw.gravity)?;
-        let plate = match &raw.plate {
-            None => None,
-            Some(p) => {
-                check_pos("plate.width", p.width, "m")?;
-                check_pos("plate.height", p.height, "m")?;
-                check_finite2("plate.bottom_center", p.bottom_center)?;
-                check_finite2("plate.velocity", p.velocity)?;
-                check_nonneg("plate.t_start", p.t_start, "s")?;
-                if !(p.t_stop.is_finite() && p.t_stop >= p.t_start) {
-                    return Err(ConfigError::invalid(
-                        "plate.t_stop",
-                        p.t_stop,
-                        "must be finite and ≥ plate.t_start (s)",
-                    ));
-                }
-                Some(Plate {
-                    material: mat_id("plate.material", &p.material)?,
-                    width: p.width,
-                    height: p.height,
-                    bottom_center: p.bottom_center,
-                    velocity: p.velocity,
-                    t_start: p.t_start,
-                    t_stop: p.t_stop,
-                })
-            }
-        };
-        let bonds = match &raw.bonds {
-            None => None,
-            Some(b) => {
-                check_pos("bonds.normal_stiffness", b.normal_stiffness, "N/m^3")?;
-                check_pos("bonds.shear_stiffness", b.shear_stiffness, "N/m^3")?;
-                check_pos("bonds.normal_strength", b.normal_strength, "Pa")?;
-                check_pos("bonds.shear_strength", b.shear_strength, "Pa")?;
-                check_pos("bonds.bond_radius", b.bond_radius, "m")?;
-                check_nonneg("bonds.t_bond", b.t_bond, "s")?;
-                if !(b.contact_radius_ratio.is_finite() && b.contact_radius_ratio >= 1.0) {
-                    return Err(ConfigError::invalid(
-                        "bonds.contact_radius_ratio",
-                        b.contact_radius_ratio,
-                        "must be ≥ 1 (bonding distance / (r_i + r_j))",
-                    ));
-                }
-                if !(b.damping_ratio.is_finite() && (0.0..1.0).contains(&b.damping_ratio)) {
-                    return Err(ConfigError::invalid(
-                        "bonds.damping_ratio",
-                        b.damping_ratio,
-                        "must be in [0, 1) (fraction of critical damping; 0 = none, as in EDEM)",
-                    ));
-                }
-                Some(*b)
-            }
-        };
-        let mut regions = Vec::new();
-        for (k, r) in raw.regions.iter().enumerate() {
-            if !(r.x[0] < r.x[1]
-                && r.y[0] < r.y[1]
-                && r.x.iter().chain(&r.y).all(|v| v.is_finite()))
-            {
-                return Err(ConfigError::invalid(
-                    format!("regions[{k}]"),
-                    format!("x = {:?}, y = {:?}", r.x, r.y),
-                    "needs finite [min, max] with min < max",
-                ));
-            }
-            if regions.iter().any(|q: &Region| q.name == r.name) {
-                return Err(ConfigError::invalid(
-                    format!("regions[{k}].name"),
-                    &r.name,
-                    "region names must be unique",
-                ));
-            }
-            regions.push(Region {
-                name: r.name.clone(),
-                x: r.x,
-                y: r.y,
-            });
-        }
-        let mut monitors = Vec::new();
-        for (k, m) in raw.monitors.iter().enumerate() {
-            check_finite2(&format!("monitors[{k}].position"), m.position)?;
-            check_pos(&format!("monitors[{k}].radius"), m.radius, "m")?;
-            monitors.push(Monitor {
-                name: m.name.clone(),
-                position: m.position,
-                radius: m.radius,
-            });
-        }
+        let plate = raw
+            .plate
+            .as_ref()
+            .map(|p| resolve_plate(p, &mat_id))
+            .transpose()?;
+        let bonds = raw.bonds.as_ref().map(resolve_bonds).transpose()?;
+        let regions = resolve_regions(&raw.regions)?;
+        let monitors = resolve_monitors(&raw.monitors)?;
         let scene = Scene {
             name: raw.name.clone(),
             gravity: raw.gravity,
@@ -181,6 +69,146 @@ impl Scene {
         check_initial_overlaps(&scene)?;
         Ok(scene)
     }
+}
+
+/// Every particle group, generated in order from one stream seeded by `seed`;
+/// a particle's material must be deformable.
+fn resolve_particles(
+    groups: &[RawParticles],
+    seed: u64,
+    materials: &[Material],
+    mat_id: &MatId,
+) -> Result<ParticleSpec, ConfigError> {
+    let mut particles = ParticleSpec::default();
+    let mut rng = Rng::new(seed);
+    for (g, group) in groups.iter().enumerate() {
+        add_group(&mut particles, group, g, mat_id, &mut rng)?;
+    }
+    for (k, m) in particles.material.iter().enumerate() {
+        if materials[*m as usize].youngs_modulus.is_infinite() {
+            return Err(ConfigError::invalid(
+                format!("particle {k}.material"),
+                format!("\"{}\"", materials[*m as usize].name),
+                "a particle material must have a finite Young's modulus (inf is for walls)",
+            ));
+        }
+    }
+    Ok(particles)
+}
+
+fn resolve_walls(raw: &[RawWall], mat_id: &MatId) -> Result<Vec<Wall>, ConfigError> {
+    let mut walls = Vec::new();
+    for (w, rw) in raw.iter().enumerate() {
+        let key = format!("walls[{w}]");
+        check_finite2(&format!("{key}.from"), rw.from)?;
+        check_finite2(&format!("{key}.to"), rw.to)?;
+        if rw.from == rw.to {
+            return Err(ConfigError::invalid(
+                format!("{key}.to"),
+                format!("{:?}", rw.to),
+                "must differ from `from` (a wall is a segment)",
+            ));
+        }
+        walls.push(Wall {
+            name: if rw.name.is_empty() {
+                format!("wall{w}")
+            } else {
+                rw.name.clone()
+            },
+            from: rw.from,
+            to: rw.to,
+            material: mat_id(&format!("{key}.material"), &rw.material)?,
+        });
+    }
+    Ok(walls)
+}
+
+fn resolve_plate(p: &RawPlate, mat_id: &MatId) -> Result<Plate, ConfigError> {
+    check_pos("plate.width", p.width, "m")?;
+    check_pos("plate.height", p.height, "m")?;
+    check_finite2("plate.bottom_center", p.bottom_center)?;
+    check_finite2("plate.velocity", p.velocity)?;
+    check_nonneg("plate.t_start", p.t_start, "s")?;
+    if !(p.t_stop.is_finite() && p.t_stop >= p.t_start) {
+        return Err(ConfigError::invalid(
+            "plate.t_stop",
+            p.t_stop,
+            "must be finite and ≥ plate.t_start (s)",
+        ));
+    }
+    Ok(Plate {
+        material: mat_id("plate.material", &p.material)?,
+        width: p.width,
+        height: p.height,
+        bottom_center: p.bottom_center,
+        velocity: p.velocity,
+        t_start: p.t_start,
+        t_stop: p.t_stop,
+    })
+}
+
+fn resolve_bonds(b: &RawBonds) -> Result<BondParams, ConfigError> {
+    check_pos("bonds.normal_stiffness", b.normal_stiffness, "N/m^3")?;
+    check_pos("bonds.shear_stiffness", b.shear_stiffness, "N/m^3")?;
+    check_pos("bonds.normal_strength", b.normal_strength, "Pa")?;
+    check_pos("bonds.shear_strength", b.shear_strength, "Pa")?;
+    check_pos("bonds.bond_radius", b.bond_radius, "m")?;
+    check_nonneg("bonds.t_bond", b.t_bond, "s")?;
+    if !(b.contact_radius_ratio.is_finite() && b.contact_radius_ratio >= 1.0) {
+        return Err(ConfigError::invalid(
+            "bonds.contact_radius_ratio",
+            b.contact_radius_ratio,
+            "must be ≥ 1 (bonding distance / (r_i + r_j))",
+        ));
+    }
+    if !(b.damping_ratio.is_finite() && (0.0..1.0).contains(&b.damping_ratio)) {
+        return Err(ConfigError::invalid(
+            "bonds.damping_ratio",
+            b.damping_ratio,
+            "must be in [0, 1) (fraction of critical damping; 0 = none, as in EDEM)",
+        ));
+    }
+    Ok(*b)
+}
+
+fn resolve_regions(raw: &[RawRegion]) -> Result<Vec<Region>, ConfigError> {
+    let mut regions = Vec::new();
+    for (k, r) in raw.iter().enumerate() {
+        if !(r.x[0] < r.x[1] && r.y[0] < r.y[1] && r.x.iter().chain(&r.y).all(|v| v.is_finite())) {
+            return Err(ConfigError::invalid(
+                format!("regions[{k}]"),
+                format!("x = {:?}, y = {:?}", r.x, r.y),
+                "needs finite [min, max] with min < max",
+            ));
+        }
+        if regions.iter().any(|q: &Region| q.name == r.name) {
+            return Err(ConfigError::invalid(
+                format!("regions[{k}].name"),
+                &r.name,
+                "region names must be unique",
+            ));
+        }
+        regions.push(Region {
+            name: r.name.clone(),
+            x: r.x,
+            y: r.y,
+        });
+    }
+    Ok(regions)
+}
+
+fn resolve_monitors(raw: &[RawMonitor]) -> Result<Vec<Monitor>, ConfigError> {
+    let mut monitors = Vec::new();
+    for (k, m) in raw.iter().enumerate() {
+        check_finite2(&format!("monitors[{k}].position"), m.position)?;
+        check_pos(&format!("monitors[{k}].radius"), m.radius, "m")?;
+        monitors.push(Monitor {
+            name: m.name.clone(),
+            position: m.position,
+            radius: m.radius,
+        });
+    }
+    Ok(monitors)
 }
 
 fn resolve_run(r: &RawRun) -> Result<RunSettings, ConfigError> {
@@ -332,7 +360,7 @@ fn resolve_model(c: &RawContact) -> Result<ContactModel, ConfigError> {
 fn resolve_pairs(
     raw: &RawScene,
     materials: &[Material],
-    mat_id: &dyn Fn(&str, &str) -> Result<u16, ConfigError>,
+    mat_id: &MatId,
 ) -> Result<PairTable, ConfigError> {
     let e_def = match raw.contact.damping {
         RawDamping::None => 1.0,
@@ -352,18 +380,18 @@ fn resolve_pairs(
         for b in 0..n {
             let (ma, mb) = (&materials[a], &materials[b]);
             // Rigid walls (E = inf) contribute nothing to the compliances.
-            let comp = |m: &Material| {
-                if m.youngs_modulus.is_infinite() {
-                    0.0
-                } else {
-                    (1.0 - m.poisson_ratio.powi(2)) / m.youngs_modulus
-                }
-            };
             let gcomp = |m: &Material| {
                 if m.shear_modulus.is_infinite() {
                     0.0
                 } else {
                     (2.0 - m.poisson_ratio) / m.shear_modulus
+                }
+            };
+            let comp = |m: &Material| {
+                if m.youngs_modulus.is_infinite() {
+                    0.0
+                } else {
+                    (1.0 - m.poisson_ratio.powi(2)) / m.youngs_modulus
                 }
             };
             let e_star = 1.0 / (comp(ma) + comp(mb));

@@ -101,100 +101,14 @@ fn cells(xml: &mut String, tag: &str, connectivity: &[i64], per_cell: i64) {
 /// The `.vtp` text of one frame.
 pub fn polydata(radius: &[f64], view: &FrameView) -> String {
     let f = view.frame;
-    let p = &f.particles;
     let n = radius.len();
     let extra: Vec<[f64; 2]> = view.links.iter().filter_map(|l| l.partner_at).collect();
     let broken = view.broken;
     let points_total = n + extra.len() + broken.len();
-
-    let mut points: Vec<f32> = Vec::with_capacity(3 * points_total);
-    for k in 0..n {
-        points.extend([p.x[k], p.y[k], 0.0]);
-    }
-    for q in extra
-        .iter()
-        .copied()
-        .chain(broken.iter().map(|b| [b.x, b.y]))
-    {
-        points.extend([q[0] as f32, q[1] as f32, 0.0]);
-    }
-    let pad = points_total - n;
-    let padded =
-        |v: Vec<f32>| -> Vec<f32> { v.into_iter().chain(std::iter::repeat_n(0.0, pad)).collect() };
-    let radius_pt = padded(radius.iter().map(|&r| r as f32).collect());
-    let mut velocity: Vec<f32> = (0..n).flat_map(|k| [p.vx[k], p.vy[k], 0.0]).collect();
-    velocity.resize(3 * points_total, 0.0);
-    let speed = padded(
-        (0..n)
-            .map(|k| (p.vx[k] as f64).hypot(p.vy[k] as f64) as f32)
-            .collect(),
-    );
-    let omega = padded(p.omega.clone());
-    let id: Vec<i32> = (0..points_total)
-        .map(|k| if k < n { k as i32 } else { -1 })
-        .collect();
-
-    // Cells: vertices (particles, broken bonds), then lines (contacts, bonds).
-    let first_broken = (n + extra.len()) as i64;
-    let verts: Vec<i64> = (0..n as i64)
-        .chain((0..broken.len() as i64).map(|b| first_broken + b))
-        .collect();
-    let mut lines: Vec<i64> = Vec::with_capacity(2 * view.links.len());
-    let mut next_extra = n as i64;
-    for l in view.links {
-        let to = if l.partner_at.is_some() {
-            next_extra += 1;
-            next_extra - 1
-        } else {
-            l.j as i64
-        };
-        lines.extend([l.i as i64, to]);
-    }
+    let pts = PointArrays::new(radius, view, &extra);
+    let (verts, lines) = connectivity(n, extra.len(), view);
     let cells_total = n + broken.len() + view.links.len();
-    let mut kind = Vec::with_capacity(cells_total);
-    let mut partner = Vec::with_capacity(cells_total);
-    let (mut ci, mut cj) = (
-        Vec::with_capacity(cells_total),
-        Vec::with_capacity(cells_total),
-    );
-    let (mut force_n, mut force_t) = (
-        Vec::with_capacity(cells_total),
-        Vec::with_capacity(cells_total),
-    );
-    let (mut break_time, mut break_mode) = (
-        Vec::with_capacity(cells_total),
-        Vec::with_capacity(cells_total),
-    );
-    for k in 0..n {
-        kind.push(CellKind::Particle as i32);
-        partner.push(-1);
-        ci.push(k as i32);
-        cj.push(-1);
-        force_n.push(f32::NAN);
-        force_t.push(f32::NAN);
-        break_time.push(f64::NAN);
-        break_mode.push(-1);
-    }
-    for b in broken {
-        kind.push(CellKind::BrokenBond as i32);
-        partner.push(-1);
-        ci.push(b.i as i32);
-        cj.push(b.j as i32);
-        force_n.push(f32::NAN);
-        force_t.push(f32::NAN);
-        break_time.push(b.time);
-        break_mode.push(mode_code(b));
-    }
-    for l in view.links {
-        kind.push(link_cell(l) as i32);
-        partner.push(l.kind.partner_code());
-        ci.push(l.i as i32);
-        cj.push(l.j as i32);
-        force_n.push(l.force_n);
-        force_t.push(l.force_t);
-        break_time.push(f64::NAN);
-        break_mode.push(-1);
-    }
+    let cell = CellArrays::new(n, view);
 
     let mut xml = String::with_capacity(64 * points_total + 64 * cells_total);
     xml.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PolyData>\n<FieldData>\n");
@@ -207,28 +121,169 @@ pub fn polydata(radius: &[f64], view: &FrameView) -> String {
         n + broken.len(),
         view.links.len()
     );
-    xml.push_str("<PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
-    data_array(&mut xml, "radius", 1, &radius_pt);
-    data_array(&mut xml, "velocity", 3, &velocity);
-    data_array(&mut xml, "speed", 1, &speed);
-    data_array(&mut xml, "omega", 1, &omega);
-    data_array(&mut xml, "id", 1, &id);
-    xml.push_str("</PointData>\n<CellData Scalars=\"kind\">\n");
-    data_array(&mut xml, "kind", 1, &kind);
-    data_array(&mut xml, "partner", 1, &partner);
-    data_array(&mut xml, "i", 1, &ci);
-    data_array(&mut xml, "j", 1, &cj);
-    data_array(&mut xml, "force_n", 1, &force_n);
-    data_array(&mut xml, "force_t", 1, &force_t);
-    data_array(&mut xml, "break_time", 1, &break_time);
-    data_array(&mut xml, "break_mode", 1, &break_mode);
-    xml.push_str("</CellData>\n<Points>\n");
-    data_array(&mut xml, "Points", 3, &points);
+    pts.write_point_data(&mut xml);
+    cell.write(&mut xml);
+    xml.push_str("<Points>\n");
+    data_array(&mut xml, "Points", 3, &pts.points);
     xml.push_str("</Points>\n");
     cells(&mut xml, "Verts", &verts, 1);
     cells(&mut xml, "Lines", &lines, 2);
     xml.push_str("</Piece>\n</PolyData>\n</VTKFile>\n");
     xml
+}
+
+/// The points (particles, contact points, broken-bond midpoints) and their
+/// point data; past the particles every array holds 0 (`id` −1).
+struct PointArrays {
+    points: Vec<f32>,
+    radius: Vec<f32>,
+    velocity: Vec<f32>,
+    speed: Vec<f32>,
+    omega: Vec<f32>,
+    id: Vec<i32>,
+}
+
+impl PointArrays {
+    fn new(radius: &[f64], view: &FrameView, extra: &[[f64; 2]]) -> Self {
+        let p = &view.frame.particles;
+        let n = radius.len();
+        let broken = view.broken;
+        let points_total = n + extra.len() + broken.len();
+        let mut points: Vec<f32> = Vec::with_capacity(3 * points_total);
+        for k in 0..n {
+            points.extend([p.x[k], p.y[k], 0.0]);
+        }
+        for q in extra
+            .iter()
+            .copied()
+            .chain(broken.iter().map(|b| [b.x, b.y]))
+        {
+            points.extend([q[0] as f32, q[1] as f32, 0.0]);
+        }
+        let pad = points_total - n;
+        let padded = |v: Vec<f32>| -> Vec<f32> {
+            v.into_iter().chain(std::iter::repeat_n(0.0, pad)).collect()
+        };
+        let mut velocity: Vec<f32> = (0..n).flat_map(|k| [p.vx[k], p.vy[k], 0.0]).collect();
+        velocity.resize(3 * points_total, 0.0);
+        PointArrays {
+            points,
+            radius: padded(radius.iter().map(|&r| r as f32).collect()),
+            velocity,
+            speed: padded(
+                (0..n)
+                    .map(|k| (p.vx[k] as f64).hypot(p.vy[k] as f64) as f32)
+                    .collect(),
+            ),
+            omega: padded(p.omega.clone()),
+            id: (0..points_total)
+                .map(|k| if k < n { k as i32 } else { -1 })
+                .collect(),
+        }
+    }
+
+    fn write_point_data(&self, xml: &mut String) {
+        xml.push_str("<PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
+        data_array(xml, "radius", 1, &self.radius);
+        data_array(xml, "velocity", 3, &self.velocity);
+        data_array(xml, "speed", 1, &self.speed);
+        data_array(xml, "omega", 1, &self.omega);
+        data_array(xml, "id", 1, &self.id);
+        xml.push_str("</PointData>\n");
+    }
+}
+
+/// Cells: vertices (particles, broken bonds), then lines (contacts, bonds);
+/// a contact with a wall or the plate ends at its own extra point.
+fn connectivity(n: usize, extra: usize, view: &FrameView) -> (Vec<i64>, Vec<i64>) {
+    let first_broken = (n + extra) as i64;
+    let verts: Vec<i64> = (0..n as i64)
+        .chain((0..view.broken.len() as i64).map(|b| first_broken + b))
+        .collect();
+    let mut lines: Vec<i64> = Vec::with_capacity(2 * view.links.len());
+    let mut next_extra = n as i64;
+    for l in view.links {
+        let to = if l.partner_at.is_some() {
+            next_extra += 1;
+            next_extra - 1
+        } else {
+            l.j as i64
+        };
+        lines.extend([l.i as i64, to]);
+    }
+    (verts, lines)
+}
+
+/// The cell data, one entry per cell in [`connectivity`]'s order.
+struct CellArrays {
+    kind: Vec<i32>,
+    partner: Vec<i32>,
+    i: Vec<i32>,
+    j: Vec<i32>,
+    force_n: Vec<f32>,
+    force_t: Vec<f32>,
+    break_time: Vec<f64>,
+    break_mode: Vec<i32>,
+}
+
+impl CellArrays {
+    fn new(n: usize, view: &FrameView) -> Self {
+        let total = n + view.broken.len() + view.links.len();
+        let mut c = CellArrays {
+            kind: Vec::with_capacity(total),
+            partner: Vec::with_capacity(total),
+            i: Vec::with_capacity(total),
+            j: Vec::with_capacity(total),
+            force_n: Vec::with_capacity(total),
+            force_t: Vec::with_capacity(total),
+            break_time: Vec::with_capacity(total),
+            break_mode: Vec::with_capacity(total),
+        };
+        for k in 0..n {
+            c.kind.push(CellKind::Particle as i32);
+            c.partner.push(-1);
+            c.i.push(k as i32);
+            c.j.push(-1);
+            c.force_n.push(f32::NAN);
+            c.force_t.push(f32::NAN);
+            c.break_time.push(f64::NAN);
+            c.break_mode.push(-1);
+        }
+        for b in view.broken {
+            c.kind.push(CellKind::BrokenBond as i32);
+            c.partner.push(-1);
+            c.i.push(b.i as i32);
+            c.j.push(b.j as i32);
+            c.force_n.push(f32::NAN);
+            c.force_t.push(f32::NAN);
+            c.break_time.push(b.time);
+            c.break_mode.push(mode_code(b));
+        }
+        for l in view.links {
+            c.kind.push(link_cell(l) as i32);
+            c.partner.push(l.kind.partner_code());
+            c.i.push(l.i as i32);
+            c.j.push(l.j as i32);
+            c.force_n.push(l.force_n);
+            c.force_t.push(l.force_t);
+            c.break_time.push(f64::NAN);
+            c.break_mode.push(-1);
+        }
+        c
+    }
+
+    fn write(&self, xml: &mut String) {
+        xml.push_str("<CellData Scalars=\"kind\">\n");
+        data_array(xml, "kind", 1, &self.kind);
+        data_array(xml, "partner", 1, &self.partner);
+        data_array(xml, "i", 1, &self.i);
+        data_array(xml, "j", 1, &self.j);
+        data_array(xml, "force_n", 1, &self.force_n);
+        data_array(xml, "force_t", 1, &self.force_t);
+        data_array(xml, "break_time", 1, &self.break_time);
+        data_array(xml, "break_mode", 1, &self.break_mode);
+        xml.push_str("</CellData>\n");
+    }
 }
 
 fn link_cell(l: &Link) -> CellKind {

@@ -135,6 +135,32 @@ pub fn line_plot(
 ) -> String {
     let (w, h) = (760.0, 440.0);
     let mut doc = Document::new(w, h);
+    let a = line_axes(series, w, h);
+    a.x_grid(&mut doc);
+    zero_line(&mut doc, &a);
+    for s in series {
+        draw_series(&mut doc, &a, s);
+    }
+    for m in marks {
+        draw_mark(&mut doc, &a, m);
+    }
+    a.frame(&mut doc);
+    a.x_axis(&mut doc, x_label);
+    a.y_axis(&mut doc, y_label);
+    let ts = TextStyle {
+        size: 13.0,
+        anchor: TextAnchor::Middle,
+        ..Default::default()
+    };
+    doc.text(w / 2.0, 22.0, title, &ts);
+    if series.len() > 1 {
+        legend(&mut doc, &a, series);
+    }
+    doc.finish()
+}
+
+/// Axes spanning every finite point of `series`, y padded by 6 %.
+fn line_axes(series: &[Series], w: f64, h: f64) -> Axes {
     let pts = || {
         series
             .iter()
@@ -157,7 +183,7 @@ pub fn line_plot(
         (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
     }
     let pad = 0.06 * (y1 - y0).max(1e-12);
-    let a = Axes::new(
+    Axes::new(
         Rect {
             x: 80.0,
             y: 40.0,
@@ -166,8 +192,11 @@ pub fn line_plot(
         },
         (x0, x1),
         (y0 - pad, y1 + pad),
-    );
-    a.x_grid(&mut doc);
+    )
+}
+
+/// A grey line at y = 0 when the y range crosses it.
+fn zero_line(doc: &mut Document, a: &Axes) {
     if a.ylim.0 < 0.0 && a.ylim.1 > 0.0 {
         doc.line(
             a.rect.x,
@@ -177,81 +206,77 @@ pub fn line_plot(
             &Style::stroke(Color::GREY, 0.8),
         );
     }
-    for s in series {
-        let mut run: Vec<(f64, f64)> = Vec::new();
-        let st = Style::stroke(s.color, 1.6);
-        let mut prev: Option<(f64, f64)> = None;
-        for &(x, y) in &s.points {
-            if !(x.is_finite() && y.is_finite()) {
-                if run.len() > 1 {
-                    doc.polyline(&run, &st);
-                }
-                run.clear();
-                prev = None;
-                continue;
+}
+
+/// One series: polylines broken at non-finite points, a dot for a lone point.
+fn draw_series(doc: &mut Document, a: &Axes, s: &Series) {
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    let st = Style::stroke(s.color, 1.6);
+    let mut prev: Option<(f64, f64)> = None;
+    for &(x, y) in &s.points {
+        if !(x.is_finite() && y.is_finite()) {
+            if run.len() > 1 {
+                doc.polyline(&run, &st);
             }
-            if s.steps {
-                if let Some((_, py)) = prev {
-                    run.push((a.px(x), a.py(py)));
-                }
+            run.clear();
+            prev = None;
+            continue;
+        }
+        if s.steps {
+            if let Some((_, py)) = prev {
+                run.push((a.px(x), a.py(py)));
             }
-            run.push((a.px(x), a.py(y)));
-            prev = Some((x, y));
         }
-        if run.len() > 1 {
-            doc.polyline(&run, &st);
-        } else if let Some(&(x, y)) = run.first() {
-            doc.circle(x, y, 2.5, &Style::fill(s.color));
-        }
+        run.push((a.px(x), a.py(y)));
+        prev = Some((x, y));
     }
-    for m in marks {
-        let x = a.px(m.x);
-        let ts = TextStyle {
-            size: 10.5,
-            ..Default::default()
-        };
-        match m.y {
-            None => {
-                let st = Style {
-                    dash: Some("4 3".into()),
-                    ..Style::stroke(Color::BLACK, 0.8)
-                };
-                doc.line(x, a.rect.y, x, a.rect.y + a.rect.h, &st);
-                doc.text(x + 3.0, a.rect.y + 12.0, &m.label, &ts);
-            }
-            Some(y) => {
-                let y = a.py(y);
-                doc.circle(x, y, 3.5, &Style::stroke(Color::BLACK, 1.2));
-                doc.text(x + 6.0, y - 5.0, &m.label, &ts);
-            }
-        }
+    if run.len() > 1 {
+        doc.polyline(&run, &st);
+    } else if let Some(&(x, y)) = run.first() {
+        doc.circle(x, y, 2.5, &Style::fill(s.color));
     }
-    a.frame(&mut doc);
-    a.x_axis(&mut doc, x_label);
-    a.y_axis(&mut doc, y_label);
+}
+
+/// A mark: a dashed vertical line, or a ring at a point, with its label.
+fn draw_mark(doc: &mut Document, a: &Axes, m: &Mark) {
+    let x = a.px(m.x);
     let ts = TextStyle {
-        size: 13.0,
-        anchor: TextAnchor::Middle,
+        size: 10.5,
         ..Default::default()
     };
-    doc.text(w / 2.0, 22.0, title, &ts);
-    if series.len() > 1 {
-        for (k, s) in series.iter().enumerate() {
-            let y = a.rect.y + 14.0 + 16.0 * k as f64;
-            let x = a.rect.x + a.rect.w - 130.0;
-            doc.line(x, y - 4.0, x + 20.0, y - 4.0, &Style::stroke(s.color, 2.0));
-            doc.text(
-                x + 26.0,
-                y,
-                &s.label,
-                &TextStyle {
-                    size: 11.0,
-                    ..Default::default()
-                },
-            );
+    match m.y {
+        None => {
+            let st = Style {
+                dash: Some("4 3".into()),
+                ..Style::stroke(Color::BLACK, 0.8)
+            };
+            doc.line(x, a.rect.y, x, a.rect.y + a.rect.h, &st);
+            doc.text(x + 3.0, a.rect.y + 12.0, &m.label, &ts);
+        }
+        Some(y) => {
+            let y = a.py(y);
+            doc.circle(x, y, 3.5, &Style::stroke(Color::BLACK, 1.2));
+            doc.text(x + 6.0, y - 5.0, &m.label, &ts);
         }
     }
-    doc.finish()
+}
+
+/// The legend, top right inside the frame: a swatch and a label per series.
+fn legend(doc: &mut Document, a: &Axes, series: &[Series]) {
+    for (k, s) in series.iter().enumerate() {
+        let y = a.rect.y + 14.0 + 16.0 * k as f64;
+        let x = a.rect.x + a.rect.w - 130.0;
+        doc.line(x, y - 4.0, x + 20.0, y - 4.0, &Style::stroke(s.color, 2.0));
+        doc.text(
+            x + 26.0,
+            y,
+            &s.label,
+            &TextStyle {
+                size: 11.0,
+                ..Default::default()
+            },
+        );
+    }
 }
 
 /// Clips the segment `a`–`b` to the rectangle `[x0, x1] × [y0, y1]`

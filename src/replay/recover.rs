@@ -6,7 +6,7 @@
 //! the last intact checkpoint by the [`SceneRebuild`] the caller hands in
 //! (the engine's, which restores a world, is in `runs::recover`).
 
-use super::scan::{scan, ChunkFound, Place, Stop, StopKind, Visitor};
+use super::scan::{scan, ChunkFound, Place, ScanEnd, Stop, StopKind, Visitor};
 use super::ReplayError;
 use crate::record::{pb, Record, RunOutcome, RunStatus, Topic, RUN_METADATA};
 use mcap::records::{MessageHeader, Metadata, Record as McapRecord};
@@ -294,45 +294,93 @@ fn recover_into(
     let out = crate::record::copy_write_options()
         .create(BufWriter::new(file))
         .map_err(write_err)?;
-    let mut copy = Copy {
-        out,
-        schemas: HashMap::new(),
-        schema_map: HashMap::new(),
-        channels: HashMap::new(),
-        channel_map: HashMap::new(),
-        run_metadata: None,
-        other_metadata: Vec::new(),
-        report: RecoverReport {
-            input_size,
-            ..Default::default()
-        },
-        error: None,
-        kept: Vec::new(),
-        last_checkpoint: None,
-    };
-    if let Some(s) = &summary {
-        for (id, sc) in &s.schemas {
-            copy.schemas.insert(
-                *id,
-                (sc.name.clone(), sc.encoding.clone(), sc.data.to_vec()),
-            );
-        }
-        for (id, c) in &s.channels {
-            let c = mcap::records::Channel {
-                id: c.id,
-                schema_id: c.schema.as_ref().map(|s| s.id).unwrap_or(0),
-                topic: c.topic.clone(),
-                message_encoding: c.message_encoding.clone(),
-                metadata: c.metadata.clone(),
-            };
-            copy.channels.insert(*id, c);
-        }
-    }
+    let mut copy = Copy::new(out, input_size, summary.as_ref());
     let end = scan(in_display, true, &mut copy)?;
     if let Some(e) = copy.error.take() {
         return Err(write_err(e));
     }
     copy.report.lost = lost_parts(&end.damaged, &copy.kept, summary.as_ref());
+    note_unlisted_loss(&mut copy, &end, finished && summary.is_none(), finished);
+    if !copy.report.topics.contains_key(Topic::Scene.name()) {
+        rebuild_scene(&mut copy, summary.as_ref(), rebuild).map_err(|why| {
+            ReplayError::NothingSaved {
+                path: in_display.to_string(),
+                why,
+            }
+        })?;
+    }
+    copy.report.bytes_used = match &end.stop {
+        Some(s) => s.offset,
+        None => input_size,
+    };
+    copy.report.stopped = stop_reason(end.stop, end.footer);
+    let meta = recovered_status(&mut copy, in_display);
+    let mut out = write_trailing_metadata(
+        copy.out,
+        &copy.other_metadata,
+        &copy.report,
+        in_display,
+        meta,
+    )
+    .map_err(write_err)?;
+    out.finish().map_err(write_err)?;
+    let mut inner = out.into_inner();
+    std::io::Write::flush(&mut inner).map_err(ReplayError::io(&out_display))?;
+    Ok(copy.report)
+}
+
+impl<W: std::io::Write + std::io::Seek> Copy<W> {
+    /// A copy into `out` that knows the schemas and channels of `summary`.
+    fn new(out: mcap::Writer<W>, input_size: u64, summary: Option<&mcap::Summary>) -> Self {
+        let mut copy = Copy {
+            out,
+            schemas: HashMap::new(),
+            schema_map: HashMap::new(),
+            channels: HashMap::new(),
+            channel_map: HashMap::new(),
+            run_metadata: None,
+            other_metadata: Vec::new(),
+            report: RecoverReport {
+                input_size,
+                ..Default::default()
+            },
+            error: None,
+            kept: Vec::new(),
+            last_checkpoint: None,
+        };
+        if let Some(s) = summary {
+            for (id, sc) in &s.schemas {
+                copy.schemas.insert(
+                    *id,
+                    (sc.name.clone(), sc.encoding.clone(), sc.data.to_vec()),
+                );
+            }
+            for (id, c) in &s.channels {
+                let c = mcap::records::Channel {
+                    id: c.id,
+                    schema_id: c.schema.as_ref().map(|s| s.id).unwrap_or(0),
+                    topic: c.topic.clone(),
+                    message_encoding: c.message_encoding.clone(),
+                    metadata: c.metadata.clone(),
+                };
+                copy.channels.insert(*id, c);
+            }
+        }
+        copy
+    }
+}
+
+/// Adds to `lost` what the damaged chunks do not list: the damage a failing
+/// data-section CRC alone reveals, the summary (rebuilt), and the tail past
+/// a record the pass could not frame. `summary_lost`: the file was finished
+/// but its summary is unreadable.
+fn note_unlisted_loss<W: std::io::Write + std::io::Seek>(
+    copy: &mut Copy<W>,
+    end: &ScanEnd,
+    summary_lost: bool,
+    finished: bool,
+) {
+    let input_size = copy.report.input_size;
     let last_saved = copy.kept.iter().filter_map(|(_, s)| s.map(|s| s.1)).max();
     match &end.stop {
         // With chunks skipped, the data-section CRC must fail: they are listed.
@@ -356,36 +404,36 @@ fn recover_into(
         }),
         _ => {}
     }
-    if finished && summary.is_none() && end.stop.is_none() && end.damaged.is_empty() {
+    if summary_lost && end.stop.is_none() && end.damaged.is_empty() {
         copy.report.lost.push(LostPart {
             offset: input_size,
             reason: SUMMARY_REBUILT.into(),
             ..Default::default()
         });
     }
-    if !copy.report.topics.contains_key(Topic::Scene.name()) {
-        rebuild_scene(&mut copy, summary.as_ref(), rebuild).map_err(|why| {
-            ReplayError::NothingSaved {
-                path: in_display.to_string(),
-                why,
-            }
-        })?;
-    }
-    copy.report.bytes_used = match &end.stop {
-        Some(s) => s.offset,
-        None => input_size,
-    };
-    copy.report.stopped = match end.stop {
-        // The data-section CRC fails whenever a byte was damaged: listed in `lost`.
+}
+
+/// Why the pass stopped, in words; `None` when it read the whole file or
+/// only the data-section CRC failed (the damage is listed in `lost`).
+fn stop_reason(stop: Option<Stop>, footer: bool) -> Option<String> {
+    match stop {
         Some(s) if s.kind == StopKind::DataCrc => None,
         Some(s) if s.kind == StopKind::Truncated => Some(format!(
             "{} (a partial record: the file was cut or the writer killed)",
             s.reason
         )),
         Some(s) => Some(s.reason),
-        None if !end.footer => Some("the file has no footer".into()),
+        None if !footer => Some("the file has no footer".into()),
         None => None,
-    };
+    }
+}
+
+/// The copy's run status: `recovered`, the original's metadata kept (its
+/// status as `original_status`), and where and how far it was recovered.
+fn recovered_status<W: std::io::Write + std::io::Seek>(
+    copy: &mut Copy<W>,
+    in_display: &str,
+) -> BTreeMap<String, String> {
     let mut meta = RunStatus::new(RunOutcome::Recovered).to_metadata();
     // Unknown after a crash (the original status was at the end of the file).
     meta.remove("steps");
@@ -405,23 +453,34 @@ fn recover_into(
     if let Some(stop) = &copy.report.stopped {
         meta.insert("recovered_stop".into(), stop.clone());
     }
-    let mut out = copy.out;
-    for m in &copy.other_metadata {
+    meta
+}
+
+/// Writes the other metadata records, the record of what was lost (after
+/// any such record of a log this one was itself rebuilt from) and the run
+/// status `meta`.
+fn write_trailing_metadata<W: std::io::Write + std::io::Seek>(
+    mut out: mcap::Writer<W>,
+    other_metadata: &[Metadata],
+    report: &RecoverReport,
+    in_display: &str,
+    meta: BTreeMap<String, String>,
+) -> Result<mcap::Writer<W>, mcap::McapError> {
+    for m in other_metadata {
         if m.name != DAMAGE_METADATA {
-            out.write_metadata(m).map_err(write_err)?;
+            out.write_metadata(m)?;
         }
     }
-    let mut lost: Vec<String> = copy.report.lost.iter().map(|l| l.to_string()).collect();
+    let mut lost: Vec<String> = report.lost.iter().map(|l| l.to_string()).collect();
     // A log rebuilt from one that was itself rebuilt from damage keeps that record.
-    if let Some(prior) = copy
-        .other_metadata
+    if let Some(prior) = other_metadata
         .iter()
         .find(|m| m.name == DAMAGE_METADATA)
         .and_then(|m| m.metadata.get("lost"))
     {
         lost.insert(0, prior.clone());
     }
-    if let Some(from) = &copy.report.scene_rebuilt_from {
+    if let Some(from) = &report.scene_rebuilt_from {
         lost.push(format!(
             "the scene's chunk (the scene was rebuilt from {from})"
         ));
@@ -433,18 +492,13 @@ fn recover_into(
                 ("source".into(), in_display.to_string()),
                 ("lost".into(), lost.join("; ")),
             ]),
-        })
-        .map_err(write_err)?;
+        })?;
     }
     out.write_metadata(&Metadata {
         name: RUN_METADATA.into(),
         metadata: meta,
-    })
-    .map_err(write_err)?;
-    out.finish().map_err(write_err)?;
-    let mut inner = out.into_inner();
-    std::io::Write::flush(&mut inner).map_err(ReplayError::io(&out_display))?;
-    Ok(copy.report)
+    })?;
+    Ok(out)
 }
 
 fn ends_with_magic(path: &Path) -> bool {

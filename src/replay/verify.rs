@@ -2,7 +2,7 @@
 //! summary (statistics, chunk and message indexes) describes what is in the
 //! file, that every message decodes with the compiled schema and holds no NaN.
 
-use super::scan::{scan, ChunkFound, Place, StopKind, Visitor};
+use super::scan::{scan, ChunkFound, Place, ScanEnd, StopKind, Visitor};
 use super::{Log, ReplayError};
 use crate::record::{Record, Topic};
 use mcap::records::{ChunkIndex, MessageIndex, Record as McapRecord, Statistics};
@@ -200,6 +200,30 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
         .len();
     let mut c = Collect::default();
     let end = scan(&display, true, &mut c)?;
+    let mut problems = pass_problems(&display, &end, &mut c);
+    statistics_problems(&c, end.footer, &mut problems);
+    let mut indexed = 0u64;
+    if end.footer {
+        indexed = index_problems(&c, &mut problems);
+    }
+    if end.footer && problems.is_empty() {
+        slope_problems(path.as_ref(), &mut problems);
+    }
+    Ok(VerifyReport {
+        path: display,
+        file_size,
+        chunks: c.chunks.len() as u64,
+        messages: c.messages,
+        topics: topic_counts(&c),
+        log_time: c.bounds,
+        indexed_messages: indexed,
+        problems,
+    })
+}
+
+/// What the linear pass met: where it stopped, the damaged chunks it
+/// skipped, a missing footer, and the messages that do not decode.
+fn pass_problems(display: &str, end: &ScanEnd, c: &mut Collect) -> Vec<String> {
     let mut problems = Vec::new();
     if let Some(stop) = &end.stop {
         let fix = match stop.kind {
@@ -228,10 +252,13 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
             c.decode_problem_count - MAX_LISTED
         ));
     }
+    problems
+}
 
-    // Statistics against the linear count.
+/// The Statistics record against the linear count.
+fn statistics_problems(c: &Collect, footer: bool, problems: &mut Vec<String>) {
     match &c.statistics {
-        None if end.footer => problems.push("the summary has no Statistics record".into()),
+        None if footer => problems.push("the summary has no Statistics record".into()),
         None => {}
         Some(s) => {
             let (t0, t1) = c.bounds.unwrap_or((0, 0));
@@ -255,96 +282,100 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
             }
         }
     }
+}
 
-    // Chunk indexes against the chunks, message indexes against the messages.
+/// Chunk indexes against the chunks, message indexes against the messages;
+/// the message index entries checked. At most [`MAX_LISTED`] are listed.
+fn index_problems(c: &Collect, problems: &mut Vec<String>) -> u64 {
     let mut indexed = 0u64;
-    if end.footer {
-        if c.chunk_indexes.len() != c.chunks.len() {
-            problems.push(format!(
-                "{} chunk indexes for {} chunks",
-                c.chunk_indexes.len(),
-                c.chunks.len()
-            ));
+    if c.chunk_indexes.len() != c.chunks.len() {
+        problems.push(format!(
+            "{} chunk indexes for {} chunks",
+            c.chunk_indexes.len(),
+            c.chunks.len()
+        ));
+    }
+    let by_offset: HashMap<u64, &ChunkFound> = c.chunks.iter().map(|k| (k.offset, k)).collect();
+    let mut listed = 0;
+    let mut report = |p: String, problems: &mut Vec<String>| {
+        listed += 1;
+        if listed <= MAX_LISTED {
+            problems.push(p);
         }
-        let by_offset: HashMap<u64, &ChunkFound> = c.chunks.iter().map(|k| (k.offset, k)).collect();
-        let mut listed = 0;
-        let mut report = |p: String, problems: &mut Vec<String>| {
-            listed += 1;
-            if listed <= MAX_LISTED {
-                problems.push(p);
-            }
+    };
+    for ci in &c.chunk_indexes {
+        let at = ci.chunk_start_offset;
+        let Some(k) = by_offset.get(&at) else {
+            report(
+                format!("chunk index points at byte {at}, where no chunk starts"),
+                problems,
+            );
+            continue;
         };
-        for ci in &c.chunk_indexes {
-            let at = ci.chunk_start_offset;
-            let Some(k) = by_offset.get(&at) else {
-                report(
-                    format!("chunk index points at byte {at}, where no chunk starts"),
-                    &mut problems,
-                );
-                continue;
-            };
-            let h = &k.header;
-            if (h.message_start_time, h.message_end_time)
-                != (ci.message_start_time, ci.message_end_time)
-                || k.length != ci.chunk_length
-                || k.compressed_len != ci.compressed_size
-                || h.uncompressed_size != ci.uncompressed_size
-                || h.compression != ci.compression
-            {
-                report(format!("chunk index for byte {at} disagrees with the chunk (times, sizes or compression)"), &mut problems);
-            }
-            let mut found: Vec<(u16, u64, u64)> =
-                c.chunk_messages.get(&at).cloned().unwrap_or_default();
-            let mut from_index = Vec::new();
-            for (&channel, &mi_at) in &ci.message_index_offsets {
-                match c.message_indexes.get(&mi_at) {
-                    Some(mi) if mi.channel_id == channel => {
-                        from_index.extend(mi.records.iter().map(|e| (channel, e.log_time, e.offset)));
-                    }
-                    _ => report(format!("chunk at byte {at}: message index for channel {channel} at byte {mi_at} is missing or for another channel"), &mut problems),
+        let h = &k.header;
+        if (h.message_start_time, h.message_end_time)
+            != (ci.message_start_time, ci.message_end_time)
+            || k.length != ci.chunk_length
+            || k.compressed_len != ci.compressed_size
+            || h.uncompressed_size != ci.uncompressed_size
+            || h.compression != ci.compression
+        {
+            report(format!("chunk index for byte {at} disagrees with the chunk (times, sizes or compression)"), problems);
+        }
+        let mut found: Vec<(u16, u64, u64)> =
+            c.chunk_messages.get(&at).cloned().unwrap_or_default();
+        let mut from_index = Vec::new();
+        for (&channel, &mi_at) in &ci.message_index_offsets {
+            match c.message_indexes.get(&mi_at) {
+                Some(mi) if mi.channel_id == channel => {
+                    from_index.extend(mi.records.iter().map(|e| (channel, e.log_time, e.offset)));
                 }
-            }
-            indexed += from_index.len() as u64;
-            found.sort_unstable();
-            from_index.sort_unstable();
-            if found != from_index {
-                let wrong = from_index
-                    .iter()
-                    .filter(|e| found.binary_search(e).is_err())
-                    .count();
-                report(
-                    format!("chunk at byte {at}: message indexes list {} messages ({wrong} not at a message with that channel and log time), the chunk holds {}", from_index.len(), found.len()),
-                    &mut problems,
-                );
+                _ => report(format!("chunk at byte {at}: message index for channel {channel} at byte {mi_at} is missing or for another channel"), problems),
             }
         }
-        if listed > MAX_LISTED {
-            problems.push(format!(
-                "... and {} more index problems",
-                listed - MAX_LISTED
-            ));
+        indexed += from_index.len() as u64;
+        found.sort_unstable();
+        from_index.sort_unstable();
+        if found != from_index {
+            let wrong = from_index
+                .iter()
+                .filter(|e| found.binary_search(e).is_err())
+                .count();
+            report(
+                format!("chunk at byte {at}: message indexes list {} messages ({wrong} not at a message with that channel and log time), the chunk holds {}", from_index.len(), found.len()),
+                problems,
+            );
         }
     }
+    if listed > MAX_LISTED {
+        problems.push(format!(
+            "... and {} more index problems",
+            listed - MAX_LISTED
+        ));
+    }
+    indexed
+}
 
-    // Slope-level checks (scene present, schema names, schema version), and
-    // the record of damage in a log rebuilt from a damaged one.
-    if end.footer && problems.is_empty() {
-        match Log::open(path.as_ref()) {
-            Err(e) => problems.push(format!("not readable as a slope log: {e}")),
-            Ok(log) => {
-                if let Some(d) = log.metadata().get(super::recover::DAMAGE_METADATA) {
-                    problems.push(format!(
-                        "rebuilt from a damaged log ({}): {}",
-                        d.get("source").map(String::as_str).unwrap_or("?"),
-                        d.get("lost").map(String::as_str).unwrap_or("?")
-                    ));
-                }
+/// Slope-level checks (scene present, schema names, schema version), and
+/// the record of damage in a log rebuilt from a damaged one.
+fn slope_problems(path: &std::path::Path, problems: &mut Vec<String>) {
+    match Log::open(path) {
+        Err(e) => problems.push(format!("not readable as a slope log: {e}")),
+        Ok(log) => {
+            if let Some(d) = log.metadata().get(super::recover::DAMAGE_METADATA) {
+                problems.push(format!(
+                    "rebuilt from a damaged log ({}): {}",
+                    d.get("source").map(String::as_str).unwrap_or("?"),
+                    d.get("lost").map(String::as_str).unwrap_or("?")
+                ));
             }
         }
     }
+}
 
-    let topics = c
-        .counts
+/// Messages per topic name (a channel without a channel record by its id).
+fn topic_counts(c: &Collect) -> BTreeMap<String, u64> {
+    c.counts
         .iter()
         .map(|(id, n)| {
             (
@@ -355,15 +386,5 @@ pub fn verify(path: impl AsRef<std::path::Path>) -> Result<VerifyReport, ReplayE
                 *n,
             )
         })
-        .collect();
-    Ok(VerifyReport {
-        path: display,
-        file_size,
-        chunks: c.chunks.len() as u64,
-        messages: c.messages,
-        topics,
-        log_time: c.bounds,
-        indexed_messages: indexed,
-        problems,
-    })
+        .collect()
 }

@@ -220,7 +220,7 @@ pub fn paper_scene(
     s
 }
 
-/// Run the accumulation.
+/// Run the accumulation: rain, carve, settle and bond.
 pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let g = opts.geometry;
     g.check()?;
@@ -228,7 +228,40 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         threads: opts.threads,
         ..WorldOptions::default()
     };
-    // Phase 1: rain into the box, the right wall at the future toe.
+    let mut w = World::new(Scene::resolve(rain_scene(opts))?, world_options)?;
+    run_phase(&mut w, opts.rain_time, "rain and settle", opts.progress)?;
+    let mut steps = w.step;
+    let ke_rain = w.last.kinetic_energy;
+
+    let carved = carve(&w.p.pos, &w.p.radius, opts)?;
+    let crest = carved.crest;
+    let mut raw = paper_scene(carved.positions, carved.radii, crest, opts.crest_x, &g);
+    let mut w = settle_and_bond(&mut raw, opts, world_options)?;
+    steps += w.step;
+
+    // Loading clock starts at the bonded state: t = 0, bonds already formed.
+    if let Some(b) = raw.bonds.as_mut() {
+        b.t_bond = 0.0;
+    }
+    w.scene = Scene::resolve(raw)?;
+    w.time = 0.0;
+    w.step = 0;
+    let ke = w.last.kinetic_energy;
+    if opts.progress {
+        eprintln!("kinetic energy: {ke_rain:.2e} J after the rain, {ke:.2e} J at bonding");
+    }
+    Ok(Prepared {
+        scene: w.scene.clone(),
+        world: w,
+        crest_height: crest,
+        kinetic_energy: ke,
+        steps,
+    })
+}
+
+/// Phase 1's scene: rain into the box, the right wall at the future toe.
+fn rain_scene(opts: &PrepareOptions) -> RawScene {
+    let g = opts.geometry;
     let shift = opts.crest_x - paper::CREST_X;
     let toe = opts.crest_x + 0.080;
     let mut rain = presets::paper_base();
@@ -252,16 +285,27 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         region: [g.left_wall_x + shift, 0.0, toe, 0.30],
         count: opts.rain_count,
     }];
-    let scene = Scene::resolve(rain)?;
-    let mut w = World::new(scene, world_options)?;
-    run_phase(&mut w, opts.rain_time, "rain and settle", opts.progress)?;
-    let mut steps = w.step;
-    let ke_rain = w.last.kinetic_energy;
+    rain
+}
 
-    // Phase 2: carve. The smallest crest height that keeps at least COUNT centres,
-    // then drop the extra particles nearest the cut surface.
-    let pos: Vec<Vector2<f64>> = w.p.pos.clone();
-    let rain_radius: Vec<f64> = w.p.radius.clone();
+/// The slope carved out of the rained packing.
+struct Carved {
+    /// Centres, sorted by height then x.
+    positions: Vec<[f64; 2]>,
+    /// Radii in the same order; `None` for the paper's single radius.
+    radii: Option<Vec<f64>>,
+    /// Top of the highest grain, m.
+    crest: f64,
+}
+
+/// Phase 2: carve. The smallest crest height that keeps at least COUNT centres,
+/// then drop the extra particles nearest the cut surface.
+fn carve(
+    pos: &[Vector2<f64>],
+    rain_radius: &[f64],
+    opts: &PrepareOptions,
+) -> anyhow::Result<Carved> {
+    let g = opts.geometry;
     let tan = g.tan_face();
     let count = |h: f64| {
         pos.iter()
@@ -286,7 +330,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let h = hi;
     let mut kept: Vec<(f64, [f64; 2], f64)> = pos
         .iter()
-        .zip(&rain_radius)
+        .zip(rain_radius)
         .filter(|(p, _)| inside(p.x, p.y, h, opts.crest_x, tan))
         .map(|(p, r)| {
             let x = p.x - opts.crest_x;
@@ -304,9 +348,20 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let crest = kept.iter().map(|k| k.1[1] + k.2).fold(f64::MIN, f64::max);
     let radii = (g.radius_spread > 0.0).then(|| kept.iter().map(|k| k.2).collect());
     let positions: Vec<[f64; 2]> = kept.into_iter().map(|k| k.1).collect();
+    Ok(Carved {
+        positions,
+        radii,
+        crest,
+    })
+}
 
-    // Phase 3: settle the carved slope (unbonded), then bond at t_BOND.
-    let mut raw = paper_scene(positions, radii, crest, opts.crest_x, &g);
+/// Phase 3: settle the carved slope (unbonded), then step until the bonds
+/// form at t_BOND = the settle time.
+fn settle_and_bond(
+    raw: &mut RawScene,
+    opts: &PrepareOptions,
+    world_options: WorldOptions,
+) -> anyhow::Result<World> {
     if let Some(b) = raw.bonds.as_mut() {
         b.t_bond = opts.settle_time;
     }
@@ -322,26 +377,7 @@ pub fn prepare_paper(opts: &PrepareOptions) -> anyhow::Result<Prepared> {
         w.request_contact_outputs();
         w.step()?;
     }
-    steps += w.step;
-
-    // Loading clock starts at the bonded state: t = 0, bonds already formed.
-    if let Some(b) = raw.bonds.as_mut() {
-        b.t_bond = 0.0;
-    }
-    w.scene = Scene::resolve(raw)?;
-    w.time = 0.0;
-    w.step = 0;
-    let ke = w.last.kinetic_energy;
-    if opts.progress {
-        eprintln!("kinetic energy: {ke_rain:.2e} J after the rain, {ke:.2e} J at bonding");
-    }
-    Ok(Prepared {
-        scene: w.scene.clone(),
-        world: w,
-        crest_height: crest,
-        kinetic_energy: ke,
-        steps,
-    })
+    Ok(w)
 }
 
 /// What [`write_packed`] wrote.

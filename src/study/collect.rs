@@ -11,12 +11,17 @@
 
 use super::cluster::{ordered, Array, EmittedStudy, TaskLog, STUDY_FILE};
 use super::ensemble::fingerprint_in;
-use super::job::Job;
-use super::records::{self, describe_stale, Done, Found, Provenance, RunKey, RunResult, Stale};
+use super::job::{Job, RunJob};
+use super::options::StudyOptions;
+use super::records::{
+    self, describe_stale, Done, Found, Provenance, RunKey, RunRecord, RunResult, Stale,
+};
 use super::report;
 use super::row::RunRow;
 use super::spec::StudySpec;
+use super::sweep::Sweep;
 use super::StudyError;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// A job that did not give a result.
@@ -68,6 +73,94 @@ fn parse_json<T: serde::de::DeserializeOwned>(path: &Path, dir: &Path) -> Result
 /// records. Runs no job; the same records give the same bytes.
 /// `accept_mixed`: summarize records of another engine too, saying so.
 pub fn collect(dir: &Path, accept_mixed: bool) -> Result<Collected, StudyError> {
+    let study = read_emitted(dir)?;
+    let engine = fingerprint_in(&study.dir, false)?;
+    let mut out = Collected {
+        rows: Vec::new(),
+        missing: Vec::new(),
+        failed: Vec::new(),
+        stale: Vec::new(),
+        dir: study.dir.clone(),
+    };
+    let mut lacking_runs = Vec::new();
+    // Each run's result by its directory, for the plan's order.
+    let mut by_dir: HashMap<PathBuf, Done> = HashMap::new();
+    for (k, (array, index, job)) in ordered(&study.jobs).into_iter().enumerate() {
+        let command = job.command_line(&study.emitted.program);
+        let line_note = line_note(&study.lines, k, &command);
+        let task = TaskLog::read(&study.dir, array, index);
+        let lack = |why: String| Lacking {
+            label: job.label(),
+            reason: match &line_note {
+                Some(n) => format!("{why}; {n}; {}", task.describe()),
+                None => format!("{why}; {}", task.describe()),
+            },
+            command: command.clone(),
+            array,
+            index,
+        };
+        match job {
+            Job::Prepare { out: path, .. } => {
+                if let Err(e) = crate::runs::start::read_checkpoint(path, None) {
+                    out.missing.push(lack(format!(
+                        "the packing does not read: {}",
+                        crate::error_chain::describe(&e)
+                    )));
+                }
+            }
+            Job::Run(r) => match check_run(r, &line_note, &engine) {
+                Ok((record, stale)) => {
+                    let path = r.record.clone().unwrap_or_default();
+                    if stale {
+                        out.stale.push(Stale {
+                            path: path.clone(),
+                            engine: record.engine.clone(),
+                            command: command.clone(),
+                        });
+                        if !accept_mixed {
+                            continue;
+                        }
+                    }
+                    let row = record.body.row.clone();
+                    if !row.ok() {
+                        out.failed.push(lack(did_not_run_through(&row)));
+                    }
+                    let wall_s = records::wall_of(&path);
+                    by_dir.insert(r.dir.clone(), Done { record, wall_s });
+                    out.rows.push(row);
+                }
+                Err(why) => {
+                    lacking_runs.push(format!("{}: {why}", job.label()));
+                    out.missing.push(lack(why));
+                }
+            },
+        }
+    }
+    if !out.stale.is_empty() && !accept_mixed {
+        return Err(StudyError::StaleRecords {
+            list: describe_stale(&out.stale, &engine),
+            hint: "each command above, on the cluster in its array's task; then collect again"
+                .into(),
+        });
+    }
+    write_report(&study, &by_dir, &lacking_runs, &engine)?;
+    Ok(out)
+}
+
+/// An emitted study's files, read and checked against the directory.
+struct Emitted {
+    dir: PathBuf,
+    emitted: EmittedStudy,
+    paper: Option<StudyOptions>,
+    sweep: Option<Sweep>,
+    jobs: Vec<Job>,
+    /// `jobs.txt`, one command a line.
+    lines: Vec<String>,
+}
+
+/// Reads the study emitted into `dir`, refusing one emitted elsewhere (its
+/// jobs write there).
+fn read_emitted(dir: &Path) -> Result<Emitted, StudyError> {
     let dir = std::fs::canonicalize(dir).map_err(|e| StudyError::NotEmitted {
         dir: dir.display().to_string(),
         reason: format!("it does not open ({e})"),
@@ -96,127 +189,84 @@ pub fn collect(dir: &Path, accept_mixed: bool) -> Result<Collected, StudyError> 
         .lines()
         .map(String::from)
         .collect();
-    let engine = fingerprint_in(&dir, false)?;
-    let mut out = Collected {
-        rows: Vec::new(),
-        missing: Vec::new(),
-        failed: Vec::new(),
-        stale: Vec::new(),
-        dir: dir.clone(),
-    };
-    let mut lacking_runs = Vec::new();
-    // Each run's result by its directory, for the plan's order.
-    let mut by_dir: std::collections::HashMap<PathBuf, Done> = Default::default();
-    for (k, (array, index, job)) in ordered(&jobs).into_iter().enumerate() {
-        let command = job.command_line(&emitted.program);
-        // The program may differ (moved binary); the arguments must not.
-        let args = |l: &str| l.split_once(' ').map(|(_, a)| a.to_string());
-        let line_note = match lines.get(k) {
-            Some(l) if args(l) == args(&command) => None,
-            Some(_) => Some(format!(
-                "jobs.txt line {} is not this job's command (edited?)",
-                k + 1
-            )),
-            None => Some(format!("jobs.txt has no line {}", k + 1)),
-        };
-        let task = TaskLog::read(&dir, array, index);
-        let lack = |why: String| Lacking {
-            label: job.label(),
-            reason: match &line_note {
-                Some(n) => format!("{why}; {n}; {}", task.describe()),
-                None => format!("{why}; {}", task.describe()),
-            },
-            command: command.clone(),
-            array,
-            index,
-        };
-        match job {
-            Job::Prepare { out: path, .. } => {
-                if let Err(e) = crate::runs::start::read_checkpoint(path, None) {
-                    out.missing.push(lack(format!(
-                        "the packing does not read: {}",
-                        crate::error_chain::describe(&e)
-                    )));
-                }
-            }
-            Job::Run(r) => {
-                let checked = match (&r.record, &line_note) {
-                    // Its output may not be this job's.
-                    (_, Some(n)) => Err(n.clone()),
-                    (None, None) => Err(
-                        "the job writes no record (emitted by an older slope-sim; emit again)"
-                            .into(),
-                    ),
-                    (Some(path), None) => match RunKey::of(r) {
-                        Err(e) => Err(format!("its packing does not read: {e:#}")),
-                        Ok(key) => match records::look_up::<RunKey, RunResult>(path, &key, &engine)
-                        {
-                            Found::Fresh(rec) => Ok((rec, false)),
-                            Found::Stale(rec) => Ok((rec, true)),
-                            Found::Absent(why) => Err(why),
-                        },
-                    },
-                };
-                match checked {
-                    Ok((record, stale)) => {
-                        let path = r.record.clone().unwrap_or_default();
-                        if stale {
-                            out.stale.push(Stale {
-                                path: path.clone(),
-                                engine: record.engine.clone(),
-                                command: command.clone(),
-                            });
-                            if !accept_mixed {
-                                continue;
-                            }
-                        }
-                        let row = record.body.row.clone();
-                        if !row.ok() {
-                            out.failed.push(lack(format!(
-                                "the run did not run through: {}{}",
-                                row.run_status,
-                                if row.problems.is_empty() {
-                                    String::new()
-                                } else {
-                                    format!("; {}", row.problems.join("; "))
-                                }
-                            )));
-                        }
-                        by_dir.insert(
-                            r.dir.clone(),
-                            Done {
-                                record,
-                                wall_s: records::wall_of(&path),
-                            },
-                        );
-                        out.rows.push(row);
-                    }
-                    Err(why) => {
-                        lacking_runs.push(format!("{}: {why}", job.label()));
-                        out.missing.push(lack(why));
-                    }
-                }
-            }
+    Ok(Emitted {
+        dir,
+        emitted,
+        paper,
+        sweep,
+        jobs,
+        lines,
+    })
+}
+
+/// Why line `k` of `jobs.txt` is not `command`; `None` when it is. The
+/// program may differ (a moved binary); the arguments must not.
+fn line_note(lines: &[String], k: usize, command: &str) -> Option<String> {
+    let args = |l: &str| l.split_once(' ').map(|(_, a)| a.to_string());
+    match lines.get(k) {
+        Some(l) if args(l) == args(command) => None,
+        Some(_) => Some(format!(
+            "jobs.txt line {} is not this job's command (edited?)",
+            k + 1
+        )),
+        None => Some(format!("jobs.txt has no line {}", k + 1)),
+    }
+}
+
+/// A run job's record, and whether another engine made it; `Err`: why
+/// there is none to use.
+fn check_run(
+    r: &RunJob,
+    line_note: &Option<String>,
+    engine: &str,
+) -> Result<(RunRecord, bool), String> {
+    match (&r.record, line_note) {
+        // Its output may not be this job's.
+        (_, Some(n)) => Err(n.clone()),
+        (None, None) => {
+            Err("the job writes no record (emitted by an older slope-sim; emit again)".into())
         }
+        (Some(path), None) => match RunKey::of(r) {
+            Err(e) => Err(format!("its packing does not read: {e:#}")),
+            Ok(key) => match records::look_up::<RunKey, RunResult>(path, &key, engine) {
+                Found::Fresh(rec) => Ok((rec, false)),
+                Found::Stale(rec) => Ok((rec, true)),
+                Found::Absent(why) => Err(why),
+            },
+        },
     }
-    if !out.stale.is_empty() && !accept_mixed {
-        return Err(StudyError::StaleRecords {
-            list: describe_stale(&out.stale, &engine),
-            hint: "each command above, on the cluster in its array's task; then collect again"
-                .into(),
-        });
-    }
-    let runs: Vec<&super::job::RunJob> = jobs.iter().filter_map(Job::as_run).collect();
+}
+
+fn did_not_run_through(row: &RunRow) -> String {
+    format!(
+        "the run did not run through: {}{}",
+        row.run_status,
+        if row.problems.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", row.problems.join("; "))
+        }
+    )
+}
+
+/// The study's report from the results found, as a local run writes it.
+fn write_report(
+    study: &Emitted,
+    by_dir: &HashMap<PathBuf, Done>,
+    lacking_runs: &[String],
+    engine: &str,
+) -> Result<(), StudyError> {
+    let runs: Vec<&RunJob> = study.jobs.iter().filter_map(Job::as_run).collect();
     let results: Vec<Option<Done>> = runs.iter().map(|r| by_dir.get(&r.dir).cloned()).collect();
     let prov = Provenance::of(
         runs.len(),
         results.iter().flatten().map(|d| d.record.engine.as_str()),
-        &engine,
+        engine,
     );
-    match (&paper, &sweep) {
+    match (&study.paper, &study.sweep) {
         (Some(o), _) => {
             let done: Vec<Done> = results.into_iter().flatten().collect();
-            report::write(o, &done, &lacking_runs, &prov, false)?;
+            report::write(o, &done, lacking_runs, &prov, false)?;
         }
         (None, Some(s)) => {
             // The sweep's plan order is the manifest's.
@@ -230,7 +280,7 @@ pub fn collect(dir: &Path, accept_mixed: bool) -> Result<Collected, StudyError> 
         }
         (None, None) => {}
     }
-    Ok(out)
+    Ok(())
 }
 
 impl Collected {

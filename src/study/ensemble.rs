@@ -322,39 +322,7 @@ pub fn execute(jobs: &[Job], x: &Execution) -> Result<Executed, StudyError> {
         .map(|r| &r.packing)
         .collect();
     prepare(jobs, &given, x, &pb, &say)?;
-    let states: Vec<State> = runs
-        .iter()
-        .map(|j| {
-            let key = match RunKey::of(j) {
-                Ok(k) => k,
-                Err(e) => return State::Cannot(format!("its packing does not read: {e:#}")),
-            };
-            let Some(path) = &j.record else {
-                return State::Run(key);
-            };
-            match records::look_up::<RunKey, RunResult>(path, &key, x.engine) {
-                Found::Fresh(r) => State::Have(done_of(path, r)),
-                Found::Stale(r) if x.records.rerun_stale => {
-                    say(format!(
-                        "{}: its record is of engine {}; running again",
-                        Job::Run((*j).clone()).label(),
-                        r.engine
-                    ));
-                    State::Run(key)
-                }
-                Found::Stale(r) => State::Stale(done_of(path, r)),
-                Found::Absent(why) => {
-                    if why != "no record" {
-                        say(format!(
-                            "{}: {why}; running again",
-                            Job::Run((*j).clone()).label()
-                        ));
-                    }
-                    State::Run(key)
-                }
-            }
-        })
-        .collect();
+    let states: Vec<State> = runs.iter().map(|j| state_of(j, x, &say)).collect();
     let needed: HashSet<&PathBuf> = runs
         .iter()
         .zip(&states)
@@ -362,12 +330,61 @@ pub fn execute(jobs: &[Job], x: &Execution) -> Result<Executed, StudyError> {
         .map(|(r, _)| &r.packing)
         .collect();
     prepare(jobs, &needed, x, &pb, &say)?;
+    let (outcome, ran) = run_pending(&runs, &states, x, &pb, &say)?;
+    Ok(gather(&runs, states, outcome, ran, x))
+}
+
+/// A run's state from its record: fresh, stale (kept or run again), absent
+/// or unreadable (run again), or without a key (its packing does not read).
+fn state_of(j: &RunJob, x: &Execution, say: &(dyn Fn(String) + Sync)) -> State {
+    let key = match RunKey::of(j) {
+        Ok(k) => k,
+        Err(e) => return State::Cannot(format!("its packing does not read: {e:#}")),
+    };
+    let Some(path) = &j.record else {
+        return State::Run(key);
+    };
+    match records::look_up::<RunKey, RunResult>(path, &key, x.engine) {
+        Found::Fresh(r) => State::Have(done_of(path, r)),
+        Found::Stale(r) if x.records.rerun_stale => {
+            say(format!(
+                "{}: its record is of engine {}; running again",
+                Job::Run(j.clone()).label(),
+                r.engine
+            ));
+            State::Run(key)
+        }
+        Found::Stale(r) => State::Stale(done_of(path, r)),
+        Found::Absent(why) => {
+            if why != "no record" {
+                say(format!(
+                    "{}: {why}; running again",
+                    Job::Run(j.clone()).label()
+                ));
+            }
+            State::Run(key)
+        }
+    }
+}
+
+/// Each run's outcome slot: `None` until it ran (and still `None` for a run
+/// the gate left unstarted).
+type Outcomes = Vec<Mutex<Option<Result<Done, String>>>>;
+
+/// Runs the runs in state [`State::Run`], each writing its record as it
+/// ends; their outcomes by run index, and how many gave a result.
+fn run_pending(
+    runs: &[&RunJob],
+    states: &[State],
+    x: &Execution,
+    pb: &ProgressBar,
+    say: &(dyn Fn(String) + Sync),
+) -> Result<(Outcomes, usize), StudyError> {
     let to_run: Vec<usize> = (0..runs.len())
         .filter(|&k| matches!(states[k], State::Run(_)))
         .collect();
     pb.inc((runs.len() - to_run.len()) as u64);
-    let outcome: Vec<Mutex<Option<Result<Done, String>>>> =
-        runs.iter().map(|_| Mutex::new(None)).collect();
+    let outcome: Outcomes = runs.iter().map(|_| Mutex::new(None)).collect();
     let ran = AtomicUsize::new(0);
     let write_errors: Mutex<Vec<StudyError>> = Mutex::new(Vec::new());
     pool(to_run.len(), x.n_jobs, x.gate, &|i| {
@@ -416,10 +433,22 @@ pub fn execute(jobs: &[Job], x: &Execution) -> Result<Executed, StudyError> {
     {
         return Err(e);
     }
+    Ok((outcome, ran.into_inner()))
+}
+
+/// Each run's result from its state and outcome, with the runs lacking one
+/// (and why) and the stale records.
+fn gather(
+    runs: &[&RunJob],
+    states: Vec<State>,
+    outcome: Outcomes,
+    ran: usize,
+    x: &Execution,
+) -> Executed {
     let left = x.gate.reason();
     let mut ex = Executed {
         results: Vec::with_capacity(runs.len()),
-        ran: ran.into_inner(),
+        ran,
         missing: Vec::new(),
         stale: Vec::new(),
         deadline_reached: false,
@@ -455,7 +484,7 @@ pub fn execute(jobs: &[Job], x: &Execution) -> Result<Executed, StudyError> {
         };
         ex.results.push(result);
     }
-    Ok(ex)
+    ex
 }
 
 /// A finished run's line above the progress bar.

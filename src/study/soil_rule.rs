@@ -520,13 +520,59 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
         .iter()
         .flat_map(|&s| o.scales.iter().map(move |&f| (s, f)))
         .collect();
-    let key = |seed: u64, scale: f64| StandingKey {
+    let Recorded {
+        mut have,
+        stale,
+        to_run,
+    } = look_up_all(o, &cases, &engine);
+    prepare_packings(o, &cases, &to_run, &gate)?;
+    let ran = run_standing(o, &cases, &to_run, &gate, &engine)?;
+    let n_ran = ran.len();
+    for (k, r) in ran {
+        have[k] = Some(r);
+    }
+    if !stale.is_empty() && !o.records.accept_mixed {
+        return Err(StudyError::StaleRecords {
+            list: describe_stale(&stale, &engine),
+            hint: format!("them all with `{} --rerun-stale`", o.command),
+        }
+        .into());
+    }
+    let mut rows: Vec<StandingRow> = have.iter().flatten().cloned().collect();
+    rows.sort_by(|a, b| a.seed.cmp(&b.seed).then(b.scale.total_cmp(&a.scale)));
+    let engines = record_engines(o, &cases, &have, &engine);
+    let prov = Provenance::of(cases.len(), engines.iter().map(String::as_str), &engine);
+    let v = verdict(&rows, &o.scales);
+    write_summaries(o, &rows, &v, &prov)?;
+    Ok(SoilRuleReport {
+        rows,
+        verdict: v,
+        planned: cases.len(),
+        ran: n_ran,
+        deadline_reached: gate.past_deadline() && prov.done < cases.len(),
+    })
+}
+
+/// The key of the standing run of `seed` at strength factor `scale`.
+fn key(o: &SoilRuleOptions, seed: u64, scale: f64) -> StandingKey {
+    StandingKey {
         seed,
         scale,
         duration_s: o.duration,
         dt_fraction: o.dt_fraction,
         scale_stiffness: o.scale_stiffness,
-    };
+    }
+}
+
+/// What the records hold before any run: each case's row (`None`: none to
+/// use), the records of another engine, and the cases to run.
+struct Recorded {
+    have: Vec<Option<StandingRow>>,
+    stale: Vec<Stale>,
+    to_run: Vec<usize>,
+}
+
+fn look_up_all(o: &SoilRuleOptions, cases: &[(u64, f64)], engine: &str) -> Recorded {
     let mut have: Vec<Option<StandingRow>> = vec![None; cases.len()];
     let mut stale = Vec::new();
     let mut to_run = Vec::new();
@@ -536,7 +582,7 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
             wall_s: records::wall_of(&path).unwrap_or(f64::NAN),
             ..r.body.row
         };
-        match records::look_up::<StandingKey, Standing>(&path, &key(seed, scale), &engine) {
+        match records::look_up::<StandingKey, Standing>(&path, &key(o, seed, scale), engine) {
             Found::Fresh(r) => have[k] = Some(with_wall(r)),
             Found::Stale(_) if o.records.rerun_stale => to_run.push(k),
             Found::Stale(r) => {
@@ -552,10 +598,24 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
             Found::Absent(_) => to_run.push(k),
         }
     }
+    Recorded {
+        have,
+        stale,
+        to_run,
+    }
+}
+
+/// The packing of each seed the cases `to_run` need, made where absent.
+fn prepare_packings(
+    o: &SoilRuleOptions,
+    cases: &[(u64, f64)],
+    to_run: &[usize],
+    gate: &Gate,
+) -> anyhow::Result<()> {
     let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
     let mut seeds: Vec<u64> = to_run.iter().map(|&k| cases[k].0).collect();
     seeds.dedup();
-    pool(seeds.len(), o.jobs, &gate, &|k| {
+    pool(seeds.len(), o.jobs, gate, &|k| {
         let seed = seeds[k];
         if let Err(e) = ensure_packing(&packing_path(&o.out, seed), seed) {
             errors
@@ -569,8 +629,21 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
     if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
         anyhow::bail!("a calibration packing could not be prepared: {e}");
     }
+    Ok(())
+}
+
+/// Runs the cases `to_run` in parallel, each written to its record as it
+/// ends; their rows by case index.
+fn run_standing(
+    o: &SoilRuleOptions,
+    cases: &[(u64, f64)],
+    to_run: &[usize],
+    gate: &Gate,
+    engine: &str,
+) -> anyhow::Result<Vec<(usize, StandingRow)>> {
+    let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
     let ran: Mutex<Vec<(usize, StandingRow)>> = Mutex::new(Vec::new());
-    pool(to_run.len(), o.jobs, &gate, &|i| {
+    pool(to_run.len(), o.jobs, gate, &|i| {
         let k = to_run[i];
         let (seed, scale) = cases[k];
         let log = o
@@ -590,7 +663,7 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
                         r.wall_s
                     );
                 }
-                let rec = Record::new(key(seed, scale), &engine, Standing { row: r.clone() });
+                let rec = Record::new(key(o, seed, scale), engine, Standing { row: r.clone() });
                 if let Err(e) = records::write(&record_path(o, seed, scale), &rec, r.wall_s) {
                     errors
                         .lock()
@@ -608,34 +681,39 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
     if let Some(e) = errors.lock().unwrap_or_else(|e| e.into_inner()).first() {
         anyhow::bail!("a standing run could not start or be recorded: {e}");
     }
-    let ran = ran.into_inner().unwrap_or_else(|e| e.into_inner());
-    let n_ran = ran.len();
-    for (k, r) in ran {
-        have[k] = Some(r);
-    }
-    if !stale.is_empty() && !o.records.accept_mixed {
-        return Err(StudyError::StaleRecords {
-            list: describe_stale(&stale, &engine),
-            hint: format!("them all with `{} --rerun-stale`", o.command),
-        }
-        .into());
-    }
-    let mut rows: Vec<StandingRow> = have.iter().flatten().cloned().collect();
-    rows.sort_by(|a, b| a.seed.cmp(&b.seed).then(b.scale.total_cmp(&a.scale)));
-    let engines: Vec<String> = cases
+    Ok(ran.into_inner().unwrap_or_else(|e| e.into_inner()))
+}
+
+/// The engine of each case's record that has a row (this one's when the
+/// record does not read).
+fn record_engines(
+    o: &SoilRuleOptions,
+    cases: &[(u64, f64)],
+    have: &[Option<StandingRow>],
+    engine: &str,
+) -> Vec<String> {
+    cases
         .iter()
-        .zip(&have)
+        .zip(have)
         .filter(|(_, h)| h.is_some())
         .map(|(&(seed, scale), _)| {
             std::fs::read_to_string(record_path(o, seed, scale))
                 .ok()
                 .and_then(|t| serde_json::from_str::<StandingRecord>(&t).ok())
-                .map_or_else(|| engine.clone(), |r| r.engine)
+                .map_or_else(|| engine.to_string(), |r| r.engine)
         })
-        .collect();
-    let prov = Provenance::of(cases.len(), engines.iter().map(String::as_str), &engine);
-    let v = verdict(&rows, &o.scales);
-    let md = prov.markdown() + &summary_markdown(&rows, o, &v);
+        .collect()
+}
+
+/// `rows.csv`, `summary.md` and `summary.json`, in `o.out` and in the
+/// records' directory when that is elsewhere.
+fn write_summaries(
+    o: &SoilRuleOptions,
+    rows: &[StandingRow],
+    v: &SoilRuleVerdict,
+    prov: &Provenance,
+) -> anyhow::Result<()> {
+    let md = prov.markdown() + &summary_markdown(rows, o, v);
     let json = serde_json::json!({
         "rule": "docs/paper-study.md, Conditions",
         "seeds": o.seeds, "scales": o.scales, "duration_s": o.duration, "dt_fraction": o.dt_fraction,
@@ -649,20 +727,14 @@ pub fn run(o: &SoilRuleOptions) -> anyhow::Result<SoilRuleReport> {
     }
     for d in dirs {
         std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
-        std::fs::write(d.join("rows.csv"), rows_csv(&rows))?;
+        std::fs::write(d.join("rows.csv"), rows_csv(rows))?;
         std::fs::write(d.join("summary.md"), &md)?;
         std::fs::write(
             d.join("summary.json"),
             serde_json::to_string_pretty(&json)? + "\n",
         )?;
     }
-    Ok(SoilRuleReport {
-        rows,
-        verdict: v,
-        planned: cases.len(),
-        ran: n_ran,
-        deadline_reached: gate.past_deadline() && prov.done < cases.len(),
-    })
+    Ok(())
 }
 
 #[cfg(test)]

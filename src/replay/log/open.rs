@@ -4,7 +4,7 @@
 
 use super::{ChunkMeta, Log, OpenOptions, TopicInfo, Window};
 use crate::record::{pb, Record, Topic, CODE_VERSION, SCHEMA_VERSION};
-use crate::replay::integrity;
+use crate::replay::integrity::{self, DamagedPart};
 use crate::replay::ReplayError;
 use mcap::records::op;
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
@@ -128,7 +128,6 @@ impl Log {
         let mut file = File::open(&path).map_err(io)?;
         let file_size = file.metadata().map_err(ReplayError::io(&display))?.len();
         check_magics(&mut file, &display, file_size)?;
-        let allow = opts.allow_damaged;
         let sections = integrity::check_sections(&mut file, &display, file_size)?;
         if let Some(part) = sections.summary_fault {
             return Err(ReplayError::DamagedLog {
@@ -138,152 +137,19 @@ impl Log {
             });
         }
         let (mut summary, mut summary_bytes) = read_summary(&mut file, &display, file_size)?;
-        let mut counts = summary
-            .stats
-            .as_ref()
-            .map(|s| s.channel_message_counts.clone())
-            .unwrap_or_default();
-        let mut damage = Vec::new();
-        let mut trust_metadata = true;
-        if sections.data_fault.is_some() || !sections.data_crc_present {
-            // Find which chunks are damaged: the refusal names them, and a
-            // damaged read leaves them out.
-            let verdicts = integrity::check_chunks(&mut file, &display, file_size, &summary)?;
-            let mut kept = Vec::new();
-            counts.clear();
-            for (ci, verdict) in summary.chunk_indexes.drain(..).zip(verdicts) {
-                match verdict {
-                    Ok(c) => {
-                        for (ch, n) in c {
-                            *counts.entry(ch).or_default() += n;
-                        }
-                        kept.push(ci);
-                    }
-                    Err(part) => damage.push(part),
-                }
-            }
-            summary.chunk_indexes = kept;
-            if damage.is_empty() {
-                if let Some(part) = sections.data_fault {
-                    // Only records outside the chunks can be damaged, the
-                    // run metadata among them.
-                    trust_metadata = false;
-                    damage.push(part);
-                }
-            }
-        }
-        if let Some(part) = damage.first() {
-            if !allow {
-                return Err(ReplayError::DamagedLog {
-                    path: display,
-                    part: Box::new(part.clone()),
-                    allow: ", and --allow-damaged reads only the intact parts",
-                });
-            }
-            for p in &damage {
-                eprintln!("warning: {display} is damaged: skipped {p}");
-            }
-            if !trust_metadata {
-                eprintln!(
-                    "warning: {display}: the run metadata is not read (it may be the damaged part)"
-                );
-            }
-        }
-        let mut topics: Vec<TopicInfo> = summary
-            .channels
-            .values()
-            .map(|c| TopicInfo {
-                name: c.topic.clone(),
-                topic: Topic::from_mcap_name(&c.topic),
-                schema_name: c
-                    .schema
-                    .as_ref()
-                    .map(|s| s.name.clone())
-                    .unwrap_or_default(),
-                message_count: counts.get(&c.id).copied().unwrap_or(0),
-                channel_id: c.id,
-            })
-            .collect();
-        topics.sort_by(|a, b| {
-            (a.topic.is_none(), a.topic, &a.name).cmp(&(b.topic.is_none(), b.topic, &b.name))
-        });
-        let listing = || {
-            if topics.is_empty() {
-                "none".to_string()
-            } else {
-                topics
-                    .iter()
-                    .map(|t| format!("{} ({})", t.name, t.schema_name))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            }
-        };
-        let not_slope = |reason: String| ReplayError::NotSlopeLog {
-            path: display.clone(),
-            reason,
-            topics: listing(),
-        };
-        let mut channel_topics = HashMap::new();
-        for t in &topics {
-            let Some(topic) = t.topic else { continue };
-            let encoding = summary.channels[&t.channel_id]
-                .schema
-                .as_ref()
-                .map(|s| s.encoding.as_str());
-            if t.schema_name != topic.schema_name() || encoding != Some("protobuf") {
-                return Err(not_slope(format!(
-                    "topic {} has schema `{}` ({}), expected `{}` (protobuf)",
-                    t.name,
-                    t.schema_name,
-                    encoding.unwrap_or("no schema"),
-                    topic.schema_name()
-                )));
-            }
-            channel_topics.insert(t.channel_id, topic);
-        }
-        if !topics
-            .iter()
-            .any(|t| t.topic == Some(Topic::Scene) && t.message_count > 0)
-        {
-            return Err(not_slope("it has no /dem/scene message".into()));
-        }
-
-        let mut metadata = BTreeMap::new();
-        let trusted = if trust_metadata {
+        let found = find_damage(&mut file, &display, file_size, sections, &mut summary)?;
+        refuse_or_warn(&display, &found, opts.allow_damaged)?;
+        let topics = topic_table(&summary, &found.counts);
+        let channel_topics = slope_topics(&display, &summary, &topics)?;
+        let trusted = if found.trust_metadata {
             &summary.metadata_indexes[..]
         } else {
             &[]
         };
-        for idx in trusted {
-            let (bytes, body) = read_record(&mut file, &display, idx.offset, Some(idx.length))?;
-            summary_bytes += bytes;
-            crate::replay::lengths::check_record(op::METADATA, &body).map_err(|what| {
-                ReplayError::Damaged {
-                    path: display.clone(),
-                    what,
-                }
-            })?;
-            if let mcap::records::Record::Metadata(m) = mcap::parse_record(op::METADATA, &body)
-                .map_err(ReplayError::mcap(&display, "metadata record"))?
-            {
-                metadata.insert(m.name, m.metadata);
-            }
-        }
-
-        let chunks = summary
-            .chunk_indexes
-            .iter()
-            .filter_map(|c| {
-                let meta = ChunkMeta {
-                    start: c.chunk_start_offset,
-                    compression: c.compression.clone(),
-                    uncompressed_size: c.uncompressed_size,
-                };
-                c.compressed_data_offset().ok().map(|at| (at, meta))
-            })
-            .collect();
+        let (metadata, bytes) = read_metadata(&mut file, &display, trusted)?;
+        summary_bytes += bytes;
         let mut log = Log {
-            chunks: Arc::new(chunks),
+            chunks: Arc::new(chunk_table(&summary)),
             path,
             display,
             file_size,
@@ -293,38 +159,236 @@ impl Log {
             topics,
             channel_topics,
             metadata,
-            damage,
+            damage: found.damage,
         };
-        let mut scenes = log.messages(Window::ALL, &[Topic::Scene])?;
-        let scene = match scenes.next() {
-            Some(Ok(Record::Scene(s))) => s,
-            Some(Err(e)) => return Err(e),
-            _ if !log.damage.is_empty() => {
-                return Err(ReplayError::DamagedLog {
-                    path: log.display.clone(),
-                    part: Box::new(log.damage[0].clone()),
-                    allow: ", which rebuilds the scene from a checkpoint: the damaged part holds the scene, without which the log cannot be read",
-                })
-            }
-            _ => {
-                return Err(not_slope_after(
-                    &log,
-                    "its /dem/scene topic holds no message",
-                ))
-            }
-        };
-        log.summary_bytes += scenes.bytes_read();
-        if scene.schema_version > SCHEMA_VERSION {
-            return Err(ReplayError::NewerSchema {
-                path: log.display.clone(),
-                found: scene.schema_version,
-                supported: SCHEMA_VERSION,
-                code: CODE_VERSION,
-            });
-        }
-        log.scene = scene;
+        log.scene = read_scene(&mut log)?;
         Ok(log)
     }
+}
+
+/// What the chunk CRCs say, and the message counts of the chunks kept.
+struct Damage {
+    damage: Vec<DamagedPart>,
+    trust_metadata: bool,
+    counts: BTreeMap<u16, u64>,
+}
+
+/// Finds which chunks are damaged when a section CRC fails or is absent: the
+/// refusal names them, and a damaged read leaves them out of `summary`.
+fn find_damage(
+    file: &mut File,
+    display: &str,
+    file_size: u64,
+    sections: integrity::Sections,
+    summary: &mut Summary,
+) -> Result<Damage, ReplayError> {
+    let mut counts = summary
+        .stats
+        .as_ref()
+        .map(|s| s.channel_message_counts.clone())
+        .unwrap_or_default();
+    let mut damage = Vec::new();
+    let mut trust_metadata = true;
+    if sections.data_fault.is_some() || !sections.data_crc_present {
+        let verdicts = integrity::check_chunks(file, display, file_size, summary)?;
+        let mut kept = Vec::new();
+        counts.clear();
+        for (ci, verdict) in summary.chunk_indexes.drain(..).zip(verdicts) {
+            match verdict {
+                Ok(c) => {
+                    for (ch, n) in c {
+                        *counts.entry(ch).or_default() += n;
+                    }
+                    kept.push(ci);
+                }
+                Err(part) => damage.push(part),
+            }
+        }
+        summary.chunk_indexes = kept;
+        if damage.is_empty() {
+            if let Some(part) = sections.data_fault {
+                // Only records outside the chunks can be damaged, the
+                // run metadata among them.
+                trust_metadata = false;
+                damage.push(part);
+            }
+        }
+    }
+    Ok(Damage {
+        damage,
+        trust_metadata,
+        counts,
+    })
+}
+
+/// Refuses a damaged log unless `allow`, and then warns of each skipped part.
+fn refuse_or_warn(display: &str, found: &Damage, allow: bool) -> Result<(), ReplayError> {
+    let Some(part) = found.damage.first() else {
+        return Ok(());
+    };
+    if !allow {
+        return Err(ReplayError::DamagedLog {
+            path: display.to_string(),
+            part: Box::new(part.clone()),
+            allow: ", and --allow-damaged reads only the intact parts",
+        });
+    }
+    for p in &found.damage {
+        eprintln!("warning: {display} is damaged: skipped {p}");
+    }
+    if !found.trust_metadata {
+        eprintln!("warning: {display}: the run metadata is not read (it may be the damaged part)");
+    }
+    Ok(())
+}
+
+/// The log's topics, slope's in [`Topic`] order first, then the rest by name.
+fn topic_table(summary: &Summary, counts: &BTreeMap<u16, u64>) -> Vec<TopicInfo> {
+    let mut topics: Vec<TopicInfo> = summary
+        .channels
+        .values()
+        .map(|c| TopicInfo {
+            name: c.topic.clone(),
+            topic: Topic::from_mcap_name(&c.topic),
+            schema_name: c
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default(),
+            message_count: counts.get(&c.id).copied().unwrap_or(0),
+            channel_id: c.id,
+        })
+        .collect();
+    topics.sort_by(|a, b| {
+        (a.topic.is_none(), a.topic, &a.name).cmp(&(b.topic.is_none(), b.topic, &b.name))
+    });
+    topics
+}
+
+/// Checks that the log is a slope log (each slope topic with its protobuf
+/// schema, a scene message present); the channel of each slope topic.
+fn slope_topics(
+    display: &str,
+    summary: &Summary,
+    topics: &[TopicInfo],
+) -> Result<HashMap<u16, Topic>, ReplayError> {
+    let listing = || {
+        if topics.is_empty() {
+            "none".to_string()
+        } else {
+            topics
+                .iter()
+                .map(|t| format!("{} ({})", t.name, t.schema_name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let not_slope = |reason: String| ReplayError::NotSlopeLog {
+        path: display.to_string(),
+        reason,
+        topics: listing(),
+    };
+    let mut channel_topics = HashMap::new();
+    for t in topics {
+        let Some(topic) = t.topic else { continue };
+        let encoding = summary.channels[&t.channel_id]
+            .schema
+            .as_ref()
+            .map(|s| s.encoding.as_str());
+        if t.schema_name != topic.schema_name() || encoding != Some("protobuf") {
+            return Err(not_slope(format!(
+                "topic {} has schema `{}` ({}), expected `{}` (protobuf)",
+                t.name,
+                t.schema_name,
+                encoding.unwrap_or("no schema"),
+                topic.schema_name()
+            )));
+        }
+        channel_topics.insert(t.channel_id, topic);
+    }
+    if !topics
+        .iter()
+        .any(|t| t.topic == Some(Topic::Scene) && t.message_count > 0)
+    {
+        return Err(not_slope("it has no /dem/scene message".into()));
+    }
+    Ok(channel_topics)
+}
+
+/// The metadata records at `indexes`, and the bytes read for them.
+type Metadata = BTreeMap<String, BTreeMap<String, String>>;
+fn read_metadata(
+    file: &mut File,
+    display: &str,
+    indexes: &[mcap::records::MetadataIndex],
+) -> Result<(Metadata, u64), ReplayError> {
+    let mut metadata = BTreeMap::new();
+    let mut read = 0;
+    for idx in indexes {
+        let (bytes, body) = read_record(file, display, idx.offset, Some(idx.length))?;
+        read += bytes;
+        crate::replay::lengths::check_record(op::METADATA, &body).map_err(|what| {
+            ReplayError::Damaged {
+                path: display.to_string(),
+                what,
+            }
+        })?;
+        if let mcap::records::Record::Metadata(m) = mcap::parse_record(op::METADATA, &body)
+            .map_err(ReplayError::mcap(display, "metadata record"))?
+        {
+            metadata.insert(m.name, m.metadata);
+        }
+    }
+    Ok((metadata, read))
+}
+
+/// Where each chunk's compressed data starts, and how to read it.
+fn chunk_table(summary: &Summary) -> HashMap<u64, ChunkMeta> {
+    summary
+        .chunk_indexes
+        .iter()
+        .filter_map(|c| {
+            let meta = ChunkMeta {
+                start: c.chunk_start_offset,
+                compression: c.compression.clone(),
+                uncompressed_size: c.uncompressed_size,
+            };
+            c.compressed_data_offset().ok().map(|at| (at, meta))
+        })
+        .collect()
+}
+
+/// The log's first scene message, which a log must hold in a schema version
+/// this build reads.
+fn read_scene(log: &mut Log) -> Result<pb::Scene, ReplayError> {
+    let mut scenes = log.messages(Window::ALL, &[Topic::Scene])?;
+    let scene = match scenes.next() {
+        Some(Ok(Record::Scene(s))) => s,
+        Some(Err(e)) => return Err(e),
+        _ if !log.damage.is_empty() => {
+            return Err(ReplayError::DamagedLog {
+                path: log.display.clone(),
+                part: Box::new(log.damage[0].clone()),
+                allow: ", which rebuilds the scene from a checkpoint: the damaged part holds the scene, without which the log cannot be read",
+            })
+        }
+        _ => {
+            return Err(not_slope_after(
+                log,
+                "its /dem/scene topic holds no message",
+            ))
+        }
+    };
+    log.summary_bytes += scenes.bytes_read();
+    if scene.schema_version > SCHEMA_VERSION {
+        return Err(ReplayError::NewerSchema {
+            path: log.display.clone(),
+            found: scene.schema_version,
+            supported: SCHEMA_VERSION,
+            code: CODE_VERSION,
+        });
+    }
+    Ok(scene)
 }
 
 fn not_slope_after(log: &Log, reason: &str) -> ReplayError {
