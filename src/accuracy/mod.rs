@@ -172,8 +172,11 @@ pub fn run(a: &AccuracyOptions) -> anyhow::Result<Vec<Row>> {
 fn hertz_e_star(a: &AccuracyOptions) -> anyhow::Result<f64> {
     let ck = crate::runs::start::read_checkpoint(&a.from, None)?;
     let raw = crate::config::parse_toml(&ck.scene_toml, &a.from.display().to_string())?;
-    let scene = crate::config::Scene::resolve(raw)?;
-    Ok(scene.pairs.get(0, 0).e_star)
+    let materials = raw.resolved_materials()?;
+    let soil = materials
+        .first()
+        .ok_or_else(|| anyhow::anyhow!("{}: the scene has no materials", a.from.display()))?;
+    Ok(soil.e_star_with(soil))
 }
 
 fn source(a: &AccuracyOptions) -> Source {

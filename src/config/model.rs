@@ -18,6 +18,25 @@ pub struct Material {
     pub poisson_ratio: f64,
 }
 
+impl Material {
+    /// Hertz compliance `(1 − ν²) / E`, 1/Pa; 0 for a rigid body (E = ∞).
+    pub fn hertz_compliance(&self) -> f64 {
+        if self.youngs_modulus.is_infinite() {
+            0.0
+        } else {
+            (1.0 - self.poisson_ratio.powi(2)) / self.youngs_modulus
+        }
+    }
+
+    /// The effective modulus E* of a contact with `other`, Pa:
+    /// `1/E* = (1 − ν₁²)/E₁ + (1 − ν₂²)/E₂`, the E* of the Hertz law in
+    /// `sim::contact::kernels`. The engine's pair table and every E* outside
+    /// the engine come from here.
+    pub fn e_star_with(&self, other: &Material) -> f64 {
+        1.0 / (self.hertz_compliance() + other.hertz_compliance())
+    }
+}
+
 /// Normal elastic law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum NormalLaw {
@@ -272,5 +291,35 @@ impl Scene {
     /// The resolved scene as TOML (what the log records).
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.raw).unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Material;
+
+    fn material(youngs_modulus: f64, poisson_ratio: f64) -> Material {
+        Material {
+            name: "m".into(),
+            density: 2600.0,
+            youngs_modulus,
+            shear_modulus: youngs_modulus / (2.0 * (1.0 + poisson_ratio)),
+            poisson_ratio,
+        }
+    }
+
+    #[test]
+    fn e_star_mixes_compliances_and_a_rigid_body_adds_none() {
+        let (e, nu) = (1.0e8, 0.3);
+        let soil = material(e, nu);
+        let rigid = material(f64::INFINITY, 0.25);
+        let same = soil.e_star_with(&soil);
+        assert!((same / (e / (2.0 * (1.0 - nu * nu))) - 1.0).abs() < 1e-15);
+        let wall = soil.e_star_with(&rigid);
+        assert!((wall / (e / (1.0 - nu * nu)) - 1.0).abs() < 1e-15);
+        let other = material(3.0e8, 0.2);
+        let mixed = 1.0 / ((1.0 - nu * nu) / e + (1.0 - 0.04) / 3.0e8);
+        assert!((soil.e_star_with(&other) / mixed - 1.0).abs() < 1e-15);
+        assert_eq!(soil.e_star_with(&other), other.e_star_with(&soil));
     }
 }

@@ -265,6 +265,14 @@ fn resolve_run(r: &RawRun) -> Result<RunSettings, ConfigError> {
     })
 }
 
+impl RawScene {
+    /// The scene's materials resolved (moduli completed, checked), without
+    /// resolving the rest of the scene.
+    pub fn resolved_materials(&self) -> Result<Vec<Material>, ConfigError> {
+        resolve_materials(&self.materials)
+    }
+}
+
 fn resolve_materials(raw: &[RawMaterial]) -> Result<Vec<Material>, ConfigError> {
     let mut out: Vec<Material> = Vec::new();
     for (k, m) in raw.iter().enumerate() {
@@ -387,14 +395,7 @@ fn resolve_pairs(
                     (2.0 - m.poisson_ratio) / m.shear_modulus
                 }
             };
-            let comp = |m: &Material| {
-                if m.youngs_modulus.is_infinite() {
-                    0.0
-                } else {
-                    (1.0 - m.poisson_ratio.powi(2)) / m.youngs_modulus
-                }
-            };
-            let e_star = 1.0 / (comp(ma) + comp(mb));
+            let e_star = ma.e_star_with(mb);
             let g_star = 1.0 / (gcomp(ma) + gcomp(mb));
             entries.push(PairCoefficients {
                 e_star,

@@ -208,14 +208,11 @@ fn rolling_friction(r: &RawRolling) -> f64 {
     }
 }
 
-/// E* of two soil grains, Pa.
+/// E* of two soil grains, Pa, as the engine mixes it.
 fn soil_e_star(raw: &RawScene) -> Option<f64> {
-    let m = raw.materials.iter().find(|m| m.name == "soil")?;
-    let nu = m.poisson_ratio;
-    let e = m
-        .youngs_modulus
-        .or(m.shear_modulus.map(|g| 2.0 * g * (1.0 + nu)))?;
-    Some(e / (2.0 * (1.0 - nu * nu)))
+    let materials = raw.resolved_materials().ok()?;
+    let m = materials.iter().find(|m| m.name == "soil")?;
+    Some(m.e_star_with(m))
 }
 
 /// Changes to a packing's geometry; `None`: the paper scene's.

@@ -252,6 +252,10 @@ pub(super) fn hertz_peak(m_eff: f64, r_eff: f64, e_star: f64, v: f64) -> (f64, f
     (dmax, fmax, tc)
 }
 
+/// E* of `a` against `b` (`None`: a rigid wall), written from the textbook
+/// (Johnson, Contact Mechanics, ch. 4) rather than taken from `Material::e_star_with`:
+/// the checks use it as an oracle against the engine's pair table, so it
+/// must not share the engine's code.
 pub(super) fn e_star_pair(a: Mat, b: Option<Mat>) -> f64 {
     let ca = (1.0 - a.nu * a.nu) / a.e;
     let cb = b.map(|b| (1.0 - b.nu * b.nu) / b.e).unwrap_or(0.0);
