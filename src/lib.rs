@@ -29,13 +29,11 @@
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`export`]: a log's frames as VTK PolyData (ParaView) or long CSV tables (pandas) (`slope-topo export`).
 //! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
-//! - [`accuracy`]: the single-trajectory speed–accuracy study (`slope-sim study trajectory`).
-//! - [`study`]: the paper's study as ensembles, the sweeps, the cluster jobs and the HTML report (`slope-sim study`).
+//! - [`study`]: the paper's study as ensembles, the sweeps, the cluster jobs and the HTML report (`slope-sim study`); its `trajectory` the single-trajectory speed–accuracy study (`slope-sim study trajectory`).
 //! - [`cli`]: the command line (the only module that knows clap): arguments → option structs
 //!   → the modules above.
 #![warn(missing_docs)]
 
-pub mod accuracy;
 pub mod analysis;
 pub mod bench;
 pub mod build_info;

@@ -23,7 +23,6 @@ const LAYERS: &[&[&str]] = &[
     &["runs"],
     &["kinematics", "analysis"],
     &["export", "viz"],
-    &["accuracy"],
     &["study"],
     &["cli"],
 ];

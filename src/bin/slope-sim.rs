@@ -55,7 +55,7 @@ enum StudyCmd {
     Accuracy(slope::cli::study::SweepArgs),
     /// One trajectory against the finest dt, point by point: where runs are comparable (before
     /// the first bond break) and the convergence order there (table + Pareto figure).
-    Trajectory(slope::cli::accuracy::AccuracyArgs),
+    Trajectory(slope::cli::trajectory::AccuracyArgs),
     /// One run of a study (the command a study's manifest lists for each run).
     Job(slope::cli::study::JobArgs),
     /// Gather a study whose jobs ran elsewhere (`study paper --emit-jobs DIR`, then Slurm) into
@@ -104,7 +104,7 @@ fn main() -> ExitCode {
         Cmd::Study(StudyCmd::Sensitivity(args)) | Cmd::Study(StudyCmd::Accuracy(args)) => {
             slope::cli::study::run_sweep(&args)
         }
-        Cmd::Study(StudyCmd::Trajectory(args)) => slope::cli::accuracy::trajectory(&args),
+        Cmd::Study(StudyCmd::Trajectory(args)) => slope::cli::trajectory::trajectory(&args),
         Cmd::Study(StudyCmd::SoilRule(args)) => slope::cli::study::run_soil_rule(&args),
         Cmd::Study(StudyCmd::Job(args)) => slope::cli::study::run_one(&args),
         Cmd::Study(StudyCmd::Collect(args)) => slope::cli::study::run_collect(&args),

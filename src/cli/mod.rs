@@ -16,7 +16,6 @@
 //! - [`export`]: `slope-topo export`.
 //! - [`viz`]: `slope-topo export-viz` and the viewer flags of `record`.
 
-pub mod accuracy;
 pub mod analyze;
 pub mod bench;
 pub mod export;
@@ -27,6 +26,7 @@ pub mod sim;
 pub mod soil_rule;
 pub mod study;
 pub mod topo;
+pub mod trajectory;
 pub mod viz;
 
 /// `clap::ValueEnum` for a library enum (the library stays free of clap):

@@ -25,6 +25,9 @@
 //!   a base on the same packings (the sensitivity and accuracy studies), paired statistics,
 //!   the files, and the runner that ties them together.
 //! - [`soil_rule`]: the `soil` condition's calibration (unloaded standing runs).
+//! - [`trajectory`]: the single-trajectory speed–accuracy study (`slope-sim study
+//!   trajectory`): one load case, one knob at a time, each scored against the finest run
+//!   (not the `study accuracy` sweep, which is a [`sweep`]).
 //!
 //! The subcommands' arguments are in `crate::cli::study`.
 
@@ -52,6 +55,7 @@ pub mod sweep;
 pub mod sweep_report;
 pub mod sweep_run;
 pub mod sweep_stats;
+pub mod trajectory;
 pub mod variant;
 
 pub use error::{Cause, StudyError};

@@ -1,6 +1,6 @@
 //! The accuracy study end to end on a tiny case: the table, the figure, and
 //! the one error the physics fixes exactly (threads change no bit).
-use slope::accuracy::{self, variant::Variant, AccuracyOptions};
+use slope::study::trajectory::{self, variant::Variant, AccuracyOptions};
 use std::path::PathBuf;
 
 #[test]
@@ -18,7 +18,7 @@ fn a_tiny_accuracy_study_writes_its_table_and_threads_cost_no_accuracy() {
         reuse: false,
         quiet: true,
     };
-    let rows = accuracy::run(&args).expect("study runs");
+    let rows = trajectory::run(&args).expect("study runs");
     let names: Vec<String> = rows.iter().map(|r| r.variant.name()).collect();
     // dt-0.7 is the default (paper::LOADING_DT_FRACTION), which the threads row runs at.
     assert_eq!(names, ["dt-0.1", "dt-0.7", "threads-2"]);
@@ -72,7 +72,7 @@ fn unknown_variant_names_the_known_ones() {
         reuse: false,
         quiet: true,
     };
-    let e = accuracy::run(&args).unwrap_err().to_string();
+    let e = trajectory::run(&args).unwrap_err().to_string();
     assert!(
         e.contains("dt-0.3") && e.contains("dt-0.4") && e.contains("threads-2"),
         "{e}"

@@ -1,7 +1,7 @@
 //! `slope-sim study trajectory`: the arguments of [`crate::accuracy`]'s study,
 //! and the table on standard output.
 
-use crate::accuracy::{self, AccuracyOptions};
+use crate::study::trajectory::{self, AccuracyOptions};
 use std::path::PathBuf;
 
 /// `slope-sim study trajectory` options.
@@ -59,7 +59,7 @@ impl AccuracyArgs {
 
 /// `slope-sim study trajectory`: runs the study, then prints its table.
 pub fn trajectory(a: &AccuracyArgs) -> anyhow::Result<()> {
-    accuracy::run(&a.options()?).map(|rows| {
+    trajectory::run(&a.options()?).map(|rows| {
         if let Ok(md) = std::fs::read_to_string(a.out.join("accuracy.md")) {
             print!("{md}");
         }
