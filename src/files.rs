@@ -1,27 +1,42 @@
-//! Output files that name their path in every error: [`OutFile`], a
-//! buffered file, and [`FileError`], the error each module's error enum
-//! wraps (`#[error(transparent)] File(#[from] FileError)`), so the path and
-//! the cause are said the same way everywhere.
+//! Files that name their path in every error: [`OutFile`], a buffered
+//! output file, and [`FileError`], the error each module's error enum wraps
+//! (`#[error(transparent)] File(#[from] FileError)`), so the path and the
+//! cause are said the same way everywhere, for reading and for writing.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Creating, writing or finishing a file failed.
+/// Opening or reading a file, or creating, writing or finishing one, failed.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot write {}: {source}; check that its directory exists and is writable", path.display())]
+#[error("{}", match .reading {
+    true => format!("cannot read {}: {source}", path.display()),
+    false => format!("cannot write {}: {source}; check that its directory exists and is writable", path.display()),
+})]
 pub struct FileError {
     /// The file.
     pub path: PathBuf,
+    /// Whether it failed to read (else to write).
+    pub reading: bool,
     /// The I/O error.
     #[source]
     pub source: std::io::Error,
 }
 
 impl FileError {
-    /// The error of `source` on `path`.
+    /// Writing `path` failed with `source`.
     pub fn new(path: impl AsRef<Path>, source: std::io::Error) -> FileError {
         FileError {
             path: path.as_ref().to_path_buf(),
+            reading: false,
+            source,
+        }
+    }
+
+    /// Opening or reading `path` failed with `source`.
+    pub fn read(path: impl AsRef<Path>, source: std::io::Error) -> FileError {
+        FileError {
+            path: path.as_ref().to_path_buf(),
+            reading: true,
             source,
         }
     }
@@ -85,5 +100,17 @@ mod tests {
         f.put(b"abc").unwrap();
         let p = f.finish().unwrap();
         assert_eq!(std::fs::read_to_string(p).unwrap(), "abc");
+    }
+
+    #[test]
+    fn a_read_error_says_read_and_names_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("absent.mcap");
+        let source = std::fs::File::open(&missing).err().unwrap();
+        let e = FileError::read(&missing, source).to_string();
+        assert!(
+            e.starts_with("cannot read ") && e.contains("absent.mcap") && !e.contains("writable"),
+            "{e}"
+        );
     }
 }

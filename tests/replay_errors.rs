@@ -45,7 +45,7 @@ fn not_an_mcap_file() {
         Err(ReplayError::NotMcap { .. })
     ));
     let e = Log::open(dir.path().join("missing.mcap")).err().unwrap();
-    assert!(matches!(e, ReplayError::Io { .. }), "{e}");
+    assert!(matches!(e, ReplayError::File(_)), "{e}");
 }
 
 #[test]

@@ -1,19 +1,14 @@
 //! Errors of the recording side.
 
 use super::Topic;
-use std::path::PathBuf;
 
 /// An error while recording a log.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    /// The log file could not be created.
-    #[error("cannot create log file {path}: {source}")]
-    Create {
-        /// The path of the log.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    /// The log file, or the viewer layout of the run (`--layout-out`),
+    /// could not be created or written.
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
     /// The MCAP writer failed (usually an I/O error: disk full, file removed).
     #[error("writing the log failed on {topic}: {source}")]
     Mcap {
@@ -52,14 +47,6 @@ pub enum RecordError {
     Finished {
         /// What was being written.
         topic: String,
-    },
-    /// The viewer layout of the run (`--layout-out`) could not be written.
-    #[error("cannot write the viewer layout {path}: {source}")]
-    Layout {
-        /// The layout file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
     },
     /// A message of a viewer topic (`/viz/*`, outside the slope contract) could not be built.
     #[error("viewer topic {topic}: {reason}")]

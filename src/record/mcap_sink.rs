@@ -12,6 +12,7 @@ use super::{
     TopicSet,
 };
 use super::{CODE_VERSION, RUN_METADATA, SCHEMA_VERSION, SLOPE_FDS};
+use crate::files::FileError;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions};
 use std::collections::BTreeMap;
@@ -164,10 +165,7 @@ impl McapSink {
     pub fn create(path: impl AsRef<Path>, mut options: McapOptions) -> Result<Self, RecordError> {
         options.topics = options.topics.with(Topic::Scene);
         let path = path.as_ref().to_path_buf();
-        let file = File::create(&path).map_err(|source| RecordError::Create {
-            path: path.clone(),
-            source,
-        })?;
+        let file = File::create(&path).map_err(|e| FileError::new(&path, e))?;
         let bytes = Arc::new(AtomicU64::new(0));
         let out = CountingFile {
             inner: BufWriter::with_capacity(1 << 16, file),

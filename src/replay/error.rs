@@ -5,13 +5,8 @@
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     /// The file could not be opened or read.
-    #[error("cannot read {path}: {source}")]
-    Io {
-        /// The log path.
-        path: String,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
     /// The file does not start with the MCAP magic.
     #[error("{path} is not an MCAP file (it does not start with the MCAP magic bytes); give a .mcap log written by `slope-sim record`")]
     NotMcap {
@@ -164,10 +159,12 @@ pub enum ReplayError {
 
 impl ReplayError {
     pub(crate) fn io(path: &str) -> impl FnOnce(std::io::Error) -> ReplayError + '_ {
-        move |source| ReplayError::Io {
-            path: path.to_string(),
-            source,
-        }
+        move |source| ReplayError::read(path, source)
+    }
+
+    /// Opening or reading the log at `path` failed with `source`.
+    pub(crate) fn read(path: &str, source: std::io::Error) -> ReplayError {
+        ReplayError::File(crate::files::FileError::read(path, source))
     }
 
     pub(crate) fn mcap<'a>(

@@ -101,10 +101,7 @@ pub(crate) fn check_sections(
     display: &str,
     size: u64,
 ) -> Result<Sections, ReplayError> {
-    let io = |e| ReplayError::Io {
-        path: display.to_string(),
-        source: e,
-    };
+    let io = |e| ReplayError::read(display, e);
     let footer_at = size - 8 - FOOTER_LEN;
     let mut footer = [0u8; FOOTER_LEN as usize];
     file.seek(SeekFrom::Start(footer_at)).map_err(io)?;

@@ -5,6 +5,7 @@
 use super::builder::{VizBuilder, VizMessage, VizOptions};
 use super::layout::SceneExtent;
 use super::live::LiveView;
+use crate::files::FileError;
 use crate::record::{pb, McapSink, RecordError, RunStatus, Sink, Topic};
 use crate::replay::Frame;
 use prost::Message as _;
@@ -223,10 +224,7 @@ impl<S: Sink + VizOut> Sink for VizSink<S> {
             if let (Some(scene), Some(particles)) = (&l.scene, &l.particles) {
                 let extent = SceneExtent::at_start(scene, particles, l.plate.as_ref());
                 let text = super::layout::layout_text(scene, &extent, false);
-                std::fs::write(&l.path, text).map_err(|source| RecordError::Layout {
-                    path: l.path.clone(),
-                    source,
-                })?;
+                std::fs::write(&l.path, text).map_err(|e| FileError::new(&l.path, e))?;
             }
             self.layout = None;
         }

@@ -84,19 +84,13 @@ impl Messages {
         };
         // The chunk header: start time, end time, uncompressed size (u64 each), then the CRC.
         let mut crc = [0u8; 4];
-        let io = |e| ReplayError::Io {
-            path: self.path.clone(),
-            source: e,
-        };
+        let io = |e| ReplayError::read(&self.path, e);
         self.file
             .seek(SeekFrom::Start(meta.start + 9 + 24))
             .map_err(io)?;
         self.file
             .read_exact(&mut crc)
-            .map_err(|e| ReplayError::Io {
-                path: self.path.clone(),
-                source: e,
-            })?;
+            .map_err(|e| ReplayError::read(&self.path, e))?;
         let saved = u32::from_le_bytes(crc);
         if saved == 0 {
             return Ok(());
@@ -164,10 +158,7 @@ impl Messages {
                         .seek(SeekFrom::Start(offset))
                         .and_then(|_| self.file.read_exact(&mut self.buf));
                     if let Err(e) = read {
-                        return Some(Err(ReplayError::Io {
-                            path: self.path.clone(),
-                            source: e,
-                        }));
+                        return Some(Err(ReplayError::read(&self.path, e)));
                     }
                     self.bytes_read += length as u64;
                     self.chunks_read += 1;

@@ -73,10 +73,7 @@ pub(crate) fn read_summary(
     display: &str,
     file_size: u64,
 ) -> Result<(Summary, u64), ReplayError> {
-    let io = |e| ReplayError::Io {
-        path: display.to_string(),
-        source: e,
-    };
+    let io = |e| ReplayError::read(display, e);
     check_magics(file, display, file_size)?;
     let unfinished = |reason: &str| ReplayError::Unfinished {
         path: display.to_string(),
@@ -412,10 +409,7 @@ pub(super) fn read_record(
     offset: u64,
     length: Option<u64>,
 ) -> Result<(u64, Vec<u8>), ReplayError> {
-    let io = |e| ReplayError::Io {
-        path: display.to_string(),
-        source: e,
-    };
+    let io = |e| ReplayError::read(display, e);
     file.seek(SeekFrom::Start(offset)).map_err(io)?;
     let mut head = [0u8; 9];
     file.read_exact(&mut head).map_err(io)?;
