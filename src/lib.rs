@@ -9,9 +9,9 @@
 //! Crate map, from the bottom up: a module uses only the modules above it
 //! in this list (`tests/architecture.rs` holds the code to it; docs/design.md,
 //! Source layout).
-//! - [`units`], [`error_chain`], [`signals`], [`build_info`], [`files`], [`geom`]: quantities
-//!   with units, error text, Ctrl-C, the version line, output files that name their
-//!   path in errors; one cell grid, the seedable generators and segment geometry.
+//! - [`units`], [`error_chain`], [`signals`], [`build_info`], [`files`], [`progress`], [`geom`]:
+//!   quantities with units, error text, Ctrl-C, the version line, files that name their
+//!   path in errors, progress bars; one cell grid, the seedable generators and segment geometry.
 //! - [`config`]: scene files (TOML) → a resolved, validated [`config::Scene`].
 //! - [`record`]: the log's protobuf types (`schemas/`) and the sinks that write them.
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
@@ -46,6 +46,7 @@ pub mod geom;
 pub mod kinematics;
 pub mod plot;
 pub mod presets;
+pub mod progress;
 pub mod record;
 pub mod replay;
 pub mod runs;

@@ -15,6 +15,7 @@ const LAYERS: &[&[&str]] = &[
         "signals",
         "build_info",
         "files",
+        "progress",
         "geom",
     ],
     &["config", "record", "topo"],

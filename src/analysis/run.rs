@@ -224,7 +224,7 @@ fn batches(
 ) -> Result<Streamed, AnalysisError> {
     let grid = grid_for(&opts.filtration);
     let mut streams = Streams::create(log_path, &sel.region, &grid, opts)?;
-    let bar = progress_bar(sel.selected.len(), opts.progress);
+    let bar = crate::progress::frames_bar("analyze", sel.selected.len(), opts.progress);
     let window = Window {
         start_ns: sel.selected[0],
         end_ns: sel.selected[sel.selected.len() - 1] + 1,
@@ -463,20 +463,6 @@ impl Streams {
         self.barcodes.put(b"\n]}\n")?;
         Ok(vec![self.barcodes.finish()?, self.csv.finish()?])
     }
-}
-
-fn progress_bar(frames: usize, shown: bool) -> indicatif::ProgressBar {
-    if !shown {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(frames as u64);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} analyze [{bar:30}] {pos}/{len} frames {per_sec} eta {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    b
 }
 
 // ---- figures ---------------------------------------------------------------

@@ -112,7 +112,7 @@ pub fn export(log_path: &Path, opts: &ExportOptions) -> Result<ExportReport, Exp
         ExportFormat::Vtk => Box::new(vtk::VtkSeries::create(&opts.out, log.scene())?),
         ExportFormat::Csv => Box::new(csv::Tables::create(&opts.out)?),
     };
-    let bar = progress_bar(opts.progress, selected.len());
+    let bar = crate::progress::frames_bar("export", selected.len(), opts.progress);
     let mut frames = 0usize;
     let mut time_range = (f64::NAN, f64::NAN);
     let window = Window {
@@ -152,18 +152,4 @@ pub fn export(log_path: &Path, opts: &ExportOptions) -> Result<ExportReport, Exp
         broken_bonds: broken.len(),
         files,
     })
-}
-
-fn progress_bar(show: bool, frames: usize) -> indicatif::ProgressBar {
-    if !show {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(frames as u64);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} export [{bar:30}] {pos}/{len} frames {per_sec} eta {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    b
 }

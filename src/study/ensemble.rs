@@ -23,7 +23,7 @@ use super::report;
 use super::row::RunRow;
 use super::variant::{PackingSpec, Variant};
 use super::StudyError;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -121,17 +121,14 @@ impl StudyReport {
 }
 
 fn bar(progress: bool, total: u64) -> ProgressBar {
-    if !progress {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::new(total);
-    b.set_style(
-        ProgressStyle::with_template(
-            "{spinner} study [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg} ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let b = crate::progress::bar(
+        progress,
+        total,
+        "{spinner} study [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg} ETA {eta}",
     );
-    b.enable_steady_tick(Duration::from_millis(500));
+    if progress {
+        b.enable_steady_tick(Duration::from_millis(500));
+    }
     b
 }
 
