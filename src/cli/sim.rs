@@ -197,12 +197,8 @@ impl PrepareArgs {
 }
 
 /// A CLI time that must be a finite number > 0 s; the error names the flag.
-fn positive_time(flag: &str, text: &str) -> anyhow::Result<f64> {
-    let t = parse_time(text).map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
-    if t <= 0.0 {
-        bail!("{flag}: `{text}` must be more than 0 s");
-    }
-    Ok(t)
+fn time_arg(flag: &str, text: &str) -> anyhow::Result<f64> {
+    parse_time(text).map_err(|e| anyhow::anyhow!("{flag}: {e}"))
 }
 
 /// `--threads` capped at the cores of the machine (more only adds waiting),
@@ -285,17 +281,17 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
     let frame_interval_s = match args.frame_interval.as_deref() {
         None => None,
         Some("step") => Some(0.0),
-        Some(t) => Some(positive_time("--frame-interval", t)?),
+        Some(t) => Some(time_arg("--frame-interval", t)?),
     };
     let duration_s = args
         .duration
         .as_deref()
-        .map(|t| positive_time("--duration", t))
+        .map(|t| time_arg("--duration", t))
         .transpose()?;
     let checkpoint_every = args
         .checkpoint_every
         .as_deref()
-        .map(|t| positive_time("--checkpoint-every", t))
+        .map(|t| time_arg("--checkpoint-every", t))
         .transpose()?;
     let until = args.until.as_deref().map(Until::parse).transpose()?;
     let load_x_m = args

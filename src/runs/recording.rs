@@ -75,6 +75,23 @@ pub struct RecordingOptions<'a> {
     pub phase_timing: bool,
 }
 
+impl RecordingOptions<'_> {
+    /// Checks the options before anything runs: the setup's overrides
+    /// ([`RunSetup::check`]) and the checkpoint interval; the message names
+    /// the flag and its range.
+    pub fn check(&self) -> anyhow::Result<()> {
+        if let Start::Source(_, setup) = &self.start {
+            setup.check()?;
+        }
+        if let Some(c) = self.checkpoint_every {
+            if !(c.is_finite() && c > 0.0) {
+                bail!("--checkpoint-every {c} s must be a finite time > 0");
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Sinks layered over the log (the viewer topics of `--viz-every`,
 /// `--live`): called once with the open log, after every check passed.
 pub trait SinkLayer {
@@ -117,6 +134,7 @@ pub fn record_run(
     hooks: Hooks,
     stop: &AtomicBool,
 ) -> anyhow::Result<Recorded> {
+    o.check()?;
     let Hooks {
         layer,
         on_start,
@@ -295,5 +313,58 @@ pub fn planned_frames(w: &World, plan: &RecordPlan) -> f64 {
         span / plan.frame_interval + 1.0
     } else {
         span / w.dt() + 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn options<'a>(
+        source: &'a Source,
+        setup: RunSetup<'a>,
+        every: Option<f64>,
+    ) -> RecordingOptions<'a> {
+        RecordingOptions {
+            start: Start::Source(source, setup),
+            world: WorldOptions::default(),
+            until: None,
+            dense_start: None,
+            checkpoint_every: every,
+            out: PathBuf::from("unused.mcap"),
+            log: McapOptions::default(),
+            progress: false,
+            phase_timing: false,
+        }
+    }
+
+    #[test]
+    fn the_checks_name_the_flag_of_a_bad_time() {
+        let source = Source {
+            scene: None,
+            preset: Some("paper".into()),
+            from: None,
+            at: None,
+        };
+        let setup = |duration_s| RunSetup {
+            duration_s,
+            ..RunSetup::default()
+        };
+        assert!(options(&source, setup(Some(0.05)), Some(0.01))
+            .check()
+            .is_ok());
+        let e = options(&source, setup(Some(0.0)), None)
+            .check()
+            .unwrap_err();
+        assert!(e.to_string().starts_with("--duration 0 s"), "{e}");
+        for bad in [0.0, -1e-3, f64::INFINITY] {
+            let e = options(&source, setup(None), Some(bad))
+                .check()
+                .unwrap_err();
+            assert!(
+                e.to_string().starts_with("--checkpoint-every"),
+                "{bad}: {e}"
+            );
+        }
     }
 }
