@@ -7,7 +7,7 @@
 //! - [`study`]: `slope-sim study paper|sensitivity|accuracy|job|collect`.
 //! - [`soil_rule`]: `slope-sim study soil-rule`.
 //! - [`records`]: the flags of every study's records (`--records`, `--deadline`, ...).
-//! - [`accuracy`]: `slope-sim study trajectory`.
+//! - [`trajectory`]: `slope-sim study trajectory`.
 //! - [`mod@bench`]: `slope-sim bench`.
 //! - [`replay`]: `slope-topo info|verify|recover`.
 //! - [`topo`]: `slope-topo ph`.

@@ -1,4 +1,4 @@
-//! `slope-sim study trajectory`: the arguments of [`crate::accuracy`]'s study,
+//! `slope-sim study trajectory`: the arguments of [`crate::study::trajectory`]'s study,
 //! and the table on standard output.
 
 use crate::study::trajectory::{self, AccuracyOptions};
