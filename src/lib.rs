@@ -9,9 +9,9 @@
 //! Crate map, from the bottom up: a module uses only the modules above it
 //! in this list (`tests/architecture.rs` holds the code to it; docs/design.md,
 //! Source layout).
-//! - [`units`], [`error_chain`], [`signals`], [`build_info`], [`files`], [`geom`]: quantities
-//!   with units, error text, Ctrl-C, the version line, output files that name their
-//!   path in errors; one cell grid, the seedable generators and segment geometry.
+//! - [`units`], [`error_chain`], [`signals`], [`build_info`], [`files`], [`progress`], [`geom`]:
+//!   quantities with units, error text, Ctrl-C, the version line, files that name their
+//!   path in errors, progress bars; one cell grid, the seedable generators and segment geometry.
 //! - [`config`]: scene files (TOML) → a resolved, validated [`config::Scene`].
 //! - [`record`]: the log's protobuf types (`schemas/`) and the sinks that write them.
 //! - [`topo`]: the persistence engine (Vietoris–Rips and flag complexes, Ripser-class).
@@ -29,13 +29,11 @@
 //! - [`analysis`]: force-chain networks, filtrations, indicators and the early warning (`slope-topo analyze`).
 //! - [`export`]: a log's frames as VTK PolyData (ParaView) or long CSV tables (pandas) (`slope-topo export`).
 //! - [`viz`]: viewer topics with Foxglove's schemas (export, while recording, live).
-//! - [`accuracy`]: the single-trajectory speed–accuracy study (`slope-sim study trajectory`).
-//! - [`study`]: the paper's study as ensembles, the sweeps, the cluster jobs and the HTML report (`slope-sim study`).
+//! - [`study`]: the paper's study as ensembles, the sweeps, the cluster jobs and the HTML report (`slope-sim study`); its `trajectory` the single-trajectory speed–accuracy study (`slope-sim study trajectory`).
 //! - [`cli`]: the command line (the only module that knows clap): arguments → option structs
 //!   → the modules above.
 #![warn(missing_docs)]
 
-pub mod accuracy;
 pub mod analysis;
 pub mod bench;
 pub mod build_info;
@@ -48,6 +46,7 @@ pub mod geom;
 pub mod kinematics;
 pub mod plot;
 pub mod presets;
+pub mod progress;
 pub mod record;
 pub mod replay;
 pub mod runs;

@@ -15,6 +15,7 @@ const LAYERS: &[&[&str]] = &[
         "signals",
         "build_info",
         "files",
+        "progress",
         "geom",
     ],
     &["config", "record", "topo"],
@@ -23,7 +24,6 @@ const LAYERS: &[&[&str]] = &[
     &["runs"],
     &["kinematics", "analysis"],
     &["export", "viz"],
-    &["accuracy"],
     &["study"],
     &["cli"],
 ];
@@ -303,21 +303,10 @@ const MAX_FN_LINES: usize = 120;
 /// Functions allowed over [`MAX_FN_LINES`] (`file::name`, every function of
 /// that name in the file), each with why it stays long.
 const LONG_FNS: &[(&str, &str)] = &[
-    ("sim/world/force_pass.rs::force_pass", "the step's parallel force region, one closure per team member over disjoint slices; pending split with the World state/workspace split (issue 35)"),
-    ("replay/log/open.rs::open_with", "pending split into named phases (issue 35)"),
-    ("replay/verify.rs::verify", "pending split into named phases (issue 35)"),
-    ("replay/recover.rs::recover_into", "pending split into named phases (issue 35)"),
-    ("study/collect.rs::collect", "pending split into named phases (issue 35)"),
-    ("config/resolve.rs::resolve", "one check per scene field in the file's order; pending split by section (issue 35)"),
-    ("study/soil_rule.rs::run", "pending split into named phases (issue 35)"),
-    ("study/ensemble.rs::execute", "pending split into named phases (issue 35)"),
-    ("config/generate.rs::add_group", "pending split (issue 35)"),
+    ("sim/world/force_pass.rs::force_pass", "the step's hot parallel region: one closure per team member over thirteen disjoint column splits (Split) and the shared inputs, which only this scope can hand out together; a phase function would take them all as one struct of borrows, for a single call, on the path the step's speed is measured on"),
     ("analysis/network_simplex.rs::update_tree", "LEMON's updateTreeStructure, one tree update of the network simplex, kept whole to be read against it line by line"),
-    ("export/vtk.rs::polydata", "pending split (issue 35)"),
     ("study/summary.rs::summarize", "pending split into named phases (issue 35)"),
     ("study/summary.rs::claims", "the paper's claims in order, each a numbered block with its verdict rule; pending split (issue 35)"),
-    ("runs/prepare.rs::prepare_paper", "pending split into named phases (issue 35)"),
-    ("plot/charts.rs::line_plot", "pending split (issue 35)"),
 ];
 
 /// `text` with the contents of comments, strings and character literals
