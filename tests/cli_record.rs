@@ -96,6 +96,32 @@ fn bad_arguments_get_clear_errors() {
     let (code, err) = run(&["record", "--from", "/nonexistent.mcap", "-q"]);
     assert_eq!(code, Some(2));
     assert!(err.contains("/nonexistent.mcap"), "{err}");
+    // A typed 0 is refused with the spelling of "every step"; a bad
+    // duration names the flag, from the library's check.
+    let out = std::env::temp_dir().join("slope-cli-record-never-written.mcap");
+    let out = out.to_str().unwrap();
+    for (flag, value, says) in [
+        ("--frame-interval", "0ms", "write `step`"),
+        (
+            "--duration",
+            "0ms",
+            "--duration 0 s must be a finite time > 0",
+        ),
+    ] {
+        let (code, err) = run(&[
+            "record",
+            "--preset",
+            "liggghts-slope",
+            flag,
+            value,
+            "-q",
+            "--out",
+            out,
+        ]);
+        assert_eq!(code, Some(2), "{flag} {value}: {err}");
+        assert!(err.contains(says), "{flag} {value}: {err}");
+    }
+    assert!(!std::path::Path::new(out).exists());
 }
 
 fn world(dt_fraction: f64) -> World {

@@ -187,14 +187,14 @@ impl RunSetup<'_> {
                 bail!("--bond-damping {z} must be in [0, 1) (fraction of critical damping)");
             }
         }
-        for (flag, v) in [
-            ("--duration", self.duration_s),
-            ("--frame-interval", self.frame_interval_s),
-        ] {
-            if let Some(t) = v {
-                if !(t.is_finite() && t >= 0.0) || (flag == "--duration" && t == 0.0) {
-                    bail!("{flag} {t} s must be a finite time > 0");
-                }
+        if let Some(t) = self.duration_s {
+            if !(t.is_finite() && t > 0.0) {
+                bail!("--duration {t} s must be a finite time > 0");
+            }
+        }
+        if let Some(t) = self.frame_interval_s {
+            if !(t.is_finite() && t >= 0.0) {
+                bail!("--frame-interval {t} s must be a finite time >= 0 (0: a frame every step)");
             }
         }
         Ok(())
