@@ -284,7 +284,7 @@ pub fn record(args: &RecordArgs) -> anyhow::Result<std::process::ExitCode> {
         // 0 means every step inside; a typed 0 is more likely a slip than
         // a wish for a frame per step, so it must be spelled `step`.
         Some(t) => match time_arg("--frame-interval", t)? {
-            z if z == 0.0 => anyhow::bail!(
+            0.0 => anyhow::bail!(
                 "--frame-interval {t}: write `step` for a frame every step, or a time > 0"
             ),
             z => Some(z),
