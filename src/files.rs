@@ -42,6 +42,16 @@ impl FileError {
     }
 }
 
+/// Writes `text` to `path` whole.
+pub fn write_text(path: impl AsRef<Path>, text: &str) -> Result<(), FileError> {
+    std::fs::write(path.as_ref(), text).map_err(|e| FileError::new(path, e))
+}
+
+/// Creates the directory `path` and its parents.
+pub fn create_dir(path: impl AsRef<Path>) -> Result<(), FileError> {
+    std::fs::create_dir_all(path.as_ref()).map_err(|e| FileError::new(path, e))
+}
+
 /// A buffered output file that names itself in its errors.
 pub struct OutFile {
     path: PathBuf,

@@ -251,7 +251,7 @@ fn unwritable_out_dir_fails_before_any_run() {
     std::fs::write(&file, "x").unwrap();
     let t = std::time::Instant::now();
     let e = run_study(&options(&file.join("study"), "B"), &AtomicBool::new(false)).unwrap_err();
-    assert!(matches!(e, StudyError::OutputDir { .. }), "{e}");
+    assert!(matches!(e, StudyError::OutputDir(_)), "{e}");
     assert!(
         e.to_string()
             .contains("cannot write to the output directory"),

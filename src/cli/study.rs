@@ -293,10 +293,7 @@ pub fn paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
 /// An absolute form of `p` (created when `create`), for the job commands.
 fn absolute(p: &std::path::Path, create: bool) -> anyhow::Result<PathBuf> {
     if create {
-        std::fs::create_dir_all(p).map_err(|source| StudyError::OutputDir {
-            path: p.display().to_string(),
-            source,
-        })?;
+        crate::files::create_dir(p).map_err(StudyError::OutputDir)?;
     }
     std::fs::canonicalize(p).map_err(|e| anyhow::anyhow!("cannot resolve {}: {e}", p.display()))
 }

@@ -161,17 +161,11 @@ pub struct Emitted {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), StudyError> {
-    std::fs::write(path, text).map_err(|source| StudyError::Write {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(crate::files::write_text(path, text)?)
 }
 
 fn mkdir(path: &Path) -> Result<(), StudyError> {
-    std::fs::create_dir_all(path).map_err(|source| StudyError::OutputDir {
-        path: path.display().to_string(),
-        source,
-    })
+    crate::files::create_dir(path).map_err(StudyError::OutputDir)
 }
 
 /// A path that goes into an `#SBATCH` line (which no shell unquotes).
@@ -311,10 +305,7 @@ pub fn emit(jobs: &[Job], study: &StudySpec, o: &EmitOptions) -> Result<Emitted,
         )?;
     } else if script.exists() {
         // A stale script of an earlier emit would prepare what no run reads.
-        std::fs::remove_file(&script).map_err(|source| StudyError::Write {
-            path: script.display().to_string(),
-            source,
-        })?;
+        std::fs::remove_file(&script).map_err(|e| crate::files::FileError::new(&script, e))?;
     }
     write(
         &Array::Runs.script(&o.dir),

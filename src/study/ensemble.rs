@@ -77,13 +77,7 @@ pub fn plan(o: &StudyOptions) -> Vec<Job> {
 
 /// Writes the manifest: `jobs.json` and `jobs.txt` (one command per line).
 pub fn write_manifest(dir: &Path, jobs: &[Job], program: &str) -> Result<(), StudyError> {
-    let w = |name: &str, text: String| {
-        let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|source| StudyError::Write {
-            path: path.display().to_string(),
-            source,
-        })
-    };
+    let w = |name: &str, text: String| crate::files::write_text(dir.join(name), &text);
     w(
         "jobs.json",
         serde_json::to_string_pretty(jobs).unwrap_or_default() + "\n",
@@ -93,7 +87,8 @@ pub fn write_manifest(dir: &Path, jobs: &[Job], program: &str) -> Result<(), Stu
         jobs.iter()
             .map(|j| j.command_line(program) + "\n")
             .collect(),
-    )
+    )?;
+    Ok(())
 }
 
 /// What a study did.
@@ -169,10 +164,7 @@ pub fn fingerprint_in(out: &Path, progress: bool) -> Result<String, StudyError> 
 pub fn run_study(o: &StudyOptions, stop: &AtomicBool) -> Result<StudyReport, StudyError> {
     o.validate()?;
     let started = Instant::now();
-    std::fs::create_dir_all(&o.out).map_err(|source| StudyError::OutputDir {
-        path: o.out.display().to_string(),
-        source,
-    })?;
+    crate::files::create_dir(&o.out).map_err(StudyError::OutputDir)?;
     if let Some(p) = &o.from {
         crate::runs::start::read_checkpoint(p, None).map_err(|e| StudyError::Source {
             path: p.display().to_string(),

@@ -31,21 +31,11 @@ pub enum StudyError {
         reason: String,
     },
     /// The output directory cannot be created or written.
-    #[error("cannot write to the output directory {path}: {source}; pick a writable --out")]
-    OutputDir {
-        /// The directory.
-        path: String,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// A report file could not be written.
-    #[error("cannot write {path}: {source}")]
-    Write {
-        /// The file.
-        path: String,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    #[error("cannot write to the output directory {}: {}; pick a writable --out", .0.path.display(), .0.source)]
+    OutputDir(crate::files::FileError),
+    /// A report or record file could not be written.
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
     /// The packed log given with `--from` cannot start the runs.
     #[error("--from {path} cannot start the load positions")]
     Source {

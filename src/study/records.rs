@@ -27,6 +27,7 @@ use super::row::RunRow;
 use super::sweep_stats::psi6;
 use super::variant::{PackingSpec, Variant};
 use super::StudyError;
+use crate::files::{create_dir, write_text, FileError};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -173,17 +174,13 @@ where
 }
 
 fn write_atomic(path: &Path, text: &str) -> Result<(), StudyError> {
-    let err = |source| StudyError::Write {
-        path: path.display().to_string(),
-        source,
-    };
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(err)?;
+        create_dir(dir)?;
     }
     // A stop mid-write leaves the old file or none, never half a record.
     let tmp = path.with_extension("json.partial");
-    std::fs::write(&tmp, text).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(err)
+    write_text(&tmp, text)?;
+    std::fs::rename(&tmp, path).map_err(|e| FileError::new(path, e).into())
 }
 
 /// Pretty JSON in which an array inside an array is written on one line

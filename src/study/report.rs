@@ -21,10 +21,7 @@ use serde_json::json;
 use std::path::Path;
 
 fn write_file(path: &Path, text: &str) -> Result<(), StudyError> {
-    std::fs::write(path, text).map_err(|source| StudyError::Write {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(crate::files::write_text(path, text)?)
 }
 
 fn rel(base: &Path, path: &Path) -> String {
@@ -353,10 +350,7 @@ fn write_summary(
         dirs.push(o.records_dir());
     }
     for dir in dirs {
-        std::fs::create_dir_all(dir).map_err(|source| StudyError::OutputDir {
-            path: dir.display().to_string(),
-            source,
-        })?;
+        crate::files::create_dir(dir).map_err(StudyError::OutputDir)?;
         write_file(&dir.join("rows.csv"), &to_csv(s.rows))?;
         write_file(&dir.join("summary.md"), &md)?;
         write_file(&dir.join("summary.json"), &summary_json)?;

@@ -222,12 +222,10 @@ impl Sweep {
     /// A copy of the spec in the output directory, beside its results.
     pub fn write_spec(&self) -> Result<(), StudyError> {
         let path = self.out.join("spec.toml");
-        std::fs::write(&path, toml::to_string(&self.spec).unwrap_or_default()).map_err(|source| {
-            StudyError::Write {
-                path: path.display().to_string(),
-                source,
-            }
-        })
+        Ok(crate::files::write_text(
+            &path,
+            &toml::to_string(&self.spec).unwrap_or_default(),
+        )?)
     }
 
     /// Every level, the base first.

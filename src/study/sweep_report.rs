@@ -21,10 +21,7 @@ use crate::plot::{Axes, Rect};
 use std::path::Path;
 
 fn write_file(path: &Path, text: &str) -> Result<(), StudyError> {
-    std::fs::write(path, text).map_err(|source| StudyError::Write {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(crate::files::write_text(path, text)?)
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -529,10 +526,7 @@ pub fn write(d: &Path, s: &Sweep, sum: &Summary, prov: &Provenance) -> Result<()
         floor,
         order,
     } = *sum;
-    std::fs::create_dir_all(d).map_err(|source| StudyError::OutputDir {
-        path: d.display().to_string(),
-        source,
-    })?;
+    crate::files::create_dir(d).map_err(StudyError::OutputDir)?;
     let json = |v: serde_json::Value| serde_json::to_string_pretty(&v).unwrap_or_default() + "\n";
     write_file(&d.join("rows.csv"), &rows_csv(rows))?;
     write_file(&d.join("packings.csv"), &packings_csv(order))?;

@@ -22,10 +22,7 @@ pub fn run_sweep(
     command: &str,
 ) -> Result<SweepReport, StudyError> {
     let started = Instant::now();
-    std::fs::create_dir_all(&s.out).map_err(|source| StudyError::OutputDir {
-        path: s.out.display().to_string(),
-        source,
-    })?;
+    crate::files::create_dir(&s.out).map_err(StudyError::OutputDir)?;
     let engine = fingerprint_in(&s.out, progress)?;
     let jobs = s.plan();
     write_manifest(&s.out, &jobs, "slope-sim")?;
