@@ -305,8 +305,6 @@ const MAX_FN_LINES: usize = 120;
 const LONG_FNS: &[(&str, &str)] = &[
     ("sim/world/force_pass.rs::force_pass", "the step's hot parallel region: one closure per team member over thirteen disjoint column splits (Split) and the shared inputs, which only this scope can hand out together; a phase function would take them all as one struct of borrows, for a single call, on the path the step's speed is measured on"),
     ("analysis/network_simplex.rs::update_tree", "LEMON's updateTreeStructure, one tree update of the network simplex, kept whole to be read against it line by line"),
-    ("study/summary.rs::summarize", "pending split into named phases (issue 35)"),
-    ("study/summary.rs::claims", "the paper's claims in order, each a numbered block with its verdict rule; pending split (issue 35)"),
 ];
 
 /// `text` with the contents of comments, strings and character literals

@@ -251,8 +251,48 @@ fn order_test(
 
 /// The statistics of `rows` (one condition's).
 pub fn summarize(condition: &str, rows: &[&RunRow]) -> ConditionSummary {
-    let failed: Vec<String> = rows
+    let by = angles_by_packing(rows);
+    let ac: Vec<&RunRow> = rows
         .iter()
+        .copied()
+        .filter(|r| ["A", "B", "C"].contains(&r.position.as_str()))
+        .collect();
+    let slips = SlipReadings::of(rows);
+    let pooled: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.face_slip())
+        .filter_map(|r| r.angle_deg)
+        .collect();
+    let mut s = ConditionSummary {
+        condition: condition.into(),
+        runs: rows.len(),
+        failed: failed_runs(rows),
+        packings: rows
+            .iter()
+            .map(|r| seed_key(r))
+            .collect::<std::collections::BTreeSet<_>>()
+            .len(),
+        positions: position_stats(rows),
+        differences: angle_differences(&by),
+        spearman: setback_spearman(&by),
+        e_up_later: order_test(&ac, |r| r.e_up_s, true),
+        e_down_weaker: order_test(&ac, |r| r.e_down_m_s.map(f64::abs), false),
+        h0_three_levels: three_levels(&ac, |r| r.h0_levels_all),
+        h0_three_levels_loaded: three_levels(&ac, |r| r.h0_levels_loaded),
+        h1_change: slips.h1_change,
+        warning_first: slips.warning_first,
+        lead_s: slips.lead_s,
+        no_baseline: slips.no_baseline,
+        ks_uniform: stats::ks_uniform(&pooled, 0.0, 90.0),
+        claims: vec![],
+    };
+    s.claims = claims(&s);
+    s
+}
+
+/// The runs that did not run through, each in words.
+fn failed_runs(rows: &[&RunRow]) -> Vec<String> {
+    rows.iter()
         .filter(|r| !r.ok())
         .map(|r| {
             format!(
@@ -268,12 +308,11 @@ pub fn summarize(condition: &str, rows: &[&RunRow]) -> ConditionSummary {
                 }
             )
         })
-        .collect();
-    let packings = rows
-        .iter()
-        .map(|r| seed_key(r))
-        .collect::<std::collections::BTreeSet<_>>()
-        .len();
+        .collect()
+}
+
+/// Each position's classes, face-slip rate and angle, in the paper's order.
+fn position_stats(rows: &[&RunRow]) -> Vec<PositionStats> {
     let mut positions = Vec::new();
     for (k, p) in ORDER.iter().enumerate() {
         let at: Vec<&&RunRow> = rows.iter().filter(|r| r.position == *p).collect();
@@ -300,8 +339,12 @@ pub fn summarize(condition: &str, rows: &[&RunRow]) -> ConditionSummary {
             paper_deg: paper_angle(p),
         });
     }
-    let by = angles_by_packing(rows);
-    let differences = [("A", "B"), ("B", "C"), ("A", "C")]
+    positions
+}
+
+/// The paired angle differences A − B, B − C and A − C over the packings.
+fn angle_differences(by: &BTreeMap<u64, BTreeMap<String, f64>>) -> Vec<(String, MeanStat)> {
+    [("A", "B"), ("B", "C"), ("A", "C")]
         .iter()
         .enumerate()
         .map(|(k, (a, b))| {
@@ -311,7 +354,11 @@ pub fn summarize(condition: &str, rows: &[&RunRow]) -> ConditionSummary {
                 .collect();
             (format!("{a} − {b}"), MeanStat::of(&d, 200 + k as u64))
         })
-        .collect();
+        .collect()
+}
+
+/// The within-packing Spearman ρ of setback against angle.
+fn setback_spearman(by: &BTreeMap<u64, BTreeMap<String, f64>>) -> Option<(f64, f64, usize)> {
     let groups: Vec<Vec<(f64, f64)>> = by
         .values()
         .map(|m| {
@@ -320,65 +367,50 @@ pub fn summarize(condition: &str, rows: &[&RunRow]) -> ConditionSummary {
                 .collect()
         })
         .collect();
-    let spearman = stats::within_group_spearman(&groups, 300);
-    let ac: Vec<&RunRow> = rows
-        .iter()
-        .copied()
-        .filter(|r| ["A", "B", "C"].contains(&r.position.as_str()))
-        .collect();
-    let e_up_later = order_test(&ac, |r| r.e_up_s, true);
-    let e_down_weaker = order_test(&ac, |r| r.e_down_m_s.map(f64::abs), false);
-    let levels = |f: &dyn Fn(&RunRow) -> Option<usize>| {
-        let v: Vec<usize> = ac.iter().filter_map(|r| f(r)).collect();
-        Rate::of(v.iter().filter(|&&l| l == 3).count(), v.len())
-    };
-    let h0_three_levels = levels(&|r| r.h0_levels_all);
-    let h0_three_levels_loaded = levels(&|r| r.h0_levels_loaded);
-    let slips: Vec<&&RunRow> = rows
-        .iter()
-        .filter(|r| r.face_slip() && r.formed_s.is_some())
-        .collect();
-    let changes: Vec<f64> = slips
-        .iter()
-        .filter_map(|r| Some(r.h1_beyond_at_formation? as f64 - r.h1_beyond_preload? as f64))
-        .collect();
-    let evaluated: Vec<f64> = slips.iter().filter_map(|r| r.lead_s).collect();
-    let no_baseline = slips
-        .iter()
-        .filter(|r| {
-            r.warning_note
-                .as_deref()
-                .is_some_and(|n| n.starts_with("no baseline"))
-        })
-        .count();
-    let warned: Vec<&&&RunRow> = slips.iter().filter(|r| r.warning_note.is_none()).collect();
-    let warning_first = Rate::of(evaluated.iter().filter(|&&l| l > 0.0).count(), warned.len());
-    let pooled: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.face_slip())
-        .filter_map(|r| r.angle_deg)
-        .collect();
-    let mut s = ConditionSummary {
-        condition: condition.into(),
-        runs: rows.len(),
-        failed,
-        packings,
-        positions,
-        differences,
-        spearman,
-        e_up_later,
-        e_down_weaker,
-        h0_three_levels,
-        h0_three_levels_loaded,
-        h1_change: MeanStat::of(&changes, 400),
-        warning_first,
-        lead_s: MeanStat::of(&evaluated, 500),
-        no_baseline,
-        ks_uniform: stats::ks_uniform(&pooled, 0.0, 90.0),
-        claims: vec![],
-    };
-    s.claims = claims(&s);
-    s
+    stats::within_group_spearman(&groups, 300)
+}
+
+/// The rate of runs whose H0 reading shows three levels.
+fn three_levels(runs: &[&RunRow], levels: impl Fn(&RunRow) -> Option<usize>) -> Rate {
+    let v: Vec<usize> = runs.iter().filter_map(|r| levels(r)).collect();
+    Rate::of(v.iter().filter(|&&l| l == 3).count(), v.len())
+}
+
+/// What the face slips with a formation time give claims 7 and 8.
+struct SlipReadings {
+    h1_change: MeanStat,
+    warning_first: Rate,
+    lead_s: MeanStat,
+    no_baseline: usize,
+}
+
+impl SlipReadings {
+    fn of(rows: &[&RunRow]) -> SlipReadings {
+        let slips: Vec<&&RunRow> = rows
+            .iter()
+            .filter(|r| r.face_slip() && r.formed_s.is_some())
+            .collect();
+        let changes: Vec<f64> = slips
+            .iter()
+            .filter_map(|r| Some(r.h1_beyond_at_formation? as f64 - r.h1_beyond_preload? as f64))
+            .collect();
+        let evaluated: Vec<f64> = slips.iter().filter_map(|r| r.lead_s).collect();
+        let no_baseline = slips
+            .iter()
+            .filter(|r| {
+                r.warning_note
+                    .as_deref()
+                    .is_some_and(|n| n.starts_with("no baseline"))
+            })
+            .count();
+        let warned = slips.iter().filter(|r| r.warning_note.is_none()).count();
+        SlipReadings {
+            h1_change: MeanStat::of(&changes, 400),
+            warning_first: Rate::of(evaluated.iter().filter(|&&l| l > 0.0).count(), warned),
+            lead_s: MeanStat::of(&evaluated, 500),
+            no_baseline,
+        }
+    }
 }
 
 fn rate_verdict(r: &Rate) -> Verdict {
@@ -391,10 +423,19 @@ fn rate_verdict(r: &Rate) -> Verdict {
 
 /// The paper's claims, each with its verdict rule (docs/paper-study.md, Verdicts).
 pub fn claims(s: &ConditionSummary) -> Vec<Claim> {
+    let mut out = angle_claims(s);
+    out.extend(d_claim(s));
+    out.extend(fall_claim(s));
+    out.extend(e_claims(s));
+    out.extend(topology_claims(s));
+    out
+}
+
+/// Claim 1, the angle at A, B, C: the paper's value inside the interval of the
+/// mean angle, the interval at most 20° wide; contradicted when outside
+/// the interval, or when the slope mostly does not slip along the face.
+fn angle_claims(s: &ConditionSummary) -> Vec<Claim> {
     let mut out = Vec::new();
-    // 1. The angle at A, B, C: the paper's value inside the interval of the
-    //    mean angle, the interval at most 20° wide; contradicted when outside
-    //    the interval, or when the slope mostly does not slip along the face.
     for p in &s.positions {
         let Some(paper) = p.paper_deg else { continue };
         let mostly_not = p.face_slip.n >= MIN_N && p.face_slip.ci.is_some_and(|(_, hi)| hi < 0.5);
@@ -412,37 +453,46 @@ pub fn claims(s: &ConditionSummary) -> Vec<Claim> {
             verdict,
         });
     }
-    // 2. No slip surface at D: D's face-slip rate below one half.
-    if let Some(d) = s.positions.iter().find(|p| p.position == "D") {
-        let v = match rate_verdict(&d.face_slip) {
-            Verdict::Reproduced => Verdict::Contradicted,
-            Verdict::Contradicted => Verdict::Reproduced,
-            v => v,
-        };
-        out.push(Claim {
-            claim: "no slip surface at D".into(),
-            measured: format!("face slips at D {}", d.face_slip.text()),
-            verdict: v,
-        });
-    }
-    // 3. The angle falls from A to C: the paired A − C interval above 0;
-    //    contradicted below 0, or containing 0 while ruling out the paper's +32°.
-    if let Some((_, d)) = s.differences.iter().find(|(k, _)| k == "A − C") {
-        let verdict = match d.ci {
-            Some((lo, _)) if d.n >= MIN_N && lo > 0.0 => Verdict::Reproduced,
-            Some((_, hi)) if d.n >= MIN_N && (hi < 0.0 || hi < 32.0) => Verdict::Contradicted,
-            _ => Verdict::NotResolved,
-        };
-        let rho = s.spearman.map_or(String::new(), |(r, p, n)| {
-            format!("; within-packing ρ(setback, angle) = {r:.2}, p = {p:.3} ({n} packings)")
-        });
-        out.push(Claim {
-            claim: "the angle falls from A to C (A − C = +32°)".into(),
-            measured: format!("A − C {}{rho}", d.text("°")),
-            verdict,
-        });
-    }
-    // 4–5. E's peaks in order from A to C more often than chance (1/6).
+    out
+}
+
+/// Claim 2, no slip surface at D: D's face-slip rate below one half.
+fn d_claim(s: &ConditionSummary) -> Option<Claim> {
+    let d = s.positions.iter().find(|p| p.position == "D")?;
+    let v = match rate_verdict(&d.face_slip) {
+        Verdict::Reproduced => Verdict::Contradicted,
+        Verdict::Contradicted => Verdict::Reproduced,
+        v => v,
+    };
+    Some(Claim {
+        claim: "no slip surface at D".into(),
+        measured: format!("face slips at D {}", d.face_slip.text()),
+        verdict: v,
+    })
+}
+
+/// Claim 3, the angle falls from A to C: the paired A − C interval above 0;
+/// contradicted below 0, or containing 0 while ruling out the paper's +32°.
+fn fall_claim(s: &ConditionSummary) -> Option<Claim> {
+    let (_, d) = s.differences.iter().find(|(k, _)| k == "A − C")?;
+    let verdict = match d.ci {
+        Some((lo, _)) if d.n >= MIN_N && lo > 0.0 => Verdict::Reproduced,
+        Some((_, hi)) if d.n >= MIN_N && (hi < 0.0 || hi < 32.0) => Verdict::Contradicted,
+        _ => Verdict::NotResolved,
+    };
+    let rho = s.spearman.map_or(String::new(), |(r, p, n)| {
+        format!("; within-packing ρ(setback, angle) = {r:.2}, p = {p:.3} ({n} packings)")
+    });
+    Some(Claim {
+        claim: "the angle falls from A to C (A − C = +32°)".into(),
+        measured: format!("A − C {}{rho}", d.text("°")),
+        verdict,
+    })
+}
+
+/// Claims 4 and 5, E's peaks in order from A to C more often than chance (1/6).
+fn e_claims(s: &ConditionSummary) -> Vec<Claim> {
+    let mut out = Vec::new();
     for (claim, t) in [
         ("E's upward peak comes later from A to C", &s.e_up_later),
         ("E's downward peak is weaker from A to C", &s.e_down_weaker),
@@ -477,7 +527,14 @@ pub fn claims(s: &ConditionSummary) -> Vec<Claim> {
             verdict,
         });
     }
-    // 6. Three H0 levels at 0.2 s (nodes `all`) in most runs at A–C.
+    out
+}
+
+/// Claim 6, three H0 levels at 0.2 s (nodes `all`) in most runs at A–C; 7. more
+/// H1 bars dying beyond 1.5 at the slip's formation than before loading;
+/// 8. the warning before the slip in most face-slip runs with a baseline.
+fn topology_claims(s: &ConditionSummary) -> Vec<Claim> {
+    let mut out = Vec::new();
     out.push(Claim {
         claim: "H0 shows three levels at 0.2 s".into(),
         measured: format!(
@@ -487,7 +544,6 @@ pub fn claims(s: &ConditionSummary) -> Vec<Claim> {
         ),
         verdict: rate_verdict(&s.h0_three_levels),
     });
-    // 7. More H1 bars dying beyond 1.5 at the slip's formation than before loading.
     out.push(Claim {
         claim: "H1 bars beyond ε = 1.5 mark the slip surface".into(),
         measured: format!(
@@ -500,7 +556,6 @@ pub fn claims(s: &ConditionSummary) -> Vec<Claim> {
             _ => Verdict::NotResolved,
         },
     });
-    // 8. The warning comes before the slip in most face-slip runs with a baseline.
     out.push(Claim {
         claim: "the topology warns before the slip".into(),
         measured: format!(
