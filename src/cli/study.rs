@@ -10,7 +10,7 @@ use crate::study::ensemble::{plan, run_study, StudyReport};
 use crate::study::job::{run_job, RunJob};
 use crate::study::options::{parse_positions, parse_seeds, StudyOptions};
 use crate::study::records::{self, RunKey};
-use crate::study::spec::{PaperSpec, StudySpec, SweepEmitted};
+use crate::study::spec::{StudySpec, SweepEmitted};
 use crate::study::variant::{PackingSpec, Variant};
 use crate::study::{self, StudyError};
 use crate::units::parse_time;
@@ -316,7 +316,7 @@ fn emit_paper(a: &StudyArgs, command: String) -> anyhow::Result<()> {
     }
     let e = cluster::emit(
         &plan(&o),
-        &StudySpec::Paper(PaperSpec::of(&o)),
+        &StudySpec::Paper(Box::new(o.clone())),
         &a.emit.options(o.out.clone())?,
     )?;
     if !a.quiet {

@@ -167,7 +167,10 @@ fn read_emitted(dir: &Path) -> Result<Emitted, StudyError> {
     })?;
     let emitted: EmittedStudy = parse_json(&dir.join(STUDY_FILE), &dir)?;
     let (paper, sweep) = match &emitted.study {
-        StudySpec::Paper(spec) => (Some(spec.options()?), None),
+        StudySpec::Paper(o) => {
+            o.validate()?;
+            (Some((**o).clone()), None)
+        }
         StudySpec::Sweep(e) => (None, Some(e.sweep()?)),
     };
     let emitted_out = paper

@@ -1,9 +1,11 @@
-//! What a paper study runs ([`StudyOptions`]), and how the texts of its
-//! seeds and load positions parse (the command line's and a sweep spec's).
+//! What a paper study runs ([`StudyOptions`], which is also what an emitted
+//! study's `study.json` holds), and how the texts of its seeds and load
+//! positions parse (the command line's and a sweep spec's).
 
 use super::records::RecordsOptions;
 use super::StudyError;
 use crate::presets::paper::{self, Condition};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::PathBuf;
 
 /// Parses `--seeds`: a range `a..b` (inclusive) or a comma list, e.g.
@@ -83,33 +85,91 @@ pub fn parse_positions(text: &str) -> Result<Vec<Position>, StudyError> {
     Ok(out)
 }
 
-/// What a study runs.
-#[derive(Debug, Clone)]
+/// What a study runs. Its inputs are what `study.json` holds beside an
+/// emitted study's jobs (`study collect` rebuilds the study from them); how
+/// it runs here (jobs, progress, the deadline) is not written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudyOptions {
     /// The conditions, in order.
+    #[serde(with = "condition_names")]
     pub conditions: Vec<Condition>,
     /// Rain seeds of the packings; `None`: one packing (`from`, or seed 1 prepared).
     pub seeds: Option<Vec<u64>>,
     /// With `seeds` `None`: the packed log every run starts from.
     pub from: Option<PathBuf>,
     /// The positions, in order.
+    #[serde(with = "position_letters")]
     pub positions: Vec<Position>,
     /// Simulated loading time per run, s.
+    #[serde(rename = "duration_s")]
     pub duration: f64,
     /// Time between recorded frames, s.
+    #[serde(rename = "frame_interval_s")]
     pub frame_interval: f64,
     /// Moving average of E's peaks, s.
+    #[serde(rename = "smooth_s")]
     pub smooth: f64,
     /// Output directory.
     pub out: PathBuf,
     /// Jobs at once, one thread each.
+    #[serde(skip, default = "one_job")]
     pub jobs: usize,
     /// Progress bar and one line per finished job on stderr.
+    #[serde(skip)]
     pub progress: bool,
     /// The command line, shown on the page.
     pub command: String,
-    /// Where the records go, the deadline, and how stale records are met.
+    /// Where the records go, the deadline, and how stale records are met
+    /// (`study.json` holds only the directory).
+    #[serde(default, with = "records_dir", skip_serializing_if = "no_records_dir")]
     pub records: RecordsOptions,
+}
+
+fn one_job() -> usize {
+    1
+}
+
+fn no_records_dir(r: &RecordsOptions) -> bool {
+    r.dir.is_none()
+}
+
+/// Conditions by name in `study.json`.
+mod condition_names {
+    use super::*;
+    pub fn serialize<S: Serializer>(v: &[Condition], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|c| c.name()))
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Condition>, D::Error> {
+        Vec::<String>::deserialize(d)?
+            .iter()
+            .map(|c| Condition::parse(c).map_err(serde::de::Error::custom))
+            .collect()
+    }
+}
+
+/// Load positions by letter in `study.json`.
+mod position_letters {
+    use super::*;
+    pub fn serialize<S: Serializer>(v: &[Position], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|p| &p.letter))
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Position>, D::Error> {
+        parse_positions(&Vec::<String>::deserialize(d)?.join(",")).map_err(serde::de::Error::custom)
+    }
+}
+
+/// The records' directory alone in `study.json`.
+mod records_dir {
+    use super::*;
+    pub fn serialize<S: Serializer>(r: &RecordsOptions, s: S) -> Result<S::Ok, S::Error> {
+        r.dir.serialize(s)
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<RecordsOptions, D::Error> {
+        Ok(RecordsOptions {
+            dir: Option::<PathBuf>::deserialize(d)?,
+            ..RecordsOptions::default()
+        })
+    }
 }
 
 impl StudyOptions {
@@ -200,5 +260,87 @@ impl StudyOptions {
             Some(s) => base.join(format!("seed-{s}")).join(position),
             None => base.join(position),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn options() -> StudyOptions {
+        StudyOptions {
+            conditions: vec![Condition::Soil, Condition::Literal],
+            seeds: Some(vec![1, 2]),
+            from: None,
+            positions: parse_positions("C,A").unwrap(),
+            duration: 0.5,
+            frame_interval: 1e-3,
+            smooth: 5e-3,
+            out: "out".into(),
+            jobs: 1,
+            progress: false,
+            command: "slope-sim study paper".into(),
+            records: RecordsOptions {
+                dir: Some("recordings/x".into()),
+                ..RecordsOptions::default()
+            },
+        }
+    }
+
+    #[test]
+    fn study_json_holds_the_inputs_by_name_and_reads_back_the_same() {
+        let mut o = options();
+        let text = serde_json::to_string(&o).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let mut keys: Vec<(usize, &str)> = v
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| (text.find(&format!("\"{k}\":")).unwrap(), k.as_str()))
+            .collect();
+        keys.sort();
+        let keys: Vec<&str> = keys.into_iter().map(|k| k.1).collect();
+        assert_eq!(
+            keys,
+            [
+                "conditions",
+                "seeds",
+                "from",
+                "positions",
+                "duration_s",
+                "frame_interval_s",
+                "smooth_s",
+                "out",
+                "command",
+                "records"
+            ]
+        );
+        assert_eq!(v["conditions"], serde_json::json!(["soil", "literal"]));
+        assert_eq!(v["positions"], serde_json::json!(["C", "A"]));
+        let back: StudyOptions = serde_json::from_value(v).unwrap();
+        assert_eq!(back, o);
+        // how it runs here is not the study's: it reads back as one quiet job
+        o.jobs = 2;
+        o.progress = true;
+        o.records.dir = None;
+        let v = serde_json::to_value(&o).unwrap();
+        assert!(v.get("records").is_none());
+        let back: StudyOptions = serde_json::from_value(v).unwrap();
+        assert_eq!(
+            (back.jobs, back.progress, back.records.dir),
+            (1, false, None)
+        );
+    }
+
+    #[test]
+    fn a_bad_name_in_study_json_is_named() {
+        let mut v = serde_json::to_value(options()).unwrap();
+        v["positions"] = serde_json::json!(["E"]);
+        let e = serde_json::from_value::<StudyOptions>(v).unwrap_err();
+        assert!(e.to_string().contains("`E`"), "{e}");
+        let mut v = serde_json::to_value(options()).unwrap();
+        v["conditions"] = serde_json::json!(["clay"]);
+        let e = serde_json::from_value::<StudyOptions>(v).unwrap_err();
+        assert!(e.to_string().contains("clay"), "{e}");
     }
 }
