@@ -22,7 +22,7 @@ compared:
   - the KS statistic of the pooled angles against uniform on [0, 90]
     (scipy, 1e-9) and its p (scipy's exact p, within 0.02 + 10 %);
   - the verdict of every claim, re-derived from the rules in
-    docs/paper-study.md ("Verdicts").
+    docs/paper-study.md ("Claims table v1").
 Exit 1 on any mismatch, listing each.
 """
 

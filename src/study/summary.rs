@@ -1,6 +1,6 @@
 //! The statistics of a study's rows, per condition, and the table of the
 //! paper's claims with a verdict each. The verdict rules are stated in
-//! docs/paper-study.md ("Verdicts") and here, once, in [`claims`].
+//! docs/paper-study.md ("Claims table v1") and here, once, in [`claims`].
 
 use super::row::{paper_angle, RunRow};
 use super::stats;
@@ -421,7 +421,7 @@ fn rate_verdict(r: &Rate) -> Verdict {
     }
 }
 
-/// The paper's claims, each with its verdict rule (docs/paper-study.md, Verdicts).
+/// The paper's claims, each with its verdict rule (docs/paper-study.md, Claims table v1).
 pub fn claims(s: &ConditionSummary) -> Vec<Claim> {
     let mut out = angle_claims(s);
     out.extend(d_claim(s));
