@@ -14,8 +14,9 @@
 //!   passes.
 
 use slope::kinematics::mechanism::{
-    detect, ExitKind, Mechanism, MechanismClass, MechanismOptions, Mutant, Reference,
+    detect, ExitKind, Mechanism, MechanismClass, MechanismOptions, Mutant,
 };
+use slope::kinematics::reference::Reference;
 use slope::kinematics::synthetic_field::{field, FieldKind, FieldPlate, Known};
 use slope::record::{Record, Topic};
 use slope::replay::{Log, Window};

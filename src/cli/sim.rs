@@ -415,7 +415,7 @@ pub fn prepare(args: &PrepareArgs) -> anyhow::Result<()> {
         Some(t) => parse_length(t).map_err(|e| anyhow::anyhow!("--crest-x: {e}"))?,
         None => crate::presets::paper::CREST_X,
     };
-    let p = prepare::write_packed(
+    let p = crate::runs::packed::write_packed(
         &PrepareOptions {
             threads: capped_threads(args.threads),
             seed: args.seed,

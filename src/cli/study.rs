@@ -611,7 +611,7 @@ pub fn run_one(a: &JobArgs) -> anyhow::Result<()> {
     }
     let keyed = match &j.record {
         Some(_) => Some((
-            study::ensemble::fingerprint_in(&j.dir, false)?,
+            study::fingerprint::fingerprint_in(&j.dir, false)?,
             RunKey::of(&j)?,
         )),
         None => None,

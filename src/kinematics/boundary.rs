@@ -4,8 +4,8 @@
 //! surface between the plate edge and the exit with its angles, and the jump
 //! across the boundary.
 
-use super::mechanism::Reference;
 use super::profile::SlopeProfile;
+use super::reference::Reference;
 use super::slip::principal_axis;
 use serde::Serialize;
 use std::collections::VecDeque;

@@ -4,8 +4,9 @@
 //! with the fitted slip line.
 
 use super::bonds::{cumulative, BrokenBond, Mode};
-use super::mechanism::{ExitKind, Mechanism, MechanismClass, Reference};
+use super::mechanism::{ExitKind, Mechanism, MechanismClass};
 use super::plate::PlateSample;
+use super::reference::Reference;
 use super::slip::{Slip, SlipSurface};
 use super::velocity::{Field, MonitorSample, Peaks};
 use crate::plot::charts::{arrow, clip_segment, colorbar, line_plot, Mark, Series};

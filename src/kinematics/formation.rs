@@ -3,9 +3,8 @@
 //! every later frame reads a face slip; and the reading at the developed
 //! instant, when the plate has pushed a declared distance.
 
-use super::mechanism::{
-    detect, Mechanism, MechanismClass, MechanismOptions, PlateWindow, Reference,
-};
+use super::mechanism::{detect, Mechanism, MechanismClass, MechanismOptions, PlateWindow};
+use super::reference::Reference;
 use serde::Serialize;
 
 /// The mechanism over a run.

@@ -10,7 +10,8 @@
 //!
 //! 1. **Moving, at two levels.** A grain *moves at level τ* when it moved at
 //!    least τ and the component-wise median of its own and its neighbours'
-//!    displacements (grains whose centres were within [`NEIGHBOUR_FACTOR`]
+//!    displacements (grains whose centres were within
+//!    [`NEIGHBOUR_FACTOR`](super::reference::NEIGHBOUR_FACTOR)
 //!    (rᵢ + rⱼ) in the first frame) is at least τ/2, so one noisy grain does
 //!    not move a boundary. The first level is τ₁ = U/2
 //!    ([`MechanismOptions::moving_fraction`]). When it reads no face slip, a
@@ -78,16 +79,9 @@ use super::boundary::{
     fit_angle, median, trace, walk, Bands,
 };
 pub use super::boundary::{ExitKind, ExitOn};
-use super::profile::SlopeProfile;
-use super::slip::neighbour_pairs;
+use super::reference::Reference;
 use serde::Serialize;
 use std::collections::VecDeque;
-
-/// Grains are neighbours when their centres were within this many
-/// (rᵢ + rⱼ) in the first frame: every grain of the first shell of a hexagonal
-/// packing (1.0) and the loosely packed surface grains a contact test (1.1)
-/// misses, but not the second shell (√3 ≈ 1.73).
-pub const NEIGHBOUR_FACTOR: f64 = 1.35;
 
 /// A rule of the reading changed or left out. Only the validation's mutant
 /// tests set one (`tests/mechanism_validation.rs`), to show that each rule
@@ -269,49 +263,6 @@ pub struct Mechanism {
     /// Which grains are in the block.
     #[serde(skip)]
     pub block: Vec<bool>,
-}
-
-/// What the reading needs of the window's first frame, computed once per
-/// run: the neighbours and the slope's profile.
-#[derive(Debug, Clone)]
-pub struct Reference {
-    /// Particle centres in the first frame, m.
-    pub pos: Vec<[f64; 2]>,
-    /// Radii, m.
-    pub radius: Vec<f64>,
-    /// Neighbours of each grain in the first frame.
-    pub adj: Vec<Vec<u32>>,
-    /// The free surface.
-    pub profile: SlopeProfile,
-}
-
-impl Reference {
-    /// The reference of `pos` (m), `radius` (m); `None` without particles.
-    pub fn new(pos: &[[f64; 2]], radius: &[f64]) -> Option<Reference> {
-        let n = pos.len().min(radius.len());
-        let profile = SlopeProfile::new(&pos[..n], &radius[..n])?;
-        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for (i, j) in neighbour_pairs(&pos[..n], &radius[..n], NEIGHBOUR_FACTOR) {
-            adj[i].push(j as u32);
-            adj[j].push(i as u32);
-        }
-        Some(Reference {
-            pos: pos[..n].to_vec(),
-            radius: radius[..n].to_vec(),
-            adj,
-            profile,
-        })
-    }
-
-    /// Number of grains.
-    pub fn len(&self) -> usize {
-        self.pos.len()
-    }
-
-    /// Whether there are no grains.
-    pub fn is_empty(&self) -> bool {
-        self.pos.is_empty()
-    }
 }
 
 /// Each grain's displacement over the window and its neighbourhood's.

@@ -14,6 +14,7 @@
 //!   punching or none, and the slip surface's angle (63°/40°/31°/none at A–D).
 //! - [`boundary`]: where the mechanism's block leaves the slope (exit point,
 //!   kind and depth), its traced surface and angles, the jump across it.
+//! - [`reference`](mod@reference): the first frame as the reading needs it: grains, neighbours, profile.
 //! - [`profile`]: the slope's free surface, plateau, face side, crest and toe.
 //! - [`synthetic_field`]: fields with a known mechanism, to validate the
 //!   reading (their boundary curves and known answers in `synthetic_shape`).
@@ -32,6 +33,7 @@ pub mod mechanism;
 pub mod pipeline;
 pub mod plate;
 pub mod profile;
+pub mod reference;
 pub mod series;
 pub mod slip;
 pub mod synthetic_field;

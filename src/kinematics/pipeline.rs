@@ -5,8 +5,9 @@
 
 use super::figures;
 use super::formation::{read_series, MechanismSeries, DEVELOPED_PUSH_M};
-use super::mechanism::{MechanismOptions, PlateWindow, Reference};
+use super::mechanism::{MechanismOptions, PlateWindow};
 use super::plate::{peak_force, PlateSample};
+use super::reference::Reference;
 use super::series::{collect, Series};
 use super::slip::{detect, formation_time, onset, Slip, SlipInput, SlipOptions, SlipSurface};
 use super::tagged::MIN_TAGGED;
@@ -389,14 +390,11 @@ fn read(
     progress: bool,
 ) -> Result<Series, KinematicsError> {
     let bar = progress.then(|| {
-        let b = indicatif::ProgressBar::new(times.frames.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "reading frames {bar:30} {pos}/{len} ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
+        crate::progress::bar(
+            true,
+            times.frames.len() as u64,
+            "reading frames {bar:30} {pos}/{len} ETA {eta}",
+        )
     });
     let frames: Vec<usize> = times.chosen.iter().map(|c| c.frame).collect();
     let s = collect(log, monitor, &frames, |k, _| {

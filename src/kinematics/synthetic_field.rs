@@ -19,7 +19,8 @@
 //! definitions.
 
 use super::boundary::{exit_depth_d, exit_kind, ExitKind, ExitOn};
-use super::mechanism::{MechanismOptions, PlateWindow, Reference};
+use super::mechanism::{MechanismOptions, PlateWindow};
+use super::reference::Reference;
 use super::synthetic_shape::{
     curve, exit_along, known_trace, region, thinnest_d, Curve, Exit, Polygon,
 };

@@ -5,7 +5,7 @@
 //! compared with the field's geometry, not with another convention.
 
 use super::boundary::{chord_angle, edge_point, fit_angle, ExitOn};
-use super::mechanism::Reference;
+use super::reference::Reference;
 use super::slip::principal_axis;
 
 /// A face-side boundary from the plate's crest-side edge.

@@ -151,12 +151,10 @@ fn shift_walls(s: &mut RawScene, dx: f64) {
 fn run_phase(w: &mut World, until: f64, label: &str, progress: bool) -> anyhow::Result<()> {
     let steps = ((until - w.time) / w.dt()).max(0.0) as u64;
     let bar = progress.then(|| {
-        let b = indicatif::ProgressBar::new(steps);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{msg:>22} {bar:30} {pos}/{len} steps ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        let b = crate::progress::bar(
+            true,
+            steps,
+            "{msg:>22} {bar:30} {pos}/{len} steps ETA {eta}",
         );
         b.set_message(label.to_string());
         b
@@ -378,57 +376,4 @@ fn settle_and_bond(
         w.step()?;
     }
     Ok(w)
-}
-
-/// What [`write_packed`] wrote.
-#[derive(Debug, Clone)]
-pub struct Packed {
-    /// Particles.
-    pub particles: usize,
-    /// Bonds formed.
-    pub bonds: usize,
-    /// Crest height, m.
-    pub crest_height: f64,
-    /// Kinetic energy at bonding, J.
-    pub kinetic_energy: f64,
-    /// Steps of all phases.
-    pub steps: u64,
-    /// Bytes of the log.
-    pub bytes: u64,
-}
-
-/// Prepares the paper's slope and writes it to `out` as a packed log: the
-/// scene, one frame and the checkpoint every load position starts from.
-pub fn write_packed(opts: &PrepareOptions, out: &std::path::Path) -> anyhow::Result<Packed> {
-    use crate::runs::recording::{record_run, Hooks, RecordingOptions, Start};
-    let prep = prepare_paper(opts)?;
-    let recorded = record_run(
-        RecordingOptions {
-            // The scene, one frame and the checkpoint.
-            start: Start::World {
-                world: Box::new(prep.world),
-                duration_s: 0.0,
-                frame_interval_s: 0.0,
-            },
-            world: crate::sim::WorldOptions::default(), // the world is built
-            until: None,
-            dense_start: None,
-            checkpoint_every: None,
-            out: out.to_path_buf(),
-            log: crate::record::McapOptions::default(),
-            progress: false,
-            phase_timing: false,
-        },
-        Hooks::default(),
-        &std::sync::atomic::AtomicBool::new(false),
-    )?;
-    let (w, r) = recorded.into_result(|| format!("cannot write {}", out.display()))?;
-    Ok(Packed {
-        particles: w.p.len(),
-        bonds: w.bonds.as_ref().map(|b| b.len()).unwrap_or(0),
-        crest_height: prep.crest_height,
-        kinetic_energy: prep.kinetic_energy,
-        steps: prep.steps,
-        bytes: r.bytes,
-    })
 }

@@ -275,18 +275,13 @@ fn record_inner(
     let dt = w.dt();
     let first_step = w.step;
     let total_steps = ((plan.end_time - w.time) / dt).round().max(0.0) as u64;
-    let bar = if plan.progress {
-        let b = indicatif::ProgressBar::new(total_steps);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
+    let bar = plan.progress.then(|| {
+        crate::progress::bar(
+            true,
+            total_steps,
+            "{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}",
+        )
+    });
     write_frame(w, sink, 0.0)?;
     report.frames += 1;
     w.set_contact_outputs_every_step(false);

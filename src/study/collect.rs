@@ -10,7 +10,7 @@
 //! refused, unless mixed engines are accepted.
 
 use super::cluster::{ordered, Array, EmittedStudy, TaskLog, STUDY_FILE};
-use super::ensemble::fingerprint_in;
+use super::fingerprint::fingerprint_in;
 use super::job::{Job, RunJob};
 use super::options::StudyOptions;
 use super::records::{

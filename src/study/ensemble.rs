@@ -13,11 +13,13 @@
 //! summary (`rows.csv`, `summary.json`, `summary.md`, `angles.svg`); the
 //! records dir (`--records`, default DIR) holds `rows/` and the summary.
 
+use super::fingerprint::fingerprint_in;
 use super::job::{run_job, run_prepare, Job, RunJob};
 use super::options::StudyOptions;
+use super::pool::{pool, Gate};
 use super::records::{
-    self, describe_stale, Done, Found, Gate, Provenance, RecordsOptions, RunKey, RunRecord,
-    RunResult, Stale,
+    self, describe_stale, Done, Found, Provenance, RecordsOptions, RunKey, RunRecord, RunResult,
+    Stale,
 };
 use super::report;
 use super::row::RunRow;
@@ -125,39 +127,6 @@ fn bar(progress: bool, total: u64) -> ProgressBar {
         b.enable_steady_tick(Duration::from_millis(500));
     }
     b
-}
-
-/// Runs `f` on items `0..n`, `jobs` at a time, while the gate is open.
-pub fn pool(n: usize, jobs: usize, gate: &Gate, f: &(dyn Fn(usize) + Sync)) {
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..jobs.max(1).min(n) {
-            s.spawn(|| loop {
-                if !gate.open() {
-                    break;
-                }
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                if k >= n {
-                    break;
-                }
-                f(k);
-            });
-        }
-    });
-}
-
-/// The engine fingerprint of this binary, computed in `out/fingerprint`.
-pub fn fingerprint_in(out: &Path, progress: bool) -> Result<String, StudyError> {
-    let t = Instant::now();
-    let engine = super::fingerprint::engine_fingerprint(&out.join("fingerprint"))
-        .map_err(|e| StudyError::Fingerprint { source: e.into() })?;
-    if progress {
-        eprintln!(
-            "engine fingerprint {engine} ({:.1} s)",
-            t.elapsed().as_secs_f64()
-        );
-    }
-    Ok(engine)
 }
 
 /// Plans, runs what has no record, and writes the summary and report.
@@ -539,26 +508,5 @@ fn prepare(
             })
         }
         None => Ok(()),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn no_job_starts_after_the_deadline_and_the_running_one_finishes() {
-        let stop = AtomicBool::new(false);
-        let gate = Gate {
-            stop: &stop,
-            deadline: Some(Instant::now() + Duration::from_millis(1000)),
-        };
-        let (started, finished) = (AtomicUsize::new(0), AtomicUsize::new(0));
-        pool(4, 1, &gate, &|_| {
-            started.fetch_add(1, Ordering::SeqCst);
-            std::thread::sleep(Duration::from_millis(1200));
-            finished.fetch_add(1, Ordering::SeqCst);
-        });
-        assert_eq!((started.into_inner(), finished.into_inner()), (1, 1));
     }
 }

@@ -15,11 +15,13 @@
 //! does not resist forgery.
 
 use super::job::{run_job, RunJob};
+use super::StudyError;
 use crate::record::{Record, Topic};
 use crate::replay::{Log, Window};
 use anyhow::Context;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
+use std::time::Instant;
 
 /// The packing of the canonical run (the committed paper packing).
 const CANONICAL_PACKING: &[u8] = include_bytes!("../../recordings/paper-packed/packed.mcap");
@@ -111,6 +113,20 @@ pub fn engine_fingerprint(scratch: &Path) -> anyhow::Result<String> {
     let digest = digest_log(&Log::open(job.log())?)?;
     let _ = std::fs::remove_dir_all(scratch);
     Ok(digest)
+}
+
+/// The engine fingerprint of this binary, computed in `out/fingerprint`.
+pub fn fingerprint_in(out: &Path, progress: bool) -> Result<String, StudyError> {
+    let t = Instant::now();
+    let engine = engine_fingerprint(&out.join("fingerprint"))
+        .map_err(|e| StudyError::Fingerprint { source: e.into() })?;
+    if progress {
+        eprintln!(
+            "engine fingerprint {engine} ({:.1} s)",
+            t.elapsed().as_secs_f64()
+        );
+    }
+    Ok(engine)
 }
 
 #[cfg(test)]

@@ -13,63 +13,13 @@
 
 use super::row::RunRow;
 use super::stats::quantile;
-use super::sweep::{RuleSpec, Sweep, SweepRow};
+use super::sweep::{FloorRuleSpec, RuleSpec, Sweep, SweepRow};
 use super::sweep_stats::{packing_rows, statistics, width_of};
 use crate::geom::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
 
 /// Seed of the excess's bootstrap (a table is the same bytes every time).
 const BOOT_SEED: u64 = 0xf100_2026;
-
-/// The rule as a spec states it, before its runs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FloorRuleSpec {
-    /// The level that differs from the reference by rounding only.
-    pub floor: String,
-    /// A second such level: the rule must pass it, or there is no pick.
-    pub null: String,
-    /// A level passes when the upper bound of its excess is below this.
-    pub excess_max: f64,
-    /// Pairs a statistic needs, at the level and at the floor, to enter.
-    pub min_pairs: usize,
-    /// Bootstrap resamples of the excess.
-    pub resamples: usize,
-}
-
-impl FloorRuleSpec {
-    /// Checks the rule against the sweep's level names.
-    pub fn check(&self, levels: &[&str], base: &str) -> Result<(), String> {
-        for (what, name) in [("floor", &self.floor), ("null", &self.null)] {
-            if !levels.contains(&name.as_str()) || name == base {
-                return Err(format!(
-                    "floor_rule.{what} = `{name}` is not one of the sweep's levels (other than the base)"
-                ));
-            }
-        }
-        if self.floor == self.null {
-            return Err("floor_rule.floor and floor_rule.null must be two different levels".into());
-        }
-        if !(self.excess_max > 1.0 && self.excess_max.is_finite()) {
-            return Err(format!(
-                "floor_rule.excess_max = {} must be a number above 1 (1 is chaos alone)",
-                self.excess_max
-            ));
-        }
-        if self.min_pairs < 2 || self.resamples < 100 {
-            return Err("floor_rule needs min_pairs >= 2 and resamples >= 100".into());
-        }
-        Ok(())
-    }
-
-    /// The rule in words, from its numbers.
-    pub fn text(&self) -> String {
-        format!(
-            "a level's excess is its mean squared paired change against the reference over `{}`'s, each summed over the statistics in units of its kind's width in the v1 rule; a statistic enters where both have {} or more pairs. A level passes when the one-sided 95 % bootstrap upper bound of its excess ({} resamples of whole packings) is below {}, and every run ran through. The pick is the passing level with the fewest steps (the reference passes as the reference; the rounding levels are not candidates); if `{}`, chaos alone, fails, there is no pick",
-            self.floor, self.min_pairs, self.resamples, self.excess_max, self.null
-        )
-    }
-}
 
 /// One level judged by the rule.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -526,5 +526,5 @@ fn on_grid(t0: f64, t1: f64, step: f64) -> impl Iterator<Item = f64> {
 
 /// Runs a prepare job (one thread), unless a readable packing is there.
 pub fn run_prepare(seed: u64, out: &Path, packing: &PackingSpec) -> anyhow::Result<()> {
-    super::soil_rule::ensure_packing_of(out, seed, packing.geometry())
+    crate::runs::packed::ensure(out, seed, packing.geometry())
 }

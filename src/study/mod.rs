@@ -10,7 +10,8 @@
 //! - [`spec`]: what an emitted study is (`study.json`), for `collect` to rebuild it.
 //! - [`collect`]: `study collect`: the report of jobs that ran elsewhere, and what they lack.
 //! - [`job`]: one job: prepare a packing, or record, read and reduce a run to its row.
-//! - [`records`]: each finished job's committed record, the resume from records, the deadline.
+//! - [`records`]: each finished job's committed record and the resume from records.
+//! - [`pool`]: jobs a few at a time, none started after Ctrl-C or the deadline.
 //! - [`fingerprint`]: the engine fingerprint every record carries.
 //! - [`row`]: one run's readings; CSV.
 //! - [`stats`]: means, bootstrap and Wilson intervals, binomial tails,
@@ -20,10 +21,11 @@
 //!   control; [`nulls`]: its geometric nulls; [`hypothesis`]: its tests and Holm's adjustment;
 //!   [`h1_place`]: where a run's H1 bars lie against its slip boundary.
 //! - [`report`], [`html`], [`figures`]: the files and the page.
+//! - [`order`]: a packing's hexatic order (ψ6).
 //! - [`variant`]: what a sweep changes around a condition (model, loading, packing geometry).
 //! - [`sweep`], [`sweep_stats`], [`sweep_report`], [`sweep_run`]: one-at-a-time levels around
 //!   a base on the same packings (the sensitivity and accuracy studies), paired statistics,
-//!   the files, and the runner that ties them together.
+//!   the files, and the runner that ties them together; [`floor_rule`]: accuracy rule v2.
 //! - [`soil_rule`]: the `soil` condition's calibration (unloaded standing runs).
 //! - [`trajectory`]: the single-trajectory speed–accuracy study (`slope-sim study
 //!   trajectory`): one load case, one knob at a time, each scored against the finest run
@@ -45,6 +47,8 @@ pub mod hypothesis;
 pub mod job;
 pub mod nulls;
 pub mod options;
+pub mod order;
+pub mod pool;
 pub mod records;
 pub mod report;
 pub mod row;

@@ -23,8 +23,8 @@
 use super::figures::read_monitor_csv;
 use super::fingerprint::Digest;
 use super::job::RunJob;
+use super::order::psi6;
 use super::row::RunRow;
-use super::sweep_stats::psi6;
 use super::variant::{PackingSpec, Variant};
 use super::StudyError;
 use crate::files::{create_dir, write_text, FileError};
@@ -32,7 +32,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The record format; a record of another format is run again.
 pub const FORMAT: u32 = 1;
@@ -54,35 +54,6 @@ impl RecordsOptions {
     /// The records' directory of a study whose output directory is `out`.
     pub fn dir_or<'a>(&'a self, out: &'a Path) -> &'a Path {
         self.dir.as_deref().unwrap_or(out)
-    }
-}
-
-/// When a study may start another job: not after Ctrl-C, not after its deadline.
-pub struct Gate<'a> {
-    /// Ctrl-C.
-    pub stop: &'a std::sync::atomic::AtomicBool,
-    /// No job starts after this instant.
-    pub deadline: Option<Instant>,
-}
-
-impl Gate<'_> {
-    /// Whether a job may start now.
-    pub fn open(&self) -> bool {
-        !self.stop.load(std::sync::atomic::Ordering::SeqCst) && !self.past_deadline()
-    }
-
-    /// Whether the deadline has passed.
-    pub fn past_deadline(&self) -> bool {
-        self.deadline.is_some_and(|d| Instant::now() >= d)
-    }
-
-    /// Why jobs were left: `deadline` or `interrupted`.
-    pub fn reason(&self) -> &'static str {
-        if self.past_deadline() {
-            "deadline"
-        } else {
-            "interrupted"
-        }
     }
 }
 
@@ -688,22 +659,5 @@ mod tests {
             Provenance::of(2, ["a", "a"].into_iter(), "a").markdown(),
             ""
         );
-    }
-
-    #[test]
-    fn the_gate_closes_at_the_deadline_and_on_ctrl_c() {
-        let stop = std::sync::atomic::AtomicBool::new(false);
-        let g = Gate {
-            stop: &stop,
-            deadline: Some(Instant::now() + Duration::from_secs(3600)),
-        };
-        assert!(g.open());
-        let past = Gate {
-            stop: &stop,
-            deadline: Some(Instant::now()),
-        };
-        assert!(!past.open() && past.reason() == "deadline");
-        stop.store(true, std::sync::atomic::Ordering::SeqCst);
-        assert!(!g.open() && g.reason() == "interrupted");
     }
 }

@@ -16,10 +16,9 @@
 //! default the output directory); a run whose record is there is not run
 //! again, and its packing is not prepared.
 
-use super::ensemble::{fingerprint_in, pool};
-use super::records::{
-    self, describe_stale, Found, Gate, Provenance, Record, RecordsOptions, Stale,
-};
+use super::fingerprint::fingerprint_in;
+use super::pool::{pool, Gate};
+use super::records::{self, describe_stale, Found, Provenance, Record, RecordsOptions, Stale};
 use super::StudyError;
 use crate::config::raw::RawScene;
 use crate::kinematics::profile::SlopeProfile;
@@ -169,36 +168,6 @@ pub struct SoilRuleVerdict {
 
 fn packing_path(out: &Path, seed: u64) -> PathBuf {
     out.join("packings").join(format!("seed-{seed}.mcap"))
-}
-
-/// Prepares the packing of `seed` into `path` (one thread), unless a
-/// readable packing is already there.
-pub fn ensure_packing(path: &Path, seed: u64) -> anyhow::Result<()> {
-    ensure_packing_of(path, seed, crate::runs::prepare::PackingGeometry::default())
-}
-
-/// [`ensure_packing`] of a given geometry.
-pub fn ensure_packing_of(
-    path: &Path,
-    seed: u64,
-    geometry: crate::runs::prepare::PackingGeometry,
-) -> anyhow::Result<()> {
-    if path.exists() && crate::runs::start::read_checkpoint(path, None).is_ok() {
-        return Ok(());
-    }
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    crate::runs::prepare::write_packed(
-        &crate::runs::prepare::PrepareOptions {
-            threads: 1,
-            seed,
-            geometry,
-            ..crate::runs::prepare::PrepareOptions::default()
-        },
-        path,
-    )?;
-    Ok(())
 }
 
 /// The scene edit of a standing run: both bond strengths × `scale` (and
@@ -617,7 +586,11 @@ fn prepare_packings(
     seeds.dedup();
     pool(seeds.len(), o.jobs, gate, &|k| {
         let seed = seeds[k];
-        if let Err(e) = ensure_packing(&packing_path(&o.out, seed), seed) {
+        if let Err(e) = crate::runs::packed::ensure(
+            &packing_path(&o.out, seed),
+            seed,
+            crate::runs::prepare::PackingGeometry::default(),
+        ) {
             errors
                 .lock()
                 .unwrap_or_else(|e| e.into_inner())

@@ -10,10 +10,11 @@
 
 use super::figures::COLORS;
 use super::floor_rule::{floor_md, FloorTable};
+use super::order::PackingOrder;
 use super::records::Provenance;
 use super::row::to_csv;
 use super::sweep::{Sweep, SweepRow};
-use super::sweep_stats::{Kind, LevelSummary, LevelTable, PackingOrder, StatRow, Walls};
+use super::sweep_stats::{Kind, LevelSummary, LevelTable, StatRow, Walls};
 use super::StudyError;
 use crate::plot::charts::title;
 use crate::plot::svg::{Color, Document, Style, TextAnchor, TextStyle};

@@ -2,11 +2,13 @@
 //! have no record yet, then the rows, the level table
 //! ([`super::sweep_stats`]) and the files ([`super::sweep_report`]).
 
-use super::ensemble::{execute, fingerprint_in, write_manifest, Execution};
+use super::ensemble::{execute, write_manifest, Execution};
+use super::fingerprint::fingerprint_in;
 use super::job::{Job, RunJob};
-use super::records::{Done, Gate, Provenance};
+use super::order::PackingOrder;
+use super::pool::Gate;
+use super::records::{Done, Provenance};
 use super::sweep::{Sweep, SweepRow};
-use super::sweep_stats::PackingOrder;
 use super::{floor_rule, sweep_report, sweep_stats, StudyError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;

@@ -143,7 +143,7 @@ impl Variant {
             Some(NormalLaw::Hooke) => {
                 if let Some(e_star) = soil_e_star(raw) {
                     raw.contact.normal = RawNormal::Hooke {
-                        stiffness: super::trajectory::variant::matched_hooke(
+                        stiffness: crate::sim::contact::kernels::hertz_secant_stiffness(
                             e_star,
                             0.5 * paper::RADIUS,
                             HOOKE_MATCH_FORCE_N,

@@ -250,7 +250,8 @@ mod tests {
     /// A face slip and a field at rest, read as `kinematics` reads them
     /// (the synthetic slope of `kinematics::formation`'s test).
     fn readings() -> (Mechanism, Mechanism) {
-        use crate::kinematics::mechanism::{detect, MechanismOptions, Reference};
+        use crate::kinematics::mechanism::{detect, MechanismOptions};
+        use crate::kinematics::reference::Reference;
         use crate::kinematics::synthetic_field::{field, FieldKind, FieldPlate};
         let r = 1.5e-3;
         let mut pos = Vec::new();

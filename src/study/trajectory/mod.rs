@@ -143,7 +143,11 @@ pub fn run(a: &AccuracyOptions) -> anyhow::Result<Vec<Row>> {
     for (k, mut v) in plan.into_iter().enumerate() {
         if let (Variant::Hooke(stiffness), Some(r)) = (&mut v, &reference) {
             let e_star = hertz_e_star(a)?;
-            *stiffness = variant::matched_hooke(e_star, 0.5 * paper::RADIUS, r.mean_force_n);
+            *stiffness = crate::sim::contact::kernels::hertz_secant_stiffness(
+                e_star,
+                0.5 * paper::RADIUS,
+                r.mean_force_n,
+            );
         }
         if !a.quiet {
             eprintln!("[{}/{}] {} = {}", k + 1, total, v.knob(), v.value());

@@ -7,7 +7,10 @@ use crate::config::raw::{RawNormal, RawScene};
 pub enum Variant {
     /// dt as a fraction of the critical step.
     DtFraction(f64),
-    /// Hooke normal law with this stiffness, N/m (matched to Hertz; see `matched_hooke`).
+    /// Hooke normal law with this stiffness, N/m: the secant stiffness F/δ of
+    /// a Hertz contact carrying the reference run's force-weighted mean contact
+    /// force, so both laws give the same overlap at the load the force chains
+    /// carry.
     Hooke(f64),
     /// Verlet skin as a fraction of the largest diameter.
     Skin(f64),
@@ -111,14 +114,6 @@ impl Variant {
     }
 }
 
-/// The Hooke stiffness matched to Hertz: the secant stiffness F/delta of a
-/// Hertz contact carrying `force_n` (the reference run's force-weighted mean
-/// contact force at its last frame), so both laws give the same overlap at the
-/// load the force chains carry.
-pub fn matched_hooke(e_star: f64, r_eff: f64, force_n: f64) -> f64 {
-    crate::sim::contact::kernels::hertz_secant_stiffness(e_star, r_eff, force_n)
-}
-
 /// The default plan: dt fractions from `finest` to the stability limit,
 /// Hooke, three skins, two frame intervals and two threads.
 pub fn default_plan(finest: f64) -> Vec<Variant> {
@@ -141,15 +136,6 @@ pub fn default_plan(finest: f64) -> Vec<Variant> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn matched_hooke_gives_the_hertz_overlap_at_the_matching_force() {
-        let (e, r, f) = (7e8, 7.5e-4, 2.0);
-        let k = matched_hooke(e, r, f);
-        let delta = f / k;
-        let hertz = 4.0 / 3.0 * e * r.sqrt() * delta.powf(1.5);
-        assert!((hertz - f).abs() < 1e-9 * f, "{hertz} vs {f}");
-    }
 
     #[test]
     fn the_plan_starts_at_the_finest_step_and_ends_at_the_limit() {
