@@ -103,30 +103,14 @@ pub fn read_series(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::synthetic_field::{field, FieldKind, FieldPlate};
+    use crate::kinematics::synthetic_field::{field, small_slope, small_slope_plate, FieldKind};
 
     #[test]
     fn formation_is_the_first_frame_of_the_last_run_of_face_slips() {
         // a hexagonal slope; the block slides in from frame 3 on, after a
         // flicker at frame 1
-        let r = 1.5e-3;
-        let mut pos = Vec::new();
-        for row in 0..20 {
-            for col in 0..50 {
-                let x = -0.09 + col as f64 * 2.0 * r + if row % 2 == 1 { r } else { 0.0 };
-                let y = r + row as f64 * r * 3f64.sqrt();
-                if x <= 0.0 || y <= 0.06 - x * 55f64.to_radians().tan() {
-                    pos.push([x, y]);
-                }
-            }
-        }
-        let rad = vec![r; pos.len()];
-        let reference = Reference::new(&pos, &rad).unwrap();
-        let plate = FieldPlate {
-            setback: 0.02,
-            width: 0.01,
-            push: 0.005,
-        };
+        let reference = small_slope();
+        let plate = small_slope_plate();
         let slide = field(
             &reference,
             FieldKind::Block { angle_deg: 45.0 },
@@ -135,7 +119,7 @@ mod tests {
             1,
         )
         .current;
-        let rest = pos.clone();
+        let rest = reference.pos.clone();
         let frames: Vec<(f64, &[[f64; 2]])> = (0..6)
             .map(|k| {
                 let p: &[[f64; 2]] = if k == 1 || k >= 3 { &slide } else { &rest };

@@ -371,3 +371,31 @@ pub fn field(r: &Reference, kind: FieldKind, plate: FieldPlate, noise: f64, seed
         known,
     }
 }
+/// A small hexagonal slope of 3 mm grains, a 55° face below a 60 mm
+/// crest at x = 0, and its reference: the scene of the readings' own tests
+/// (formation, the viewer's readings), where the plate of
+/// [`small_slope_plate`] pushes a block through the face.
+pub fn small_slope() -> Reference {
+    let r = 1.5e-3;
+    let mut pos = Vec::new();
+    for row in 0..20 {
+        for col in 0..50 {
+            let x = -0.09 + col as f64 * 2.0 * r + if row % 2 == 1 { r } else { 0.0 };
+            let y = r + row as f64 * r * 3f64.sqrt();
+            if x <= 0.0 || y <= 0.06 - x * 55f64.to_radians().tan() {
+                pos.push([x, y]);
+            }
+        }
+    }
+    Reference::new(&pos, &vec![r; pos.len()]).expect("the slope has grains")
+}
+
+/// The plate of [`small_slope`]'s tests: 20 mm behind the crest, 10 mm
+/// wide, pushed 5 mm.
+pub fn small_slope_plate() -> FieldPlate {
+    FieldPlate {
+        setback: 0.02,
+        width: 0.01,
+        push: 0.005,
+    }
+}

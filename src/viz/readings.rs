@@ -251,31 +251,17 @@ mod tests {
     /// (the synthetic slope of `kinematics::formation`'s test).
     fn readings() -> (Mechanism, Mechanism) {
         use crate::kinematics::mechanism::{detect, MechanismOptions};
-        use crate::kinematics::reference::Reference;
-        use crate::kinematics::synthetic_field::{field, FieldKind, FieldPlate};
-        let r = 1.5e-3;
-        let mut pos = Vec::new();
-        for row in 0..20 {
-            for col in 0..50 {
-                let x = -0.09 + col as f64 * 2.0 * r + if row % 2 == 1 { r } else { 0.0 };
-                let y = r + row as f64 * r * 3f64.sqrt();
-                if x <= 0.0 || y <= 0.06 - x * 55f64.to_radians().tan() {
-                    pos.push([x, y]);
-                }
-            }
-        }
-        let reference = Reference::new(&pos, &vec![r; pos.len()]).unwrap();
-        let plate = FieldPlate {
-            setback: 0.02,
-            width: 0.01,
-            push: 0.005,
+        use crate::kinematics::synthetic_field::{
+            field, small_slope, small_slope_plate, FieldKind,
         };
+        let reference = small_slope();
+        let plate = small_slope_plate();
         let kind = FieldKind::Block { angle_deg: 45.0 };
         let slide = field(&reference, kind, plate, 0.0, 1).current;
         let o = MechanismOptions::default();
         (
             detect(&reference, &slide, plate.window(&reference), &o),
-            detect(&reference, &pos, plate.window(&reference), &o),
+            detect(&reference, &reference.pos, plate.window(&reference), &o),
         )
     }
 
