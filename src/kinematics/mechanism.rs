@@ -71,7 +71,7 @@
 //!    median offset of each bin), and the exit.
 //!
 //! The detector is validated on fields with a known answer
-//! ([`super::synthetic_field`], `tests/mechanism_validation.rs`), never on the
+//! (`synthetic_field`, `tests/mechanism_validation.rs`), never on the
 //! run it measures.
 
 use super::boundary::{

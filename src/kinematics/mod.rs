@@ -16,8 +16,9 @@
 //!   kind and depth), its traced surface and angles, the jump across it.
 //! - [`reference`](mod@reference): the first frame as the reading needs it: grains, neighbours, profile.
 //! - [`profile`]: the slope's free surface, plateau, face side, crest and toe.
-//! - [`synthetic_field`]: fields with a known mechanism, to validate the
-//!   reading (their boundary curves and known answers in `synthetic_shape`).
+//! - `synthetic_field` (feature `testkit`): fields with a known mechanism, to
+//!   validate the reading (their boundary curves and known answers in
+//!   `synthetic_shape`).
 //! - [`slip`]: the second, separately labelled reading: a line through the
 //!   broken bonds and separated pairs.
 //! - [`series`]: one pass over a log collecting all of the above.
@@ -36,7 +37,9 @@ pub mod profile;
 pub mod reference;
 pub mod series;
 pub mod slip;
+#[cfg(any(test, feature = "testkit"))]
 pub mod synthetic_field;
+#[cfg(any(test, feature = "testkit"))]
 mod synthetic_shape;
 pub mod tagged;
 pub mod velocity;

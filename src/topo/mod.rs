@@ -23,9 +23,9 @@
 //! triangle and death edge, recorded from the reduction's columns and pivots at
 //! one push per bar; the plain path records nothing.
 //!
-//! Values are f64 throughout. [`reduce_naive`] is the textbook boundary-matrix
-//! reduction, the test oracle. [`barcode`] holds the output type, its JSON form and
-//! JavaPlex quantisation; [`table`] reads the CSV tables of `slope-topo ph`
+//! Values are f64 throughout. `reduce_naive` (feature `testkit`) is the
+//! textbook boundary-matrix reduction, the test oracle. [`barcode`] holds the
+//! output type, its JSON form and JavaPlex quantisation; [`table`] reads the CSV tables of `slope-topo ph`
 //! (whose arguments are in `crate::cli::topo`).
 
 pub mod barcode;
@@ -34,6 +34,7 @@ pub mod flag;
 pub mod located;
 pub mod neighbors;
 pub mod reduce;
+#[cfg(any(test, feature = "testkit"))]
 pub mod reduce_naive;
 pub mod rips;
 pub mod table;
