@@ -126,3 +126,32 @@ fn the_accuracy_summaries_are_what_their_records_give() {
         rebuilds_byte_for_byte(name, &["study", "accuracy", "--spec", &spec], None);
     }
 }
+
+#[test]
+fn accuracy_rule_v2_is_what_its_records_give_and_its_wall_times_name_its_pick() {
+    rebuilds_byte_for_byte(
+        "accuracy-v2",
+        &[
+            "study",
+            "accuracy",
+            "--spec",
+            "recordings/accuracy-v2/spec.toml",
+        ],
+        None,
+    );
+    let dir = root().join("recordings/accuracy-v2");
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+    let floor_pick = read("floor.md")
+        .split("Pick: **")
+        .nth(1)
+        .and_then(|s| s.split("**").next())
+        .map(str::to_owned)
+        .expect("floor.md states its pick");
+    let walls = read("walls.md");
+    assert!(
+        walls.contains(&format!(
+            "The spec's pick is accuracy rule v2's (`floor.md`): **{floor_pick}**."
+        )),
+        "walls.md must give floor.md's pick, {floor_pick:?}, as the spec's: {walls}"
+    );
+}

@@ -279,7 +279,11 @@ def main(d, spec_path):
         for p in problems:
             print("  " + p)
         return 1
-    print(f"{d}: {len(rows)} runs over {len(levels)} levels, paired, every interval present; figures {', '.join(figures)}")
+    floor = ""
+    if spec.get("floor_rule"):
+        got = json.loads((d / "floor.json").read_text())["floor_rule"]
+        floor = f"; accuracy rule v2 recomputed: {len(got['levels'])} excesses, null passes {got['null_passes']}, pick {got['pick']}"
+    print(f"{d}: {len(rows)} runs over {len(levels)} levels, paired, every interval present; figures {', '.join(figures)}{floor}")
     return 0
 
 

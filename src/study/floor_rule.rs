@@ -53,6 +53,15 @@ pub struct FloorTable {
     pub pick: Option<String>,
 }
 
+/// The rule's pick in words: a level, `none`, or `none (the null fails)`.
+pub fn pick_text(t: &FloorTable) -> &str {
+    t.pick.as_deref().unwrap_or(if t.null_passes {
+        "none"
+    } else {
+        "none (the null fails)"
+    })
+}
+
 /// A run's steps: its loading time over its step.
 fn steps_of(r: &RunRow) -> Option<u64> {
     let dt = r.dt_s.filter(|dt| *dt > 0.0)?;
@@ -238,11 +247,7 @@ pub fn floor_md(t: &FloorTable) -> String {
     md += &format!(
         "\nThe rule's own null passes: **{}**. Pick: **{}**.\n",
         if t.null_passes { "yes" } else { "no" },
-        t.pick.as_deref().unwrap_or(if t.null_passes {
-            "none"
-        } else {
-            "none (the null fails)"
-        })
+        pick_text(t)
     );
     md
 }

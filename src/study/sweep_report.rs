@@ -9,7 +9,7 @@
 //! every file but the machine's three.
 
 use super::figures::COLORS;
-use super::floor_rule::{floor_md, FloorTable};
+use super::floor_rule::{floor_md, pick_text, FloorTable};
 use super::order::PackingOrder;
 use super::records::Provenance;
 use super::row::to_csv;
@@ -219,8 +219,15 @@ fn reported_md(t: &LevelTable) -> String {
 }
 
 /// `walls.md`: each level's wall time on one core per run, and with a
-/// rule its pick, the fastest level that passes.
-pub fn walls_md(s: &Sweep, t: &LevelTable, w: &Walls, prov: &Provenance) -> String {
+/// rule its pick, the fastest level that passes. With accuracy rule v2
+/// (`floor`), the v1 rule's pick is reported beside the declared one.
+pub fn walls_md(
+    s: &Sweep,
+    t: &LevelTable,
+    w: &Walls,
+    floor: Option<&FloorTable>,
+    prov: &Provenance,
+) -> String {
     let mut md = format!(
         "# {}: wall times\n\n{}The summed wall time of each level's runs, one core each, as the runs noted it on the machines that ran them.\n\n| level | runs | wall (core-s) | passes the rule |\n|---|---|---|---|\n",
         s.spec.title,
@@ -239,11 +246,20 @@ pub fn walls_md(s: &Sweep, t: &LevelTable, w: &Walls, prov: &Provenance) -> Stri
             }
         );
     }
-    if t.rule.is_some() {
-        md += &format!(
-            "\nPick (the fastest level that passes the rule of `levels.md`): **{}**.\n",
-            w.pick.as_deref().unwrap_or("none passes")
-        );
+    let v1_pick = w.pick.as_deref().unwrap_or("none passes");
+    match (t.rule.is_some(), floor) {
+        (true, None) => {
+            md += &format!(
+                "\nPick (the fastest level that passes the rule of `levels.md`): **{v1_pick}**.\n"
+            )
+        }
+        (true, Some(f)) => {
+            md += &format!(
+                "\nThe spec's pick is accuracy rule v2's (`floor.md`): **{}**. Reported beside it, the fastest level that passes the v1 rule of `levels.md`: {v1_pick}.\n",
+                pick_text(f)
+            )
+        }
+        (false, _) => {}
     }
     md
 }
@@ -542,7 +558,7 @@ pub fn write(d: &Path, s: &Sweep, sum: &Summary, prov: &Provenance) -> Result<()
     write_file(&d.join("levels.md"), &levels_md(s, t, prov))?;
     write_file(&d.join("effects.svg"), &effects_svg(t))?;
     write_file(&d.join("scatter.svg"), &scatter_svg(t))?;
-    write_file(&d.join("walls.md"), &walls_md(s, t, w, prov))?;
+    write_file(&d.join("walls.md"), &walls_md(s, t, w, floor, prov))?;
     write_file(
         &d.join("walls.json"),
         &json(serde_json::to_value(w).unwrap_or_default()),
